@@ -1,0 +1,273 @@
+"""The compiled digital loop: sample -> control -> hold -> integrate.
+
+One call of :func:`run_chunk` advances the loop over control periods
+``k0 <= k < k1`` and writes the logged samples into a caller-provided buffer,
+so the Python side can stream the log to disk, show progress and stop
+cleanly between chunks.  No Python object is touched per step.
+
+Per control period ``k`` (time ``t = k T``):
+
+1. obstacle states at ``t``; measurement of ``q, dq`` (optional noise);
+2. the controller (unless the sample is dropped) from measurements,
+   kinematics and the reference only: ``X, Xdot, Je`` (eqs. 1-3), then
+   ``u = Je^T u*`` (eqs. 13-15) and the adaptive rates (eq. 16);
+3. the torque is delayed, saturated and cut on a failed joint as the faults
+   say, then held constant over the period (zero-order hold);
+4. the plant is integrated with RK4 (``substeps`` per period);
+5. the reference model (eq. 8) with RK4 and ``kappa_hat`` with forward Euler
+   (clamped at 0, which the continuous-time law preserves) advance by ``T``.
+
+The state carried between chunks is explicit: plant ``(q, dq)``, reference
+model ``xm``, adaptive gains ``kappa``, the held and pending torques and two
+accumulators (control energy and total variation of the torque).
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .controllers.dispatch import control
+from .criterion import extended_state_into
+from .obstacles import obstacle_state
+from .reference import desired_into, reference_input_into, reference_step
+from .robot.kinematics import link_points_into, segment_clearance
+from .robot.plant import rk4_step
+
+STATUS_OK = 0
+STATUS_NONFINITE = 1
+STATUS_SPEED = 2
+
+
+@njit(cache=True)
+def hash_uniform(seed, k, i):
+    """A uniform number in (0, 1) that depends only on ``(seed, k, i)`` (splitmix64)."""
+    z = np.uint64(seed) * np.uint64(0x9E3779B97F4A7C15)
+    z = z + np.uint64(k) * np.uint64(0xBF58476D1CE4E5B9) + np.uint64(i + 1) * np.uint64(0x94D049BB133111EB)
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    z = z ^ (z >> np.uint64(31))
+    return (float(z >> np.uint64(11)) + 0.5) / 9007199254740992.0
+
+
+@njit(cache=True)
+def hash_normal(seed, k, i):
+    """A standard normal number that depends only on ``(seed, k, i)`` (Box-Muller)."""
+    u1 = hash_uniform(seed, k, 2 * i)
+    u2 = hash_uniform(seed, k, 2 * i + 1)
+    return np.sqrt(-2.0 * np.log(u1)) * np.cos(2.0 * np.pi * u2)
+
+
+@njit(cache=True)
+def run_chunk(
+    k0,
+    k1,
+    # kinematics and plant
+    L,
+    plant_dyn,
+    plant_g,
+    plant_visc,
+    plant_coul,
+    plant_vc,
+    torque_limit,
+    # estimated model, obstacles, criterion, reference, controller
+    est_dyn,
+    est_aux,
+    obs_rows,
+    obs_rad,
+    obs_mask,
+    crit,
+    path,
+    ref_model,
+    ctrl_code,
+    ctrl_params,
+    # loop settings
+    T,
+    substeps,
+    log_every,
+    max_speed,
+    faults,
+    # state (updated in place)
+    q,
+    dq,
+    xm,
+    kappa,
+    u_hold,
+    u_pending,
+    acc,
+    # log buffer
+    log,
+):
+    """Advance the loop over control periods ``k0 <= k < k1``.
+
+    Returns
+    -------
+    status : int
+        0 ok, 1 non-finite state, 2 joint rate above ``max_speed``.
+    k_end : int
+        First period not run (``k1`` when status is 0).
+    n_logged : int
+        Rows written into ``log``.
+    bad : int
+        Index of the offending joint when status is not 0.
+    """
+    n = q.shape[0]
+    m = obs_rows.shape[0]
+    k_null = n - 2
+    opos = np.empty((m, 2))
+    ovel = np.empty((m, 2))
+    qm = np.empty(n)
+    dqm = np.empty(n)
+    X = np.empty(n)
+    Xdot = np.empty(n)
+    Je = np.empty((n, n))
+    clear = np.empty((m, n))
+    xs = np.empty(2 * n)
+    r = np.empty(n)
+    u = np.empty(n)
+    ustar = np.empty(n)
+    dkappa = np.zeros(8)
+    s = np.zeros(n)
+    tau = np.empty(n)
+    Xd = np.empty(n)
+    dXd = np.empty(n)
+    ddXd = np.empty(n)
+    P = np.empty((n + 1, 2))
+    gq = np.empty(n)
+    go = np.empty(2)
+    hqq = np.empty((n, n))
+    hqo = np.empty((n, 2))
+    q_std = faults[0]
+    dq_std = faults[1]
+    p_drop = faults[2]
+    delay = faults[3] != 0.0
+    failed = int(faults[4])
+    t_fail = faults[5]
+    seed = int(faults[6])
+    n_logged = 0
+    for k in range(k0, k1):
+        t = k * T
+        for j in range(m):
+            obstacle_state(obs_rows[j], t, opos[j], ovel[j])
+        # 1. measurement
+        for i in range(n):
+            qm[i] = q[i]
+            dqm[i] = dq[i]
+        if q_std > 0.0 or dq_std > 0.0:
+            for i in range(n):
+                qm[i] += q_std * hash_normal(seed, k, i)
+                dqm[i] += dq_std * hash_normal(seed, k, n + i)
+        dropped = p_drop > 0.0 and hash_uniform(seed, k, 4 * n + 7) < p_drop
+        # 2. controller: measurements, kinematics and reference only
+        extended_state_into(L, qm, dqm, opos, ovel, obs_rad, obs_mask, crit, X, Xdot, Je, clear)
+        for i in range(n):
+            xs[i] = X[i]
+            xs[n + i] = Xdot[i]
+        reference_input_into(path, ref_model, t, r)
+        if dropped:
+            for i in range(n):
+                u[i] = u_hold[i]
+            for g in range(8):
+                dkappa[g] = 0.0
+        else:
+            control(ctrl_code, ctrl_params, est_dyn, est_aux, t, xs, xm, r, Je, qm, dqm, kappa, u, ustar, dkappa, s)
+            for i in range(n):
+                u_hold[i] = u[i]
+        # 3. actuation: delay, saturation, failure; held over the period
+        for i in range(n):
+            if delay:
+                tau[i] = u_pending[i]
+                u_pending[i] = u[i]
+            else:
+                tau[i] = u[i]
+            lim = torque_limit[i]
+            if tau[i] > lim:
+                tau[i] = lim
+            elif tau[i] < -lim:
+                tau[i] = -lim
+            if i == failed and t >= t_fail:
+                tau[i] = 0.0
+        e_k = 0.0
+        tv_k = 0.0
+        for i in range(n):
+            e_k += tau[i] * tau[i]
+            tv_k += abs(tau[i] - acc[2 + i]) if k > 0 else 0.0
+            acc[2 + i] = tau[i]
+        acc[0] += e_k * T
+        acc[1] += tv_k
+        # log the sample at t (state before the step, torque applied over [t, t+T))
+        if k % log_every == 0:
+            row = log[n_logged]
+            c = 0
+            row[c] = t
+            c += 1
+            for i in range(n):
+                row[c + i] = q[i]
+                row[c + n + i] = dq[i]
+                row[c + 2 * n + i] = tau[i]
+            c += 3 * n
+            desired_into(path, t, Xd, dXd, ddXd)
+            link_points_into(L, q, P)
+            row[c] = P[n, 0]
+            row[c + 1] = P[n, 1]
+            row[c + 2] = Xd[0]
+            row[c + 3] = Xd[1]
+            row[c + 4] = xm[0]
+            row[c + 5] = xm[1]
+            c += 6
+            for a in range(k_null):
+                row[c + a] = X[2 + a]
+            c += k_null
+            for i in range(n):
+                row[c + i] = s[i]
+            c += n
+            for g in range(8):
+                row[c + g] = kappa[g]
+            c += 8
+            for j in range(m):
+                row[c] = opos[j, 0]
+                row[c + 1] = opos[j, 1]
+                c += 2
+            for j in range(m):
+                for li in range(n):
+                    row[c] = segment_clearance(P, li, opos[j], obs_rad[j], gq, go, hqq, hqo, False)
+                    c += 1
+            row[c] = acc[0]
+            row[c + 1] = acc[1]
+            n_logged += 1
+        # 4. plant
+        rk4_step(plant_dyn, plant_g, plant_visc, plant_coul, plant_vc, q, dq, tau, T, substeps)
+        # 5. reference model and adaptive gains
+        reference_step(path, ref_model, t, T, xm)
+        for g in range(8):
+            kappa[g] += T * dkappa[g]
+            if kappa[g] < 0.0:
+                kappa[g] = 0.0
+        for i in range(n):
+            if not (np.isfinite(q[i]) and np.isfinite(dq[i])):
+                return STATUS_NONFINITE, k + 1, n_logged, i
+            if abs(dq[i]) > max_speed:
+                return STATUS_SPEED, k + 1, n_logged, i
+        for g in range(8):
+            if not np.isfinite(kappa[g]):
+                return STATUS_NONFINITE, k + 1, n_logged, n + g
+    return STATUS_OK, k1, n_logged, -1
+
+
+@njit(cache=True)
+def initial_extended_state(L, q, dq, obs_rows, obs_rad, obs_mask, crit, t):
+    """``xs = [X; Xdot]`` (2n,) at time ``t`` for joint state ``(q, dq)``."""
+    n = q.shape[0]
+    m = obs_rows.shape[0]
+    opos = np.empty((m, 2))
+    ovel = np.empty((m, 2))
+    for j in range(m):
+        obstacle_state(obs_rows[j], t, opos[j], ovel[j])
+    X = np.empty(n)
+    Xdot = np.empty(n)
+    Je = np.empty((n, n))
+    clear = np.empty((m, n))
+    extended_state_into(L, q, dq, opos, ovel, obs_rad, obs_mask, crit, X, Xdot, Je, clear)
+    xs = np.empty(2 * n)
+    xs[:n] = X
+    xs[n:] = Xdot
+    return xs

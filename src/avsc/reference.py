@@ -1,0 +1,154 @@
+"""Desired paths and the reference model (eqs. 7-8 and Section 4).
+
+Desired path
+------------
+Packed in a row of 8 floats ``[kind, cx, cy, ax, ay, f, phase, 0]``:
+
+* ``eight`` (code 0), the paper's eight-shaped path (Fig. 4)::
+
+      x_d = cx + ax sin(4 pi f t + phase),  y_d = cy + ay cos(2 pi f t + phase)
+
+  with ``cx = 1, cy = 0, ax = ay = 0.1 m, f = fo = 0.5 Hz`` in the paper.
+* ``circle`` (code 1)::
+
+      x_d = cx + ax cos(2 pi f t + phase),  y_d = cy + ay sin(2 pi f t + phase)
+
+The null-space coordinates have ``h_d = hdot_d = hddot_d = 0`` (eq. 50).
+
+Reference model
+---------------
+``Xm'' = a1 Xm + a2 Xm' + b r`` (eq. 8 with ``Am1 = a1 I, Am2 = a2 I, Bm1 = b I``).
+The paper prints ``Am1 = Am2 = Bm1 = I``; the reading notes show the right
+values are ``a1 = a2 = -1, b = 1`` (the printed ``r`` equals
+``Xd + Xd' + Xd''``, and with ``+I`` the model is unstable).  The input is
+chosen so that ``Xm = Xd`` solves the model::
+
+    r = (Xd'' - a1 Xd - a2 Xd') / b
+
+which is the paper's ``r = Xd + Xd' + Xd''`` for the default values.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+PATHS = {"eight": 0, "circle": 1}
+
+
+@njit(cache=True)
+def desired_into(path, t, Xd, dXd, ddXd):
+    """Desired extended position, velocity and acceleration at ``t`` [s].
+
+    Parameters
+    ----------
+    path : (8,) float array
+        Packed path (module docstring).
+    t : float
+    Xd, dXd, ddXd : (n,) float arrays, out
+        ``[x_d; h_d]`` [m], its first and second time derivatives.
+    """
+    for i in range(Xd.shape[0]):
+        Xd[i] = 0.0
+        dXd[i] = 0.0
+        ddXd[i] = 0.0
+    kind = int(path[0])
+    cx = path[1]
+    cy = path[2]
+    ax = path[3]
+    ay = path[4]
+    w = 2.0 * np.pi * path[5]
+    ph = path[6]
+    if kind == 0:
+        a = 2.0 * w * t + ph
+        b = w * t + ph
+        Xd[0] = cx + ax * np.sin(a)
+        dXd[0] = ax * 2.0 * w * np.cos(a)
+        ddXd[0] = -ax * 4.0 * w * w * np.sin(a)
+        Xd[1] = cy + ay * np.cos(b)
+        dXd[1] = -ay * w * np.sin(b)
+        ddXd[1] = -ay * w * w * np.cos(b)
+    else:
+        a = w * t + ph
+        Xd[0] = cx + ax * np.cos(a)
+        dXd[0] = -ax * w * np.sin(a)
+        ddXd[0] = -ax * w * w * np.cos(a)
+        Xd[1] = cy + ay * np.sin(a)
+        dXd[1] = ay * w * np.cos(a)
+        ddXd[1] = -ay * w * w * np.sin(a)
+
+
+@njit(cache=True)
+def reference_input_into(path, model, t, r):
+    """Reference-model input ``r(t) = (Xd'' - a1 Xd - a2 Xd') / b`` (n,), into ``r``.
+
+    ``model = [a1, a2, b]``.
+    """
+    n = r.shape[0]
+    Xd = np.empty(n)
+    dXd = np.empty(n)
+    ddXd = np.empty(n)
+    desired_into(path, t, Xd, dXd, ddXd)
+    for i in range(n):
+        r[i] = (ddXd[i] - model[0] * Xd[i] - model[1] * dXd[i]) / model[2]
+
+
+@njit(cache=True)
+def _model_rhs(model, xm, r, out):
+    n = r.shape[0]
+    for i in range(n):
+        out[i] = xm[n + i]
+        out[n + i] = model[0] * xm[i] + model[1] * xm[n + i] + model[2] * r[i]
+
+
+@njit(cache=True)
+def reference_step(path, model, t, dt, xm):
+    """Advance the reference-model state ``xm = [Xm; Xm']`` (2n,) in place by one RK4 step.
+
+    The input ``r`` is evaluated exactly at ``t``, ``t + dt/2`` and ``t + dt``.
+    """
+    n2 = xm.shape[0]
+    n = n2 // 2
+    r0 = np.empty(n)
+    rh = np.empty(n)
+    r1 = np.empty(n)
+    reference_input_into(path, model, t, r0)
+    reference_input_into(path, model, t + 0.5 * dt, rh)
+    reference_input_into(path, model, t + dt, r1)
+    k1 = np.empty(n2)
+    k2 = np.empty(n2)
+    k3 = np.empty(n2)
+    k4 = np.empty(n2)
+    tmp = np.empty(n2)
+    _model_rhs(model, xm, r0, k1)
+    for i in range(n2):
+        tmp[i] = xm[i] + 0.5 * dt * k1[i]
+    _model_rhs(model, tmp, rh, k2)
+    for i in range(n2):
+        tmp[i] = xm[i] + 0.5 * dt * k2[i]
+    _model_rhs(model, tmp, rh, k3)
+    for i in range(n2):
+        tmp[i] = xm[i] + dt * k3[i]
+    _model_rhs(model, tmp, r1, k4)
+    for i in range(n2):
+        xm[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+def desired(path: np.ndarray, t, n: int = 3):
+    """Desired ``Xd``, ``Xd'``, ``Xd''`` at times ``t`` (m,), each of shape (m, n)."""
+    path = np.ascontiguousarray(path, dtype=float)
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    out = np.empty((3, t.size, n))
+    for k, tk in enumerate(t):
+        desired_into(path, float(tk), out[0, k], out[1, k], out[2, k])
+    return out[0], out[1], out[2]
+
+
+def reference_input(path: np.ndarray, model: np.ndarray, t, n: int = 3) -> np.ndarray:
+    """Reference input ``r`` at times ``t`` (m,), shape (m, n)."""
+    path = np.ascontiguousarray(path, dtype=float)
+    model = np.ascontiguousarray(model, dtype=float)
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    out = np.empty((t.size, n))
+    for k, tk in enumerate(t):
+        reference_input_into(path, model, float(tk), out[k])
+    return out

@@ -1,0 +1,232 @@
+"""The result of a run and its folder on disk.
+
+A run folder holds:
+
+* ``scenario.toml`` - the fully resolved scenario; ``avsc run DIR/scenario.toml``
+  reproduces the run bit for bit;
+* ``trajectory.csv`` - one row per logged sample (header: :func:`avsc.models.column_names`),
+  floats written in their shortest round-trip form;
+* ``metrics.json`` - :func:`avsc.metrics.compute_metrics` plus ``status`` and ``message``;
+* figures (``*.png``).
+
+Folders are written to a temporary sibling and renamed into place at the
+end, so a folder that exists is complete.
+"""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+import numpy as np
+
+from .scenario import Scenario, load_scenario
+
+
+@dataclass
+class Result:
+    """Logged samples of one run, with the scenario that produced them.
+
+    Attributes
+    ----------
+    scenario : Scenario
+    columns : list of str
+        Column names of ``data``.
+    data : (rows, ncol) float array
+    status : str
+        ``"ok"``, ``"diverged"`` or ``"interrupted"``.
+    message : str
+        Why the run stopped early, if it did.
+    t_end : float
+        Simulated time reached [s].
+    wall_time : float
+        Wall-clock time of the simulation [s] (0 for a loaded run).
+    final_state : dict
+        Loop state at the end (``q``, ``dq``, ``xm``, ``kappa``, ...).
+    """
+
+    scenario: Scenario
+    columns: list[str]
+    data: np.ndarray
+    status: str = "ok"
+    message: str = ""
+    t_end: float = 0.0
+    wall_time: float = 0.0
+    final_state: dict = field(default_factory=dict)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """One column by name, shape (rows,)."""
+        try:
+            return self.data[:, self.columns.index(name)]
+        except ValueError:
+            raise KeyError(f"no column {name!r}; columns are {', '.join(self.columns)}") from None
+
+    def block(self, *names: str) -> np.ndarray:
+        """Several columns stacked, shape (rows, len(names))."""
+        idx = [self.columns.index(nm) for nm in names]
+        return self.data[:, idx]
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return self.scenario.robot.n
+
+    @property
+    def t(self) -> np.ndarray:
+        """Sample times (rows,) [s]."""
+        return self["t"]
+
+    @property
+    def q(self) -> np.ndarray:
+        """Joint angles (rows, n) [rad]."""
+        return self.block(*(f"q{i + 1}" for i in range(self.n)))
+
+    @property
+    def dq(self) -> np.ndarray:
+        """Joint rates (rows, n) [rad/s]."""
+        return self.block(*(f"dq{i + 1}" for i in range(self.n)))
+
+    @property
+    def tau(self) -> np.ndarray:
+        """Applied joint torques (rows, n) [N m]."""
+        return self.block(*(f"tau{i + 1}" for i in range(self.n)))
+
+    @property
+    def x(self) -> np.ndarray:
+        """End-effector position (rows, 2) [m]."""
+        return self.block("x", "y")
+
+    @property
+    def x_d(self) -> np.ndarray:
+        """Desired end-effector position (rows, 2) [m]."""
+        return self.block("x_d", "y_d")
+
+    @property
+    def x_m(self) -> np.ndarray:
+        """Reference-model end-effector position (rows, 2) [m]."""
+        return self.block("x_m", "y_m")
+
+    @property
+    def h(self) -> np.ndarray:
+        """Null-space coordinates (rows, n-2)."""
+        k = self.n - 2
+        return self.block(*(["h"] if k == 1 else [f"h{i + 1}" for i in range(k)]))
+
+    @property
+    def s(self) -> np.ndarray:
+        """Switching vector (rows, n)."""
+        return self.block(*(f"s{i + 1}" for i in range(self.n)))
+
+    @property
+    def kappa_hat(self) -> np.ndarray:
+        """Adaptive gains (rows, 8)."""
+        return self.block(*(f"kappa_hat{i + 1}" for i in range(8)))
+
+    def obstacle(self, j: int) -> np.ndarray:
+        """Centre of obstacle ``j`` (0-based), (rows, 2) [m]."""
+        return self.block(f"obs{j + 1}_x", f"obs{j + 1}_y")
+
+    def clearance(self, j: int) -> np.ndarray:
+        """Clearance of obstacle ``j`` (0-based) from every link, (rows, n) [m]."""
+        return self.block(*(f"clearance{j + 1}_{i + 1}" for i in range(self.n)))
+
+
+# --- writing ------------------------------------------------------------------
+
+
+def format_rows(rows: np.ndarray) -> str:
+    """CSV text of float rows, each value in its shortest round-trip form."""
+    return "".join(",".join(map(repr, r)) + "\n" for r in rows.tolist())
+
+
+class RunWriter:
+    """Writes a run folder atomically: a temporary sibling renamed into place by :meth:`commit`.
+
+    Use as a context manager; on an exception the temporary folder is removed.
+    """
+
+    def __init__(self, out: Path, columns: list[str]):
+        self.out = Path(out)
+        self.out.parent.mkdir(parents=True, exist_ok=True)
+        self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.out.name}.", dir=self.out.parent))
+        self._csv = open(self.tmp / "trajectory.csv", "w", encoding="utf-8", newline="\n")
+        self._csv.write(",".join(columns) + "\n")
+
+    def write_rows(self, rows: np.ndarray) -> None:
+        """Append logged rows to ``trajectory.csv``."""
+        self._csv.write(format_rows(rows))
+
+    @property
+    def path(self) -> Path:
+        """The temporary folder being written."""
+        return self.tmp
+
+    def commit(self) -> Path:
+        """Close the files and move the folder into place (replacing an older run)."""
+        self._csv.close()
+        if self.out.exists():
+            trash = Path(tempfile.mkdtemp(prefix=f".{self.out.name}.old.", dir=self.out.parent))
+            os.replace(self.out, trash / "old")
+            os.replace(self.tmp, self.out)
+            shutil.rmtree(trash, ignore_errors=True)
+        else:
+            os.replace(self.tmp, self.out)
+        return self.out
+
+    def abort(self) -> None:
+        """Remove the temporary folder."""
+        if not self._csv.closed:
+            self._csv.close()
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def __enter__(self) -> "RunWriter":
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is not None:
+            self.abort()
+
+
+def write_json(path: Path, obj: dict) -> None:
+    """Write ``obj`` as indented JSON with a trailing newline."""
+    path.write_text(json.dumps(obj, indent=2, sort_keys=False) + "\n", encoding="utf-8")
+
+
+# --- reading ------------------------------------------------------------------
+
+
+def load_run(folder: str | Path) -> Result:
+    """Load a run folder written by ``avsc run`` (no simulation is re-run).
+
+    Raises
+    ------
+    FileNotFoundError
+        If the folder lacks ``scenario.toml`` or ``trajectory.csv``.
+    """
+    folder = Path(folder)
+    for name in ("scenario.toml", "trajectory.csv"):
+        if not (folder / name).is_file():
+            raise FileNotFoundError(f"{folder}: not a run folder (no {name})")
+    sc = load_scenario(folder / "scenario.toml")
+    with open(folder / "trajectory.csv", encoding="utf-8") as fh:
+        header = fh.readline().strip().split(",")
+        data = np.loadtxt(fh, delimiter=",", ndmin=2) if fh.readable() else np.zeros((0, len(header)))
+    if data.size == 0:
+        data = np.zeros((0, len(header)))
+    status, message = "ok", ""
+    mpath = folder / "metrics.json"
+    if mpath.is_file():
+        met = json.loads(mpath.read_text(encoding="utf-8"))
+        status = met.get("status", "ok")
+        message = met.get("message", "")
+    t_end = float(data[-1, 0]) + sc.simulation.control_period * sc.simulation.log_every if len(data) else 0.0
+    return Result(scenario=sc, columns=header, data=data, status=status, message=message, t_end=t_end)
+
+
+def find_runs(folder: str | Path) -> list[Path]:
+    """Run folders directly inside ``folder`` (for compare folders), sorted by name."""
+    folder = Path(folder)
+    return sorted(p for p in folder.iterdir() if p.is_dir() and (p / "trajectory.csv").is_file())
+

@@ -1,0 +1,560 @@
+"""Scenarios: TOML files validated into frozen objects.
+
+A scenario file holds the tables ``[robot]``, ``[simulation]``,
+``[[obstacles]]``, ``[reference]``, ``[criterion]``, ``[controller]``,
+``[estimate]``, ``[faults]`` and ``[plant]``.  Every key has a default, and the
+defaults are the ``paper`` scenario (Section 4 of the paper plus our
+documented choices for what it leaves open), so a file needs to give only
+what differs.  A file may start from another scenario with
+``extends = "NAME"`` (a built-in name, or a path relative to the file).
+
+Loading never executes code: TOML only.  Errors are raised as
+:class:`ScenarioError` with a one-line message naming the field.
+"""
+from __future__ import annotations
+
+import copy
+import math
+import sys
+from importlib import resources
+from pathlib import Path
+from typing import Any, Literal, Union
+
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+import tomli_w
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot be loaded; the message is one line naming the field."""
+
+
+def _finite(v: Any) -> Any:
+    if isinstance(v, float) and not math.isfinite(v):
+        raise ValueError("must be a finite number")
+    if isinstance(v, list):
+        for x in v:
+            _finite(x)
+    return v
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid", strict=False)
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _no_nan(cls, v: Any) -> Any:
+        return _finite(v)
+
+
+PosFloat = Field(gt=0.0)
+
+
+class Robot(_Section):
+    """The arm. Link lists have one entry per link; their common length is ``n``.
+
+    The controller of the paper sees only ``link_lengths`` (kinematics); masses,
+    inertias, friction and payload belong to the simulated plant.
+    """
+
+    link_lengths: list[float] = Field(default=[0.5, 0.5, 0.5], min_length=2, max_length=20)
+    """Link lengths [m], each > 0."""
+    link_masses: list[float] = Field(default=[1.0, 1.0, 1.0], min_length=2, max_length=20)
+    """Link masses [kg], each > 0."""
+    link_com: list[float] = Field(default=[0.25, 0.25, 0.25], min_length=2, max_length=20)
+    """Distance from each joint to its link's centre of mass [m], in [0, length]."""
+    link_inertias: list[float] = Field(default=[1.0 / 48.0] * 3, min_length=2, max_length=20)
+    """Inertia of each link about its centre of mass [kg m^2], >= 0 (uniform rod: m L^2 / 12)."""
+    gravity: float = Field(default=9.81, ge=0.0, le=100.0)
+    """Gravity [m/s^2], acting along -y."""
+    viscous_friction: list[float] = Field(default_factory=list)
+    """Viscous friction per joint [N m s/rad], >= 0 (empty: none)."""
+    coulomb_friction: list[float] = Field(default_factory=list)
+    """Coulomb friction per joint [N m], >= 0 (empty: none), smoothed as f tanh(dq / coulomb_velocity)."""
+    coulomb_velocity: float = Field(default=0.01, gt=0.0, le=10.0)
+    """Velocity scale of the smooth Coulomb model [rad/s]."""
+    torque_limits: list[float] = Field(default_factory=list)
+    """Actuator torque limits per joint [N m], > 0 (empty: unlimited)."""
+    payload_mass: float = Field(default=0.0, ge=0.0, le=1000.0)
+    """A point mass at the end effector [kg]: plant only, never in any controller's model."""
+    q0: list[float] = Field(default_factory=list)
+    """Initial joint angles [rad] (empty: zeros, the stretched singular pose of Fig. 5)."""
+    dq0: list[float] = Field(default_factory=list)
+    """Initial joint rates [rad/s] (empty: zeros)."""
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return len(self.link_lengths)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _broadcast(cls, data: Any) -> Any:
+        if not isinstance(data, dict):
+            return data
+        data = dict(data)
+        lengths = data.get("link_lengths", [0.5, 0.5, 0.5])
+        if not isinstance(lengths, list):
+            return data
+        n = len(lengths)
+        for key in ("viscous_friction", "coulomb_friction", "q0", "dq0"):
+            v = data.get(key, [])
+            if isinstance(v, (int, float)) and not isinstance(v, bool):
+                data[key] = [float(v)] * n
+            elif v == []:
+                data[key] = [0.0] * n
+        tl = data.get("torque_limits", [])
+        if isinstance(tl, (int, float)) and not isinstance(tl, bool):
+            data["torque_limits"] = [float(tl)] * n
+        return data
+
+    @model_validator(mode="after")
+    def _check(self) -> "Robot":
+        n = self.n
+        for key in ("link_masses", "link_com", "link_inertias", "viscous_friction", "coulomb_friction", "q0", "dq0"):
+            v = getattr(self, key)
+            if len(v) != n:
+                raise ValueError(f"{key}: needs {n} entries, one per link (link_lengths has {n}); got {len(v)}")
+        if self.torque_limits and len(self.torque_limits) != n:
+            raise ValueError(f"torque_limits: needs {n} entries or none; got {len(self.torque_limits)}")
+        for key, lo, strict in (
+            ("link_lengths", 0.0, True),
+            ("link_masses", 0.0, True),
+            ("link_inertias", 0.0, False),
+            ("viscous_friction", 0.0, False),
+            ("coulomb_friction", 0.0, False),
+            ("torque_limits", 0.0, True),
+        ):
+            for i, x in enumerate(getattr(self, key)):
+                if (strict and x <= lo) or (not strict and x < lo) or x > 1e6:
+                    rel = ">" if strict else ">="
+                    raise ValueError(f"{key}[{i}]: must be {rel} {lo} and <= 1e6; got {x}")
+        for i, (c, L) in enumerate(zip(self.link_com, self.link_lengths)):
+            if not 0.0 <= c <= L:
+                raise ValueError(f"link_com[{i}]: must be in [0, link_lengths[{i}]] = [0, {L}]; got {c}")
+        for key in ("q0", "dq0"):
+            for i, x in enumerate(getattr(self, key)):
+                if abs(x) > 1e3:
+                    raise ValueError(f"{key}[{i}]: must be within [-1000, 1000]; got {x}")
+        return self
+
+
+class Simulation(_Section):
+    """The digital loop: a controller sampled every ``control_period``, torques held between samples."""
+
+    duration: float = Field(default=20.0, gt=0.0, le=1e5)
+    """Simulated time [s]."""
+    control_period: float = Field(default=1e-4, gt=0.0, le=0.1)
+    """Controller sampling period [s] (0.1 ms: 10 kHz)."""
+    plant_substeps: int = Field(default=1, ge=1, le=1000)
+    """RK4 steps of the plant per control period."""
+    log_every: int = Field(default=10, ge=1, le=10_000_000)
+    """Log one sample every this many control periods (default: 1 kHz at 10 kHz)."""
+    max_joint_speed: float = Field(default=100.0, gt=0.0, le=1e6)
+    """A joint rate above this [rad/s] counts as divergence and stops the run."""
+
+    @model_validator(mode="after")
+    def _check(self) -> "Simulation":
+        steps = self.duration / self.control_period
+        if steps > 2e9:
+            raise ValueError(f"duration/control_period: at most 2e9 control steps; got {steps:.3g}")
+        return self
+
+    @property
+    def n_steps(self) -> int:
+        """Number of control periods in the run."""
+        return int(round(self.duration / self.control_period))
+
+
+class Obstacle(_Section):
+    """A moving circle.  ``motion`` selects how ``position`` etc. are used.
+
+    * ``paper`` (eq. 49): ``x = position[0]``,
+      ``y = position[1] + amplitude (1 - |sin(pi frequency t)|)``;
+    * ``static``: at ``position``;
+    * ``linear``: ``position + velocity t``;
+    * ``circular``: centre ``position``, orbit radius ``amplitude``, ``frequency`` [Hz], ``phase`` [rad].
+    """
+
+    radius: float = Field(default=0.05, gt=0.0, le=100.0)
+    """Radius [m]; the paper wraps the obstacle in a circle of 0.05 m."""
+    motion: Literal["paper", "static", "linear", "circular"] = "paper"
+    position: list[float] = Field(default=[0.1, 0.0], min_length=2, max_length=2)
+    """[m]"""
+    velocity: list[float] = Field(default=[0.0, 0.0], min_length=2, max_length=2)
+    """[m/s], ``linear`` only."""
+    amplitude: float = Field(default=0.2, ge=0.0, le=100.0)
+    """[m], ``paper`` and ``circular``."""
+    frequency: float = Field(default=0.5, ge=0.0, le=1000.0)
+    """[Hz], ``paper`` and ``circular``."""
+    phase: float = Field(default=0.0, ge=-1e3, le=1e3)
+    """[rad], ``circular`` only."""
+    links: list[int] = Field(default=[1], max_length=20)
+    """Links (1-based) kept clear of this obstacle by the criterion; the paper constrains link 1."""
+
+
+class Reference(_Section):
+    """The desired path and the reference model (eq. 8)."""
+
+    path: Literal["eight", "circle"] = "eight"
+    center: list[float] = Field(default=[1.0, 0.0], min_length=2, max_length=2)
+    """[m]"""
+    amplitude: list[float] = Field(default=[0.1, 0.1], min_length=2, max_length=2)
+    """Half-widths along x and y [m]."""
+    frequency: float = Field(default=0.5, gt=0.0, le=100.0)
+    """``fo`` [Hz]."""
+    phase: float = Field(default=0.0, ge=-1e3, le=1e3)
+    """[rad]"""
+    model: list[float] = Field(default=[-1.0, -1.0, 1.0], min_length=3, max_length=3)
+    """``[a1, a2, b]``: ``Xm'' = a1 Xm + a2 Xm' + b r``; the corrected paper values are [-1, -1, 1]."""
+    start: Literal["robot", "desired"] = "robot"
+    """Initial ``xm``: the robot's initial extended state, or the desired trajectory at t = 0."""
+
+    @model_validator(mode="after")
+    def _check(self) -> "Reference":
+        a1, a2, b = self.model
+        if b == 0.0:
+            raise ValueError("model[2] (b): must be non-zero")
+        if not (a1 < 0.0 and a2 < 0.0):
+            raise ValueError(f"model: a1 and a2 must be < 0 for a stable reference model; got {self.model}")
+        return self
+
+
+class Criterion(_Section):
+    """The null-space criterion Omega behind h = N^T dOmega/dq (our choice; see :mod:`avsc.criterion`)."""
+
+    k_q: float = Field(default=1.0, ge=0.0, le=1e6)
+    """Joint-energy weight [N m/rad]: Omega contains 1/2 k_q |q|^2."""
+    k_obstacle: float = Field(default=2.0, ge=0.0, le=1e6)
+    """Barrier height at contact (d = 0) [J]."""
+    d0: float = Field(default=0.1, gt=0.0, le=100.0)
+    """Range of the barrier [m]: it acts where the clearance is below d0."""
+
+
+class Controller(_Section):
+    """The control law and its gains.  Defaults are the paper's Section 4."""
+
+    name: str = "avs"
+    """A name from ``avsc controllers``."""
+    Lambda1: Union[float, list[float]] = 10.0
+    """Sliding-surface matrix of eq. (10): a scalar (times I) or the n diagonal entries; > 0."""
+    alpha: Union[float, list[float]] = 20.0
+    """``alpha`` of eq. (15): scalar or 8 values in the order k10, k11, k12, k20, k21, k22, k3, k4."""
+    w: Union[float, list[float]] = 5.0
+    """Adaptation rates of eq. (16): scalar or 8 values."""
+    beta: Union[float, list[float]] = 5.0
+    """sigma-modification weights of eq. (16): scalar or 8 values."""
+    K1_bar: float = 2.0
+    """Fill value of K1bar (n,) (reading note 2: 2 ones(3, 1))."""
+    K2_bar: float = 2.0
+    """Fill value of K2bar = [C C] (n, 2n), C = 2 ones(3, 3)."""
+    K3_bar: float = 2.0
+    """Fill value of K3bar = [C C] (n, 2n)."""
+    K4_bar: float = 2.0
+    """Fill value of K4bar = C (n, n)."""
+    kappa_hat0: Union[float, list[float]] = 0.0
+    """Initial adaptive gains kappa_hat(0): scalar or 8 values, >= 0."""
+    boundary_layer: float = Field(default=0.0, ge=0.0, le=1e3)
+    """phi: 0 keeps the paper's sgn(.); phi > 0 uses sat(./phi)."""
+
+    @field_validator("alpha", "w", "beta", "kappa_hat0")
+    @classmethod
+    def _eight(cls, v: Any, info: Any) -> Any:
+        vals = v if isinstance(v, list) else [v]
+        if isinstance(v, list) and len(v) != 8:
+            raise ValueError(f"needs 1 or 8 values (k10, k11, k12, k20, k21, k22, k3, k4); got {len(v)}")
+        lo_strict = info.field_name in ("w", "beta")
+        for x in vals:
+            if (lo_strict and x <= 0) or x < 0 or x > 1e9:
+                raise ValueError(f"must be {'>' if lo_strict else '>='} 0 and <= 1e9; got {x}")
+        return v
+
+    @field_validator("Lambda1")
+    @classmethod
+    def _lambda(cls, v: Any) -> Any:
+        for x in v if isinstance(v, list) else [v]:
+            if not 0.0 < x <= 1e6:
+                raise ValueError(f"must be > 0 and <= 1e6 (positive definite); got {x}")
+        return v
+
+    @field_validator("K1_bar", "K2_bar", "K3_bar", "K4_bar")
+    @classmethod
+    def _kbar(cls, v: float) -> float:
+        if abs(v) > 1e6:
+            raise ValueError(f"must be within [-1e6, 1e6]; got {v}")
+        return v
+
+
+class Estimate(_Section):
+    """The model given to model-based baselines: the nominal robot, deliberately imperfect.
+
+    It never contains the payload, and friction only if asked.
+    """
+
+    mass_scale: float = Field(default=1.0, gt=0.0, le=100.0)
+    """Every link mass and inertia of the estimate is the nominal one times this."""
+    include_friction: bool = False
+    """Whether the estimate models the robot's viscous friction."""
+
+
+class Faults(_Section):
+    """Faults injected on the loop (all off by default)."""
+
+    q_noise_std: float = Field(default=0.0, ge=0.0, le=10.0)
+    """Std. dev. of Gaussian noise on measured q [rad]."""
+    dq_noise_std: float = Field(default=0.0, ge=0.0, le=100.0)
+    """Std. dev. of Gaussian noise on measured dq [rad/s]."""
+    drop_probability: float = Field(default=0.0, ge=0.0, le=1.0)
+    """Probability that a sample is lost; the controller then holds its last output."""
+    delay_samples: int = Field(default=0, ge=0, le=1)
+    """1: the torque computed at sample k is applied at sample k+1."""
+    failed_joint: int = Field(default=0, ge=0, le=20)
+    """1-based joint whose actuator fails (torque stuck at zero); 0 for none."""
+    failure_time: float = Field(default=0.0, ge=0.0, le=1e5)
+    """When the actuator fails [s]."""
+    seed: int = Field(default=0, ge=0, le=2**62)
+    """Seed of the noise and drop-outs (counter-based: independent of chunking and processes)."""
+
+
+class Plant(_Section):
+    """Which engine integrates the arm."""
+
+    engine: Literal["builtin"] = "builtin"
+    """``builtin`` (articulated-body algorithm, RK4)."""
+
+
+class Scenario(_Section):
+    """A fully resolved scenario."""
+
+    name: str = "paper"
+    description: str = ""
+    robot: Robot = Robot()
+    simulation: Simulation = Simulation()
+    obstacles: list[Obstacle] = Field(default_factory=lambda: [Obstacle()], max_length=100)
+    reference: Reference = Reference()
+    criterion: Criterion = Criterion()
+    controller: Controller = Controller()
+    estimate: Estimate = Estimate()
+    faults: Faults = Faults()
+    plant: Plant = Plant()
+
+    @model_validator(mode="after")
+    def _cross(self) -> "Scenario":
+        n = self.robot.n
+        for j, ob in enumerate(self.obstacles):
+            for li in ob.links:
+                if not 1 <= li <= n:
+                    raise ValueError(f"obstacles[{j}].links: link numbers run from 1 to {n}; got {li}")
+        lam = self.controller.Lambda1
+        if isinstance(lam, list) and len(lam) != n:
+            raise ValueError(f"controller.Lambda1: needs 1 or {n} diagonal values; got {len(lam)}")
+        if self.faults.failed_joint > n:
+            raise ValueError(f"faults.failed_joint: must be 0 (none) or 1..{n}; got {self.faults.failed_joint}")
+        from .controllers import CONTROLLERS
+
+        if self.controller.name not in CONTROLLERS:
+            raise ValueError(
+                f"controller.name: must be one of {', '.join(sorted(CONTROLLERS))}; got {self.controller.name!r}"
+            )
+        return self
+
+    def to_toml(self) -> str:
+        """The resolved scenario as TOML text; loading it gives back an equal object."""
+        return tomli_w.dumps(self.model_dump(mode="python"))
+
+
+# --- loading ----------------------------------------------------------------
+
+_BUILTIN_PACKAGE = "avsc.scenarios"
+
+
+def builtin_names() -> list[str]:
+    """Names of the built-in scenarios."""
+    files = resources.files(_BUILTIN_PACKAGE)
+    return sorted(p.name[:-5] for p in files.iterdir() if p.name.endswith(".toml"))
+
+
+def _read_toml(path: Path, label: str) -> dict:
+    if path.is_dir():
+        raise ScenarioError(f"{label}: is a directory, not a TOML scenario file")
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ScenarioError(f"{label}: cannot read ({exc.strerror})") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{label}: not UTF-8 text (byte {exc.start})") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{label}: invalid TOML ({exc})") from None
+
+
+def _deep_merge(base: dict, over: dict) -> dict:
+    out = copy.deepcopy(base)
+    for k, v in over.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = _deep_merge(out[k], v)
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
+
+
+def _raw_scenario(spec: str | Path, _depth: int = 0) -> dict:
+    """The raw (merged, unvalidated) dictionary of a scenario name or path."""
+    if _depth > 8:
+        raise ScenarioError("extends: chain of more than 8 scenarios (a cycle?)")
+    spec_s = str(spec)
+    path = Path(spec_s)
+    if spec_s in builtin_names() and not path.exists():
+        text = resources.files(_BUILTIN_PACKAGE).joinpath(spec_s + ".toml").read_text("utf-8")
+        data = tomllib.loads(text)
+        base_dir = None
+    elif path.exists() or spec_s.endswith(".toml") or "/" in spec_s:
+        if not path.exists():
+            raise ScenarioError(f"{spec_s}: no such file")
+        data = _read_toml(path, spec_s)
+        base_dir = path.parent
+    else:
+        raise ScenarioError(
+            f"scenario {spec_s!r}: not a built-in name ({', '.join(builtin_names())}) nor a file"
+        )
+    ext = data.pop("extends", None)
+    if ext is not None:
+        if not isinstance(ext, str):
+            raise ScenarioError(f"extends: must be a scenario name or path; got {ext!r}")
+        target = ext
+        if base_dir is not None and (base_dir / ext).exists():
+            target = str(base_dir / ext)
+        base = _raw_scenario(target, _depth + 1)
+        base.pop("name", None)
+        base.pop("description", None)
+        data = _deep_merge(base, data)
+    return data
+
+
+def _parse_value(text: str) -> Any:
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def apply_overrides(data: dict, overrides: list[str] | None) -> dict:
+    """Apply ``section.key=value`` overrides (``obstacles.0.radius=0.06`` indexes lists).
+
+    Values are parsed as TOML values (``1e-3``, ``[0.5, 0.5]``, ``true``); anything else is a string.
+    """
+    data = copy.deepcopy(data)
+    for item in overrides or []:
+        if "=" not in item:
+            raise ScenarioError(f"--set {item!r}: expected section.key=value")
+        key, _, value = item.partition("=")
+        parts = [p for p in key.strip().split(".") if p]
+        if not parts:
+            raise ScenarioError(f"--set {item!r}: empty key")
+        node: Any = data
+        for depth, p in enumerate(parts[:-1]):
+            nxt_is_list = p == "obstacles"
+            if isinstance(node, list):
+                try:
+                    idx = int(p)
+                except ValueError:
+                    raise ScenarioError(f"--set {key}: {p!r} is not a list index") from None
+                if not 0 <= idx < len(node):
+                    raise ScenarioError(f"--set {key}: index {idx} out of range (0..{len(node) - 1})")
+                node = node[idx]
+                continue
+            if not isinstance(node, dict):
+                raise ScenarioError(f"--set {key}: {'.'.join(parts[:depth])} is not a table")
+            if p not in node:
+                if nxt_is_list:
+                    node[p] = [dict(o) for o in _default_obstacles()]
+                else:
+                    node[p] = {}
+            node = node[p]
+        last = parts[-1]
+        val = _parse_value(value.strip())
+        if isinstance(node, list):
+            try:
+                idx = int(last)
+            except ValueError:
+                raise ScenarioError(f"--set {key}: {last!r} is not a list index") from None
+            if not 0 <= idx < len(node):
+                raise ScenarioError(f"--set {key}: index {idx} out of range")
+            node[idx] = val
+        elif isinstance(node, dict):
+            node[last] = val
+        else:
+            raise ScenarioError(f"--set {key}: parent is not a table")
+    return data
+
+
+def _default_obstacles() -> list[dict]:
+    return [Obstacle().model_dump()]
+
+
+def _format_error(exc: ValidationError, label: str) -> str:
+    err = exc.errors()[0]
+    loc = ".".join(str(x) for x in err["loc"])
+    msg = err["msg"]
+    if msg.startswith("Value error, "):
+        msg = msg[len("Value error, ") :]
+    if err["type"] == "extra_forbidden":
+        msg = "unknown key"
+    elif err["type"] == "missing":
+        msg = "missing"
+    inp = err.get("input")
+    got = ""
+    if err["type"] not in ("extra_forbidden", "missing") and "got" not in msg:
+        s = repr(inp)
+        got = f" (got {s if len(s) < 60 else s[:57] + '...'})"
+    where = f"{loc}: " if loc else ""
+    n_more = len(exc.errors()) - 1
+    more = f" [+{n_more} more]" if n_more else ""
+    return f"{label}: {where}{msg}{got}{more}".replace("\n", " ")
+
+
+def validate(data: dict, label: str = "scenario") -> Scenario:
+    """Validate a raw dictionary into a :class:`Scenario`, or raise :class:`ScenarioError`."""
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{label}: must be a table of sections")
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as exc:
+        raise ScenarioError(_format_error(exc, label)) from None
+    except (TypeError, ValueError, RecursionError) as exc:
+        raise ScenarioError(f"{label}: {exc}".replace("\n", " ")) from None
+
+
+def load_scenario(spec: str | Path, overrides: list[str] | None = None) -> Scenario:
+    """Load a built-in scenario name or a TOML file, apply ``--set`` overrides and validate.
+
+    Parameters
+    ----------
+    spec : str or Path
+        A name from :func:`builtin_names` or a path to a TOML file.
+    overrides : list of str, optional
+        ``section.key=value`` items.
+
+    Raises
+    ------
+    ScenarioError
+        With a one-line message naming the offending field.
+    """
+    data = _raw_scenario(spec)
+    data = apply_overrides(data, overrides)
+    return validate(data, label=str(spec))

@@ -1,0 +1,158 @@
+"""``simulate()``: run one scenario through the compiled loop and return a :class:`Result`."""
+from __future__ import annotations
+
+import time
+from typing import Callable, Optional
+
+import numpy as np
+
+from .loop import STATUS_NONFINITE, STATUS_OK, initial_extended_state, run_chunk
+from .models import Models, build_models, column_names
+from .reference import desired
+from .result import Result
+from .scenario import Scenario
+
+ChunkCallback = Callable[[np.ndarray], None]
+ProgressCallback = Callable[[float, float], None]
+
+
+def _initial_state(md: Models) -> dict[str, np.ndarray]:
+    q = md.q0.copy()
+    dq = md.dq0.copy()
+    if md.ref_start_desired:
+        Xd, dXd, _ = desired(md.path, 0.0, md.n)
+        xm = np.concatenate([Xd[0], dXd[0]])
+    else:
+        xm = initial_extended_state(md.L, q, dq, md.obs_rows, md.obs_rad, md.obs_mask, md.crit, 0.0)
+    return {
+        "q": q,
+        "dq": dq,
+        "xm": np.ascontiguousarray(xm, dtype=float),
+        "kappa": md.kappa0.copy(),
+        "u_hold": np.zeros(md.n),
+        "u_pending": np.zeros(md.n),
+        "acc": np.zeros(2 + md.n),
+    }
+
+
+def simulate(
+    scenario: Scenario,
+    *,
+    progress: Optional[ProgressCallback] = None,
+    on_chunk: Optional[ChunkCallback] = None,
+    keep: bool = True,
+    chunk_rows: int = 1000,
+) -> Result:
+    """Simulate a scenario.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated scenario (:func:`avsc.load_scenario`).
+    progress : callable, optional
+        ``progress(t_done, t_total)`` [s], called after every chunk.
+    on_chunk : callable, optional
+        ``on_chunk(rows)`` receives each chunk of logged rows ``(r, ncol)``
+        as it is produced (used to stream the log to disk).
+    keep : bool
+        Keep the logged rows in the returned result (set False for very long
+        runs that are streamed with ``on_chunk``).
+    chunk_rows : int
+        Logged rows per compiled call.
+
+    Returns
+    -------
+    Result
+        Logged trajectory, status (``"ok"``, ``"diverged"`` or
+        ``"interrupted"``), message and final loop state.  A run stopped by
+        ``KeyboardInterrupt`` returns what was simulated so far.
+    """
+    md = build_models(scenario)
+    st = _initial_state(md)
+    cols = column_names(md.n, md.m)
+    buf = np.zeros((chunk_rows, len(cols)))
+    chunk_steps = chunk_rows * md.log_every
+    kept: list[np.ndarray] = []
+    status, message = "ok", ""
+    k = 0
+    t0 = time.perf_counter()
+    total = md.n_steps * md.T
+    try:
+        while k < md.n_steps:
+            k1 = min(md.n_steps, k + chunk_steps)
+            code, k_end, n_log, bad = run_chunk(
+                k,
+                k1,
+                md.L,
+                md.plant_dyn,
+                md.plant_g,
+                md.plant_visc,
+                md.plant_coul,
+                md.plant_vc,
+                md.torque_limit,
+                md.est_dyn,
+                md.est_aux,
+                md.obs_rows,
+                md.obs_rad,
+                md.obs_mask,
+                md.crit,
+                md.path,
+                md.ref_model,
+                md.ctrl_code,
+                md.ctrl_params,
+                md.T,
+                md.substeps,
+                md.log_every,
+                md.max_speed,
+                md.faults,
+                st["q"],
+                st["dq"],
+                st["xm"],
+                st["kappa"],
+                st["u_hold"],
+                st["u_pending"],
+                st["acc"],
+                buf,
+            )
+            rows = buf[:n_log].copy()
+            if on_chunk is not None and n_log:
+                on_chunk(rows)
+            if keep and n_log:
+                kept.append(rows)
+            k = k_end
+            if progress is not None:
+                progress(k * md.T, total)
+            if code != STATUS_OK:
+                status = "diverged"
+                message = _divergence_message(code, bad, k_end * md.T, md, st)
+                break
+    except KeyboardInterrupt:
+        status = "interrupted"
+        message = f"interrupted at t = {k * md.T:.4f} s"
+    wall = time.perf_counter() - t0
+    data = np.concatenate(kept) if kept else np.zeros((0, len(cols)))
+    return Result(
+        scenario=scenario,
+        columns=cols,
+        data=data,
+        status=status,
+        message=message,
+        t_end=k * md.T,
+        wall_time=wall,
+        final_state={key: v.copy() for key, v in st.items()},
+    )
+
+
+def _divergence_message(code: int, bad: int, t: float, md: Models, st: dict) -> str:
+    n = md.n
+    if code == STATUS_NONFINITE:
+        if bad < n:
+            what = f"joint {bad + 1} state is not finite (q = {st['q'][bad]:.4g}, dq = {st['dq'][bad]:.4g})"
+        else:
+            what = f"kappa_hat{bad - n + 1} is not finite"
+    else:
+        what = (
+            f"joint {bad + 1} rate |dq{bad + 1}| = {abs(st['dq'][bad]):.4g} rad/s exceeds "
+            f"simulation.max_joint_speed = {md.max_speed:g}"
+        )
+    return f"diverged at t = {t:.4f} s: {what}"
