@@ -522,6 +522,12 @@ def _format_error(exc: ValidationError, label: str) -> str:
     if err["type"] not in ("extra_forbidden", "missing") and "got" not in msg:
         s = repr(inp)
         got = f" (got {s if len(s) < 60 else s[:57] + '...'})"
+    import re
+
+    mfield = re.match(r"^([A-Za-z_][A-Za-z0-9_]*(?:\[\d+\])?): ", msg)
+    if loc and mfield:
+        loc = f"{loc}.{mfield.group(1)}"
+        msg = msg[mfield.end() :]
     where = f"{loc}: " if loc else ""
     n_more = len(exc.errors()) - 1
     more = f" [+{n_more} more]" if n_more else ""
