@@ -58,46 +58,204 @@ def hash_normal(seed, k, i):
 
 
 @njit(cache=True)
-def run_chunk(
-    k0,
-    k1,
-    # kinematics and plant
-    L,
-    plant_dyn,
-    plant_g,
-    plant_visc,
-    plant_coul,
-    plant_vc,
-    torque_limit,
-    # estimated model, obstacles, criterion, reference, controller
-    est_dyn,
-    est_aux,
-    obs_rows,
-    obs_rad,
-    obs_mask,
-    crit,
-    path,
-    ref_model,
-    ctrl_code,
-    ctrl_params,
-    # loop settings
-    T,
-    substeps,
-    log_every,
-    max_speed,
-    faults,
-    # state (updated in place)
-    q,
-    dq,
-    xm,
-    kappa,
-    u_hold,
-    u_pending,
-    acc,
-    # log buffer
-    log,
-):
-    """Advance the loop over control periods ``k0 <= k < k1``.
+def controller_sample(k, ctrl, loopset, state, tau, opos, ovel, X):
+    """Steps 1-3 of the loop at period ``k``: measure, control, actuate.
+
+    Parameters
+    ----------
+    k : int
+        Control period index (time ``k T``).
+    ctrl : tuple
+        What the controller may know: ``(L, est_dyn, est_aux, obs_rows, obs_rad,
+        obs_mask, crit, path, ref_model, ctrl_code, ctrl_params)``.
+    loopset : tuple
+        ``(T, log_every, max_speed, faults, torque_limit)``.
+    state : tuple
+        ``(q, dq, xm, kappa, u_hold, u_pending, acc, dkappa, s)``, updated in place.
+    tau : (n,) float array, out
+        Torque applied over ``[kT, (k+1)T)`` [N m].
+    opos, ovel : (m, 2) float arrays, out
+        Obstacle states at ``kT``.
+    X : (n,) float array, out
+        Measured extended position ``[x; h]``.
+    """
+    L, est_dyn, est_aux, obs_rows, obs_rad, obs_mask, crit, path, ref_model, ctrl_code, ctrl_params = ctrl
+    T, log_every, max_speed, faults, torque_limit = loopset
+    q, dq, xm, kappa, u_hold, u_pending, acc, dkappa, s = state
+    n = q.shape[0]
+    m = obs_rows.shape[0]
+    t = k * T
+    for j in range(m):
+        obstacle_state(obs_rows[j], t, opos[j], ovel[j])
+    # 1. measurement
+    qm = q.copy()
+    dqm = dq.copy()
+    q_std = faults[0]
+    dq_std = faults[1]
+    seed = int(faults[6])
+    if q_std > 0.0 or dq_std > 0.0:
+        for i in range(n):
+            qm[i] += q_std * hash_normal(seed, k, i)
+            dqm[i] += dq_std * hash_normal(seed, k, n + i)
+    dropped = faults[2] > 0.0 and hash_uniform(seed, k, 4 * n + 7) < faults[2]
+    # 2. controller: measurements, kinematics and reference only
+    Xdot = np.empty(n)
+    Je = np.empty((n, n))
+    clear = np.empty((m, n))
+    extended_state_into(L, qm, dqm, opos, ovel, obs_rad, obs_mask, crit, X, Xdot, Je, clear)
+    xs = np.empty(2 * n)
+    for i in range(n):
+        xs[i] = X[i]
+        xs[n + i] = Xdot[i]
+    r = np.empty(n)
+    reference_input_into(path, ref_model, t, r)
+    u = np.empty(n)
+    if dropped:
+        for i in range(n):
+            u[i] = u_hold[i]
+        for g in range(8):
+            dkappa[g] = 0.0
+    else:
+        ustar = np.empty(n)
+        control(ctrl_code, ctrl_params, est_dyn, est_aux, t, xs, xm, r, Je, qm, dqm, kappa, u, ustar, dkappa, s)
+        for i in range(n):
+            u_hold[i] = u[i]
+    # 3. actuation: delay, saturation, failure; held over the period
+    delay = faults[3] != 0.0
+    failed = int(faults[4])
+    for i in range(n):
+        if delay:
+            tau[i] = u_pending[i]
+            u_pending[i] = u[i]
+        else:
+            tau[i] = u[i]
+        lim = torque_limit[i]
+        if tau[i] > lim:
+            tau[i] = lim
+        elif tau[i] < -lim:
+            tau[i] = -lim
+        if i == failed and t >= faults[5]:
+            tau[i] = 0.0
+    e_k = 0.0
+    tv_k = 0.0
+    for i in range(n):
+        e_k += tau[i] * tau[i]
+        if k > 0:
+            tv_k += abs(tau[i] - acc[2 + i])
+        acc[2 + i] = tau[i]
+    acc[0] += e_k * T
+    acc[1] += tv_k
+
+
+@njit(cache=True)
+def log_sample(row, k, ctrl, loopset, state, tau, opos, X):
+    """Write the logged sample at period ``k`` into ``row`` (see :func:`avsc.models.column_names`).
+
+    The state logged is the true one before the step; ``tau`` is the torque
+    applied over the following period.
+    """
+    L = ctrl[0]
+    obs_rad = ctrl[4]
+    path = ctrl[7]
+    T = loopset[0]
+    q, dq, xm, kappa, u_hold, u_pending, acc, dkappa, s = state
+    n = q.shape[0]
+    m = opos.shape[0]
+    t = k * T
+    c = 0
+    row[c] = t
+    c += 1
+    for i in range(n):
+        row[c + i] = q[i]
+        row[c + n + i] = dq[i]
+        row[c + 2 * n + i] = tau[i]
+    c += 3 * n
+    Xd = np.empty(n)
+    dXd = np.empty(n)
+    ddXd = np.empty(n)
+    desired_into(path, t, Xd, dXd, ddXd)
+    P = np.empty((n + 1, 2))
+    link_points_into(L, q, P)
+    row[c] = P[n, 0]
+    row[c + 1] = P[n, 1]
+    row[c + 2] = Xd[0]
+    row[c + 3] = Xd[1]
+    row[c + 4] = xm[0]
+    row[c + 5] = xm[1]
+    c += 6
+    for a in range(n - 2):
+        row[c + a] = X[2 + a]
+    c += n - 2
+    for i in range(n):
+        row[c + i] = s[i]
+    c += n
+    for g in range(8):
+        row[c + g] = kappa[g]
+    c += 8
+    for j in range(m):
+        row[c] = opos[j, 0]
+        row[c + 1] = opos[j, 1]
+        c += 2
+    gq = np.empty(n)
+    go = np.empty(2)
+    hqq = np.empty((n, n))
+    hqo = np.empty((n, 2))
+    for j in range(m):
+        for li in range(n):
+            row[c] = segment_clearance(P, li, opos[j], obs_rad[j], gq, go, hqq, hqo, False)
+            c += 1
+    row[c] = acc[0]
+    row[c + 1] = acc[1]
+
+
+@njit(cache=True)
+def advance_controller_state(k, ctrl, loopset, state):
+    """Step 5: the reference model (RK4) and kappa_hat (forward Euler, clamped at 0) over one period."""
+    path = ctrl[7]
+    ref_model = ctrl[8]
+    T = loopset[0]
+    xm = state[2]
+    kappa = state[3]
+    dkappa = state[7]
+    reference_step(path, ref_model, k * T, T, xm)
+    for g in range(8):
+        kappa[g] += T * dkappa[g]
+        if kappa[g] < 0.0:
+            kappa[g] = 0.0
+
+
+@njit(cache=True)
+def check_state(loopset, state):
+    """Divergence test after a step: ``(status, index of the offending quantity)``."""
+    max_speed = loopset[2]
+    q = state[0]
+    dq = state[1]
+    kappa = state[3]
+    n = q.shape[0]
+    for i in range(n):
+        if not (np.isfinite(q[i]) and np.isfinite(dq[i])):
+            return STATUS_NONFINITE, i
+        if abs(dq[i]) > max_speed:
+            return STATUS_SPEED, i
+    for g in range(8):
+        if not np.isfinite(kappa[g]):
+            return STATUS_NONFINITE, n + g
+    return STATUS_OK, -1
+
+
+@njit(cache=True)
+def run_chunk(k0, k1, ctrl, plant, loopset, state, log):
+    """Advance the loop over control periods ``k0 <= k < k1`` on the built-in plant.
+
+    Parameters
+    ----------
+    k0, k1 : int
+    ctrl, loopset, state : tuples
+        See :func:`controller_sample`.
+    plant : tuple
+        The true plant: ``(plant_dyn, g, visc, coul, v_coul, substeps)``.
+    log : (rows, ncol) float array, out
+        Logged samples.
 
     Returns
     -------
@@ -108,148 +266,30 @@ def run_chunk(
     n_logged : int
         Rows written into ``log``.
     bad : int
-        Index of the offending joint when status is not 0.
+        Index of the offending quantity when status is not 0.
     """
+    plant_dyn, plant_g, plant_visc, plant_coul, plant_vc, substeps = plant
+    T = loopset[0]
+    log_every = loopset[1]
+    q = state[0]
+    dq = state[1]
     n = q.shape[0]
-    m = obs_rows.shape[0]
-    k_null = n - 2
+    m = ctrl[3].shape[0]
+    tau = np.empty(n)
     opos = np.empty((m, 2))
     ovel = np.empty((m, 2))
-    qm = np.empty(n)
-    dqm = np.empty(n)
     X = np.empty(n)
-    Xdot = np.empty(n)
-    Je = np.empty((n, n))
-    clear = np.empty((m, n))
-    xs = np.empty(2 * n)
-    r = np.empty(n)
-    u = np.empty(n)
-    ustar = np.empty(n)
-    dkappa = np.zeros(8)
-    s = np.zeros(n)
-    tau = np.empty(n)
-    Xd = np.empty(n)
-    dXd = np.empty(n)
-    ddXd = np.empty(n)
-    P = np.empty((n + 1, 2))
-    gq = np.empty(n)
-    go = np.empty(2)
-    hqq = np.empty((n, n))
-    hqo = np.empty((n, 2))
-    q_std = faults[0]
-    dq_std = faults[1]
-    p_drop = faults[2]
-    delay = faults[3] != 0.0
-    failed = int(faults[4])
-    t_fail = faults[5]
-    seed = int(faults[6])
     n_logged = 0
     for k in range(k0, k1):
-        t = k * T
-        for j in range(m):
-            obstacle_state(obs_rows[j], t, opos[j], ovel[j])
-        # 1. measurement
-        for i in range(n):
-            qm[i] = q[i]
-            dqm[i] = dq[i]
-        if q_std > 0.0 or dq_std > 0.0:
-            for i in range(n):
-                qm[i] += q_std * hash_normal(seed, k, i)
-                dqm[i] += dq_std * hash_normal(seed, k, n + i)
-        dropped = p_drop > 0.0 and hash_uniform(seed, k, 4 * n + 7) < p_drop
-        # 2. controller: measurements, kinematics and reference only
-        extended_state_into(L, qm, dqm, opos, ovel, obs_rad, obs_mask, crit, X, Xdot, Je, clear)
-        for i in range(n):
-            xs[i] = X[i]
-            xs[n + i] = Xdot[i]
-        reference_input_into(path, ref_model, t, r)
-        if dropped:
-            for i in range(n):
-                u[i] = u_hold[i]
-            for g in range(8):
-                dkappa[g] = 0.0
-        else:
-            control(ctrl_code, ctrl_params, est_dyn, est_aux, t, xs, xm, r, Je, qm, dqm, kappa, u, ustar, dkappa, s)
-            for i in range(n):
-                u_hold[i] = u[i]
-        # 3. actuation: delay, saturation, failure; held over the period
-        for i in range(n):
-            if delay:
-                tau[i] = u_pending[i]
-                u_pending[i] = u[i]
-            else:
-                tau[i] = u[i]
-            lim = torque_limit[i]
-            if tau[i] > lim:
-                tau[i] = lim
-            elif tau[i] < -lim:
-                tau[i] = -lim
-            if i == failed and t >= t_fail:
-                tau[i] = 0.0
-        e_k = 0.0
-        tv_k = 0.0
-        for i in range(n):
-            e_k += tau[i] * tau[i]
-            tv_k += abs(tau[i] - acc[2 + i]) if k > 0 else 0.0
-            acc[2 + i] = tau[i]
-        acc[0] += e_k * T
-        acc[1] += tv_k
-        # log the sample at t (state before the step, torque applied over [t, t+T))
+        controller_sample(k, ctrl, loopset, state, tau, opos, ovel, X)
         if k % log_every == 0:
-            row = log[n_logged]
-            c = 0
-            row[c] = t
-            c += 1
-            for i in range(n):
-                row[c + i] = q[i]
-                row[c + n + i] = dq[i]
-                row[c + 2 * n + i] = tau[i]
-            c += 3 * n
-            desired_into(path, t, Xd, dXd, ddXd)
-            link_points_into(L, q, P)
-            row[c] = P[n, 0]
-            row[c + 1] = P[n, 1]
-            row[c + 2] = Xd[0]
-            row[c + 3] = Xd[1]
-            row[c + 4] = xm[0]
-            row[c + 5] = xm[1]
-            c += 6
-            for a in range(k_null):
-                row[c + a] = X[2 + a]
-            c += k_null
-            for i in range(n):
-                row[c + i] = s[i]
-            c += n
-            for g in range(8):
-                row[c + g] = kappa[g]
-            c += 8
-            for j in range(m):
-                row[c] = opos[j, 0]
-                row[c + 1] = opos[j, 1]
-                c += 2
-            for j in range(m):
-                for li in range(n):
-                    row[c] = segment_clearance(P, li, opos[j], obs_rad[j], gq, go, hqq, hqo, False)
-                    c += 1
-            row[c] = acc[0]
-            row[c + 1] = acc[1]
+            log_sample(log[n_logged], k, ctrl, loopset, state, tau, opos, X)
             n_logged += 1
-        # 4. plant
         rk4_step(plant_dyn, plant_g, plant_visc, plant_coul, plant_vc, q, dq, tau, T, substeps)
-        # 5. reference model and adaptive gains
-        reference_step(path, ref_model, t, T, xm)
-        for g in range(8):
-            kappa[g] += T * dkappa[g]
-            if kappa[g] < 0.0:
-                kappa[g] = 0.0
-        for i in range(n):
-            if not (np.isfinite(q[i]) and np.isfinite(dq[i])):
-                return STATUS_NONFINITE, k + 1, n_logged, i
-            if abs(dq[i]) > max_speed:
-                return STATUS_SPEED, k + 1, n_logged, i
-        for g in range(8):
-            if not np.isfinite(kappa[g]):
-                return STATUS_NONFINITE, k + 1, n_logged, n + g
+        advance_controller_state(k, ctrl, loopset, state)
+        status, bad = check_state(loopset, state)
+        if status != STATUS_OK:
+            return status, k + 1, n_logged, bad
     return STATUS_OK, k1, n_logged, -1
 
 

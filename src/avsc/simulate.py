@@ -32,7 +32,33 @@ def _initial_state(md: Models) -> dict[str, np.ndarray]:
         "u_hold": np.zeros(md.n),
         "u_pending": np.zeros(md.n),
         "acc": np.zeros(2 + md.n),
+        "dkappa": np.zeros(8),
+        "s": np.zeros(md.n),
     }
+
+
+def loop_tuples(md: Models, st: dict[str, np.ndarray]):
+    """The tuples handed to the compiled loop (see :func:`avsc.loop.controller_sample`).
+
+    ``ctrl`` holds only what a controller may know; ``plant`` holds the true dynamics.
+    """
+    ctrl = (
+        md.L,
+        md.est_dyn,
+        md.est_aux,
+        md.obs_rows,
+        md.obs_rad,
+        md.obs_mask,
+        md.crit,
+        md.path,
+        md.ref_model,
+        md.ctrl_code,
+        md.ctrl_params,
+    )
+    plant = (md.plant_dyn, md.plant_g, md.plant_visc, md.plant_coul, md.plant_vc, md.substeps)
+    loopset = (md.T, md.log_every, md.max_speed, md.faults, md.torque_limit)
+    state = (st["q"], st["dq"], st["xm"], st["kappa"], st["u_hold"], st["u_pending"], st["acc"], st["dkappa"], st["s"])
+    return ctrl, plant, loopset, state
 
 
 def simulate(
@@ -75,45 +101,13 @@ def simulate(
     kept: list[np.ndarray] = []
     status, message = "ok", ""
     k = 0
+    ctrl, plant, loopset, state = loop_tuples(md, st)
     t0 = time.perf_counter()
     total = md.n_steps * md.T
     try:
         while k < md.n_steps:
             k1 = min(md.n_steps, k + chunk_steps)
-            code, k_end, n_log, bad = run_chunk(
-                k,
-                k1,
-                md.L,
-                md.plant_dyn,
-                md.plant_g,
-                md.plant_visc,
-                md.plant_coul,
-                md.plant_vc,
-                md.torque_limit,
-                md.est_dyn,
-                md.est_aux,
-                md.obs_rows,
-                md.obs_rad,
-                md.obs_mask,
-                md.crit,
-                md.path,
-                md.ref_model,
-                md.ctrl_code,
-                md.ctrl_params,
-                md.T,
-                md.substeps,
-                md.log_every,
-                md.max_speed,
-                md.faults,
-                st["q"],
-                st["dq"],
-                st["xm"],
-                st["kappa"],
-                st["u_hold"],
-                st["u_pending"],
-                st["acc"],
-                buf,
-            )
+            code, k_end, n_log, bad = run_chunk(k, k1, ctrl, plant, loopset, state, buf)
             rows = buf[:n_log].copy()
             if on_chunk is not None and n_log:
                 on_chunk(rows)

@@ -1,0 +1,33 @@
+"""Shared helpers of the test suite."""
+from __future__ import annotations
+
+import numpy as np
+
+
+def assert_rel(actual, expected, rel=1e-6, what=""):
+    """``max|actual - expected| <= rel * max|expected|`` (a scale-aware relative check).
+
+    Element-wise relative tolerances break on entries that are exactly zero, so the error
+    is measured against the largest entry of the expected array.
+    """
+    a = np.asarray(actual, dtype=float)
+    b = np.asarray(expected, dtype=float)
+    assert a.shape == b.shape, f"{what}: shape {a.shape} != {b.shape}"
+    scale = float(np.max(np.abs(b))) if b.size else 0.0
+    err = float(np.max(np.abs(a - b))) if b.size else 0.0
+    assert scale > 0.0 or err == 0.0, f"{what}: expected array is all zero but actual is not (err {err:.3e})"
+    assert err <= rel * scale, f"{what}: max abs error {err:.3e} > {rel:g} * {scale:.3e}"
+
+
+def central_diff(f, x, h=1e-6):
+    """Central finite differences of ``f`` at ``x``: array of shape ``f(x).shape + x.shape``."""
+    x = np.asarray(x, dtype=float)
+    f0 = np.asarray(f(x), dtype=float)
+    out = np.empty(f0.shape + x.shape)
+    for idx in np.ndindex(x.shape):
+        xp = x.copy()
+        xm = x.copy()
+        xp[idx] += h
+        xm[idx] -= h
+        out[(Ellipsis,) + idx] = (np.asarray(f(xp)) - np.asarray(f(xm))) / (2.0 * h)
+    return out
