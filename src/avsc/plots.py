@@ -139,16 +139,24 @@ RUN_FIGURES = {
 }
 
 
+def save_figure(fig, folder: Path, stem: str, formats: tuple[str, ...] = ("png", "svg")) -> list[Path]:
+    """Save ``fig`` as ``folder/stem.png`` and ``.svg`` (stable names) and close it."""
+    fig.tight_layout()
+    paths = []
+    for ext in formats:
+        p = Path(folder) / f"{stem}.{ext}"
+        fig.savefig(p)
+        paths.append(p)
+    plt.close(fig)
+    return paths
+
+
 def save_run_figures(res: Result, folder: Path) -> list[Path]:
-    """Render every per-run figure into ``folder`` as PNG; return the paths."""
-    out = []
+    """Render every per-run figure into ``folder`` (PNG and SVG); return the paths."""
+    out: list[Path] = []
     with plt.rc_context(STYLE):
         for name, fn in RUN_FIGURES.items():
             fig, ax = plt.subplots()
             fn(res, ax=ax)
-            fig.tight_layout()
-            p = Path(folder) / f"{name}.png"
-            fig.savefig(p)
-            plt.close(fig)
-            out.append(p)
+            out += save_figure(fig, folder, name)
     return out
