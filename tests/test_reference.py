@@ -1,0 +1,176 @@
+"""Desired paths and the reference model (eqs. 7-8, Section 4, reading note 1)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from avsc.reference import PATHS, desired, desired_into, reference_input, reference_step
+
+PI = np.pi
+FO = 0.5
+PAPER_PATH = np.array([PATHS["eight"], 1.0, 0.0, 0.1, 0.1, FO, 0.0, 0.0])
+PAPER_MODEL = np.array([-1.0, -1.0, 1.0])
+TIMES = np.linspace(0.0, 4.0, 37)
+
+
+def _paper_r(t, fo=FO):
+    """The reference input as printed in Section 4 of the paper."""
+    return np.array(
+        [
+            1 + 0.1 * np.sin(4 * PI * fo * t) + 0.4 * PI * fo * np.cos(4 * PI * fo * t)
+            - 1.6 * PI**2 * fo**2 * np.sin(4 * PI * fo * t),
+            0.1 * np.cos(2 * PI * fo * t) - 0.2 * PI * fo * np.sin(2 * PI * fo * t)
+            - 0.4 * PI**2 * fo**2 * np.cos(2 * PI * fo * t),
+            0.0,
+        ]
+    )
+
+
+def test_paper_reference_input_term_by_term():
+    r = reference_input(PAPER_PATH, PAPER_MODEL, TIMES, 3)
+    for k, t in enumerate(TIMES):
+        np.testing.assert_allclose(r[k], _paper_r(t), rtol=1e-13, atol=1e-14)
+
+
+def test_paper_reference_input_is_xd_plus_derivatives():
+    Xd, dXd, ddXd = desired(PAPER_PATH, TIMES, 3)
+    r = reference_input(PAPER_PATH, PAPER_MODEL, TIMES, 3)
+    np.testing.assert_allclose(r, Xd + dXd + ddXd, rtol=1e-14, atol=1e-14)
+
+
+def test_paper_desired_path_values():
+    # x_d = 1 + 0.1 sin(4 pi fo t), y_d = 0.1 cos(2 pi fo t), h_d = 0
+    Xd, _, _ = desired(PAPER_PATH, [0.0, 0.25, 0.5, 1.0], 3)
+    np.testing.assert_allclose(
+        Xd,
+        [[1.0, 0.1, 0.0], [1.1, 0.1 / np.sqrt(2), 0.0], [1.0, 0.0, 0.0], [1.0, -0.1, 0.0]],
+        atol=1e-15,
+    )
+    # period 2 s
+    a = desired(PAPER_PATH, TIMES, 3)
+    b = desired(PAPER_PATH, TIMES + 2.0, 3)
+    for u, v in zip(a, b):
+        np.testing.assert_allclose(u, v, atol=1e-13)
+
+
+def test_general_model_input_keeps_xd_a_solution():
+    # r = (Xd'' - a1 Xd - a2 Xd') / b
+    model = np.array([-4.0, -2.5, 2.0])
+    Xd, dXd, ddXd = desired(PAPER_PATH, TIMES, 4)
+    r = reference_input(PAPER_PATH, model, TIMES, 4)
+    np.testing.assert_allclose(ddXd, model[0] * Xd + model[1] * dXd + model[2] * r, atol=1e-13)
+    np.testing.assert_array_equal(r[:, 2:], 0.0)
+
+
+PATH_CASES = {
+    "eight": np.array([PATHS["eight"], 0.9, -0.2, 0.15, 0.08, 0.7, 0.4, 0.0]),
+    "circle": np.array([PATHS["circle"], 1.1, 0.3, 0.2, 0.12, 0.35, -1.1, 0.0]),
+}
+
+
+@pytest.mark.parametrize("name", sorted(PATH_CASES))
+def test_desired_derivatives_match_finite_differences(name):
+    path = PATH_CASES[name]
+    h = 1e-6
+    for t in np.linspace(0.0, 3.0, 13):
+        X0, V0, A0 = (a[0] for a in desired(path, t, 3))
+        Xp, Vp, _ = (a[0] for a in desired(path, t + h, 3))
+        Xm, Vm, _ = (a[0] for a in desired(path, t - h, 3))
+        np.testing.assert_allclose(V0, (Xp - Xm) / (2 * h), rtol=1e-6, atol=1e-8)
+        np.testing.assert_allclose(A0, (Vp - Vm) / (2 * h), rtol=1e-6, atol=1e-7)
+
+
+def test_circle_path_geometry():
+    path = np.array([PATHS["circle"], 1.0, 0.5, 0.2, 0.2, 0.25, 0.0, 0.0])
+    t = np.linspace(0, 4, 41)
+    Xd, dXd, _ = desired(path, t, 3)
+    np.testing.assert_allclose(np.hypot(Xd[:, 0] - 1.0, Xd[:, 1] - 0.5), 0.2, rtol=1e-14)
+    np.testing.assert_allclose(np.hypot(dXd[:, 0], dXd[:, 1]), 0.2 * 2 * PI * 0.25, rtol=1e-14)
+    np.testing.assert_allclose(Xd[0, :2], [1.2, 0.5], atol=1e-15)
+
+
+# --- reference model ------------------------------------------------------------------------
+
+
+def _integrate(path, model, xm0, dt, steps):
+    xm = np.array(xm0, dtype=float)
+    out = np.empty((steps + 1, xm.size))
+    out[0] = xm
+    for k in range(steps):
+        reference_step(path, model, k * dt, dt, xm)
+        out[k + 1] = xm
+    return out
+
+
+def test_reference_model_started_on_xd_stays_on_xd():
+    dt = 1e-4
+    steps = 20000  # 2 s
+    Xd, dXd, _ = desired(PAPER_PATH, 0.0, 3)
+    traj = _integrate(PAPER_PATH, PAPER_MODEL, np.concatenate([Xd[0], dXd[0]]), dt, steps)
+    t = np.arange(steps + 1) * dt
+    Xd, dXd, _ = desired(PAPER_PATH, t[::100], 3)
+    err = np.max(np.abs(traj[::100] - np.hstack([Xd, dXd])))
+    assert err < 1e-9
+
+
+def _closed_form(e0, v0, t):
+    """Solution of e'' = -e - e' (eigenvalues -1/2 +- i sqrt(3)/2)."""
+    w = np.sqrt(3.0) / 2.0
+    c = np.cos(w * t)
+    s = np.sin(w * t)
+    ex = np.exp(-0.5 * t)
+    e = ex * (e0 * c + (v0 + 0.5 * e0) / w * s)
+    v = ex * (v0 * c - (e0 + 0.5 * v0) / w * s)
+    return e, v
+
+
+def test_reference_model_from_offset_with_zero_input():
+    # a path of zero amplitude at the origin: Xd = 0, so r = 0 and Xm'' = -Xm - Xm'
+    path = np.array([PATHS["eight"], 0.0, 0.0, 0.0, 0.0, FO, 0.0, 0.0])
+    e0 = np.array([0.3, -0.2, 0.1])
+    v0 = np.array([0.0, 0.5, -1.0])
+    dt = 1e-3
+    traj = _integrate(path, PAPER_MODEL, np.concatenate([e0, v0]), dt, 6000)
+    for k in (500, 2000, 6000):
+        e, v = _closed_form(e0, v0, k * dt)
+        np.testing.assert_allclose(traj[k, :3], e, rtol=0, atol=1e-11)
+        np.testing.assert_allclose(traj[k, 3:], v, rtol=0, atol=1e-11)
+    # and it decays like exp(-t/2)
+    assert np.max(np.abs(traj[6000])) < 0.06 * np.max(np.abs(np.concatenate([e0, v0])))
+
+
+def test_reference_model_converges_to_xd_from_offset():
+    """The model is linear, so Xm - Xd obeys the homogeneous equation and converges."""
+    e0 = np.array([0.5, -0.1, 0.2])
+    v0 = np.array([0.0, 0.0, 0.3])
+    Xd, dXd, _ = desired(PAPER_PATH, 0.0, 3)
+    dt = 1e-3
+    steps = 10000
+    traj = _integrate(PAPER_PATH, PAPER_MODEL, np.concatenate([Xd[0] + e0, dXd[0] + v0]), dt, steps)
+    for k in (1000, 4000, 10000):
+        t = k * dt
+        Xd, dXd, _ = desired(PAPER_PATH, t, 3)
+        e, v = _closed_form(e0, v0, t)
+        np.testing.assert_allclose(traj[k, :3] - Xd[0], e, rtol=0, atol=1e-10)
+        np.testing.assert_allclose(traj[k, 3:] - dXd[0], v, rtol=0, atol=1e-10)
+    Xd, dXd, _ = desired(PAPER_PATH, steps * dt, 3)
+    assert np.max(np.abs(traj[-1, :3] - Xd[0])) < 0.01 * np.max(np.abs(e0))
+
+
+def test_reference_step_is_fourth_order():
+    path = PATH_CASES["eight"]
+    x0 = np.array([1.0, 0.0, 0.1, 0.2, -0.3, 0.0])
+    T = 1.0
+    ref = _integrate(path, PAPER_MODEL, x0, T / 4096, 4096)[-1]
+    errs = [np.max(np.abs(_integrate(path, PAPER_MODEL, x0, T / s, s)[-1] - ref)) for s in (16, 32)]
+    assert 12.0 < errs[0] / errs[1] < 20.0
+
+
+def test_desired_into_zero_null_space_coordinates():
+    Xd = np.full(5, 7.0)
+    dXd = np.full(5, 7.0)
+    ddXd = np.full(5, 7.0)
+    desired_into(PAPER_PATH, 0.3, Xd, dXd, ddXd)
+    np.testing.assert_array_equal(Xd[2:], 0.0)
+    np.testing.assert_array_equal(dXd[2:], 0.0)
+    np.testing.assert_array_equal(ddXd[2:], 0.0)
