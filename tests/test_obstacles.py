@@ -57,14 +57,6 @@ def test_paper_obstacle_velocity_at_start_is_right_hand_derivative():
     np.testing.assert_allclose(vel[:, 1], -0.2 * PI * 0.5, rtol=1e-12)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason=(
-        "src bug (obstacles.obstacle_state): at the kinks t = 2, 4, 6 s of eq. (49), sin(pi fo t) "
-        "evaluates to +-1e-16 instead of 0, so the sign picks the left-hand derivative (+0.314 m/s) "
-        "instead of the documented right-hand one (-0.314 m/s)"
-    ),
-)
 @pytest.mark.parametrize("t_kink", [2.0, 4.0, 6.0])
 def test_paper_obstacle_velocity_at_later_kinks_is_right_hand_derivative(t_kink):
     _, vel = obstacle_path(PAPER, [t_kink, t_kink + 1e-9])

@@ -111,10 +111,6 @@ def test_invalid_values_name_the_field(override, field):
     assert field in msg, msg
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="src bug: booleans are silently coerced to numbers (pydantic lax mode), e.g. gravity = true -> 1.0",
-)
 @pytest.mark.parametrize("override, field", [("robot.gravity=true", "robot.gravity"), ("simulation.duration=true", "simulation.duration")])
 def test_boolean_for_a_number_is_rejected(override, field):
     msg = _error([override])

@@ -30,13 +30,16 @@ def obstacle_state(row, t, pos, vel):
     """
     kind = int(row[0])
     if kind == 0:
-        w = np.pi * row[6]
-        sn = np.sin(w * t)
+        # |sin(pi f t)| = sin(pi u) with u the fractional part of f t, snapped to 0
+        # just below an integer so that the kinks use the right-hand derivative
+        ft = row[6] * t
+        u = ft - np.floor(ft)
+        if u > 1.0 - 1e-9:
+            u = 0.0
         pos[0] = row[1]
-        pos[1] = row[2] + row[5] * (1.0 - abs(sn))
+        pos[1] = row[2] + row[5] * (1.0 - np.sin(np.pi * u))
         vel[0] = 0.0
-        sg = 1.0 if sn >= 0.0 else -1.0
-        vel[1] = -row[5] * w * np.cos(w * t) * sg
+        vel[1] = -row[5] * np.pi * row[6] * np.cos(np.pi * u)
     elif kind == 1:
         pos[0] = row[1]
         pos[1] = row[2]

@@ -50,12 +50,20 @@ def _finite(v: Any) -> Any:
     return v
 
 
+def _has_bool(v: Any) -> bool:
+    if isinstance(v, bool):
+        return True
+    return isinstance(v, list) and any(isinstance(x, bool) for x in v)
+
+
 class _Section(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid", strict=False)
 
     @field_validator("*", mode="before")
     @classmethod
-    def _no_nan(cls, v: Any) -> Any:
+    def _no_nan(cls, v: Any, info: Any) -> Any:
+        if cls.model_fields[info.field_name].annotation is not bool and _has_bool(v):
+            raise ValueError("must be a number or text, not true/false")
         return _finite(v)
 
 
