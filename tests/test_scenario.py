@@ -166,6 +166,7 @@ def test_set_overrides():
             "robot.torque_limits=50",
             "robot.q0=[0.1, -0.2, 0.3]",
             "obstacles.0.motion='linear'",
+            "obstacles.0.position=[0.1, 0.3]",  # clear of link 1 at t = 0 (a start in collision is refused)
             "obstacles.0.velocity=[0.01, -0.02]",
             "reference.path='circle'",
             "reference.start='desired'",

@@ -2,6 +2,8 @@
 
 ``avsc run SCENARIO [--out DIR] [--set section.key=value ...]``
     Simulate a scenario and write a run folder.
+``avsc soak SCENARIO [--duration 600] [--window 20] [--out DIR] [--set ...]``
+    A long run, with the metrics of every window (``windows.csv``) and ``soak.png``.
 ``avsc scenarios``
     List the built-in scenarios.
 ``avsc controllers``
@@ -9,12 +11,16 @@
 
 Errors in the input are reported in one line naming the field, with exit
 status 2 and nothing written.  A diverged run exits with status 1, an
-interrupted one with 130.
+interrupted one with 130: the first Ctrl-C during the simulation keeps the
+samples so far in a run folder marked ``"status": "interrupted"``; a Ctrl-C
+(or SIGTERM) at any other moment leaves no folder.
 """
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
+import signal
 import sys
 from pathlib import Path
 from typing import Callable, Optional, Sequence
@@ -25,6 +31,9 @@ EXIT_OK = 0
 EXIT_DIVERGED = 1
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
+
+FIGURE_ROWS = 50_000
+"""Logged samples kept in memory for the figures at most; longer runs keep a decimated copy."""
 
 
 class CliError(Exception):
@@ -57,22 +66,58 @@ def run_scenario_to_folder(
     quiet: bool = False,
     label: Optional[str] = None,
     extra_outputs: Optional[Callable[[object, Path], None]] = None,
+    window: Optional[float] = None,
+    figure_rows: int = FIGURE_ROWS,
 ):
-    """Simulate ``sc`` and write its run folder atomically.
+    """Simulate ``sc`` and write its run folder atomically, streaming the log.
+
+    Every chunk of logged rows goes to ``trajectory.csv`` and to a
+    :class:`~avsc.metrics.MetricsAccumulator` as it is produced; only a copy
+    decimated to at most ``figure_rows`` rows (all rows for shorter runs) is
+    kept, for the figures and ``extra_outputs``.  Memory therefore does not
+    grow with the duration.
+
+    Parameters
+    ----------
+    sc : Scenario
+    out : Path
+        The run folder; an existing one is replaced only if it is an earlier avsc output.
+    figures : bool
+        Write the per-run figures.
+    quiet : bool
+        No progress bar.
+    label : str, optional
+        Progress-bar label (default: the scenario's name).
+    extra_outputs : callable, optional
+        ``extra_outputs(result, folder)`` writes more files into the temporary folder.
+    window : float, optional
+        Also write ``windows.csv``: the metrics of consecutive windows of this many seconds.
+    figure_rows : int
+        Rows kept for the figures at most.
 
     Returns
     -------
     (Result, dict)
-        The result and its metrics.
+        The result (its ``data`` is the kept copy, ``stride`` says how it was
+        decimated) and the metrics of all the rows.
     """
-    from .metrics import compute_metrics, json_safe
-    from .result import RunWriter, write_json
-    from .simulate import simulate
+    from .metrics import WINDOW_COLUMNS, MetricsAccumulator, json_safe
     from .models import column_names
+    from .result import RowDecimator, RunWriter, write_json, write_windows
+    from .simulate import simulate
 
     cols = column_names(sc.robot.n, len(sc.obstacles))
+    expected_rows = sc.simulation.n_steps // sc.simulation.log_every + 1
     with RunWriter(out, cols) as writer:
         (writer.path / "scenario.toml").write_text(sc.to_toml(), encoding="utf-8")
+        acc = MetricsAccumulator(sc, cols, window=window)
+        kept = RowDecimator(expected_rows, figure_rows)
+
+        def on_chunk(rows) -> None:
+            writer.write_rows(rows)
+            acc.update(rows)
+            kept.update(rows)
+
         with _progress(quiet, label or sc.name) as bar:
             task = bar.add_task("sim", total=sc.simulation.duration, t=0.0) if bar else None
 
@@ -80,13 +125,20 @@ def run_scenario_to_folder(
                 if bar is not None:
                     bar.update(task, completed=t_done, t=t_done)
 
-            res = simulate(sc, progress=progress, on_chunk=writer.write_rows)
-        met = compute_metrics(res)
+            res = simulate(sc, progress=progress, on_chunk=on_chunk, keep=False)
+        res = dataclasses.replace(res, data=kept.data(len(cols)), stride=kept.stride)
+        met = acc.metrics(res.status, res.message, res.t_end)
         write_json(writer.path / "metrics.json", json_safe(met))
+        if window is not None:
+            write_windows(writer.path / "windows.csv", acc.windows(), WINDOW_COLUMNS)
         if figures and len(res.t) > 1:
             from .plots import save_run_figures
 
             save_run_figures(res, writer.path)
+            if window is not None:
+                from .plots import save_soak_figure
+
+                save_soak_figure(res, acc.windows(), writer.path)
         if extra_outputs is not None:
             extra_outputs(res, writer.path)
         writer.commit()
@@ -108,6 +160,30 @@ def cmd_run(args: argparse.Namespace) -> int:
             f"  collision {'yes' if met['collision'] else 'no'}  ({res.wall_time:.2f} s wall)"
         )
         print(f"wrote {out}/")
+    if res.status == "diverged":
+        print(f"avsc: {res.message}", file=sys.stderr)
+        return EXIT_DIVERGED
+    if res.status == "interrupted":
+        print(f"avsc: {res.message}; partial run kept in {out}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    return EXIT_OK
+
+
+def cmd_soak(args: argparse.Namespace) -> int:
+    if not args.window > 0:
+        raise CliError(f"--window: must be > 0 s; got {args.window:g}")
+    overrides = [f"simulation.duration={args.duration!r}"] + args.set
+    sc = load_scenario(args.scenario, overrides)
+    out = Path(args.out) if args.out else Path("runs") / f"{sc.name}-soak"
+    res, met = run_scenario_to_folder(sc, out, figures=not args.no_figures, quiet=args.quiet, window=args.window)
+    if not args.quiet:
+        k = met["final_kappa_hat"]
+        print(
+            f"{sc.name} soak: {met['status']} at t = {met['t_end']:g} s  rms error (2nd half) "
+            f"{_fmt_mm(met['rms_error_second_half_m'])}  chattering {met['torque_variation_per_s']:.4g} N m/s  "
+            f"kappa_hat max {max(k):.4g}  ({res.wall_time:.1f} s wall)"
+        )
+        print(f"wrote {out}/ (windows.csv: one row per {args.window:g} s)")
     if res.status == "diverged":
         print(f"avsc: {res.message}", file=sys.stderr)
         return EXIT_DIVERGED
@@ -150,6 +226,16 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
     r.set_defaults(func=cmd_run)
 
+    k = sub.add_parser("soak", help="a long run with windowed metrics (windows.csv, soak.png)")
+    k.add_argument("scenario", help="built-in name or path to a TOML file")
+    k.add_argument("--duration", type=float, default=600.0, help="simulated time [s] (default 600)")
+    k.add_argument("--window", type=float, default=20.0, help="window of windows.csv [s] (default 20)")
+    k.add_argument("--out", help="run folder to write (default: runs/NAME-soak)")
+    k.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="override a key")
+    k.add_argument("--no-figures", action="store_true", help="skip the figures")
+    k.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
+    k.set_defaults(func=cmd_soak)
+
     s = sub.add_parser("scenarios", help="list the built-in scenarios")
     s.set_defaults(func=cmd_scenarios)
 
@@ -158,22 +244,39 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _terminate(signum, frame) -> None:
+    # SIGTERM (kill, a scheduler's time limit) unwinds like Ctrl-C, so that no
+    # temporary folder is left behind
+    raise KeyboardInterrupt
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
+    from .result import OutputError
+
     parser = build_parser()
     args = parser.parse_args(argv)
+    previous_term = None
+    try:
+        if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
+            previous_term = signal.signal(signal.SIGTERM, _terminate)
+    except ValueError:  # not the main thread
+        pass
     try:
         return args.func(args)
-    except (ScenarioError, CliError) as exc:
+    except (ScenarioError, CliError, OutputError) as exc:
         print(f"avsc: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    except FileNotFoundError as exc:
-        print(f"avsc: error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
-    except KeyboardInterrupt:
-        print("avsc: interrupted; nothing written", file=sys.stderr)
+    except KeyboardInterrupt as exc:
+        print(f"avsc: interrupted; {exc.args[0] if exc.args else 'nothing written'}", file=sys.stderr)
         return EXIT_INTERRUPTED
     except BrokenPipeError:
         return EXIT_OK
+    except OSError as exc:  # disk full, permissions: the run folder was not committed
+        print(f"avsc: error: {exc}; nothing written", file=sys.stderr)
+        return EXIT_USAGE
+    finally:
+        if previous_term is not None:
+            signal.signal(signal.SIGTERM, previous_term)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -28,6 +28,7 @@ from numba import njit
 
 from .controllers.dispatch import control
 from .criterion import extended_state_into
+from .faults import hash_normal, hash_uniform, sample_dropped  # noqa: F401 (hash_uniform re-exported)
 from .obstacles import obstacle_state
 from .reference import desired_into, reference_input_into, reference_step
 from .robot.kinematics import link_points_into, segment_clearance
@@ -36,25 +37,6 @@ from .robot.plant import rk4_step
 STATUS_OK = 0
 STATUS_NONFINITE = 1
 STATUS_SPEED = 2
-
-
-@njit(cache=True)
-def hash_uniform(seed, k, i):
-    """A uniform number in (0, 1) that depends only on ``(seed, k, i)`` (splitmix64)."""
-    z = np.uint64(seed) * np.uint64(0x9E3779B97F4A7C15)
-    z = z + np.uint64(k) * np.uint64(0xBF58476D1CE4E5B9) + np.uint64(i + 1) * np.uint64(0x94D049BB133111EB)
-    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
-    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
-    z = z ^ (z >> np.uint64(31))
-    return (float(z >> np.uint64(11)) + 0.5) / 9007199254740992.0
-
-
-@njit(cache=True)
-def hash_normal(seed, k, i):
-    """A standard normal number that depends only on ``(seed, k, i)`` (Box-Muller)."""
-    u1 = hash_uniform(seed, k, 2 * i)
-    u2 = hash_uniform(seed, k, 2 * i + 1)
-    return np.sqrt(-2.0 * np.log(u1)) * np.cos(2.0 * np.pi * u2)
 
 
 @njit(cache=True)
@@ -97,7 +79,7 @@ def controller_sample(k, ctrl, loopset, state, tau, opos, ovel, X):
         for i in range(n):
             qm[i] += q_std * hash_normal(seed, k, i)
             dqm[i] += dq_std * hash_normal(seed, k, n + i)
-    dropped = faults[2] > 0.0 and hash_uniform(seed, k, 4 * n + 7) < faults[2]
+    dropped = sample_dropped(seed, k, n, faults[2])
     # 2. controller: measurements, kinematics and reference only
     Xdot = np.empty(n)
     Je = np.empty((n, n))

@@ -160,3 +160,49 @@ def save_run_figures(res: Result, folder: Path) -> list[Path]:
             fn(res, ax=ax)
             out += save_figure(fig, folder, name)
     return out
+
+
+def plot_soak(res: Result, windows: list[dict], axes=None) -> list:
+    """A long run at a glance: kappa_hat(t), the tracking error and the chattering per window.
+
+    Parameters
+    ----------
+    res : Result
+        The run (a decimated copy is enough for kappa_hat).
+    windows : list of dict
+        :meth:`avsc.metrics.MetricsAccumulator.windows`.
+    axes : sequence of 3 Axes, optional
+        Created (stacked, shared time axis) if None.
+    """
+    if axes is None:
+        _, axes = plt.subplots(3, 1, sharex=True, figsize=(6.4, 7.5))
+    ax_k, ax_e, ax_c = axes
+    arts = []
+    kap = res.kappa_hat
+    names = ("k10", "k11", "k12", "k20", "k21", "k22", "k3", "k4")
+    for g in range(8):
+        arts += ax_k.plot(res.t, kap[:, g], lw=1.0, label=rf"$\hat\kappa_{{{names[g][1:]}}}$")
+    ax_k.set_ylabel(r"$\hat\kappa$")
+    ax_k.legend(loc="upper left", ncol=4, fontsize=7)
+    ax_k.set_title("Adaptive gains, tracking error and chattering")
+    mid = np.array([0.5 * (w["t_start"] + w["t_end"]) for w in windows])
+    rms = np.array([w["rms_error_m"] for w in windows]) * 1e3
+    mx = np.array([w["max_error_m"] for w in windows]) * 1e3
+    arts += ax_e.plot(mid, rms, "o-", ms=3, lw=1.0, label="RMS per window")
+    arts += ax_e.plot(mid, mx, "s--", ms=3, lw=0.8, label="max per window")
+    ax_e.set_yscale("log")
+    ax_e.set_ylabel(r"$|x - x_d|$ [mm]")
+    ax_e.legend(loc="best")
+    tv = np.array([w["torque_variation_per_s"] for w in windows])
+    arts += ax_c.plot(mid, tv, "o-", ms=3, lw=1.0, color="C3")
+    ax_c.set_ylabel(r"$\sum|\Delta\tau|$ per s [N m/s]")
+    ax_c.set_xlabel("t [s]")
+    return arts
+
+
+def save_soak_figure(res: Result, windows: list[dict], folder: Path) -> list[Path]:
+    """Render :func:`plot_soak` into ``folder/soak.png`` and ``.svg``."""
+    with plt.rc_context(STYLE):
+        fig, axes = plt.subplots(3, 1, sharex=True, figsize=(6.4, 7.5))
+        plot_soak(res, windows, axes)
+        return save_figure(fig, folder, "soak")

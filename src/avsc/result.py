@@ -10,16 +10,24 @@ A run folder holds:
 * figures (``*.png``).
 
 Folders are written to a temporary sibling and renamed into place at the
-end, so a folder that exists is complete.
+end, so a folder that exists is complete: either a finished run, or a run
+stopped by Ctrl-C whose ``metrics.json`` says ``"status": "interrupted"`` and
+whose ``trajectory.csv`` holds every sample up to that point, in whole rows.
+An existing folder is replaced only if it is an earlier output of avsc.
 """
 from __future__ import annotations
 
 import json
 import os
 import shutil
+import signal
 import tempfile
+import threading
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Iterator
+
 import numpy as np
 
 from .scenario import Scenario, load_scenario
@@ -45,6 +53,9 @@ class Result:
         Wall-clock time of the simulation [s] (0 for a loaded run).
     final_state : dict
         Loop state at the end (``q``, ``dq``, ``xm``, ``kappa``, ...).
+    stride : int
+        ``data`` holds every ``stride``-th logged sample (1: all of them; more
+        for the decimated copy a long streamed run keeps for its figures).
     """
 
     scenario: Scenario
@@ -55,6 +66,7 @@ class Result:
     t_end: float = 0.0
     wall_time: float = 0.0
     final_state: dict = field(default_factory=dict)
+    stride: int = 1
 
     def __getitem__(self, name: str) -> np.ndarray:
         """One column by name, shape (rows,)."""
@@ -141,22 +153,77 @@ def format_rows(rows: np.ndarray) -> str:
     return "".join(",".join(map(repr, r)) + "\n" for r in rows.tolist())
 
 
+class OutputError(Exception):
+    """An output folder that cannot be written (printed as one line by the CLI)."""
+
+
+OUTPUT_MARKERS = ("scenario.toml", "metrics.json")
+"""Files that mark a folder as an avsc output, which a new run may replace."""
+
+
+def _is_avsc_output(folder: Path) -> bool:
+    """Whether ``folder`` is empty or an earlier avsc output (holds one of :data:`OUTPUT_MARKERS`).
+
+    A folder of run folders (``runs/``) is not: replacing it would delete every run in it.
+    """
+    try:
+        empty = not any(folder.iterdir())
+    except OSError:
+        return False
+    return empty or any((folder / mk).is_file() for mk in OUTPUT_MARKERS)
+
+
+@contextmanager
+def _sigint_deferred() -> Iterator[list]:
+    """Hold a Ctrl-C until the block is done; yields a list that is non-empty if one came."""
+    got: list = []
+    if threading.current_thread() is not threading.main_thread():
+        yield got
+        return
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: got.append(signum))
+    try:
+        yield got
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 class RunWriter:
     """Writes a run folder atomically: a temporary sibling renamed into place by :meth:`commit`.
 
-    Use as a context manager; on an exception the temporary folder is removed.
+    Use as a context manager; on an exception (including ``KeyboardInterrupt``)
+    the temporary folder is removed and nothing appears at ``out``.
+
+    Raises
+    ------
+    OutputError
+        If ``out`` exists and is not an earlier avsc output (a file, or a
+        folder holding other things): it is never replaced.
     """
 
     def __init__(self, out: Path, columns: list[str]):
         self.out = Path(out)
-        self.out.parent.mkdir(parents=True, exist_ok=True)
-        self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.out.name}.", dir=self.out.parent))
+        if self.out.name in ("", ".", ".."):
+            raise OutputError(f"{out}: not a folder name a run can be written to")
+        if self.out.is_symlink() or (self.out.exists() and not self.out.is_dir()):
+            raise OutputError(f"{out}: exists and is not a folder; refusing to replace it")
+        if self.out.is_dir() and not _is_avsc_output(self.out):
+            raise OutputError(
+                f"{out}: exists and is not an avsc run folder (no scenario.toml or metrics.json); "
+                "refusing to replace it"
+            )
+        try:
+            self.out.parent.mkdir(parents=True, exist_ok=True)
+            self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.out.name}.", dir=self.out.parent))
+        except OSError as exc:
+            raise OutputError(f"{out}: cannot create the run folder ({exc.strerror or exc})") from None
         self._csv = open(self.tmp / "trajectory.csv", "w", encoding="utf-8", newline="\n")
         self._csv.write(",".join(columns) + "\n")
+        self.rows = 0
 
     def write_rows(self, rows: np.ndarray) -> None:
         """Append logged rows to ``trajectory.csv``."""
         self._csv.write(format_rows(rows))
+        self.rows += rows.shape[0]
 
     @property
     def path(self) -> Path:
@@ -164,15 +231,22 @@ class RunWriter:
         return self.tmp
 
     def commit(self) -> Path:
-        """Close the files and move the folder into place (replacing an older run)."""
+        """Close the files and move the folder into place (replacing an older run).
+
+        A Ctrl-C during the renames is held until they are done, then raised as
+        ``KeyboardInterrupt("...committed...")``: the folder at ``out`` is complete.
+        """
         self._csv.close()
-        if self.out.exists():
-            trash = Path(tempfile.mkdtemp(prefix=f".{self.out.name}.old.", dir=self.out.parent))
-            os.replace(self.out, trash / "old")
-            os.replace(self.tmp, self.out)
-            shutil.rmtree(trash, ignore_errors=True)
-        else:
-            os.replace(self.tmp, self.out)
+        with _sigint_deferred() as interrupted:
+            if self.out.exists():
+                trash = Path(tempfile.mkdtemp(prefix=f".{self.out.name}.old.", dir=self.out.parent))
+                os.replace(self.out, trash / "old")
+                os.replace(self.tmp, self.out)
+                shutil.rmtree(trash, ignore_errors=True)
+            else:
+                os.replace(self.tmp, self.out)
+        if interrupted:
+            raise KeyboardInterrupt(f"{self.out} was committed complete before the interrupt")
         return self.out
 
     def abort(self) -> None:
@@ -187,6 +261,47 @@ class RunWriter:
     def __exit__(self, exc_type, exc, tb) -> None:
         if exc_type is not None:
             self.abort()
+
+
+class RowDecimator:
+    """Keeps every ``stride``-th row of a stream (and its last row), in bounded memory.
+
+    Parameters
+    ----------
+    expected_rows : int
+        Rows the stream will have at most.
+    max_rows : int
+        Rows kept at most (plus the last one): ``stride = ceil(expected_rows / max_rows)``.
+    """
+
+    def __init__(self, expected_rows: int, max_rows: int):
+        self.stride = max(1, -(-int(expected_rows) // max(1, int(max_rows))))
+        self._kept: list[np.ndarray] = []
+        self._seen = 0
+        self._last: np.ndarray | None = None
+
+    def update(self, rows: np.ndarray) -> None:
+        """Take the next rows of the stream ``(r, ncol)``."""
+        if rows.shape[0] == 0:
+            return
+        first = (-self._seen) % self.stride  # index in this chunk of the next kept row
+        self._kept.append(rows[first :: self.stride].copy())
+        self._seen += rows.shape[0]
+        self._last = rows[-1:].copy()
+
+    def data(self, ncol: int) -> np.ndarray:
+        """The kept rows ``(rows, ncol)``, ending with the last row of the stream."""
+        kept = [k for k in self._kept if k.shape[0]]
+        if self._last is not None and (self._seen - 1) % self.stride != 0:
+            kept.append(self._last)
+        return np.concatenate(kept) if kept else np.zeros((0, ncol))
+
+
+def write_windows(path: Path, windows: list[dict], columns: list[str]) -> None:
+    """Write per-window metrics (:meth:`avsc.metrics.MetricsAccumulator.windows`) as CSV."""
+    lines = [",".join(columns)]
+    lines += [",".join(repr(float(w[c])) for c in columns) for w in windows]
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
 def write_json(path: Path, obj: dict) -> None:

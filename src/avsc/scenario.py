@@ -15,11 +15,15 @@ from __future__ import annotations
 
 import copy
 import math
+import os
+import re
+import stat
 import sys
 from importlib import resources
 from pathlib import Path
 from typing import Any, Literal, Union
 
+import numpy as np
 from pydantic import (
     BaseModel,
     ConfigDict,
@@ -38,36 +42,34 @@ import tomli_w
 
 
 class ScenarioError(ValueError):
-    """A scenario that cannot be loaded; the message is one line naming the field."""
+    """A scenario that cannot be loaded; the message is one line naming the field.
+
+    Control characters (a newline in a file name, say) are escaped, so the
+    message always prints as a single line.
+    """
+
+    def __init__(self, message: str):
+        super().__init__(_one_line(message))
 
 
-def _finite(v: Any) -> Any:
-    if isinstance(v, float) and not math.isfinite(v):
-        raise ValueError("must be a finite number")
-    if isinstance(v, list):
-        for x in v:
-            _finite(x)
-    return v
-
-
-def _has_bool(v: Any) -> bool:
-    if isinstance(v, bool):
-        return True
-    return isinstance(v, list) and any(isinstance(x, bool) for x in v)
+def _one_line(text: str) -> str:
+    """``text`` with control characters and unencodable surrogates escaped."""
+    text = re.sub(r"[\x00-\x1f\x7f-\x9f]", lambda m: repr(m.group())[1:-1], str(text))
+    return text.encode("utf-8", "backslashreplace").decode("utf-8")
 
 
 class _Section(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid", strict=False)
-
-    @field_validator("*", mode="before")
-    @classmethod
-    def _no_nan(cls, v: Any, info: Any) -> Any:
-        if cls.model_fields[info.field_name].annotation is not bool and _has_bool(v):
-            raise ValueError("must be a number or text, not true/false")
-        return _finite(v)
+    # strict: TOML values are typed, so a string, a boolean or a float where an
+    # integer is expected is an error, never a silent conversion ("nan" as text
+    # would otherwise become a NaN); allow_inf_nan=False: every float is finite.
+    model_config = ConfigDict(frozen=True, extra="forbid", strict=True, allow_inf_nan=False)
 
 
-PosFloat = Field(gt=0.0)
+def _within(v: list[float], bound: float) -> list[float]:
+    for i, x in enumerate(v):
+        if abs(x) > bound:
+            raise ValueError(f"entry {i} must be within [-{bound:g}, {bound:g}]; got {x}")
+    return v
 
 
 class Robot(_Section):
@@ -137,8 +139,10 @@ class Robot(_Section):
                 raise ValueError(f"{key}: needs {n} entries, one per link (link_lengths has {n}); got {len(v)}")
         if self.torque_limits and len(self.torque_limits) != n:
             raise ValueError(f"torque_limits: needs {n} entries or none; got {len(self.torque_limits)}")
+        for i, x in enumerate(self.link_lengths):
+            if not 1e-6 <= x <= 1e6:
+                raise ValueError(f"link_lengths[{i}]: must be > 0 (at least 1e-6) and <= 1e6; got {x}")
         for key, lo, strict in (
-            ("link_lengths", 0.0, True),
             ("link_masses", 0.0, True),
             ("link_inertias", 0.0, False),
             ("viscous_friction", 0.0, False),
@@ -178,6 +182,10 @@ class Simulation(_Section):
         steps = self.duration / self.control_period
         if steps > 2e9:
             raise ValueError(f"duration/control_period: at most 2e9 control steps; got {steps:.3g}")
+        if round(steps) < 1:
+            raise ValueError(
+                f"duration: must be at least one control_period ({self.control_period:g} s); got {self.duration:g}"
+            )
         return self
 
     @property
@@ -212,6 +220,11 @@ class Obstacle(_Section):
     links: list[int] = Field(default=[1], max_length=20)
     """Links (1-based) kept clear of this obstacle by the criterion; the paper constrains link 1."""
 
+    @field_validator("position", "velocity")
+    @classmethod
+    def _bounded(cls, v: list[float]) -> list[float]:
+        return _within(v, 1e6)
+
 
 class Reference(_Section):
     """The desired path and the reference model (eq. 8)."""
@@ -229,6 +242,11 @@ class Reference(_Section):
     """``[a1, a2, b]``: ``Xm'' = a1 Xm + a2 Xm' + b r``; the corrected paper values are [-1, -1, 1]."""
     start: Literal["robot", "desired"] = "robot"
     """Initial ``xm``: the robot's initial extended state, or the desired trajectory at t = 0."""
+
+    @field_validator("center", "amplitude", "model")
+    @classmethod
+    def _bounded(cls, v: list[float]) -> list[float]:
+        return _within(v, 1e6)
 
     @model_validator(mode="after")
     def _check(self) -> "Reference":
@@ -332,8 +350,10 @@ class Faults(_Section):
     """1-based joint whose actuator fails (torque stuck at zero); 0 for none."""
     failure_time: float = Field(default=0.0, ge=0.0, le=1e5)
     """When the actuator fails [s]."""
-    seed: int = Field(default=0, ge=0, le=2**62)
-    """Seed of the noise and drop-outs (counter-based: independent of chunking and processes)."""
+    seed: int = Field(default=0, ge=0, le=2**53)
+    """Seed of the noise and drop-outs (counter-based: independent of chunking and processes).
+
+    At most 2**53, so that it is exact in the loop's float parameter array."""
 
 
 class Plant(_Section):
@@ -347,7 +367,9 @@ class Scenario(_Section):
     """A fully resolved scenario."""
 
     name: str = "paper"
-    description: str = ""
+    """Also the default run folder ``runs/NAME``: 1-100 letters, digits and ``_ . + -``, not starting with ``.``."""
+    description: str = Field(default="", max_length=2000)
+    """One line of printable text."""
     robot: Robot = Robot()
     simulation: Simulation = Simulation()
     obstacles: list[Obstacle] = Field(default_factory=lambda: [Obstacle()], max_length=100)
@@ -358,13 +380,30 @@ class Scenario(_Section):
     faults: Faults = Faults()
     plant: Plant = Plant()
 
+    @field_validator("name")
+    @classmethod
+    def _safe_name(cls, v: str) -> str:
+        # the name becomes a folder name: no path separators, no "..", no hidden files
+        if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.+-]{0,99}", v):
+            raise ValueError(
+                "must be 1-100 letters, digits or _ . + - (a folder name), not starting with '.' or '-'"
+            )
+        return v
+
+    @field_validator("description")
+    @classmethod
+    def _printable(cls, v: str) -> str:
+        if not v.isprintable():
+            raise ValueError("must be one line of printable text")
+        return v
+
     @model_validator(mode="after")
     def _cross(self) -> "Scenario":
         n = self.robot.n
         for j, ob in enumerate(self.obstacles):
             for li in ob.links:
                 if not 1 <= li <= n:
-                    raise ValueError(f"obstacles[{j}].links: link numbers run from 1 to {n}; got {li}")
+                    raise ValueError(f"obstacles.{j}.links: link numbers run from 1 to {n}; got {li}")
         lam = self.controller.Lambda1
         if isinstance(lam, list) and len(lam) != n:
             raise ValueError(f"controller.Lambda1: needs 1 or {n} diagonal values; got {len(lam)}")
@@ -374,13 +413,94 @@ class Scenario(_Section):
 
         if self.controller.name not in CONTROLLERS:
             raise ValueError(
-                f"controller.name: must be one of {', '.join(sorted(CONTROLLERS))}; got {self.controller.name!r}"
+                f"controller.name: must be one of {', '.join(sorted(CONTROLLERS))}; got {_short(self.controller.name)}"
             )
+        _check_reach(self.robot, self.reference)
+        _check_obstacles_clear(self.robot, self.obstacles)
         return self
 
     def to_toml(self) -> str:
         """The resolved scenario as TOML text; loading it gives back an equal object."""
         return tomli_w.dumps(self.model_dump(mode="python"))
+
+
+# --- geometry checked at load time ----------------------------------------------
+#
+# Two scenarios are refused because no run of them can mean anything: a desired
+# path the arm cannot reach (the error would be dominated by geometry, not by the
+# law), and an obstacle that overlaps a link at t = 0 (the run would start in
+# collision).  Both are checked here in plain numpy, independently of the compiled
+# kernels (tests compare the two).
+
+_PATH_SAMPLES = 4096
+
+
+def _short(v: Any) -> str:
+    s = repr(v)
+    return s if len(s) <= 60 else s[:57] + "..."
+
+
+def desired_path_points(ref: Reference, samples: int = _PATH_SAMPLES) -> np.ndarray:
+    """Points of one period of the desired path (samples, 2) [m] (see :mod:`avsc.reference`)."""
+    u = np.linspace(0.0, 2.0 * np.pi, samples, endpoint=False)
+    (cx, cy), (ax, ay), ph = ref.center, ref.amplitude, ref.phase
+    if ref.path == "eight":
+        return np.column_stack([cx + ax * np.sin(2.0 * u + ph), cy + ay * np.cos(u + ph)])
+    return np.column_stack([cx + ax * np.cos(u + ph), cy + ay * np.sin(u + ph)])
+
+
+def _check_reach(robot: Robot, ref: Reference) -> None:
+    L = np.asarray(robot.link_lengths)
+    outer = float(np.sum(L))
+    inner = max(0.0, 2.0 * float(np.max(L)) - outer)
+    r = np.hypot(*desired_path_points(ref).T)
+    far, near = float(np.max(r)), float(np.min(r))
+    if far > outer * (1.0 + 1e-12):
+        raise ValueError(
+            f"reference: the desired path reaches {far:.6g} m from the base, beyond the arm's reach of "
+            f"{outer:.6g} m (the sum of robot.link_lengths); change reference.center/amplitude or the links"
+        )
+    if near < inner * (1.0 - 1e-12):
+        raise ValueError(
+            f"reference: the desired path passes {near:.6g} m from the base, inside the disc of radius "
+            f"{inner:.6g} m the arm cannot reach (2 max(robot.link_lengths) - their sum); "
+            "change reference.center/amplitude"
+        )
+
+
+def obstacle_start(ob: Obstacle) -> tuple[float, float]:
+    """Centre of an obstacle at t = 0 [m] (see :mod:`avsc.obstacles`)."""
+    px, py = ob.position
+    if ob.motion == "paper":  # eq. (49): y = py + amplitude (1 - |sin 0|)
+        return px, py + ob.amplitude
+    if ob.motion == "circular":
+        return px + ob.amplitude * math.cos(ob.phase), py + ob.amplitude * math.sin(ob.phase)
+    return px, py
+
+
+def initial_clearances(robot: Robot, ob: Obstacle) -> np.ndarray:
+    """Clearance of an obstacle from every link at t = 0 (n,) [m]: distance to the segment minus the radius."""
+    L = np.asarray(robot.link_lengths)
+    th = np.cumsum(robot.q0)
+    P = np.vstack([[0.0, 0.0], np.cumsum(np.column_stack([L * np.cos(th), L * np.sin(th)]), axis=0)])
+    o = np.asarray(obstacle_start(ob))
+    a, b = P[:-1], P[1:]
+    ab = b - a
+    t = np.clip(np.sum((o - a) * ab, axis=1) / np.sum(ab * ab, axis=1), 0.0, 1.0)
+    nearest = a + t[:, None] * ab
+    return np.hypot(*(o - nearest).T) - ob.radius
+
+
+def _check_obstacles_clear(robot: Robot, obstacles: list[Obstacle]) -> None:
+    for j, ob in enumerate(obstacles):
+        d = initial_clearances(robot, ob)
+        i = int(np.argmin(d))
+        if d[i] < 0.0:
+            keys = {"paper": "position/amplitude", "circular": "position/amplitude/phase"}.get(ob.motion, "position")
+            raise ValueError(
+                f"obstacles.{j}: starts inside link {i + 1} (clearance {d[i]:.4g} m at t = 0); "
+                f"change obstacles.{j}.{keys}/radius or robot.q0/link_lengths"
+            )
 
 
 # --- loading ----------------------------------------------------------------
@@ -394,13 +514,50 @@ def builtin_names() -> list[str]:
     return sorted(p.name[:-5] for p in files.iterdir() if p.name.endswith(".toml"))
 
 
+MAX_FILE_BYTES = 1 << 20
+"""Largest scenario file read [bytes]; real ones are a few kB."""
+
+MAX_NESTING = 6
+"""Deepest nesting of tables and lists accepted (``obstacles[0].position`` is 4)."""
+
+
+def _label(spec: str) -> str:
+    return spec if len(spec) <= 200 else spec[:197] + "..."
+
+
+def _kind(path: Path) -> str | None:
+    """``"file"``, ``"dir"``, ``"other"`` (device, pipe, socket) or None (missing, or not a valid path)."""
+    try:
+        mode = path.stat().st_mode
+    except (OSError, ValueError):
+        return None
+    if stat.S_ISDIR(mode):
+        return "dir"
+    return "file" if stat.S_ISREG(mode) else "other"
+
+
 def _read_toml(path: Path, label: str) -> dict:
-    if path.is_dir():
+    """Parse a TOML file; every failure is a one-line :class:`ScenarioError`.
+
+    Only regular files are read, at most :data:`MAX_FILE_BYTES` of them, so a
+    device (``/dev/zero``) or a pipe can neither hang nor exhaust memory.
+    """
+    kind = _kind(path)
+    if kind is None:
+        raise ScenarioError(f"{label}: no such file")
+    if kind == "dir":
         raise ScenarioError(f"{label}: is a directory, not a TOML scenario file")
     try:
-        raw = path.read_bytes()
+        # O_NONBLOCK: opening a FIFO swapped in after the check must not block
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+        with os.fdopen(fd, "rb") as fh:
+            if not stat.S_ISREG(os.fstat(fh.fileno()).st_mode):
+                raise ScenarioError(f"{label}: not a regular file (a device, pipe or socket)")
+            raw = fh.read(MAX_FILE_BYTES + 1)
     except OSError as exc:
-        raise ScenarioError(f"{label}: cannot read ({exc.strerror})") from None
+        raise ScenarioError(f"{label}: cannot read ({exc.strerror or exc})") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise ScenarioError(f"{label}: larger than {MAX_FILE_BYTES} bytes; a scenario file is a few kB of TOML")
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -409,6 +566,19 @@ def _read_toml(path: Path, label: str) -> dict:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{label}: invalid TOML ({exc})") from None
+    except RecursionError:
+        raise ScenarioError(f"{label}: invalid TOML (nested too deeply)") from None
+
+
+def _check_nesting(node: Any, where: str, label: str, depth: int = 0) -> None:
+    if depth > MAX_NESTING:
+        raise ScenarioError(f"{label}: {where}: nested more than {MAX_NESTING} tables/lists deep")
+    if isinstance(node, dict):
+        for k, v in node.items():
+            _check_nesting(v, f"{where}.{k}" if where else str(k), label, depth + 1)
+    elif isinstance(node, list):
+        for i, v in enumerate(node):
+            _check_nesting(v, f"{where}.{i}", label, depth + 1)
 
 
 def _deep_merge(base: dict, over: dict) -> dict:
@@ -426,26 +596,26 @@ def _raw_scenario(spec: str | Path, _depth: int = 0) -> dict:
     if _depth > 8:
         raise ScenarioError("extends: chain of more than 8 scenarios (a cycle?)")
     spec_s = str(spec)
+    label = _label(spec_s)
     path = Path(spec_s)
-    if spec_s in builtin_names() and not path.exists():
+    kind = _kind(path)
+    if spec_s in builtin_names() and kind is None:
         text = resources.files(_BUILTIN_PACKAGE).joinpath(spec_s + ".toml").read_text("utf-8")
         data = tomllib.loads(text)
         base_dir = None
-    elif path.exists() or spec_s.endswith(".toml") or "/" in spec_s:
-        if not path.exists():
-            raise ScenarioError(f"{spec_s}: no such file")
-        data = _read_toml(path, spec_s)
+    elif kind is not None or spec_s.endswith(".toml") or "/" in spec_s or "\\" in spec_s:
+        data = _read_toml(path, label)
         base_dir = path.parent
     else:
         raise ScenarioError(
-            f"scenario {spec_s!r}: not a built-in name ({', '.join(builtin_names())}) nor a file"
+            f"scenario {_short(spec_s)}: not a built-in name ({', '.join(builtin_names())}) nor a file"
         )
     ext = data.pop("extends", None)
     if ext is not None:
         if not isinstance(ext, str):
-            raise ScenarioError(f"extends: must be a scenario name or path; got {ext!r}")
+            raise ScenarioError(f"{label}: extends: must be a scenario name or path; got {_short(ext)}")
         target = ext
-        if base_dir is not None and (base_dir / ext).exists():
+        if base_dir is not None and _kind(base_dir / ext) is not None:
             target = str(base_dir / ext)
         base = _raw_scenario(target, _depth + 1)
         base.pop("name", None)
@@ -454,11 +624,13 @@ def _raw_scenario(spec: str | Path, _depth: int = 0) -> dict:
     return data
 
 
-def _parse_value(text: str) -> Any:
+def _parse_value(text: str, key: str) -> Any:
     try:
         return tomllib.loads(f"v = {text}")["v"]
     except tomllib.TOMLDecodeError:
         return text
+    except RecursionError:
+        raise ScenarioError(f"--set {key}: value nested too deeply") from None
 
 
 def apply_overrides(data: dict, overrides: list[str] | None) -> dict:
@@ -495,7 +667,7 @@ def apply_overrides(data: dict, overrides: list[str] | None) -> dict:
                     node[p] = {}
             node = node[p]
         last = parts[-1]
-        val = _parse_value(value.strip())
+        val = _parse_value(value.strip(), key)
         if isinstance(node, list):
             try:
                 idx = int(last)
@@ -515,43 +687,81 @@ def _default_obstacles() -> list[dict]:
     return [Obstacle().model_dump()]
 
 
+_UNION_TAG = re.compile(r"^(float|int|str|bool|list\[.*\])$")
+
+
 def _format_error(exc: ValidationError, label: str) -> str:
-    err = exc.errors()[0]
-    loc = ".".join(str(x) for x in err["loc"])
-    msg = err["msg"]
+    """One line from pydantic's errors: ``LABEL: section.key: what is wrong (got VALUE)``.
+
+    Union members (``Lambda1`` is a number or a list) show up in pydantic's
+    locations as type tags; they are dropped, and for a list input the error of
+    the list branch (which names the bad entry) is reported.
+    """
+    errors = exc.errors()
+
+    def is_tag(x: Any) -> bool:
+        return isinstance(x, str) and bool(_UNION_TAG.match(x))
+
+    def field_of(e: dict) -> tuple:
+        """The location up to the first union tag (the field itself)."""
+        out = []
+        for x in e["loc"]:
+            if is_tag(x):
+                break
+            out.append(x)
+        return tuple(out)
+
+    def where(e: dict) -> tuple:
+        return tuple(x for x in e["loc"] if not is_tag(x))
+
+    err = errors[0]
+    union = any(is_tag(x) for x in err["loc"])
+    union_scalar = False
+    if union:
+        value = err.get("input")  # the first branch sees the whole field value
+        listy = [
+            e for e in errors
+            if field_of(e) == field_of(err) and any(isinstance(x, str) and x.startswith("list[") for x in e["loc"])
+        ]
+        if isinstance(value, list) and listy:
+            err = listy[0]
+        else:
+            union_scalar = True
+    loc = ".".join(str(x) for x in where(err))
+    msg = err["msg"].replace(" after validation", "")
     if msg.startswith("Value error, "):
         msg = msg[len("Value error, ") :]
     if err["type"] == "extra_forbidden":
         msg = "unknown key"
     elif err["type"] == "missing":
         msg = "missing"
-    inp = err.get("input")
+    elif union_scalar:
+        msg = "must be a number or a list of numbers"
     got = ""
-    if err["type"] not in ("extra_forbidden", "missing") and "got" not in msg:
-        s = repr(inp)
-        got = f" (got {s if len(s) < 60 else s[:57] + '...'})"
-    import re
-
+    if err["type"] not in ("extra_forbidden", "missing") and "got" not in msg and not isinstance(err.get("input"), dict):
+        got = f" (got {_short(err.get('input'))})"
     mfield = re.match(r"^([A-Za-z_][A-Za-z0-9_]*(?:\[\d+\])?): ", msg)
     if loc and mfield:
         loc = f"{loc}.{mfield.group(1)}"
         msg = msg[mfield.end() :]
-    where = f"{loc}: " if loc else ""
-    n_more = len(exc.errors()) - 1
+    head = f"{loc}: " if loc else ""
+    n_more = len({field_of(e) for e in errors}) - 1
     more = f" [+{n_more} more]" if n_more else ""
-    return f"{label}: {where}{msg}{got}{more}".replace("\n", " ")
+    return f"{label}: {head}{msg}{got}{more}"
 
 
 def validate(data: dict, label: str = "scenario") -> Scenario:
     """Validate a raw dictionary into a :class:`Scenario`, or raise :class:`ScenarioError`."""
     if not isinstance(data, dict):
         raise ScenarioError(f"{label}: must be a table of sections")
+    _check_nesting(data, "", label)
     try:
         return Scenario.model_validate(data)
     except ValidationError as exc:
         raise ScenarioError(_format_error(exc, label)) from None
-    except (TypeError, ValueError, RecursionError) as exc:
-        raise ScenarioError(f"{label}: {exc}".replace("\n", " ")) from None
+    except (TypeError, ValueError, ArithmeticError, RecursionError) as exc:
+        # defence in depth: a validator that fails in an unforeseen way still gives one line
+        raise ScenarioError(f"{label}: {type(exc).__name__}: {exc}") from None
 
 
 def load_scenario(spec: str | Path, overrides: list[str] | None = None) -> Scenario:
@@ -571,4 +781,4 @@ def load_scenario(spec: str | Path, overrides: list[str] | None = None) -> Scena
     """
     data = _raw_scenario(spec)
     data = apply_overrides(data, overrides)
-    return validate(data, label=str(spec))
+    return validate(data, label=_label(str(spec)))

@@ -1,8 +1,11 @@
 """``simulate()``: run one scenario through the compiled loop and return a :class:`Result`."""
 from __future__ import annotations
 
+import signal
+import threading
 import time
-from typing import Callable, Optional
+from contextlib import contextmanager
+from typing import Callable, Iterator, Optional
 
 import numpy as np
 
@@ -14,6 +17,39 @@ from .scenario import Scenario
 
 ChunkCallback = Callable[[np.ndarray], None]
 ProgressCallback = Callable[[float, float], None]
+
+MAX_CHUNK_STEPS = 10_000
+"""Control periods per compiled call at most (about 0.1 s of wall time), so that a
+Ctrl-C and the progress bar are served promptly whatever ``log_every`` is."""
+
+
+@contextmanager
+def stop_on_sigint() -> Iterator[Callable[[], bool]]:
+    """Turn the first Ctrl-C into a request to stop; yields ``requested() -> bool``.
+
+    The loop checks the request between compiled chunks, after a chunk's rows
+    have been handed to ``on_chunk`` in full, so a streamed log is never cut in
+    the middle of a chunk.  A second Ctrl-C raises :class:`KeyboardInterrupt`
+    at once.  Outside the main thread, or when SIGINT is not at its default
+    handler (ignored, or owned by the caller), nothing is changed.
+    """
+    hit = [False]
+    if threading.current_thread() is not threading.main_thread() or (
+        signal.getsignal(signal.SIGINT) is not signal.default_int_handler
+    ):
+        yield lambda: hit[0]
+        return
+
+    def handler(signum, frame):
+        if hit[0]:
+            raise KeyboardInterrupt
+        hit[0] = True
+
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield lambda: hit[0]
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _initial_state(md: Models) -> dict[str, np.ndarray]:
@@ -84,27 +120,30 @@ def simulate(
         Keep the logged rows in the returned result (set False for very long
         runs that are streamed with ``on_chunk``).
     chunk_rows : int
-        Logged rows per compiled call.
+        Logged rows per compiled call at most (and at most
+        :data:`MAX_CHUNK_STEPS` control periods).
 
     Returns
     -------
     Result
         Logged trajectory, status (``"ok"``, ``"diverged"`` or
-        ``"interrupted"``), message and final loop state.  A run stopped by
-        ``KeyboardInterrupt`` returns what was simulated so far.
+        ``"interrupted"``), message and final loop state.  The first Ctrl-C
+        stops the run at the end of the current chunk and returns what was
+        simulated so far with status ``"interrupted"`` (see
+        :func:`stop_on_sigint`); a second one raises ``KeyboardInterrupt``.
     """
     md = build_models(scenario)
     st = _initial_state(md)
     cols = column_names(md.n, md.m)
     buf = np.zeros((chunk_rows, len(cols)))
-    chunk_steps = chunk_rows * md.log_every
+    chunk_steps = min(chunk_rows * md.log_every, MAX_CHUNK_STEPS)
     kept: list[np.ndarray] = []
     status, message = "ok", ""
     k = 0
     ctrl, plant, loopset, state = loop_tuples(md, st)
     t0 = time.perf_counter()
     total = md.n_steps * md.T
-    try:
+    with stop_on_sigint() as stop_requested:
         while k < md.n_steps:
             k1 = min(md.n_steps, k + chunk_steps)
             code, k_end, n_log, bad = run_chunk(k, k1, ctrl, plant, loopset, state, buf)
@@ -120,9 +159,10 @@ def simulate(
                 status = "diverged"
                 message = _divergence_message(code, bad, k_end * md.T, md, st)
                 break
-    except KeyboardInterrupt:
-        status = "interrupted"
-        message = f"interrupted at t = {k * md.T:.4f} s"
+            if stop_requested() and k < md.n_steps:
+                status = "interrupted"
+                message = f"interrupted at t = {k * md.T:.4f} s (Ctrl-C)"
+                break
     wall = time.perf_counter() - t0
     data = np.concatenate(kept) if kept else np.zeros((0, len(cols)))
     return Result(
