@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import tomli_w
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 import avsc
@@ -259,9 +259,11 @@ def test_hostile_scenarios_load_or_fail_in_one_line(tmp_path, muts):
             sc = _load_via_file(data, tmp_path, tokens)
         except ScenarioError as exc:
             assert_one_line_naming(str(exc), tokens)
+            event("refused")
         else:
             assert_sound(sc)
             assert validate(sc.model_dump()) == sc
+            event("loaded")
     assert time.perf_counter() - t0 < 5.0  # never a hang
     assert {p.name for p in tmp_path.iterdir()} <= {"s.toml"}  # never a stray file or folder
 

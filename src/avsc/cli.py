@@ -22,6 +22,7 @@ import dataclasses
 import math
 import signal
 import sys
+import time
 from pathlib import Path
 from typing import Callable, Optional, Sequence
 
@@ -91,7 +92,9 @@ def run_scenario_to_folder(
     extra_outputs : callable, optional
         ``extra_outputs(result, folder)`` writes more files into the temporary folder.
     window : float, optional
-        Also write ``windows.csv``: the metrics of consecutive windows of this many seconds.
+        Also write ``windows.csv``: the metrics of consecutive windows of this many
+        seconds, with ``wall_s``, the wall-clock time each window took (simulation
+        and writing), so that a slow-down would show.
     figure_rows : int
         Rows kept for the figures at most.
 
@@ -112,11 +115,18 @@ def run_scenario_to_folder(
         (writer.path / "scenario.toml").write_text(sc.to_toml(), encoding="utf-8")
         acc = MetricsAccumulator(sc, cols, window=window)
         kept = RowDecimator(expected_rows, figure_rows)
+        wall: dict[int, float] = {}  # window index -> wall-clock seconds
+        clock = [time.perf_counter()]
 
         def on_chunk(rows) -> None:
             writer.write_rows(rows)
             acc.update(rows)
             kept.update(rows)
+            if window is not None:
+                now = time.perf_counter()
+                w = int(rows[-1, 0] // window)
+                wall[w] = wall.get(w, 0.0) + now - clock[0]
+                clock[0] = now
 
         with _progress(quiet, label or sc.name) as bar:
             task = bar.add_task("sim", total=sc.simulation.duration, t=0.0) if bar else None
@@ -130,7 +140,10 @@ def run_scenario_to_folder(
         met = acc.metrics(res.status, res.message, res.t_end)
         write_json(writer.path / "metrics.json", json_safe(met))
         if window is not None:
-            write_windows(writer.path / "windows.csv", acc.windows(), WINDOW_COLUMNS)
+            windows = acc.windows()
+            for rec in windows:
+                rec["wall_s"] = wall.get(int(round(rec["t_start"] / window)), 0.0)
+            write_windows(writer.path / "windows.csv", windows, WINDOW_COLUMNS + ["wall_s"])
         if figures and len(res.t) > 1:
             from .plots import save_run_figures
 
@@ -138,7 +151,7 @@ def run_scenario_to_folder(
             if window is not None:
                 from .plots import save_soak_figure
 
-                save_soak_figure(res, acc.windows(), writer.path)
+                save_soak_figure(res, windows, writer.path)
         if extra_outputs is not None:
             extra_outputs(res, writer.path)
         writer.commit()
@@ -177,11 +190,10 @@ def cmd_soak(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path("runs") / f"{sc.name}-soak"
     res, met = run_scenario_to_folder(sc, out, figures=not args.no_figures, quiet=args.quiet, window=args.window)
     if not args.quiet:
-        k = met["final_kappa_hat"]
         print(
             f"{sc.name} soak: {met['status']} at t = {met['t_end']:g} s  rms error (2nd half) "
             f"{_fmt_mm(met['rms_error_second_half_m'])}  chattering {met['torque_variation_per_s']:.4g} N m/s  "
-            f"kappa_hat max {max(k):.4g}  ({res.wall_time:.1f} s wall)"
+            f"largest kappa_hat {max(met['max_kappa_hat']):.4g}  ({res.wall_time:.1f} s wall)"
         )
         print(f"wrote {out}/ (windows.csv: one row per {args.window:g} s)")
     if res.status == "diverged":

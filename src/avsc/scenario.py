@@ -119,15 +119,13 @@ class Robot(_Section):
         if not isinstance(lengths, list):
             return data
         n = len(lengths)
-        for key in ("viscous_friction", "coulomb_friction", "q0", "dq0"):
+        for key in ("viscous_friction", "coulomb_friction", "q0", "dq0", "torque_limits"):
             v = data.get(key, [])
             if isinstance(v, (int, float)) and not isinstance(v, bool):
-                data[key] = [float(v)] * n
-            elif v == []:
+                if isinstance(v, float) or abs(v) <= 2**53:  # a huge integer is left for the field to refuse
+                    data[key] = [float(v)] * n
+            elif isinstance(v, list) and not v and key != "torque_limits":
                 data[key] = [0.0] * n
-        tl = data.get("torque_limits", [])
-        if isinstance(tl, (int, float)) and not isinstance(tl, bool):
-            data["torque_limits"] = [float(tl)] * n
         return data
 
     @model_validator(mode="after")
