@@ -172,6 +172,13 @@ def cmd_run(args: argparse.Namespace) -> int:
             f"  min clearance {_fmt_mm(met['min_clearance_m'])}"
             f"  collision {'yes' if met['collision'] else 'no'}  ({res.wall_time:.2f} s wall)"
         )
+        if met["collision"]:
+            print(
+                f"collision: first at t = {met['first_collision_time_s']:g} s, "
+                f"{met['collision_time_s']:g} s in all, link(s) {', '.join(map(str, met['collided_links']))}"
+            )
+        if met["faults"]["active"]:
+            print(f"faults: {_fault_line(met['faults'])}")
         print(f"wrote {out}/")
     if res.status == "diverged":
         print(f"avsc: {res.message}", file=sys.stderr)
@@ -180,6 +187,23 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"avsc: {res.message}; partial run kept in {out}", file=sys.stderr)
         return EXIT_INTERRUPTED
     return EXIT_OK
+
+
+def _fault_line(f: dict) -> str:
+    """One line of what the faults did (the ``faults`` table of metrics.json)."""
+    parts = []
+    for name in f["active"]:
+        if name == "measurement_noise":
+            parts.append(f"noise q {f['q_noise_std']:g} rad, dq {f['dq_noise_std']:g} rad/s (seed {f['seed']})")
+        elif name == "dropped_samples":
+            parts.append(f"{f['dropped_samples']} of {f['control_samples']} samples dropped")
+        elif name == "delay":
+            parts.append("one-sample delay")
+        elif name == "torque_saturation":
+            parts.append(f"torque at its limit in {100 * f['saturated_fraction']:.1f} % of samples")
+        elif name == "actuator_failure":
+            parts.append(f"joint {f['failed_joint']} actuator off from t = {f['failure_time_s']:g} s")
+    return "; ".join(parts)
 
 
 def cmd_soak(args: argparse.Namespace) -> int:
