@@ -271,4 +271,5 @@ def test_long_run_memory_is_bounded_and_chunks_do_not_slow_down(tmp_path):
     assert long - short < 5.0, out["peak_mb"]
     t = np.array(out["chunk_s"])  # 30 chunks of 1 s simulated
     assert len(t) == 29
-    assert np.median(t[-8:]) < 2.0 * np.median(t[:8]), t
+    # other processes can only add time, so the fastest chunk of each end is the robust measure
+    assert np.min(t[-8:]) < 1.5 * np.min(t[:8]), t

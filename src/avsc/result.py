@@ -7,7 +7,9 @@ A run folder holds:
 * ``trajectory.csv`` - one row per logged sample (header: :func:`avsc.models.column_names`),
   floats written in their shortest round-trip form;
 * ``metrics.json`` - :func:`avsc.metrics.compute_metrics` plus ``status`` and ``message``;
-* figures (``*.png``).
+* figures (``*.png``, ``*.svg``);
+* for ``avsc soak``: ``windows.csv`` (the metrics of every window, see
+  :meth:`avsc.metrics.MetricsAccumulator.windows`) and ``soak.png``.
 
 Folders are written to a temporary sibling and renamed into place at the
 end, so a folder that exists is complete: either a finished run, or a run

@@ -365,7 +365,7 @@ class Scenario(_Section):
     """A fully resolved scenario."""
 
     name: str = "paper"
-    """Also the default run folder ``runs/NAME``: 1-100 letters, digits and ``_ . + -``, not starting with ``.``."""
+    """Also the default run folder ``runs/NAME``: 1-100 letters, digits and ``_ . + -``, starting with a letter or digit."""
     description: str = Field(default="", max_length=2000)
     """One line of printable text."""
     robot: Robot = Robot()
@@ -384,7 +384,7 @@ class Scenario(_Section):
         # the name becomes a folder name: no path separators, no "..", no hidden files
         if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.+-]{0,99}", v):
             raise ValueError(
-                "must be 1-100 letters, digits or _ . + - (a folder name), not starting with '.' or '-'"
+                "must be 1-100 letters, digits or _ . + - (a folder name), starting with a letter or digit"
             )
         return v
 
