@@ -15,7 +15,7 @@ import numpy as np
 from .controllers import CONTROLLERS, initial_kappa
 from .obstacles import KINDS as OBSTACLE_KINDS
 from .reference import PATHS
-from .scenario import Robot, Scenario
+from .scenario import Criterion, Robot, Scenario
 
 
 def link_table(robot: Robot, *, payload: float = 0.0, mass_scale: float = 1.0) -> np.ndarray:
@@ -41,6 +41,17 @@ def link_table(robot: Robot, *, payload: float = 0.0, mass_scale: float = 1.0) -
     return np.ascontiguousarray(dyn)
 
 
+def criterion_row(cr: Criterion) -> np.ndarray:
+    """The packed criterion ``[c k_q, c k_obstacle, d0]`` (3,) with ``c = h_scale``.
+
+    Scaling both weights by ``c`` scales ``Omega`` and hence ``h = N^T dOmega/dq``,
+    its Jacobian row and its rate by ``c`` (:mod:`avsc.hscale`); ``d0`` is a length
+    and stays.  ``h_scale`` must be resolved (a number) by now.
+    """
+    c = float(cr.h_scale)
+    return np.array([c * cr.k_q, c * cr.k_obstacle, cr.d0])
+
+
 @dataclass(frozen=True)
 class Models:
     """Packed arrays of one scenario.  Shapes use ``n`` joints, ``k = n - 2``, ``m`` obstacles."""
@@ -63,7 +74,7 @@ class Models:
     obs_rows: np.ndarray  # (m, 8)
     obs_rad: np.ndarray  # (m,)
     obs_mask: np.ndarray  # (m, n)
-    crit: np.ndarray  # (3,)
+    crit: np.ndarray  # (3,) [c k_q, c k_obstacle, d0], c = criterion.h_scale: Omega scaled by c
     path: np.ndarray  # (8,)
     ref_model: np.ndarray  # (3,)
     ref_start_desired: bool
@@ -126,7 +137,7 @@ def build_models(sc: Scenario) -> Models:
         obs_rows=obs_rows,
         obs_rad=obs_rad,
         obs_mask=obs_mask,
-        crit=np.array([sc.criterion.k_q, sc.criterion.k_obstacle, sc.criterion.d0]),
+        crit=criterion_row(sc.criterion),
         path=path,
         ref_model=np.asarray(ref.model, float),
         ref_start_desired=ref.start == "desired",

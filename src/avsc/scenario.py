@@ -241,6 +241,21 @@ class Criterion(_Section):
     """Barrier height at contact (d = 0) [J]."""
     d0: float = Field(default=0.1, gt=0.0, le=100.0)
     """Range of the barrier [m]: it acts where the clearance is below d0."""
+    h_scale: Union[float, Literal["auto"]] = 1.0
+    """``c`` in ``X = [x; c h]`` (> 0, <= 1e6): the same as using ``c Omega`` as the criterion, so the
+    zero set of h is unchanged; 1 is the paper's law.  ``"auto"`` is resolved when the scenario is
+    validated, from the kinematics and the criterion only (:mod:`avsc.hscale`), and the resolved
+    scenario holds the number."""
+
+    @field_validator("h_scale", mode="before")
+    @classmethod
+    def _h_scale(cls, v: Any) -> Any:
+        if v == "auto":
+            return v
+        ok = isinstance(v, (int, float)) and not isinstance(v, bool) and 0.0 < v <= 1e6
+        if not ok:
+            raise ValueError(f'must be a number > 0 and <= 1e6, or "auto"; got {v!r}')
+        return float(v)
 
 
 class Controller(_Section):
@@ -368,7 +383,20 @@ class Scenario(_Section):
             raise ValueError(
                 f"controller.name: must be one of {', '.join(sorted(CONTROLLERS))}; got {self.controller.name!r}"
             )
+        if self.criterion.h_scale == "auto":
+            self._resolve_auto_h_scale()
         return self
+
+    def _resolve_auto_h_scale(self) -> None:
+        """Replace ``criterion.h_scale = "auto"`` by its number (kinematics and criterion only)."""
+        from .hscale import auto_h_scale
+
+        try:
+            c = auto_h_scale(self.robot.link_lengths, self.reference.center, self.criterion.k_q)
+        except ValueError as exc:
+            raise ValueError(f"criterion.h_scale: {exc}") from None
+        # the model is frozen: swap in the resolved (equally frozen) criterion table once, here
+        object.__setattr__(self, "criterion", self.criterion.model_copy(update={"h_scale": c}))
 
     def to_toml(self) -> str:
         """The resolved scenario as TOML text; loading it gives back an equal object."""
