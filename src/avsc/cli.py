@@ -6,6 +6,9 @@
     List the built-in scenarios.
 ``avsc controllers``
     List the control laws.
+``avsc stability SCENARIO [--out DIR] [--periods-ms ...] [--key KEY] [--values ...]``
+    Map stability over the control period against a scenario key (default
+    ``criterion.h_scale``): a CSV and a heat-map figure.
 
 Errors in the input are reported in one line naming the field, with exit
 status 2 and nothing written.  A diverged run exits with status 1, an
@@ -132,6 +135,114 @@ def cmd_controllers(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _split(text: str, what: str) -> list[str]:
+    items = [x.strip() for x in text.split(",") if x.strip()]
+    if not items:
+        raise CliError(f"{what}: needs a comma-separated list")
+    return items
+
+
+def _periods_ms(text: str) -> list[float]:
+    out = []
+    for x in _split(text, "--periods-ms"):
+        try:
+            v = float(x)
+        except ValueError:
+            raise CliError(f"--periods-ms: {x!r} is not a number (control periods in ms)") from None
+        if not (math.isfinite(v) and v > 0.0):
+            raise CliError(f"--periods-ms: periods must be > 0 ms; got {x}")
+        out.append(v * 1e-3)
+    return out
+
+
+def _cell_progress(quiet: bool, total: int):
+    """Progress over map cells: a bar on a terminal, else one line per cell on stderr."""
+    from contextlib import contextmanager
+
+    @contextmanager
+    def ctx():
+        if quiet:
+            yield lambda done, tot, met: None
+            return
+        if sys.stderr.isatty():
+            from rich.console import Console
+            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+            with Progress(TextColumn("[bold]stability[/bold]"), BarColumn(), MofNCompleteColumn(),
+                          TimeRemainingColumn(), transient=True, console=Console(stderr=True)) as bar:
+                task = bar.add_task("cells", total=total)
+                yield lambda done, tot, met: bar.update(task, completed=done)
+            return
+
+        def line(done: int, tot: int, met: dict) -> None:
+            print(f"[{done}/{tot}] {met['status']}", file=sys.stderr, flush=True)
+
+        yield line
+
+    return ctx()
+
+
+def cmd_stability(args: argparse.Namespace) -> int:
+    import os
+    import shutil
+    import tempfile
+
+    from . import stability as st
+
+    periods = _periods_ms(args.periods_ms) if args.periods_ms else list(st.DEFAULT_PERIODS)
+    values = _split(args.values, "--values") if args.values else list(st.DEFAULT_VALUES)
+    if args.values is None and args.key != st.DEFAULT_KEY:
+        raise CliError(f"--values: needed with --key {args.key} (the defaults are for {st.DEFAULT_KEY})")
+    if args.jobs is not None and args.jobs < 1:
+        raise CliError(f"--jobs: must be >= 1; got {args.jobs}")
+    base = load_scenario(args.scenario, args.set)
+    cells = st.build_cells(args.scenario, args.set, periods, args.key, values, args.duration)
+    out = Path(args.out) if args.out else Path("runs") / f"stability-{base.name}"
+    jobs = args.jobs or st.default_jobs()
+    with _cell_progress(args.quiet, len(cells)) as prog:
+        metrics = st.simulate_cells([c.scenario for c in cells], jobs=jobs, progress=prog)
+    rows = st.stability_rows(cells, metrics, args.key)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        (tmp / "scenario.toml").write_text(base.to_toml(), encoding="utf-8")
+        st.write_csv(tmp / "stability.csv", rows)
+        if not args.no_figures:
+            _save_stability_figure(st.grid_arrays(rows), tmp, args.key)
+        if out.exists():
+            trash = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=out.parent))
+            os.replace(out, trash / "old")
+            os.replace(tmp, out)
+            shutil.rmtree(trash, ignore_errors=True)
+        else:
+            os.replace(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    if not args.quiet:
+        g = st.grid_arrays(rows)
+        for i, v in enumerate(g["values"]):
+            ok = g["periods"][g["stable"][i]]
+            lim = f"stable up to {ok.max() * 1e3:.3g} ms" if ok.size else "never stable"
+            gaps = " (with gaps)" if ok.size and not g["stable"][i][g["periods"] <= ok.max()].all() else ""
+            print(f"{args.key} = {v:.4g}{' (auto)' if g['requested'][i] == 'auto' else ''}: {lim}{gaps}")
+        print(f"wrote {out}/")
+    return EXIT_OK
+
+
+def _save_stability_figure(g: dict, folder: Path, key: str) -> None:
+    import matplotlib.pyplot as plt
+
+    from .plots import STYLE, save_figure
+    from .stability_plot import plot_stability_map
+
+    with plt.rc_context(STYLE):
+        fig, ax = plt.subplots(figsize=(1.2 + 0.75 * len(g["periods"]), 1.4 + 0.42 * len(g["values"])))
+        plot_stability_map(g["periods"], g["values"], g["rms"], g["stable"], t_end=g["t_end"],
+                           collision=g["collision"], requested=g["requested"], key=key, ax=ax)
+        save_figure(fig, folder, "stability_map")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="avsc",
@@ -155,6 +266,19 @@ def build_parser() -> argparse.ArgumentParser:
 
     c = sub.add_parser("controllers", help="list the control laws")
     c.set_defaults(func=cmd_controllers)
+
+    m = sub.add_parser("stability", help="map stable/diverged over the control period against a scenario key")
+    m.add_argument("scenario", help="built-in name or path to a TOML file (the base of every cell)")
+    m.add_argument("--out", help="folder to write (default: runs/stability-NAME)")
+    m.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="override a key in every cell")
+    m.add_argument("--periods-ms", help="comma-separated control periods [ms] (default: 0.05,0.1,0.2,0.35,0.5,0.75,1,1.5,2)")
+    m.add_argument("--key", default="criterion.h_scale", help="the scenario key of the rows (default: criterion.h_scale)")
+    m.add_argument("--values", help="comma-separated values of --key (default for h_scale: 0.05,0.1,0.2,auto,0.5,0.7,1)")
+    m.add_argument("--duration", type=float, help="simulated time per cell [s] (default: the scenario's)")
+    m.add_argument("--jobs", type=int, help="worker processes (default: the usable cores, at most 2)")
+    m.add_argument("--no-figures", action="store_true", help="write the CSV only")
+    m.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")
+    m.set_defaults(func=cmd_stability)
     return p
 
 

@@ -1,0 +1,234 @@
+"""Stability maps: the control period against one scenario key (``avsc stability``).
+
+Each cell of the map is one simulation of the base scenario with
+``simulation.control_period = T`` and ``KEY = value`` (by default
+``criterion.h_scale``, see :mod:`avsc.hscale`); it is marked stable when the
+run finishes without diverging, together with its RMS tracking error over
+the second half.  The loop is logged at about 1 kHz in every cell
+(``log_every = max(1, round(1 ms / T))``).
+
+The cells run in a small process pool (:func:`simulate_cells`); each cell is a
+pure function of its scenario, and results come back in input order.
+"""
+from __future__ import annotations
+
+import csv
+import math
+import os
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Callable, Optional, Sequence
+
+import numpy as np
+
+from .metrics import compute_metrics
+from .scenario import Scenario, ScenarioError, load_scenario
+from .simulate import simulate
+
+DEFAULT_PERIODS = (5e-5, 1e-4, 2e-4, 3.5e-4, 5e-4, 7.5e-4, 1e-3, 1.5e-3, 2e-3)
+"""Control periods of the default map [s]: 0.05 ms to 2 ms."""
+DEFAULT_KEY = "criterion.h_scale"
+DEFAULT_VALUES = ("0.05", "0.1", "0.2", "auto", "0.5", "0.7", "1")
+"""Values of ``criterion.h_scale`` in the default map (``1`` is the paper's law)."""
+
+CSV_COLUMNS = (
+    "control_period_s",
+    "key",
+    "requested",
+    "value",
+    "status",
+    "t_end_s",
+    "rms_error_second_half_m",
+    "max_error_second_half_m",
+    "min_clearance_m",
+    "collision",
+    "torque_variation_per_s",
+    "peak_torque",
+    "max_kappa_hat",
+    "message",
+)
+
+ProgressFn = Callable[[int, int, dict], None]
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One cell of the map: its coordinates and the scenario that it simulates."""
+
+    period: float
+    requested: str
+    scenario: Scenario
+
+
+def log_every_for(period: float) -> int:
+    """``log_every`` that logs about every millisecond at control period ``period`` [s]."""
+    return max(1, int(round(1e-3 / period)))
+
+
+def resolved_value(sc: Scenario, key: str) -> float:
+    """The value of a dotted ``key`` in a validated scenario (``"auto"`` resolved), as a float."""
+    node = sc.model_dump(mode="python")
+    for part in key.split("."):
+        if isinstance(node, list):
+            node = node[int(part)]
+        else:
+            node = node[part]
+    if isinstance(node, bool) or not isinstance(node, (int, float)):
+        raise ScenarioError(f"--key {key}: must name a number in the scenario; got {node!r}")
+    return float(node)
+
+
+def build_cells(
+    spec: str | Path,
+    overrides: Sequence[str],
+    periods: Sequence[float],
+    key: str,
+    values: Sequence[str],
+    duration: Optional[float] = None,
+) -> list[Cell]:
+    """Validate every cell's scenario before anything runs (bad input fails here, in one line).
+
+    Cells are ordered by value, then period.
+    """
+    if not periods:
+        raise ScenarioError("--periods: needs at least one control period")
+    if not values:
+        raise ScenarioError("--values: needs at least one value")
+    extra = [] if duration is None else [f"simulation.duration={duration!r}"]
+    cells = []
+    for v in values:
+        for T in periods:
+            ov = list(overrides) + extra
+            ov += [f"simulation.control_period={T!r}", f"simulation.log_every={log_every_for(T)}", f"{key}={v}"]
+            sc = load_scenario(spec, ov)
+            resolved_value(sc, key)
+            cells.append(Cell(float(T), str(v), sc))
+    return cells
+
+
+def cell_metrics(sc: Scenario) -> dict:
+    """Simulate one scenario and return its metrics (a pure function of ``sc``)."""
+    res = simulate(sc)
+    met = compute_metrics(res)
+    met["max_kappa_hat"] = float(np.max(res.kappa_hat)) if len(res.t) else math.nan
+    return met
+
+
+def simulate_cells(scenarios: Sequence[Scenario], *, jobs: int = 1, progress: Optional[ProgressFn] = None) -> list[dict]:
+    """Metrics of every scenario (:func:`cell_metrics`), in input order.
+
+    A small process pool over independent runs; ``jobs = 1`` runs in this
+    process.  ``progress(done, total, metrics)`` is called as each run ends.
+    This is the one place to switch to a shared batch runner.
+    """
+    total = len(scenarios)
+    out: list[Optional[dict]] = [None] * total
+    if jobs <= 1 or total <= 1:
+        for i, sc in enumerate(scenarios):
+            out[i] = cell_metrics(sc)
+            if progress is not None:
+                progress(i + 1, total, out[i])
+        return out  # type: ignore[return-value]
+    pool = ProcessPoolExecutor(max_workers=min(jobs, total), mp_context=get_context("spawn"))
+    try:
+        futures = {pool.submit(cell_metrics, sc): i for i, sc in enumerate(scenarios)}
+        for done, fut in enumerate(as_completed(futures), start=1):
+            i = futures[fut]
+            out[i] = fut.result()
+            if progress is not None:
+                progress(done, total, out[i])
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown()
+    return out  # type: ignore[return-value]
+
+
+def stability_rows(cells: Sequence[Cell], metrics: Sequence[dict], key: str) -> list[dict]:
+    """One CSV row (:data:`CSV_COLUMNS`) per cell."""
+    rows = []
+    for c, m in zip(cells, metrics):
+        rows.append(
+            {
+                "control_period_s": c.period,
+                "key": key,
+                "requested": c.requested,
+                "value": resolved_value(c.scenario, key),
+                "status": m["status"],
+                "t_end_s": m["t_end"],
+                "rms_error_second_half_m": m["rms_error_second_half_m"],
+                "max_error_second_half_m": m["max_error_second_half_m"],
+                "min_clearance_m": m["min_clearance_m"],
+                "collision": bool(m["collision"]),
+                "torque_variation_per_s": m["torque_variation_per_s"],
+                "peak_torque": m["peak_torque"],
+                "max_kappa_hat": m["max_kappa_hat"],
+                "message": m["message"],
+            }
+        )
+    return rows
+
+
+def write_csv(path: Path, rows: Sequence[dict]) -> None:
+    """Write the map as CSV (floats in their shortest round-trip form)."""
+    with open(path, "w", encoding="utf-8", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=CSV_COLUMNS, lineterminator="\n")
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in r.items()})
+
+
+def read_csv(path: Path) -> list[dict]:
+    """Read a map written by :func:`write_csv` (numbers as floats, ``collision`` as bool)."""
+    num = {"control_period_s", "value", "t_end_s", "rms_error_second_half_m", "max_error_second_half_m",
+           "min_clearance_m", "torque_variation_per_s", "peak_torque", "max_kappa_hat"}
+    rows = []
+    with open(path, encoding="utf-8", newline="") as fh:
+        for r in csv.DictReader(fh):
+            r = dict(r)
+            for k in num:
+                r[k] = float(r[k])
+            r["collision"] = r["collision"] == "True"
+            rows.append(r)
+    return rows
+
+
+def grid_arrays(rows: Sequence[dict]) -> dict:
+    """The map as arrays for :func:`avsc.stability_plot.plot_stability_map`.
+
+    Returns
+    -------
+    dict
+        ``periods`` (P,) [s] and ``values`` (V,) sorted ascending, ``requested``
+        (V,) labels, and (V, P) arrays ``rms`` [m], ``stable``, ``collision``,
+        ``t_end`` [s].
+    """
+    periods = sorted({r["control_period_s"] for r in rows})
+    values = sorted({r["value"] for r in rows})
+    shape = (len(values), len(periods))
+    rms = np.full(shape, np.nan)
+    stable = np.zeros(shape, bool)
+    coll = np.zeros(shape, bool)
+    t_end = np.full(shape, np.nan)
+    req = [""] * len(values)
+    for r in rows:
+        i = values.index(r["value"])
+        j = periods.index(r["control_period_s"])
+        rms[i, j] = r["rms_error_second_half_m"]
+        stable[i, j] = r["status"] == "ok"
+        coll[i, j] = r["collision"]
+        t_end[i, j] = r["t_end_s"]
+        req[i] = r["requested"]
+    return {"periods": np.array(periods), "values": np.array(values), "requested": req,
+            "rms": rms, "stable": stable, "collision": coll, "t_end": t_end}
+
+
+def default_jobs() -> int:
+    """Worker processes by default: the usable cores, at most 2."""
+    try:
+        n = len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover
+        n = os.cpu_count() or 1
+    return max(1, min(2, n))
