@@ -69,8 +69,7 @@ def plot_stability_map(
     lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (1.0, 10.0)
     if hi <= lo:
         hi = lo * 1.01
-    cmap = plt.get_cmap("viridis").copy()
-    cmap.set_bad("0.85")
+    cmap = plt.get_cmap("viridis").with_extremes(bad="0.85")
     mesh = ax.pcolormesh(
         np.arange(P + 1) - 0.5, np.arange(V + 1) - 0.5, np.ma.masked_invalid(shown),
         cmap=cmap, norm=LogNorm(lo, hi), edgecolors="w", linewidth=0.8,
