@@ -50,9 +50,9 @@ def test_pool_and_in_process_runs_agree():
     cells = st.build_cells("paper", [], [5e-4, 2e-3], "criterion.h_scale", ["0.2", "1"], duration=0.4)
     scs = [c.scenario for c in cells]
     seen = []
-    one = st.simulate_cells(scs, jobs=1, progress=lambda d, t, m: seen.append((d, t)))
+    one = st.simulate_cells(scs, jobs=1, progress=lambda d, t, i, m: seen.append((d, t, i)))
     two = st.simulate_cells(scs, jobs=2)
-    assert seen == [(1, 4), (2, 4), (3, 4), (4, 4)]
+    assert seen == [(1, 4, 0), (2, 4, 1), (3, 4, 2), (4, 4, 3)]
     assert [m["rms_error_m"] for m in one] == [m["rms_error_m"] for m in two]
     assert [m["t_end"] for m in one] == [m["t_end"] for m in two]
 

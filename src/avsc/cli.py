@@ -155,14 +155,14 @@ def _periods_ms(text: str) -> list[float]:
     return out
 
 
-def _cell_progress(quiet: bool, total: int):
+def _cell_progress(quiet: bool, total: int, describe: Callable[[int], str]):
     """Progress over map cells: a bar on a terminal, else one line per cell on stderr."""
     from contextlib import contextmanager
 
     @contextmanager
     def ctx():
         if quiet:
-            yield lambda done, tot, met: None
+            yield lambda done, tot, i, met: None
             return
         if sys.stderr.isatty():
             from rich.console import Console
@@ -171,22 +171,40 @@ def _cell_progress(quiet: bool, total: int):
             with Progress(TextColumn("[bold]stability[/bold]"), BarColumn(), MofNCompleteColumn(),
                           TimeRemainingColumn(), transient=True, console=Console(stderr=True)) as bar:
                 task = bar.add_task("cells", total=total)
-                yield lambda done, tot, met: bar.update(task, completed=done)
+                yield lambda done, tot, i, met: bar.update(task, completed=done)
             return
 
-        def line(done: int, tot: int, met: dict) -> None:
-            print(f"[{done}/{tot}] {met['status']}", file=sys.stderr, flush=True)
+        def line(done: int, tot: int, i: int, met: dict) -> None:
+            print(f"[{done}/{tot}] {describe(i)}: {met['status']}", file=sys.stderr, flush=True)
 
         yield line
 
     return ctx()
 
 
-def cmd_stability(args: argparse.Namespace) -> int:
+def _write_folder_atomically(out: Path, write: Callable[[Path], None]) -> None:
+    """Fill a temporary sibling of ``out`` with ``write(folder)``, then rename it into place."""
     import os
     import shutil
     import tempfile
 
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        write(tmp)
+        if out.exists():
+            trash = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=out.parent))
+            os.replace(out, trash / "old")
+            os.replace(tmp, out)
+            shutil.rmtree(trash, ignore_errors=True)
+        else:
+            os.replace(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def cmd_stability(args: argparse.Namespace) -> int:
     from . import stability as st
 
     periods = _periods_ms(args.periods_ms) if args.periods_ms else list(st.DEFAULT_PERIODS)
@@ -199,26 +217,21 @@ def cmd_stability(args: argparse.Namespace) -> int:
     cells = st.build_cells(args.scenario, args.set, periods, args.key, values, args.duration)
     out = Path(args.out) if args.out else Path("runs") / f"stability-{base.name}"
     jobs = args.jobs or st.default_jobs()
-    with _cell_progress(args.quiet, len(cells)) as prog:
+
+    def describe(i: int) -> str:
+        return f"T = {cells[i].period * 1e3:g} ms, {args.key} = {cells[i].requested}"
+
+    with _cell_progress(args.quiet, len(cells), describe) as prog:
         metrics = st.simulate_cells([c.scenario for c in cells], jobs=jobs, progress=prog)
     rows = st.stability_rows(cells, metrics, args.key)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
-        (tmp / "scenario.toml").write_text(base.to_toml(), encoding="utf-8")
-        st.write_csv(tmp / "stability.csv", rows)
+
+    def write(folder: Path) -> None:
+        (folder / "scenario.toml").write_text(base.to_toml(), encoding="utf-8")
+        st.write_csv(folder / "stability.csv", rows)
         if not args.no_figures:
-            _save_stability_figure(st.grid_arrays(rows), tmp, args.key)
-        if out.exists():
-            trash = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=out.parent))
-            os.replace(out, trash / "old")
-            os.replace(tmp, out)
-            shutil.rmtree(trash, ignore_errors=True)
-        else:
-            os.replace(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+            _save_stability_figure(st.grid_arrays(rows), folder, args.key)
+
+    _write_folder_atomically(out, write)
     if not args.quiet:
         g = st.grid_arrays(rows)
         for i, v in enumerate(g["values"]):

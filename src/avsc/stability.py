@@ -8,14 +8,15 @@ the second half.  The loop is logged at about 1 kHz in every cell
 (``log_every = max(1, round(1 ms / T))``).
 
 The cells run in a small process pool (:func:`simulate_cells`); each cell is a
-pure function of its scenario, and results come back in input order.
+pure function of its scenario, and results come back in input order.  Ctrl-C
+stops the workers at once and nothing is written.
 """
 from __future__ import annotations
 
 import csv
 import math
 import os
-from concurrent.futures import ProcessPoolExecutor, as_completed
+import signal
 from dataclasses import dataclass
 from multiprocessing import get_context
 from pathlib import Path
@@ -50,7 +51,8 @@ CSV_COLUMNS = (
     "message",
 )
 
-ProgressFn = Callable[[int, int, dict], None]
+ProgressFn = Callable[[int, int, int, dict], None]
+"""``progress(done, total, index, metrics)``: called as the run of input ``index`` ends."""
 
 
 @dataclass(frozen=True)
@@ -90,7 +92,30 @@ def build_cells(
 ) -> list[Cell]:
     """Validate every cell's scenario before anything runs (bad input fails here, in one line).
 
-    Cells are ordered by value, then period.
+    Parameters
+    ----------
+    spec : str or Path
+        The base scenario (built-in name or TOML file).
+    overrides : sequence of str
+        ``--set`` items applied to every cell.
+    periods : sequence of float
+        Control periods [s] (columns of the map).
+    key : str
+        Dotted scenario key of the rows, e.g. ``criterion.h_scale``.
+    values : sequence of str
+        Its values, as TOML text (``"auto"`` allowed where the key takes it).
+    duration : float, optional
+        Simulated time per cell [s] (default: the scenario's).
+
+    Returns
+    -------
+    list of Cell
+        Ordered by value, then period.
+
+    Raises
+    ------
+    ScenarioError
+        For any cell that does not validate, or a key that does not name a number.
     """
     if not periods:
         raise ScenarioError("--periods: needs at least one control period")
@@ -109,19 +134,46 @@ def build_cells(
 
 
 def cell_metrics(sc: Scenario) -> dict:
-    """Simulate one scenario and return its metrics (a pure function of ``sc``)."""
+    """Simulate one scenario and return its metrics (a pure function of ``sc``).
+
+    Adds ``max_kappa_hat``, the largest adaptive gain over the run.  A run
+    stopped by Ctrl-C raises ``KeyboardInterrupt`` so that the whole map stops.
+    """
     res = simulate(sc)
+    if res.status == "interrupted":
+        raise KeyboardInterrupt
     met = compute_metrics(res)
     met["max_kappa_hat"] = float(np.max(res.kappa_hat)) if len(res.t) else math.nan
     return met
 
 
+def _ignore_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _indexed_cell(item: tuple[int, Scenario]) -> tuple[int, dict]:
+    return item[0], cell_metrics(item[1])
+
+
 def simulate_cells(scenarios: Sequence[Scenario], *, jobs: int = 1, progress: Optional[ProgressFn] = None) -> list[dict]:
     """Metrics of every scenario (:func:`cell_metrics`), in input order.
 
-    A small process pool over independent runs; ``jobs = 1`` runs in this
-    process.  ``progress(done, total, metrics)`` is called as each run ends.
-    This is the one place to switch to a shared batch runner.
+    A small process pool over independent runs; this is the one place to
+    switch to a shared batch runner.
+
+    Parameters
+    ----------
+    scenarios : sequence of Scenario
+        Validated scenarios, each simulated on its own.
+    jobs : int
+        Worker processes; 1 runs everything in this process.
+    progress : callable, optional
+        :data:`ProgressFn`, called as each run ends (in completion order).
+
+    Returns
+    -------
+    list of dict
+        ``cell_metrics(scenarios[i])`` at position ``i``.
     """
     total = len(scenarios)
     out: list[Optional[dict]] = [None] * total
@@ -129,20 +181,22 @@ def simulate_cells(scenarios: Sequence[Scenario], *, jobs: int = 1, progress: Op
         for i, sc in enumerate(scenarios):
             out[i] = cell_metrics(sc)
             if progress is not None:
-                progress(i + 1, total, out[i])
+                progress(i + 1, total, i, out[i])
         return out  # type: ignore[return-value]
-    pool = ProcessPoolExecutor(max_workers=min(jobs, total), mp_context=get_context("spawn"))
+    # workers ignore Ctrl-C; this process stops them at once on an interrupt (or any error)
+    pool = get_context("spawn").Pool(min(jobs, total), initializer=_ignore_sigint)
     try:
-        futures = {pool.submit(cell_metrics, sc): i for i, sc in enumerate(scenarios)}
-        for done, fut in enumerate(as_completed(futures), start=1):
-            i = futures[fut]
-            out[i] = fut.result()
+        work = pool.imap_unordered(_indexed_cell, list(enumerate(scenarios)), chunksize=1)
+        for done, (i, met) in enumerate(work, start=1):
+            out[i] = met
             if progress is not None:
-                progress(done, total, out[i])
+                progress(done, total, i, met)
     except BaseException:
-        pool.shutdown(wait=False, cancel_futures=True)
+        pool.terminate()
+        pool.join()
         raise
-    pool.shutdown()
+    pool.close()
+    pool.join()
     return out  # type: ignore[return-value]
 
 
