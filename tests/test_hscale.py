@@ -172,6 +172,21 @@ def test_auto_makes_the_h_axis_as_mobile_as_the_slowest_task_axis():
     assert mob[2] > 2.5 * max(mob[:2])
 
 
+def test_auto_for_four_links():
+    """n = 4: two h-rows; the larger h-axis mobility is matched to the slowest task axis."""
+    sc = load_scenario("paper", ["criterion.h_scale=auto", "robot.link_lengths=[0.4, 0.4, 0.3, 0.3]",
+                                 "robot.link_masses=[0.4, 0.4, 0.3, 0.3]", "robot.link_com=[0.2, 0.2, 0.15, 0.15]",
+                                 "robot.link_inertias=[0.0053333333333333, 0.0053333333333333, 0.00225, 0.00225]",
+                                 "reference.center=[0.9, 0.2]"])
+    md = build_models(sc)
+    q_ref = reference_configuration(md.L, sc.reference.center, 1.0)
+    X, _, Je, _ = extended_state(md.L, q_ref, np.zeros(4), np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0),
+                                 np.zeros((0, 4)), md.crit)
+    np.testing.assert_allclose(X, [0.9, 0.2, 0.0, 0.0], atol=1e-12)
+    A = np.diag(Je @ np.linalg.solve(mass_matrix(md.plant_dyn, q_ref), Je.T))  # rods of density 1
+    assert max(A[2:]) == pytest.approx(min(A[:2]), rel=1e-8)
+
+
 def test_auto_reads_kinematics_and_criterion_only():
     base = load_scenario("paper", ["criterion.h_scale=auto"]).criterion.h_scale
     plant_changes = [
