@@ -1,7 +1,11 @@
 """The ``avsc`` command line.
 
-``avsc run SCENARIO [--out DIR] [--set section.key=value ...]``
-    Simulate a scenario and write a run folder.
+``avsc run SCENARIO [--out DIR] [--set section.key=value ...] [--no-figures] [--no-report]``
+    Simulate a scenario and write a run folder (figures and ``report.html`` included).
+``avsc animate RUN_DIR [--fps 25] [--no-mp4] [--still T]``
+    Write ``animation.gif`` (and ``animation.mp4`` where ffmpeg exists) from a saved run.
+``avsc report DIR``
+    Write ``report.html`` for a run folder or a compare folder, from the saved files.
 ``avsc scenarios``
     List the built-in scenarios.
 ``avsc controllers``
@@ -31,7 +35,7 @@ class CliError(Exception):
     """A user error: printed as one line, exit status 2."""
 
 
-def _progress(quiet: bool, label: str):
+def _progress(quiet: bool, label: str, unit: str = "{task.fields[t]:.2f}/{task.total:.2f} s sim"):
     """A rich progress bar on stderr (a no-op when quiet or not a terminal)."""
     from contextlib import nullcontext
 
@@ -42,7 +46,7 @@ def _progress(quiet: bool, label: str):
     return Progress(
         TextColumn(f"[bold]{label}[/bold]"),
         BarColumn(),
-        TextColumn("{task.fields[t]:.2f}/{task.total:.2f} s sim"),
+        TextColumn(unit),
         TimeRemainingColumn(),
         transient=True,
         console=__import__("rich.console", fromlist=["Console"]).Console(stderr=True),
@@ -54,11 +58,16 @@ def run_scenario_to_folder(
     out: Path,
     *,
     figures: bool = True,
+    report: bool = True,
     quiet: bool = False,
     label: Optional[str] = None,
     extra_outputs: Optional[Callable[[object, Path], None]] = None,
 ):
     """Simulate ``sc`` and write its run folder atomically.
+
+    The folder gets ``scenario.toml``, ``trajectory.csv``, ``metrics.json``, the figures
+    of :data:`avsc.plots.RUN_FIGURES` (unless ``figures`` is False), whatever
+    ``extra_outputs(result, folder)`` writes, and ``report.html`` (unless ``report`` is False).
 
     Returns
     -------
@@ -89,6 +98,10 @@ def run_scenario_to_folder(
             save_run_figures(res, writer.path)
         if extra_outputs is not None:
             extra_outputs(res, writer.path)
+        if report:
+            from .report import write_report
+
+            write_report(writer.path, render_missing=False)
         writer.commit()
     return res, met
 
@@ -100,7 +113,9 @@ def _fmt_mm(v: float) -> str:
 def cmd_run(args: argparse.Namespace) -> int:
     sc = load_scenario(args.scenario, args.set)
     out = Path(args.out) if args.out else Path("runs") / sc.name
-    res, met = run_scenario_to_folder(sc, out, figures=not args.no_figures, quiet=args.quiet)
+    res, met = run_scenario_to_folder(
+        sc, out, figures=not args.no_figures, report=not args.no_report, quiet=args.quiet
+    )
     if not args.quiet:
         print(
             f"{sc.name}: {met['status']}  rms error (2nd half) {_fmt_mm(met['rms_error_second_half_m'])}"
@@ -114,6 +129,69 @@ def cmd_run(args: argparse.Namespace) -> int:
     if res.status == "interrupted":
         print(f"avsc: {res.message}; partial run kept in {out}", file=sys.stderr)
         return EXIT_INTERRUPTED
+    return EXIT_OK
+
+
+def _run_dir(path: str) -> Path:
+    folder = Path(path)
+    if not folder.is_dir():
+        raise CliError(f"RUN_DIR {path}: no such folder")
+    if not ((folder / "trajectory.csv").is_file() and (folder / "scenario.toml").is_file()):
+        raise CliError(f"RUN_DIR {path}: not a run folder (needs trajectory.csv and scenario.toml)")
+    return folder
+
+
+def cmd_animate(args: argparse.Namespace) -> int:
+    from .result import load_run
+
+    folder = _run_dir(args.run_dir)
+    if not 1 <= args.fps <= 100:
+        raise CliError(f"--fps: must be within [1, 100] frames per second; got {args.fps:g}")
+    res = load_run(folder)
+    if len(res.t) < 2:
+        raise CliError(f"RUN_DIR {args.run_dir}: the run has fewer than 2 logged samples")
+    if args.still is not None:
+        from .animate import save_still
+
+        if not res.t[0] <= args.still <= res.t[-1]:
+            raise CliError(f"--still: t must be within [{res.t[0]:g}, {res.t[-1]:g}] s; got {args.still:g}")
+        path = save_still(res, args.still, folder / "animation_frame.png")
+        if not args.quiet:
+            print(f"wrote {path}")
+        return EXIT_OK
+    from .animate import ffmpeg_available, frame_times, write_animation
+
+    mp4 = False if args.no_mp4 else ffmpeg_available()
+    total = len(frame_times(res, args.fps))
+    with _progress(args.quiet, "animate", "{task.completed:.0f}/{task.total:.0f} frames") as bar:
+        task = bar.add_task("frames", total=total) if bar else None
+
+        def progress(done: int, n: int) -> None:
+            if bar is not None:
+                bar.update(task, completed=done)
+
+        paths = write_animation(res, folder, fps=args.fps, mp4=mp4, progress=progress)
+    if (folder / "report.html").is_file():
+        from .report import write_report
+
+        paths.append(write_report(folder, render_missing=False))
+    if not args.quiet:
+        for p in paths:
+            print(f"wrote {p} ({p.stat().st_size / 1e6:.2f} MB)")
+        if not mp4 and not args.no_mp4:
+            print("no ffmpeg: animation.mp4 skipped (pip install 'avsc[video]')")
+    return EXIT_OK
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from .report import write_report
+
+    folder = Path(args.dir)
+    if not folder.is_dir():
+        raise CliError(f"DIR {args.dir}: no such folder")
+    path = write_report(folder)
+    if not args.quiet:
+        print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
     return EXIT_OK
 
 
@@ -145,10 +223,25 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("scenario", help="built-in name (see `avsc scenarios`) or path to a TOML file")
     r.add_argument("--out", help="run folder to write (default: runs/NAME)")
     r.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="override a key")
-    r.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    r.add_argument("--no-figures", action="store_true", help="skip the figures (PNG and SVG)")
     r.add_argument("--no-report", action="store_true", help="skip the HTML report")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
     r.set_defaults(func=cmd_run)
+
+    a = sub.add_parser("animate", help="write animation.gif (and .mp4) of a saved run")
+    a.add_argument("run_dir", metavar="RUN_DIR", help="a run folder written by `avsc run`")
+    a.add_argument("--fps", type=float, default=25.0, help="frames per second of simulated time (default 25)")
+    a.add_argument("--no-mp4", action="store_true", help="skip animation.mp4 even if ffmpeg is available")
+    a.add_argument(
+        "--still", type=float, metavar="T", help="write only the frame at time T [s] as animation_frame.png"
+    )
+    a.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
+    a.set_defaults(func=cmd_animate)
+
+    rp = sub.add_parser("report", help="write report.html for a run or compare folder")
+    rp.add_argument("dir", metavar="DIR", help="a run folder (`avsc run`) or a compare folder (`avsc compare`)")
+    rp.add_argument("-q", "--quiet", action="store_true", help="no summary")
+    rp.set_defaults(func=cmd_report)
 
     s = sub.add_parser("scenarios", help="list the built-in scenarios")
     s.set_defaults(func=cmd_scenarios)
