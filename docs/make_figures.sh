@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# Regenerates the README's images with the commands the README lists:
+#   docs/fig07_path.png       Fig. 7 of `avsc run paper`
+#   docs/animation_frame.png  the frame at t = 5 s of `avsc animate runs/paper`
+set -euo pipefail
+cd "$(dirname "$0")/.."
+avsc run paper --out runs/paper
+avsc animate runs/paper
+avsc animate runs/paper --still 5.0
+cp runs/paper/fig07_path.png docs/fig07_path.png
+cp runs/paper/animation_frame.png docs/animation_frame.png
+ls -l docs/*.png
