@@ -102,6 +102,7 @@ class _Scene:
             o = res.obstacle(j)
             pts += [o - ob.radius, o + ob.radius]
         allp = np.concatenate(pts)
+        allp = allp[np.all(np.isfinite(allp), axis=1)]  # a diverged run may end in non-finite rows
         lo, hi = allp.min(axis=0), allp.max(axis=0)
         span = np.maximum(hi - lo, 1e-3) * 1.1
         mid = (lo + hi) / 2.0

@@ -142,8 +142,8 @@ def configuration_times(res: Result, count: int = 4) -> np.ndarray:
     clearance in the second half of the run (the obstacle closest to the arm) and the
     following ones a quarter of the desired path's period ``1/reference.frequency`` apart,
     so that one period of the task is covered; instants past the end are moved back by one
-    period (and clipped to the run if it is shorter than a period).  Without obstacles the
-    instants are evenly spread over the run.
+    period.  Without obstacles, or when the run is too short for distinct instants, they are
+    evenly spread over the run.
 
     Returns
     -------
@@ -156,13 +156,15 @@ def configuration_times(res: Result, count: int = 4) -> np.ndarray:
     period = 1.0 / res.scenario.reference.frequency
     m = len(res.scenario.obstacles)
     late = t >= t[-1] / 2.0
-    if m == 0:
-        times = np.linspace(t[0], t[-1], count)
-    else:
+    even = np.linspace(t[0], t[-1], count)
+    times = even
+    if m:
         clear = np.min(np.stack([res.clearance(j) for j in range(m)]), axis=(0, 2))
         i0 = np.flatnonzero(late)[np.argmin(clear[late])]
         times = t[i0] + period * np.arange(count) / count
-        times = np.clip(np.where(times > t[-1], times - period, times), t[0], t[-1])
+        times = np.where(times > t[-1], times - period, times)
+        if np.any(times < t[0]):
+            times = even
     idx = np.clip(np.searchsorted(t, times - 1e-9), 0, len(t) - 1)
     return np.sort(t[idx])
 
