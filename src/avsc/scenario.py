@@ -329,10 +329,28 @@ class Faults(_Section):
 
 
 class Plant(_Section):
-    """Which engine integrates the arm."""
+    """Which engine integrates the arm (the controller is the same compiled code for both).
 
-    engine: Literal["builtin"] = "builtin"
-    """``builtin`` (articulated-body algorithm, RK4)."""
+    * ``builtin``: :mod:`avsc.robot.plant` (articulated-body algorithm, RK4);
+    * ``mujoco``: MuJoCo's RK4 on an MJCF model generated from the scenario
+      (:mod:`avsc.robot.mjcf`, :mod:`avsc.engines.mujoco_plant`); needs the
+      optional extra ``pip install 'avsc[mujoco]'``.
+    """
+
+    engine: Literal["builtin", "mujoco"] = "builtin"
+    """``builtin`` or ``mujoco``."""
+    obstacle_contact: bool = False
+    """``mujoco`` only: the obstacles collide with the links (default: they pass through)."""
+    link_radius: float = Field(default=0.02, gt=0.0, le=10.0)
+    """``mujoco`` only: radius of the links' capsules [m], for contact and the 3-D view."""
+
+    @model_validator(mode="after")
+    def _check(self) -> "Plant":
+        if self.obstacle_contact and self.engine != "mujoco":
+            raise ValueError(
+                f'obstacle_contact: needs engine = "mujoco" (the built-in plant has no contact); got engine = "{self.engine}"'
+            )
+        return self
 
 
 class Scenario(_Section):

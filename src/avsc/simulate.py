@@ -2,7 +2,8 @@
 from __future__ import annotations
 
 import time
-from typing import Callable, Optional
+from contextlib import contextmanager
+from typing import Callable, Iterator, Optional
 
 import numpy as np
 
@@ -61,6 +62,26 @@ def loop_tuples(md: Models, st: dict[str, np.ndarray]):
     return ctrl, plant, loopset, state
 
 
+@contextmanager
+def plant_chunks(scenario: Scenario, md: Models, ctrl, plant, loopset, state) -> Iterator[Callable]:
+    """The chunk runner of the scenario's ``plant.engine``: ``advance(k0, k1, log)``.
+
+    It returns ``(status, k_end, n_logged, bad)`` as :func:`avsc.loop.run_chunk`
+    does; every engine runs the same compiled controller code.
+    """
+    if scenario.plant.engine == "mujoco":
+        from .engines.mujoco_plant import mujoco_chunks
+
+        with mujoco_chunks(scenario, ctrl, loopset, state) as advance:
+            yield advance
+    else:
+
+        def advance(k0: int, k1: int, log: np.ndarray):
+            return run_chunk(k0, k1, ctrl, plant, loopset, state, log)
+
+        yield advance
+
+
 def simulate(
     scenario: Scenario,
     *,
@@ -102,28 +123,29 @@ def simulate(
     status, message = "ok", ""
     k = 0
     ctrl, plant, loopset, state = loop_tuples(md, st)
-    t0 = time.perf_counter()
     total = md.n_steps * md.T
-    try:
-        while k < md.n_steps:
-            k1 = min(md.n_steps, k + chunk_steps)
-            code, k_end, n_log, bad = run_chunk(k, k1, ctrl, plant, loopset, state, buf)
-            rows = buf[:n_log].copy()
-            if on_chunk is not None and n_log:
-                on_chunk(rows)
-            if keep and n_log:
-                kept.append(rows)
-            k = k_end
-            if progress is not None:
-                progress(k * md.T, total)
-            if code != STATUS_OK:
-                status = "diverged"
-                message = _divergence_message(code, bad, k_end * md.T, md, st)
-                break
-    except KeyboardInterrupt:
-        status = "interrupted"
-        message = f"interrupted at t = {k * md.T:.4f} s"
-    wall = time.perf_counter() - t0
+    with plant_chunks(scenario, md, ctrl, plant, loopset, state) as advance:
+        t0 = time.perf_counter()
+        try:
+            while k < md.n_steps:
+                k1 = min(md.n_steps, k + chunk_steps)
+                code, k_end, n_log, bad = advance(k, k1, buf)
+                rows = buf[:n_log].copy()
+                if on_chunk is not None and n_log:
+                    on_chunk(rows)
+                if keep and n_log:
+                    kept.append(rows)
+                k = k_end
+                if progress is not None:
+                    progress(k * md.T, total)
+                if code != STATUS_OK:
+                    status = "diverged"
+                    message = _divergence_message(code, bad, k_end * md.T, md, st)
+                    break
+        except KeyboardInterrupt:
+            status = "interrupted"
+            message = f"interrupted at t = {k * md.T:.4f} s"
+        wall = time.perf_counter() - t0
     data = np.concatenate(kept) if kept else np.zeros((0, len(cols)))
     return Result(
         scenario=scenario,
