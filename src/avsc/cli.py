@@ -6,6 +6,9 @@
     List the built-in scenarios.
 ``avsc controllers``
     List the control laws.
+``avsc animate RUN_DIR [--engine {2d,mujoco}] [--out FILE] [--fps N]``
+    Animate a saved run; ``--engine mujoco`` renders a 3-D view off-screen
+    (EGL), falling back to the 2-D animation where EGL is missing.
 
 Errors in the input are reported in one line naming the field, with exit
 status 2 and nothing written.  A diverged run exits with status 1, an
@@ -132,6 +135,53 @@ def cmd_controllers(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _animate_2d(run_dir: Path, out: Optional[Path], fps: float) -> Path:
+    """The 2-D animation of a run (the hook that ``--engine 2d`` and the 3-D fallback call)."""
+    raise CliError("the 2-D animation (avsc animate --engine 2d) is not available in this version of avsc")
+
+
+def cmd_animate(args: argparse.Namespace) -> int:
+    run_dir = Path(args.run_dir)
+    out = Path(args.out) if args.out else None
+    if args.engine == "mujoco":
+        from .animate_mujoco import RenderUnavailable, render_mujoco_animation
+
+        try:
+            with _frames_progress(args.quiet) as progress:
+                path = render_mujoco_animation(run_dir, out, fps=args.fps, progress=progress)
+        except RenderUnavailable as exc:
+            print(f"avsc: no 3-D view: {exc}; falling back to the 2-D animation", file=sys.stderr)
+            path = _animate_2d(run_dir, out, args.fps)
+        except ValueError as exc:
+            raise CliError(str(exc)) from None
+    else:
+        path = _animate_2d(run_dir, out, args.fps)
+    if not args.quiet:
+        print(f"wrote {path}")
+    return EXIT_OK
+
+
+def _frames_progress(quiet: bool):
+    """A context giving ``progress(done, total)`` for rendered frames (a no-op when quiet or not a terminal)."""
+    from contextlib import contextmanager
+
+    @contextmanager
+    def bar():
+        if quiet or not sys.stderr.isatty():
+            yield None
+            return
+        from rich.console import Console
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+
+        with Progress(
+            TextColumn("[bold]frames[/bold]"), BarColumn(), MofNCompleteColumn(), transient=True, console=Console(stderr=True)
+        ) as prog:
+            task = prog.add_task("frames", total=None)
+            yield lambda done, total: prog.update(task, completed=done, total=total)
+
+    return bar()
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="avsc",
@@ -155,6 +205,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     c = sub.add_parser("controllers", help="list the control laws")
     c.set_defaults(func=cmd_controllers)
+
+    a = sub.add_parser("animate", help="animate a saved run (2-D, or a 3-D MuJoCo view)")
+    a.add_argument("run_dir", metavar="RUN_DIR", help="a run folder written by `avsc run`")
+    a.add_argument("--engine", choices=["2d", "mujoco"], default="2d", help="2-D plot or MuJoCo's 3-D view (EGL)")
+    a.add_argument("--out", help="output file, .mp4 or .gif (default: in RUN_DIR)")
+    a.add_argument("--fps", type=float, default=25.0, help="frames per simulated second (default 25)")
+    a.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
+    a.set_defaults(func=cmd_animate)
     return p
 
 

@@ -158,8 +158,8 @@ def arm_mjcf(sc: Scenario) -> str:
     )
     # the front camera looks down the z axis, tilted 15 degrees so the view has depth
     tilt = np.deg2rad(15.0)
-    dist = 1.9 * reach
-    cam_pos = f"{_f(0.35 * reach)} {_f(dist * np.sin(tilt))} {_f(dist * np.cos(tilt))}"
+    dist = 1.45 * reach
+    cam_pos = f"{_f(0.4 * reach)} {_f(dist * np.sin(tilt))} {_f(dist * np.cos(tilt))}"
     cam_axes = f"1 0 0 0 {_f(np.cos(tilt))} {_f(-np.sin(tilt))}"
     return "\n".join(
         [
@@ -167,12 +167,13 @@ def arm_mjcf(sc: Scenario) -> str:
             coulomb,
             '<compiler angle="radian" inertiafromgeom="false" autolimits="true"/>',
             f'<option timestep="{_f(h)}" integrator="RK4" gravity="0 {_f(-rb.gravity)} 0">{flags}</option>',
-            '<visual><global offwidth="1280" offheight="960"/><quality shadowsize="2048"/></visual>',
+            '<visual><global offwidth="1280" offheight="960"/><quality shadowsize="2048"/>'
+            '<headlight ambient="0.35 0.35 0.35" diffuse="0.35 0.35 0.35" specular="0 0 0"/></visual>',
             "<worldbody>",
-            f'<light pos="0 {_f(reach)} {_f(2 * reach)}" dir="0 -0.4 -1" directional="true"/>',
+            f'<light pos="0 {_f(reach)} {_f(2 * reach)}" dir="0 -0.4 -1" directional="true" diffuse="0.45 0.45 0.45"/>',
             f'<camera name="front" pos="{cam_pos}" xyaxes="{cam_axes}" fovy="40"/>',
             f'<geom name="backdrop" type="plane" pos="0 0 {_f(-0.2 * reach)}" size="{_f(2 * reach)} {_f(2 * reach)} 0.1" '
-            'rgba="0.93 0.93 0.93 1" contype="0" conaffinity="0"/>',
+            'rgba="0.82 0.84 0.86 1" contype="0" conaffinity="0"/>',
             f'<geom name="base" type="cylinder" size="{_f(2.5 * r_link)} {_f(1.5 * r_link)}" rgba="0.3 0.3 0.3 1" '
             'contype="0" conaffinity="0"/>',
             "".join(body),
