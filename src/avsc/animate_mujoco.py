@@ -95,8 +95,18 @@ def default_output(run_dir: Path) -> Path:
         return Path(run_dir) / "animation_mujoco.gif"
 
 
-def render_frames(res: Result, *, fps: float = 25.0, width: int = 640, height: int = 480, progress=None):
+def render_frames(
+    res: Result,
+    *,
+    fps: float = 25.0,
+    width: int = 640,
+    height: int = 480,
+    shadows: bool = False,
+    progress: Optional[ProgressCallback] = None,
+):
     """Yield the RGB frames ``(height, width, 3) uint8`` of a run's 3-D view.
+
+    Shadows make software (CPU) EGL rendering about four times slower, so they are off by default.
 
     Raises
     ------
@@ -135,6 +145,7 @@ def render_frames(res: Result, *, fps: float = 25.0, width: int = 640, height: i
             mujoco.mj_camlight(model, data)
             renderer.update_scene(data, camera="front")
             scene = renderer.scene
+            scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = shadows
             for a, b in zip(path_idx[:-1], path_idx[1:]):
                 _add_line(mujoco, scene, xd[a], xd[b], grey, 1.5)
             lo = max(0, r - trail)
@@ -156,6 +167,7 @@ def render_mujoco_animation(
     fps: float = 25.0,
     width: int = 640,
     height: int = 480,
+    shadows: bool = False,
     progress: Optional[ProgressCallback] = None,
 ) -> Path:
     """Render a saved run's 3-D view to a video (``.mp4``) or an animated ``.gif``.
@@ -171,6 +183,8 @@ def render_mujoco_animation(
         Frames per second of simulated time (one frame every ``1/fps`` s).
     width, height : int
         Frame size [pixels], at most 1280 x 960.
+    shadows : bool
+        Cast shadows on the backdrop (slower).
     progress : callable, optional
         ``progress(frames_done, frames_total)``.
 
@@ -201,7 +215,7 @@ def render_mujoco_animation(
             import imageio_ffmpeg  # noqa: F401
         except ImportError:
             raise ValueError(f"{out}: writing .mp4 needs imageio-ffmpeg (pip install 'avsc[video]'); use .gif") from None
-    frames = render_frames(res, fps=fps, width=width, height=height, progress=progress)
+    frames = render_frames(res, fps=fps, width=width, height=height, shadows=shadows, progress=progress)
     first = next(frames)  # fails here, before any file exists, if EGL is missing
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.stem}.{os.getpid()}.partial{out.suffix}")

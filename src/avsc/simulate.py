@@ -92,6 +92,10 @@ def simulate(
 ) -> Result:
     """Simulate a scenario.
 
+    The plant is ``scenario.plant.engine``: the built-in one
+    (:func:`avsc.loop.run_chunk`) or MuJoCo
+    (:mod:`avsc.engines.mujoco_plant`); the controller code is the same.
+
     Parameters
     ----------
     scenario : Scenario
