@@ -215,3 +215,11 @@ def test_missing_mujoco_says_how_to_install(monkeypatch, tmp_path, capsys):
     assert code == cli.EXIT_USAGE
     assert err.count("\n") == 1 and INSTALL_HINT in err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_contact_needs_the_mujoco_engine():
+    with pytest.raises(ScenarioError) as exc:
+        load_scenario("paper", ["plant.obstacle_contact=true"])
+    assert str(exc.value) == (
+        'paper: plant.obstacle_contact: needs engine = "mujoco" (the built-in plant has no contact); got engine = "builtin"'
+    )

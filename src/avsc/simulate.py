@@ -63,7 +63,7 @@ def loop_tuples(md: Models, st: dict[str, np.ndarray]):
 
 
 @contextmanager
-def plant_chunks(scenario: Scenario, md: Models, ctrl, plant, loopset, state) -> Iterator[Callable]:
+def plant_chunks(scenario: Scenario, ctrl, plant, loopset, state) -> Iterator[Callable]:
     """The chunk runner of the scenario's ``plant.engine``: ``advance(k0, k1, log)``.
 
     It returns ``(status, k_end, n_logged, bad)`` as :func:`avsc.loop.run_chunk`
@@ -128,7 +128,7 @@ def simulate(
     k = 0
     ctrl, plant, loopset, state = loop_tuples(md, st)
     total = md.n_steps * md.T
-    with plant_chunks(scenario, md, ctrl, plant, loopset, state) as advance:
+    with plant_chunks(scenario, ctrl, plant, loopset, state) as advance:
         t0 = time.perf_counter()
         try:
             while k < md.n_steps:
