@@ -223,3 +223,24 @@ def test_contact_needs_the_mujoco_engine():
     assert str(exc.value) == (
         'paper: plant.obstacle_contact: needs engine = "mujoco" (the built-in plant has no contact); got engine = "builtin"'
     )
+
+
+def test_moving_obstacle_pushes_the_arm_only_with_contact():
+    """A mocap obstacle driven through link 1 (not avoided: links = []) passes through it, or pushes it."""
+    over = [
+        "simulation.duration=1.0",
+        "obstacles.0.motion=linear",
+        "obstacles.0.position=[0.25, -0.7]",
+        "obstacles.0.velocity=[0, 0.8]",
+        "obstacles.0.links=[]",
+        "plant.engine=mujoco",
+    ]
+    ghost, solid = (
+        avsc.simulate(load_scenario("paper", over + [f"plant.obstacle_contact={c}"])) for c in ("false", "true")
+    )
+    d_ghost = ghost.clearance(0)[:, 0].min()
+    d_solid = solid.clearance(0)[:, 0].min()
+    # without contact the centre passes within a few mm of link 1's axis (clearance near -radius)
+    assert d_ghost < -0.04
+    # with contact the capsule (radius 0.02 m) holds it off; MuJoCo's soft contact lets it sink in somewhat
+    assert d_solid > d_ghost + 0.02
