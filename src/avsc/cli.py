@@ -2,8 +2,10 @@
 
 ``avsc run SCENARIO [--out DIR] [--set section.key=value ...] [--no-figures] [--no-report]``
     Simulate a scenario and write a run folder (figures and ``report.html`` included).
-``avsc animate RUN_DIR [--fps 25] [--no-mp4] [--still T]``
-    Write ``animation.gif`` (and ``animation.mp4`` where ffmpeg exists) from a saved run.
+``avsc animate RUN_DIR [--fps 25] [--no-mp4] [--still T] [--engine {2d,mujoco}] [--out FILE]``
+    Write ``animation.gif`` (and ``animation.mp4`` where ffmpeg exists) from a saved run;
+    ``--engine mujoco`` renders a 3-D view off-screen (EGL) instead, falling back to the
+    2-D animation in one line where EGL is missing.
 ``avsc report DIR``
     Write ``report.html`` for a run folder or a compare folder, from the saved files.
 ``avsc scenarios``
@@ -141,7 +143,8 @@ def _run_dir(path: str) -> Path:
     return folder
 
 
-def cmd_animate(args: argparse.Namespace) -> int:
+def _animate_2d(args: argparse.Namespace) -> int:
+    """The 2-D animation (``--engine 2d``, and the fallback of the 3-D view)."""
     from .result import load_run
 
     folder = _run_dir(args.run_dir)
@@ -210,6 +213,47 @@ def cmd_controllers(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_animate(args: argparse.Namespace) -> int:
+    if args.engine == "mujoco":
+        from .animate_mujoco import RenderUnavailable, render_mujoco_animation
+
+        run_dir = _run_dir(args.run_dir)
+        out = Path(args.out) if args.out else None
+        try:
+            with _frames_progress(args.quiet) as progress:
+                path = render_mujoco_animation(run_dir, out, fps=args.fps, progress=progress)
+        except RenderUnavailable as exc:
+            print(f"avsc: no 3-D view: {exc}; falling back to the 2-D animation", file=sys.stderr)
+            return _animate_2d(args)
+        except ValueError as exc:
+            raise CliError(str(exc)) from None
+        if not args.quiet:
+            print(f"wrote {path}")
+        return EXIT_OK
+    return _animate_2d(args)
+
+
+def _frames_progress(quiet: bool):
+    """A context giving ``progress(done, total)`` for rendered frames (a no-op when quiet or not a terminal)."""
+    from contextlib import contextmanager
+
+    @contextmanager
+    def bar():
+        if quiet or not sys.stderr.isatty():
+            yield None
+            return
+        from rich.console import Console
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+
+        with Progress(
+            TextColumn("[bold]frames[/bold]"), BarColumn(), MofNCompleteColumn(), transient=True, console=Console(stderr=True)
+        ) as prog:
+            task = prog.add_task("frames", total=None)
+            yield lambda done, total: prog.update(task, completed=done, total=total)
+
+    return bar()
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="avsc",
@@ -228,8 +272,12 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
     r.set_defaults(func=cmd_run)
 
-    a = sub.add_parser("animate", help="write animation.gif (and .mp4) of a saved run")
+    a = sub.add_parser("animate", help="write animation.gif (and .mp4) of a saved run, or a 3-D MuJoCo view")
     a.add_argument("run_dir", metavar="RUN_DIR", help="a run folder written by `avsc run`")
+    a.add_argument(
+        "--engine", choices=["2d", "mujoco"], default="2d", help="2-D figure (default) or MuJoCo's 3-D view (EGL)"
+    )
+    a.add_argument("--out", help="with --engine mujoco: output file, .mp4 or .gif (default: in RUN_DIR)")
     a.add_argument("--fps", type=float, default=25.0, help="frames per second of simulated time (default 25)")
     a.add_argument("--no-mp4", action="store_true", help="skip animation.mp4 even if ffmpeg is available")
     a.add_argument(
@@ -248,6 +296,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     c = sub.add_parser("controllers", help="list the control laws")
     c.set_defaults(func=cmd_controllers)
+
     return p
 
 
