@@ -2,6 +2,9 @@
 
 ``avsc run SCENARIO [--out DIR] [--set section.key=value ...]``
     Simulate a scenario and write a run folder.
+``avsc compare SCENARIO [--controllers a,b,...] [--out DIR] [--set ...]``
+    Run several control laws on one scenario; write one run folder per law,
+    ``comparison.csv``, ``comparison.md`` and overlay figures.
 ``avsc scenarios``
     List the built-in scenarios.
 ``avsc controllers``
@@ -117,6 +120,62 @@ def cmd_run(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_compare(args: argparse.Namespace) -> int:
+    import shutil
+    import tempfile
+
+    from .compare import check_controller_names, comparison_csv, comparison_markdown, comparison_rows, controller_variants
+    from .controllers import CONTROLLERS
+    from .result import replace_folder
+
+    names = check_controller_names(args.controllers.split(",")) if args.controllers else list(CONTROLLERS)
+    sc = load_scenario(args.scenario, args.set)
+    variants = controller_variants(sc, names)
+    out = Path(args.out) if args.out else Path("runs") / f"{sc.name}-compare"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    command = "avsc compare " + " ".join(
+        [args.scenario]
+        + ([f"--controllers {args.controllers}"] if args.controllers else [])
+        + [f"--set {x}" for x in args.set]
+    )
+    try:
+        metrics: dict[str, dict] = {}
+        runs = []
+        for i, var in enumerate(variants):
+            name = var.controller.name
+            label = f"[{i + 1}/{len(variants)}] {name}"
+            res, met = run_scenario_to_folder(
+                var, tmp / name, figures=not args.no_figures, quiet=args.quiet, label=label
+            )
+            if res.status == "interrupted":
+                raise KeyboardInterrupt
+            metrics[name] = met
+            runs.append((name, res))
+            if not args.quiet:
+                extra = f" ({res.message})" if res.status != "ok" else ""
+                print(
+                    f"{label:24s} {met['status']:9s} rms error (2nd half) {_fmt_mm(met['rms_error_second_half_m'])}"
+                    f"  min clearance {_fmt_mm(met['min_clearance_m'])}"
+                    f"  collision {'yes' if met['collision'] else 'no'}  ({res.wall_time:.2f} s wall){extra}",
+                    flush=True,
+                )
+        rows = comparison_rows(metrics)
+        (tmp / "comparison.csv").write_text(comparison_csv(rows), encoding="utf-8")
+        (tmp / "comparison.md").write_text(comparison_markdown(rows, sc, command), encoding="utf-8")
+        if not args.no_figures:
+            from .plots_compare import save_compare_figures
+
+            save_compare_figures(runs, tmp)
+        replace_folder(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    if not args.quiet:
+        print(f"wrote {out}/")
+    return EXIT_OK
+
+
 def cmd_scenarios(args: argparse.Namespace) -> int:
     for name in builtin_names():
         sc = load_scenario(name)
@@ -149,6 +208,23 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--no-report", action="store_true", help="skip the HTML report")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
     r.set_defaults(func=cmd_run)
+
+    cp = sub.add_parser(
+        "compare",
+        help="run several control laws on one scenario and compare them",
+        description="Run every law (or those given) on one scenario, changing only controller.name. "
+        "Writes one run folder per law, comparison.csv, comparison.md and overlay figures. "
+        "A law that diverges is a result (its row says so), not an error.",
+    )
+    cp.add_argument("scenario", help="built-in name (see `avsc scenarios`) or path to a TOML file")
+    cp.add_argument(
+        "--controllers", metavar="A,B,...", help="comma-separated names from `avsc controllers` (default: all)"
+    )
+    cp.add_argument("--out", help="compare folder to write (default: runs/NAME-compare)")
+    cp.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="override a key")
+    cp.add_argument("--no-figures", action="store_true", help="skip all figures")
+    cp.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")
+    cp.set_defaults(func=cmd_compare)
 
     s = sub.add_parser("scenarios", help="list the built-in scenarios")
     s.set_defaults(func=cmd_scenarios)

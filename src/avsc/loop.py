@@ -10,7 +10,8 @@ Per control period ``k`` (time ``t = k T``):
 1. obstacle states at ``t``; measurement of ``q, dq`` (optional noise);
 2. the controller (unless the sample is dropped) from measurements,
    kinematics and the reference only: ``X, Xdot, Je`` (eqs. 1-3), then
-   ``u = Je^T u*`` (eqs. 13-15) and the adaptive rates (eq. 16);
+   ``u = Je^T u*`` (eqs. 13-15) and the adaptive rates (eq. 16); model-based
+   baselines also get their own *estimated* model, never the plant's;
 3. the torque is delayed, saturated and cut on a failed joint as the faults
    say, then held constant over the period (zero-order hold);
 4. the plant is integrated with RK4 (``substeps`` per period);
@@ -98,7 +99,7 @@ def controller_sample(k, ctrl, loopset, state, tau, opos, ovel, X):
             qm[i] += q_std * hash_normal(seed, k, i)
             dqm[i] += dq_std * hash_normal(seed, k, n + i)
     dropped = faults[2] > 0.0 and hash_uniform(seed, k, 4 * n + 7) < faults[2]
-    # 2. controller: measurements, kinematics and reference only
+    # 2. controller: measurements, kinematics, reference (and an estimated model for model-based laws)
     Xdot = np.empty(n)
     Je = np.empty((n, n))
     clear = np.empty((m, n))
@@ -117,7 +118,10 @@ def controller_sample(k, ctrl, loopset, state, tau, opos, ovel, X):
             dkappa[g] = 0.0
     else:
         ustar = np.empty(n)
-        control(ctrl_code, ctrl_params, est_dyn, est_aux, t, xs, xm, r, Je, qm, dqm, kappa, u, ustar, dkappa, s)
+        control(
+            ctrl_code, ctrl_params, est_dyn, est_aux, L, opos, ovel, obs_rad, obs_mask, crit, ref_model,
+            t, xs, xm, r, Je, qm, dqm, kappa, u, ustar, dkappa, s,
+        )
         for i in range(n):
             u_hold[i] = u[i]
     # 3. actuation: delay, saturation, failure; held over the period

@@ -1,23 +1,27 @@
 """Metrics: pure functions of a logged :class:`~avsc.result.Result`.
 
-==============================  ===============================================================
-key                             meaning
-==============================  ===============================================================
-``rms_error_m``                 RMS of ``|x - x_d|`` over all logged samples [m]
-``max_error_m``                 max of ``|x - x_d|`` [m]
-``rms_error_second_half_m``     the same over ``t >= duration / 2`` [m]
-``max_error_second_half_m``     [m]
-``min_clearance_m``             smallest clearance of any obstacle from any link [m]
-``min_clearance_per_link_m``    per link, over all obstacles [m]
-``collision``                   whether any clearance was negative
-``control_energy``              ``int tau^T tau dt`` [N^2 m^2 s], summed at the control rate
-``torque_variation_per_s``      total variation of tau at the control rate, per second [N m/s]
-``peak_torque``                 max ``|tau_i|`` [N m]
-``final_kappa_hat``             kappa_hat at the last logged sample (8 values)
-``status``                      ``"ok"``, ``"diverged"`` or ``"interrupted"``
-==============================  ===============================================================
+=================================  =================================================================================
+key                                meaning
+=================================  =================================================================================
+``rms_error_m``                    RMS of ``|x - x_d|`` over all logged samples [m]
+``max_error_m``                    max of ``|x - x_d|`` [m]
+``rms_error_second_half_m``        the same over ``t >= duration / 2`` [m]
+``max_error_second_half_m``        [m]
+``rms_model_error_second_half_m``  RMS of ``|x - x_m|`` (against the reference model) over ``t >= duration / 2`` [m]
+``min_clearance_m``                smallest clearance of any obstacle from any link [m]
+``min_clearance_per_link_m``       per link, over all obstacles [m]
+``collision``                      whether any clearance was negative
+``control_energy``                 ``int tau^T tau dt`` [N^2 m^2 s], summed at the control rate
+``torque_variation_per_s``         total variation of tau at the control rate, per second [N m/s]
+``peak_torque``                    max ``|tau_i|`` [N m]
+``final_kappa_hat``                kappa_hat at the last logged sample (8 values)
+``status``                         ``"ok"``, ``"diverged"`` or ``"interrupted"``
+=================================  =================================================================================
 
-The errors are against the desired path ``x_d`` (not the reference model).
+The errors are against the desired path ``x_d``, except ``rms_model_error_second_half_m``,
+which is against the reference model ``x_m`` that the laws actually track: with
+``reference.start = "robot"`` the difference between the two is the reference model's own
+transient from the robot's initial position.
 Clearances are taken at the logged samples (1 kHz by default).  The energy and
 torque variation are accumulated at every control period inside the loop and
 read from the last logged sample.
@@ -72,6 +76,7 @@ def compute_metrics(res: Result) -> dict:
         "max_error_m": _max(err),
         "rms_error_second_half_m": _rms(second),
         "max_error_second_half_m": _max(second),
+        "rms_model_error_second_half_m": _rms(np.linalg.norm(res.x - res.x_m, axis=1)[t >= half]),
         "min_clearance_m": min_clear,
         "min_clearance_per_link_m": [float(v) for v in per_link],
         "collision": bool(min_clear < 0.0),

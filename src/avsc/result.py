@@ -141,6 +141,19 @@ def format_rows(rows: np.ndarray) -> str:
     return "".join(",".join(map(repr, r)) + "\n" for r in rows.tolist())
 
 
+def replace_folder(tmp: Path, out: Path) -> Path:
+    """Rename the finished folder ``tmp`` to ``out``, replacing an older ``out`` (same parent)."""
+    tmp, out = Path(tmp), Path(out)
+    if out.exists():
+        trash = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=out.parent))
+        os.replace(out, trash / "old")
+        os.replace(tmp, out)
+        shutil.rmtree(trash, ignore_errors=True)
+    else:
+        os.replace(tmp, out)
+    return out
+
+
 class RunWriter:
     """Writes a run folder atomically: a temporary sibling renamed into place by :meth:`commit`.
 
@@ -166,14 +179,7 @@ class RunWriter:
     def commit(self) -> Path:
         """Close the files and move the folder into place (replacing an older run)."""
         self._csv.close()
-        if self.out.exists():
-            trash = Path(tempfile.mkdtemp(prefix=f".{self.out.name}.old.", dir=self.out.parent))
-            os.replace(self.out, trash / "old")
-            os.replace(self.tmp, self.out)
-            shutil.rmtree(trash, ignore_errors=True)
-        else:
-            os.replace(self.tmp, self.out)
-        return self.out
+        return replace_folder(self.tmp, self.out)
 
     def abort(self) -> None:
         """Remove the temporary folder."""

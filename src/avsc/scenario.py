@@ -267,7 +267,39 @@ class Controller(_Section):
     kappa_hat0: Union[float, list[float]] = 0.0
     """Initial adaptive gains kappa_hat(0): scalar or 8 values, >= 0."""
     boundary_layer: float = Field(default=0.0, ge=0.0, le=1e3)
-    """phi: 0 keeps the paper's sgn(.); phi > 0 uses sat(./phi)."""
+    """phi: 0 keeps the paper's sgn(.); phi > 0 uses sat(./phi) (laws avs*, pd-sign, pd-sliding)."""
+    # --- the paper's fixed-gain comparison laws (51), (52); Section 4 gains
+    Kp: float = Field(default=200.0, ge=0.0, le=1e6)
+    """Proportional gain of (51) and (52) [N/m on the end-effector rows of u*]."""
+    Kv: float = Field(default=20.0, ge=0.0, le=1e6)
+    """Derivative gain of (51) and (52) [N s/m]."""
+    rho: float = Field(default=200.0, ge=0.0, le=1e6)
+    """Switching gain of (51), rho sgn(eps) [N]."""
+    upsilon: float = Field(default=20.0, ge=0.0, le=1e6)
+    """Switching gain of (52), upsilon sgn(eps' + zeta eps) [N]."""
+    zeta: float = Field(default=10.0, ge=0.0, le=1e6)
+    """Slope of the sliding surface of (52) [1/s]."""
+    # --- model-based baselines (their own estimated model, see [estimate])
+    ct_Kp: float = Field(default=200.0, ge=0.0, le=1e8)
+    """Computed torque: stiffness of the error dynamics E'' + Kv E' + Kp E = 0 [1/s^2]."""
+    ct_Kv: float = Field(default=20.0, ge=0.0, le=1e6)
+    """Computed torque: damping of the error dynamics [1/s]."""
+    osc_Kp: float = Field(default=200.0, ge=0.0, le=1e8)
+    """Operational-space control: task stiffness [1/s^2]."""
+    osc_Kv: float = Field(default=20.0, ge=0.0, le=1e6)
+    """Operational-space control: task damping [1/s]."""
+    osc_eta: float = Field(default=0.01, ge=0.0, le=1e6)
+    """Operational-space control: FIRAS gain eta of U = eta/2 (1/d - 1/d0)^2 [J m^2]."""
+    osc_d0: float = Field(default=0.1, gt=0.0, le=100.0)
+    """Operational-space control: range d0 of the FIRAS potential [m]."""
+    osc_posture: float = Field(default=1.0, ge=0.0, le=1e6)
+    """Operational-space control: null-space posture stiffness towards q = 0 [N m/rad]."""
+    osc_null_damping: float = Field(default=2.0, ge=0.0, le=1e6)
+    """Operational-space control: null-space joint damping [N m s/rad]."""
+    dls_sigma: float = Field(default=0.05, gt=0.0, le=1e3)
+    """Damped least squares: smallest singular value below which damping starts (units of the Jacobian)."""
+    dls_damping: float = Field(default=0.1, gt=0.0, le=1e3)
+    """Damped least squares: damping lambda_max at a singularity (units of the Jacobian)."""
 
     @field_validator("alpha", "w", "beta", "kappa_hat0")
     @classmethod

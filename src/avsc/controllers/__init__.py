@@ -1,10 +1,24 @@
-"""Control laws, all in the extended task space, with torques ``u = Je^T u*``.
+"""Control laws, all driven by the same extended-task-space error ``Xm - X``.
+
+==================  ======================================================  ===========================
+name                law                                                      module
+==================  ======================================================  ===========================
+``avs``             the paper's adaptive law (13)-(16), i.e. (54)            :mod:`.avs`
+``avs-53``          (53): the same without the anticipation term K4.r        :mod:`.avs`
+``avs-frozen``      (13) with kappa_hat frozen at kappa_hat(0)               :mod:`.avs`
+``pd-sign``         (51): PD + sign                                          :mod:`.pd_sign`
+``pd-sliding``      (52): PD + sliding sign                                  :mod:`.pd_sign`
+``computed-torque`` inverse dynamics in the extended task space              :mod:`.computed_torque`
+``osc``             Khatib's operational-space control, null-space FIRAS     :mod:`.osc`
+==================  ======================================================  ===========================
 
 Every law is registered in :data:`CONTROLLERS` under the name used by
 ``controller.name`` and ``avsc controllers``.  A law is a compiled function
 that receives measurements (the extended state built from measured q, dq and
 the obstacle states), the reference, the kinematics (``Je``) and, for
-model-based laws only, an *estimated* model; never the plant.
+model-based laws only, an *estimated* model (``est_dyn``, ``est_aux``, built
+from ``[estimate]``); never the plant.  The model-free laws give torques
+``u = Je^T u*``; the model-based ones form their torques in joint space.
 
 To add a law: write its compiled kernel in a module of this package, give it
 a code in :data:`CONTROLLERS` with a ``pack`` function that turns the
@@ -19,6 +33,7 @@ from typing import Callable
 import numpy as np
 
 from .avs import N_GAINS, avs_param_size
+from .dispatch import CODE_AVS, CODE_COMPUTED_TORQUE, CODE_OSC, CODE_PD_SIGN, CODE_PD_SLIDING
 
 
 @dataclass(frozen=True)
@@ -29,6 +44,8 @@ class ControllerInfo:
     summary: str
     pack: Callable[["object", int], np.ndarray]
     adaptive: bool = False
+    model_based: bool = False
+    """Whether the law uses the estimated model (``[estimate]``)."""
 
 
 def _eight(v) -> np.ndarray:
@@ -60,20 +77,58 @@ def pack_avs(c, n: int, *, use_k4: bool = True, adapt: bool = True) -> np.ndarra
     return cp
 
 
+def pack_pd_sign(c, n: int) -> np.ndarray:
+    """``[Kp, Kv, rho, phi]`` for law (51); see :mod:`avsc.controllers.pd_sign`."""
+    return np.array([c.Kp, c.Kv, c.rho, c.boundary_layer])
+
+
+def pack_pd_sliding(c, n: int) -> np.ndarray:
+    """``[Kp, Kv, upsilon, zeta, phi]`` for law (52)."""
+    return np.array([c.Kp, c.Kv, c.upsilon, c.zeta, c.boundary_layer])
+
+
+def pack_computed_torque(c, n: int) -> np.ndarray:
+    """``[ct_Kp, ct_Kv, dls_sigma, dls_damping]``; see :mod:`avsc.controllers.computed_torque`."""
+    return np.array([c.ct_Kp, c.ct_Kv, c.dls_sigma, c.dls_damping])
+
+
+def pack_osc(c, n: int) -> np.ndarray:
+    """``[osc_Kp, osc_Kv, dls_sigma, dls_damping, osc_eta, osc_d0, osc_posture, osc_null_damping]``."""
+    return np.array(
+        [c.osc_Kp, c.osc_Kv, c.dls_sigma, c.dls_damping, c.osc_eta, c.osc_d0, c.osc_posture, c.osc_null_damping]
+    )
+
+
 CONTROLLERS: dict[str, ControllerInfo] = {
     "avs": ControllerInfo(
-        0, "the paper's adaptive variable-structure law (13)-(16), i.e. (54)", pack_avs, adaptive=True
+        CODE_AVS, "the paper's adaptive variable-structure law (13)-(16), i.e. (54)", pack_avs, adaptive=True
     ),
     "avs-53": ControllerInfo(
-        0,
+        CODE_AVS,
         "law (53): the adaptive law without the anticipation term K4.r",
         lambda c, n: pack_avs(c, n, use_k4=False),
         adaptive=True,
     ),
     "avs-frozen": ControllerInfo(
-        0,
+        CODE_AVS,
         "the law (13) with kappa_hat frozen at kappa_hat0 (isolates what adaptation contributes)",
         lambda c, n: pack_avs(c, n, adapt=False),
+    ),
+    "pd-sign": ControllerInfo(CODE_PD_SIGN, "law (51): PD + sign, u* = Kp e + Kv e' + rho sgn(e)", pack_pd_sign),
+    "pd-sliding": ControllerInfo(
+        CODE_PD_SLIDING, "law (52): PD + sliding sign, u* = Kp e + Kv e' + upsilon sgn(e' + zeta e)", pack_pd_sliding
+    ),
+    "computed-torque": ControllerInfo(
+        CODE_COMPUTED_TORQUE,
+        "computed torque in the extended task space, with its own estimated model ([estimate])",
+        pack_computed_torque,
+        model_based=True,
+    ),
+    "osc": ControllerInfo(
+        CODE_OSC,
+        "Khatib operational-space control, FIRAS obstacle avoidance in the null space, estimated model",
+        pack_osc,
+        model_based=True,
     ),
 }
 

@@ -1,0 +1,171 @@
+"""Small compiled linear algebra for the model-based laws (no LAPACK needed).
+
+The matrices are tiny (``n <= 20``), symmetric and positive (semi-)definite:
+``Je Je^T``, ``J M^-1 J^T`` and the mass matrix ``M``.  Three tools suffice:
+
+* :func:`sym_eig_into` - cyclic Jacobi eigen-decomposition of a symmetric matrix;
+* :func:`damped_inverse_into` - the damped inverse ``(A + lambda^2 I)^-1`` of a
+  positive semi-definite ``A = B B^T`` with the singularity-robust damping of
+  Chiaverini, Siciliano & Egeland, "Review of the damped least-squares inverse
+  kinematics with experiments on an industrial robot manipulator", IEEE Trans.
+  Control Systems Technology 2(2), 1994::
+
+      lambda^2 = lambda_max^2 (1 - (sigma_min / eps)^2)   if sigma_min < eps,
+      lambda^2 = 0                                          otherwise,
+
+  with ``sigma_min^2`` the smallest eigenvalue of ``A`` (``sigma_min`` is the
+  smallest singular value of ``B``).  Away from singularities the inverse is
+  exact; near them the damping grows smoothly and bounds the gain by
+  ``1 / (2 lambda_max)``.  No explicit inverse of a singular matrix is ever
+  formed;
+* :func:`spd_inverse_into` - the inverse of a positive-definite matrix (the
+  estimated mass matrix) by Cholesky factorisation.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+_MAX_SWEEPS = 60
+
+
+@njit(cache=True)
+def sym_eig_into(A, w, V):
+    """Eigen-decomposition ``A = V diag(w) V^T`` of a symmetric matrix (cyclic Jacobi).
+
+    Parameters
+    ----------
+    A : (n, n) float array
+        Symmetric; not modified.
+    w : (n,) float array, out
+        Eigenvalues (unsorted).
+    V : (n, n) float array, out
+        Orthonormal eigenvectors in the columns.
+    """
+    n = A.shape[0]
+    B = A.copy()
+    for i in range(n):
+        for j in range(n):
+            V[i, j] = 1.0 if i == j else 0.0
+    scale = 0.0
+    for i in range(n):
+        for j in range(n):
+            scale += B[i, j] * B[i, j]
+    tol = 1e-30 * scale
+    for _ in range(_MAX_SWEEPS):
+        off = 0.0
+        for i in range(n):
+            for j in range(i + 1, n):
+                off += B[i, j] * B[i, j]
+        if off <= tol:
+            break
+        for p in range(n):
+            for q in range(p + 1, n):
+                apq = B[p, q]
+                if apq == 0.0:
+                    continue
+                theta = (B[q, q] - B[p, p]) / (2.0 * apq)
+                sg = 1.0 if theta >= 0.0 else -1.0
+                t = sg / (abs(theta) + np.sqrt(theta * theta + 1.0))
+                c = 1.0 / np.sqrt(t * t + 1.0)
+                s = t * c
+                for k in range(n):
+                    bkp = B[k, p]
+                    bkq = B[k, q]
+                    B[k, p] = c * bkp - s * bkq
+                    B[k, q] = s * bkp + c * bkq
+                for k in range(n):
+                    bpk = B[p, k]
+                    bqk = B[q, k]
+                    B[p, k] = c * bpk - s * bqk
+                    B[q, k] = s * bpk + c * bqk
+                for k in range(n):
+                    vkp = V[k, p]
+                    vkq = V[k, q]
+                    V[k, p] = c * vkp - s * vkq
+                    V[k, q] = s * vkp + c * vkq
+    for i in range(n):
+        w[i] = B[i, i]
+
+
+@njit(cache=True)
+def damped_inverse_into(A, eps, lam_max, Ainv):
+    """Singularity-robust inverse ``(A + lambda^2 I)^-1`` of ``A = B B^T`` (module docstring).
+
+    Parameters
+    ----------
+    A : (k, k) float array
+        Symmetric positive semi-definite.
+    eps : float
+        Singular-value threshold below which damping starts (> 0), in the units of ``B``.
+    lam_max : float
+        Damping at an exact singularity (> 0), same units.
+    Ainv : (k, k) float array, out
+
+    Returns
+    -------
+    float
+        The damping ``lambda^2`` used.
+    """
+    k = A.shape[0]
+    w = np.empty(k)
+    V = np.empty((k, k))
+    sym_eig_into(A, w, V)
+    wmin = w[0]
+    for i in range(1, k):
+        if w[i] < wmin:
+            wmin = w[i]
+    if wmin < 0.0:
+        wmin = 0.0
+    lam2 = 0.0
+    if wmin < eps * eps:
+        lam2 = lam_max * lam_max * (1.0 - wmin / (eps * eps))
+    for i in range(k):
+        for j in range(k):
+            acc = 0.0
+            for a in range(k):
+                acc += V[i, a] * V[j, a] / (w[a] + lam2)
+            Ainv[i, j] = acc
+    return lam2
+
+
+@njit(cache=True)
+def spd_inverse_into(M, Minv):
+    """Inverse of a symmetric positive-definite matrix by Cholesky factorisation.
+
+    Used for the estimated mass matrix, which is positive definite for any
+    positive masses (so no damping is needed).
+
+    Parameters
+    ----------
+    M : (n, n) float array
+    Minv : (n, n) float array, out
+    """
+    n = M.shape[0]
+    Lc = np.zeros((n, n))
+    for j in range(n):
+        acc = M[j, j]
+        for k in range(j):
+            acc -= Lc[j, k] * Lc[j, k]
+        Lc[j, j] = np.sqrt(acc)
+        for i in range(j + 1, n):
+            acc = M[i, j]
+            for k in range(j):
+                acc -= Lc[i, k] * Lc[j, k]
+            Lc[i, j] = acc / Lc[j, j]
+    col = np.empty(n)
+    for c in range(n):
+        # forward: Lc y = e_c
+        for i in range(n):
+            acc = 1.0 if i == c else 0.0
+            for k in range(i):
+                acc -= Lc[i, k] * col[k]
+            col[i] = acc / Lc[i, i]
+        # backward: Lc^T x = y
+        for i in range(n - 1, -1, -1):
+            acc = col[i]
+            for k in range(i + 1, n):
+                acc -= Lc[k, i] * col[k]
+            col[i] = acc / Lc[i, i]
+        for i in range(n):
+            Minv[i, c] = col[i]
