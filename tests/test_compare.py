@@ -18,7 +18,7 @@ from avsc.result import load_run
 from avsc.scenario import ScenarioError
 
 SRC = Path(avsc.__file__).parent
-OVERLAYS = ("fig11_x_time", "fig12_y_time", "fig13_clearance_link1", "tracking_error", "torques")
+OVERLAYS = ("fig11_x_time", "fig12_y_time", "fig13_clearance_link1", "tracking_error", "tracking_error_model", "torques")
 
 
 def test_variants_differ_only_in_the_controller_name():

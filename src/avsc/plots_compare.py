@@ -5,7 +5,7 @@ if None), returns its artists and never calls ``show()``.  They read saved
 results only, so a compare folder is enough to redraw them.
 :func:`save_compare_figures` writes them with the stable stems of
 :data:`COMPARE_FIGURES` (``fig11_x_time``, ``fig12_y_time``,
-``fig13_clearance_link1``, ``tracking_error``, ``torques``).
+``fig13_clearance_link1``, ``tracking_error``, ``tracking_error_model``, ``torques``).
 """
 from __future__ import annotations
 
@@ -34,6 +34,10 @@ def _label(label: str, res: Result) -> str:
     return label if res.status == "ok" else f"{label} ({res.status})"
 
 
+def _legend(ax: Axes) -> None:
+    ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8, frameon=False)
+
+
 def _desired(runs: Runs, ax: Axes, column: str, sym: str) -> list:
     """The desired coordinate, from the longest run (all runs share the scenario's path)."""
     if not runs:
@@ -51,7 +55,7 @@ def plot_x_time(runs: Runs, ax: Optional[Axes] = None) -> list:
     ax.set_xlabel("t [s]")
     ax.set_ylabel("x [m]")
     ax.set_title("End-effector x")
-    ax.legend(loc="best", fontsize=8)
+    _legend(ax)
     return arts
 
 
@@ -64,7 +68,7 @@ def plot_y_time(runs: Runs, ax: Optional[Axes] = None) -> list:
     ax.set_xlabel("t [s]")
     ax.set_ylabel("y [m]")
     ax.set_title("End-effector y")
-    ax.legend(loc="best", fontsize=8)
+    _legend(ax)
     return arts
 
 
@@ -86,7 +90,7 @@ def plot_clearance_link(runs: Runs, ax: Optional[Axes] = None, *, link: int = 1)
     ax.set_xlabel("t [s]")
     ax.set_ylabel(f"clearance of link {link} [m]")
     ax.set_title(f"Distance between the obstacle and link {link}")
-    ax.legend(loc="best", fontsize=8)
+    _legend(ax)
     return arts
 
 
@@ -100,7 +104,25 @@ def plot_tracking_error(runs: Runs, ax: Optional[Axes] = None) -> list:
     ax.set_xlabel("t [s]")
     ax.set_ylabel(r"$\|x - x_d\|$ [m]")
     ax.set_title("Tracking error")
-    ax.legend(loc="best", fontsize=8)
+    _legend(ax)
+    return arts
+
+
+def plot_model_error(runs: Runs, ax: Optional[Axes] = None) -> list:
+    """Error against the reference model ``|x - x_m|`` for every law, on a log scale.
+
+    This is what the laws regulate; ``|x - x_d|`` adds the reference model's own
+    transient from the robot's initial position.
+    """
+    ax = _ax(ax)
+    arts = []
+    for k, (label, res) in enumerate(runs):
+        err = np.linalg.norm(res.x - res.x_m, axis=1)
+        arts += ax.semilogy(res.t, np.maximum(err, 1e-9), lw=0.9, color=f"C{k}", label=_label(label, res))
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(r"$\|x - x_m\|$ [m]")
+    ax.set_title("Error against the reference model")
+    _legend(ax)
     return arts
 
 
@@ -140,7 +162,7 @@ def plot_torques(runs: Runs, ax: Optional[Sequence[Axes]] = None) -> list:
         if i < len(ax) - 1:
             a.set_xlabel("")
     ax[0].set_title("Joint torques")
-    ax[0].legend(loc="upper right", fontsize=7, ncol=2)
+    _legend(ax[len(ax) // 2])
     return arts
 
 
@@ -149,6 +171,7 @@ COMPARE_FIGURES = {
     "fig12_y_time": plot_y_time,
     "fig13_clearance_link1": plot_clearance_link,
     "tracking_error": plot_tracking_error,
+    "tracking_error_model": plot_model_error,
 }
 """Stems of the single-axes overlay figures; ``torques`` (one axes per joint) is added by
 :func:`save_compare_figures`."""
@@ -159,11 +182,11 @@ def save_compare_figures(runs: Runs, folder: Path) -> list[Path]:
     out: list[Path] = []
     with plt.rc_context(STYLE):
         for stem, fn in COMPARE_FIGURES.items():
-            fig, ax = plt.subplots(figsize=(7.2, 4.2))
+            fig, ax = plt.subplots(figsize=(8.6, 4.2))
             fn(runs, ax=ax)
             out += save_figure(fig, folder, stem)
         n = runs[0][1].n if runs else 1
-        fig, axs = plt.subplots(n, 1, sharex=True, figsize=(7.2, 2.0 * n + 0.6))
+        fig, axs = plt.subplots(n, 1, sharex=True, figsize=(8.6, 2.0 * n + 0.6))
         plot_torques(runs, ax=list(np.atleast_1d(axs)))
         out += save_figure(fig, folder, "torques")
     return out
