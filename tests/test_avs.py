@@ -242,7 +242,12 @@ def test_torques_are_Je_transpose_ustar():
     dk = np.empty(8)
     s = np.empty(3)
     q = np.zeros(3)
-    control(0, cp, np.zeros((3, 4)), np.zeros(4), 0.0, xs, xm, r, Je, q, q, kappa, u, ustar, dk, s)
+    L = np.full(3, 0.5)
+    opos = np.zeros((1, 2))
+    control(
+        0, cp, np.zeros((3, 4)), np.zeros(4), L, opos, opos, np.full(1, 0.05), np.zeros((1, 3)),
+        np.array([1.0, 2.0, 0.1]), np.array([-1.0, -1.0, 1.0]), 0.0, xs, xm, r, Je, q, q, kappa, u, ustar, dk, s,
+    )
     u_ref, dk_ref, _ = paper_law(P, xs, xm, r, kappa)
     np.testing.assert_allclose(ustar, u_ref, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(u, Je.T @ u_ref, rtol=1e-12, atol=1e-12)

@@ -503,7 +503,10 @@ def test_cli_refuses_to_replace_a_folder_that_is_not_a_run(tmp_path, capsys):
     (precious / "thesis.tex").write_text("years of work")
     assert main(["run", "paper", "--set", "simulation.duration=0.01", "--out", str(precious), "-q"]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "is not an avsc run folder" in err and "refusing to replace it" in err
+    assert err.count("\n") == 1 and "is not an avsc output folder" in err and "refusing to replace it" in err
+    for cmd in (["compare", "paper"], ["stability", "paper"]):  # checked before any simulation
+        assert main([*cmd, "--set", "simulation.duration=0.01", "--out", str(precious), "-q"]) == 2
+        assert "is not an avsc output folder" in capsys.readouterr().err
     assert (precious / "thesis.tex").read_text() == "years of work"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["src"]
     (tmp_path / "file").write_text("x")

@@ -125,10 +125,11 @@ def test_ctrl_c_during_the_commit_is_held_until_the_folder_is_in_place(tmp_path,
         os.kill(os.getpid(), signal.SIGINT)  # arrives between the renames
         real(a, b)
 
-    monkeypatch.setattr(result_mod.os, "replace", replace)
+    monkeypatch.setattr(result_mod.os, "replace", replace)  # (os.replace everywhere: no report below)
     run = tmp_path / "run"
     with pytest.raises(KeyboardInterrupt, match="committed complete"):
-        run_scenario_to_folder(load_scenario("paper", ["simulation.duration=0.2"]), run, figures=False, quiet=True)
+        run_scenario_to_folder(load_scenario("paper", ["simulation.duration=0.2"]), run, figures=False, report=False,
+                              quiet=True)
     met = json.loads((run / "metrics.json").read_text())
     assert met["status"] == "ok"
     _check_complete_csv(run, met)

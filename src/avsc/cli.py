@@ -1,13 +1,25 @@
 """The ``avsc`` command line.
 
-``avsc run SCENARIO [--out DIR] [--set section.key=value ...]``
-    Simulate a scenario and write a run folder.
+``avsc run SCENARIO [--out DIR] [--set section.key=value ...] [--no-figures] [--no-report]``
+    Simulate a scenario and write a run folder (figures and ``report.html`` included).
+``avsc animate RUN_DIR [--fps 25] [--no-mp4] [--still T] [--engine {2d,mujoco}] [--out FILE]``
+    Write ``animation.gif`` (and ``animation.mp4`` where ffmpeg exists) from a saved run;
+    ``--engine mujoco`` renders a 3-D view off-screen (EGL) instead, falling back to the
+    2-D animation in one line where EGL is missing.
+``avsc report DIR``
+    Write ``report.html`` for a run folder or a compare folder, from the saved files.
+``avsc compare SCENARIO [--controllers a,b,...] [--out DIR] [--set ...] [--no-report]``
+    Run several control laws on one scenario; write one run folder per law,
+    ``comparison.csv``, ``comparison.md``, overlay figures (Figs. 11-13) and ``report.html``.
 ``avsc soak SCENARIO [--duration 600] [--window 20] [--out DIR] [--set ...]``
     A long run, with the metrics of every window (``windows.csv``) and ``soak.png``.
 ``avsc scenarios``
     List the built-in scenarios.
 ``avsc controllers``
     List the control laws.
+``avsc stability SCENARIO [--out DIR] [--periods-ms ...] [--key KEY] [--values ...]``
+    Map stability over the control period against a scenario key (default
+    ``criterion.h_scale``): a CSV and a heat-map figure.
 
 Errors in the input are reported in one line naming the field, with exit
 status 2 and nothing written.  A diverged run exits with status 1, an
@@ -41,7 +53,7 @@ class CliError(Exception):
     """A user error: printed as one line, exit status 2."""
 
 
-def _progress(quiet: bool, label: str):
+def _progress(quiet: bool, label: str, unit: str = "{task.fields[t]:.2f}/{task.total:.2f} s sim"):
     """A rich progress bar on stderr (a no-op when quiet or not a terminal)."""
     from contextlib import nullcontext
 
@@ -52,7 +64,7 @@ def _progress(quiet: bool, label: str):
     return Progress(
         TextColumn(f"[bold]{label}[/bold]"),
         BarColumn(),
-        TextColumn("{task.fields[t]:.2f}/{task.total:.2f} s sim"),
+        TextColumn(unit),
         TimeRemainingColumn(),
         transient=True,
         console=__import__("rich.console", fromlist=["Console"]).Console(stderr=True),
@@ -64,6 +76,7 @@ def run_scenario_to_folder(
     out: Path,
     *,
     figures: bool = True,
+    report: bool = True,
     quiet: bool = False,
     label: Optional[str] = None,
     extra_outputs: Optional[Callable[[object, Path], None]] = None,
@@ -72,6 +85,8 @@ def run_scenario_to_folder(
 ):
     """Simulate ``sc`` and write its run folder atomically, streaming the log.
 
+    The folder gets ``scenario.toml``, ``trajectory.csv``, ``metrics.json``, the figures,
+    whatever ``extra_outputs(result, folder)`` writes, and ``report.html``.
     Every chunk of logged rows goes to ``trajectory.csv`` and to a
     :class:`~avsc.metrics.MetricsAccumulator` as it is produced; only a copy
     decimated to at most ``figure_rows`` rows (all rows for shorter runs) is
@@ -84,7 +99,9 @@ def run_scenario_to_folder(
     out : Path
         The run folder; an existing one is replaced only if it is an earlier avsc output.
     figures : bool
-        Write the per-run figures.
+        Write the per-run figures (:data:`avsc.plots.RUN_FIGURES`).
+    report : bool
+        Write ``report.html``.
     quiet : bool
         No progress bar.
     label : str, optional
@@ -154,6 +171,10 @@ def run_scenario_to_folder(
                 save_soak_figure(res, windows, writer.path)
         if extra_outputs is not None:
             extra_outputs(res, writer.path)
+        if report:
+            from .report import write_report
+
+            write_report(writer.path, render_missing=False)
         writer.commit()
     return res, met
 
@@ -165,7 +186,9 @@ def _fmt_mm(v: float) -> str:
 def cmd_run(args: argparse.Namespace) -> int:
     sc = load_scenario(args.scenario, args.set)
     out = Path(args.out) if args.out else Path("runs") / sc.name
-    res, met = run_scenario_to_folder(sc, out, figures=not args.no_figures, quiet=args.quiet)
+    res, met = run_scenario_to_folder(
+        sc, out, figures=not args.no_figures, report=not args.no_report, quiet=args.quiet
+    )
     if not args.quiet:
         print(
             f"{sc.name}: {met['status']}  rms error (2nd half) {_fmt_mm(met['rms_error_second_half_m'])}"
@@ -229,6 +252,131 @@ def cmd_soak(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _run_dir(path: str) -> Path:
+    folder = Path(path)
+    if not folder.is_dir():
+        raise CliError(f"RUN_DIR {path}: no such folder")
+    if not ((folder / "trajectory.csv").is_file() and (folder / "scenario.toml").is_file()):
+        raise CliError(f"RUN_DIR {path}: not a run folder (needs trajectory.csv and scenario.toml)")
+    return folder
+
+
+def _animate_2d(args: argparse.Namespace) -> int:
+    """The 2-D animation (``--engine 2d``, and the fallback of the 3-D view)."""
+    from .result import load_run
+
+    folder = _run_dir(args.run_dir)
+    if not 1 <= args.fps <= 100:
+        raise CliError(f"--fps: must be within [1, 100] frames per second; got {args.fps:g}")
+    res = load_run(folder)
+    if len(res.t) < 2:
+        raise CliError(f"RUN_DIR {args.run_dir}: the run has fewer than 2 logged samples")
+    if args.still is not None:
+        from .animate import save_still
+
+        if not res.t[0] <= args.still <= res.t[-1]:
+            raise CliError(f"--still: t must be within [{res.t[0]:g}, {res.t[-1]:g}] s; got {args.still:g}")
+        path = save_still(res, args.still, folder / "animation_frame.png")
+        if not args.quiet:
+            print(f"wrote {path}")
+        return EXIT_OK
+    from .animate import ffmpeg_available, frame_times, write_animation
+
+    mp4 = False if args.no_mp4 else ffmpeg_available()
+    total = len(frame_times(res, args.fps))
+    with _progress(args.quiet, "animate", "{task.completed:.0f}/{task.total:.0f} frames") as bar:
+        task = bar.add_task("frames", total=total) if bar else None
+
+        def progress(done: int, n: int) -> None:
+            if bar is not None:
+                bar.update(task, completed=done)
+
+        paths = write_animation(res, folder, fps=args.fps, mp4=mp4, progress=progress)
+    if (folder / "report.html").is_file():
+        from .report import write_report
+
+        paths.append(write_report(folder, render_missing=False))
+    if not args.quiet:
+        for p in paths:
+            print(f"wrote {p} ({p.stat().st_size / 1e6:.2f} MB)")
+        if not mp4 and not args.no_mp4:
+            print("no ffmpeg: animation.mp4 skipped (pip install 'avsc[video]')")
+    return EXIT_OK
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from .report import write_report
+
+    folder = Path(args.dir)
+    if not folder.is_dir():
+        raise CliError(f"DIR {args.dir}: no such folder")
+    path = write_report(folder)
+    if not args.quiet:
+        print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
+    return EXIT_OK
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    import shutil
+    import tempfile
+
+    from .compare import check_controller_names, comparison_csv, comparison_markdown, comparison_rows, controller_variants
+    from .controllers import CONTROLLERS
+    from .result import check_replaceable, replace_folder
+
+    names = check_controller_names(args.controllers.split(",")) if args.controllers else list(CONTROLLERS)
+    sc = load_scenario(args.scenario, args.set)
+    variants = controller_variants(sc, names)
+    out = Path(args.out) if args.out else Path("runs") / f"{sc.name}-compare"
+    check_replaceable(out)  # before any simulation
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    command = "avsc compare " + " ".join(
+        [args.scenario]
+        + ([f"--controllers {args.controllers}"] if args.controllers else [])
+        + [f"--set {x}" for x in args.set]
+    )
+    try:
+        metrics: dict[str, dict] = {}
+        runs = []
+        for i, var in enumerate(variants):
+            name = var.controller.name
+            label = f"[{i + 1}/{len(variants)}] {name}"
+            res, met = run_scenario_to_folder(
+                var, tmp / name, figures=not args.no_figures, report=not args.no_report, quiet=args.quiet, label=label
+            )
+            if res.status == "interrupted":
+                raise KeyboardInterrupt
+            metrics[name] = met
+            runs.append((name, res))
+            if not args.quiet:
+                extra = f" ({res.message})" if res.status != "ok" else ""
+                print(
+                    f"{label:24s} {met['status']:9s} rms error (2nd half) {_fmt_mm(met['rms_error_second_half_m'])}"
+                    f"  min clearance {_fmt_mm(met['min_clearance_m'])}"
+                    f"  collision {'yes' if met['collision'] else 'no'}  ({res.wall_time:.2f} s wall){extra}",
+                    flush=True,
+                )
+        rows = comparison_rows(metrics)
+        (tmp / "comparison.csv").write_text(comparison_csv(rows), encoding="utf-8")
+        (tmp / "comparison.md").write_text(comparison_markdown(rows, sc, command), encoding="utf-8")
+        if not args.no_figures:
+            from .plots_compare import save_compare_figures
+
+            save_compare_figures(runs, tmp)
+        if not args.no_report:
+            from .report import write_report
+
+            write_report(tmp, render_missing=False)
+        replace_folder(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    if not args.quiet:
+        print(f"wrote {out}/")
+    return EXIT_OK
+
+
 def cmd_scenarios(args: argparse.Namespace) -> int:
     for name in builtin_names():
         sc = load_scenario(name)
@@ -244,6 +392,166 @@ def cmd_controllers(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _split(text: str, what: str) -> list[str]:
+    items = [x.strip() for x in text.split(",") if x.strip()]
+    if not items:
+        raise CliError(f"{what}: needs a comma-separated list")
+    return items
+
+
+def _periods_ms(text: str) -> list[float]:
+    out = []
+    for x in _split(text, "--periods-ms"):
+        try:
+            v = float(x)
+        except ValueError:
+            raise CliError(f"--periods-ms: {x!r} is not a number (control periods in ms)") from None
+        if not (math.isfinite(v) and v > 0.0):
+            raise CliError(f"--periods-ms: periods must be > 0 ms; got {x}")
+        out.append(v * 1e-3)
+    return out
+
+
+def _cell_progress(quiet: bool, total: int, describe: Callable[[int], str]):
+    """Progress over map cells: a bar on a terminal, else one line per cell on stderr."""
+    from contextlib import contextmanager
+
+    @contextmanager
+    def ctx():
+        if quiet:
+            yield lambda done, tot, i, met: None
+            return
+        if sys.stderr.isatty():
+            from rich.console import Console
+            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+            with Progress(TextColumn("[bold]stability[/bold]"), BarColumn(), MofNCompleteColumn(),
+                          TimeRemainingColumn(), transient=True, console=Console(stderr=True)) as bar:
+                task = bar.add_task("cells", total=total)
+                yield lambda done, tot, i, met: bar.update(task, completed=done)
+            return
+
+        def line(done: int, tot: int, i: int, met: dict) -> None:
+            print(f"[{done}/{tot}] {describe(i)}: {met['status']}", file=sys.stderr, flush=True)
+
+        yield line
+
+    return ctx()
+
+
+def _write_folder_atomically(out: Path, write: Callable[[Path], None]) -> None:
+    """Fill a temporary sibling of ``out`` with ``write(folder)``, then rename it into place."""
+    import shutil
+    import tempfile
+
+    from .result import replace_folder
+
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        write(tmp)
+        replace_folder(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def cmd_stability(args: argparse.Namespace) -> int:
+    from . import stability as st
+
+    periods = _periods_ms(args.periods_ms) if args.periods_ms else list(st.DEFAULT_PERIODS)
+    values = _split(args.values, "--values") if args.values else list(st.DEFAULT_VALUES)
+    if args.values is None and args.key != st.DEFAULT_KEY:
+        raise CliError(f"--values: needed with --key {args.key} (the defaults are for {st.DEFAULT_KEY})")
+    if args.jobs is not None and args.jobs < 1:
+        raise CliError(f"--jobs: must be >= 1; got {args.jobs}")
+    base = load_scenario(args.scenario, args.set)
+    cells = st.build_cells(args.scenario, args.set, periods, args.key, values, args.duration)
+    out = Path(args.out) if args.out else Path("runs") / f"stability-{base.name}"
+    from .result import check_replaceable
+
+    check_replaceable(out)  # before the map is computed
+    jobs = args.jobs or st.default_jobs()
+
+    def describe(i: int) -> str:
+        return f"T = {cells[i].period * 1e3:g} ms, {args.key} = {cells[i].requested}"
+
+    with _cell_progress(args.quiet, len(cells), describe) as prog:
+        metrics = st.simulate_cells([c.scenario for c in cells], jobs=jobs, progress=prog)
+    rows = st.stability_rows(cells, metrics, args.key)
+
+    def write(folder: Path) -> None:
+        (folder / "scenario.toml").write_text(base.to_toml(), encoding="utf-8")
+        st.write_csv(folder / "stability.csv", rows)
+        if not args.no_figures:
+            _save_stability_figure(st.grid_arrays(rows), folder, args.key)
+
+    _write_folder_atomically(out, write)
+    if not args.quiet:
+        g = st.grid_arrays(rows)
+        for i, v in enumerate(g["values"]):
+            ok = g["periods"][g["stable"][i]]
+            lim = f"stable up to {ok.max() * 1e3:.3g} ms" if ok.size else "never stable"
+            gaps = " (with gaps)" if ok.size and not g["stable"][i][g["periods"] <= ok.max()].all() else ""
+            print(f"{args.key} = {v:.4g}{' (auto)' if g['requested'][i] == 'auto' else ''}: {lim}{gaps}")
+        print(f"wrote {out}/")
+    return EXIT_OK
+
+
+def _save_stability_figure(g: dict, folder: Path, key: str) -> None:
+    import matplotlib.pyplot as plt
+
+    from .plots import STYLE, save_figure
+    from .stability_plot import plot_stability_map
+
+    with plt.rc_context(STYLE):
+        fig, ax = plt.subplots(figsize=(1.2 + 0.75 * len(g["periods"]), 1.4 + 0.42 * len(g["values"])))
+        plot_stability_map(g["periods"], g["values"], g["rms"], g["stable"], t_end=g["t_end"],
+                           collision=g["collision"], requested=g["requested"], key=key, ax=ax)
+        save_figure(fig, folder, "stability_map")
+
+
+def cmd_animate(args: argparse.Namespace) -> int:
+    if args.engine == "mujoco":
+        from .animate_mujoco import RenderUnavailable, render_mujoco_animation
+
+        run_dir = _run_dir(args.run_dir)
+        out = Path(args.out) if args.out else None
+        try:
+            with _frames_progress(args.quiet) as progress:
+                path = render_mujoco_animation(run_dir, out, fps=args.fps, progress=progress)
+        except RenderUnavailable as exc:
+            print(f"avsc: no 3-D view: {exc}; falling back to the 2-D animation", file=sys.stderr)
+            return _animate_2d(args)
+        except ValueError as exc:
+            raise CliError(str(exc)) from None
+        if not args.quiet:
+            print(f"wrote {path}")
+        return EXIT_OK
+    return _animate_2d(args)
+
+
+def _frames_progress(quiet: bool):
+    """A context giving ``progress(done, total)`` for rendered frames (a no-op when quiet or not a terminal)."""
+    from contextlib import contextmanager
+
+    @contextmanager
+    def bar():
+        if quiet or not sys.stderr.isatty():
+            yield None
+            return
+        from rich.console import Console
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+
+        with Progress(
+            TextColumn("[bold]frames[/bold]"), BarColumn(), MofNCompleteColumn(), transient=True, console=Console(stderr=True)
+        ) as prog:
+            task = prog.add_task("frames", total=None)
+            yield lambda done, total: prog.update(task, completed=done, total=total)
+
+    return bar()
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="avsc",
@@ -257,7 +565,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("scenario", help="built-in name (see `avsc scenarios`) or path to a TOML file")
     r.add_argument("--out", help="run folder to write (default: runs/NAME)")
     r.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="override a key")
-    r.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    r.add_argument("--no-figures", action="store_true", help="skip the figures (PNG and SVG)")
     r.add_argument("--no-report", action="store_true", help="skip the HTML report")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
     r.set_defaults(func=cmd_run)
@@ -272,11 +580,60 @@ def build_parser() -> argparse.ArgumentParser:
     k.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
     k.set_defaults(func=cmd_soak)
 
+    a = sub.add_parser("animate", help="write animation.gif (and .mp4) of a saved run, or a 3-D MuJoCo view")
+    a.add_argument("run_dir", metavar="RUN_DIR", help="a run folder written by `avsc run`")
+    a.add_argument(
+        "--engine", choices=["2d", "mujoco"], default="2d", help="2-D figure (default) or MuJoCo's 3-D view (EGL)"
+    )
+    a.add_argument("--out", help="with --engine mujoco: output file, .mp4 or .gif (default: in RUN_DIR)")
+    a.add_argument("--fps", type=float, default=25.0, help="frames per second of simulated time (default 25)")
+    a.add_argument("--no-mp4", action="store_true", help="skip animation.mp4 even if ffmpeg is available")
+    a.add_argument(
+        "--still", type=float, metavar="T", help="write only the frame at time T [s] as animation_frame.png"
+    )
+    a.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
+    a.set_defaults(func=cmd_animate)
+
+    rp = sub.add_parser("report", help="write report.html for a run or compare folder")
+    rp.add_argument("dir", metavar="DIR", help="a run folder (`avsc run`) or a compare folder (`avsc compare`)")
+    rp.add_argument("-q", "--quiet", action="store_true", help="no summary")
+    rp.set_defaults(func=cmd_report)
+    cp = sub.add_parser(
+        "compare",
+        help="run several control laws on one scenario and compare them",
+        description="Run every law (or those given) on one scenario, changing only controller.name. "
+        "Writes one run folder per law, comparison.csv, comparison.md and overlay figures. "
+        "A law that diverges is a result (its row says so), not an error.",
+    )
+    cp.add_argument("scenario", help="built-in name (see `avsc scenarios`) or path to a TOML file")
+    cp.add_argument(
+        "--controllers", metavar="A,B,...", help="comma-separated names from `avsc controllers` (default: all)"
+    )
+    cp.add_argument("--out", help="compare folder to write (default: runs/NAME-compare)")
+    cp.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="override a key")
+    cp.add_argument("--no-figures", action="store_true", help="skip all figures")
+    cp.add_argument("--no-report", action="store_true", help="skip the HTML reports")
+    cp.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")
+    cp.set_defaults(func=cmd_compare)
+
     s = sub.add_parser("scenarios", help="list the built-in scenarios")
     s.set_defaults(func=cmd_scenarios)
 
     c = sub.add_parser("controllers", help="list the control laws")
     c.set_defaults(func=cmd_controllers)
+
+    m = sub.add_parser("stability", help="map stable/diverged over the control period against a scenario key")
+    m.add_argument("scenario", help="built-in name or path to a TOML file (the base of every cell)")
+    m.add_argument("--out", help="folder to write (default: runs/stability-NAME)")
+    m.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="override a key in every cell")
+    m.add_argument("--periods-ms", help="comma-separated control periods [ms] (default: 0.05,0.1,0.2,0.35,0.5,0.75,1,1.5,2)")
+    m.add_argument("--key", default="criterion.h_scale", help="the scenario key of the rows (default: criterion.h_scale)")
+    m.add_argument("--values", help="comma-separated values of --key (default for h_scale: 0.05,0.1,0.2,auto,0.5,0.7,1)")
+    m.add_argument("--duration", type=float, help="simulated time per cell [s] (default: the scenario's)")
+    m.add_argument("--jobs", type=int, help="worker processes (default: the usable cores, at most 2)")
+    m.add_argument("--no-figures", action="store_true", help="write the CSV only")
+    m.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")
+    m.set_defaults(func=cmd_stability)
     return p
 
 

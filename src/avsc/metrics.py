@@ -10,6 +10,7 @@ key                                meaning
 ``max_error_m``                    max of ``|x - x_d|`` [m]
 ``rms_error_second_half_m``        the same over ``t >= duration / 2`` [m]
 ``max_error_second_half_m``        [m]
+``rms_model_error_second_half_m``  RMS of ``|x - x_m|`` (against the reference model) over ``t >= duration / 2`` [m]
 ``min_clearance_m``                smallest clearance of any obstacle from any link [m]
 ``min_clearance_per_link_m``       per link, over all obstacles [m]
 ``collision``                      whether any clearance was negative
@@ -26,7 +27,10 @@ key                                meaning
 ``faults``                         what the faults of the run did (see :func:`fault_summary`)
 =================================  ===============================================================
 
-The errors are against the desired path ``x_d`` (not the reference model).
+The errors are against the desired path ``x_d``, except ``rms_model_error_second_half_m``,
+which is against the reference model ``x_m`` that the laws actually track: with
+``reference.start = "robot"`` the difference between the two is the reference model's own
+transient from the robot's initial position.
 Clearances are taken at the logged samples (1 kHz by default).  The energy and
 torque variation are accumulated at every control period inside the loop and
 read from the last logged sample.
@@ -83,6 +87,7 @@ class MetricsAccumulator:
         self._t = ix["t"]
         self._xy = [ix["x"], ix["y"]]
         self._xyd = [ix["x_d"], ix["y_d"]]
+        self._xym = [ix["x_m"], ix["y_m"]]
         self._tau = [ix[f"tau{i + 1}"] for i in range(n)]
         self._kap = [ix[f"kappa_hat{g + 1}"] for g in range(8)]
         self._clear = [[ix[f"clearance{j + 1}_{i + 1}"] for i in range(n)] for j in range(m)]
@@ -97,7 +102,7 @@ class MetricsAccumulator:
         self.window = window
         self.rows = 0
         self.all_finite = True
-        self.sq = self.sq2 = self.sq_fail = 0.0
+        self.sq = self.sq2 = self.sq_fail = self.sq_model2 = 0.0
         self.count2 = self.count_fail = 0
         self.max_err = self.max_err2 = -math.inf
         self.min_clear = np.full(n, math.inf)
@@ -128,6 +133,9 @@ class MetricsAccumulator:
             self.sq2 += float(np.sum(e2[second]))
             self.count2 += int(np.count_nonzero(second))
             self.max_err2 = max(self.max_err2, float(np.max(err[second])))
+            em = np.hypot(rows[second, self._xy[0]] - rows[second, self._xym[0]],
+                          rows[second, self._xy[1]] - rows[second, self._xym[1]])
+            self.sq_model2 += float(np.sum(em * em))
         clear = None
         if self.m:
             clear = np.min(np.stack([rows[:, c] for c in self._clear]), axis=0)  # (r, n) over obstacles
@@ -222,6 +230,7 @@ class MetricsAccumulator:
             "max_error_m": self.max_err if have else math.nan,
             "rms_error_second_half_m": math.sqrt(self.sq2 / self.count2) if self.count2 else math.nan,
             "max_error_second_half_m": self.max_err2 if self.count2 else math.nan,
+            "rms_model_error_second_half_m": math.sqrt(self.sq_model2 / self.count2) if self.count2 else math.nan,
             "min_clearance_m": min_clear,
             "min_clearance_per_link_m": [float(v) for v in per_link],
             "collision": bool(min_clear < 0.0),

@@ -159,8 +159,9 @@ class OutputError(Exception):
     """An output folder that cannot be written (printed as one line by the CLI)."""
 
 
-OUTPUT_MARKERS = ("scenario.toml", "metrics.json")
-"""Files that mark a folder as an avsc output, which a new run may replace."""
+OUTPUT_MARKERS = ("scenario.toml", "metrics.json", "comparison.csv", "stability.csv")
+"""Files that mark a folder as an avsc output (a run, compare or stability folder), which a
+new output may replace."""
 
 
 def _is_avsc_output(folder: Path) -> bool:
@@ -175,6 +176,23 @@ def _is_avsc_output(folder: Path) -> bool:
     return empty or any((folder / mk).is_file() for mk in OUTPUT_MARKERS)
 
 
+def check_replaceable(out: Path) -> None:
+    """Raise :class:`OutputError` unless ``out`` is free or an earlier avsc output.
+
+    Called before any work, so that a mistaken ``--out ~`` costs nothing and deletes nothing.
+    """
+    out = Path(out)
+    if out.name in ("", ".", ".."):
+        raise OutputError(f"{out}: not a folder name an output can be written to")
+    if out.is_symlink() or (out.exists() and not out.is_dir()):
+        raise OutputError(f"{out}: exists and is not a folder; refusing to replace it")
+    if out.is_dir() and not _is_avsc_output(out):
+        raise OutputError(
+            f"{out}: exists and is not an avsc output folder (no {', '.join(OUTPUT_MARKERS)}); "
+            "refusing to replace it"
+        )
+
+
 @contextmanager
 def _sigint_deferred() -> Iterator[list]:
     """Hold a Ctrl-C until the block is done; yields a list that is non-empty if one came."""
@@ -187,6 +205,27 @@ def _sigint_deferred() -> Iterator[list]:
         yield got
     finally:
         signal.signal(signal.SIGINT, previous)
+
+
+def replace_folder(tmp: Path, out: Path) -> Path:
+    """Rename the finished folder ``tmp`` to ``out``, replacing an older ``out`` (same parent).
+
+    A Ctrl-C during the renames is held until they are done, then raised as
+    ``KeyboardInterrupt("... committed complete ...")``: the folder at ``out`` is complete.
+    """
+    tmp, out = Path(tmp), Path(out)
+    check_replaceable(out)
+    with _sigint_deferred() as interrupted:
+        if out.exists():
+            trash = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=out.parent))
+            os.replace(out, trash / "old")
+            os.replace(tmp, out)
+            shutil.rmtree(trash, ignore_errors=True)
+        else:
+            os.replace(tmp, out)
+    if interrupted:
+        raise KeyboardInterrupt(f"{out} was committed complete before the interrupt")
+    return out
 
 
 class RunWriter:
@@ -204,15 +243,7 @@ class RunWriter:
 
     def __init__(self, out: Path, columns: list[str]):
         self.out = Path(out)
-        if self.out.name in ("", ".", ".."):
-            raise OutputError(f"{out}: not a folder name a run can be written to")
-        if self.out.is_symlink() or (self.out.exists() and not self.out.is_dir()):
-            raise OutputError(f"{out}: exists and is not a folder; refusing to replace it")
-        if self.out.is_dir() and not _is_avsc_output(self.out):
-            raise OutputError(
-                f"{out}: exists and is not an avsc run folder (no scenario.toml or metrics.json); "
-                "refusing to replace it"
-            )
+        check_replaceable(self.out)
         try:
             self.out.parent.mkdir(parents=True, exist_ok=True)
             self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.out.name}.", dir=self.out.parent))
@@ -233,23 +264,9 @@ class RunWriter:
         return self.tmp
 
     def commit(self) -> Path:
-        """Close the files and move the folder into place (replacing an older run).
-
-        A Ctrl-C during the renames is held until they are done, then raised as
-        ``KeyboardInterrupt("...committed...")``: the folder at ``out`` is complete.
-        """
+        """Close the files and move the folder into place (:func:`replace_folder`)."""
         self._csv.close()
-        with _sigint_deferred() as interrupted:
-            if self.out.exists():
-                trash = Path(tempfile.mkdtemp(prefix=f".{self.out.name}.old.", dir=self.out.parent))
-                os.replace(self.out, trash / "old")
-                os.replace(self.tmp, self.out)
-                shutil.rmtree(trash, ignore_errors=True)
-            else:
-                os.replace(self.tmp, self.out)
-        if interrupted:
-            raise KeyboardInterrupt(f"{self.out} was committed complete before the interrupt")
-        return self.out
+        return replace_folder(self.tmp, self.out)
 
     def abort(self) -> None:
         """Remove the temporary folder."""

@@ -265,6 +265,21 @@ class Criterion(_Section):
     """Barrier height at contact (d = 0) [J]."""
     d0: float = Field(default=0.1, gt=0.0, le=100.0)
     """Range of the barrier [m]: it acts where the clearance is below d0."""
+    h_scale: Union[float, Literal["auto"]] = 1.0
+    """``c`` in ``X = [x; c h]`` (> 0, <= 1e6): the same as using ``c Omega`` as the criterion, so the
+    zero set of h is unchanged; 1 is the paper's law.  ``"auto"`` is resolved when the scenario is
+    validated, from the kinematics and the criterion only (:mod:`avsc.hscale`), and the resolved
+    scenario holds the number."""
+
+    @field_validator("h_scale", mode="before")
+    @classmethod
+    def _h_scale(cls, v: Any) -> Any:
+        if v == "auto":
+            return v
+        ok = isinstance(v, (int, float)) and not isinstance(v, bool) and 0.0 < v <= 1e6
+        if not ok:
+            raise ValueError(f'must be a number > 0 and <= 1e6, or "auto"; got {v!r}')
+        return float(v)
 
 
 class Controller(_Section):
@@ -291,7 +306,39 @@ class Controller(_Section):
     kappa_hat0: Union[float, list[float]] = 0.0
     """Initial adaptive gains kappa_hat(0): scalar or 8 values, >= 0."""
     boundary_layer: float = Field(default=0.0, ge=0.0, le=1e3)
-    """phi: 0 keeps the paper's sgn(.); phi > 0 uses sat(./phi)."""
+    """phi: 0 keeps the paper's sgn(.); phi > 0 uses sat(./phi) (laws avs*, pd-sign, pd-sliding)."""
+    # --- the paper's fixed-gain comparison laws (51), (52); Section 4 gains
+    Kp: float = Field(default=200.0, ge=0.0, le=1e6)
+    """Proportional gain of (51) and (52) [N/m on the end-effector rows of u*]."""
+    Kv: float = Field(default=20.0, ge=0.0, le=1e6)
+    """Derivative gain of (51) and (52) [N s/m]."""
+    rho: float = Field(default=200.0, ge=0.0, le=1e6)
+    """Switching gain of (51), rho sgn(eps) [N]."""
+    upsilon: float = Field(default=20.0, ge=0.0, le=1e6)
+    """Switching gain of (52), upsilon sgn(eps' + zeta eps) [N]."""
+    zeta: float = Field(default=10.0, ge=0.0, le=1e6)
+    """Slope of the sliding surface of (52) [1/s]."""
+    # --- model-based baselines (their own estimated model, see [estimate])
+    ct_Kp: float = Field(default=200.0, ge=0.0, le=1e8)
+    """Computed torque: stiffness of the error dynamics E'' + Kv E' + Kp E = 0 [1/s^2]."""
+    ct_Kv: float = Field(default=20.0, ge=0.0, le=1e6)
+    """Computed torque: damping of the error dynamics [1/s]."""
+    osc_Kp: float = Field(default=200.0, ge=0.0, le=1e8)
+    """Operational-space control: task stiffness [1/s^2]."""
+    osc_Kv: float = Field(default=20.0, ge=0.0, le=1e6)
+    """Operational-space control: task damping [1/s]."""
+    osc_eta: float = Field(default=0.01, ge=0.0, le=1e6)
+    """Operational-space control: FIRAS gain eta of U = eta/2 (1/d - 1/d0)^2 [J m^2]."""
+    osc_d0: float = Field(default=0.1, gt=0.0, le=100.0)
+    """Operational-space control: range d0 of the FIRAS potential [m]."""
+    osc_posture: float = Field(default=1.0, ge=0.0, le=1e6)
+    """Operational-space control: null-space posture stiffness towards q = 0 [N m/rad]."""
+    osc_null_damping: float = Field(default=2.0, ge=0.0, le=1e6)
+    """Operational-space control: null-space joint damping [N m s/rad]."""
+    dls_sigma: float = Field(default=0.05, gt=0.0, le=1e3)
+    """Damped least squares: smallest singular value below which damping starts (units of the Jacobian)."""
+    dls_damping: float = Field(default=0.1, gt=0.0, le=1e3)
+    """Damped least squares: damping lambda_max at a singularity (units of the Jacobian)."""
 
     @field_validator("alpha", "w", "beta", "kappa_hat0")
     @classmethod
@@ -355,10 +402,28 @@ class Faults(_Section):
 
 
 class Plant(_Section):
-    """Which engine integrates the arm."""
+    """Which engine integrates the arm (the controller is the same compiled code for both).
 
-    engine: Literal["builtin"] = "builtin"
-    """``builtin`` (articulated-body algorithm, RK4)."""
+    * ``builtin``: :mod:`avsc.robot.plant` (articulated-body algorithm, RK4);
+    * ``mujoco``: MuJoCo's RK4 on an MJCF model generated from the scenario
+      (:mod:`avsc.robot.mjcf`, :mod:`avsc.engines.mujoco_plant`); needs the
+      optional extra ``pip install 'avsc[mujoco]'``.
+    """
+
+    engine: Literal["builtin", "mujoco"] = "builtin"
+    """``builtin`` or ``mujoco``."""
+    obstacle_contact: bool = False
+    """``mujoco`` only: the obstacles collide with the links (default: they pass through)."""
+    link_radius: float = Field(default=0.02, gt=0.0, le=10.0)
+    """``mujoco`` only: radius of the links' capsules [m], for contact and the 3-D view."""
+
+    @model_validator(mode="after")
+    def _check(self) -> "Plant":
+        if self.obstacle_contact and self.engine != "mujoco":
+            raise ValueError(
+                f'obstacle_contact: needs engine = "mujoco" (the built-in plant has no contact); got engine = "{self.engine}"'
+            )
+        return self
 
 
 class Scenario(_Section):
@@ -415,7 +480,20 @@ class Scenario(_Section):
             )
         _check_reach(self.robot, self.reference)
         _check_obstacles_clear(self.robot, self.obstacles)
+        if self.criterion.h_scale == "auto":
+            self._resolve_auto_h_scale()
         return self
+
+    def _resolve_auto_h_scale(self) -> None:
+        """Replace ``criterion.h_scale = "auto"`` by its number (kinematics and criterion only)."""
+        from .hscale import auto_h_scale
+
+        try:
+            c = auto_h_scale(self.robot.link_lengths, self.reference.center, self.criterion.k_q)
+        except ValueError as exc:
+            raise ValueError(f"criterion.h_scale: {exc}") from None
+        # the model is frozen: swap in the resolved (equally frozen) criterion table once, here
+        object.__setattr__(self, "criterion", self.criterion.model_copy(update={"h_scale": c}))
 
     def to_toml(self) -> str:
         """The resolved scenario as TOML text; loading it gives back an equal object."""

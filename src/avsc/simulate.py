@@ -97,6 +97,26 @@ def loop_tuples(md: Models, st: dict[str, np.ndarray]):
     return ctrl, plant, loopset, state
 
 
+@contextmanager
+def plant_chunks(scenario: Scenario, ctrl, plant, loopset, state) -> Iterator[Callable]:
+    """The chunk runner of the scenario's ``plant.engine``: ``advance(k0, k1, log)``.
+
+    It returns ``(status, k_end, n_logged, bad)`` as :func:`avsc.loop.run_chunk`
+    does; every engine runs the same compiled controller code.
+    """
+    if scenario.plant.engine == "mujoco":
+        from .engines.mujoco_plant import mujoco_chunks
+
+        with mujoco_chunks(scenario, ctrl, loopset, state) as advance:
+            yield advance
+    else:
+
+        def advance(k0: int, k1: int, log: np.ndarray):
+            return run_chunk(k0, k1, ctrl, plant, loopset, state, log)
+
+        yield advance
+
+
 def simulate(
     scenario: Scenario,
     *,
@@ -106,6 +126,10 @@ def simulate(
     chunk_rows: int = 1000,
 ) -> Result:
     """Simulate a scenario.
+
+    The plant is ``scenario.plant.engine``: the built-in one
+    (:func:`avsc.loop.run_chunk`) or MuJoCo
+    (:mod:`avsc.engines.mujoco_plant`); the controller code is the same.
 
     Parameters
     ----------
@@ -141,12 +165,12 @@ def simulate(
     status, message = "ok", ""
     k = 0
     ctrl, plant, loopset, state = loop_tuples(md, st)
-    t0 = time.perf_counter()
     total = md.n_steps * md.T
-    with stop_on_sigint() as stop_requested:
+    with plant_chunks(scenario, ctrl, plant, loopset, state) as advance, stop_on_sigint() as stop_requested:
+        t0 = time.perf_counter()
         while k < md.n_steps:
             k1 = min(md.n_steps, k + chunk_steps)
-            code, k_end, n_log, bad = run_chunk(k, k1, ctrl, plant, loopset, state, buf)
+            code, k_end, n_log, bad = advance(k, k1, buf)
             rows = buf[:n_log].copy()
             if on_chunk is not None and n_log:
                 on_chunk(rows)
@@ -163,7 +187,7 @@ def simulate(
                 status = "interrupted"
                 message = f"interrupted at t = {k * md.T:.4f} s (Ctrl-C)"
                 break
-    wall = time.perf_counter() - t0
+        wall = time.perf_counter() - t0
     data = np.concatenate(kept) if kept else np.zeros((0, len(cols)))
     return Result(
         scenario=scenario,
