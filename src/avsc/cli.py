@@ -235,7 +235,9 @@ def cmd_soak(args: argparse.Namespace) -> int:
     overrides = [f"simulation.duration={args.duration!r}"] + args.set
     sc = load_scenario(args.scenario, overrides)
     out = Path(args.out) if args.out else Path("runs") / f"{sc.name}-soak"
-    res, met = run_scenario_to_folder(sc, out, figures=not args.no_figures, quiet=args.quiet, window=args.window)
+    res, met = run_scenario_to_folder(
+        sc, out, figures=not args.no_figures, report=not args.no_report, quiet=args.quiet, window=args.window
+    )
     if not args.quiet:
         print(
             f"{sc.name} soak: {met['status']} at t = {met['t_end']:g} s  rms error (2nd half) "
@@ -577,6 +579,7 @@ def build_parser() -> argparse.ArgumentParser:
     k.add_argument("--out", help="run folder to write (default: runs/NAME-soak)")
     k.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="override a key")
     k.add_argument("--no-figures", action="store_true", help="skip the figures")
+    k.add_argument("--no-report", action="store_true", help="skip the HTML report")
     k.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
     k.set_defaults(func=cmd_soak)
 
