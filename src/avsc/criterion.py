@@ -25,6 +25,8 @@ it is a coordinate to regulate to zero, not a physical quantity.
 """
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
@@ -32,9 +34,10 @@ from .robot.kinematics import (
     jacobian_dq_into,
     jacobian_into,
     link_points_into,
-    null_space_dq_into,
+    null_space_dq_compact_into,
     null_space_into,
     segment_clearance,
+    segment_distance,
 )
 
 
@@ -81,6 +84,45 @@ def criterion_into(P, q, opos, orad, omask, crit, grad, hess, mixed, clear):
     """
     n = q.shape[0]
     m = opos.shape[0]
+    return criterion_ws(
+        P,
+        q,
+        opos,
+        orad,
+        omask,
+        crit,
+        grad,
+        hess,
+        mixed,
+        clear,
+        np.empty(m),
+        np.empty(n),
+        np.empty(2),
+        np.empty((n, n)),
+        np.empty((n, 2)),
+        True,
+    )
+
+
+@njit(cache=True, inline="always")
+def criterion_ws(P, q, opos, orad, omask, crit, grad, hess, mixed, clear, touched, gq, go, hqq, hqo, all_clear):
+    """:func:`criterion_into` with scratch arrays; allocates nothing.
+
+    Only the constrained obstacle-link pairs within ``d0`` are differentiated
+    (the others contribute exact zeros), and only the first ``link + 1``
+    joints, on which a link's clearance depends.
+
+    Parameters
+    ----------
+    touched : (m,) float array, out
+        1 where obstacle ``j`` has a pair within ``d0`` (``mixed[j]`` non-zero), else 0.
+    gq, go, hqq, hqo : scratch of shapes (n,), (2,), (n, n), (n, 2)
+    all_clear : bool
+        Fill ``clear`` for every pair; when False, only the constrained pairs
+        (the others are set to NaN).
+    """
+    n = q.shape[0]
+    m = opos.shape[0]
     kq = crit[0]
     kobs = crit[1]
     d0 = crit[2]
@@ -90,29 +132,73 @@ def criterion_into(P, q, opos, orad, omask, crit, grad, hess, mixed, clear):
         grad[i] = kq * q[i]
         for j in range(n):
             hess[i, j] = kq if i == j else 0.0
-    gq = np.empty(n)
-    go = np.empty(2)
-    hqq = np.empty((n, n))
-    hqo = np.empty((n, 2))
     for j in range(m):
+        touched[j] = 0.0
         for i in range(n):
             mixed[j, i, 0] = 0.0
             mixed[j, i, 1] = 0.0
         for link in range(n):
             active = omask[j, link] != 0.0
-            d = segment_clearance(P, link, opos[j], orad[j], gq, go, hqq, hqo, active)
+            if not (active or all_clear):
+                clear[j, link] = np.nan
+                continue
+            d = segment_distance(P, link, opos[j], orad[j])
             clear[j, link] = d
             if not active or d >= d0:
                 continue
+            touched[j] = 1.0
+            segment_clearance(P, link, opos[j], orad[j], gq, go, hqq, hqo, True)
             b, b1, b2 = barrier(d, kobs, d0)
             val += b
-            for i in range(n):
+            # d depends on q_0..q_link only
+            for i in range(link + 1):
                 grad[i] += b1 * gq[i]
-                for k in range(n):
+                for k in range(link + 1):
                     hess[i, k] += b2 * gq[i] * gq[k] + b1 * hqq[i, k]
                 mixed[j, i, 0] += b2 * gq[i] * go[0] + b1 * hqo[i, 0]
                 mixed[j, i, 1] += b2 * gq[i] * go[1] + b1 * hqo[i, 1]
     return val
+
+
+class ExtendedWork(NamedTuple):
+    """Scratch arrays of :func:`extended_state_ws` (see :func:`extended_workspace`)."""
+
+    P: np.ndarray  # (n+1, 2) joint positions
+    J: np.ndarray  # (2, n)
+    dJ: np.ndarray  # (n, 2, n)
+    N: np.ndarray  # (n, k)
+    dN01: np.ndarray  # (n, 2, k), see null_space_dq_compact_into
+    ddet: np.ndarray  # (n,)
+    g: np.ndarray  # (n,) dOmega/dq
+    H: np.ndarray  # (n, n) d2Omega/dq2
+    G: np.ndarray  # (m, n, 2) d2Omega/dq dxo
+    touched: np.ndarray  # (m,)
+    gq: np.ndarray  # (n,)
+    go: np.ndarray  # (2,)
+    hqq: np.ndarray  # (n, n)
+    hqo: np.ndarray  # (n, 2)
+
+
+@njit(cache=True)
+def extended_workspace(n, m):
+    """Allocate the scratch arrays of :func:`extended_state_ws` for ``n`` joints, ``m`` obstacles."""
+    k = n - 2
+    return ExtendedWork(
+        np.empty((n + 1, 2)),
+        np.empty((2, n)),
+        np.empty((n, 2, n)),
+        np.empty((n, k)),
+        np.empty((n, 2, k)),
+        np.empty(n),
+        np.empty(n),
+        np.empty((n, n)),
+        np.empty((m, n, 2)),
+        np.empty(m),
+        np.empty(n),
+        np.empty(2),
+        np.empty((n, n)),
+        np.empty((n, 2)),
+    )
 
 
 @njit(cache=True)
@@ -140,23 +226,38 @@ def extended_state_into(L, q, dq, opos, ovel, orad, omask, crit, X, Xdot, Je, cl
     clear : (m, n) float array, out
         Clearances [m].
     """
+    ws = extended_workspace(q.shape[0], opos.shape[0])
+    extended_state_ws(L, q, dq, opos, ovel, orad, omask, crit, X, Xdot, Je, clear, ws, True)
+
+
+@njit(cache=True, inline="always")
+def extended_state_ws(L, q, dq, opos, ovel, orad, omask, crit, X, Xdot, Je, clear, ws, all_clear):
+    """:func:`extended_state_into` with scratch arrays ``ws`` (:func:`extended_workspace`).
+
+    Allocates nothing and costs O(n^2 + m n) plus O(n^2) per constrained pair
+    within ``d0``: the sums below skip the entries of ``N`` and ``dN/dq``
+    that are zero by construction (:func:`~avsc.robot.kinematics.null_space_into`).
+    With ``all_clear`` False only the constrained pairs of ``clear`` are filled.
+    """
     n = q.shape[0]
     k = n - 2
     m = opos.shape[0]
-    P = np.empty((n + 1, 2))
-    J = np.empty((2, n))
-    dJ = np.empty((n, 2, n))
-    N = np.empty((n, k))
-    dN = np.empty((n, n, k))
-    g = np.empty(n)
-    H = np.empty((n, n))
-    G = np.empty((m, n, 2))
+    P = ws.P
+    J = ws.J
+    dJ = ws.dJ
+    N = ws.N
+    dN01 = ws.dN01
+    ddet = ws.ddet
+    g = ws.g
+    H = ws.H
+    G = ws.G
+    touched = ws.touched
     link_points_into(L, q, P)
     jacobian_into(P, J)
     jacobian_dq_into(P, dJ)
     null_space_into(J, N)
-    null_space_dq_into(J, dJ, dN)
-    criterion_into(P, q, opos, orad, omask, crit, g, H, G, clear)
+    null_space_dq_compact_into(J, dJ, dN01, ddet)
+    criterion_ws(P, q, opos, orad, omask, crit, g, H, G, clear, touched, ws.gq, ws.go, ws.hqq, ws.hqo, all_clear)
     X[0] = P[n, 0]
     X[1] = P[n, 1]
     for r in range(2):
@@ -166,23 +267,30 @@ def extended_state_into(L, q, dq, opos, ovel, orad, omask, crit, X, Xdot, Je, cl
             acc += J[r, i] * dq[i]
         Xdot[r] = acc
     for a in range(k):
+        # N[:, a] is non-zero in rows 0, 1 and 2 + a only (eq. 3 with the cofactor basis)
+        ra = 2 + a
         ha = 0.0
-        for i in range(n):
-            ha += N[i, a] * g[i]
+        ha += N[0, a] * g[0]
+        ha += N[1, a] * g[1]
+        ha += N[ra, a] * g[ra]
         X[2 + a] = ha
         hd = 0.0
         for i in range(n):
             # dh_a/dq_i = sum_r dN[i, r, a] g_r + sum_r N[r, a] H[r, i]
             acc = 0.0
-            for r in range(n):
-                acc += dN[i, r, a] * g[r] + N[r, a] * H[r, i]
+            acc += dN01[i, 0, a] * g[0] + N[0, a] * H[0, i]
+            acc += dN01[i, 1, a] * g[1] + N[1, a] * H[1, i]
+            acc += ddet[i] * g[ra] + N[ra, a] * H[ra, i]
             Je[2 + a, i] = acc
             hd += acc * dq[i]
         for j in range(m):
+            if touched[j] == 0.0:
+                continue
             for c in range(2):
                 acc = 0.0
-                for r in range(n):
-                    acc += N[r, a] * G[j, r, c]
+                acc += N[0, a] * G[j, 0, c]
+                acc += N[1, a] * G[j, 1, c]
+                acc += N[ra, a] * G[j, ra, c]
                 hd += acc * ovel[j, c]
         Xdot[2 + a] = hd
 

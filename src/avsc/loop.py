@@ -23,15 +23,25 @@ accumulators (control energy and total variation of the torque).
 """
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
 from .controllers.dispatch import control
-from .criterion import extended_state_into
+from .criterion import ExtendedWork, extended_state_into, extended_state_ws, extended_workspace
 from .obstacles import obstacle_state
-from .reference import desired_into, reference_input_into, reference_step
-from .robot.kinematics import link_points_into, segment_clearance
-from .robot.plant import rk4_step
+from .reference import (
+    ReferenceWork,
+    desired_into,
+    reference_input_into,
+    reference_input_ws,
+    reference_step_ws,
+    reference_workspace,
+)
+from .robot.kinematics import link_points_into, segment_distance
+from .robot.plant import Rk4Work, rk4_step_ws, rk4_workspace
+from .borrow import borrowed
 
 STATUS_OK = 0
 STATUS_NONFINITE = 1
@@ -57,6 +67,51 @@ def hash_normal(seed, k, i):
     return np.sqrt(-2.0 * np.log(u1)) * np.cos(2.0 * np.pi * u2)
 
 
+class ControllerWork(NamedTuple):
+    """Scratch arrays of the controller side of the loop (see :func:`controller_workspace`).
+
+    :func:`run_chunk` allocates one per call, so the steps allocate nothing.
+    """
+
+    qm: np.ndarray  # (n,) measured q
+    dqm: np.ndarray  # (n,) measured dq
+    Xdot: np.ndarray  # (n,)
+    Je: np.ndarray  # (n, n)
+    clear: np.ndarray  # (m, n)
+    xs: np.ndarray  # (2n,) [X; Xdot]
+    r: np.ndarray  # (n,) reference input r(kT), reused by the reference-model step
+    Xd: np.ndarray  # (n,) desired Xd(kT), Xd', Xd'' (r's by-products, reused by the log)
+    dXd: np.ndarray
+    ddXd: np.ndarray
+    u: np.ndarray  # (n,)
+    ustar: np.ndarray  # (n,)
+    Plog: np.ndarray  # (n+1, 2) true link points, for the log
+    ext: ExtendedWork
+    ref: ReferenceWork
+
+
+@njit(cache=True)
+def controller_workspace(n, m):
+    """Allocate the scratch arrays of :func:`controller_sample_ws` for ``n`` joints, ``m`` obstacles."""
+    return ControllerWork(
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty((n, n)),
+        np.empty((m, n)),
+        np.empty(2 * n),
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty((n + 1, 2)),
+        extended_workspace(n, m),
+        reference_workspace(n),
+    )
+
+
 @njit(cache=True)
 def controller_sample(k, ctrl, loopset, state, tau, opos, ovel, X):
     """Steps 1-3 of the loop at period ``k``: measure, control, actuate.
@@ -79,6 +134,17 @@ def controller_sample(k, ctrl, loopset, state, tau, opos, ovel, X):
     X : (n,) float array, out
         Measured extended position ``[x; h]``.
     """
+    ws = controller_workspace(state[0].shape[0], ctrl[3].shape[0])
+    controller_sample_ws(k, ctrl, loopset, state, tau, opos, ovel, X, ws)
+
+
+@njit(cache=True, inline="always")
+def controller_sample_ws(k, ctrl, loopset, state, tau, opos, ovel, X, ws):
+    """:func:`controller_sample` with scratch arrays ``ws`` (:func:`controller_workspace`); allocates nothing.
+
+    Leaves ``r(kT)`` and ``Xd(kT)`` in ``ws`` for :func:`advance_controller_state_ws`
+    and :func:`log_sample_ws`.
+    """
     L, est_dyn, est_aux, obs_rows, obs_rad, obs_mask, crit, path, ref_model, ctrl_code, ctrl_params = ctrl
     T, log_every, max_speed, faults, torque_limit = loopset
     q, dq, xm, kappa, u_hold, u_pending, acc, dkappa, s = state
@@ -88,8 +154,11 @@ def controller_sample(k, ctrl, loopset, state, tau, opos, ovel, X):
     for j in range(m):
         obstacle_state(obs_rows[j], t, opos[j], ovel[j])
     # 1. measurement
-    qm = q.copy()
-    dqm = dq.copy()
+    qm = ws.qm
+    dqm = ws.dqm
+    for i in range(n):
+        qm[i] = q[i]
+        dqm[i] = dq[i]
     q_std = faults[0]
     dq_std = faults[1]
     seed = int(faults[6])
@@ -99,25 +168,23 @@ def controller_sample(k, ctrl, loopset, state, tau, opos, ovel, X):
             dqm[i] += dq_std * hash_normal(seed, k, n + i)
     dropped = faults[2] > 0.0 and hash_uniform(seed, k, 4 * n + 7) < faults[2]
     # 2. controller: measurements, kinematics and reference only
-    Xdot = np.empty(n)
-    Je = np.empty((n, n))
-    clear = np.empty((m, n))
-    extended_state_into(L, qm, dqm, opos, ovel, obs_rad, obs_mask, crit, X, Xdot, Je, clear)
-    xs = np.empty(2 * n)
+    Xdot = ws.Xdot
+    Je = ws.Je
+    extended_state_ws(L, qm, dqm, opos, ovel, obs_rad, obs_mask, crit, X, Xdot, Je, ws.clear, ws.ext, False)
+    xs = ws.xs
     for i in range(n):
         xs[i] = X[i]
         xs[n + i] = Xdot[i]
-    r = np.empty(n)
-    reference_input_into(path, ref_model, t, r)
-    u = np.empty(n)
+    r = ws.r
+    reference_input_ws(path, ref_model, t, r, ws.Xd, ws.dXd, ws.ddXd)
+    u = ws.u
     if dropped:
         for i in range(n):
             u[i] = u_hold[i]
         for g in range(8):
             dkappa[g] = 0.0
     else:
-        ustar = np.empty(n)
-        control(ctrl_code, ctrl_params, est_dyn, est_aux, t, xs, xm, r, Je, qm, dqm, kappa, u, ustar, dkappa, s)
+        control(ctrl_code, ctrl_params, est_dyn, est_aux, t, xs, xm, r, Je, qm, dqm, kappa, u, ws.ustar, dkappa, s)
         for i in range(n):
             u_hold[i] = u[i]
     # 3. actuation: delay, saturation, failure; held over the period
@@ -154,9 +221,17 @@ def log_sample(row, k, ctrl, loopset, state, tau, opos, X):
     The state logged is the true one before the step; ``tau`` is the torque
     applied over the following period.
     """
+    n = state[0].shape[0]
+    ws = controller_workspace(n, opos.shape[0])
+    desired_into(ctrl[7], k * loopset[0], ws.Xd, ws.dXd, ws.ddXd)
+    log_sample_ws(row, k, ctrl, loopset, state, tau, opos, X, ws)
+
+
+@njit(cache=True, inline="always")
+def log_sample_ws(row, k, ctrl, loopset, state, tau, opos, X, ws):
+    """:func:`log_sample` after :func:`controller_sample_ws` at the same ``k`` (uses its ``ws.Xd``)."""
     L = ctrl[0]
     obs_rad = ctrl[4]
-    path = ctrl[7]
     T = loopset[0]
     q, dq, xm, kappa, u_hold, u_pending, acc, dkappa, s = state
     n = q.shape[0]
@@ -170,11 +245,8 @@ def log_sample(row, k, ctrl, loopset, state, tau, opos, X):
         row[c + n + i] = dq[i]
         row[c + 2 * n + i] = tau[i]
     c += 3 * n
-    Xd = np.empty(n)
-    dXd = np.empty(n)
-    ddXd = np.empty(n)
-    desired_into(path, t, Xd, dXd, ddXd)
-    P = np.empty((n + 1, 2))
+    Xd = ws.Xd
+    P = ws.Plog
     link_points_into(L, q, P)
     row[c] = P[n, 0]
     row[c + 1] = P[n, 1]
@@ -196,13 +268,9 @@ def log_sample(row, k, ctrl, loopset, state, tau, opos, X):
         row[c] = opos[j, 0]
         row[c + 1] = opos[j, 1]
         c += 2
-    gq = np.empty(n)
-    go = np.empty(2)
-    hqq = np.empty((n, n))
-    hqo = np.empty((n, 2))
     for j in range(m):
         for li in range(n):
-            row[c] = segment_clearance(P, li, opos[j], obs_rad[j], gq, go, hqq, hqo, False)
+            row[c] = segment_distance(P, li, opos[j], obs_rad[j])
             c += 1
     row[c] = acc[0]
     row[c + 1] = acc[1]
@@ -211,13 +279,22 @@ def log_sample(row, k, ctrl, loopset, state, tau, opos, X):
 @njit(cache=True)
 def advance_controller_state(k, ctrl, loopset, state):
     """Step 5: the reference model (RK4) and kappa_hat (forward Euler, clamped at 0) over one period."""
+    n = state[0].shape[0]
+    ws = controller_workspace(n, ctrl[3].shape[0])
+    reference_input_into(ctrl[7], ctrl[8], k * loopset[0], ws.r)
+    advance_controller_state_ws(k, ctrl, loopset, state, ws)
+
+
+@njit(cache=True, inline="always")
+def advance_controller_state_ws(k, ctrl, loopset, state, ws):
+    """:func:`advance_controller_state` after :func:`controller_sample_ws` at the same ``k`` (uses its ``ws.r``)."""
     path = ctrl[7]
     ref_model = ctrl[8]
     T = loopset[0]
     xm = state[2]
     kappa = state[3]
     dkappa = state[7]
-    reference_step(path, ref_model, k * T, T, xm)
+    reference_step_ws(path, ref_model, k * T, T, xm, ws.r, ws.ref)
     for g in range(8):
         kappa[g] += T * dkappa[g]
         if kappa[g] < 0.0:
@@ -268,25 +345,60 @@ def run_chunk(k0, k1, ctrl, plant, loopset, state, log):
     bad : int
         Index of the offending quantity when status is not 0.
     """
+    return run_chunk_ws(k0, k1, ctrl, plant, loopset, state, log, loop_workspace(state[0].shape[0], ctrl[3].shape[0]))
+
+
+class LoopWork(NamedTuple):
+    """Scratch arrays of :func:`run_chunk_ws` (see :func:`loop_workspace`)."""
+
+    tau: np.ndarray  # (n,) torque held over the period
+    opos: np.ndarray  # (m, 2) obstacle centres
+    ovel: np.ndarray  # (m, 2) obstacle velocities
+    X: np.ndarray  # (n,) measured [x; h]
+    ctrl: ControllerWork
+    plant: Rk4Work
+
+
+@njit(cache=True)
+def loop_workspace(n, m):
+    """Allocate the scratch arrays of :func:`run_chunk_ws` for ``n`` joints, ``m`` obstacles."""
+    return LoopWork(
+        np.zeros(n), np.empty((m, 2)), np.empty((m, 2)), np.empty(n), controller_workspace(n, m), rk4_workspace(n)
+    )
+
+
+@njit(cache=True)
+def run_chunk_ws(k0, k1, ctrl, plant, loopset, state, log, ws):
+    """:func:`run_chunk` with scratch arrays ``ws`` (:func:`loop_workspace`); the steps allocate nothing.
+
+    Every array is used through a borrowed view (:func:`avsc.borrow.borrowed`):
+    the caller keeps the arguments alive for the whole call.
+    """
+    ctrl = borrowed(ctrl)
+    plant = borrowed(plant)
+    loopset = borrowed(loopset)
+    state = borrowed(state)
+    log = borrowed(log)
+    ws = borrowed(ws)
     plant_dyn, plant_g, plant_visc, plant_coul, plant_vc, substeps = plant
     T = loopset[0]
     log_every = loopset[1]
     q = state[0]
     dq = state[1]
-    n = q.shape[0]
-    m = ctrl[3].shape[0]
-    tau = np.empty(n)
-    opos = np.empty((m, 2))
-    ovel = np.empty((m, 2))
-    X = np.empty(n)
+    tau = ws.tau
+    opos = ws.opos
+    ovel = ws.ovel
+    X = ws.X
+    cws = ws.ctrl
+    pws = ws.plant
     n_logged = 0
     for k in range(k0, k1):
-        controller_sample(k, ctrl, loopset, state, tau, opos, ovel, X)
+        controller_sample_ws(k, ctrl, loopset, state, tau, opos, ovel, X, cws)
         if k % log_every == 0:
-            log_sample(log[n_logged], k, ctrl, loopset, state, tau, opos, X)
+            log_sample_ws(log[n_logged], k, ctrl, loopset, state, tau, opos, X, cws)
             n_logged += 1
-        rk4_step(plant_dyn, plant_g, plant_visc, plant_coul, plant_vc, q, dq, tau, T, substeps)
-        advance_controller_state(k, ctrl, loopset, state)
+        rk4_step_ws(plant_dyn, plant_g, plant_visc, plant_coul, plant_vc, q, dq, tau, T, substeps, pws)
+        advance_controller_state_ws(k, ctrl, loopset, state, cws)
         status, bad = check_state(loopset, state)
         if status != STATUS_OK:
             return status, k + 1, n_logged, bad

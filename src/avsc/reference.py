@@ -29,13 +29,15 @@ which is the paper's ``r = Xd + Xd' + Xd''`` for the default values.
 """
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
 PATHS = {"eight": 0, "circle": 1}
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def desired_into(path, t, Xd, dXd, ddXd):
     """Desired extended position, velocity and acceleration at ``t`` [s].
 
@@ -84,11 +86,14 @@ def reference_input_into(path, model, t, r):
     ``model = [a1, a2, b]``.
     """
     n = r.shape[0]
-    Xd = np.empty(n)
-    dXd = np.empty(n)
-    ddXd = np.empty(n)
+    reference_input_ws(path, model, t, r, np.empty(n), np.empty(n), np.empty(n))
+
+
+@njit(cache=True, inline="always")
+def reference_input_ws(path, model, t, r, Xd, dXd, ddXd):
+    """:func:`reference_input_into` that also returns ``Xd, Xd', Xd''`` (n,) at ``t`` in the given arrays."""
     desired_into(path, t, Xd, dXd, ddXd)
-    for i in range(n):
+    for i in range(r.shape[0]):
         r[i] = (ddXd[i] - model[0] * Xd[i] - model[1] * dXd[i]) / model[2]
 
 
@@ -100,25 +105,66 @@ def _model_rhs(model, xm, r, out):
         out[n + i] = model[0] * xm[i] + model[1] * xm[n + i] + model[2] * r[i]
 
 
+class ReferenceWork(NamedTuple):
+    """Scratch arrays of :func:`reference_step_ws` (see :func:`reference_workspace`)."""
+
+    rh: np.ndarray  # (n,) r(t + dt/2)
+    r1: np.ndarray  # (n,) r(t + dt)
+    Xd: np.ndarray  # (n,) scratch for desired_into
+    dXd: np.ndarray
+    ddXd: np.ndarray
+    k1: np.ndarray  # (2n,) RK4 stages
+    k2: np.ndarray
+    k3: np.ndarray
+    k4: np.ndarray
+    tmp: np.ndarray  # (2n,)
+
+
+@njit(cache=True)
+def reference_workspace(n):
+    """Allocate the scratch arrays of :func:`reference_step_ws` for ``n`` extended coordinates."""
+    return ReferenceWork(
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty(2 * n),
+        np.empty(2 * n),
+        np.empty(2 * n),
+        np.empty(2 * n),
+        np.empty(2 * n),
+    )
+
+
 @njit(cache=True)
 def reference_step(path, model, t, dt, xm):
     """Advance the reference-model state ``xm = [Xm; Xm']`` (2n,) in place by one RK4 step.
 
     The input ``r`` is evaluated exactly at ``t``, ``t + dt/2`` and ``t + dt``.
     """
-    n2 = xm.shape[0]
-    n = n2 // 2
+    n = xm.shape[0] // 2
     r0 = np.empty(n)
-    rh = np.empty(n)
-    r1 = np.empty(n)
     reference_input_into(path, model, t, r0)
-    reference_input_into(path, model, t + 0.5 * dt, rh)
-    reference_input_into(path, model, t + dt, r1)
-    k1 = np.empty(n2)
-    k2 = np.empty(n2)
-    k3 = np.empty(n2)
-    k4 = np.empty(n2)
-    tmp = np.empty(n2)
+    reference_step_ws(path, model, t, dt, xm, r0, reference_workspace(n))
+
+
+@njit(cache=True, inline="always")
+def reference_step_ws(path, model, t, dt, xm, r0, ws):
+    """:func:`reference_step` given ``r0 = r(t)`` (n,) and scratch ``ws`` (:func:`reference_workspace`).
+
+    Allocates nothing; the controller has already evaluated ``r(t)``.
+    """
+    n2 = xm.shape[0]
+    rh = ws.rh
+    r1 = ws.r1
+    k1 = ws.k1
+    k2 = ws.k2
+    k3 = ws.k3
+    k4 = ws.k4
+    tmp = ws.tmp
+    reference_input_ws(path, model, t + 0.5 * dt, rh, ws.Xd, ws.dXd, ws.ddXd)
+    reference_input_ws(path, model, t + dt, r1, ws.Xd, ws.dXd, ws.ddXd)
     _model_rhs(model, xm, r0, k1)
     for i in range(n2):
         tmp[i] = xm[i] + 0.5 * dt * k1[i]

@@ -116,14 +116,14 @@ def avs_law(cp, xs, xm, r, kappa, ustar, dkappa, s):
     use_k4 = cp[o + 1] != 0.0
     adapt = cp[o + 2] != 0.0
 
-    e = np.empty(n2)
+    # e = xm - xs (eq. 9) is recomputed where it is used, so the law allocates nothing
     ne1 = 0.0
     ne2sq = 0.0
     nx1 = 0.0
     for i in range(n2):
-        e[i] = xm[i] - xs[i]
-        ne1 += abs(e[i])
-        ne2sq += e[i] * e[i]
+        ei = xm[i] - xs[i]
+        ne1 += abs(ei)
+        ne2sq += ei * ei
         nx1 += abs(xs[i])
     ne2 = np.sqrt(ne2sq)
     nr1 = 0.0
@@ -132,9 +132,9 @@ def avs_law(cp, xs, xm, r, kappa, ustar, dkappa, s):
     ns1 = 0.0
     ns2sq = 0.0
     for i in range(n):
-        acc = e[n + i]
+        acc = xm[n + i] - xs[n + i]
         for j in range(n):
-            acc += L1[i * n + j] * e[j]
+            acc += L1[i * n + j] * (xm[j] - xs[j])
         s[i] = acc
         ns1 += abs(acc)
         ns2sq += acc * acc
@@ -156,7 +156,7 @@ def avs_law(cp, xs, xm, r, kappa, ustar, dkappa, s):
         acc += c20 * (alpha[3] * si + sg) + c21 * (alpha[4] * si + sg) + c22 * (alpha[5] * si + sg)
         acc += c3 * (alpha[6] * si + sg) + c4 * (alpha[7] * si + sg)
         for j in range(n2):
-            acc += K2b[i * n2 + j] * xs[j] + K3b[i * n2 + j] * e[j]
+            acc += K2b[i * n2 + j] * xs[j] + K3b[i * n2 + j] * (xm[j] - xs[j])
         if use_k4:
             for j in range(n):
                 acc += K4b[i * n + j] * r[j]

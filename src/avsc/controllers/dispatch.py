@@ -6,7 +6,7 @@ from numba import njit
 from .avs import avs_law, torques_from_ustar
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def control(code, cp, est_dyn, est_aux, t, xs, xm, r, Je, q, dq, kappa, u, ustar, dkappa, s):
     """Compute joint torques ``u`` (n,) [N m] and adaptive rates ``dkappa`` (8,).
 

@@ -159,6 +159,73 @@ def null_space_dq_into(J, dJ, dN):
 
 
 @njit(cache=True)
+def null_space_dq_compact_into(J, dJ, dN01, ddet):
+    """The non-zero part of :func:`null_space_dq_into`, in O(n^2) instead of O(n^3).
+
+    ``dN[i]`` has non-zero entries only in its first two rows and on the
+    diagonal of its lower ``k x k`` block, where it equals ``d det(Ja) / dq_i``.
+
+    Parameters
+    ----------
+    J : (2, n) float array
+    dJ : (n, 2, n) float array
+        Output of :func:`jacobian_dq_into`.
+    dN01 : (n, 2, n-2) float array, out
+        ``dN01[i, r, col] = dN[i, r, col]`` for ``r = 0, 1``.
+    ddet : (n,) float array, out
+        ``d det(Ja) / dq_i`` (= ``dN[i, 2 + col, col]``).
+    """
+    n = J.shape[1]
+    k = n - 2
+    a = J[0, 0]
+    b = J[0, 1]
+    c = J[1, 0]
+    d = J[1, 1]
+    for i in range(n):
+        da = dJ[i, 0, 0]
+        db = dJ[i, 0, 1]
+        dc = dJ[i, 1, 0]
+        dd = dJ[i, 1, 1]
+        ddet[i] = da * d + a * dd - db * c - b * dc
+        for col in range(k):
+            j0 = J[0, 2 + col]
+            j1 = J[1, 2 + col]
+            dj0 = dJ[i, 0, 2 + col]
+            dj1 = dJ[i, 1, 2 + col]
+            dN01[i, 0, col] = -(dd * j0 + d * dj0 - db * j1 - b * dj1)
+            dN01[i, 1, col] = -(-dc * j0 - c * dj0 + da * j1 + a * dj1)
+
+
+@njit(cache=True)
+def segment_distance(P, link, o, R):
+    """The clearance of :func:`segment_clearance` alone, in O(1) (no derivatives).
+
+    Evaluates the same expressions, so the value is bit-identical.
+    """
+    ax = P[link, 0]
+    ay = P[link, 1]
+    ux = P[link + 1, 0] - ax
+    uy = P[link + 1, 1] - ay
+    uu = ux * ux + uy * uy
+    wx = o[0] - ax
+    wy = o[1] - ay
+    t = (wx * ux + wy * uy) / uu
+    if 0.0 < t < 1.0:
+        Ll = np.sqrt(uu)
+        etx = ux / Ll
+        ety = uy / Ll
+        enx = -ety
+        eny = etx
+        rho = enx * wx + eny * wy
+        sg = 1.0 if rho >= 0.0 else -1.0
+        return sg * rho - R
+    jp = link if t <= 0.0 else link + 1
+    vx = o[0] - P[jp, 0]
+    vy = o[1] - P[jp, 1]
+    return np.sqrt(vx * vx + vy * vy) - R
+
+
+@njit(cache=True, inline="always")
 def segment_clearance(P, link, o, R, grad_q, grad_o, hess_qq, hess_qo, want_hess):
     """Signed clearance between a circle and a link segment, with derivatives.
 

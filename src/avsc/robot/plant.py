@@ -22,6 +22,8 @@ and inertia about the centre of mass [kg m^2].
 """
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
@@ -59,10 +61,9 @@ def _crf(v, f, out):
 
 
 @njit(cache=True)
-def _geometry(dyn, q, S, Ib):
-    """Joint axes ``S`` (n, 3) and body inertias ``Ib`` (n, 3, 3) in the world frame."""
+def _geometry_into(dyn, q, S, Ib, P):
+    """Joint axes ``S`` (n, 3), body inertias ``Ib`` (n, 3, 3) in the world frame; ``P`` (n+1, 2) scratch."""
     n = dyn.shape[0]
-    P = np.empty((n + 1, 2))
     link_points_into(dyn[:, 0], q, P)
     th = 0.0
     for i in range(n):
@@ -73,6 +74,12 @@ def _geometry(dyn, q, S, Ib):
         cx = P[i, 0] + dyn[i, 2] * np.cos(th)
         cy = P[i, 1] + dyn[i, 2] * np.sin(th)
         _body_inertia(dyn[i, 1], cx, cy, dyn[i, 3], Ib[i])
+
+
+@njit(cache=True)
+def _geometry(dyn, q, S, Ib):
+    """Joint axes ``S`` (n, 3) and body inertias ``Ib`` (n, 3, 3) in the world frame."""
+    _geometry_into(dyn, q, S, Ib, np.empty((dyn.shape[0] + 1, 2)))
 
 
 @njit(cache=True)
@@ -147,6 +154,35 @@ def mass_matrix_into(dyn, q, M):
             M[j, i] = M[i, j]
 
 
+class AbaWork(NamedTuple):
+    """Scratch arrays of :func:`aba_ws` for ``n`` joints (see :func:`aba_workspace`).
+
+    Spatial inertias are symmetric, so only ``[I00, I01, I02, I11, I12, I22]`` is kept.
+    """
+
+    S: np.ndarray  # (n, 3) joint motion subspaces [1, P_iy, -P_ix]
+    IA: np.ndarray  # (n, 6) articulated inertias (upper triangle)
+    c: np.ndarray  # (n, 3) velocity-product accelerations
+    pA: np.ndarray  # (n, 3) articulated bias forces
+    U: np.ndarray  # (n, 3) IA S
+    D: np.ndarray  # (n,) S^T IA S
+    u: np.ndarray  # (n,) tau - S^T pA
+
+
+@njit(cache=True)
+def aba_workspace(n):
+    """Allocate the scratch arrays of :func:`aba_ws` for ``n`` joints."""
+    return AbaWork(
+        np.empty((n, 3)),
+        np.empty((n, 6)),
+        np.empty((n, 3)),
+        np.empty((n, 3)),
+        np.empty((n, 3)),
+        np.empty(n),
+        np.empty(n),
+    )
+
+
 @njit(cache=True)
 def aba(dyn, g, q, dq, tau, ddq):
     """Articulated-body forward dynamics ``ddq = M^-1 (tau - C dq - G)``, O(n).
@@ -163,53 +199,131 @@ def aba(dyn, g, q, dq, tau, ddq):
     ddq : (n,) float array, out
         [rad/s^2].
     """
+    aba_ws(dyn, g, q, dq, tau, ddq, aba_workspace(dyn.shape[0]))
+
+
+@njit(cache=True, inline="always")
+def aba_ws(dyn, g, q, dq, tau, ddq, ws):
+    """:func:`aba` with preallocated scratch arrays ``ws`` (:func:`aba_workspace`): allocates nothing.
+
+    The planar spatial vectors are written out as scalars, with the same
+    operations in the same order as the matrix form (Featherstone, Table 7.1)
+    and the products by the constant ``S_i[0] = 1`` dropped (they are exact).
+    """
     n = dyn.shape[0]
-    S = np.empty((n, 3))
-    IA = np.empty((n, 3, 3))
-    _geometry(dyn, q, S, IA)
-    c = np.empty((n, 3))
-    pA = np.empty((n, 3))
-    v = np.zeros(3)
-    h = np.empty(3)
-    tmp = np.empty(3)
+    S = ws.S
+    IA = ws.IA
+    c = ws.c
+    pA = ws.pA
+    U = ws.U
+    D = ws.D
+    u = ws.u
+    # pass 1: geometry, velocities, bias terms (rigid-body inertias in IA)
+    px = 0.0
+    py = 0.0
+    th = 0.0
+    v0 = 0.0
+    v1 = 0.0
+    v2 = 0.0
     for i in range(n):
-        for r in range(3):
-            v[r] += S[i, r] * dq[i]
-        _crm(v, S[i], tmp)
-        for r in range(3):
-            c[i, r] = tmp[r] * dq[i]
-        for r in range(3):
-            h[r] = IA[i, r, 0] * v[0] + IA[i, r, 1] * v[1] + IA[i, r, 2] * v[2]
-        _crf(v, h, tmp)
-        for r in range(3):
-            pA[i, r] = tmp[r]
-    U = np.empty((n, 3))
-    D = np.empty(n)
-    u = np.empty(n)
-    Ia = np.empty((3, 3))
+        th += q[i]
+        ct = np.cos(th)
+        st = np.sin(th)
+        s1 = py
+        s2 = -px
+        S[i, 0] = 1.0
+        S[i, 1] = s1
+        S[i, 2] = s2
+        mi = dyn[i, 1]
+        cx = px + dyn[i, 2] * ct
+        cy = py + dyn[i, 2] * st
+        I00 = dyn[i, 3] + mi * (cx * cx + cy * cy)
+        I01 = -mi * cy
+        I02 = mi * cx
+        I11 = mi
+        I12 = 0.0
+        I22 = mi
+        IA[i, 0] = I00
+        IA[i, 1] = I01
+        IA[i, 2] = I02
+        IA[i, 3] = I11
+        IA[i, 4] = I12
+        IA[i, 5] = I22
+        px = px + dyn[i, 0] * ct
+        py = py + dyn[i, 0] * st
+        dqi = dq[i]
+        v0 += dqi
+        v1 += s1 * dqi
+        v2 += s2 * dqi
+        # c = (v x S_i) dq_i
+        c[i, 0] = 0.0 * dqi
+        c[i, 1] = (-v0 * s2 + v2) * dqi
+        c[i, 2] = (v0 * s1 - v1) * dqi
+        # pA = v x* (I v)
+        h0 = I00 * v0 + I01 * v1 + I02 * v2
+        h1 = I01 * v0 + I11 * v1 + I12 * v2
+        h2 = I02 * v0 + I12 * v1 + I22 * v2
+        pA[i, 0] = v1 * h2 - v2 * h1
+        pA[i, 1] = -v0 * h2
+        pA[i, 2] = v0 * h1
+    # pass 2: articulated inertias and bias forces, tip to base
     for i in range(n - 1, -1, -1):
-        for r in range(3):
-            U[i, r] = IA[i, r, 0] * S[i, 0] + IA[i, r, 1] * S[i, 1] + IA[i, r, 2] * S[i, 2]
-        D[i] = S[i, 0] * U[i, 0] + S[i, 1] * U[i, 1] + S[i, 2] * U[i, 2]
-        u[i] = tau[i] - (S[i, 0] * pA[i, 0] + S[i, 1] * pA[i, 1] + S[i, 2] * pA[i, 2])
+        s1 = S[i, 1]
+        s2 = S[i, 2]
+        A00 = IA[i, 0]
+        A01 = IA[i, 1]
+        A02 = IA[i, 2]
+        A11 = IA[i, 3]
+        A12 = IA[i, 4]
+        A22 = IA[i, 5]
+        U0 = A00 + A01 * s1 + A02 * s2
+        U1 = A01 + A11 * s1 + A12 * s2
+        U2 = A02 + A12 * s1 + A22 * s2
+        Di = U0 + s1 * U1 + s2 * U2
+        ui = tau[i] - (pA[i, 0] + s1 * pA[i, 1] + s2 * pA[i, 2])
+        U[i, 0] = U0
+        U[i, 1] = U1
+        U[i, 2] = U2
+        D[i] = Di
+        u[i] = ui
         if i > 0:
-            for r in range(3):
-                for cc in range(3):
-                    Ia[r, cc] = IA[i, r, cc] - U[i, r] * U[i, cc] / D[i]
-            for r in range(3):
-                pa = pA[i, r] + Ia[r, 0] * c[i, 0] + Ia[r, 1] * c[i, 1] + Ia[r, 2] * c[i, 2]
-                pa += U[i, r] * u[i] / D[i]
-                pA[i - 1, r] += pa
-                for cc in range(3):
-                    IA[i - 1, r, cc] += Ia[r, cc]
-    a = np.zeros(3)
-    a[2] = g
+            B00 = A00 - U0 * U0 / Di
+            B01 = A01 - U0 * U1 / Di
+            B02 = A02 - U0 * U2 / Di
+            B11 = A11 - U1 * U1 / Di
+            B12 = A12 - U1 * U2 / Di
+            B22 = A22 - U2 * U2 / Di
+            c0 = c[i, 0]
+            c1 = c[i, 1]
+            c2 = c[i, 2]
+            pa0 = pA[i, 0] + B00 * c0 + B01 * c1 + B02 * c2
+            pa1 = pA[i, 1] + B01 * c0 + B11 * c1 + B12 * c2
+            pa2 = pA[i, 2] + B02 * c0 + B12 * c1 + B22 * c2
+            pa0 += U0 * ui / Di
+            pa1 += U1 * ui / Di
+            pa2 += U2 * ui / Di
+            pA[i - 1, 0] += pa0
+            pA[i - 1, 1] += pa1
+            pA[i - 1, 2] += pa2
+            IA[i - 1, 0] += B00
+            IA[i - 1, 1] += B01
+            IA[i - 1, 2] += B02
+            IA[i - 1, 3] += B11
+            IA[i - 1, 4] += B12
+            IA[i - 1, 5] += B22
+    # pass 3: accelerations, base to tip (gravity as a base acceleration)
+    a0 = 0.0
+    a1 = 0.0
+    a2 = g
     for i in range(n):
-        for r in range(3):
-            a[r] += c[i, r]
-        ddq[i] = (u[i] - (U[i, 0] * a[0] + U[i, 1] * a[1] + U[i, 2] * a[2])) / D[i]
-        for r in range(3):
-            a[r] += S[i, r] * ddq[i]
+        a0 += c[i, 0]
+        a1 += c[i, 1]
+        a2 += c[i, 2]
+        ddqi = (u[i] - (U[i, 0] * a0 + U[i, 1] * a1 + U[i, 2] * a2)) / D[i]
+        ddq[i] = ddqi
+        a0 += ddqi
+        a1 += S[i, 1] * ddqi
+        a2 += S[i, 2] * ddqi
 
 
 @njit(cache=True)
@@ -223,11 +337,39 @@ def friction_into(visc, coul, v_coul, dq, out):
 def plant_rhs(dyn, g, visc, coul, v_coul, q, dq, tau, ddq):
     """Joint accelerations of the true plant under applied torque ``tau`` (n,) [N m]."""
     n = q.shape[0]
-    tot = np.empty(n)
-    friction_into(visc, coul, v_coul, dq, tot)
-    for i in range(n):
-        tot[i] += tau[i]
-    aba(dyn, g, q, dq, tot, ddq)
+    plant_rhs_ws(dyn, g, visc, coul, v_coul, q, dq, tau, ddq, np.empty(n), aba_workspace(n))
+
+
+@njit(cache=True, inline="always")
+def plant_rhs_ws(dyn, g, visc, coul, v_coul, q, dq, tau, ddq, tot, ws):
+    """:func:`plant_rhs` with scratch ``tot`` (n,) and ``ws`` (:func:`aba_workspace`).
+
+    The Coulomb term is skipped on joints without Coulomb friction (it is an
+    exact zero there), which saves a ``tanh`` per joint and evaluation.
+    """
+    for i in range(q.shape[0]):
+        f = -visc[i] * dq[i]
+        if coul[i] != 0.0:
+            f = f - coul[i] * np.tanh(dq[i] / v_coul)
+        tot[i] = f + tau[i]
+    aba_ws(dyn, g, q, dq, tot, ddq, ws)
+
+
+class Rk4Work(NamedTuple):
+    """Scratch arrays of :func:`rk4_step_ws` for ``n`` joints (see :func:`rk4_workspace`)."""
+
+    kq: np.ndarray  # (4, n) stage slopes of q
+    kv: np.ndarray  # (4, n) stage slopes of dq
+    qt: np.ndarray  # (n,) stage state
+    vt: np.ndarray  # (n,)
+    tot: np.ndarray  # (n,) applied plus friction torque
+    aba: AbaWork
+
+
+@njit(cache=True)
+def rk4_workspace(n):
+    """Allocate the scratch arrays of :func:`rk4_step_ws` for ``n`` joints."""
+    return Rk4Work(np.empty((4, n)), np.empty((4, n)), np.empty(n), np.empty(n), np.empty(n), aba_workspace(n))
 
 
 @njit(cache=True)
@@ -236,40 +378,36 @@ def rk4_step(dyn, g, visc, coul, v_coul, q, dq, tau, dt, substeps):
 
     The torque ``tau`` is held constant over ``dt`` (zero-order hold).
     """
+    rk4_step_ws(dyn, g, visc, coul, v_coul, q, dq, tau, dt, substeps, rk4_workspace(q.shape[0]))
+
+
+@njit(cache=True, inline="always")
+def rk4_step_ws(dyn, g, visc, coul, v_coul, q, dq, tau, dt, substeps, ws):
+    """:func:`rk4_step` with preallocated scratch arrays ``ws`` (:func:`rk4_workspace`): allocates nothing."""
     n = q.shape[0]
     h = dt / substeps
-    k1q = np.empty(n)
-    k1v = np.empty(n)
-    k2q = np.empty(n)
-    k2v = np.empty(n)
-    k3q = np.empty(n)
-    k3v = np.empty(n)
-    k4q = np.empty(n)
-    k4v = np.empty(n)
-    qt = np.empty(n)
-    vt = np.empty(n)
+    kq = ws.kq
+    kv = ws.kv
+    qt = ws.qt
+    vt = ws.vt
     for _ in range(substeps):
+        for st in range(4):
+            # stage st is evaluated at (q, dq) + c h k_{st-1}, c = 0, 1/2, 1/2, 1
+            if st == 0:
+                for i in range(n):
+                    qt[i] = q[i]
+                    vt[i] = dq[i]
+            else:
+                c = 0.5 if st < 3 else 1.0
+                for i in range(n):
+                    qt[i] = q[i] + c * h * kq[st - 1, i]
+                    vt[i] = dq[i] + c * h * kv[st - 1, i]
+            for i in range(n):
+                kq[st, i] = vt[i]
+            plant_rhs_ws(dyn, g, visc, coul, v_coul, qt, vt, tau, kv[st], ws.tot, ws.aba)
         for i in range(n):
-            k1q[i] = dq[i]
-        plant_rhs(dyn, g, visc, coul, v_coul, q, dq, tau, k1v)
-        for i in range(n):
-            qt[i] = q[i] + 0.5 * h * k1q[i]
-            vt[i] = dq[i] + 0.5 * h * k1v[i]
-            k2q[i] = vt[i]
-        plant_rhs(dyn, g, visc, coul, v_coul, qt, vt, tau, k2v)
-        for i in range(n):
-            qt[i] = q[i] + 0.5 * h * k2q[i]
-            vt[i] = dq[i] + 0.5 * h * k2v[i]
-            k3q[i] = vt[i]
-        plant_rhs(dyn, g, visc, coul, v_coul, qt, vt, tau, k3v)
-        for i in range(n):
-            qt[i] = q[i] + h * k3q[i]
-            vt[i] = dq[i] + h * k3v[i]
-            k4q[i] = vt[i]
-        plant_rhs(dyn, g, visc, coul, v_coul, qt, vt, tau, k4v)
-        for i in range(n):
-            q[i] += h / 6.0 * (k1q[i] + 2.0 * k2q[i] + 2.0 * k3q[i] + k4q[i])
-            dq[i] += h / 6.0 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i])
+            q[i] += h / 6.0 * (kq[0, i] + 2.0 * kq[1, i] + 2.0 * kq[2, i] + kq[3, i])
+            dq[i] += h / 6.0 * (kv[0, i] + 2.0 * kv[1, i] + 2.0 * kv[2, i] + kv[3, i])
 
 
 # --- allocating wrappers ---------------------------------------------------
