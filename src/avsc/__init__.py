@@ -8,10 +8,17 @@ The data flow is one-way::
 
     scenario (TOML) -> Scenario -> Models -> simulate() -> Result -> metrics, plots, report
 """
-from .scenario import Scenario, ScenarioError, load_scenario
-from .simulate import simulate
-from .result import Result, load_run
-from .metrics import compute_metrics
+from pathlib import Path as _Path
+
+from .jitcache import install as _install_jit_cache
+
+# before any kernel is decorated: the compiled cache follows every numba module of the package
+_install_jit_cache(_Path(__file__).parent)
+
+from .scenario import Scenario, ScenarioError, load_scenario  # noqa: E402
+from .simulate import simulate  # noqa: E402
+from .result import Result, load_run  # noqa: E402
+from .metrics import compute_metrics  # noqa: E402
 
 __all__ = ["Scenario", "ScenarioError", "load_scenario", "simulate", "Result", "load_run", "compute_metrics"]
 __version__ = "0.1.0"

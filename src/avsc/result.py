@@ -137,8 +137,10 @@ class Result:
 
 
 def format_rows(rows: np.ndarray) -> str:
-    """CSV text of float rows, each value in its shortest round-trip form."""
-    return "".join(",".join(map(repr, r)) + "\n" for r in rows.tolist())
+    """CSV text of float rows, each value in its shortest round-trip form (exactly ``repr``)."""
+    from .floatfmt import format_rows as _compiled  # compiled; imported only by writers
+
+    return _compiled(rows)
 
 
 class RunWriter:
