@@ -2,6 +2,9 @@
 
 ``avsc run SCENARIO [--out DIR] [--set section.key=value ...]``
     Simulate a scenario and write a run folder.
+``avsc sweep SCENARIO (--grid KEY=V1,V2,... | --sample N --range KEY=LO:HI ...) [--out DIR]``
+    Run a grid or a random sample of scenarios over all cores; write one
+    table row per run (see :mod:`avsc.sweep`).
 ``avsc scenarios``
     List the built-in scenarios.
 ``avsc controllers``
@@ -9,7 +12,8 @@
 
 Errors in the input are reported in one line naming the field, with exit
 status 2 and nothing written.  A diverged run exits with status 1, an
-interrupted one with 130.
+interrupted one with 130.  A sweep exits with 0 once its table is written,
+whatever the runs' status (the table says which diverged).
 """
 from __future__ import annotations
 
@@ -117,6 +121,82 @@ def cmd_run(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _batch_progress(quiet: bool, total: int):
+    """A rich progress bar over runs on stderr (a no-op when quiet or not a terminal)."""
+    from contextlib import nullcontext
+
+    if quiet or not sys.stderr.isatty():
+        return nullcontext(None)
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    return Progress(
+        TextColumn("[bold]sweep[/bold]"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("runs"),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+        transient=True,
+        console=Console(stderr=True),
+    )
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    import json
+    import time
+
+    from .batch import default_workers, simulate_many
+    from .sweep import SweepError, build_points, check_points, table_rows, to_csv, to_markdown, write_sweep_folder
+
+    if args.workers is not None and args.workers < 1:
+        raise CliError(f"--workers: must be >= 1; got {args.workers}")
+    base = load_scenario(args.scenario, args.set)
+    try:
+        keys, points = build_points(args.grid, args.range, args.sample, args.seed, base.model_dump())
+    except SweepError as exc:
+        raise CliError(str(exc)) from None
+    scenarios = check_points(args.scenario, args.set, points)
+    out = Path(args.out) if args.out else Path("runs") / f"sweep-{base.name}"
+    workers = min(args.workers or default_workers(), len(scenarios))
+    t0 = time.perf_counter()
+    with _batch_progress(args.quiet, len(scenarios)) as bar:
+        task = bar.add_task("runs", total=len(scenarios)) if bar else None
+
+        def progress(done: int, total: int) -> None:
+            if bar is not None:
+                bar.update(task, completed=done)
+
+        outcomes = simulate_many(scenarios, workers=workers, progress=progress)
+    wall = time.perf_counter() - t0
+    header, rows = table_rows(keys, points, outcomes)
+    spec = {
+        "scenario": args.scenario,
+        "set": list(args.set),
+        "grid": list(args.grid),
+        "range": list(args.range),
+        "sample": args.sample,
+        "seed": args.seed,
+        "runs": len(scenarios),
+        "workers": workers,
+        "wall_time_s": wall,
+    }
+    write_sweep_folder(
+        out,
+        {
+            "sweep.csv": to_csv(header, rows),
+            "sweep.md": to_markdown(header, rows),
+            "sweep.json": json.dumps(spec, indent=2) + "\n",
+            "scenario.toml": base.to_toml(),
+        },
+    )
+    if not args.quiet:
+        bad = sum(o.status != "ok" for o in outcomes)
+        print(f"{len(outcomes)} runs ({len(outcomes) - bad} ok, {bad} not) in {wall:.2f} s on {workers} workers")
+        print(f"wrote {out}/")
+    return EXIT_OK
+
+
 def cmd_scenarios(args: argparse.Namespace) -> int:
     for name in builtin_names():
         sc = load_scenario(name)
@@ -149,6 +229,32 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--no-report", action="store_true", help="skip the HTML report")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
     r.set_defaults(func=cmd_run)
+
+    w = sub.add_parser(
+        "sweep",
+        help="run a grid or a random sample over --set keys on all cores; one table row per run",
+        description="Run many variants of a scenario on all cores and write sweep.csv / sweep.md "
+        "(one row per run: swept values, status, metrics).  KEY is any --set key "
+        "(section.key, obstacles.0.radius).  Grid values are TOML values separated by commas "
+        "(commas inside [...] or quotes do not split).  --grid and --sample combine: every grid point "
+        "is crossed with the same sampled points.",
+    )
+    w.add_argument("scenario", help="built-in name or path to a TOML file")
+    w.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="fixed override for every run")
+    w.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2,...", help="grid values of KEY (repeatable; Cartesian product)")
+    w.add_argument("--sample", type=int, metavar="N", help="number of random points over the --range keys")
+    w.add_argument(
+        "--range",
+        action="append",
+        default=[],
+        metavar="KEY=LO:HI[:log]",
+        help="sample KEY uniformly in [LO, HI] (log-uniformly with :log; integers when LO and HI are integers)",
+    )
+    w.add_argument("--seed", type=int, default=0, help="seed of the random sample (default 0)")
+    w.add_argument("--workers", type=int, metavar="N", help="processes (default: all cores)")
+    w.add_argument("--out", help="folder to write (default: runs/sweep-NAME)")
+    w.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
+    w.set_defaults(func=cmd_sweep)
 
     s = sub.add_parser("scenarios", help="list the built-in scenarios")
     s.set_defaults(func=cmd_scenarios)
