@@ -1,0 +1,62 @@
+"""Timing helpers shared by the benchmark scripts (plain ``time.perf_counter``)."""
+from __future__ import annotations
+
+import json
+import os
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+from typing import Callable
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))  # the scripts import each other when run as files
+
+
+def load_average() -> str:
+    """The 1, 5 and 15 minute load averages, as ``uptime`` prints them."""
+    try:
+        return " ".join(f"{v:.2f}" for v in os.getloadavg())
+    except OSError:  # pragma: no cover
+        return "n/a"
+
+
+def machine() -> dict:
+    """What the numbers were measured on."""
+    import numba
+    import numpy
+
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover
+        cores = os.cpu_count()
+    return {
+        "python": platform.python_version(),
+        "numpy": numpy.__version__,
+        "numba": numba.__version__,
+        "cpu": platform.processor() or platform.machine(),
+        "cores": cores,
+        "load_average": load_average(),
+    }
+
+
+def repeat(fn: Callable[[], object], runs: int) -> list[float]:
+    """Wall times [s] of ``runs`` calls of ``fn``."""
+    out = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        fn()
+        out.append(time.perf_counter() - t0)
+    return out
+
+
+def summary(times: list[float]) -> dict:
+    """Median, min and max of a list of times [s]."""
+    return {"median": statistics.median(times), "min": min(times), "max": max(times), "runs": len(times)}
+
+
+def save(path: str | None, payload: dict) -> None:
+    """Write ``payload`` as JSON if a path was given."""
+    if path:
+        Path(path).write_text(json.dumps(payload, indent=2) + "\n", encoding="utf-8")

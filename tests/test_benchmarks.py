@@ -1,0 +1,32 @@
+"""The benchmark scripts run (with tiny settings), so they cannot rot."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
+
+
+@pytest.mark.parametrize(
+    "script, extra",
+    [
+        ("bench_closed_loop.py", ["--b-duration", "0.02", "--c-duration", "0.002"]),
+        ("bench_batch.py", ["--count", "2", "--workers", "2"]),
+        ("bench_scaling.py", []),
+    ],
+)
+def test_benchmark_script_runs(tmp_path, script, extra):
+    out = tmp_path / "r.json"
+    subprocess.run([sys.executable, str(BENCH / script), "--runs", "1", "--json", str(out), *extra], check=True,
+                   capture_output=True, text=True, timeout=600)
+    res = json.loads(out.read_text())
+    assert res["machine"]["cores"] >= 1
+    if script == "bench_closed_loop.py":
+        assert res["max_xy_deviation_b_vs_a_m"] < 1e-9  # MuJoCo integrates the same arm
+        assert res["max_rel_deviation_c_vs_a"] < 1e-9
+    if script == "bench_scaling.py":
+        assert [r["status"] for r in res["rows"]] == ["ok"] * 4
