@@ -20,6 +20,14 @@ Per control period ``k`` (time ``t = k T``):
 The state carried between chunks is explicit: plant ``(q, dq)``, reference
 model ``xm``, adaptive gains ``kappa``, the held and pending torques and two
 accumulators (control energy and total variation of the torque).
+
+Speed.  Each step kernel has an allocating form (``controller_sample``,
+``log_sample``, ``advance_controller_state``; convenient from Python) and a
+``*_ws`` form that takes preallocated scratch arrays (:func:`loop_workspace`)
+and allocates nothing.  :func:`run_chunk_ws` uses the latter through borrowed
+views (:mod:`avsc.borrow`), and the ``*_ws`` kernels are inlined into it, so
+that a step costs no heap allocation and no reference counting; the result is
+bit-identical to the allocating forms (``tests/test_loop_kernels.py``).
 """
 from __future__ import annotations
 
