@@ -328,9 +328,16 @@ def aba_ws(dyn, g, q, dq, tau, ddq, ws):
 
 @njit(cache=True)
 def friction_into(visc, coul, v_coul, dq, out):
-    """Joint friction torque ``-b dq - f_c tanh(dq / v_c)`` [N m], into ``out`` (n,)."""
+    """Joint friction torque ``-b dq - f_c tanh(dq / v_c)`` [N m], into ``out`` (n,).
+
+    The Coulomb term is skipped on joints without Coulomb friction, where it is
+    an exact zero (``x - 0 tanh(.) == x``), which saves a ``tanh`` per joint.
+    """
     for i in range(dq.shape[0]):
-        out[i] = -visc[i] * dq[i] - coul[i] * np.tanh(dq[i] / v_coul)
+        f = -visc[i] * dq[i]
+        if coul[i] != 0.0:
+            f = f - coul[i] * np.tanh(dq[i] / v_coul)
+        out[i] = f
 
 
 @njit(cache=True)
@@ -342,16 +349,10 @@ def plant_rhs(dyn, g, visc, coul, v_coul, q, dq, tau, ddq):
 
 @njit(cache=True, inline="always")
 def plant_rhs_ws(dyn, g, visc, coul, v_coul, q, dq, tau, ddq, tot, ws):
-    """:func:`plant_rhs` with scratch ``tot`` (n,) and ``ws`` (:func:`aba_workspace`).
-
-    The Coulomb term is skipped on joints without Coulomb friction (it is an
-    exact zero there), which saves a ``tanh`` per joint and evaluation.
-    """
+    """:func:`plant_rhs` with scratch ``tot`` (n,) and ``ws`` (:func:`aba_workspace`)."""
+    friction_into(visc, coul, v_coul, dq, tot)
     for i in range(q.shape[0]):
-        f = -visc[i] * dq[i]
-        if coul[i] != 0.0:
-            f = f - coul[i] * np.tanh(dq[i] / v_coul)
-        tot[i] = f + tau[i]
+        tot[i] += tau[i]
     aba_ws(dyn, g, q, dq, tot, ddq, ws)
 
 
