@@ -248,7 +248,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="append",
         default=[],
         metavar="KEY=LO:HI[:log]",
-        help="sample KEY uniformly in [LO, HI] (log-uniformly with :log; integers when LO and HI are integers)",
+        help="sample KEY uniformly in [LO, HI] (log-uniformly with :log; integer keys draw integers)",
     )
     w.add_argument("--seed", type=int, default=0, help="seed of the random sample (default 0)")
     w.add_argument("--workers", type=int, metavar="N", help="processes (default: all cores)")
