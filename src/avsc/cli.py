@@ -122,7 +122,11 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def _batch_progress(quiet: bool, total: int):
-    """A rich progress bar over runs on stderr (a no-op when quiet or not a terminal)."""
+    """A rich progress bar over runs on stderr (a no-op when quiet or not a terminal).
+
+    It refreshes only when a run finishes (no refresh thread), so that the
+    workers are forked from a single-threaded process.
+    """
     from contextlib import nullcontext
 
     if quiet or not sys.stderr.isatty():
@@ -138,6 +142,7 @@ def _batch_progress(quiet: bool, total: int):
         TimeElapsedColumn(),
         TimeRemainingColumn(),
         transient=True,
+        auto_refresh=False,
         console=Console(stderr=True),
     )
 
@@ -165,7 +170,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
         def progress(done: int, total: int) -> None:
             if bar is not None:
-                bar.update(task, completed=done)
+                bar.update(task, completed=done, refresh=True)
 
         outcomes = simulate_many(scenarios, workers=workers, progress=progress)
     wall = time.perf_counter() - t0
