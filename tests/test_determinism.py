@@ -152,16 +152,16 @@ def test_scenario_toml_round_trip(raw):
     assert back.model_dump() == sc.model_dump()
 
 
-# --- a sweep on one core or two (the sweep API arrives with another change) ----------------------------
+# --- a sweep on one core or two ------------------------------------------------------------------
 
 
-@pytest.mark.skipif(not hasattr(avsc, "simulate_many"), reason="avsc.simulate_many is not in this tree yet")
 def test_sweep_on_one_core_or_two_is_byte_identical():
     scs = [load_scenario("paper", ["simulation.duration=0.3", f"faults.seed={s}", "faults.q_noise_std=1e-3"])
            for s in range(4)]
-    one = avsc.simulate_many(scs, workers=1)
-    two = avsc.simulate_many(scs, workers=2)
+    one = avsc.simulate_many(scs, workers=1, keep=True)
+    two = avsc.simulate_many(scs, workers=2, keep=True)
     for sc, a, b in zip(scs, one, two, strict=True):
         assert a.scenario == sc and b.scenario == sc  # in input order
-        assert format_rows(a.data) == format_rows(b.data)
-        assert format_rows(a.data) == format_rows(simulate(sc).data)
+        assert format_rows(a.result.data) == format_rows(b.result.data)
+        assert format_rows(a.result.data) == format_rows(simulate(sc).data)
+        assert a.metrics == b.metrics

@@ -700,7 +700,8 @@ def _raw_scenario(spec: str | Path, _depth: int = 0) -> dict:
     return data
 
 
-def _parse_value(text: str, key: str) -> Any:
+def parse_value(text: str, key: str = "value") -> Any:
+    """Parse a `--set` value as a TOML value; anything that is not TOML stays a string."""
     try:
         return tomllib.loads(f"v = {text}")["v"]
     except tomllib.TOMLDecodeError:
@@ -743,7 +744,7 @@ def apply_overrides(data: dict, overrides: list[str] | None) -> dict:
                     node[p] = {}
             node = node[p]
         last = parts[-1]
-        val = _parse_value(value.strip(), key)
+        val = parse_value(value.strip(), key)
         if isinstance(node, list):
             try:
                 idx = int(last)

@@ -15,7 +15,7 @@ CODE_COMPUTED_TORQUE = 3
 CODE_OSC = 4
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def control(
     code, cp, est_dyn, est_aux, L, opos, ovel, orad, omask, crit, ref_model, t, xs, xm, r, Je, q, dq, kappa, u, ustar,
     dkappa, s,

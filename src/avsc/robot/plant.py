@@ -10,11 +10,16 @@ The parameters ``dyn`` (n, 4) handed to these functions are the true ones
 """
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
 from .rigid_body import (  # noqa: F401  (re-exported: the plant's dynamics are these algorithms)
+    AbaWork,
     aba,
+    aba_workspace,
+    aba_ws,
     bias_forces,
     forward_dynamics,
     inverse_dynamics,
@@ -26,20 +31,49 @@ from .rigid_body import (  # noqa: F401  (re-exported: the plant's dynamics are 
 
 @njit(cache=True)
 def friction_into(visc, coul, v_coul, dq, out):
-    """Joint friction torque ``-b dq - f_c tanh(dq / v_c)`` [N m], into ``out`` (n,)."""
+    """Joint friction torque ``-b dq - f_c tanh(dq / v_c)`` [N m], into ``out`` (n,).
+
+    The Coulomb term is skipped on joints without Coulomb friction, where it is
+    an exact zero (``x - 0 tanh(.) == x``), which saves a ``tanh`` per joint.
+    """
     for i in range(dq.shape[0]):
-        out[i] = -visc[i] * dq[i] - coul[i] * np.tanh(dq[i] / v_coul)
+        f = -visc[i] * dq[i]
+        if coul[i] != 0.0:
+            f = f - coul[i] * np.tanh(dq[i] / v_coul)
+        out[i] = f
 
 
 @njit(cache=True)
 def plant_rhs(dyn, g, visc, coul, v_coul, q, dq, tau, ddq):
     """Joint accelerations of the true plant under applied torque ``tau`` (n,) [N m]."""
     n = q.shape[0]
-    tot = np.empty(n)
+    plant_rhs_ws(dyn, g, visc, coul, v_coul, q, dq, tau, ddq, np.empty(n), aba_workspace(n))
+
+
+@njit(cache=True, inline="always")
+def plant_rhs_ws(dyn, g, visc, coul, v_coul, q, dq, tau, ddq, tot, ws):
+    """:func:`plant_rhs` with scratch ``tot`` (n,) and ``ws`` (:func:`aba_workspace`)."""
     friction_into(visc, coul, v_coul, dq, tot)
-    for i in range(n):
+    for i in range(q.shape[0]):
         tot[i] += tau[i]
-    aba(dyn, g, q, dq, tot, ddq)
+    aba_ws(dyn, g, q, dq, tot, ddq, ws)
+
+
+class Rk4Work(NamedTuple):
+    """Scratch arrays of :func:`rk4_step_ws` for ``n`` joints (see :func:`rk4_workspace`)."""
+
+    kq: np.ndarray  # (4, n) stage slopes of q
+    kv: np.ndarray  # (4, n) stage slopes of dq
+    qt: np.ndarray  # (n,) stage state
+    vt: np.ndarray  # (n,)
+    tot: np.ndarray  # (n,) applied plus friction torque
+    aba: AbaWork
+
+
+@njit(cache=True)
+def rk4_workspace(n):
+    """Allocate the scratch arrays of :func:`rk4_step_ws` for ``n`` joints."""
+    return Rk4Work(np.empty((4, n)), np.empty((4, n)), np.empty(n), np.empty(n), np.empty(n), aba_workspace(n))
 
 
 @njit(cache=True)
@@ -48,37 +82,33 @@ def rk4_step(dyn, g, visc, coul, v_coul, q, dq, tau, dt, substeps):
 
     The torque ``tau`` is held constant over ``dt`` (zero-order hold).
     """
+    rk4_step_ws(dyn, g, visc, coul, v_coul, q, dq, tau, dt, substeps, rk4_workspace(q.shape[0]))
+
+
+@njit(cache=True, inline="always")
+def rk4_step_ws(dyn, g, visc, coul, v_coul, q, dq, tau, dt, substeps, ws):
+    """:func:`rk4_step` with preallocated scratch arrays ``ws`` (:func:`rk4_workspace`): allocates nothing."""
     n = q.shape[0]
     h = dt / substeps
-    k1q = np.empty(n)
-    k1v = np.empty(n)
-    k2q = np.empty(n)
-    k2v = np.empty(n)
-    k3q = np.empty(n)
-    k3v = np.empty(n)
-    k4q = np.empty(n)
-    k4v = np.empty(n)
-    qt = np.empty(n)
-    vt = np.empty(n)
+    kq = ws.kq
+    kv = ws.kv
+    qt = ws.qt
+    vt = ws.vt
     for _ in range(substeps):
+        for st in range(4):
+            # stage st is evaluated at (q, dq) + c h k_{st-1}, c = 0, 1/2, 1/2, 1
+            if st == 0:
+                for i in range(n):
+                    qt[i] = q[i]
+                    vt[i] = dq[i]
+            else:
+                c = 0.5 if st < 3 else 1.0
+                for i in range(n):
+                    qt[i] = q[i] + c * h * kq[st - 1, i]
+                    vt[i] = dq[i] + c * h * kv[st - 1, i]
+            for i in range(n):
+                kq[st, i] = vt[i]
+            plant_rhs_ws(dyn, g, visc, coul, v_coul, qt, vt, tau, kv[st], ws.tot, ws.aba)
         for i in range(n):
-            k1q[i] = dq[i]
-        plant_rhs(dyn, g, visc, coul, v_coul, q, dq, tau, k1v)
-        for i in range(n):
-            qt[i] = q[i] + 0.5 * h * k1q[i]
-            vt[i] = dq[i] + 0.5 * h * k1v[i]
-            k2q[i] = vt[i]
-        plant_rhs(dyn, g, visc, coul, v_coul, qt, vt, tau, k2v)
-        for i in range(n):
-            qt[i] = q[i] + 0.5 * h * k2q[i]
-            vt[i] = dq[i] + 0.5 * h * k2v[i]
-            k3q[i] = vt[i]
-        plant_rhs(dyn, g, visc, coul, v_coul, qt, vt, tau, k3v)
-        for i in range(n):
-            qt[i] = q[i] + h * k3q[i]
-            vt[i] = dq[i] + h * k3v[i]
-            k4q[i] = vt[i]
-        plant_rhs(dyn, g, visc, coul, v_coul, qt, vt, tau, k4v)
-        for i in range(n):
-            q[i] += h / 6.0 * (k1q[i] + 2.0 * k2q[i] + 2.0 * k3q[i] + k4q[i])
-            dq[i] += h / 6.0 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i])
+            q[i] += h / 6.0 * (kq[0, i] + 2.0 * kq[1, i] + 2.0 * kq[2, i] + kq[3, i])
+            dq[i] += h / 6.0 * (kv[0, i] + 2.0 * kv[1, i] + 2.0 * kv[2, i] + kv[3, i])
