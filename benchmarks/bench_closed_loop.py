@@ -38,12 +38,12 @@ def run_ours(sc):
 def run_mujoco(sc):
     """The closed loop with MuJoCo as the plant; returns the logged rows."""
     import mujoco
-    from mjcf_arm import arm_mjcf
+    from avsc.robot.mjcf import arm_mjcf
 
     md = build_models(sc)
     st = sim._initial_state(md)
     ctrl, plant, loopset, state = sim.loop_tuples(md, st)
-    model = mujoco.MjModel.from_xml_string(arm_mjcf(sc.robot, md.T))
+    model = mujoco.MjModel.from_xml_string(arm_mjcf(sc))
     data = mujoco.MjData(model)
     q, dq = state[0], state[1]
     data.qpos[:] = q
@@ -72,12 +72,12 @@ def run_mujoco(sc):
 def mujoco_parts(sc, steps: int) -> dict:
     """Per-step cost [s] of the pieces of (b): ``mj_step`` alone, and each of our calls from Python."""
     import mujoco
-    from mjcf_arm import arm_mjcf
+    from avsc.robot.mjcf import arm_mjcf
 
     md = build_models(sc)
     st = sim._initial_state(md)
     ctrl, plant, loopset, state = sim.loop_tuples(md, st)
-    model = mujoco.MjModel.from_xml_string(arm_mjcf(sc.robot, md.T))
+    model = mujoco.MjModel.from_xml_string(arm_mjcf(sc))
     data = mujoco.MjData(model)
     tau, X = np.zeros(md.n), np.empty(md.n)
     opos, ovel = np.empty((md.m, 2)), np.empty((md.m, 2))

@@ -108,8 +108,9 @@ def compare_dir(tmp_path_factory):
     for name in names:
         out = root / name
         rc = main(["run", "paper", "--out", str(out), "-q", "--set", "simulation.duration=1",
-                   "--set", f"controller.name={name}", "--no-report"])
+                   "--set", f"controller.name={name}"])
         assert rc == 0
+        (out / "report.html").unlink()  # the compare report must write the runs' own reports if missing
         runs[name] = load_run(out)
     metrics = {n: json.loads((root / n / "metrics.json").read_text()) for n in names}
     keys = ["rms_error_second_half_m", "min_clearance_m", "collision"]

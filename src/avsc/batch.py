@@ -79,6 +79,7 @@ def simulate_many(
     workers: Optional[int] = None,
     keep: bool = False,
     progress: Optional[BatchProgress] = None,
+    on_outcome: Optional[Callable[[int, RunOutcome], None]] = None,
 ) -> list[RunOutcome]:
     """Simulate every scenario, spread over ``workers`` processes.
 
@@ -93,6 +94,9 @@ def simulate_many(
         rows travel back from the worker: about 5.6 MB for a paper run).
     progress : callable, optional
         ``progress(done, total)`` after each finished run.
+    on_outcome : callable, optional
+        ``on_outcome(i, outcome)`` as run ``i`` finishes (in completion order),
+        before ``progress``.
 
     Returns
     -------
@@ -115,6 +119,8 @@ def simulate_many(
     if workers == 1 or total == 1:
         for i, sc in enumerate(scenarios):
             outcomes[i] = _run_one(sc, keep)
+            if on_outcome is not None:
+                on_outcome(i, outcomes[i])
             if progress is not None:
                 progress(i + 1, total)
         return outcomes  # type: ignore[return-value]
@@ -127,6 +133,8 @@ def simulate_many(
         for i, out in pool.imap_unordered(_run_indexed, [(i, sc, keep) for i, sc in enumerate(scenarios)]):
             outcomes[i] = out
             done += 1
+            if on_outcome is not None:
+                on_outcome(i, out)
             if progress is not None:
                 progress(done, total)
     return outcomes  # type: ignore[return-value]

@@ -1,7 +1,8 @@
 """The ``avsc`` command line.
 
 ``avsc run SCENARIO [--out DIR] [--set section.key=value ...] [--no-figures] [--no-report]``
-    Simulate a scenario and write a run folder (figures and ``report.html`` included).
+    Simulate a scenario and write a run folder (figures and ``report.html`` included;
+    ``--no-report`` writes only the trajectory, metrics and resolved scenario).
 ``avsc animate RUN_DIR [--fps 25] [--no-mp4] [--still T] [--engine {2d,mujoco}] [--out FILE]``
     Write ``animation.gif`` (and ``animation.mp4`` where ffmpeg exists) from a saved run;
     ``--engine mujoco`` renders a 3-D view off-screen (EGL) instead, falling back to the
@@ -190,8 +191,10 @@ def _fmt_mm(v: float) -> str:
 def cmd_run(args: argparse.Namespace) -> int:
     sc = load_scenario(args.scenario, args.set)
     out = Path(args.out) if args.out else Path("runs") / sc.name
+    # --no-report skips the visual outputs (the report and the figures it shows): they can be
+    # drawn later from the saved folder with `avsc report DIR`
     res, met = run_scenario_to_folder(
-        sc, out, figures=not args.no_figures, report=not args.no_report, quiet=args.quiet
+        sc, out, figures=not (args.no_figures or args.no_report), report=not args.no_report, quiet=args.quiet
     )
     if not args.quiet:
         print(
@@ -323,26 +326,21 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    import shutil
-    import tempfile
-
     from .compare import check_controller_names, comparison_csv, comparison_markdown, comparison_rows, controller_variants
     from .controllers import CONTROLLERS
-    from .result import check_replaceable, replace_folder
+    from .result import atomic_folder, check_replaceable
 
     names = check_controller_names(args.controllers.split(",")) if args.controllers else list(CONTROLLERS)
     sc = load_scenario(args.scenario, args.set)
     variants = controller_variants(sc, names)
     out = Path(args.out) if args.out else Path("runs") / f"{sc.name}-compare"
     check_replaceable(out)  # before any simulation
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     command = "avsc compare " + " ".join(
         [args.scenario]
         + ([f"--controllers {args.controllers}"] if args.controllers else [])
         + [f"--set {x}" for x in args.set]
     )
-    try:
+    with atomic_folder(out) as tmp:
         metrics: dict[str, dict] = {}
         runs = []
         for i, var in enumerate(variants):
@@ -374,10 +372,6 @@ def cmd_compare(args: argparse.Namespace) -> int:
             from .report import write_report
 
             write_report(tmp, render_missing=False)
-        replace_folder(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     if not args.quiet:
         print(f"wrote {out}/")
     return EXIT_OK
@@ -526,23 +520,6 @@ def _cell_progress(quiet: bool, total: int, describe: Callable[[int], str]):
     return ctx()
 
 
-def _write_folder_atomically(out: Path, write: Callable[[Path], None]) -> None:
-    """Fill a temporary sibling of ``out`` with ``write(folder)``, then rename it into place."""
-    import shutil
-    import tempfile
-
-    from .result import replace_folder
-
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
-        write(tmp)
-        replace_folder(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-
-
 def cmd_stability(args: argparse.Namespace) -> int:
     from . import stability as st
 
@@ -558,7 +535,9 @@ def cmd_stability(args: argparse.Namespace) -> int:
     from .result import check_replaceable
 
     check_replaceable(out)  # before the map is computed
-    jobs = args.jobs or st.default_jobs()
+    from .batch import default_workers
+
+    jobs = args.jobs or default_workers()
 
     def describe(i: int) -> str:
         return f"T = {cells[i].period * 1e3:g} ms, {args.key} = {cells[i].requested}"
@@ -573,7 +552,10 @@ def cmd_stability(args: argparse.Namespace) -> int:
         if not args.no_figures:
             _save_stability_figure(st.grid_arrays(rows), folder, args.key)
 
-    _write_folder_atomically(out, write)
+    from .result import atomic_folder
+
+    with atomic_folder(out) as folder:
+        write(folder)
     if not args.quiet:
         g = st.grid_arrays(rows)
         for i, v in enumerate(g["values"]):
@@ -652,8 +634,12 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("scenario", help="built-in name (see `avsc scenarios`) or path to a TOML file")
     r.add_argument("--out", help="run folder to write (default: runs/NAME)")
     r.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="override a key")
-    r.add_argument("--no-figures", action="store_true", help="skip the figures (PNG and SVG)")
-    r.add_argument("--no-report", action="store_true", help="skip the HTML report")
+    r.add_argument("--no-figures", action="store_true", help="skip the figures (PNG and SVG); the report shows none")
+    r.add_argument(
+        "--no-report",
+        action="store_true",
+        help="skip report.html and the figures (draw both later with `avsc report DIR`)",
+    )
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
     r.set_defaults(func=cmd_run)
 

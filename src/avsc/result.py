@@ -230,6 +230,46 @@ def replace_folder(tmp: Path, out: Path) -> Path:
     return out
 
 
+def staging_folder(out: Path) -> Path:
+    """A new, empty temporary sibling of ``out`` to fill before :func:`replace_folder`.
+
+    It gets the permissions of an ordinary new folder (``mkdtemp`` alone would
+    leave it private to its owner once renamed into place).
+
+    Raises
+    ------
+    OutputError
+        If ``out`` may not be replaced (:func:`check_replaceable`) or the folder cannot be made.
+    """
+    out = Path(out)
+    check_replaceable(out)
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    except OSError as exc:
+        raise OutputError(f"{out}: cannot create the output folder ({exc.strerror or exc})") from None
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o777 & ~umask)
+    return tmp
+
+
+@contextmanager
+def atomic_folder(out: Path) -> Iterator[Path]:
+    """Fill a temporary sibling of ``out`` inside the block, then rename it into place.
+
+    On any exception (``KeyboardInterrupt`` included) the temporary folder is
+    removed and ``out`` is left as it was.
+    """
+    tmp = staging_folder(out)
+    try:
+        yield tmp
+        replace_folder(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
 class RunWriter:
     """Writes a run folder atomically: a temporary sibling renamed into place by :meth:`commit`.
 
@@ -245,12 +285,7 @@ class RunWriter:
 
     def __init__(self, out: Path, columns: list[str]):
         self.out = Path(out)
-        check_replaceable(self.out)
-        try:
-            self.out.parent.mkdir(parents=True, exist_ok=True)
-            self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.out.name}.", dir=self.out.parent))
-        except OSError as exc:
-            raise OutputError(f"{out}: cannot create the run folder ({exc.strerror or exc})") from None
+        self.tmp = staging_folder(self.out)
         self._csv = open(self.tmp / "trajectory.csv", "w", encoding="utf-8", newline="\n")
         self._csv.write(",".join(columns) + "\n")
         self.rows = 0

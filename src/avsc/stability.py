@@ -7,26 +7,21 @@ run finishes without diverging, together with its RMS tracking error over
 the second half.  The loop is logged at about 1 kHz in every cell
 (``log_every = max(1, round(1 ms / T))``).
 
-The cells run in a small process pool (:func:`simulate_cells`); each cell is a
+The cells run through :func:`avsc.batch.simulate_many` (:func:`simulate_cells`); each cell is a
 pure function of its scenario, and results come back in input order.  Ctrl-C
 stops the workers at once and nothing is written.
 """
 from __future__ import annotations
 
 import csv
-import math
-import os
-import signal
 from dataclasses import dataclass
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Callable, Optional, Sequence
 
 import numpy as np
 
-from .metrics import compute_metrics
+from .batch import RunOutcome, simulate_many
 from .scenario import Scenario, ScenarioError, load_scenario
-from .simulate import simulate
 
 DEFAULT_PERIODS = (5e-5, 1e-4, 2e-4, 3.5e-4, 5e-4, 7.5e-4, 1e-3, 1.5e-3, 2e-3)
 """Control periods of the default map [s]: 0.05 ms to 2 ms."""
@@ -133,33 +128,18 @@ def build_cells(
     return cells
 
 
-def cell_metrics(sc: Scenario) -> dict:
-    """Simulate one scenario and return its metrics (a pure function of ``sc``).
-
-    Adds ``max_kappa_hat``, the largest adaptive gain over the run.  A run
-    stopped by Ctrl-C raises ``KeyboardInterrupt`` so that the whole map stops.
-    """
-    res = simulate(sc)
-    if res.status == "interrupted":
-        raise KeyboardInterrupt
-    met = compute_metrics(res)
-    met["max_kappa_hat"] = float(np.max(res.kappa_hat)) if len(res.t) else math.nan
+def cell_metrics(outcome: RunOutcome) -> dict:
+    """The metrics of one cell's run, plus ``max_kappa_hat``: the largest adaptive gain over the run."""
+    met = dict(outcome.metrics)
+    met["max_kappa_hat"] = max(met["max_kappa_hat"])
     return met
 
 
-def _ignore_sigint() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def _indexed_cell(item: tuple[int, Scenario]) -> tuple[int, dict]:
-    return item[0], cell_metrics(item[1])
-
-
 def simulate_cells(scenarios: Sequence[Scenario], *, jobs: int = 1, progress: Optional[ProgressFn] = None) -> list[dict]:
-    """Metrics of every scenario (:func:`cell_metrics`), in input order.
+    """Metrics of every scenario (:func:`cell_metrics`), in input order, over ``jobs`` processes.
 
-    A small process pool over independent runs; this is the one place to
-    switch to a shared batch runner.
+    The runs go through :func:`avsc.batch.simulate_many`, so a cell is a pure
+    function of its scenario whatever the number of processes.
 
     Parameters
     ----------
@@ -173,31 +153,25 @@ def simulate_cells(scenarios: Sequence[Scenario], *, jobs: int = 1, progress: Op
     Returns
     -------
     list of dict
-        ``cell_metrics(scenarios[i])`` at position ``i``.
+        ``cell_metrics`` of ``scenarios[i]`` at position ``i``.
+
+    Raises
+    ------
+    KeyboardInterrupt
+        If a run was interrupted, so that the whole map stops.
     """
     total = len(scenarios)
-    out: list[Optional[dict]] = [None] * total
-    if jobs <= 1 or total <= 1:
-        for i, sc in enumerate(scenarios):
-            out[i] = cell_metrics(sc)
-            if progress is not None:
-                progress(i + 1, total, i, out[i])
-        return out  # type: ignore[return-value]
-    # workers ignore Ctrl-C; this process stops them at once on an interrupt (or any error)
-    pool = get_context("spawn").Pool(min(jobs, total), initializer=_ignore_sigint)
-    try:
-        work = pool.imap_unordered(_indexed_cell, list(enumerate(scenarios)), chunksize=1)
-        for done, (i, met) in enumerate(work, start=1):
-            out[i] = met
-            if progress is not None:
-                progress(done, total, i, met)
-    except BaseException:
-        pool.terminate()
-        pool.join()
-        raise
-    pool.close()
-    pool.join()
-    return out  # type: ignore[return-value]
+    done = [0]
+
+    def on_outcome(i: int, out: RunOutcome) -> None:
+        if out.status == "interrupted":
+            raise KeyboardInterrupt
+        done[0] += 1
+        if progress is not None:
+            progress(done[0], total, i, cell_metrics(out))
+
+    outcomes = simulate_many(scenarios, workers=max(1, jobs), on_outcome=on_outcome)
+    return [cell_metrics(o) for o in outcomes]
 
 
 def stability_rows(cells: Sequence[Cell], metrics: Sequence[dict], key: str) -> list[dict]:
@@ -277,12 +251,3 @@ def grid_arrays(rows: Sequence[dict]) -> dict:
         req[i] = r["requested"]
     return {"periods": np.array(periods), "values": np.array(values), "requested": req,
             "rms": rms, "stable": stable, "collision": coll, "t_end": t_end}
-
-
-def default_jobs() -> int:
-    """Worker processes by default: the usable cores, at most 2."""
-    try:
-        n = len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover
-        n = os.cpu_count() or 1
-    return max(1, min(2, n))

@@ -23,9 +23,6 @@ import csv
 import io
 import itertools
 import math
-import os
-import shutil
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
@@ -254,23 +251,13 @@ def to_markdown(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
 
 
 def write_sweep_folder(out: Path, files: dict[str, str]) -> Path:
-    """Write ``files`` (name -> text) into ``out`` atomically (temporary sibling renamed into place)."""
+    """Write ``files`` (name -> text) into ``out`` atomically (:func:`avsc.result.atomic_folder`)."""
+    from .result import atomic_folder
+
     out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
+    with atomic_folder(out) as tmp:
         for name, text in files.items():
             (tmp / name).write_text(text, encoding="utf-8")
-        if out.exists():
-            trash = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=out.parent))
-            os.replace(out, trash / "old")
-            os.replace(tmp, out)
-            shutil.rmtree(trash, ignore_errors=True)
-        else:
-            os.replace(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return out
 
 
