@@ -210,6 +210,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         if met["faults"]["active"]:
             print(f"faults: {_fault_line(met['faults'])}")
         print(f"wrote {out}/")
+    return _exit_status(res, out)
+
+
+def _exit_status(res, out: Path) -> int:
+    """Exit status of a finished run, saying on stderr why it stopped early."""
     if res.status == "diverged":
         print(f"avsc: {res.message}", file=sys.stderr)
         return EXIT_DIVERGED
@@ -252,13 +257,7 @@ def cmd_soak(args: argparse.Namespace) -> int:
             f"largest kappa_hat {max(met['max_kappa_hat']):.4g}  ({res.wall_time:.1f} s wall)"
         )
         print(f"wrote {out}/ (windows.csv: one row per {args.window:g} s)")
-    if res.status == "diverged":
-        print(f"avsc: {res.message}", file=sys.stderr)
-        return EXIT_DIVERGED
-    if res.status == "interrupted":
-        print(f"avsc: {res.message}; partial run kept in {out}", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    return EXIT_OK
+    return _exit_status(res, out)
 
 
 def _run_dir(path: str) -> Path:
