@@ -46,30 +46,27 @@ def _desired(runs: Runs, ax: Axes, column: str, sym: str) -> list:
     return ax.plot(ref.t, ref[column], "-", color="k", lw=1.6, alpha=0.6, label=f"desired ${sym}$", zorder=1)
 
 
-def plot_x_time(runs: Runs, ax: Optional[Axes] = None) -> list:
-    """End-effector x against time for every law, with the desired x_d (the paper's Fig. 11)."""
+def _plot_coordinate(runs: Runs, ax: Optional[Axes], coord: str) -> list:
+    """End-effector coordinate ``coord`` ("x" or "y") against time for every law, with the desired one."""
     ax = _ax(ax)
-    arts = _desired(runs, ax, "x_d", "x_d")
+    arts = _desired(runs, ax, f"{coord}_d", f"{coord}_d")
     for k, (label, res) in enumerate(runs):
-        arts += ax.plot(res.t, res["x"], lw=0.9, color=f"C{k}", label=_label(label, res))
+        arts += ax.plot(res.t, res[coord], lw=0.9, color=f"C{k}", label=_label(label, res))
     ax.set_xlabel("t [s]")
-    ax.set_ylabel("x [m]")
-    ax.set_title("End-effector x")
+    ax.set_ylabel(f"{coord} [m]")
+    ax.set_title(f"End-effector {coord}")
     _legend(ax)
     return arts
+
+
+def plot_x_time(runs: Runs, ax: Optional[Axes] = None) -> list:
+    """End-effector x against time for every law, with the desired x_d (the paper's Fig. 11)."""
+    return _plot_coordinate(runs, ax, "x")
 
 
 def plot_y_time(runs: Runs, ax: Optional[Axes] = None) -> list:
     """End-effector y against time for every law, with the desired y_d (the paper's Fig. 12)."""
-    ax = _ax(ax)
-    arts = _desired(runs, ax, "y_d", "y_d")
-    for k, (label, res) in enumerate(runs):
-        arts += ax.plot(res.t, res["y"], lw=0.9, color=f"C{k}", label=_label(label, res))
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("y [m]")
-    ax.set_title("End-effector y")
-    _legend(ax)
-    return arts
+    return _plot_coordinate(runs, ax, "y")
 
 
 def plot_clearance_link(runs: Runs, ax: Optional[Axes] = None, *, link: int = 1) -> list:

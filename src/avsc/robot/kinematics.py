@@ -137,25 +137,15 @@ def null_space_dq_into(J, dJ, dN):
     """
     n = J.shape[1]
     k = n - 2
-    a = J[0, 0]
-    b = J[0, 1]
-    c = J[1, 0]
-    d = J[1, 1]
+    dN01 = np.empty((n, 2, k))
+    ddet = np.empty(n)
+    null_space_dq_compact_into(J, dJ, dN01, ddet)
     for i in range(n):
-        da = dJ[i, 0, 0]
-        db = dJ[i, 0, 1]
-        dc = dJ[i, 1, 0]
-        dd = dJ[i, 1, 1]
-        ddet = da * d + a * dd - db * c - b * dc
         for col in range(k):
-            j0 = J[0, 2 + col]
-            j1 = J[1, 2 + col]
-            dj0 = dJ[i, 0, 2 + col]
-            dj1 = dJ[i, 1, 2 + col]
-            dN[i, 0, col] = -(dd * j0 + d * dj0 - db * j1 - b * dj1)
-            dN[i, 1, col] = -(-dc * j0 - c * dj0 + da * j1 + a * dj1)
+            dN[i, 0, col] = dN01[i, 0, col]
+            dN[i, 1, col] = dN01[i, 1, col]
             for r in range(k):
-                dN[i, 2 + r, col] = ddet if r == col else 0.0
+                dN[i, 2 + r, col] = ddet[i] if r == col else 0.0
 
 
 @njit(cache=True)
