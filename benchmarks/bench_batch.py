@@ -1,4 +1,4 @@
-"""16 paper runs: one after another against :func:`avsc.batch.simulate_many` on all cores.
+"""16 paper runs: one after another against :func:`avsc.studies.batch.simulate_many` on all cores.
 
 Both sides go through ``simulate_many`` (``workers=1`` runs in this process),
 so they do the same work per run (simulation and metrics); the parallel side
@@ -22,7 +22,7 @@ import time
 
 from common import load_average, machine, save, summary
 
-from avsc.batch import default_workers, simulate_many
+from avsc.studies.batch import default_workers, simulate_many
 from avsc.scenario import load_scenario
 
 

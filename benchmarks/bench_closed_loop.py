@@ -3,8 +3,8 @@
 (a) ours: :func:`avsc.simulate`, the compiled loop (plant, controller, reference model, log);
 (b) the plant stepped by MuJoCo through its Python API (``mujoco.mj_step``, RK4 at
     the control period), our compiled controller called from Python every step
-    (:func:`avsc.loop.controller_sample`, ``log_sample``, ``advance_controller_state``);
-(c) the plain NumPy implementation :mod:`avsc.oracle`.
+    (:func:`avsc.sim.loop.controller_sample`, ``log_sample``, ``advance_controller_state``);
+(c) the plain NumPy implementation :mod:`avsc.sim.oracle`.
 
 Each is timed as the median of ``--runs`` runs after one warm-up run, and
 reported per control step; (b) and (c) run shorter durations than (a) (a
@@ -24,11 +24,11 @@ import numpy as np
 from common import load_average, machine, repeat, save, summary
 
 import avsc
-from avsc import loop, oracle
-from avsc.models import build_models, column_names
+from avsc.sim import loop, oracle
+from avsc.sim.models import build_models, column_names
 from avsc.scenario import load_scenario
 
-sim = importlib.import_module("avsc.simulate")
+sim = importlib.import_module("avsc.sim.simulate")
 
 
 def run_ours(sc):

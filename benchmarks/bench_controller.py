@@ -1,6 +1,6 @@
 """The controller alone: u from a measured state, n = 3 (the paper's arm).
 
-Two compiled measurements of :func:`avsc.loop.controller_sample_ws` (obstacle
+Two compiled measurements of :func:`avsc.sim.loop.controller_sample_ws` (obstacle
 states, measurement, ``X, Xdot, Je`` of eqs. 1-3, ``r``, the law (13)-(16),
 actuation):
 
@@ -11,7 +11,7 @@ actuation):
 * *fixed state*: the controller called for 200,000 successive periods on the
   state reached at t = 10 s (obstacle and reference move with k).
 
-Plus the cost of calling the public :func:`avsc.loop.controller_sample` from
+Plus the cost of calling the public :func:`avsc.sim.loop.controller_sample` from
 Python once per step (what a Python-driven plant pays).
 
     python benchmarks/bench_controller.py [--runs 5] [--json out.json]
@@ -27,18 +27,18 @@ from numba import njit
 
 from common import load_average, machine, repeat, save, summary
 
-from avsc import loop
-from avsc.borrow import borrowed
-from avsc.models import build_models, column_names
+from avsc.sim import loop
+from avsc.sim.borrow import borrowed
+from avsc.sim.models import build_models, column_names
 from avsc.robot.plant import rk4_step_ws
 from avsc.scenario import load_scenario
 
-sim = importlib.import_module("avsc.simulate")
+sim = importlib.import_module("avsc.sim.simulate")
 
 
 @njit(cache=True)
 def closed_loop(k0, k1, ctrl, plant, loopset, state, log, ws, evaluations):
-    """:func:`avsc.loop.run_chunk_ws` with the controller evaluated ``evaluations`` times per step."""
+    """:func:`avsc.sim.loop.run_chunk_ws` with the controller evaluated ``evaluations`` times per step."""
     ctrl = borrowed(ctrl)
     plant = borrowed(plant)
     loopset = borrowed(loopset)

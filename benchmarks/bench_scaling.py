@@ -25,13 +25,14 @@ import numpy as np
 
 from common import load_average, machine, repeat, save, summary
 
-from avsc import compute_metrics, loop, simulate
-from avsc.models import build_models
+from avsc import compute_metrics, simulate
+from avsc.sim import loop
+from avsc.sim.models import build_models
 from avsc.scenario import load_scenario, validate
 
 from bench_controller import controller_only
 
-sim = importlib.import_module("avsc.simulate")
+sim = importlib.import_module("avsc.sim.simulate")
 NS = (3, 5, 7, 10)
 
 

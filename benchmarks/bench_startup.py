@@ -42,27 +42,27 @@ t = time.perf_counter()
 sc = load_scenario("paper")
 T["load and validate the scenario"] = time.perf_counter() - t
 from avsc import simulate
-from avsc.loop import run_chunk
-from avsc.floatfmt import format_rows_bytes
+from avsc.sim.loop import run_chunk
+from avsc.results.floatfmt import format_rows_bytes
 t = time.perf_counter()
 simulate(load_scenario("paper", ["simulation.duration=1e-4"]))
 T["numba start-up and cache loads"] = time.perf_counter() - t
 t = time.perf_counter()
 res = simulate(sc)
 T["simulate 20 s"] = time.perf_counter() - t
-from avsc.result import format_rows
+from avsc.results.result import format_rows
 t = time.perf_counter()
 text = format_rows(res.data)
 T["format trajectory.csv"] = time.perf_counter() - t
 t = time.perf_counter()
 open(sys.argv[1], "w").write(text)
 T["write trajectory.csv"] = time.perf_counter() - t
-from avsc.metrics import compute_metrics
+from avsc.results.metrics import compute_metrics
 t = time.perf_counter()
 compute_metrics(res)
 T["metrics"] = time.perf_counter() - t
 t = time.perf_counter()
-from avsc.plots import save_run_figures
+from avsc.views.plots import save_run_figures
 T["import matplotlib (figures)"] = time.perf_counter() - t
 t = time.perf_counter()
 import pathlib

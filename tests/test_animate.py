@@ -8,9 +8,9 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from PIL import Image  # noqa: E402
 
-from avsc import animate  # noqa: E402
+from avsc.views import animate  # noqa: E402
 from avsc.cli import main  # noqa: E402
-from avsc.result import load_run  # noqa: E402
+from avsc.results.result import load_run  # noqa: E402
 from output_runs import SHORT, cli_run, copy_run  # noqa: E402
 
 
@@ -108,7 +108,7 @@ def test_not_a_run_folder(tmp_path, capsys):
 def test_paper_gif_is_at_most_6_mb(tmp_path):
     # The acceptance number: the full 20 s paper run at 25 fps.
     from avsc.scenario import load_scenario
-    from avsc.simulate import simulate
+    from avsc.sim.simulate import simulate
 
     res = simulate(load_scenario("paper"))
     (gif,) = animate.write_animation(res, tmp_path, mp4=False)

@@ -4,9 +4,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from avsc.controllers import CONTROLLERS, initial_kappa, pack_avs
-from avsc.controllers.avs import avs_law, avs_param_size, switch, torques_from_ustar
-from avsc.controllers.dispatch import control
+from avsc.control.controllers import CONTROLLERS, initial_kappa, pack_avs
+from avsc.control.controllers.avs import avs_law, avs_param_size, switch, torques_from_ustar
+from avsc.control.controllers.dispatch import control
 from avsc.scenario import Controller
 
 N = 3

@@ -13,17 +13,17 @@ import numpy as np
 import pytest
 
 import avsc
-from avsc.controllers.computed_torque import extended_drift_into
-from avsc.controllers.osc import (
+from avsc.control.controllers.computed_torque import extended_drift_into
+from avsc.control.controllers.osc import (
     avoidance_torque_into,
     null_space_torque_into,
     osc_law,
     task_inertia_into,
 )
-from avsc.controllers import pack_osc
-from avsc.criterion import extended_state
-from avsc.metrics import tracking_error
-from avsc.models import build_models
+from avsc.control.controllers import pack_osc
+from avsc.control.criterion import extended_state
+from avsc.results.metrics import tracking_error
+from avsc.sim.models import build_models
 from avsc.robot import rigid_body
 from avsc.robot.kinematics import clearance, link_points
 from avsc.scenario import Controller
@@ -123,7 +123,7 @@ def _on_trajectory_start(sets):
     """q0, dq0 with X(q0) = Xd(0) (h = 0) and Xdot = Xd'(0), by Newton on the extended map."""
     sc = avsc.load_scenario("paper", sets)
     md = build_models(sc)
-    from avsc.reference import desired
+    from avsc.control.reference import desired
 
     Xd, dXd, _ = desired(md.path, 0.0, 3)
     opos, ovel = md.obs_rows[:, 1:3], np.zeros((1, 2))

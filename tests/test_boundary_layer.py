@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 import avsc
-from avsc.controllers import pack_avs
-from avsc.controllers.avs import avs_law, switch
+from avsc.control.controllers import pack_avs
+from avsc.control.controllers.avs import avs_law, switch
 from avsc.scenario import Controller
 
 

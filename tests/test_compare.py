@@ -11,10 +11,10 @@ import pytest
 
 import avsc
 from avsc.cli import main
-from avsc.compare import check_controller_names, controller_variants
-from avsc.controllers import CONTROLLERS
-from avsc.models import build_models, link_table
-from avsc.result import load_run
+from avsc.studies.compare import check_controller_names, controller_variants
+from avsc.control.controllers import CONTROLLERS
+from avsc.sim.models import build_models, link_table
+from avsc.results.result import load_run
 from avsc.scenario import ScenarioError
 
 SRC = Path(avsc.__file__).parent
@@ -62,16 +62,101 @@ def test_payload_and_friction_are_in_the_plant_only():
     np.testing.assert_array_equal(md.est_aux, [9.81, 0.0, 0.0, 0.0])
 
 
+def _imported(path: Path) -> set[str]:
+    """Absolute names a module imports, lazy imports inside functions included.
+
+    ``from P import x`` yields both ``P`` and ``P.x`` (``x`` may be a submodule).
+    """
+    rel = path.relative_to(SRC.parent).with_suffix("").parts
+    pkg = list(rel[:-1])
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.ImportFrom):
+            base = pkg[: len(pkg) - node.level + 1] if node.level else []
+            mod = ".".join(base + ([node.module] if node.module else []))
+            out.add(mod)
+            out.update(f"{mod}.{a.name}" for a in node.names)
+        elif isinstance(node, ast.Import):
+            out.update(a.name for a in node.names)
+    return out
+
+
+def _module_of(name: str) -> str | None:
+    """The avsc module (file) a dotted name lives in, or None outside the package."""
+    parts = name.split(".")
+    while parts and parts[0] == "avsc":
+        f = SRC.parent.joinpath(*parts)
+        if f.with_suffix(".py").is_file() or (f / "__init__.py").is_file():
+            return ".".join(parts)
+        parts = parts[:-1]
+    return None
+
+
+def _file_of(mod: str) -> Path:
+    f = SRC.parent.joinpath(*mod.split("."))
+    return f.with_suffix(".py") if f.with_suffix(".py").is_file() else f / "__init__.py"
+
+
+def _reach(start: str) -> set[str]:
+    """Every avsc module that importing ``start`` can load, through any chain of (lazy) imports.
+
+    Importing ``a.b.c`` also runs the ``__init__`` of ``a.b``; the top-level ``avsc/__init__``
+    (the public facade, which re-exports across layers) is left out.
+    """
+    seen, todo = set(), [start]
+    while todo:
+        mod = todo.pop()
+        if mod in seen or mod == "avsc":
+            continue
+        seen.add(mod)
+        parents = [".".join(mod.split(".")[:k]) for k in range(2, len(mod.split(".")))]
+        todo.extend(parents)
+        todo.extend(m for m in map(_module_of, _imported(_file_of(mod))) if m)
+    return seen
+
+
+def _modules(*folders: str) -> list[str]:
+    return sorted(
+        ".".join(p.relative_to(SRC.parent).with_suffix("").parts).removesuffix(".__init__")
+        for folder in folders
+        for p in (SRC / folder).rglob("*.py")
+    )
+
+
 def test_no_controller_module_imports_the_plant():
-    for path in (SRC / "controllers").glob("*.py"):
-        tree = ast.parse(path.read_text())
-        for node in ast.walk(tree):
-            if isinstance(node, ast.ImportFrom):
-                mod = node.module or ""
-                names = [a.name for a in node.names]
-                assert "plant" not in mod.split(".") and "plant" not in names, f"{path.name} imports the plant"
-            elif isinstance(node, ast.Import):
-                assert all("plant" not in a.name.split(".") for a in node.names), f"{path.name} imports the plant"
+    mods = _modules("control")
+    assert "avsc.control.controllers.avs" in mods and "avsc.control.criterion" in mods
+    for mod in mods:
+        names = _imported(_file_of(mod))
+        assert not any("plant" in n.split(".") for n in names), f"{mod} imports the plant"
+        reached = _reach(mod)
+        assert not {m for m in reached if m.startswith(("avsc.robot.plant", "avsc.sim."))}, f"{mod} reaches the plant"
+
+
+def test_the_compiled_core_never_imports_studies_views_cli_or_report():
+    mods = _modules("robot", "control", "sim")
+    assert "avsc.sim.loop" in mods and "avsc.robot.kinematics" in mods
+    for mod in mods:
+        bad = {m for m in _reach(mod) if m.split(".")[1] in ("studies", "views", "cli") or "report" in m}
+        assert not bad, f"{mod} imports {sorted(bad)}"
+
+
+def test_the_views_never_import_the_simulator():
+    mods = _modules("views")
+    assert "avsc.views.plots" in mods and "avsc.views.report" in mods
+    for mod in mods:
+        direct = {m for m in map(_module_of, _imported(_file_of(mod))) if m and m.startswith("avsc.sim")}
+        assert not direct, f"{mod} imports {sorted(direct)}"
+        # results.metrics counts dropped samples with the faults' counter-based hash (sim.faults)
+        # but nothing that steps a plant
+        bad = {m for m in _reach(mod) if m.startswith("avsc.sim.") and m != "avsc.sim.faults"}
+        assert not bad, f"{mod} reaches {sorted(bad)}"
+
+
+def test_the_import_walk_sees_lazy_imports():
+    # a guard on the helpers above: cli imports the views only inside functions
+    assert "avsc.views.report" in _reach("avsc.cli.main")
+    assert "avsc.control.hscale" in _reach("avsc.scenario.schema")
 
 
 def test_unknown_or_repeated_names_are_one_line_errors():

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from avsc.criterion import barrier, extended_state, omega
+from avsc.control.criterion import barrier, extended_state, omega
 from avsc.robot import kinematics as kin
 from helpers import assert_rel, central_diff
 

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 import avsc
 from avsc import ScenarioError, load_scenario, simulate
 from avsc.cli import run_scenario_to_folder
-from avsc.result import format_rows
+from avsc.results.result import format_rows
 from avsc.scenario import validate
 
 if sys.version_info >= (3, 11):

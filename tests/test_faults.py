@@ -1,6 +1,6 @@
 """Faults on the loop: each one does exactly what it says, and the run's metrics report it.
 
-The unit tests call :func:`avsc.loop.controller_sample` directly on a copy of the
+The unit tests call :func:`avsc.sim.loop.controller_sample` directly on a copy of the
 loop state, with and without the fault, so the effect of the fault is isolated
 exactly: noise is "the law sees q + sigma z", a delay shifts the torque by one
 period, saturation clips, a failed actuator gives zero.  The run tests read
@@ -14,12 +14,12 @@ import numpy as np
 import pytest
 
 from avsc import compute_metrics, load_scenario, simulate
-from avsc.faults import count_dropped, hash_normal, hash_uniform, sample_dropped
-from avsc.loop import advance_controller_state, controller_sample
-from avsc.models import build_models
+from avsc.sim.faults import count_dropped, hash_normal, hash_uniform, sample_dropped
+from avsc.sim.loop import advance_controller_state, controller_sample
+from avsc.sim.models import build_models
 from avsc.robot.kinematics import clearance
 from avsc.robot.plant import rk4_step
-from avsc.simulate import _initial_state, loop_tuples
+from avsc.sim.simulate import _initial_state, loop_tuples
 
 
 def _loop(overrides):

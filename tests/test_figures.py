@@ -17,9 +17,9 @@ from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 from PIL import Image  # noqa: E402
 
-from avsc import plots  # noqa: E402
-from avsc.drawing import configuration_times, plot_configurations, plot_initial  # noqa: E402
-from avsc.result import load_run  # noqa: E402
+from avsc.views import plots  # noqa: E402
+from avsc.views.drawing import configuration_times, plot_configurations, plot_initial  # noqa: E402
+from avsc.results.result import load_run  # noqa: E402
 from avsc.scenario import builtin_names, load_scenario  # noqa: E402
 from output_runs import SHORT, cli_run, copy_run  # noqa: E402
 
@@ -181,11 +181,13 @@ def test_paper_circle_run_follows_a_circle_of_radius_0p1(tmp_path_factory):
     np.testing.assert_allclose(res["y_d"], 0.1 * np.sin(np.pi * t), atol=1e-12)
 
 
-@pytest.mark.parametrize("module", ["plots", "drawing", "animate", "report"])
+@pytest.mark.parametrize(
+    "module", ["plots", "drawing", "animate", "animate_mujoco", "plots_compare", "stability_plot", "report"]
+)
 def test_output_modules_never_import_simulate(module):
     import importlib
 
-    src = importlib.import_module(f"avsc.{module}").__file__
+    src = importlib.import_module(f"avsc.views.{module}").__file__
     tree = ast.parse(open(src, encoding="utf-8").read())
     names = set()
     for node in ast.walk(tree):
@@ -195,7 +197,7 @@ def test_output_modules_never_import_simulate(module):
         elif isinstance(node, ast.Import):
             names.update(a.name for a in node.names)
     bad = {n for n in names if n.split(".")[-1] in ("simulate", "loop", "plant")}
-    assert not bad, f"avsc.{module} imports {bad}"
+    assert not bad, f"avsc.views.{module} imports {bad}"
 
 
 def test_report_on_a_copied_folder_redraws_the_same_figures_without_simulating(paper_run, tmp_path):
@@ -204,9 +206,9 @@ def test_report_on_a_copied_folder_redraws_the_same_figures_without_simulating(p
         p.unlink()
     # In a fresh process, any simulation step raises: the report must come from the files alone.
     code = (
-        "import sys, avsc.simulate, avsc.loop\n"
+        "import sys, avsc.sim.simulate, avsc.sim.loop\n"
         "def boom(*a, **k): raise AssertionError('a simulation was run')\n"
-        "avsc.simulate.simulate = avsc.simulate.run_chunk = avsc.loop.run_chunk = boom\n"
+        "avsc.sim.simulate.simulate = avsc.sim.simulate.run_chunk = avsc.sim.loop.run_chunk = boom\n"
         "from avsc.cli import main\n"
         "sys.exit(main(['report', sys.argv[1], '-q']))\n"
     )

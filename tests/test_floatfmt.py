@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from avsc.floatfmt import format_rows
+from avsc.results.floatfmt import format_rows
 
 
 def _repr_rows(rows: np.ndarray) -> str:

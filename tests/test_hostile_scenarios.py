@@ -29,8 +29,8 @@ from hypothesis import strategies as st
 import avsc
 from avsc import ScenarioError, load_scenario
 from avsc.robot import kinematics as kin
-from avsc.obstacles import KINDS, obstacle_path
-from avsc.reference import PATHS, desired
+from avsc.control.obstacles import KINDS, obstacle_path
+from avsc.control.reference import PATHS, desired
 from avsc.scenario import (
     MAX_FILE_BYTES,
     Controller,

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 import avsc
-from avsc.criterion import extended_state
-from avsc.hscale import auto_h_scale, axis_mobilities, reference_configuration, rod_metric
-from avsc.models import build_models, criterion_row
+from avsc.control.criterion import extended_state
+from avsc.control.hscale import auto_h_scale, axis_mobilities, reference_configuration, rod_metric
+from avsc.sim.models import build_models, criterion_row
 from avsc.robot.kinematics import end_effector, link_points
 from avsc.robot.plant import mass_matrix
 from avsc.scenario import Criterion, ScenarioError, load_scenario

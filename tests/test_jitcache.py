@@ -1,4 +1,4 @@
-"""Numba's on-disk cache follows changes in *called* modules (:mod:`avsc.jitcache`).
+"""Numba's on-disk cache follows changes in *called* modules (:mod:`avsc.sim.jitcache`).
 
 Plain numba keys a cached function on its own file only, so a caller keeps
 running the old code of an edited callee from another module.  The test
@@ -14,7 +14,7 @@ import textwrap
 from pathlib import Path
 
 import avsc
-from avsc.loop import run_chunk
+from avsc.sim.loop import run_chunk
 
 
 def _run(pkg_parent: Path, code: str) -> str:
@@ -28,7 +28,7 @@ def _run(pkg_parent: Path, code: str) -> str:
 def test_editing_a_callee_module_invalidates_the_callers_cache(tmp_path):
     pkg = tmp_path / "demo"
     pkg.mkdir()
-    (pkg / "__init__.py").write_text("from avsc.jitcache import install\ninstall(__path__[0])\n")
+    (pkg / "__init__.py").write_text("from avsc.sim.jitcache import install\ninstall(__path__[0])\n")
     callee = pkg / "callee.py"
     callee.write_text("from numba import njit\n\n@njit(cache=True)\ndef f(x):\n    return x + 1\n")
     (pkg / "caller.py").write_text(
@@ -53,6 +53,6 @@ def test_editing_a_callee_module_invalidates_the_callers_cache(tmp_path):
 def test_package_kernels_use_the_package_wide_locator():
     loc = run_chunk._cache._impl.locator
     assert type(loc).__name__.startswith("Package")
-    from avsc.jitcache import package_stamp
+    from avsc.sim.jitcache import package_stamp
 
     assert loc.get_source_stamp() == package_stamp(os.path.realpath(Path(avsc.__file__).parent))

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from avsc.controllers.linalg import damped_inverse_into, spd_inverse_into, sym_eig_into
+from avsc.control.controllers.linalg import damped_inverse_into, spd_inverse_into, sym_eig_into
 
 
 @pytest.mark.parametrize("n", [2, 3, 5, 8])

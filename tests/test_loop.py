@@ -8,8 +8,8 @@ import pytest
 
 import avsc
 from avsc import compute_metrics, load_scenario, simulate
-from avsc.criterion import extended_state
-from avsc.models import build_models, column_names
+from avsc.control.criterion import extended_state
+from avsc.sim.models import build_models, column_names
 from avsc.robot import kinematics as kin
 
 PI = np.pi
@@ -216,7 +216,7 @@ def test_noise_is_seeded_and_chunk_independent():
 
 
 def test_counter_based_random_numbers():
-    from avsc.loop import hash_normal, hash_uniform
+    from avsc.sim.loop import hash_normal, hash_uniform
 
     u = np.array([hash_uniform(7, k, 0) for k in range(20000)])
     assert np.all((u > 0.0) & (u < 1.0))

@@ -1,4 +1,4 @@
-"""The public step kernels of :mod:`avsc.loop` reproduce :func:`avsc.loop.run_chunk` bit for bit.
+"""The public step kernels of :mod:`avsc.sim.loop` reproduce :func:`avsc.sim.loop.run_chunk` bit for bit.
 
 Other plants (MuJoCo) drive the controller side step by step through the
 allocating kernels; ``run_chunk`` uses the workspace versions.  Both must
@@ -10,12 +10,12 @@ import importlib
 
 import numpy as np
 
-from avsc import loop
-from avsc.models import build_models, column_names
+from avsc.sim import loop
+from avsc.sim.models import build_models, column_names
 from avsc.robot.plant import rk4_step
 from avsc.scenario import load_scenario
 
-sim = importlib.import_module("avsc.simulate")
+sim = importlib.import_module("avsc.sim.simulate")
 
 
 def _tuples(sc):

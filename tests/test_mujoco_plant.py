@@ -10,8 +10,8 @@ mujoco = pytest.importorskip("mujoco")
 
 import avsc  # noqa: E402
 from avsc import cli  # noqa: E402
-from avsc.engines.mujoco_plant import INSTALL_HINT, MujocoPlant  # noqa: E402
-from avsc.models import link_table  # noqa: E402
+from avsc.sim.engines.mujoco_plant import INSTALL_HINT, MujocoPlant  # noqa: E402
+from avsc.sim.models import link_table  # noqa: E402
 from avsc.robot import plant  # noqa: E402
 from avsc.robot.kinematics import link_points  # noqa: E402
 from avsc.robot.mjcf import arm_mjcf  # noqa: E402

@@ -22,11 +22,11 @@ import pytest
 
 import avsc
 from avsc import compute_metrics, load_scenario, simulate
-from avsc import result as result_mod
+from avsc.results import result as result_mod
 from avsc.cli import run_scenario_to_folder
-from avsc.metrics import MetricsAccumulator, window_metrics
-from avsc.models import column_names
-from avsc.result import RowDecimator, load_run
+from avsc.results.metrics import MetricsAccumulator, window_metrics
+from avsc.sim.models import column_names
+from avsc.results.result import RowDecimator, load_run
 
 NCOL = len(column_names(3, 1))
 
@@ -103,12 +103,12 @@ def test_interrupt_anywhere_else_leaves_no_folder(tmp_path, monkeypatch, where):
     def boom(*args, **kwargs):
         raise KeyboardInterrupt
 
-    import avsc.plots
+    import avsc.views.plots
 
     target = {
         "write_rows": (result_mod.RunWriter, "write_rows"),
         "write_json": (result_mod, "write_json"),
-        "save_run_figures": (avsc.plots, "save_run_figures"),
+        "save_run_figures": (avsc.views.plots, "save_run_figures"),
         "to_toml": (avsc.Scenario, "to_toml"),
     }[where]
     monkeypatch.setattr(*target, boom)
@@ -243,7 +243,7 @@ _LONG_RUN = r"""
 import json, resource, sys, time
 from pathlib import Path
 import avsc
-from avsc import result
+from avsc.results import result
 from avsc.cli import run_scenario_to_folder
 stamps = []
 real = result.RunWriter.write_rows

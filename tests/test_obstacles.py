@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from avsc.obstacles import KINDS, obstacle_path
+from avsc.control.obstacles import KINDS, obstacle_path
 
 PI = np.pi
 PAPER = np.array([KINDS["paper"], 0.1, 0.0, 0.0, 0.0, 0.2, 0.5, 0.0])

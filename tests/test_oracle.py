@@ -1,4 +1,4 @@
-"""The compiled loop against the plain NumPy implementation (:mod:`avsc.oracle`).
+"""The compiled loop against the plain NumPy implementation (:mod:`avsc.sim.oracle`).
 
 The oracle shares no code with the kernels: its plant is M(q) ddq = tau - b
 assembled from centre-of-mass Jacobians and solved densely (the kernels use
@@ -11,8 +11,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from avsc import oracle, simulate
-from avsc.criterion import extended_state
+from avsc import simulate
+from avsc.sim import oracle
+from avsc.control.criterion import extended_state
 from avsc.scenario import load_scenario, validate
 
 TOL = 1e-9  # |compiled - oracle| <= TOL (1 + |oracle|), elementwise

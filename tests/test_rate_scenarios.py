@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import avsc
-from avsc.metrics import tracking_error
+from avsc.results.metrics import tracking_error
 
 LIMIT_M = {"paper-1khz": 3e-3, "paper-payload-1khz": 4e-3}
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from avsc.reference import PATHS, desired, desired_into, reference_input, reference_step
+from avsc.control.reference import PATHS, desired, desired_into, reference_input, reference_step
 
 PI = np.pi
 FO = 0.5

@@ -14,9 +14,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pytest  # noqa: E402
 
 from avsc.cli import main  # noqa: E402
-from avsc.plots import RUN_FIGURES, STYLE, save_figure  # noqa: E402
-from avsc.report import COMPARE_FIGURES, write_report  # noqa: E402
-from avsc.result import load_run  # noqa: E402
+from avsc.views.plots import RUN_FIGURES, STYLE, save_figure  # noqa: E402
+from avsc.views.report import COMPARE_FIGURES, write_report  # noqa: E402
+from avsc.results.result import load_run  # noqa: E402
 from output_runs import SHORT, cli_run, copy_run  # noqa: E402
 
 if sys.version_info >= (3, 11):

@@ -8,7 +8,7 @@ import pytest
 
 import avsc
 from avsc import ScenarioError, load_scenario
-from avsc.models import build_models
+from avsc.sim.models import build_models
 from avsc.scenario import builtin_names, validate
 
 if sys.version_info >= (3, 11):

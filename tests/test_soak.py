@@ -14,7 +14,7 @@ import pytest
 
 from avsc import load_scenario
 from avsc.cli import main
-from avsc.metrics import WINDOW_COLUMNS
+from avsc.results.metrics import WINDOW_COLUMNS
 
 
 @pytest.fixture(scope="module")

@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 
 import avsc
-from avsc import stability as st
+from avsc.studies import stability as st
 from avsc.cli import main
-from avsc.stability_plot import plot_stability_map
+from avsc.views.stability_plot import plot_stability_map
 
 SHORT = ["--periods-ms", "0.1,1", "--values", "1,auto", "--duration", "1", "-q"]
 

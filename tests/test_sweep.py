@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from avsc import compute_metrics, load_scenario, simulate
-from avsc.batch import simulate_many
+from avsc.studies.batch import simulate_many
 from avsc.cli import main
-from avsc.sweep import SweepError, build_points, split_top_level
+from avsc.studies.sweep import SweepError, build_points, split_top_level
 
 SHORT = ["simulation.duration=0.2"]
 

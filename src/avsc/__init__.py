@@ -10,16 +10,16 @@ The data flow is one-way::
 """
 from pathlib import Path as _Path
 
-from .jitcache import install as _install_jit_cache
+from .sim.jitcache import install as _install_jit_cache
 
 # before any kernel is decorated: the compiled cache follows every numba module of the package
 _install_jit_cache(_Path(__file__).parent)
 
 from .scenario import Scenario, ScenarioError, load_scenario  # noqa: E402
-from .simulate import simulate  # noqa: E402
-from .result import Result, load_run  # noqa: E402
-from .metrics import compute_metrics  # noqa: E402
-from .batch import RunOutcome, simulate_many  # noqa: E402
+from .sim.simulate import simulate  # noqa: E402
+from .results.result import Result, load_run  # noqa: E402
+from .results.metrics import compute_metrics  # noqa: E402
+from .studies.batch import RunOutcome, simulate_many  # noqa: E402
 
 __all__ = [
     "Scenario",

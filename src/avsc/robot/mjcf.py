@@ -17,12 +17,12 @@ The model is the arm of :mod:`avsc.robot.plant`, written in MuJoCo's terms:
   equivalent (MuJoCo's ``frictionloss`` is a dry-friction constraint, a
   different model), so it is not in the MJCF: the ``mujoco`` plant adds it
   as a generalised force through MuJoCo's passive-force callback, evaluated
-  at every RK4 stage (:mod:`avsc.engines.mujoco_plant`);
+  at every RK4 stage (:mod:`avsc.sim.engines.mujoco_plant`);
 * the actuators are motors with ``gear = 1`` on every joint, with
   ``forcerange = +-torque_limits`` when limits are given;
 * the payload is a point mass in a jointless child body of the last link at
   its tip, so MuJoCo's composite inertia of the last link equals the merged
-  link of :func:`avsc.models.link_table`;
+  link of :func:`avsc.sim.models.link_table`;
 * every obstacle is a mocap body carrying a cylinder of its radius along
   ``z``; with ``plant.obstacle_contact`` false (the default) no geom takes
   part in collisions and contact is disabled;
@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..obstacles import KINDS, obstacle_state
+from ..control.obstacles import KINDS, obstacle_state
 from ..scenario import Scenario, ScenarioError
 
 MJ_MINVAL = 1e-15

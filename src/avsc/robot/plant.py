@@ -6,7 +6,7 @@ the same model-agnostic algorithms of :mod:`avsc.robot.rigid_body`, but with
 their own *estimated* parameters (``est_dyn``), never these.
 
 The parameters ``dyn`` (n, 4) handed to these functions are the true ones
-(:attr:`avsc.models.Models.plant_dyn`, payload merged into the last link).
+(:attr:`avsc.sim.models.Models.plant_dyn`, payload merged into the last link).
 """
 from __future__ import annotations
 

@@ -6,9 +6,9 @@ different parameters, and the split is what keeps the paper's claim visible:
 
 * :mod:`avsc.robot.plant` (the simulator) passes the *true* parameters,
   payload included;
-* model-based baselines (:mod:`avsc.controllers.computed_torque`,
-  :mod:`avsc.controllers.osc`) pass their own *estimated* parameters
-  ``est_dyn`` (:func:`avsc.models.build_models`, from ``[estimate]``), which
+* model-based baselines (:mod:`avsc.control.controllers.computed_torque`,
+  :mod:`avsc.control.controllers.osc`) pass their own *estimated* parameters
+  ``est_dyn`` (:func:`avsc.sim.models.build_models`, from ``[estimate]``), which
   never contain the payload and may be scaled on purpose.
 
 No controller imports :mod:`avsc.robot.plant`.
@@ -27,7 +27,7 @@ Gravity acts along ``-y`` and enters as a fictitious base acceleration
 
 Parameters of a robot are packed in a ``(n, 4)`` array ``dyn`` whose columns
 are link length [m], mass [kg], centre-of-mass distance from the joint [m]
-and inertia about the centre of mass [kg m^2] (:func:`avsc.models.link_table`).
+and inertia about the centre of mass [kg m^2] (:func:`avsc.sim.models.link_table`).
 """
 from __future__ import annotations
 

@@ -1,0 +1,60 @@
+"""``avsc compare``: several control laws on one scenario, one folder per law and their comparison."""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..scenario import load_scenario
+from .main import EXIT_OK, _fmt_mm, run_scenario_to_folder
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    from ..studies.compare import check_controller_names, comparison_csv, comparison_markdown, comparison_rows, controller_variants
+    from ..control.controllers import CONTROLLERS
+    from ..results.result import atomic_folder, check_replaceable
+
+    names = check_controller_names(args.controllers.split(",")) if args.controllers else list(CONTROLLERS)
+    sc = load_scenario(args.scenario, args.set)
+    variants = controller_variants(sc, names)
+    out = Path(args.out) if args.out else Path("runs") / f"{sc.name}-compare"
+    check_replaceable(out)  # before any simulation
+    command = "avsc compare " + " ".join(
+        [args.scenario]
+        + ([f"--controllers {args.controllers}"] if args.controllers else [])
+        + [f"--set {x}" for x in args.set]
+    )
+    with atomic_folder(out) as tmp:
+        metrics: dict[str, dict] = {}
+        runs = []
+        for i, var in enumerate(variants):
+            name = var.controller.name
+            label = f"[{i + 1}/{len(variants)}] {name}"
+            res, met = run_scenario_to_folder(
+                var, tmp / name, figures=not args.no_figures, report=not args.no_report, quiet=args.quiet, label=label
+            )
+            if res.status == "interrupted":
+                raise KeyboardInterrupt
+            metrics[name] = met
+            runs.append((name, res))
+            if not args.quiet:
+                extra = f" ({res.message})" if res.status != "ok" else ""
+                print(
+                    f"{label:24s} {met['status']:9s} rms error (2nd half) {_fmt_mm(met['rms_error_second_half_m'])}"
+                    f"  min clearance {_fmt_mm(met['min_clearance_m'])}"
+                    f"  collision {'yes' if met['collision'] else 'no'}  ({res.wall_time:.2f} s wall){extra}",
+                    flush=True,
+                )
+        rows = comparison_rows(metrics)
+        (tmp / "comparison.csv").write_text(comparison_csv(rows), encoding="utf-8")
+        (tmp / "comparison.md").write_text(comparison_markdown(rows, sc, command), encoding="utf-8")
+        if not args.no_figures:
+            from ..views.plots_compare import save_compare_figures
+
+            save_compare_figures(runs, tmp)
+        if not args.no_report:
+            from ..views.report import write_report
+
+            write_report(tmp, render_missing=False)
+    if not args.quiet:
+        print(f"wrote {out}/")
+    return EXIT_OK

@@ -1,0 +1,449 @@
+"""The ``avsc`` command line.
+
+``avsc run SCENARIO [--out DIR] [--set section.key=value ...] [--no-figures] [--no-report]``
+    Simulate a scenario and write a run folder (figures and ``report.html`` included;
+    ``--no-report`` writes only the trajectory, metrics and resolved scenario).
+``avsc animate RUN_DIR [--fps 25] [--no-mp4] [--still T] [--engine {2d,mujoco}] [--out FILE]``
+    Write ``animation.gif`` (and ``animation.mp4`` where ffmpeg exists) from a saved run;
+    ``--engine mujoco`` renders a 3-D view off-screen (EGL) instead, falling back to the
+    2-D animation in one line where EGL is missing.
+``avsc report DIR``
+    Write ``report.html`` for a run folder or a compare folder, from the saved files.
+``avsc compare SCENARIO [--controllers a,b,...] [--out DIR] [--set ...] [--no-report]``
+    Run several control laws on one scenario; write one run folder per law,
+    ``comparison.csv``, ``comparison.md``, overlay figures (Figs. 11-13) and ``report.html``.
+``avsc soak SCENARIO [--duration 600] [--window 20] [--out DIR] [--set ...]``
+    A long run, with the metrics of every window (``windows.csv``) and ``soak.png``.
+``avsc sweep SCENARIO (--grid KEY=V1,V2,... | --sample N --range KEY=LO:HI ...) [--out DIR]``
+    Run a grid or a random sample of scenarios over all cores; write one
+    table row per run (see :mod:`avsc.studies.sweep`).
+``avsc scenarios``
+    List the built-in scenarios.
+``avsc controllers``
+    List the control laws.
+``avsc stability SCENARIO [--out DIR] [--periods-ms ...] [--key KEY] [--values ...]``
+    Map stability over the control period against a scenario key (default
+    ``criterion.h_scale``): a CSV and a heat-map figure.
+
+Errors in the input are reported in one line naming the field, with exit
+status 2 and nothing written.  A diverged run exits with status 1, an
+interrupted one with 130: the first Ctrl-C during the simulation keeps the
+samples so far in a run folder marked ``"status": "interrupted"``; a Ctrl-C
+(or SIGTERM) at any other moment leaves no folder.  A sweep exits with 0 once its table is written,
+whatever the runs' status (the table says which diverged).
+"""
+# One piece on purpose (~440 lines): the dispatcher holds every subcommand's arguments in one
+# parser, so that `avsc --help` and the options of all commands read in one place, beside the
+# path of a single run (run, soak) that compare reuses.  The other subcommands are modules of
+# their own (animate, compare, report, stability, sweep).
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import signal
+import sys
+import time
+from pathlib import Path
+from typing import Callable, Optional, Sequence
+
+from ..scenario import ScenarioError, builtin_names, load_scenario
+
+EXIT_OK = 0
+EXIT_DIVERGED = 1
+EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
+
+FIGURE_ROWS = 50_000
+"""Logged samples kept in memory for the figures at most; longer runs keep a decimated copy."""
+
+
+class CliError(Exception):
+    """A user error: printed as one line, exit status 2."""
+
+
+def _progress(quiet: bool, label: str, unit: str = "{task.fields[t]:.2f}/{task.total:.2f} s sim"):
+    """A rich progress bar on stderr (a no-op when quiet or not a terminal)."""
+    from contextlib import nullcontext
+
+    if quiet or not sys.stderr.isatty():
+        return nullcontext(None)
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    return Progress(
+        TextColumn(f"[bold]{label}[/bold]"),
+        BarColumn(),
+        TextColumn(unit),
+        TimeRemainingColumn(),
+        transient=True,
+        console=__import__("rich.console", fromlist=["Console"]).Console(stderr=True),
+    )
+
+
+def run_scenario_to_folder(
+    sc,
+    out: Path,
+    *,
+    figures: bool = True,
+    report: bool = True,
+    quiet: bool = False,
+    label: Optional[str] = None,
+    extra_outputs: Optional[Callable[[object, Path], None]] = None,
+    window: Optional[float] = None,
+    figure_rows: int = FIGURE_ROWS,
+):
+    """Simulate ``sc`` and write its run folder atomically, streaming the log.
+
+    The folder gets ``scenario.toml``, ``trajectory.csv``, ``metrics.json``, the figures,
+    whatever ``extra_outputs(result, folder)`` writes, and ``report.html``.
+    Every chunk of logged rows goes to ``trajectory.csv`` and to a
+    :class:`~avsc.results.metrics.MetricsAccumulator` as it is produced; only a copy
+    decimated to at most ``figure_rows`` rows (all rows for shorter runs) is
+    kept, for the figures and ``extra_outputs``.  Memory therefore does not
+    grow with the duration.
+
+    Parameters
+    ----------
+    sc : Scenario
+    out : Path
+        The run folder; an existing one is replaced only if it is an earlier avsc output.
+    figures : bool
+        Write the per-run figures (:data:`avsc.views.plots.RUN_FIGURES`).
+    report : bool
+        Write ``report.html``.
+    quiet : bool
+        No progress bar.
+    label : str, optional
+        Progress-bar label (default: the scenario's name).
+    extra_outputs : callable, optional
+        ``extra_outputs(result, folder)`` writes more files into the temporary folder.
+    window : float, optional
+        Also write ``windows.csv``: the metrics of consecutive windows of this many
+        seconds, with ``wall_s``, the wall-clock time each window took (simulation
+        and writing), so that a slow-down would show.
+    figure_rows : int
+        Rows kept for the figures at most.
+
+    Returns
+    -------
+    (Result, dict)
+        The result (its ``data`` is the kept copy, ``stride`` says how it was
+        decimated) and the metrics of all the rows.
+    """
+    from ..results.metrics import WINDOW_COLUMNS, MetricsAccumulator, json_safe
+    from ..sim.models import column_names
+    from ..results.result import RowDecimator, RunWriter, write_json, write_windows
+    from ..sim.simulate import simulate
+
+    cols = column_names(sc.robot.n, len(sc.obstacles))
+    expected_rows = sc.simulation.n_steps // sc.simulation.log_every + 1
+    with RunWriter(out, cols) as writer:
+        (writer.path / "scenario.toml").write_text(sc.to_toml(), encoding="utf-8")
+        acc = MetricsAccumulator(sc, cols, window=window)
+        kept = RowDecimator(expected_rows, figure_rows)
+        wall: dict[int, float] = {}  # window index -> wall-clock seconds
+        clock = [time.perf_counter()]
+
+        def on_chunk(rows) -> None:
+            writer.write_rows(rows)
+            acc.update(rows)
+            kept.update(rows)
+            if window is not None:
+                now = time.perf_counter()
+                w = int(rows[-1, 0] // window)
+                wall[w] = wall.get(w, 0.0) + now - clock[0]
+                clock[0] = now
+
+        with _progress(quiet, label or sc.name) as bar:
+            task = bar.add_task("sim", total=sc.simulation.duration, t=0.0) if bar else None
+
+            def progress(t_done: float, t_total: float) -> None:
+                if bar is not None:
+                    bar.update(task, completed=t_done, t=t_done)
+
+            res = simulate(sc, progress=progress, on_chunk=on_chunk, keep=False)
+        res = dataclasses.replace(res, data=kept.data(len(cols)), stride=kept.stride)
+        met = acc.metrics(res.status, res.message, res.t_end)
+        write_json(writer.path / "metrics.json", json_safe(met))
+        if window is not None:
+            windows = acc.windows()
+            for rec in windows:
+                rec["wall_s"] = wall.get(int(round(rec["t_start"] / window)), 0.0)
+            write_windows(writer.path / "windows.csv", windows, WINDOW_COLUMNS + ["wall_s"])
+        if figures and len(res.t) > 1:
+            from ..views.plots import save_run_figures
+
+            save_run_figures(res, writer.path)
+            if window is not None:
+                from ..views.plots import save_soak_figure
+
+                save_soak_figure(res, windows, writer.path)
+        if extra_outputs is not None:
+            extra_outputs(res, writer.path)
+        if report:
+            from ..views.report import write_report
+
+            write_report(writer.path, render_missing=False)
+        writer.commit()
+    return res, met
+
+
+def _fmt_mm(v: float) -> str:
+    return "n/a" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v * 1e3:.3g} mm"
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    sc = load_scenario(args.scenario, args.set)
+    out = Path(args.out) if args.out else Path("runs") / sc.name
+    # --no-report skips the visual outputs (the report and the figures it shows): they can be
+    # drawn later from the saved folder with `avsc report DIR`
+    res, met = run_scenario_to_folder(
+        sc, out, figures=not (args.no_figures or args.no_report), report=not args.no_report, quiet=args.quiet
+    )
+    if not args.quiet:
+        print(
+            f"{sc.name}: {met['status']}  rms error (2nd half) {_fmt_mm(met['rms_error_second_half_m'])}"
+            f"  min clearance {_fmt_mm(met['min_clearance_m'])}"
+            f"  collision {'yes' if met['collision'] else 'no'}  ({res.wall_time:.2f} s wall)"
+        )
+        if met["collision"]:
+            print(
+                f"collision: first at t = {met['first_collision_time_s']:g} s, "
+                f"{met['collision_time_s']:g} s in all, link(s) {', '.join(map(str, met['collided_links']))}"
+            )
+        if met["faults"]["active"]:
+            print(f"faults: {_fault_line(met['faults'])}")
+        print(f"wrote {out}/")
+    return _exit_status(res, out)
+
+
+def _exit_status(res, out: Path) -> int:
+    """Exit status of a finished run, saying on stderr why it stopped early."""
+    if res.status == "diverged":
+        print(f"avsc: {res.message}", file=sys.stderr)
+        return EXIT_DIVERGED
+    if res.status == "interrupted":
+        print(f"avsc: {res.message}; partial run kept in {out}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    return EXIT_OK
+
+
+def _fault_line(f: dict) -> str:
+    """One line of what the faults did (the ``faults`` table of metrics.json)."""
+    parts = []
+    for name in f["active"]:
+        if name == "measurement_noise":
+            parts.append(f"noise q {f['q_noise_std']:g} rad, dq {f['dq_noise_std']:g} rad/s (seed {f['seed']})")
+        elif name == "dropped_samples":
+            parts.append(f"{f['dropped_samples']} of {f['control_samples']} samples dropped")
+        elif name == "delay":
+            parts.append("one-sample delay")
+        elif name == "torque_saturation":
+            parts.append(f"torque at its limit in {100 * f['saturated_fraction']:.1f} % of samples")
+        elif name == "actuator_failure":
+            parts.append(f"joint {f['failed_joint']} actuator off from t = {f['failure_time_s']:g} s")
+    return "; ".join(parts)
+
+
+def cmd_soak(args: argparse.Namespace) -> int:
+    if not args.window > 0:
+        raise CliError(f"--window: must be > 0 s; got {args.window:g}")
+    overrides = [f"simulation.duration={args.duration!r}"] + args.set
+    sc = load_scenario(args.scenario, overrides)
+    out = Path(args.out) if args.out else Path("runs") / f"{sc.name}-soak"
+    res, met = run_scenario_to_folder(
+        sc, out, figures=not args.no_figures, report=not args.no_report, quiet=args.quiet, window=args.window
+    )
+    if not args.quiet:
+        print(
+            f"{sc.name} soak: {met['status']} at t = {met['t_end']:g} s  rms error (2nd half) "
+            f"{_fmt_mm(met['rms_error_second_half_m'])}  chattering {met['torque_variation_per_s']:.4g} N m/s  "
+            f"largest kappa_hat {max(met['max_kappa_hat']):.4g}  ({res.wall_time:.1f} s wall)"
+        )
+        print(f"wrote {out}/ (windows.csv: one row per {args.window:g} s)")
+    return _exit_status(res, out)
+
+
+def _run_dir(path: str) -> Path:
+    folder = Path(path)
+    if not folder.is_dir():
+        raise CliError(f"RUN_DIR {path}: no such folder")
+    if not ((folder / "trajectory.csv").is_file() and (folder / "scenario.toml").is_file()):
+        raise CliError(f"RUN_DIR {path}: not a run folder (needs trajectory.csv and scenario.toml)")
+    return folder
+
+
+def cmd_scenarios(args: argparse.Namespace) -> int:
+    for name in builtin_names():
+        sc = load_scenario(name)
+        print(f"{name:24s} {sc.description}")
+    return EXIT_OK
+
+
+def cmd_controllers(args: argparse.Namespace) -> int:
+    from ..control.controllers import CONTROLLERS
+
+    for name, info in CONTROLLERS.items():
+        print(f"{name:24s} {info.summary}")
+    return EXIT_OK
+
+
+def build_parser() -> argparse.ArgumentParser:
+    # imported here: the subcommands' modules import this one (run_scenario_to_folder, the helpers)
+    from .animate import cmd_animate
+    from .compare import cmd_compare
+    from .report import cmd_report
+    from .stability import cmd_stability
+    from .sweep import cmd_sweep
+
+    p = argparse.ArgumentParser(
+        prog="avsc",
+        description="Adaptive variable-structure control of redundant robots with obstacle avoidance "
+        "(Madani, Daachi & Benallegue 2013).",
+    )
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+
+    r = sub.add_parser("run", help="simulate a scenario and write a run folder")
+    r.add_argument("scenario", help="built-in name (see `avsc scenarios`) or path to a TOML file")
+    r.add_argument("--out", help="run folder to write (default: runs/NAME)")
+    r.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="override a key")
+    r.add_argument("--no-figures", action="store_true", help="skip the figures (PNG and SVG); the report shows none")
+    r.add_argument(
+        "--no-report",
+        action="store_true",
+        help="skip report.html and the figures (draw both later with `avsc report DIR`)",
+    )
+    r.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
+    r.set_defaults(func=cmd_run)
+
+    k = sub.add_parser("soak", help="a long run with windowed metrics (windows.csv, soak.png)")
+    k.add_argument("scenario", help="built-in name or path to a TOML file")
+    k.add_argument("--duration", type=float, default=600.0, help="simulated time [s] (default 600)")
+    k.add_argument("--window", type=float, default=20.0, help="window of windows.csv [s] (default 20)")
+    k.add_argument("--out", help="run folder to write (default: runs/NAME-soak)")
+    k.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="override a key")
+    k.add_argument("--no-figures", action="store_true", help="skip the figures")
+    k.add_argument("--no-report", action="store_true", help="skip the HTML report")
+    k.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
+    k.set_defaults(func=cmd_soak)
+
+    a = sub.add_parser("animate", help="write animation.gif (and .mp4) of a saved run, or a 3-D MuJoCo view")
+    a.add_argument("run_dir", metavar="RUN_DIR", help="a run folder written by `avsc run`")
+    a.add_argument(
+        "--engine", choices=["2d", "mujoco"], default="2d", help="2-D figure (default) or MuJoCo's 3-D view (EGL)"
+    )
+    a.add_argument("--out", help="with --engine mujoco: output file, .mp4 or .gif (default: in RUN_DIR)")
+    a.add_argument("--fps", type=float, default=25.0, help="frames per second of simulated time (default 25)")
+    a.add_argument("--no-mp4", action="store_true", help="skip animation.mp4 even if ffmpeg is available")
+    a.add_argument(
+        "--still", type=float, metavar="T", help="write only the frame at time T [s] as animation_frame.png"
+    )
+    a.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
+    a.set_defaults(func=cmd_animate)
+
+    rp = sub.add_parser("report", help="write report.html for a run or compare folder")
+    rp.add_argument("dir", metavar="DIR", help="a run folder (`avsc run`) or a compare folder (`avsc compare`)")
+    rp.add_argument("-q", "--quiet", action="store_true", help="no summary")
+    rp.set_defaults(func=cmd_report)
+    cp = sub.add_parser(
+        "compare",
+        help="run several control laws on one scenario and compare them",
+        description="Run every law (or those given) on one scenario, changing only controller.name. "
+        "Writes one run folder per law, comparison.csv, comparison.md and overlay figures. "
+        "A law that diverges is a result (its row says so), not an error.",
+    )
+    cp.add_argument("scenario", help="built-in name (see `avsc scenarios`) or path to a TOML file")
+    cp.add_argument(
+        "--controllers", metavar="A,B,...", help="comma-separated names from `avsc controllers` (default: all)"
+    )
+    cp.add_argument("--out", help="compare folder to write (default: runs/NAME-compare)")
+    cp.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="override a key")
+    cp.add_argument("--no-figures", action="store_true", help="skip all figures")
+    cp.add_argument("--no-report", action="store_true", help="skip the HTML reports")
+    cp.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")
+    cp.set_defaults(func=cmd_compare)
+    w = sub.add_parser(
+        "sweep",
+        help="run a grid or a random sample over --set keys on all cores; one table row per run",
+        description="Run many variants of a scenario on all cores and write sweep.csv / sweep.md "
+        "(one row per run: swept values, status, metrics).  KEY is any --set key "
+        "(section.key, obstacles.0.radius).  Grid values are TOML values separated by commas "
+        "(commas inside [...] or quotes do not split).  --grid and --sample combine: every grid point "
+        "is crossed with the same sampled points.",
+    )
+    w.add_argument("scenario", help="built-in name or path to a TOML file")
+    w.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="fixed override for every run")
+    w.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2,...", help="grid values of KEY (repeatable; Cartesian product)")
+    w.add_argument("--sample", type=int, metavar="N", help="number of random points over the --range keys")
+    w.add_argument(
+        "--range",
+        action="append",
+        default=[],
+        metavar="KEY=LO:HI[:log]",
+        help="sample KEY uniformly in [LO, HI] (log-uniformly with :log; integer keys draw integers)",
+    )
+    w.add_argument("--seed", type=int, default=0, help="seed of the random sample (default 0)")
+    w.add_argument("--workers", type=int, metavar="N", help="processes (default: all cores)")
+    w.add_argument("--out", help="folder to write (default: runs/sweep-NAME)")
+    w.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
+    w.set_defaults(func=cmd_sweep)
+
+    s = sub.add_parser("scenarios", help="list the built-in scenarios")
+    s.set_defaults(func=cmd_scenarios)
+
+    c = sub.add_parser("controllers", help="list the control laws")
+    c.set_defaults(func=cmd_controllers)
+
+    m = sub.add_parser("stability", help="map stable/diverged over the control period against a scenario key")
+    m.add_argument("scenario", help="built-in name or path to a TOML file (the base of every cell)")
+    m.add_argument("--out", help="folder to write (default: runs/stability-NAME)")
+    m.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="override a key in every cell")
+    m.add_argument("--periods-ms", help="comma-separated control periods [ms] (default: 0.05,0.1,0.2,0.35,0.5,0.75,1,1.5,2)")
+    m.add_argument("--key", default="criterion.h_scale", help="the scenario key of the rows (default: criterion.h_scale)")
+    m.add_argument("--values", help="comma-separated values of --key (default for h_scale: 0.05,0.1,0.2,auto,0.5,0.7,1)")
+    m.add_argument("--duration", type=float, help="simulated time per cell [s] (default: the scenario's)")
+    m.add_argument("--jobs", type=int, help="worker processes (default: the usable cores, at most 2)")
+    m.add_argument("--no-figures", action="store_true", help="write the CSV only")
+    m.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")
+    m.set_defaults(func=cmd_stability)
+    return p
+
+
+def _terminate(signum, frame) -> None:
+    # SIGTERM (kill, a scheduler's time limit) unwinds like Ctrl-C, so that no
+    # temporary folder is left behind
+    raise KeyboardInterrupt
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    from ..results.result import OutputError
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    previous_term = None
+    try:
+        if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
+            previous_term = signal.signal(signal.SIGTERM, _terminate)
+    except ValueError:  # not the main thread
+        pass
+    try:
+        return args.func(args)
+    except (ScenarioError, CliError, OutputError) as exc:
+        print(f"avsc: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt as exc:
+        print(f"avsc: interrupted; {exc.args[0] if exc.args else 'nothing written'}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:
+        return EXIT_OK
+    except OSError as exc:  # disk full, permissions: the run folder was not committed
+        print(f"avsc: error: {exc}; nothing written", file=sys.stderr)
+        return EXIT_USAGE
+    finally:
+        if previous_term is not None:
+            signal.signal(signal.SIGTERM, previous_term)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

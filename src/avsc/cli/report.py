@@ -1,0 +1,19 @@
+"""``avsc report``: ``report.html`` of a run or compare folder, from the saved files."""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from .main import EXIT_OK, CliError
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from ..views.report import write_report
+
+    folder = Path(args.dir)
+    if not folder.is_dir():
+        raise CliError(f"DIR {args.dir}: no such folder")
+    path = write_report(folder)
+    if not args.quiet:
+        print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
+    return EXIT_OK

@@ -1,7 +1,0 @@
-"""Plants other than the built-in one (:mod:`avsc.robot.plant`), selected by ``plant.engine``.
-
-An engine advances the true arm between control samples; the controller side
-(:func:`avsc.loop.controller_sample`, :func:`avsc.loop.log_sample`,
-:func:`avsc.loop.advance_controller_state`, :func:`avsc.loop.check_state`) is
-the same compiled code whatever the engine.
-"""

@@ -1,0 +1,491 @@
+"""Scenarios: TOML files validated into frozen objects.
+
+A scenario file holds the tables ``[robot]``, ``[simulation]``,
+``[[obstacles]]``, ``[reference]``, ``[criterion]``, ``[controller]``,
+``[estimate]``, ``[faults]`` and ``[plant]``.  Every key has a default, and the
+defaults are the ``paper`` scenario (Section 4 of the paper plus our
+documented choices for what it leaves open), so a file needs to give only
+what differs.  A file may start from another scenario with
+``extends = "NAME"`` (a built-in name, or a path relative to the file).
+
+Loading never executes code: TOML only.  Errors are raised as
+:class:`ScenarioError` with a one-line message naming the field.
+"""
+# The schema is one piece on purpose (~500 lines): it is the reference of the file
+# format, every table and key with its type, range and docstring, read top to bottom in
+# the order of a scenario file.  Loading, the geometry checks and the resolved output
+# live beside it (load.py, geometry.py, resolved.py).
+from __future__ import annotations
+
+import re
+from typing import Any, Literal, Union
+
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    field_validator,
+    model_validator,
+)
+
+from .geometry import _check_obstacles_clear, _check_reach
+from .resolved import resolved_h_scale, to_toml
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot be loaded; the message is one line naming the field.
+
+    Control characters (a newline in a file name, say) are escaped, so the
+    message always prints as a single line.
+    """
+
+    def __init__(self, message: str):
+        super().__init__(_one_line(message))
+
+
+def _one_line(text: str) -> str:
+    """``text`` with control characters and unencodable surrogates escaped."""
+    text = re.sub(r"[\x00-\x1f\x7f-\x9f]", lambda m: repr(m.group())[1:-1], str(text))
+    return text.encode("utf-8", "backslashreplace").decode("utf-8")
+
+
+class _Section(BaseModel):
+    # strict: TOML values are typed, so a string, a boolean or a float where an
+    # integer is expected is an error, never a silent conversion ("nan" as text
+    # would otherwise become a NaN); allow_inf_nan=False: every float is finite.
+    model_config = ConfigDict(frozen=True, extra="forbid", strict=True, allow_inf_nan=False)
+
+
+def _within(v: list[float], bound: float) -> list[float]:
+    for i, x in enumerate(v):
+        if abs(x) > bound:
+            raise ValueError(f"entry {i} must be within [-{bound:g}, {bound:g}]; got {x}")
+    return v
+
+
+class Robot(_Section):
+    """The arm. Link lists have one entry per link; their common length is ``n``.
+
+    The controller of the paper sees only ``link_lengths`` (kinematics); masses,
+    inertias, friction and payload belong to the simulated plant.
+    """
+
+    link_lengths: list[float] = Field(default=[0.5, 0.5, 0.5], min_length=2, max_length=20)
+    """Link lengths [m], each > 0."""
+    link_masses: list[float] = Field(default=[1.0, 1.0, 1.0], min_length=2, max_length=20)
+    """Link masses [kg], each > 0."""
+    link_com: list[float] = Field(default=[0.25, 0.25, 0.25], min_length=2, max_length=20)
+    """Distance from each joint to its link's centre of mass [m], in [0, length]."""
+    link_inertias: list[float] = Field(default=[1.0 / 48.0] * 3, min_length=2, max_length=20)
+    """Inertia of each link about its centre of mass [kg m^2], >= 0 (uniform rod: m L^2 / 12)."""
+    gravity: float = Field(default=9.81, ge=0.0, le=100.0)
+    """Gravity [m/s^2], acting along -y."""
+    viscous_friction: list[float] = Field(default_factory=list)
+    """Viscous friction per joint [N m s/rad], >= 0 (empty: none)."""
+    coulomb_friction: list[float] = Field(default_factory=list)
+    """Coulomb friction per joint [N m], >= 0 (empty: none), smoothed as f tanh(dq / coulomb_velocity)."""
+    coulomb_velocity: float = Field(default=0.01, gt=0.0, le=10.0)
+    """Velocity scale of the smooth Coulomb model [rad/s]."""
+    torque_limits: list[float] = Field(default_factory=list)
+    """Actuator torque limits per joint [N m], > 0 (empty: unlimited)."""
+    payload_mass: float = Field(default=0.0, ge=0.0, le=1000.0)
+    """A point mass at the end effector [kg]: plant only, never in any controller's model."""
+    q0: list[float] = Field(default_factory=list)
+    """Initial joint angles [rad] (empty: zeros, the stretched singular pose of Fig. 5)."""
+    dq0: list[float] = Field(default_factory=list)
+    """Initial joint rates [rad/s] (empty: zeros)."""
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return len(self.link_lengths)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _broadcast(cls, data: Any) -> Any:
+        if not isinstance(data, dict):
+            return data
+        data = dict(data)
+        lengths = data.get("link_lengths", [0.5, 0.5, 0.5])
+        if not isinstance(lengths, list):
+            return data
+        n = len(lengths)
+        for key in ("viscous_friction", "coulomb_friction", "q0", "dq0", "torque_limits"):
+            v = data.get(key, [])
+            if isinstance(v, (int, float)) and not isinstance(v, bool):
+                if isinstance(v, float) or abs(v) <= 2**53:  # a huge integer is left for the field to refuse
+                    data[key] = [float(v)] * n
+            elif isinstance(v, list) and not v and key != "torque_limits":
+                data[key] = [0.0] * n
+        return data
+
+    @model_validator(mode="after")
+    def _check(self) -> "Robot":
+        n = self.n
+        for key in ("link_masses", "link_com", "link_inertias", "viscous_friction", "coulomb_friction", "q0", "dq0"):
+            v = getattr(self, key)
+            if len(v) != n:
+                raise ValueError(f"{key}: needs {n} entries, one per link (link_lengths has {n}); got {len(v)}")
+        if self.torque_limits and len(self.torque_limits) != n:
+            raise ValueError(f"torque_limits: needs {n} entries or none; got {len(self.torque_limits)}")
+        for i, x in enumerate(self.link_lengths):
+            if not 1e-6 <= x <= 1e6:
+                raise ValueError(f"link_lengths[{i}]: must be > 0 (at least 1e-6) and <= 1e6; got {x}")
+        for key, lo, strict in (
+            ("link_masses", 0.0, True),
+            ("link_inertias", 0.0, False),
+            ("viscous_friction", 0.0, False),
+            ("coulomb_friction", 0.0, False),
+            ("torque_limits", 0.0, True),
+        ):
+            for i, x in enumerate(getattr(self, key)):
+                if (strict and x <= lo) or (not strict and x < lo) or x > 1e6:
+                    rel = ">" if strict else ">="
+                    raise ValueError(f"{key}[{i}]: must be {rel} {lo} and <= 1e6; got {x}")
+        for i, (c, L) in enumerate(zip(self.link_com, self.link_lengths)):
+            if not 0.0 <= c <= L:
+                raise ValueError(f"link_com[{i}]: must be in [0, link_lengths[{i}]] = [0, {L}]; got {c}")
+        for key in ("q0", "dq0"):
+            for i, x in enumerate(getattr(self, key)):
+                if abs(x) > 1e3:
+                    raise ValueError(f"{key}[{i}]: must be within [-1000, 1000]; got {x}")
+        return self
+
+
+class Simulation(_Section):
+    """The digital loop: a controller sampled every ``control_period``, torques held between samples."""
+
+    duration: float = Field(default=20.0, gt=0.0, le=1e5)
+    """Simulated time [s]."""
+    control_period: float = Field(default=1e-4, gt=0.0, le=0.1)
+    """Controller sampling period [s] (0.1 ms: 10 kHz)."""
+    plant_substeps: int = Field(default=1, ge=1, le=1000)
+    """RK4 steps of the plant per control period."""
+    log_every: int = Field(default=10, ge=1, le=10_000_000)
+    """Log one sample every this many control periods (default: 1 kHz at 10 kHz)."""
+    max_joint_speed: float = Field(default=100.0, gt=0.0, le=1e6)
+    """A joint rate above this [rad/s] counts as divergence and stops the run."""
+
+    @model_validator(mode="after")
+    def _check(self) -> "Simulation":
+        steps = self.duration / self.control_period
+        if steps > 2e9:
+            raise ValueError(f"duration/control_period: at most 2e9 control steps; got {steps:.3g}")
+        if round(steps) < 1:
+            raise ValueError(
+                f"duration: must be at least one control_period ({self.control_period:g} s); got {self.duration:g}"
+            )
+        return self
+
+    @property
+    def n_steps(self) -> int:
+        """Number of control periods in the run."""
+        return int(round(self.duration / self.control_period))
+
+
+class Obstacle(_Section):
+    """A moving circle.  ``motion`` selects how ``position`` etc. are used.
+
+    * ``paper`` (eq. 49): ``x = position[0]``,
+      ``y = position[1] + amplitude (1 - |sin(pi frequency t)|)``;
+    * ``static``: at ``position``;
+    * ``linear``: ``position + velocity t``;
+    * ``circular``: centre ``position``, orbit radius ``amplitude``, ``frequency`` [Hz], ``phase`` [rad].
+    """
+
+    radius: float = Field(default=0.05, gt=0.0, le=100.0)
+    """Radius [m]; the paper wraps the obstacle in a circle of 0.05 m."""
+    motion: Literal["paper", "static", "linear", "circular"] = "paper"
+    position: list[float] = Field(default=[0.1, 0.0], min_length=2, max_length=2)
+    """[m]"""
+    velocity: list[float] = Field(default=[0.0, 0.0], min_length=2, max_length=2)
+    """[m/s], ``linear`` only."""
+    amplitude: float = Field(default=0.2, ge=0.0, le=100.0)
+    """[m], ``paper`` and ``circular``."""
+    frequency: float = Field(default=0.5, ge=0.0, le=1000.0)
+    """[Hz], ``paper`` and ``circular``."""
+    phase: float = Field(default=0.0, ge=-1e3, le=1e3)
+    """[rad], ``circular`` only."""
+    links: list[int] = Field(default=[1], max_length=20)
+    """Links (1-based) kept clear of this obstacle by the criterion; the paper constrains link 1."""
+
+    @field_validator("position", "velocity")
+    @classmethod
+    def _bounded(cls, v: list[float]) -> list[float]:
+        return _within(v, 1e6)
+
+
+class Reference(_Section):
+    """The desired path and the reference model (eq. 8)."""
+
+    path: Literal["eight", "circle"] = "eight"
+    center: list[float] = Field(default=[1.0, 0.0], min_length=2, max_length=2)
+    """[m]"""
+    amplitude: list[float] = Field(default=[0.1, 0.1], min_length=2, max_length=2)
+    """Half-widths along x and y [m]."""
+    frequency: float = Field(default=0.5, gt=0.0, le=100.0)
+    """``fo`` [Hz]."""
+    phase: float = Field(default=0.0, ge=-1e3, le=1e3)
+    """[rad]"""
+    model: list[float] = Field(default=[-1.0, -1.0, 1.0], min_length=3, max_length=3)
+    """``[a1, a2, b]``: ``Xm'' = a1 Xm + a2 Xm' + b r``; the corrected paper values are [-1, -1, 1]."""
+    start: Literal["robot", "desired"] = "robot"
+    """Initial ``xm``: the robot's initial extended state, or the desired trajectory at t = 0."""
+
+    @field_validator("center", "amplitude", "model")
+    @classmethod
+    def _bounded(cls, v: list[float]) -> list[float]:
+        return _within(v, 1e6)
+
+    @model_validator(mode="after")
+    def _check(self) -> "Reference":
+        a1, a2, b = self.model
+        if b == 0.0:
+            raise ValueError("model[2] (b): must be non-zero")
+        if not (a1 < 0.0 and a2 < 0.0):
+            raise ValueError(f"model: a1 and a2 must be < 0 for a stable reference model; got {self.model}")
+        return self
+
+
+class Criterion(_Section):
+    """The null-space criterion Omega behind h = N^T dOmega/dq (our choice; see :mod:`avsc.control.criterion`)."""
+
+    k_q: float = Field(default=1.0, ge=0.0, le=1e6)
+    """Joint-energy weight [N m/rad]: Omega contains 1/2 k_q |q|^2."""
+    k_obstacle: float = Field(default=2.0, ge=0.0, le=1e6)
+    """Barrier height at contact (d = 0) [J]."""
+    d0: float = Field(default=0.1, gt=0.0, le=100.0)
+    """Range of the barrier [m]: it acts where the clearance is below d0."""
+    h_scale: Union[float, Literal["auto"]] = 1.0
+    """``c`` in ``X = [x; c h]`` (> 0, <= 1e6): the same as using ``c Omega`` as the criterion, so the
+    zero set of h is unchanged; 1 is the paper's law.  ``"auto"`` is resolved when the scenario is
+    validated, from the kinematics and the criterion only (:mod:`avsc.control.hscale`), and the resolved
+    scenario holds the number."""
+
+    @field_validator("h_scale", mode="before")
+    @classmethod
+    def _h_scale(cls, v: Any) -> Any:
+        if v == "auto":
+            return v
+        ok = isinstance(v, (int, float)) and not isinstance(v, bool) and 0.0 < v <= 1e6
+        if not ok:
+            raise ValueError(f'must be a number > 0 and <= 1e6, or "auto"; got {v!r}')
+        return float(v)
+
+
+class Controller(_Section):
+    """The control law and its gains.  Defaults are the paper's Section 4."""
+
+    name: str = "avs"
+    """A name from ``avsc controllers``."""
+    Lambda1: Union[float, list[float]] = 10.0
+    """Sliding-surface matrix of eq. (10): a scalar (times I) or the n diagonal entries; > 0."""
+    alpha: Union[float, list[float]] = 20.0
+    """``alpha`` of eq. (15): scalar or 8 values in the order k10, k11, k12, k20, k21, k22, k3, k4."""
+    w: Union[float, list[float]] = 5.0
+    """Adaptation rates of eq. (16): scalar or 8 values."""
+    beta: Union[float, list[float]] = 5.0
+    """sigma-modification weights of eq. (16): scalar or 8 values."""
+    K1_bar: float = 2.0
+    """Fill value of K1bar (n,) (reading note 2: 2 ones(3, 1))."""
+    K2_bar: float = 2.0
+    """Fill value of K2bar = [C C] (n, 2n), C = 2 ones(3, 3)."""
+    K3_bar: float = 2.0
+    """Fill value of K3bar = [C C] (n, 2n)."""
+    K4_bar: float = 2.0
+    """Fill value of K4bar = C (n, n)."""
+    kappa_hat0: Union[float, list[float]] = 0.0
+    """Initial adaptive gains kappa_hat(0): scalar or 8 values, >= 0."""
+    boundary_layer: float = Field(default=0.0, ge=0.0, le=1e3)
+    """phi: 0 keeps the paper's sgn(.); phi > 0 uses sat(./phi) (laws avs*, pd-sign, pd-sliding)."""
+    # --- the paper's fixed-gain comparison laws (51), (52); Section 4 gains
+    Kp: float = Field(default=200.0, ge=0.0, le=1e6)
+    """Proportional gain of (51) and (52) [N/m on the end-effector rows of u*]."""
+    Kv: float = Field(default=20.0, ge=0.0, le=1e6)
+    """Derivative gain of (51) and (52) [N s/m]."""
+    rho: float = Field(default=200.0, ge=0.0, le=1e6)
+    """Switching gain of (51), rho sgn(eps) [N]."""
+    upsilon: float = Field(default=20.0, ge=0.0, le=1e6)
+    """Switching gain of (52), upsilon sgn(eps' + zeta eps) [N]."""
+    zeta: float = Field(default=10.0, ge=0.0, le=1e6)
+    """Slope of the sliding surface of (52) [1/s]."""
+    # --- model-based baselines (their own estimated model, see [estimate])
+    ct_Kp: float = Field(default=200.0, ge=0.0, le=1e8)
+    """Computed torque: stiffness of the error dynamics E'' + Kv E' + Kp E = 0 [1/s^2]."""
+    ct_Kv: float = Field(default=20.0, ge=0.0, le=1e6)
+    """Computed torque: damping of the error dynamics [1/s]."""
+    osc_Kp: float = Field(default=200.0, ge=0.0, le=1e8)
+    """Operational-space control: task stiffness [1/s^2]."""
+    osc_Kv: float = Field(default=20.0, ge=0.0, le=1e6)
+    """Operational-space control: task damping [1/s]."""
+    osc_eta: float = Field(default=0.01, ge=0.0, le=1e6)
+    """Operational-space control: FIRAS gain eta of U = eta/2 (1/d - 1/d0)^2 [J m^2]."""
+    osc_d0: float = Field(default=0.1, gt=0.0, le=100.0)
+    """Operational-space control: range d0 of the FIRAS potential [m]."""
+    osc_posture: float = Field(default=1.0, ge=0.0, le=1e6)
+    """Operational-space control: null-space posture stiffness towards q = 0 [N m/rad]."""
+    osc_null_damping: float = Field(default=2.0, ge=0.0, le=1e6)
+    """Operational-space control: null-space joint damping [N m s/rad]."""
+    dls_sigma: float = Field(default=0.05, gt=0.0, le=1e3)
+    """Damped least squares: smallest singular value below which damping starts (units of the Jacobian)."""
+    dls_damping: float = Field(default=0.1, gt=0.0, le=1e3)
+    """Damped least squares: damping lambda_max at a singularity (units of the Jacobian)."""
+
+    @field_validator("alpha", "w", "beta", "kappa_hat0")
+    @classmethod
+    def _eight(cls, v: Any, info: Any) -> Any:
+        vals = v if isinstance(v, list) else [v]
+        if isinstance(v, list) and len(v) != 8:
+            raise ValueError(f"needs 1 or 8 values (k10, k11, k12, k20, k21, k22, k3, k4); got {len(v)}")
+        lo_strict = info.field_name in ("w", "beta")
+        for x in vals:
+            if (lo_strict and x <= 0) or x < 0 or x > 1e9:
+                raise ValueError(f"must be {'>' if lo_strict else '>='} 0 and <= 1e9; got {x}")
+        return v
+
+    @field_validator("Lambda1")
+    @classmethod
+    def _lambda(cls, v: Any) -> Any:
+        for x in v if isinstance(v, list) else [v]:
+            if not 0.0 < x <= 1e6:
+                raise ValueError(f"must be > 0 and <= 1e6 (positive definite); got {x}")
+        return v
+
+    @field_validator("K1_bar", "K2_bar", "K3_bar", "K4_bar")
+    @classmethod
+    def _kbar(cls, v: float) -> float:
+        if abs(v) > 1e6:
+            raise ValueError(f"must be within [-1e6, 1e6]; got {v}")
+        return v
+
+
+class Estimate(_Section):
+    """The model given to model-based baselines: the nominal robot, deliberately imperfect.
+
+    It never contains the payload, and friction only if asked.
+    """
+
+    mass_scale: float = Field(default=1.0, gt=0.0, le=100.0)
+    """Every link mass and inertia of the estimate is the nominal one times this."""
+    include_friction: bool = False
+    """Whether the estimate models the robot's viscous friction."""
+
+
+class Faults(_Section):
+    """Faults injected on the loop (all off by default)."""
+
+    q_noise_std: float = Field(default=0.0, ge=0.0, le=10.0)
+    """Std. dev. of Gaussian noise on measured q [rad]."""
+    dq_noise_std: float = Field(default=0.0, ge=0.0, le=100.0)
+    """Std. dev. of Gaussian noise on measured dq [rad/s]."""
+    drop_probability: float = Field(default=0.0, ge=0.0, le=1.0)
+    """Probability that a sample is lost; the controller then holds its last output."""
+    delay_samples: int = Field(default=0, ge=0, le=1)
+    """1: the torque computed at sample k is applied at sample k+1."""
+    failed_joint: int = Field(default=0, ge=0, le=20)
+    """1-based joint whose actuator fails (torque stuck at zero); 0 for none."""
+    failure_time: float = Field(default=0.0, ge=0.0, le=1e5)
+    """When the actuator fails [s]."""
+    seed: int = Field(default=0, ge=0, le=2**53)
+    """Seed of the noise and drop-outs (counter-based: independent of chunking and processes).
+
+    At most 2**53, so that it is exact in the loop's float parameter array."""
+
+
+class Plant(_Section):
+    """Which engine integrates the arm (the controller is the same compiled code for both).
+
+    * ``builtin``: :mod:`avsc.robot.plant` (articulated-body algorithm, RK4);
+    * ``mujoco``: MuJoCo's RK4 on an MJCF model generated from the scenario
+      (:mod:`avsc.robot.mjcf`, :mod:`avsc.sim.engines.mujoco_plant`); needs the
+      optional extra ``pip install 'avsc[mujoco]'``.
+    """
+
+    engine: Literal["builtin", "mujoco"] = "builtin"
+    """``builtin`` or ``mujoco``."""
+    obstacle_contact: bool = False
+    """``mujoco`` only: the obstacles collide with the links (default: they pass through)."""
+    link_radius: float = Field(default=0.02, gt=0.0, le=10.0)
+    """``mujoco`` only: radius of the links' capsules [m], for contact and the 3-D view."""
+
+    @model_validator(mode="after")
+    def _check(self) -> "Plant":
+        if self.obstacle_contact and self.engine != "mujoco":
+            raise ValueError(
+                f'obstacle_contact: needs engine = "mujoco" (the built-in plant has no contact); got engine = "{self.engine}"'
+            )
+        return self
+
+
+class Scenario(_Section):
+    """A fully resolved scenario."""
+
+    name: str = "paper"
+    """Also the default run folder ``runs/NAME``: 1-100 letters, digits and ``_ . + -``, starting with a letter or digit."""
+    description: str = Field(default="", max_length=2000)
+    """One line of printable text."""
+    robot: Robot = Robot()
+    simulation: Simulation = Simulation()
+    obstacles: list[Obstacle] = Field(default_factory=lambda: [Obstacle()], max_length=100)
+    reference: Reference = Reference()
+    criterion: Criterion = Criterion()
+    controller: Controller = Controller()
+    estimate: Estimate = Estimate()
+    faults: Faults = Faults()
+    plant: Plant = Plant()
+
+    @field_validator("name")
+    @classmethod
+    def _safe_name(cls, v: str) -> str:
+        # the name becomes a folder name: no path separators, no "..", no hidden files
+        if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.+-]{0,99}", v):
+            raise ValueError(
+                "must be 1-100 letters, digits or _ . + - (a folder name), starting with a letter or digit"
+            )
+        return v
+
+    @field_validator("description")
+    @classmethod
+    def _printable(cls, v: str) -> str:
+        if not v.isprintable():
+            raise ValueError("must be one line of printable text")
+        return v
+
+    @model_validator(mode="after")
+    def _cross(self) -> "Scenario":
+        n = self.robot.n
+        for j, ob in enumerate(self.obstacles):
+            for li in ob.links:
+                if not 1 <= li <= n:
+                    raise ValueError(f"obstacles.{j}.links: link numbers run from 1 to {n}; got {li}")
+        lam = self.controller.Lambda1
+        if isinstance(lam, list) and len(lam) != n:
+            raise ValueError(f"controller.Lambda1: needs 1 or {n} diagonal values; got {len(lam)}")
+        if self.faults.failed_joint > n:
+            raise ValueError(f"faults.failed_joint: must be 0 (none) or 1..{n}; got {self.faults.failed_joint}")
+        from ..control.controllers import CONTROLLERS
+
+        if self.controller.name not in CONTROLLERS:
+            raise ValueError(
+                f"controller.name: must be one of {', '.join(sorted(CONTROLLERS))}; got {_short(self.controller.name)}"
+            )
+        _check_reach(self.robot, self.reference)
+        _check_obstacles_clear(self.robot, self.obstacles)
+        if self.criterion.h_scale == "auto":
+            self._resolve_auto_h_scale()
+        return self
+
+    def _resolve_auto_h_scale(self) -> None:
+        """Replace ``criterion.h_scale = "auto"`` by its number (kinematics and criterion only)."""
+        c = resolved_h_scale(self)
+        # the model is frozen: swap in the resolved (equally frozen) criterion table once, here
+        object.__setattr__(self, "criterion", self.criterion.model_copy(update={"h_scale": c}))
+
+    def to_toml(self) -> str:
+        """The resolved scenario as TOML text; loading it gives back an equal object."""
+        return to_toml(self)
+
+
+def _short(v: Any) -> str:
+    s = repr(v)
+    return s if len(s) <= 60 else s[:57] + "..."

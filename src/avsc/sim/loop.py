@@ -1,0 +1,419 @@
+"""The compiled digital loop: sample -> control -> hold -> integrate.
+
+One call of :func:`run_chunk` advances the loop over control periods
+``k0 <= k < k1`` and writes the logged samples into a caller-provided buffer,
+so the Python side can stream the log to disk, show progress and stop
+cleanly between chunks.  No Python object is touched per step.
+
+Per control period ``k`` (time ``t = k T``):
+
+1. obstacle states at ``t``; measurement of ``q, dq`` (optional noise);
+2. the controller (unless the sample is dropped) from measurements,
+   kinematics and the reference only: ``X, Xdot, Je`` (eqs. 1-3), then
+   ``u = Je^T u*`` (eqs. 13-15) and the adaptive rates (eq. 16); model-based
+   baselines also get their own *estimated* model, never the plant's;
+3. the torque is delayed, saturated and cut on a failed joint as the faults
+   say, then held constant over the period (zero-order hold);
+4. the plant is integrated with RK4 (``substeps`` per period);
+5. the reference model (eq. 8) with RK4 and ``kappa_hat`` with forward Euler
+   (clamped at 0, which the continuous-time law preserves) advance by ``T``.
+
+The state carried between chunks is explicit: plant ``(q, dq)``, reference
+model ``xm``, adaptive gains ``kappa``, the held and pending torques and two
+accumulators (control energy and total variation of the torque).
+
+Speed.  Each step kernel has an allocating form (``controller_sample``,
+``log_sample``, ``advance_controller_state``; convenient from Python) and a
+``*_ws`` form that takes preallocated scratch arrays (:func:`loop_workspace`)
+and allocates nothing.  :func:`run_chunk_ws` uses the latter through borrowed
+views (:mod:`avsc.sim.borrow`), and the ``*_ws`` kernels are inlined into it, so
+that a step costs no heap allocation and no reference counting; the result is
+bit-identical to the allocating forms (``tests/test_loop_kernels.py``).
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from ..control.controllers.dispatch import control
+from ..control.criterion import ExtendedWork, extended_state_into, extended_state_ws, extended_workspace
+from .faults import hash_normal, hash_uniform, sample_dropped  # noqa: F401 (hash_uniform re-exported)
+from ..control.obstacles import obstacle_state
+from ..control.reference import (
+    ReferenceWork,
+    desired_into,
+    reference_input_into,
+    reference_input_ws,
+    reference_step_ws,
+    reference_workspace,
+)
+from ..robot.kinematics import link_points_into, segment_distance
+from ..robot.plant import Rk4Work, rk4_step_ws, rk4_workspace
+from .borrow import borrowed
+
+STATUS_OK = 0
+STATUS_NONFINITE = 1
+STATUS_SPEED = 2
+
+
+class ControllerWork(NamedTuple):
+    """Scratch arrays of the controller side of the loop (see :func:`controller_workspace`).
+
+    :func:`run_chunk` allocates one per call, so the steps allocate nothing.
+    """
+
+    qm: np.ndarray  # (n,) measured q
+    dqm: np.ndarray  # (n,) measured dq
+    Xdot: np.ndarray  # (n,)
+    Je: np.ndarray  # (n, n)
+    clear: np.ndarray  # (m, n)
+    xs: np.ndarray  # (2n,) [X; Xdot]
+    r: np.ndarray  # (n,) reference input r(kT), reused by the reference-model step
+    Xd: np.ndarray  # (n,) desired Xd(kT), Xd', Xd'' (r's by-products, reused by the log)
+    dXd: np.ndarray
+    ddXd: np.ndarray
+    u: np.ndarray  # (n,)
+    ustar: np.ndarray  # (n,)
+    Plog: np.ndarray  # (n+1, 2) true link points, for the log
+    ext: ExtendedWork
+    ref: ReferenceWork
+
+
+@njit(cache=True)
+def controller_workspace(n, m):
+    """Allocate the scratch arrays of :func:`controller_sample_ws` for ``n`` joints, ``m`` obstacles."""
+    return ControllerWork(
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty((n, n)),
+        np.empty((m, n)),
+        np.empty(2 * n),
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty((n + 1, 2)),
+        extended_workspace(n, m),
+        reference_workspace(n),
+    )
+
+
+@njit(cache=True)
+def controller_sample(k, ctrl, loopset, state, tau, opos, ovel, X):
+    """Steps 1-3 of the loop at period ``k``: measure, control, actuate.
+
+    Parameters
+    ----------
+    k : int
+        Control period index (time ``k T``).
+    ctrl : tuple
+        What the controller may know: ``(L, est_dyn, est_aux, obs_rows, obs_rad,
+        obs_mask, crit, path, ref_model, ctrl_code, ctrl_params)``.
+    loopset : tuple
+        ``(T, log_every, max_speed, faults, torque_limit)``.
+    state : tuple
+        ``(q, dq, xm, kappa, u_hold, u_pending, acc, dkappa, s)``, updated in place.
+    tau : (n,) float array, out
+        Torque applied over ``[kT, (k+1)T)`` [N m].
+    opos, ovel : (m, 2) float arrays, out
+        Obstacle states at ``kT``.
+    X : (n,) float array, out
+        Measured extended position ``[x; h]``.
+    """
+    ws = controller_workspace(state[0].shape[0], ctrl[3].shape[0])
+    controller_sample_ws(k, ctrl, loopset, state, tau, opos, ovel, X, ws)
+
+
+@njit(cache=True, inline="always")
+def controller_sample_ws(k, ctrl, loopset, state, tau, opos, ovel, X, ws):
+    """:func:`controller_sample` with scratch arrays ``ws`` (:func:`controller_workspace`); allocates nothing.
+
+    Leaves ``r(kT)`` and ``Xd(kT)`` in ``ws`` for :func:`advance_controller_state_ws`
+    and :func:`log_sample_ws`.
+    """
+    L, est_dyn, est_aux, obs_rows, obs_rad, obs_mask, crit, path, ref_model, ctrl_code, ctrl_params = ctrl
+    T, log_every, max_speed, faults, torque_limit = loopset
+    q, dq, xm, kappa, u_hold, u_pending, acc, dkappa, s = state
+    n = q.shape[0]
+    m = obs_rows.shape[0]
+    t = k * T
+    for j in range(m):
+        obstacle_state(obs_rows[j], t, opos[j], ovel[j])
+    # 1. measurement
+    qm = ws.qm
+    dqm = ws.dqm
+    for i in range(n):
+        qm[i] = q[i]
+        dqm[i] = dq[i]
+    q_std = faults[0]
+    dq_std = faults[1]
+    seed = int(faults[6])
+    if q_std > 0.0 or dq_std > 0.0:
+        for i in range(n):
+            qm[i] += q_std * hash_normal(seed, k, i)
+            dqm[i] += dq_std * hash_normal(seed, k, n + i)
+    dropped = sample_dropped(seed, k, n, faults[2])
+    # 2. controller: measurements, kinematics, reference (and an estimated model for model-based laws)
+    Xdot = ws.Xdot
+    Je = ws.Je
+    extended_state_ws(L, qm, dqm, opos, ovel, obs_rad, obs_mask, crit, X, Xdot, Je, ws.clear, ws.ext, False)
+    xs = ws.xs
+    for i in range(n):
+        xs[i] = X[i]
+        xs[n + i] = Xdot[i]
+    r = ws.r
+    reference_input_ws(path, ref_model, t, r, ws.Xd, ws.dXd, ws.ddXd)
+    u = ws.u
+    if dropped:
+        for i in range(n):
+            u[i] = u_hold[i]
+        for g in range(8):
+            dkappa[g] = 0.0
+    else:
+        control(
+            ctrl_code, ctrl_params, est_dyn, est_aux, L, opos, ovel, obs_rad, obs_mask, crit, ref_model,
+            t, xs, xm, r, Je, qm, dqm, kappa, u, ws.ustar, dkappa, s,
+        )
+        for i in range(n):
+            u_hold[i] = u[i]
+    # 3. actuation: delay, saturation, failure; held over the period
+    delay = faults[3] != 0.0
+    failed = int(faults[4])
+    for i in range(n):
+        if delay:
+            tau[i] = u_pending[i]
+            u_pending[i] = u[i]
+        else:
+            tau[i] = u[i]
+        lim = torque_limit[i]
+        if tau[i] > lim:
+            tau[i] = lim
+        elif tau[i] < -lim:
+            tau[i] = -lim
+        if i == failed and t >= faults[5]:
+            tau[i] = 0.0
+    e_k = 0.0
+    tv_k = 0.0
+    for i in range(n):
+        e_k += tau[i] * tau[i]
+        if k > 0:
+            tv_k += abs(tau[i] - acc[2 + i])
+        acc[2 + i] = tau[i]
+    acc[0] += e_k * T
+    acc[1] += tv_k
+
+
+@njit(cache=True)
+def log_sample(row, k, ctrl, loopset, state, tau, opos, X):
+    """Write the logged sample at period ``k`` into ``row`` (see :func:`avsc.sim.models.column_names`).
+
+    The state logged is the true one before the step; ``tau`` is the torque
+    applied over the following period.
+    """
+    n = state[0].shape[0]
+    ws = controller_workspace(n, opos.shape[0])
+    desired_into(ctrl[7], k * loopset[0], ws.Xd, ws.dXd, ws.ddXd)
+    log_sample_ws(row, k, ctrl, loopset, state, tau, opos, X, ws)
+
+
+@njit(cache=True, inline="always")
+def log_sample_ws(row, k, ctrl, loopset, state, tau, opos, X, ws):
+    """:func:`log_sample` after :func:`controller_sample_ws` at the same ``k`` (uses its ``ws.Xd``)."""
+    L = ctrl[0]
+    obs_rad = ctrl[4]
+    T = loopset[0]
+    q, dq, xm, kappa, u_hold, u_pending, acc, dkappa, s = state
+    n = q.shape[0]
+    m = opos.shape[0]
+    t = k * T
+    c = 0
+    row[c] = t
+    c += 1
+    for i in range(n):
+        row[c + i] = q[i]
+        row[c + n + i] = dq[i]
+        row[c + 2 * n + i] = tau[i]
+    c += 3 * n
+    Xd = ws.Xd
+    P = ws.Plog
+    link_points_into(L, q, P)
+    row[c] = P[n, 0]
+    row[c + 1] = P[n, 1]
+    row[c + 2] = Xd[0]
+    row[c + 3] = Xd[1]
+    row[c + 4] = xm[0]
+    row[c + 5] = xm[1]
+    c += 6
+    for a in range(n - 2):
+        row[c + a] = X[2 + a]
+    c += n - 2
+    for i in range(n):
+        row[c + i] = s[i]
+    c += n
+    for g in range(8):
+        row[c + g] = kappa[g]
+    c += 8
+    for j in range(m):
+        row[c] = opos[j, 0]
+        row[c + 1] = opos[j, 1]
+        c += 2
+    for j in range(m):
+        for li in range(n):
+            row[c] = segment_distance(P, li, opos[j], obs_rad[j])
+            c += 1
+    row[c] = acc[0]
+    row[c + 1] = acc[1]
+
+
+@njit(cache=True)
+def advance_controller_state(k, ctrl, loopset, state):
+    """Step 5: the reference model (RK4) and kappa_hat (forward Euler, clamped at 0) over one period."""
+    n = state[0].shape[0]
+    ws = controller_workspace(n, ctrl[3].shape[0])
+    reference_input_into(ctrl[7], ctrl[8], k * loopset[0], ws.r)
+    advance_controller_state_ws(k, ctrl, loopset, state, ws)
+
+
+@njit(cache=True, inline="always")
+def advance_controller_state_ws(k, ctrl, loopset, state, ws):
+    """:func:`advance_controller_state` after :func:`controller_sample_ws` at the same ``k`` (uses its ``ws.r``)."""
+    path = ctrl[7]
+    ref_model = ctrl[8]
+    T = loopset[0]
+    xm = state[2]
+    kappa = state[3]
+    dkappa = state[7]
+    reference_step_ws(path, ref_model, k * T, T, xm, ws.r, ws.ref)
+    for g in range(8):
+        kappa[g] += T * dkappa[g]
+        if kappa[g] < 0.0:
+            kappa[g] = 0.0
+
+
+@njit(cache=True)
+def check_state(loopset, state):
+    """Divergence test after a step: ``(status, index of the offending quantity)``."""
+    max_speed = loopset[2]
+    q = state[0]
+    dq = state[1]
+    kappa = state[3]
+    n = q.shape[0]
+    for i in range(n):
+        if not (np.isfinite(q[i]) and np.isfinite(dq[i])):
+            return STATUS_NONFINITE, i
+        if abs(dq[i]) > max_speed:
+            return STATUS_SPEED, i
+    for g in range(8):
+        if not np.isfinite(kappa[g]):
+            return STATUS_NONFINITE, n + g
+    return STATUS_OK, -1
+
+
+@njit(cache=True)
+def run_chunk(k0, k1, ctrl, plant, loopset, state, log):
+    """Advance the loop over control periods ``k0 <= k < k1`` on the built-in plant.
+
+    Parameters
+    ----------
+    k0, k1 : int
+    ctrl, loopset, state : tuples
+        See :func:`controller_sample`.
+    plant : tuple
+        The true plant: ``(plant_dyn, g, visc, coul, v_coul, substeps)``.
+    log : (rows, ncol) float array, out
+        Logged samples.
+
+    Returns
+    -------
+    status : int
+        0 ok, 1 non-finite state, 2 joint rate above ``max_speed``.
+    k_end : int
+        First period not run (``k1`` when status is 0).
+    n_logged : int
+        Rows written into ``log``.
+    bad : int
+        Index of the offending quantity when status is not 0.
+    """
+    return run_chunk_ws(k0, k1, ctrl, plant, loopset, state, log, loop_workspace(state[0].shape[0], ctrl[3].shape[0]))
+
+
+class LoopWork(NamedTuple):
+    """Scratch arrays of :func:`run_chunk_ws` (see :func:`loop_workspace`)."""
+
+    tau: np.ndarray  # (n,) torque held over the period
+    opos: np.ndarray  # (m, 2) obstacle centres
+    ovel: np.ndarray  # (m, 2) obstacle velocities
+    X: np.ndarray  # (n,) measured [x; h]
+    ctrl: ControllerWork
+    plant: Rk4Work
+
+
+@njit(cache=True)
+def loop_workspace(n, m):
+    """Allocate the scratch arrays of :func:`run_chunk_ws` for ``n`` joints, ``m`` obstacles."""
+    return LoopWork(
+        np.zeros(n), np.empty((m, 2)), np.empty((m, 2)), np.empty(n), controller_workspace(n, m), rk4_workspace(n)
+    )
+
+
+@njit(cache=True)
+def run_chunk_ws(k0, k1, ctrl, plant, loopset, state, log, ws):
+    """:func:`run_chunk` with scratch arrays ``ws`` (:func:`loop_workspace`); the steps allocate nothing.
+
+    Every array is used through a borrowed view (:func:`avsc.sim.borrow.borrowed`):
+    the caller keeps the arguments alive for the whole call.
+    """
+    ctrl = borrowed(ctrl)
+    plant = borrowed(plant)
+    loopset = borrowed(loopset)
+    state = borrowed(state)
+    log = borrowed(log)
+    ws = borrowed(ws)
+    plant_dyn, plant_g, plant_visc, plant_coul, plant_vc, substeps = plant
+    T = loopset[0]
+    log_every = loopset[1]
+    q = state[0]
+    dq = state[1]
+    tau = ws.tau
+    opos = ws.opos
+    ovel = ws.ovel
+    X = ws.X
+    cws = ws.ctrl
+    pws = ws.plant
+    n_logged = 0
+    for k in range(k0, k1):
+        controller_sample_ws(k, ctrl, loopset, state, tau, opos, ovel, X, cws)
+        if k % log_every == 0:
+            log_sample_ws(log[n_logged], k, ctrl, loopset, state, tau, opos, X, cws)
+            n_logged += 1
+        rk4_step_ws(plant_dyn, plant_g, plant_visc, plant_coul, plant_vc, q, dq, tau, T, substeps, pws)
+        advance_controller_state_ws(k, ctrl, loopset, state, cws)
+        status, bad = check_state(loopset, state)
+        if status != STATUS_OK:
+            return status, k + 1, n_logged, bad
+    return STATUS_OK, k1, n_logged, -1
+
+
+@njit(cache=True)
+def initial_extended_state(L, q, dq, obs_rows, obs_rad, obs_mask, crit, t):
+    """``xs = [X; Xdot]`` (2n,) at time ``t`` for joint state ``(q, dq)``."""
+    n = q.shape[0]
+    m = obs_rows.shape[0]
+    opos = np.empty((m, 2))
+    ovel = np.empty((m, 2))
+    for j in range(m):
+        obstacle_state(obs_rows[j], t, opos[j], ovel[j])
+    X = np.empty(n)
+    Xdot = np.empty(n)
+    Je = np.empty((n, n))
+    clear = np.empty((m, n))
+    extended_state_into(L, q, dq, opos, ovel, obs_rad, obs_mask, crit, X, Xdot, Je, clear)
+    xs = np.empty(2 * n)
+    xs[:n] = X
+    xs[n:] = Xdot
+    return xs

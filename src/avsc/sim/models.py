@@ -1,0 +1,184 @@
+"""Scenario -> plain arrays for the compiled loop (the "models" of the data flow).
+
+Everything the loop needs is packed once here, into a frozen :class:`Models`.
+The plant's parameters (``plant_*``) and the controller's inputs
+(kinematics ``L``, criterion, reference, controller parameters and the
+*estimated* model ``est_*``) are kept apart, so that the controller can be
+handed only what it may know.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..control.controllers import CONTROLLERS, initial_kappa
+from ..control.obstacles import KINDS as OBSTACLE_KINDS
+from ..control.reference import PATHS
+from ..scenario import Criterion, Robot, Scenario
+
+
+def link_table(robot: Robot, *, payload: float = 0.0, mass_scale: float = 1.0) -> np.ndarray:
+    """Pack links as a ``(n, 4)`` array ``[length, mass, com, inertia]``.
+
+    A point ``payload`` [kg] at the end effector is merged into the last link
+    (mass, centre of mass and inertia by the parallel-axis theorem).
+    """
+    dyn = np.column_stack(
+        [
+            np.asarray(robot.link_lengths, float),
+            np.asarray(robot.link_masses, float) * mass_scale,
+            np.asarray(robot.link_com, float),
+            np.asarray(robot.link_inertias, float) * mass_scale,
+        ]
+    )
+    if payload > 0.0:
+        L, m, c, I = dyn[-1]
+        mt = m + payload
+        ct = (m * c + payload * L) / mt
+        It = I + m * (c - ct) ** 2 + payload * (L - ct) ** 2
+        dyn[-1] = [L, mt, ct, It]
+    return np.ascontiguousarray(dyn)
+
+
+def criterion_row(cr: Criterion) -> np.ndarray:
+    """The packed criterion ``[c k_q, c k_obstacle, d0]`` (3,) with ``c = h_scale``.
+
+    Scaling both weights by ``c`` scales ``Omega`` and hence ``h = N^T dOmega/dq``,
+    its Jacobian row and its rate by ``c`` (:mod:`avsc.control.hscale`); ``d0`` is a length
+    and stays.  ``h_scale`` must be resolved (a number) by now.
+    """
+    c = float(cr.h_scale)
+    return np.array([c * cr.k_q, c * cr.k_obstacle, cr.d0])
+
+
+@dataclass(frozen=True)
+class Models:
+    """Packed arrays of one scenario.  Shapes use ``n`` joints, ``k = n - 2``, ``m`` obstacles."""
+
+    n: int
+    m: int
+    # kinematics, shared by the controller and the plant
+    L: np.ndarray  # (n,) [m]
+    # the true plant (simulator only)
+    plant_dyn: np.ndarray  # (n, 4)
+    plant_g: float
+    plant_visc: np.ndarray  # (n,)
+    plant_coul: np.ndarray  # (n,)
+    plant_vc: float
+    torque_limit: np.ndarray  # (n,), inf for none
+    # the estimated model (model-based baselines only)
+    est_dyn: np.ndarray  # (n, 4)
+    est_aux: np.ndarray  # (1 + n,) [g, visc...]
+    # obstacles, criterion, reference
+    obs_rows: np.ndarray  # (m, 8)
+    obs_rad: np.ndarray  # (m,)
+    obs_mask: np.ndarray  # (m, n)
+    crit: np.ndarray  # (3,) [c k_q, c k_obstacle, d0], c = criterion.h_scale: Omega scaled by c
+    path: np.ndarray  # (8,)
+    ref_model: np.ndarray  # (3,)
+    ref_start_desired: bool
+    # controller
+    ctrl_code: int
+    ctrl_params: np.ndarray
+    kappa0: np.ndarray  # (8,)
+    # loop
+    q0: np.ndarray
+    dq0: np.ndarray
+    T: float
+    substeps: int
+    n_steps: int
+    log_every: int
+    max_speed: float
+    faults: np.ndarray  # (7,) [q_std, dq_std, p_drop, delay, failed_joint(0-based, -1 none), t_fail, seed]
+
+
+def build_models(sc: Scenario) -> Models:
+    """Pack a validated scenario into arrays."""
+    rb = sc.robot
+    n = rb.n
+    m = len(sc.obstacles)
+    obs_rows = np.zeros((m, 8))
+    obs_rad = np.zeros(m)
+    obs_mask = np.zeros((m, n))
+    for j, ob in enumerate(sc.obstacles):
+        obs_rows[j] = [
+            OBSTACLE_KINDS[ob.motion],
+            ob.position[0],
+            ob.position[1],
+            ob.velocity[0],
+            ob.velocity[1],
+            ob.amplitude,
+            ob.frequency,
+            ob.phase,
+        ]
+        obs_rad[j] = ob.radius
+        for li in ob.links:
+            obs_mask[j, li - 1] = 1.0
+    ref = sc.reference
+    path = np.array(
+        [PATHS[ref.path], ref.center[0], ref.center[1], ref.amplitude[0], ref.amplitude[1], ref.frequency, ref.phase, 0.0]
+    )
+    info = CONTROLLERS[sc.controller.name]
+    est_visc = np.asarray(rb.viscous_friction, float) if sc.estimate.include_friction else np.zeros(n)
+    f = sc.faults
+    return Models(
+        n=n,
+        m=m,
+        L=np.asarray(rb.link_lengths, float),
+        plant_dyn=link_table(rb, payload=rb.payload_mass),
+        plant_g=float(rb.gravity),
+        plant_visc=np.asarray(rb.viscous_friction, float),
+        plant_coul=np.asarray(rb.coulomb_friction, float),
+        plant_vc=float(rb.coulomb_velocity),
+        torque_limit=np.asarray(rb.torque_limits, float) if rb.torque_limits else np.full(n, np.inf),
+        est_dyn=link_table(rb, mass_scale=sc.estimate.mass_scale),
+        est_aux=np.concatenate([[rb.gravity], est_visc]),
+        obs_rows=obs_rows,
+        obs_rad=obs_rad,
+        obs_mask=obs_mask,
+        crit=criterion_row(sc.criterion),
+        path=path,
+        ref_model=np.asarray(ref.model, float),
+        ref_start_desired=ref.start == "desired",
+        ctrl_code=info.code,
+        ctrl_params=info.pack(sc.controller, n),
+        kappa0=initial_kappa(sc.controller),
+        q0=np.asarray(rb.q0, float),
+        dq0=np.asarray(rb.dq0, float),
+        T=float(sc.simulation.control_period),
+        substeps=int(sc.simulation.plant_substeps),
+        n_steps=sc.simulation.n_steps,
+        log_every=int(sc.simulation.log_every),
+        max_speed=float(sc.simulation.max_joint_speed),
+        faults=np.array(
+            [
+                f.q_noise_std,
+                f.dq_noise_std,
+                f.drop_probability,
+                float(f.delay_samples),
+                float(f.failed_joint - 1),
+                f.failure_time,
+                float(f.seed),
+            ]
+        ),
+    )
+
+
+def column_names(n: int, m: int) -> list[str]:
+    """Header of ``trajectory.csv`` for ``n`` joints and ``m`` obstacles."""
+    k = n - 2
+    cols = ["t"]
+    cols += [f"q{i + 1}" for i in range(n)]
+    cols += [f"dq{i + 1}" for i in range(n)]
+    cols += [f"tau{i + 1}" for i in range(n)]
+    cols += ["x", "y", "x_d", "y_d", "x_m", "y_m"]
+    cols += ["h"] if k == 1 else [f"h{i + 1}" for i in range(k)]
+    cols += [f"s{i + 1}" for i in range(n)]
+    cols += [f"kappa_hat{i + 1}" for i in range(8)]
+    for j in range(m):
+        cols += [f"obs{j + 1}_x", f"obs{j + 1}_y"]
+    for j in range(m):
+        cols += [f"clearance{j + 1}_{i + 1}" for i in range(n)]
+    cols += ["energy", "torque_variation"]
+    return cols

@@ -1,0 +1,216 @@
+"""``simulate()``: run one scenario through the compiled loop and return a :class:`Result`."""
+from __future__ import annotations
+
+import signal
+import threading
+import time
+from contextlib import contextmanager
+from typing import Callable, Iterator, Optional
+
+import numpy as np
+
+from .loop import STATUS_NONFINITE, STATUS_OK, initial_extended_state, run_chunk
+from .models import Models, build_models, column_names
+from ..control.reference import desired
+from ..results.result import Result
+from ..scenario import Scenario
+
+ChunkCallback = Callable[[np.ndarray], None]
+ProgressCallback = Callable[[float, float], None]
+
+MAX_CHUNK_STEPS = 10_000
+"""Control periods per compiled call at most (about 0.1 s of wall time), so that a
+Ctrl-C and the progress bar are served promptly whatever ``log_every`` is."""
+
+
+@contextmanager
+def stop_on_sigint() -> Iterator[Callable[[], bool]]:
+    """Turn the first Ctrl-C into a request to stop; yields ``requested() -> bool``.
+
+    The loop checks the request between compiled chunks, after a chunk's rows
+    have been handed to ``on_chunk`` in full, so a streamed log is never cut in
+    the middle of a chunk.  A second Ctrl-C raises :class:`KeyboardInterrupt`
+    at once.  Outside the main thread, or when SIGINT is not at its default
+    handler (ignored, or owned by the caller), nothing is changed.
+    """
+    hit = [False]
+    if threading.current_thread() is not threading.main_thread() or (
+        signal.getsignal(signal.SIGINT) is not signal.default_int_handler
+    ):
+        yield lambda: hit[0]
+        return
+
+    def handler(signum, frame):
+        if hit[0]:
+            raise KeyboardInterrupt
+        hit[0] = True
+
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield lambda: hit[0]
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _initial_state(md: Models) -> dict[str, np.ndarray]:
+    q = md.q0.copy()
+    dq = md.dq0.copy()
+    if md.ref_start_desired:
+        Xd, dXd, _ = desired(md.path, 0.0, md.n)
+        xm = np.concatenate([Xd[0], dXd[0]])
+    else:
+        xm = initial_extended_state(md.L, q, dq, md.obs_rows, md.obs_rad, md.obs_mask, md.crit, 0.0)
+    return {
+        "q": q,
+        "dq": dq,
+        "xm": np.ascontiguousarray(xm, dtype=float),
+        "kappa": md.kappa0.copy(),
+        "u_hold": np.zeros(md.n),
+        "u_pending": np.zeros(md.n),
+        "acc": np.zeros(2 + md.n),
+        "dkappa": np.zeros(8),
+        "s": np.zeros(md.n),
+    }
+
+
+def loop_tuples(md: Models, st: dict[str, np.ndarray]):
+    """The tuples handed to the compiled loop (see :func:`avsc.sim.loop.controller_sample`).
+
+    ``ctrl`` holds only what a controller may know; ``plant`` holds the true dynamics.
+    """
+    ctrl = (
+        md.L,
+        md.est_dyn,
+        md.est_aux,
+        md.obs_rows,
+        md.obs_rad,
+        md.obs_mask,
+        md.crit,
+        md.path,
+        md.ref_model,
+        md.ctrl_code,
+        md.ctrl_params,
+    )
+    plant = (md.plant_dyn, md.plant_g, md.plant_visc, md.plant_coul, md.plant_vc, md.substeps)
+    loopset = (md.T, md.log_every, md.max_speed, md.faults, md.torque_limit)
+    state = (st["q"], st["dq"], st["xm"], st["kappa"], st["u_hold"], st["u_pending"], st["acc"], st["dkappa"], st["s"])
+    return ctrl, plant, loopset, state
+
+
+@contextmanager
+def plant_chunks(scenario: Scenario, ctrl, plant, loopset, state) -> Iterator[Callable]:
+    """The chunk runner of the scenario's ``plant.engine``: ``advance(k0, k1, log)``.
+
+    It returns ``(status, k_end, n_logged, bad)`` as :func:`avsc.sim.loop.run_chunk`
+    does; every engine runs the same compiled controller code.
+    """
+    if scenario.plant.engine == "mujoco":
+        from .engines.mujoco_plant import mujoco_chunks
+
+        with mujoco_chunks(scenario, ctrl, loopset, state) as advance:
+            yield advance
+    else:
+
+        def advance(k0: int, k1: int, log: np.ndarray):
+            return run_chunk(k0, k1, ctrl, plant, loopset, state, log)
+
+        yield advance
+
+
+def simulate(
+    scenario: Scenario,
+    *,
+    progress: Optional[ProgressCallback] = None,
+    on_chunk: Optional[ChunkCallback] = None,
+    keep: bool = True,
+    chunk_rows: int = 1000,
+) -> Result:
+    """Simulate a scenario.
+
+    The plant is ``scenario.plant.engine``: the built-in one
+    (:func:`avsc.sim.loop.run_chunk`) or MuJoCo
+    (:mod:`avsc.sim.engines.mujoco_plant`); the controller code is the same.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated scenario (:func:`avsc.load_scenario`).
+    progress : callable, optional
+        ``progress(t_done, t_total)`` [s], called after every chunk.
+    on_chunk : callable, optional
+        ``on_chunk(rows)`` receives each chunk of logged rows ``(r, ncol)``
+        as it is produced (used to stream the log to disk).
+    keep : bool
+        Keep the logged rows in the returned result (set False for very long
+        runs that are streamed with ``on_chunk``).
+    chunk_rows : int
+        Logged rows per compiled call at most (and at most
+        :data:`MAX_CHUNK_STEPS` control periods).
+
+    Returns
+    -------
+    Result
+        Logged trajectory, status (``"ok"``, ``"diverged"`` or
+        ``"interrupted"``), message and final loop state.  The first Ctrl-C
+        stops the run at the end of the current chunk and returns what was
+        simulated so far with status ``"interrupted"`` (see
+        :func:`stop_on_sigint`); a second one raises ``KeyboardInterrupt``.
+    """
+    md = build_models(scenario)
+    st = _initial_state(md)
+    cols = column_names(md.n, md.m)
+    buf = np.zeros((chunk_rows, len(cols)))
+    chunk_steps = min(chunk_rows * md.log_every, MAX_CHUNK_STEPS)
+    kept: list[np.ndarray] = []
+    status, message = "ok", ""
+    k = 0
+    ctrl, plant, loopset, state = loop_tuples(md, st)
+    total = md.n_steps * md.T
+    with plant_chunks(scenario, ctrl, plant, loopset, state) as advance, stop_on_sigint() as stop_requested:
+        t0 = time.perf_counter()
+        while k < md.n_steps:
+            k1 = min(md.n_steps, k + chunk_steps)
+            code, k_end, n_log, bad = advance(k, k1, buf)
+            rows = buf[:n_log].copy()
+            if on_chunk is not None and n_log:
+                on_chunk(rows)
+            if keep and n_log:
+                kept.append(rows)
+            k = k_end
+            if progress is not None:
+                progress(k * md.T, total)
+            if code != STATUS_OK:
+                status = "diverged"
+                message = _divergence_message(code, bad, k_end * md.T, md, st)
+                break
+            if stop_requested() and k < md.n_steps:
+                status = "interrupted"
+                message = f"interrupted at t = {k * md.T:.4f} s (Ctrl-C)"
+                break
+        wall = time.perf_counter() - t0
+    data = np.concatenate(kept) if kept else np.zeros((0, len(cols)))
+    return Result(
+        scenario=scenario,
+        columns=cols,
+        data=data,
+        status=status,
+        message=message,
+        t_end=k * md.T,
+        wall_time=wall,
+        final_state={key: v.copy() for key, v in st.items()},
+    )
+
+
+def _divergence_message(code: int, bad: int, t: float, md: Models, st: dict) -> str:
+    n = md.n
+    if code == STATUS_NONFINITE:
+        if bad < n:
+            what = f"joint {bad + 1} state is not finite (q = {st['q'][bad]:.4g}, dq = {st['dq'][bad]:.4g})"
+        else:
+            what = f"kappa_hat{bad - n + 1} is not finite"
+    else:
+        what = (
+            f"joint {bad + 1} rate |dq{bad + 1}| = {abs(st['dq'][bad]):.4g} rad/s exceeds "
+            f"simulation.max_joint_speed = {md.max_speed:g}"
+        )
+    return f"diverged at t = {t:.4f} s: {what}"

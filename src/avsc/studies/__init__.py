@@ -1,0 +1,1 @@
+"""Many runs: batches over processes (:mod:`.batch`), controller comparisons, sweeps and stability maps."""

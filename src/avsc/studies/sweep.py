@@ -1,0 +1,275 @@
+"""Parameter sweeps: a grid or a random sample over any ``--set`` keys, and their result table.
+
+A sweep is a list of *points*; each point is a list of ``key=value``
+overrides (the syntax of ``--set``) applied on top of a base scenario.
+
+* ``--grid KEY=V1,V2,...`` (repeatable) takes the Cartesian product of the
+  listed values; values are TOML values (``1e-3``, ``'avs-53'``, ``[0.5, 0.5]``;
+  commas inside brackets or quotes do not split).
+* ``--sample N`` with ``--range KEY=LO:HI`` (repeatable) draws N points, each
+  key uniformly in ``[LO, HI]``; ``KEY=LO:HI:log`` draws log-uniformly
+  (LO, HI > 0); keys whose value is an integer (``simulation.plant_substeps``,
+  ``faults.seed``) draw integers in ``[LO, HI]``.  The draws are a pure
+  function of ``--seed`` (numpy's PCG64).
+* Both together: every grid point is crossed with the same N sampled points.
+
+The table has one row per run: ``run``, the swept keys, ``status``, the scalar
+metrics (:func:`avsc.results.metrics.compute_metrics`, ``final_kappa_hat`` spread
+over eight columns), the simulation wall time and ``message``.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import itertools
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from ..scenario import ScenarioError, parse_value
+
+METRIC_COLUMNS = [
+    "rms_error_m",
+    "max_error_m",
+    "rms_error_second_half_m",
+    "max_error_second_half_m",
+    "min_clearance_m",
+    "collision",
+    "control_energy",
+    "torque_variation_per_s",
+    "peak_torque",
+    *[f"final_kappa_hat{g + 1}" for g in range(8)],
+    "t_end",
+    "all_finite",
+]
+
+
+class SweepError(ValueError):
+    """A malformed sweep specification; the message is one line naming the key."""
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One swept key: either explicit grid ``values`` or a sampling range."""
+
+    key: str
+    values: tuple = ()
+    lo: float = math.nan
+    hi: float = math.nan
+    log: bool = False
+    integer: bool = False
+
+
+def split_top_level(text: str) -> list[str]:
+    """Split ``text`` on commas outside brackets, braces and quotes."""
+    parts, depth, quote, cur = [], 0, "", []
+    for ch in text:
+        if quote:
+            cur.append(ch)
+            if ch == quote:
+                quote = ""
+            continue
+        if ch in "'\"":
+            quote = ch
+        elif ch in "[{":
+            depth += 1
+        elif ch in "]}":
+            depth -= 1
+        elif ch == "," and depth == 0:
+            parts.append("".join(cur).strip())
+            cur = []
+            continue
+        cur.append(ch)
+    parts.append("".join(cur).strip())
+    return parts
+
+
+def _key_and_rest(item: str, flag: str) -> tuple[str, str]:
+    if "=" not in item:
+        raise SweepError(f"{flag} {item!r}: expected KEY=...")
+    key, _, rest = item.partition("=")
+    key = key.strip()
+    if not key:
+        raise SweepError(f"{flag} {item!r}: empty key")
+    return key, rest.strip()
+
+
+def parse_grid(item: str) -> Axis:
+    """``KEY=V1,V2,...`` -> an :class:`Axis` with the raw value texts."""
+    key, rest = _key_and_rest(item, "--grid")
+    values = tuple(split_top_level(rest))
+    if not rest or any(v == "" for v in values):
+        raise SweepError(f"--grid {key}: needs comma-separated values, e.g. {key}=1,2,3; got {rest!r}")
+    return Axis(key, values=values)
+
+
+def parse_range(item: str) -> Axis:
+    """``KEY=LO:HI`` or ``KEY=LO:HI:log`` -> an :class:`Axis`."""
+    key, rest = _key_and_rest(item, "--range")
+    parts = rest.split(":")
+    log = len(parts) == 3 and parts[2].strip() == "log"
+    if len(parts) not in (2, 3) or (len(parts) == 3 and not log):
+        raise SweepError(f"--range {key}: expected LO:HI or LO:HI:log; got {rest!r}")
+    try:
+        lo, hi = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise SweepError(f"--range {key}: LO and HI must be numbers; got {rest!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi)) or lo > hi:
+        raise SweepError(f"--range {key}: needs finite LO <= HI; got {rest!r}")
+    if log and lo <= 0.0:
+        raise SweepError(f"--range {key}: a log range needs LO > 0; got {rest!r}")
+    return Axis(key, lo=lo, hi=hi, log=log)
+
+
+def _value_at(data: Any, key: str) -> Any:
+    """The value at a ``--set`` key path in a scenario dictionary, or None."""
+    node = data
+    for part in key.split("."):
+        if isinstance(node, list) and part.isdigit() and int(part) < len(node):
+            node = node[int(part)]
+        elif isinstance(node, dict) and part in node:
+            node = node[part]
+        else:
+            return None
+    return node
+
+
+def sample_points(axes: Sequence[Axis], n: int, seed: int) -> list[dict[str, str]]:
+    """``n`` random points over the range axes (value texts keyed by key), a pure function of ``seed``."""
+    rng = np.random.default_rng(seed)
+    u = rng.random((n, len(axes)))
+    points = []
+    for row in u:
+        point = {}
+        for a, x in zip(axes, row):
+            if a.integer:
+                v: Any = int(math.floor(a.lo + x * (a.hi - a.lo + 1)))
+                v = min(v, int(a.hi))
+            elif a.log:
+                v = float(math.exp(math.log(a.lo) + x * (math.log(a.hi) - math.log(a.lo))))
+            else:
+                v = float(a.lo + x * (a.hi - a.lo))
+            point[a.key] = repr(v)
+        points.append(point)
+    return points
+
+
+def build_points(
+    grid: Sequence[str], ranges: Sequence[str], sample: int | None, seed: int, base: dict | None = None
+) -> tuple[list[str], list[dict[str, str]]]:
+    """Sweep points from the command-line items: ``(swept keys, [{key: value text}, ...])``.
+
+    ``base`` (the base scenario as a dictionary) tells which range keys are integers.
+    """
+    gaxes = [parse_grid(g) for g in grid]
+    raxes = []
+    for r in ranges:
+        a = parse_range(r)
+        v = _value_at(base, a.key) if base is not None else None
+        if isinstance(v, int) and not isinstance(v, bool):
+            if a.log:
+                raise SweepError(f"--range {a.key}: an integer key takes LO:HI, not a log range")
+            a = Axis(a.key, lo=math.ceil(a.lo), hi=math.floor(a.hi), integer=True)
+            if a.lo > a.hi:
+                raise SweepError(f"--range {a.key}: no integer in the range")
+        raxes.append(a)
+    if raxes and sample is None:
+        raise SweepError(f"--range {raxes[0].key}: needs --sample N")
+    if sample is not None and not raxes:
+        raise SweepError("--sample: needs at least one --range KEY=LO:HI")
+    if sample is not None and sample < 1:
+        raise SweepError(f"--sample: must be >= 1; got {sample}")
+    if not gaxes and not raxes:
+        raise SweepError("nothing to sweep: give --grid KEY=V1,V2,... or --sample N --range KEY=LO:HI")
+    keys = [a.key for a in gaxes] + [a.key for a in raxes]
+    dup = {k for k in keys if keys.count(k) > 1}
+    if dup:
+        raise SweepError(f"{sorted(dup)[0]}: swept twice")
+    grid_points = [dict(zip([a.key for a in gaxes], combo)) for combo in itertools.product(*(a.values for a in gaxes))]
+    samples = sample_points(raxes, sample, seed) if raxes else [{}]
+    points = [{**g, **s} for g in grid_points for s in samples]
+    return keys, points
+
+
+def overrides_of(point: dict[str, str]) -> list[str]:
+    """The ``--set`` items of one point."""
+    return [f"{k}={v}" for k, v in point.items()]
+
+
+# --- the table -----------------------------------------------------------------------
+
+
+def table_rows(keys: Sequence[str], points: Sequence[dict[str, str]], outcomes) -> tuple[list[str], list[list[Any]]]:
+    """Header and rows of the result table (one row per run)."""
+    header = ["run", *keys, "status", *METRIC_COLUMNS, "wall_time_s", "message"]
+    rows = []
+    for i, (pt, out) in enumerate(zip(points, outcomes)):
+        m = out.metrics
+        kap = list(m["final_kappa_hat"]) + [math.nan] * (8 - len(m["final_kappa_hat"]))
+        vals = {**m, **{f"final_kappa_hat{g + 1}": kap[g] for g in range(8)}}
+        rows.append([i, *(parse_value(pt[k], k) for k in keys), out.status, *(vals[c] for c in METRIC_COLUMNS),
+                     out.wall_time, out.message])
+    return header, rows
+
+
+def _csv_cell(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return repr(v)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_csv_cell(x) for x in v) + "]"
+    return str(v)
+
+
+def _md_cell(v: Any) -> str:
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_md_cell(x) for x in v) + "]"
+    return str(v).replace("|", "\\|")
+
+
+def to_csv(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(header)
+    for r in rows:
+        w.writerow([_csv_cell(v) for v in r])
+    return buf.getvalue()
+
+
+def to_markdown(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(_md_cell(v) for v in r) + " |" for r in rows]
+    return "\n".join(lines) + "\n"
+
+
+def write_sweep_folder(out: Path, files: dict[str, str]) -> Path:
+    """Write ``files`` (name -> text) into ``out`` atomically (:func:`avsc.results.result.atomic_folder`)."""
+    from ..results.result import atomic_folder
+
+    out = Path(out)
+    with atomic_folder(out) as tmp:
+        for name, text in files.items():
+            (tmp / name).write_text(text, encoding="utf-8")
+    return out
+
+
+def check_points(base: str, fixed: Sequence[str], points: Sequence[dict[str, str]]):
+    """Load and validate every point's scenario (raises :class:`~avsc.scenario.ScenarioError` naming the key)."""
+    from ..scenario import load_scenario
+
+    scenarios = []
+    for pt in points:
+        try:
+            scenarios.append(load_scenario(base, [*fixed, *overrides_of(pt)]))
+        except ScenarioError as exc:
+            where = ", ".join(f"{k}={v}" for k, v in pt.items())
+            raise ScenarioError(f"{exc} (sweep point {where})") from None
+    return scenarios

@@ -1,0 +1,189 @@
+"""Overlay figures of a comparison: several runs of one scenario, one curve per law.
+
+Every function takes a list of ``(label, Result)`` pairs and ``ax=`` (created
+if None), returns its artists and never calls ``show()``.  They read saved
+results only, so a compare folder is enough to redraw them.
+:func:`save_compare_figures` writes them with the stable stems of
+:data:`COMPARE_FIGURES` (``fig11_x_time``, ``fig12_y_time``,
+``fig13_clearance_link1``, ``tracking_error``, ``tracking_error_model``, ``torques``).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional, Sequence
+
+from .plots import STYLE, save_figure  # first: selects the non-interactive backend
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.axes import Axes  # noqa: E402
+
+from ..results.metrics import tracking_error  # noqa: E402
+from ..results.result import Result  # noqa: E402
+
+Runs = Sequence[tuple[str, Result]]
+
+
+def _ax(ax: Optional[Axes]) -> Axes:
+    if ax is None:
+        _, ax = plt.subplots()
+    return ax
+
+
+def _label(label: str, res: Result) -> str:
+    return label if res.status == "ok" else f"{label} ({res.status})"
+
+
+def _legend(ax: Axes) -> None:
+    ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8, frameon=False)
+
+
+def _desired(runs: Runs, ax: Axes, column: str, sym: str) -> list:
+    """The desired coordinate, from the longest run (all runs share the scenario's path)."""
+    if not runs:
+        return []
+    _, ref = max(runs, key=lambda lr: len(lr[1].t))
+    return ax.plot(ref.t, ref[column], "-", color="k", lw=1.6, alpha=0.6, label=f"desired ${sym}$", zorder=1)
+
+
+def _plot_coordinate(runs: Runs, ax: Optional[Axes], coord: str) -> list:
+    """End-effector coordinate ``coord`` ("x" or "y") against time for every law, with the desired one."""
+    ax = _ax(ax)
+    arts = _desired(runs, ax, f"{coord}_d", f"{coord}_d")
+    for k, (label, res) in enumerate(runs):
+        arts += ax.plot(res.t, res[coord], lw=0.9, color=f"C{k}", label=_label(label, res))
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(f"{coord} [m]")
+    ax.set_title(f"End-effector {coord}")
+    _legend(ax)
+    return arts
+
+
+def plot_x_time(runs: Runs, ax: Optional[Axes] = None) -> list:
+    """End-effector x against time for every law, with the desired x_d (the paper's Fig. 11)."""
+    return _plot_coordinate(runs, ax, "x")
+
+
+def plot_y_time(runs: Runs, ax: Optional[Axes] = None) -> list:
+    """End-effector y against time for every law, with the desired y_d (the paper's Fig. 12)."""
+    return _plot_coordinate(runs, ax, "y")
+
+
+def plot_clearance_link(runs: Runs, ax: Optional[Axes] = None, *, link: int = 1) -> list:
+    """Clearance between the obstacles and link ``link`` (1-based) for every law (the paper's Fig. 13).
+
+    With several obstacles the nearest one is shown at every sample.  Negative
+    values are collisions; the red dotted line is contact.
+    """
+    ax = _ax(ax)
+    arts = []
+    for k, (label, res) in enumerate(runs):
+        m = len(res.scenario.obstacles)
+        if m == 0 or len(res.t) == 0:
+            continue
+        c = np.min(np.stack([res.clearance(j)[:, link - 1] for j in range(m)]), axis=0)
+        arts += ax.plot(res.t, c, lw=0.9, color=f"C{k}", label=_label(label, res))
+    arts.append(ax.axhline(0.0, color="r", lw=0.8, ls=":"))
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(f"clearance of link {link} [m]")
+    ax.set_title(f"Distance between the obstacle and link {link}")
+    _legend(ax)
+    return arts
+
+
+def plot_tracking_error(runs: Runs, ax: Optional[Axes] = None) -> list:
+    """Task-space error ``|x - x_d|`` against time for every law, on a log scale."""
+    ax = _ax(ax)
+    arts = []
+    for k, (label, res) in enumerate(runs):
+        err = tracking_error(res)
+        arts += ax.semilogy(res.t, np.maximum(err, 1e-9), lw=0.9, color=f"C{k}", label=_label(label, res))
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(r"$\|x - x_d\|$ [m]")
+    ax.set_title("Tracking error")
+    _legend(ax)
+    return arts
+
+
+def plot_model_error(runs: Runs, ax: Optional[Axes] = None) -> list:
+    """Error against the reference model ``|x - x_m|`` for every law, on a log scale.
+
+    This is what the laws regulate; ``|x - x_d|`` adds the reference model's own
+    transient from the robot's initial position.
+    """
+    ax = _ax(ax)
+    arts = []
+    for k, (label, res) in enumerate(runs):
+        err = np.linalg.norm(res.x - res.x_m, axis=1)
+        arts += ax.semilogy(res.t, np.maximum(err, 1e-9), lw=0.9, color=f"C{k}", label=_label(label, res))
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(r"$\|x - x_m\|$ [m]")
+    ax.set_title("Error against the reference model")
+    _legend(ax)
+    return arts
+
+
+def plot_torque(runs: Runs, ax: Optional[Axes] = None, *, joint: int = 1, robust: bool = True) -> list:
+    """Torque of joint ``joint`` (1-based) against time for every law.
+
+    With ``robust`` the vertical range is 1.5 times the 99th percentile of
+    ``|tau|`` over all runs, so that a few chattering spikes do not flatten the
+    other curves (the peaks are in ``comparison.csv``, ``peak_torque``).
+    """
+    ax = _ax(ax)
+    arts = []
+    every = []
+    for k, (label, res) in enumerate(runs):
+        tau = res[f"tau{joint}"]
+        every.append(np.abs(tau[np.isfinite(tau)]))
+        arts += ax.plot(res.t, tau, lw=0.6, alpha=0.8, color=f"C{k}", label=_label(label, res))
+    allv = np.concatenate(every) if every else np.zeros(0)
+    if robust and allv.size:
+        lim = 1.5 * float(np.percentile(allv, 99.0))
+        if lim > 0.0:
+            ax.set_ylim(-lim, lim)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(rf"$\tau_{joint}$ [N m]")
+    return arts
+
+
+def plot_torques(runs: Runs, ax: Optional[Sequence[Axes]] = None) -> list:
+    """Every joint's torque for every law: one axes per joint (``ax``: a sequence of n axes)."""
+    n = runs[0][1].n if runs else 1
+    if ax is None:
+        _, axs = plt.subplots(n, 1, sharex=True, figsize=(6.4, 2.0 * n + 0.6))
+        ax = list(np.atleast_1d(axs))
+    arts = []
+    for i, a in enumerate(ax):
+        arts += plot_torque(runs, a, joint=i + 1)
+        if i < len(ax) - 1:
+            a.set_xlabel("")
+    ax[0].set_title("Joint torques")
+    _legend(ax[len(ax) // 2])
+    return arts
+
+
+COMPARE_FIGURES = {
+    "fig11_x_time": plot_x_time,
+    "fig12_y_time": plot_y_time,
+    "fig13_clearance_link1": plot_clearance_link,
+    "tracking_error": plot_tracking_error,
+    "tracking_error_model": plot_model_error,
+}
+"""Stems of the single-axes overlay figures; ``torques`` (one axes per joint) is added by
+:func:`save_compare_figures`."""
+
+
+def save_compare_figures(runs: Runs, folder: Path) -> list[Path]:
+    """Render every overlay figure into ``folder`` (PNG and SVG, stable stems); return the paths."""
+    out: list[Path] = []
+    with plt.rc_context(STYLE):
+        for stem, fn in COMPARE_FIGURES.items():
+            fig, ax = plt.subplots(figsize=(8.6, 4.2))
+            fn(runs, ax=ax)
+            out += save_figure(fig, folder, stem)
+        n = runs[0][1].n if runs else 1
+        fig, axs = plt.subplots(n, 1, sharex=True, figsize=(8.6, 2.0 * n + 0.6))
+        plot_torques(runs, ax=list(np.atleast_1d(axs)))
+        out += save_figure(fig, folder, "torques")
+    return out

@@ -1,0 +1,443 @@
+"""``report.html``: one self-contained page for a run folder or a compare folder.
+
+Everything is embedded (images as ``data:`` URIs, the style inline), so the page needs no
+network and no other file; it can be mailed or archived alone.
+
+* A **run folder** (``avsc run``) gives: the status, the metrics table of ``metrics.json``,
+  every figure of :data:`avsc.views.plots.RUN_FIGURES` (rendered from the saved run if missing),
+  any other ``*.png`` in the folder, the animation ``animation.gif`` when present
+  (``avsc animate``), and the resolved scenario's parameters from ``scenario.toml``.
+* A **compare folder** (``avsc compare``: ``comparison.csv``, overlay figures at the top
+  level, one run folder per controller) gives: the comparison table, every overlay figure
+  present, the parameters that differ between the runs, the common scenario, and one
+  section per run with its headline metrics, its Fig. 7 and a link to its own report.
+
+Like :mod:`avsc.views.plots` this module reads saved files only (never :mod:`avsc.sim.simulate`).
+"""
+from __future__ import annotations
+
+import base64
+import csv
+import html
+import json
+import math
+import os
+import sys
+from pathlib import Path
+from typing import Any, Iterable
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+REPORT_NAME = "report.html"
+
+COMPARE_FIGURES = {
+    "fig11_x_time": "Fig. 11: x against time, every controller",
+    "fig12_y_time": "Fig. 12: y against time, every controller",
+    "fig13_clearance_link1": "Fig. 13: clearance between the obstacle and link 1",
+    "tracking_error": "Tracking error against time, every controller",
+    "torques": "Joint torques, every controller",
+}
+"""Overlay figures of a compare folder, in the order shown."""
+
+_SKIP_PNG = {"animation_frame"}
+
+_UNITS = {
+    "control_energy": "N² m² s",
+    "torque_variation_per_s": "N m/s",
+    "peak_torque": "N m",
+    "t_end": "s",
+}
+
+_CSS = """
+body{font-family:system-ui,-apple-system,'Segoe UI',sans-serif;max-width:1100px;margin:2em auto;
+padding:0 1em;color:#222;line-height:1.4}
+h1{font-size:1.6em;margin-bottom:.2em}h2{border-bottom:1px solid #ccc;padding-bottom:.2em;margin-top:1.6em}
+table{border-collapse:collapse;margin:.5em 0 1em}td,th{border:1px solid #ccc;padding:.25em .6em;
+text-align:left;vertical-align:top;font-size:.92em}th{background:#f3f3f3}
+td.num{text-align:right;font-variant-numeric:tabular-nums}
+figure{display:inline-block;margin:.5em 1em .8em 0;vertical-align:top}
+figcaption{font-size:.9em;color:#444;max-width:640px}img{max-width:100%;height:auto}
+.ok{color:#176117}.bad{color:#a61b1b}code,pre{font-size:.88em;background:#f7f7f7}
+pre{padding:.6em;overflow-x:auto}.params{display:flex;flex-wrap:wrap;gap:0 1.5em}
+"""
+
+
+# --- small helpers ----------------------------------------------------------------
+
+
+def _esc(v: Any) -> str:
+    return html.escape(str(v), quote=True)
+
+
+def _data_uri(path: Path, mime: str) -> str:
+    return f"data:{mime};base64," + base64.b64encode(path.read_bytes()).decode("ascii")
+
+
+def _figure(path: Path, caption: str, *, width: int | None = None) -> str:
+    w = f' width="{width}"' if width else ""
+    return (
+        f'<figure><img src="{_data_uri(path, "image/png")}" alt="{_esc(caption)}"{w}>'
+        f"<figcaption>{_esc(caption)} <code>{_esc(path.name)}</code></figcaption></figure>"
+    )
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return "n/a"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        if not math.isfinite(v):
+            return str(v)
+        return f"{v:.4g}"
+    if isinstance(v, list):
+        return "[" + ", ".join(_fmt(x) for x in v) + "]"
+    return str(v)
+
+
+def _exact(v: Any) -> str:
+    """A scenario value as TOML would spell it (floats to 12 significant digits)."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return f"{v:.12g}"
+    if isinstance(v, list):
+        return "[" + ", ".join(_exact(x) for x in v) + "]"
+    return str(v)
+
+
+def _metric_value(key: str, v: Any) -> str:
+    """A metric with its unit; lengths ``*_m`` are shown in mm."""
+    if key.endswith("_m") and not isinstance(v, bool):
+        if isinstance(v, list):
+            return "[" + ", ".join(_fmt(None if x is None else x * 1e3) for x in v) + "] mm"
+        if isinstance(v, (int, float)):
+            return f"{_fmt(float(v) * 1e3)} mm"
+    unit = _UNITS.get(key)
+    return _fmt(v) + (f" {unit}" if unit else "")
+
+
+def _table(rows: Iterable[Iterable[Any]], header: Iterable[str] | None = None) -> str:
+    out = ["<table>"]
+    if header is not None:
+        out.append("<tr>" + "".join(f"<th>{_esc(h)}</th>" for h in header) + "</tr>")
+    for r in rows:
+        cells = []
+        for c in r:
+            cls = ' class="num"' if _looks_numeric(c) else ""
+            cells.append(f"<td{cls}>{_esc(c)}</td>")
+        out.append("<tr>" + "".join(cells) + "</tr>")
+    out.append("</table>")
+    return "\n".join(out)
+
+
+def _looks_numeric(c: Any) -> bool:
+    try:
+        float(str(c).split(" ")[0])
+    except ValueError:
+        return False
+    return True
+
+
+def _page(title: str, body: list[str]) -> str:
+    return (
+        '<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
+        f"<title>{_esc(title)}</title>\n<style>{_CSS}</style>\n</head>\n<body>\n"
+        + "\n".join(body)
+        + "\n</body>\n</html>\n"
+    )
+
+
+def _write_atomic(path: Path, text: str) -> Path:
+    tmp = path.with_name(f".{path.name}.tmp")
+    try:
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return path
+
+
+def _read_json(path: Path) -> dict:
+    return json.loads(path.read_text(encoding="utf-8")) if path.is_file() else {}
+
+
+def _read_scenario(folder: Path) -> dict:
+    p = folder / "scenario.toml"
+    return tomllib.loads(p.read_text(encoding="utf-8")) if p.is_file() else {}
+
+
+def _flatten(d: Any, prefix: str = "") -> dict[str, Any]:
+    """``{"robot.q0": [...], "obstacles.0.radius": 0.05, ...}``."""
+    out: dict[str, Any] = {}
+    if isinstance(d, dict):
+        for k, v in d.items():
+            out.update(_flatten(v, f"{prefix}{k}."))
+    elif isinstance(d, list) and d and all(isinstance(x, dict) for x in d):
+        for i, v in enumerate(d):
+            out.update(_flatten(v, f"{prefix}{i}."))
+    else:
+        out[prefix[:-1]] = d
+    return out
+
+
+def _status(met: dict) -> str:
+    st = met.get("status", "unknown")
+    cls = "ok" if st == "ok" else "bad"
+    msg = f" ({_esc(met['message'])})" if met.get("message") else ""
+    return f'<span class="{cls}">{_esc(st)}</span>{msg}'
+
+
+# --- sections -----------------------------------------------------------------------
+
+
+def _scenario_section(sc: dict, title: str = "Scenario parameters", toml_text: str = "") -> list[str]:
+    """The resolved scenario: one table per section, and the TOML text folded."""
+    out = [f"<h2>{_esc(title)}</h2>"]
+    if not sc:
+        return out + ["<p>No <code>scenario.toml</code>.</p>"]
+    top = [(k, _exact(v)) for k, v in sc.items() if not isinstance(v, (dict, list))]
+    if top:
+        out.append(_table(top, ("key", "value")))
+    out.append('<div class="params">')
+    for sec, val in sc.items():
+        if isinstance(val, dict):
+            rows = ((k, _exact(v)) for k, v in val.items())
+            out.append(f"<div><h3>[{_esc(sec)}]</h3>" + _table(rows, ("key", "value")) + "</div>")
+        elif isinstance(val, list) and all(isinstance(x, dict) for x in val):
+            for i, item in enumerate(val):
+                out.append(
+                    f"<div><h3>[[{_esc(sec)}]] {i}</h3>"
+                    + _table(((k, _exact(v)) for k, v in item.items()), ("key", "value"))
+                    + "</div>"
+                )
+    out.append("</div>")
+    if toml_text:
+        out.append(
+            "<details><summary><code>scenario.toml</code> (re-run it with <code>avsc run</code>)</summary>"
+            f"<pre>{_esc(toml_text)}</pre></details>"
+        )
+    return out
+
+
+def _metrics_section(met: dict) -> list[str]:
+    out = ["<h2>Metrics</h2>"]
+    if not met:
+        return out + ["<p>No <code>metrics.json</code>.</p>"]
+    rows = []
+    for k, v in met.items():
+        if k in ("status", "message"):
+            continue
+        if isinstance(v, dict):  # the faults summary: one row per entry
+            rows += [(f"{k}.{kk}", _metric_value(kk, vv)) for kk, vv in v.items()]
+        else:
+            rows.append((k, _metric_value(k, v)))
+    return out + [_table(rows, ("metric", "value"))]
+
+
+def _run_figures(folder: Path, sc: dict) -> list[str]:
+    from .plots import RUN_FIGURES
+
+    circle = sc.get("reference", {}).get("path") == "circle"
+    out = ["<h2>Figures</h2>"]
+    shown = set()
+    for stem, spec in RUN_FIGURES.items():
+        p = folder / f"{stem}.png"
+        if p.is_file():
+            cap = spec.caption
+            if stem == "fig07_path" and circle:
+                cap += " (the paper's Fig. 14: a second trajectory)"
+            out.append(_figure(p, cap))
+            shown.add(stem)
+    for p in sorted(folder.glob("*.png")):
+        if p.stem not in shown and p.stem not in _SKIP_PNG:
+            out.append(_figure(p, p.stem.replace("_", " ")))
+            shown.add(p.stem)
+    if not shown:
+        out.append("<p>No figures (the run was written with <code>--no-figures</code>).</p>")
+    return out
+
+
+def _animation_section(folder: Path) -> list[str]:
+    gif = folder / "animation.gif"
+    if not gif.is_file():
+        return []
+    out = [
+        "<h2>Animation</h2>",
+        f'<figure><img src="{_data_uri(gif, "image/gif")}" alt="animation of the arm">'
+        "<figcaption>The arm, the obstacle (a disc of its true radius), the desired path and the "
+        "traced path; plays in real time. <code>animation.gif</code></figcaption></figure>",
+    ]
+    if (folder / "animation.mp4").is_file():
+        out.append('<p>The same as video: <a href="animation.mp4"><code>animation.mp4</code></a> (next to this page).</p>')
+    return out
+
+
+# --- pages --------------------------------------------------------------------------
+
+
+def is_run_folder(folder: Path) -> bool:
+    """A folder written by ``avsc run``."""
+    return (Path(folder) / "trajectory.csv").is_file() and (Path(folder) / "scenario.toml").is_file()
+
+
+def is_compare_folder(folder: Path) -> bool:
+    """A folder written by ``avsc compare`` (``comparison.csv`` or run folders inside)."""
+    folder = Path(folder)
+    if (folder / "comparison.csv").is_file():
+        return True
+    return folder.is_dir() and any(is_run_folder(p) for p in folder.iterdir() if p.is_dir())
+
+
+def _ensure_run_figures(folder: Path) -> None:
+    """Render the figures of :data:`~avsc.views.plots.RUN_FIGURES` that the folder lacks (from the saved run)."""
+    from .plots import RUN_FIGURES, save_run_figures
+    from ..results.result import load_run
+
+    missing = [s for s in RUN_FIGURES if not (folder / f"{s}.png").is_file()]
+    if missing:
+        res = load_run(folder)
+        if len(res.t) > 1:
+            save_run_figures(res, folder, stems=missing)
+
+
+def run_report_html(folder: Path) -> str:
+    """The report page of a run folder (see the module docstring)."""
+    folder = Path(folder)
+    sc = _read_scenario(folder)
+    met = _read_json(folder / "metrics.json")
+    name = sc.get("name", folder.name)
+    ctrl = sc.get("controller", {}).get("name", "")
+    body = [
+        f"<h1>avsc run: {_esc(name)}</h1>",
+        f"<p>{_esc(sc.get('description', ''))}</p>",
+        f"<p>Controller <code>{_esc(ctrl)}</code> · status {_status(met)} · "
+        f"simulated {_fmt(met.get('t_end'))} s of {_fmt(sc.get('simulation', {}).get('duration'))} s.</p>",
+    ]
+    body += _metrics_section(met)
+    body += _run_figures(folder, sc)
+    body += _animation_section(folder)
+    toml_path = folder / "scenario.toml"
+    body += _scenario_section(sc, toml_text=toml_path.read_text(encoding="utf-8") if toml_path.is_file() else "")
+    body.append("<p><small>Written by <code>avsc</code> from the saved run folder.</small></p>")
+    return _page(f"avsc run: {name}", body)
+
+
+def _comparison_table(folder: Path) -> list[str]:
+    out = ["<h2>Comparison</h2>"]
+    csv_path = folder / "comparison.csv"
+    md_path = folder / "comparison.md"
+    if csv_path.is_file():
+        with open(csv_path, encoding="utf-8", newline="") as fh:
+            rows = list(csv.reader(fh))
+        if rows:
+            out.append(_table([[_fmt_cell(c) for c in r] for r in rows[1:]], rows[0]))
+    elif md_path.is_file():
+        out.append(f"<pre>{_esc(md_path.read_text(encoding='utf-8'))}</pre>")
+    else:
+        out.append("<p>No <code>comparison.csv</code>.</p>")
+    return out
+
+
+def _fmt_cell(c: str) -> str:
+    try:
+        v = float(c)
+    except ValueError:
+        return c
+    return _fmt(v) if math.isfinite(v) and not c.strip().isdigit() else c
+
+
+def compare_report_html(folder: Path) -> str:
+    """The report page of a compare folder (see the module docstring).
+
+    Each run's own ``report.html`` is written first if it is missing, so that the links work.
+    """
+    folder = Path(folder)
+    runs = sorted(p for p in folder.iterdir() if p.is_dir() and is_run_folder(p))
+    body = [f"<h1>avsc compare: {_esc(folder.name)}</h1>"]
+    scs = {p.name: _read_scenario(p) for p in runs}
+    if runs:
+        first = scs[runs[0].name]
+        body.append(f"<p>{_esc(first.get('description', ''))}</p>")
+        body.append(f"<p>{len(runs)} runs: " + ", ".join(f"<code>{_esc(p.name)}</code>" for p in runs) + ".</p>")
+    body += _comparison_table(folder)
+    figs = []
+    for stem, cap in COMPARE_FIGURES.items():
+        p = folder / f"{stem}.png"
+        if p.is_file():
+            figs.append(_figure(p, cap))
+    for p in sorted(folder.glob("*.png")):
+        if p.stem not in COMPARE_FIGURES and p.stem not in _SKIP_PNG:
+            figs.append(_figure(p, p.stem.replace("_", " ")))
+    body += ["<h2>Overlay figures</h2>"] + (figs or ["<p>No overlay figures.</p>"])
+    if runs:
+        flat = {k: _flatten(v) for k, v in scs.items()}
+        keys = sorted(set().union(*flat.values()))
+        differ = [k for k in keys if len({json.dumps(f.get(k), sort_keys=True) for f in flat.values()}) > 1]
+        body.append("<h2>Parameters that differ between the runs</h2>")
+        if differ:
+            body.append(_table([[k] + [_fmt(flat[r.name].get(k)) for r in runs] for k in differ],
+                               ["key"] + [r.name for r in runs]))
+        else:
+            body.append("<p>None.</p>")
+        body.append("<h2>Runs</h2>")
+        for p in runs:
+            met = _read_json(p / "metrics.json")
+            if not (p / REPORT_NAME).is_file():
+                write_report(p, render_missing=False)
+            body.append(f'<h3 id="run-{_esc(p.name)}">{_esc(p.name)}</h3>')
+            body.append(
+                f"<p>Controller <code>{_esc(scs[p.name].get('controller', {}).get('name', ''))}</code> · "
+                f"status {_status(met)} · RMS error (second half) "
+                f"{_metric_value('rms_error_second_half_m', met.get('rms_error_second_half_m'))} · "
+                f"min clearance {_metric_value('min_clearance_m', met.get('min_clearance_m'))} · "
+                f"collision {_fmt(met.get('collision'))} · "
+                f'<a href="{_esc(p.name)}/{REPORT_NAME}">full report</a></p>'
+            )
+            f7 = p / "fig07_path.png"
+            if f7.is_file():
+                body.append(_figure(f7, f"{p.name}: end-effector path", width=420))
+        body += _scenario_section(scs[runs[0].name], f"Scenario parameters (run {runs[0].name})")
+    body.append("<p><small>Written by <code>avsc</code> from the saved compare folder.</small></p>")
+    return _page(f"avsc compare: {folder.name}", body)
+
+
+def write_report(folder: str | Path, *, render_missing: bool = True) -> Path:
+    """Write ``folder/report.html`` for a run folder or a compare folder.
+
+    Parameters
+    ----------
+    folder : str or Path
+        A run folder (``avsc run``) or a compare folder (``avsc compare``).
+    render_missing : bool
+        For a run folder, first render any per-run figure it lacks, from the saved run
+        (no simulation).
+
+    Returns
+    -------
+    Path
+        The report, written to a temporary name and renamed into place.
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``folder`` is neither kind of folder.
+    """
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise FileNotFoundError(f"{folder}: no such folder")
+    if is_run_folder(folder):
+        if render_missing:
+            _ensure_run_figures(folder)
+        text = run_report_html(folder)
+    elif is_compare_folder(folder):
+        text = compare_report_html(folder)
+    else:
+        raise FileNotFoundError(
+            f"{folder}: neither a run folder (no trajectory.csv and scenario.toml) "
+            "nor a compare folder (no comparison.csv, no run folders inside)"
+        )
+    return _write_atomic(folder / REPORT_NAME, text)
