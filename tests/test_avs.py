@@ -6,6 +6,7 @@ import pytest
 
 from avsc.control.controllers import CONTROLLERS, initial_kappa, pack_avs
 from avsc.control.controllers.avs import avs_law, avs_param_size, switch, torques_from_ustar
+from avsc.control.bundles import ControlOut, ControlState, Geometry, Law, Obstacles
 from avsc.control.controllers.dispatch import control
 from avsc.scenario import Controller
 
@@ -245,8 +246,11 @@ def test_torques_are_Je_transpose_ustar():
     L = np.full(3, 0.5)
     opos = np.zeros((1, 2))
     control(
-        0, cp, np.zeros((3, 4)), np.zeros(4), L, opos, opos, np.full(1, 0.05), np.zeros((1, 3)),
-        np.array([1.0, 2.0, 0.1]), np.array([-1.0, -1.0, 1.0]), 0.0, xs, xm, r, Je, q, q, kappa, u, ustar, dk, s,
+        Law(0, cp, np.zeros((3, 4)), np.zeros(4), np.array([-1.0, -1.0, 1.0])),
+        Geometry(L, np.array([1.0, 2.0, 0.1])),
+        Obstacles(opos, opos, np.full(1, 0.05), np.zeros((1, 3))),
+        ControlState(0.0, q, q, xs, Je, xm, r, kappa),
+        ControlOut(u, ustar, dk, s),
     )
     u_ref, dk_ref, _ = paper_law(P, xs, xm, r, kappa)
     np.testing.assert_allclose(ustar, u_ref, rtol=1e-12, atol=1e-12)

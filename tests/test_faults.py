@@ -30,12 +30,12 @@ def _loop(overrides):
 
 
 def _copy(state):
-    return tuple(a.copy() for a in state)
+    return state._make(a.copy() for a in state)
 
 
 def _sample(k, ctrl, loopset, state):
     n = state[0].shape[0]
-    m = ctrl[3].shape[0]
+    m = ctrl.obs_rows.shape[0]
     tau, X = np.empty(n), np.empty(n)
     controller_sample(k, ctrl, loopset, state, tau, np.empty((m, 2)), np.empty((m, 2)), X)
     return tau, X
@@ -47,7 +47,7 @@ def _with_faults(loopset, **kw):
     names = ["q_std", "dq_std", "p_drop", "delay", "failed", "t_fail", "seed"]
     for key, v in kw.items():
         f[names.index(key)] = v
-    return (loopset[0], loopset[1], loopset[2], f, loopset[4])
+    return loopset._replace(faults=f)
 
 
 def _step(k, md, ctrl, plant, loopset, state, tau):
@@ -123,7 +123,7 @@ def test_saturation_clips_and_failure_zeroes():
     sc, md, st, (ctrl, plant, loopset, state) = _loop(
         ["robot.torque_limits=[8, 1, 2]", "faults.failed_joint=2", "faults.failure_time=0.05"]
     )
-    free = (loopset[0], loopset[1], loopset[2], _with_faults(loopset, failed=-1.0)[3], np.full(3, np.inf))
+    free = _with_faults(loopset, failed=-1.0)._replace(torque_limit=np.full(3, np.inf))
     lim = np.array([8.0, 1.0, 2.0])
     tau_free = None
     for k in range(1000):

@@ -30,6 +30,9 @@ views (:mod:`avsc.sim.borrow`), and the ``*_ws`` kernels are inlined into it, so
 that a step costs no heap allocation and no reference counting; the result is
 bit-identical to the allocating forms (``tests/test_loop_kernels.py``).
 """
+# One piece on purpose (~430 lines): the step kernels (steps 1-5 above), their workspaces and
+# run_chunk_ws, which inlines them, are one algorithm read top to bottom; the other plants
+# (engines/) call the same step kernels.
 from __future__ import annotations
 
 from typing import NamedTuple
@@ -37,6 +40,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from ..control.bundles import ControlOut, ControlState, Obstacles
 from ..control.controllers.dispatch import control
 from ..control.criterion import ExtendedWork, extended_state_into, extended_state_ws, extended_workspace
 from .faults import hash_normal, hash_uniform, sample_dropped  # noqa: F401 (hash_uniform re-exported)
@@ -111,13 +115,12 @@ def controller_sample(k, ctrl, loopset, state, tau, opos, ovel, X):
     ----------
     k : int
         Control period index (time ``k T``).
-    ctrl : tuple
-        What the controller may know: ``(L, est_dyn, est_aux, obs_rows, obs_rad,
-        obs_mask, crit, path, ref_model, ctrl_code, ctrl_params)``.
-    loopset : tuple
-        ``(T, log_every, max_speed, faults, torque_limit)``.
-    state : tuple
-        ``(q, dq, xm, kappa, u_hold, u_pending, acc, dkappa, s)``, updated in place.
+    ctrl : ControllerModel
+        What the controller may know (:mod:`avsc.sim.bundles`).
+    loopset : LoopSettings
+        Period, logging, limits and faults.
+    state : LoopState
+        ``q, dq, xm, kappa, u_hold, u_pending, acc, dkappa, s``, updated in place.
     tau : (n,) float array, out
         Torque applied over ``[kT, (k+1)T)`` [N m].
     opos, ovel : (m, 2) float arrays, out
@@ -125,7 +128,7 @@ def controller_sample(k, ctrl, loopset, state, tau, opos, ovel, X):
     X : (n,) float array, out
         Measured extended position ``[x; h]``.
     """
-    ws = controller_workspace(state[0].shape[0], ctrl[3].shape[0])
+    ws = controller_workspace(state.q.shape[0], ctrl.obs_rows.shape[0])
     controller_sample_ws(k, ctrl, loopset, state, tau, opos, ovel, X, ws)
 
 
@@ -136,8 +139,14 @@ def controller_sample_ws(k, ctrl, loopset, state, tau, opos, ovel, X, ws):
     Leaves ``r(kT)`` and ``Xd(kT)`` in ``ws`` for :func:`advance_controller_state_ws`
     and :func:`log_sample_ws`.
     """
-    L, est_dyn, est_aux, obs_rows, obs_rad, obs_mask, crit, path, ref_model, ctrl_code, ctrl_params = ctrl
-    T, log_every, max_speed, faults, torque_limit = loopset
+    L = ctrl.geometry.L
+    crit = ctrl.geometry.crit
+    obs_rows = ctrl.obs_rows
+    obs_rad = ctrl.obs_rad
+    obs_mask = ctrl.obs_mask
+    T = loopset.T
+    faults = loopset.faults
+    torque_limit = loopset.torque_limit
     q, dq, xm, kappa, u_hold, u_pending, acc, dkappa, s = state
     n = q.shape[0]
     m = obs_rows.shape[0]
@@ -167,7 +176,7 @@ def controller_sample_ws(k, ctrl, loopset, state, tau, opos, ovel, X, ws):
         xs[i] = X[i]
         xs[n + i] = Xdot[i]
     r = ws.r
-    reference_input_ws(path, ref_model, t, r, ws.Xd, ws.dXd, ws.ddXd)
+    reference_input_ws(ctrl.path, ctrl.ref_model, t, r, ws.Xd, ws.dXd, ws.ddXd)
     u = ws.u
     if dropped:
         for i in range(n):
@@ -176,8 +185,11 @@ def controller_sample_ws(k, ctrl, loopset, state, tau, opos, ovel, X, ws):
             dkappa[g] = 0.0
     else:
         control(
-            ctrl_code, ctrl_params, est_dyn, est_aux, L, opos, ovel, obs_rad, obs_mask, crit, ref_model,
-            t, xs, xm, r, Je, qm, dqm, kappa, u, ws.ustar, dkappa, s,
+            ctrl.law,
+            ctrl.geometry,
+            Obstacles(opos, ovel, obs_rad, obs_mask),
+            ControlState(t, qm, dqm, xs, Je, xm, r, kappa),
+            ControlOut(u, ws.ustar, dkappa, s),
         )
         for i in range(n):
             u_hold[i] = u[i]
@@ -215,18 +227,18 @@ def log_sample(row, k, ctrl, loopset, state, tau, opos, X):
     The state logged is the true one before the step; ``tau`` is the torque
     applied over the following period.
     """
-    n = state[0].shape[0]
+    n = state.q.shape[0]
     ws = controller_workspace(n, opos.shape[0])
-    desired_into(ctrl[7], k * loopset[0], ws.Xd, ws.dXd, ws.ddXd)
+    desired_into(ctrl.path, k * loopset.T, ws.Xd, ws.dXd, ws.ddXd)
     log_sample_ws(row, k, ctrl, loopset, state, tau, opos, X, ws)
 
 
 @njit(cache=True, inline="always")
 def log_sample_ws(row, k, ctrl, loopset, state, tau, opos, X, ws):
     """:func:`log_sample` after :func:`controller_sample_ws` at the same ``k`` (uses its ``ws.Xd``)."""
-    L = ctrl[0]
-    obs_rad = ctrl[4]
-    T = loopset[0]
+    L = ctrl.geometry.L
+    obs_rad = ctrl.obs_rad
+    T = loopset.T
     q, dq, xm, kappa, u_hold, u_pending, acc, dkappa, s = state
     n = q.shape[0]
     m = opos.shape[0]
@@ -273,22 +285,20 @@ def log_sample_ws(row, k, ctrl, loopset, state, tau, opos, X, ws):
 @njit(cache=True)
 def advance_controller_state(k, ctrl, loopset, state):
     """Step 5: the reference model (RK4) and kappa_hat (forward Euler, clamped at 0) over one period."""
-    n = state[0].shape[0]
-    ws = controller_workspace(n, ctrl[3].shape[0])
-    reference_input_into(ctrl[7], ctrl[8], k * loopset[0], ws.r)
+    n = state.q.shape[0]
+    ws = controller_workspace(n, ctrl.obs_rows.shape[0])
+    reference_input_into(ctrl.path, ctrl.ref_model, k * loopset.T, ws.r)
     advance_controller_state_ws(k, ctrl, loopset, state, ws)
 
 
 @njit(cache=True, inline="always")
 def advance_controller_state_ws(k, ctrl, loopset, state, ws):
     """:func:`advance_controller_state` after :func:`controller_sample_ws` at the same ``k`` (uses its ``ws.r``)."""
-    path = ctrl[7]
-    ref_model = ctrl[8]
-    T = loopset[0]
-    xm = state[2]
-    kappa = state[3]
-    dkappa = state[7]
-    reference_step_ws(path, ref_model, k * T, T, xm, ws.r, ws.ref)
+    T = loopset.T
+    xm = state.xm
+    kappa = state.kappa
+    dkappa = state.dkappa
+    reference_step_ws(ctrl.path, ctrl.ref_model, k * T, T, xm, ws.r, ws.ref)
     for g in range(8):
         kappa[g] += T * dkappa[g]
         if kappa[g] < 0.0:
@@ -298,10 +308,10 @@ def advance_controller_state_ws(k, ctrl, loopset, state, ws):
 @njit(cache=True)
 def check_state(loopset, state):
     """Divergence test after a step: ``(status, index of the offending quantity)``."""
-    max_speed = loopset[2]
-    q = state[0]
-    dq = state[1]
-    kappa = state[3]
+    max_speed = loopset.max_speed
+    q = state.q
+    dq = state.dq
+    kappa = state.kappa
     n = q.shape[0]
     for i in range(n):
         if not (np.isfinite(q[i]) and np.isfinite(dq[i])):
@@ -321,10 +331,10 @@ def run_chunk(k0, k1, ctrl, plant, loopset, state, log):
     Parameters
     ----------
     k0, k1 : int
-    ctrl, loopset, state : tuples
+    ctrl, loopset, state : ControllerModel, LoopSettings, LoopState
         See :func:`controller_sample`.
-    plant : tuple
-        The true plant: ``(plant_dyn, g, visc, coul, v_coul, substeps)``.
+    plant : PlantModel
+        The true plant: ``dyn, g, visc, coul, v_coul, substeps``.
     log : (rows, ncol) float array, out
         Logged samples.
 
@@ -339,7 +349,7 @@ def run_chunk(k0, k1, ctrl, plant, loopset, state, log):
     bad : int
         Index of the offending quantity when status is not 0.
     """
-    return run_chunk_ws(k0, k1, ctrl, plant, loopset, state, log, loop_workspace(state[0].shape[0], ctrl[3].shape[0]))
+    return run_chunk_ws(k0, k1, ctrl, plant, loopset, state, log, loop_workspace(state.q.shape[0], ctrl.obs_rows.shape[0]))
 
 
 class LoopWork(NamedTuple):
@@ -375,10 +385,10 @@ def run_chunk_ws(k0, k1, ctrl, plant, loopset, state, log, ws):
     log = borrowed(log)
     ws = borrowed(ws)
     plant_dyn, plant_g, plant_visc, plant_coul, plant_vc, substeps = plant
-    T = loopset[0]
-    log_every = loopset[1]
-    q = state[0]
-    dq = state[1]
+    T = loopset.T
+    log_every = loopset.log_every
+    q = state.q
+    dq = state.dq
     tau = ws.tau
     opos = ws.opos
     ovel = ws.ovel

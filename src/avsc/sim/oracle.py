@@ -22,6 +22,8 @@ Supported: the ``avs`` family of laws, every obstacle motion, friction,
 payload and torque limits; measurement noise, drop-outs, delay and actuator
 failure are not (the compiled loop is tested against those separately).
 """
+# One piece on purpose (~420 lines): the whole closed loop in plain NumPy, a second and
+# independent implementation that is checked line by line against the kernels, in one file.
 from __future__ import annotations
 
 import math

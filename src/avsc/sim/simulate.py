@@ -9,6 +9,8 @@ from typing import Callable, Iterator, Optional
 
 import numpy as np
 
+from ..control.bundles import Geometry, Law
+from .bundles import ControllerModel, LoopSettings, LoopState, PlantModel
 from .loop import STATUS_NONFINITE, STATUS_OK, initial_extended_state, run_chunk
 from .models import Models, build_models, column_names
 from ..control.reference import desired
@@ -74,26 +76,17 @@ def _initial_state(md: Models) -> dict[str, np.ndarray]:
 
 
 def loop_tuples(md: Models, st: dict[str, np.ndarray]):
-    """The tuples handed to the compiled loop (see :func:`avsc.sim.loop.controller_sample`).
+    """The bundles handed to the compiled loop (:mod:`avsc.sim.bundles`).
 
-    ``ctrl`` holds only what a controller may know; ``plant`` holds the true dynamics.
+    ``ctrl`` (:class:`ControllerModel`) holds only what a controller may know;
+    ``plant`` (:class:`PlantModel`) holds the true dynamics; ``state``
+    (:class:`LoopState`) holds the arrays of ``st`` themselves, updated in place.
     """
-    ctrl = (
-        md.L,
-        md.est_dyn,
-        md.est_aux,
-        md.obs_rows,
-        md.obs_rad,
-        md.obs_mask,
-        md.crit,
-        md.path,
-        md.ref_model,
-        md.ctrl_code,
-        md.ctrl_params,
-    )
-    plant = (md.plant_dyn, md.plant_g, md.plant_visc, md.plant_coul, md.plant_vc, md.substeps)
-    loopset = (md.T, md.log_every, md.max_speed, md.faults, md.torque_limit)
-    state = (st["q"], st["dq"], st["xm"], st["kappa"], st["u_hold"], st["u_pending"], st["acc"], st["dkappa"], st["s"])
+    law = Law(md.ctrl_code, md.ctrl_params, md.est_dyn, md.est_aux, md.ref_model)
+    ctrl = ControllerModel(law, Geometry(md.L, md.crit), md.obs_rows, md.obs_rad, md.obs_mask, md.path, md.ref_model)
+    plant = PlantModel(md.plant_dyn, md.plant_g, md.plant_visc, md.plant_coul, md.plant_vc, md.substeps)
+    loopset = LoopSettings(md.T, md.log_every, md.max_speed, md.faults, md.torque_limit)
+    state = LoopState(**st)
     return ctrl, plant, loopset, state
 
 

@@ -14,6 +14,8 @@ network and no other file; it can be mailed or archived alone.
 
 Like :mod:`avsc.views.plots` this module reads saved files only (never :mod:`avsc.sim.simulate`).
 """
+# One piece on purpose (~450 lines): the page's HTML helpers, the run page and the compare page
+# share one style and one set of tables; the figures themselves are drawn in plots.py.
 from __future__ import annotations
 
 import base64

@@ -16,49 +16,31 @@ CODE_OSC = 4
 
 
 @njit(cache=True, inline="always")
-def control(
-    code, cp, est_dyn, est_aux, L, opos, ovel, orad, omask, crit, ref_model, t, xs, xm, r, Je, q, dq, kappa, u, ustar,
-    dkappa, s,
-):
-    """Compute joint torques ``u`` (n,) [N m] and adaptive rates ``dkappa`` (8,).
+def control(law, geom, obs, st, out):
+    """Compute joint torques ``out.u`` (n,) [N m] and adaptive rates ``out.dkappa`` (8,).
 
     Parameters
     ----------
-    code : int
-        Dispatch code of the law (:data:`avsc.control.controllers.CONTROLLERS`).
-    cp : float array
-        The law's packed parameters.
-    est_dyn, est_aux : float arrays
-        The *estimated* model for model-based laws ((n, 4) links, ``[g, visc...]``);
-        the model-free laws ignore them.
-    L : (n,) float array
-        Link lengths [m] (kinematics).
-    opos, ovel : (m, 2) float arrays
-        Measured obstacle centres [m] and velocities [m/s].
-    orad, omask : float arrays
-        Obstacle radii (m,) [m] and link masks (m, n).
-    crit : (3,) float array
-        Criterion ``[k_q, k_obs, d0]``.
-    ref_model : (3,) float array
-        ``[a1, a2, b]`` of the reference model (eq. 8).
-    t : float
-        Time [s].
-    xs, xm : (2n,) float arrays
-        Measured extended state and reference-model state.
-    r : (n,) float array
-        Reference input.
-    Je : (n, n) float array
-        Extended Jacobian.
-    q, dq : (n,) float arrays
-        Measured joint state.
-    kappa : (8,) float array
-        Adaptive gains.
-    u, ustar, dkappa, s : out arrays
-        Torques (n,); extended control ``u*`` (n,) of the laws ``u = Je^T u*``
-        (codes 0-2; left untouched by computed torque and OSC, which form their
-        torques in joint space); gain rates (8,); switching vector (n,), zero
-        for the laws that have none.
+    law : Law
+        Dispatch code, packed parameters, the *estimated* model for model-based
+        laws (the model-free laws ignore it) and the reference model (eq. 8).
+    geom : Geometry
+        Link lengths [m] and criterion ``[k_q, k_obs, d0]``.
+    obs : Obstacles
+        Measured obstacle centres and velocities, radii and link masks.
+    st : ControlState
+        Time, measured ``q, dq``, extended state ``xs`` and Jacobian ``Je``,
+        reference-model state ``xm``, reference input ``r``, gains ``kappa``.
+    out : ControlOut
+        Written: torques ``u``, extended control ``ustar``, gain rates ``dkappa``,
+        switching vector ``s``.
+
+    The bundles are defined in :mod:`avsc.control.bundles`.
     """
+    code = law.code
+    cp = law.params
+    xs, xm, r, Je, kappa = st.xs, st.xm, st.r, st.Je, st.kappa
+    u, ustar, dkappa, s = out.u, out.ustar, out.dkappa, out.s
     if code == CODE_AVS:
         avs_law(cp, xs, xm, r, kappa, ustar, dkappa, s)
         torques_from_ustar(Je, ustar, u)
@@ -75,6 +57,11 @@ def control(
         for i in range(s.shape[0]):
             s[i] = 0.0
         if code == CODE_COMPUTED_TORQUE:
-            computed_torque_law(cp, est_dyn, est_aux, L, opos, ovel, orad, omask, crit, ref_model, xs, xm, r, Je, q, dq, u)
+            computed_torque_law(
+                cp, law.est_dyn, law.est_aux, geom.L, obs.pos, obs.vel, obs.rad, obs.mask, geom.crit, law.ref_model,
+                xs, xm, r, Je, st.q, st.dq, u,
+            )
         else:
-            osc_law(cp, est_dyn, est_aux, L, opos, orad, omask, ref_model, xs, xm, r, q, dq, u)
+            osc_law(
+                cp, law.est_dyn, law.est_aux, geom.L, obs.pos, obs.rad, obs.mask, law.ref_model, xs, xm, r, st.q, st.dq, u
+            )

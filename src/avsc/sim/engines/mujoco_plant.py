@@ -213,7 +213,7 @@ def run_chunk_mujoco(k0, k1, ctrl, loopset, state, log, engine):
     Parameters
     ----------
     k0, k1 : int
-    ctrl, loopset, state : tuples
+    ctrl, loopset, state : ControllerModel, LoopSettings, LoopState
         As for :func:`avsc.sim.loop.run_chunk`.
     log : (rows, ncol) float array, out
     engine : tuple
@@ -227,11 +227,11 @@ def run_chunk_mujoco(k0, k1, ctrl, loopset, state, log, engine):
         As for :func:`avsc.sim.loop.run_chunk`.
     """
     step, m_addr, d_addr, qpos, qvel, motor, mocap_pos, substeps = engine
-    log_every = loopset[1]
-    q = state[0]
-    dq = state[1]
+    log_every = loopset.log_every
+    q = state.q
+    dq = state.dq
     n = q.shape[0]
-    m = ctrl[3].shape[0]
+    m = ctrl.obs_rows.shape[0]
     tau = np.empty(n)
     opos = np.empty((m, 2))
     ovel = np.empty((m, 2))
@@ -262,15 +262,15 @@ def run_chunk_mujoco(k0, k1, ctrl, loopset, state, log, engine):
 
 
 @contextmanager
-def mujoco_chunks(sc: Scenario, ctrl: tuple, loopset: tuple, state: tuple) -> Iterator[Callable]:
+def mujoco_chunks(sc: Scenario, ctrl, loopset, state) -> Iterator[Callable]:
     """A chunk runner ``advance(k0, k1, log) -> (status, k_end, n_logged, bad)`` on MuJoCo.
 
     The MuJoCo model is built on entry (a one-line :class:`ScenarioError` if it
     cannot be) and the Coulomb callback stays installed until exit.
     """
     plant = MujocoPlant(sc)
-    plant.data.qpos[:] = state[0]
-    plant.data.qvel[:] = state[1]
+    plant.data.qpos[:] = state.q
+    plant.data.qvel[:] = state.dq
     eng = plant.engine_tuple()
 
     def advance(k0: int, k1: int, log: np.ndarray):
