@@ -200,6 +200,9 @@ def test_cli_compare_writes_runs_tables_and_overlays(tmp_path, capsys):
         assert r["min_clearance_link1_m"] == repr(met["min_clearance_per_link_m"][0])
     md = (out / "comparison.md").read_text()
     assert md.count("\n| `") == 2 and "| `pd-sliding` | ok |" in md
+    # the study is written into a temporary sibling, but its report is titled by the final folder
+    html = (out / "report.html").read_text()
+    assert "<title>avsc compare: cmp</title>" in html and "<h1>avsc compare: cmp</h1>" in html
 
 
 def test_a_diverging_law_is_a_row_not_a_crash(tmp_path):

@@ -54,7 +54,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
         if not args.no_report:
             from ..views.report import write_report
 
-            write_report(tmp, render_missing=False)
+            write_report(tmp, render_missing=False, title=out.name)
     if not args.quiet:
         print(f"wrote {out}/")
     return EXIT_OK

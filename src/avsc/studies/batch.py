@@ -146,8 +146,12 @@ def _run_indexed(job: tuple[int, Scenario, bool]) -> tuple[int, RunOutcome]:
 
 
 def _ignore_sigint() -> None:
-    # Ctrl-C goes to the parent, which stops the pool; workers must not print tracebacks
+    # Ctrl-C goes to the parent, which stops the pool; workers must not print tracebacks.
+    # The pool stops its workers with SIGTERM when it closes: a forked worker must die of it
+    # quietly, not run a handler it inherited from the parent (the CLI turns SIGTERM into
+    # KeyboardInterrupt, whose traceback a worker would print after a successful study).
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _warm_up(sc: Scenario) -> None:

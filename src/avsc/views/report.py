@@ -352,14 +352,17 @@ def _fmt_cell(c: str) -> str:
     return _fmt(v) if math.isfinite(v) and not c.strip().isdigit() else c
 
 
-def compare_report_html(folder: Path) -> str:
+def compare_report_html(folder: Path, title: str | None = None) -> str:
     """The report page of a compare folder (see the module docstring).
 
     Each run's own ``report.html`` is written first if it is missing, so that the links work.
+    ``title`` names the study in the heading (default: the folder's name); a study written
+    into a temporary folder passes the name of its final folder.
     """
     folder = Path(folder)
+    title = folder.name if title is None else title
     runs = sorted(p for p in folder.iterdir() if p.is_dir() and is_run_folder(p))
-    body = [f"<h1>avsc compare: {_esc(folder.name)}</h1>"]
+    body = [f"<h1>avsc compare: {_esc(title)}</h1>"]
     scs = {p.name: _read_scenario(p) for p in runs}
     if runs:
         first = scs[runs[0].name]
@@ -404,10 +407,10 @@ def compare_report_html(folder: Path) -> str:
                 body.append(_figure(f7, f"{p.name}: end-effector path", width=420))
         body += _scenario_section(scs[runs[0].name], f"Scenario parameters (run {runs[0].name})")
     body.append("<p><small>Written by <code>avsc</code> from the saved compare folder.</small></p>")
-    return _page(f"avsc compare: {folder.name}", body)
+    return _page(f"avsc compare: {title}", body)
 
 
-def write_report(folder: str | Path, *, render_missing: bool = True) -> Path:
+def write_report(folder: str | Path, *, render_missing: bool = True, title: str | None = None) -> Path:
     """Write ``folder/report.html`` for a run folder or a compare folder.
 
     Parameters
@@ -417,6 +420,9 @@ def write_report(folder: str | Path, *, render_missing: bool = True) -> Path:
     render_missing : bool
         For a run folder, first render any per-run figure it lacks, from the saved run
         (no simulation).
+    title : str, optional
+        The name a compare report shows in its title and heading (default: the folder's
+        name). A study that writes into a temporary folder passes its final folder's name.
 
     Returns
     -------
@@ -436,7 +442,7 @@ def write_report(folder: str | Path, *, render_missing: bool = True) -> Path:
             _ensure_run_figures(folder)
         text = run_report_html(folder)
     elif is_compare_folder(folder):
-        text = compare_report_html(folder)
+        text = compare_report_html(folder, title)
     else:
         raise FileNotFoundError(
             f"{folder}: neither a run folder (no trajectory.csv and scenario.toml) "
