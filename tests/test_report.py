@@ -59,7 +59,12 @@ def test_run_report_embeds_every_figure(paper_run):
 def test_run_report_holds_metrics_and_every_scenario_parameter(paper_run):
     text = (paper_run / "report.html").read_text(encoding="utf-8")
     met = json.loads((paper_run / "metrics.json").read_text())
-    assert f"<td>rms_error_second_half_m</td><td class=\"num\">{met['rms_error_second_half_m'] * 1e3:.4g} mm</td>" in text
+    # lengths are shown in mm, so their names lose the "_m"
+    assert f"<td>rms_error_second_half</td><td class=\"num\">{met['rms_error_second_half_m'] * 1e3:.4g} mm</td>" in text
+    assert "rms_error_second_half_m" not in text.split("<h2>Metrics</h2>")[1].split("<h2>")[0]
+    # the headline comes before the full table, with Fig. 7
+    head = text.split("<h2>Metrics</h2>")[0]
+    assert "<td>min_clearance</td>" in head and "fig07_path.png" in head
     assert f"{met['control_energy']:.4g} N² m² s" in text
     sc = tomllib.loads((paper_run / "scenario.toml").read_text())
     for section, table in sc.items():
@@ -67,7 +72,8 @@ def test_run_report_holds_metrics_and_every_scenario_parameter(paper_run):
             assert f"<h3>[{section}]</h3>" in text
             for key in table:
                 assert f"<td>{key}</td>" in text, f"{section}.{key} missing"
-    assert "<td>duration</td><td class=\"num\">2</td>" in text
+    assert "<td>duration</td><td class=\"num\">2</td><td>s</td>" in text  # the schema's unit
+    assert "<td>link_lengths</td><td>[0.5, 0.5, 0.5]</td><td>m</td>" in text
 
 
 def test_report_of_a_copied_run_folder(paper_run, tmp_path):
@@ -138,9 +144,10 @@ def test_compare_report(compare_dir):
     for stem in ("fig11_x_time", "fig12_y_time", "fig13_clearance_link1"):
         assert embedded(text, root / f"{stem}.png"), stem
         assert COMPARE_FIGURES[stem] in text
-    # The comparison table, one row per controller, with the values of its metrics.json.
+    # The comparison table, one row per controller, with the values of its metrics.json, in mm.
+    assert "<th>rms_error_second_half [mm]</th>" in text
     for n in names:
-        row = f"<tr><td>{n}</td><td class=\"num\">{metrics[n]['rms_error_second_half_m']:.4g}</td>"
+        row = f"<tr><td>{n}</td><td class=\"num\">{metrics[n]['rms_error_second_half_m'] * 1e3:.4g}</td>"
         assert row in text
     # One section per run, linking to its own report, which now exists.
     for n in names:

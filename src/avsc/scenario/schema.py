@@ -53,7 +53,11 @@ class _Section(BaseModel):
     # strict: TOML values are typed, so a string, a boolean or a float where an
     # integer is expected is an error, never a silent conversion ("nan" as text
     # would otherwise become a NaN); allow_inf_nan=False: every float is finite.
-    model_config = ConfigDict(frozen=True, extra="forbid", strict=True, allow_inf_nan=False)
+    # use_attribute_docstrings: each field's docstring (with its unit) is its description,
+    # which the report's parameter tables and the schema's JSON read
+    model_config = ConfigDict(
+        frozen=True, extra="forbid", strict=True, allow_inf_nan=False, use_attribute_docstrings=True
+    )
 
 
 def _within(v: list[float], bound: float) -> list[float]:

@@ -113,24 +113,32 @@ def plot_initial(res: Result, ax: Optional[Axes] = None) -> list:
     return arts
 
 
-def plot_snapshots(res: Result, ax: Optional[Axes] = None, count: int = 12) -> list:
+def plot_snapshots(res: Result, ax: Optional[Axes] = None, count: int = 12, cmap: str = "viridis") -> list:
     """Stroboscopic snapshots of the arm and obstacles over the run (Fig. 6).
 
-    ``count`` configurations evenly spaced in time; later ones are drawn more opaque.
+    ``count`` configurations evenly spaced in time.  Each pose and its obstacles share one
+    colour of ``cmap``, which runs with time (colour bar), so that a pose can be paired with
+    the obstacle position of the same instant.
     """
     ax = _ax(ax)
     L = np.asarray(res.scenario.robot.link_lengths)
     idx = np.linspace(0, len(res.t) - 1, count).astype(int) if len(res.t) else []
     arts = draw_base(ax)
     q = res.q
-    for k, i in enumerate(idx):
-        a = 0.25 + 0.75 * k / max(1, len(idx) - 1)
-        arts += draw_arm(ax, L, q[i], alpha=a, lw=1.2)
+    t_end = float(res.t[-1]) if len(res.t) else 1.0
+    norm = plt.Normalize(float(res.t[0]) if len(res.t) else 0.0, t_end if t_end > 0 else 1.0)
+    colours = plt.get_cmap(cmap)
+    for i in idx:
+        col = colours(norm(res.t[i]))
         for j, ob in enumerate(res.scenario.obstacles):
-            arts += draw_obstacle(ax, res.obstacle(j)[i], ob.radius, alpha=0.15)
+            arts += draw_obstacle(ax, res.obstacle(j)[i], ob.radius, color=col, alpha=0.25)
+        arts += draw_arm(ax, L, q[i], color=col, alpha=0.9, lw=1.2)
     arts += draw_desired(ax, res)
-    arts += ax.plot(res["x"], res["y"], "--", color=ARM_COLOR, lw=0.6, alpha=0.6, label="end effector")
+    arts += ax.plot(res["x"], res["y"], "--", color="0.4", lw=0.6, alpha=0.6, label="end effector")
     _plane(ax, f"Snapshots of the arm ({len(idx)} instants)")
+    if len(idx):
+        sm = plt.cm.ScalarMappable(norm=norm, cmap=colours)
+        ax.figure.colorbar(sm, ax=ax, label="t [s]", shrink=0.8)  # its own axes: not among ax's artists
     ax.legend(loc="best")
     return arts
 

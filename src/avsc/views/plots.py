@@ -47,6 +47,7 @@ __all__ = [
     "plot_joints",
     "plot_configurations",
     "plot_clearance",
+    "constrained_pairs",
     "plot_s_norm",
     "plot_kappa_hat",
     "plot_h",
@@ -164,23 +165,63 @@ def plot_joints(res: Result, ax: Optional[Axes] = None) -> list:
     return arts
 
 
+def constrained_pairs(res: Result) -> list[tuple[int, int]]:
+    """The ``(obstacle, link)`` pairs (both 0-based) that the criterion keeps apart.
+
+    These are the links each obstacle lists in ``obstacles.N.links``; the other pairs are
+    logged but not constrained.
+    """
+    return [(j, li - 1) for j, ob in enumerate(res.scenario.obstacles) for li in ob.links if li <= res.n]
+
+
 def plot_clearance(res: Result, ax: Optional[Axes] = None) -> list:
-    """Clearance of every obstacle from every link against time (Fig. 13 for link 1)."""
+    """Clearance of the obstacles from the links against time [mm] (Fig. 13 for link 1).
+
+    The pairs the criterion constrains (:func:`constrained_pairs`) are drawn in colour, on a
+    scale chosen so that contact (0) and the criterion's range ``d0`` can be read; their
+    smallest clearance is marked.  The unconstrained pairs are drawn thin and grey, clipped
+    where they leave that scale.
+    """
     ax = _ax(ax)
     arts = []
     k = _thin(res)
-    for j in range(len(res.scenario.obstacles)):
-        c = res.clearance(j)[k]
+    m = len(res.scenario.obstacles)
+    d0_mm = 1e3 * res.scenario.criterion.d0
+    pairs = constrained_pairs(res) or [(j, i) for j in range(m) for i in range(res.n)]
+    if m == 0 or len(res.t) == 0:
+        arts.append(ax.text(0.5, 0.5, "no obstacle", transform=ax.transAxes, ha="center"))
+        ax.set_title("Obstacle clearance")
+        return arts
+    clear = {j: 1e3 * res.clearance(j) for j in range(m)}
+    grey_label = "unconstrained pairs"
+    for j in range(m):
         for i in range(res.n):
-            lbl = f"link {i + 1}" + (f", obstacle {j + 1}" if len(res.scenario.obstacles) > 1 else "")
-            arts += ax.plot(res.t[k], c[:, i], lw=1.0, label=lbl)
-    arts.append(ax.axhline(0.0, color="r", lw=0.8, ls=":", label="contact"))
-    arts.append(ax.axhline(res.scenario.criterion.d0, color="0.4", lw=0.8, ls="--", label="criterion range $d_0$"))
+            if (j, i) in pairs:
+                continue
+            arts += ax.plot(res.t[k], clear[j][k, i], lw=0.6, color="0.7", label=grey_label, zorder=1)
+            grey_label = None
+    best = (np.inf, 0.0, "")
+    for c, (j, i) in enumerate(pairs):
+        lbl = f"link {i + 1}" + (f", obstacle {j + 1}" if m > 1 else "")
+        y = clear[j][:, i]
+        arts += ax.plot(res.t[k], y[k], lw=1.1, color=f"C{c % 10}", label=lbl, zorder=2)
+        finite = np.isfinite(y)
+        if finite.any():
+            r = int(np.nanargmin(np.where(finite, y, np.nan)))
+            if y[r] < best[0]:
+                best = (float(y[r]), float(res.t[r]), lbl)
+    arts.append(ax.axhline(0.0, color="r", lw=1.0, ls=":", label="contact", zorder=3))
+    arts.append(ax.axhline(d0_mm, color="0.3", lw=0.8, ls="--", label="criterion range $d_0$", zorder=3))
+    if np.isfinite(best[0]):
+        arts += ax.plot([best[1]], [best[0]], "v", color="k", ms=6, zorder=4)
+        arts.append(ax.annotate(f"min {best[0]:.1f} mm ({best[2]}, t = {best[1]:.2f} s)", (best[1], best[0]),
+                                xytext=(6, -12), textcoords="offset points", fontsize=8))
+        top = max(3.0 * d0_mm, 1.5 * best[0])
+        bottom = min(-0.25 * d0_mm, best[0] - 0.15 * (top - best[0]))
+        ax.set_ylim(bottom, top)
     ax.set_xlabel("t [s]")
-    ax.set_ylabel("clearance [m]")
-    lo, hi = ax.get_ylim()
-    ax.set_ylim(lo, hi + 0.3 * (hi - lo))  # room for the legend above the curves
-    ax.legend(loc="upper right", ncol=3)
+    ax.set_ylabel("clearance [mm]")
+    ax.legend(loc="upper right", ncol=3, fontsize=8)
     ax.set_title("Obstacle clearance")
     return arts
 
@@ -291,7 +332,8 @@ def save_figure(fig, folder: Path, stem: str, formats: tuple[str, ...] = ("png",
     Each file is written to a temporary name and renamed into place, so an existing
     file is complete.  No date or software URL is embedded, so reruns give equal PNGs.
     """
-    fig.tight_layout()
+    if fig.get_layout_engine() is None:  # a figure made with its own layout keeps it
+        fig.tight_layout()
     paths = []
     meta = {"png": {"Software": None}, "svg": {"Date": None}}
     try:
@@ -357,7 +399,8 @@ def plot_soak(res: Result, windows: list[dict], axes=None) -> list:
     for g in range(8):
         arts += ax_k.plot(res.t, kap[:, g], lw=1.0, label=rf"$\hat\kappa_{{{names[g][1:]}}}$")
     ax_k.set_ylabel(r"$\hat\kappa$")
-    ax_k.legend(loc="upper left", ncol=4, fontsize=7)
+    # outside the axes: inside, the legend covered three of the curves
+    ax_k.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
     ax_k.set_title("Adaptive gains, tracking error and chattering")
     mid = np.array([0.5 * (w["t_start"] + w["t_end"]) for w in windows])
     rms = np.array([w["rms_error_m"] for w in windows]) * 1e3
@@ -377,6 +420,6 @@ def plot_soak(res: Result, windows: list[dict], axes=None) -> list:
 def save_soak_figure(res: Result, windows: list[dict], folder: Path) -> list[Path]:
     """Render :func:`plot_soak` into ``folder/soak.png`` and ``.svg``."""
     with plt.rc_context(STYLE):
-        fig, axes = plt.subplots(3, 1, sharex=True, figsize=(6.4, 7.5))
+        fig, axes = plt.subplots(3, 1, sharex=True, figsize=(7.6, 7.5), layout="constrained")
         plot_soak(res, windows, axes)
         return save_figure(fig, folder, "soak")

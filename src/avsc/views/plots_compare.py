@@ -30,8 +30,36 @@ def _ax(ax: Optional[Axes]) -> Axes:
     return ax
 
 
+PALETTE = ("#0072B2", "#D55E00", "#009E73", "#CC79A7", "#000000", "#E69F00", "#56B4E9", "#999999")
+"""Okabe-Ito colours: told apart in print and by colour-blind readers (no two near-equal reds)."""
+DASHES = ("-", "--", "-.", ":")
+
+
+def _style(k: int) -> dict:
+    """Colour and line style of the ``k``-th law: neighbours differ in both, so overlapping
+    curves stay distinguishable."""
+    return {"color": PALETTE[k % len(PALETTE)], "ls": DASHES[k % len(DASHES)]}
+
+
 def _label(label: str, res: Result) -> str:
     return label if res.status == "ok" else f"{label} ({res.status})"
+
+
+def _focus(ax: Axes, runs: Runs, values: Sequence[np.ndarray], floor: Optional[float] = None) -> None:
+    """Fit the vertical range to the runs that finished ``ok``, so that a diverging law does
+    not set the scale and flatten the others; its curve is clipped, and the axes say so."""
+    ok = [np.asarray(v)[np.isfinite(v)] for (_, res), v in zip(runs, values) if res.status == "ok"]
+    ok = [v for v in ok if v.size]
+    if not ok or len(ok) == len(runs):
+        return
+    lo = min(float(v.min()) for v in ok)
+    hi = max(float(v.max()) for v in ok)
+    if floor is not None:
+        lo = min(lo, floor)
+    pad = 0.1 * (hi - lo) if hi > lo else max(abs(hi), 1e-3) * 0.1
+    ax.set_ylim(lo - pad, hi + pad)
+    ax.text(0.01, 0.99, "runs that did not finish ok are clipped", transform=ax.transAxes,
+            ha="left", va="top", fontsize=7, color="0.35")
 
 
 def _legend(ax: Axes) -> None:
@@ -51,7 +79,8 @@ def _plot_coordinate(runs: Runs, ax: Optional[Axes], coord: str) -> list:
     ax = _ax(ax)
     arts = _desired(runs, ax, f"{coord}_d", f"{coord}_d")
     for k, (label, res) in enumerate(runs):
-        arts += ax.plot(res.t, res[coord], lw=0.9, color=f"C{k}", label=_label(label, res))
+        arts += ax.plot(res.t, res[coord], lw=0.9, label=_label(label, res), **_style(k))
+    _focus(ax, runs, [res[coord] for _, res in runs])
     ax.set_xlabel("t [s]")
     ax.set_ylabel(f"{coord} [m]")
     ax.set_title(f"End-effector {coord}")
@@ -77,12 +106,16 @@ def plot_clearance_link(runs: Runs, ax: Optional[Axes] = None, *, link: int = 1)
     """
     ax = _ax(ax)
     arts = []
+    shown, curves = [], []
     for k, (label, res) in enumerate(runs):
         m = len(res.scenario.obstacles)
         if m == 0 or len(res.t) == 0:
             continue
         c = np.min(np.stack([res.clearance(j)[:, link - 1] for j in range(m)]), axis=0)
-        arts += ax.plot(res.t, c, lw=0.9, color=f"C{k}", label=_label(label, res))
+        arts += ax.plot(res.t, c, lw=1.0, label=_label(label, res), **_style(k))
+        shown.append((label, res))
+        curves.append(c)
+    _focus(ax, shown, curves, floor=0.0)
     arts.append(ax.axhline(0.0, color="r", lw=0.8, ls=":"))
     ax.set_xlabel("t [s]")
     ax.set_ylabel(f"clearance of link {link} [m]")
@@ -97,7 +130,7 @@ def plot_tracking_error(runs: Runs, ax: Optional[Axes] = None) -> list:
     arts = []
     for k, (label, res) in enumerate(runs):
         err = tracking_error(res)
-        arts += ax.semilogy(res.t, np.maximum(err, 1e-9), lw=0.9, color=f"C{k}", label=_label(label, res))
+        arts += ax.semilogy(res.t, np.maximum(err, 1e-9), lw=0.9, label=_label(label, res), **_style(k))
     ax.set_xlabel("t [s]")
     ax.set_ylabel(r"$\|x - x_d\|$ [m]")
     ax.set_title("Tracking error")
@@ -115,7 +148,7 @@ def plot_model_error(runs: Runs, ax: Optional[Axes] = None) -> list:
     arts = []
     for k, (label, res) in enumerate(runs):
         err = np.linalg.norm(res.x - res.x_m, axis=1)
-        arts += ax.semilogy(res.t, np.maximum(err, 1e-9), lw=0.9, color=f"C{k}", label=_label(label, res))
+        arts += ax.semilogy(res.t, np.maximum(err, 1e-9), lw=0.9, label=_label(label, res), **_style(k))
     ax.set_xlabel("t [s]")
     ax.set_ylabel(r"$\|x - x_m\|$ [m]")
     ax.set_title("Error against the reference model")
@@ -136,7 +169,7 @@ def plot_torque(runs: Runs, ax: Optional[Axes] = None, *, joint: int = 1, robust
     for k, (label, res) in enumerate(runs):
         tau = res[f"tau{joint}"]
         every.append(np.abs(tau[np.isfinite(tau)]))
-        arts += ax.plot(res.t, tau, lw=0.6, alpha=0.8, color=f"C{k}", label=_label(label, res))
+        arts += ax.plot(res.t, tau, lw=0.6, alpha=0.8, label=_label(label, res), **_style(k))
     allv = np.concatenate(every) if every else np.zeros(0)
     if robust and allv.size:
         lim = 1.5 * float(np.percentile(allv, 99.0))

@@ -24,6 +24,7 @@ import html
 import json
 import math
 import os
+import re
 import sys
 from pathlib import Path
 from typing import Any, Iterable
@@ -64,6 +65,7 @@ figure{display:inline-block;margin:.5em 1em .8em 0;vertical-align:top}
 figcaption{font-size:.9em;color:#444;max-width:640px}img{max-width:100%;height:auto}
 .ok{color:#176117}.bad{color:#a61b1b}code,pre{font-size:.88em;background:#f7f7f7}
 pre{padding:.6em;overflow-x:auto}.params{display:flex;flex-wrap:wrap;gap:0 1.5em}
+.wide{max-width:100%;overflow-x:auto}.headline td{font-size:1.05em}
 """
 
 
@@ -122,8 +124,13 @@ def _metric_value(key: str, v: Any) -> str:
     return _fmt(v) + (f" {unit}" if unit else "")
 
 
+def _metric_label(key: str) -> str:
+    """A metric's name as shown: lengths ``*_m`` are shown in mm, so the ``_m`` goes."""
+    return key[:-2] if key.endswith("_m") else key
+
+
 def _table(rows: Iterable[Iterable[Any]], header: Iterable[str] | None = None) -> str:
-    out = ["<table>"]
+    out = ['<div class="wide"><table>']
     if header is not None:
         out.append("<tr>" + "".join(f"<th>{_esc(h)}</th>" for h in header) + "</tr>")
     for r in rows:
@@ -132,7 +139,7 @@ def _table(rows: Iterable[Iterable[Any]], header: Iterable[str] | None = None) -
             cls = ' class="num"' if _looks_numeric(c) else ""
             cells.append(f"<td{cls}>{_esc(c)}</td>")
         out.append("<tr>" + "".join(cells) + "</tr>")
-    out.append("</table>")
+    out.append("</table></div>")
     return "\n".join(out)
 
 
@@ -186,6 +193,12 @@ def _flatten(d: Any, prefix: str = "") -> dict[str, Any]:
     return out
 
 
+def _status_text(met: dict) -> str:
+    """The status and its message as plain text (for a table cell)."""
+    st = met.get("status", "unknown")
+    return st + (f" ({met['message']})" if met.get("message") else "")
+
+
 def _status(met: dict) -> str:
     st = met.get("status", "unknown")
     cls = "ok" if st == "ok" else "bad"
@@ -196,24 +209,54 @@ def _status(met: dict) -> str:
 # --- sections -----------------------------------------------------------------------
 
 
+_UNIT = re.compile(r"\[([^\]]*[A-Za-z\u00b0][^\]]*)\]")
+
+
+def scenario_units() -> dict[str, str]:
+    """``"section.key"`` -> unit, read from the first ``[...]`` of each field's docstring in the
+    scenario schema (``"name"`` for top-level keys); keys without a unit are absent."""
+    from .scenario import Scenario
+
+    out: dict[str, str] = {}
+
+    def walk(model, prefix: str) -> None:
+        for key, field in model.model_fields.items():
+            sub = field.annotation
+            args = getattr(sub, "__args__", ())
+            inner = args[0] if args and isinstance(args[0], type) else sub
+            if isinstance(inner, type) and hasattr(inner, "model_fields"):
+                walk(inner, f"{prefix}{key}.")
+                continue
+            m = _UNIT.search(field.description or "")
+            if m and m.group(1).strip() not in ("-", ""):
+                out[f"{prefix}{key}"] = m.group(1).strip()
+
+    walk(Scenario, "")
+    return out
+
+
 def _scenario_section(sc: dict, title: str = "Scenario parameters", toml_text: str = "") -> list[str]:
-    """The resolved scenario: one table per section, and the TOML text folded."""
+    """The resolved scenario: one table per section (key, value, unit), and the TOML text folded."""
     out = [f"<h2>{_esc(title)}</h2>"]
     if not sc:
         return out + ["<p>No <code>scenario.toml</code>.</p>"]
-    top = [(k, _exact(v)) for k, v in sc.items() if not isinstance(v, (dict, list))]
+    units = scenario_units()
+
+    def rows(prefix: str, items: dict):
+        return ((k, _exact(v), units.get(prefix + k, "")) for k, v in items.items())
+
+    top = {k: v for k, v in sc.items() if not isinstance(v, (dict, list))}
     if top:
-        out.append(_table(top, ("key", "value")))
+        out.append(_table(rows("", top), ("key", "value", "unit")))
     out.append('<div class="params">')
     for sec, val in sc.items():
         if isinstance(val, dict):
-            rows = ((k, _exact(v)) for k, v in val.items())
-            out.append(f"<div><h3>[{_esc(sec)}]</h3>" + _table(rows, ("key", "value")) + "</div>")
+            out.append(f"<div><h3>[{_esc(sec)}]</h3>" + _table(rows(f"{sec}.", val), ("key", "value", "unit")) + "</div>")
         elif isinstance(val, list) and all(isinstance(x, dict) for x in val):
             for i, item in enumerate(val):
                 out.append(
                     f"<div><h3>[[{_esc(sec)}]] {i}</h3>"
-                    + _table(((k, _exact(v)) for k, v in item.items()), ("key", "value"))
+                    + _table(rows(f"{sec}.", item), ("key", "value", "unit"))
                     + "</div>"
                 )
     out.append("</div>")
@@ -234,10 +277,25 @@ def _metrics_section(met: dict) -> list[str]:
         if k in ("status", "message"):
             continue
         if isinstance(v, dict):  # the faults summary: one row per entry
-            rows += [(f"{k}.{kk}", _metric_value(kk, vv)) for kk, vv in v.items()]
+            rows += [(f"{k}.{_metric_label(kk)}", _metric_value(kk, vv)) for kk, vv in v.items()]
         else:
-            rows.append((k, _metric_value(k, v)))
+            rows.append((_metric_label(k), _metric_value(k, v)))
     return out + [_table(rows, ("metric", "value"))]
+
+
+HEADLINE = ("rms_error_second_half_m", "max_error_second_half_m", "min_clearance_m", "collision")
+"""The metrics shown first, above the figures and the full table."""
+
+
+def _headline_section(folder: Path, met: dict) -> list[str]:
+    """Status, the error over the second half, the clearance and Fig. 7, before anything else."""
+    rows = [("status", _status_text(met))]
+    rows += [(_metric_label(k), _metric_value(k, met[k])) for k in HEADLINE if k in met]
+    out = ['<div class="headline">' + _table(rows, ("headline", "value")) + "</div>"]
+    f7 = folder / "fig07_path.png"
+    if f7.is_file():
+        out.append(_figure(f7, "Fig. 7: the end-effector path against the desired one", width=560))
+    return out
 
 
 def _run_figures(folder: Path, sc: dict) -> list[str]:
@@ -245,8 +303,10 @@ def _run_figures(folder: Path, sc: dict) -> list[str]:
 
     circle = sc.get("reference", {}).get("path") == "circle"
     out = ["<h2>Figures</h2>"]
-    shown = set()
+    shown = {"fig07_path"} if (folder / "fig07_path.png").is_file() else set()  # in the headline
     for stem, spec in RUN_FIGURES.items():
+        if stem in shown:
+            continue
         p = folder / f"{stem}.png"
         if p.is_file():
             cap = spec.caption
@@ -319,6 +379,7 @@ def run_report_html(folder: Path) -> str:
         f"<p>Controller <code>{_esc(ctrl)}</code> · status {_status(met)} · "
         f"simulated {_fmt(met.get('t_end'))} s of {_fmt(sc.get('simulation', {}).get('duration'))} s.</p>",
     ]
+    body += _headline_section(folder, met)
     body += _metrics_section(met)
     body += _run_figures(folder, sc)
     body += _animation_section(folder)
@@ -336,7 +397,11 @@ def _comparison_table(folder: Path) -> list[str]:
         with open(csv_path, encoding="utf-8", newline="") as fh:
             rows = list(csv.reader(fh))
         if rows:
-            out.append(_table([[_fmt_cell(c) for c in r] for r in rows[1:]], rows[0]))
+            # lengths in mm, as in comparison.md and the run pages
+            mm = [h.endswith("_m") for h in rows[0]]
+            header = [f"{_metric_label(h)} [mm]" if is_mm else h for h, is_mm in zip(rows[0], mm)]
+            body = [[_fmt_cell(c, 1e3 if is_mm else 1.0) for c, is_mm in zip(r, mm)] for r in rows[1:]]
+            out.append(_table(body, header))
     elif md_path.is_file():
         out.append(f"<pre>{_esc(md_path.read_text(encoding='utf-8'))}</pre>")
     else:
@@ -344,12 +409,12 @@ def _comparison_table(folder: Path) -> list[str]:
     return out
 
 
-def _fmt_cell(c: str) -> str:
+def _fmt_cell(c: str, scale: float = 1.0) -> str:
     try:
         v = float(c)
     except ValueError:
         return c
-    return _fmt(v) if math.isfinite(v) and not c.strip().isdigit() else c
+    return _fmt(v * scale) if math.isfinite(v) and not c.strip().isdigit() else c
 
 
 def compare_report_html(folder: Path, title: str | None = None) -> str:
