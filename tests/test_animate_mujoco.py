@@ -67,3 +67,22 @@ def test_bad_output_suffix_is_one_line(run_dir, tmp_path, capsys):
     assert cli.main(["animate", str(run_dir), "--engine", "mujoco", "--out", str(tmp_path / "v.png")]) == cli.EXIT_USAGE
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and ".mp4 or .gif" in err
+
+
+def test_the_3d_view_is_embedded_in_the_report(run_dir):
+    assert (run_dir / "report.html").is_file()
+    proc = _animate([str(run_dir), "--engine", "mujoco", "--fps", "10"])
+    if proc.returncode != 0 and "no 3-D view" in proc.stderr:
+        pytest.skip(f"no EGL here: {proc.stderr.strip()}")
+    assert proc.returncode == 0, proc.stderr
+    written = [p for p in run_dir.iterdir() if p.name.startswith("animation_mujoco.")]
+    assert len(written) == 1
+    video = written[0]
+    assert f"wrote {video}" in proc.stdout and "report.html" in proc.stdout
+    if video.suffix == ".gif":  # the output says why it is not the MP4 the README mentions
+        assert "imageio-ffmpeg is not installed" in proc.stdout
+    import base64
+
+    text = (run_dir / "report.html").read_text(encoding="utf-8")
+    mime = "video/mp4" if video.suffix == ".mp4" else "image/gif"
+    assert f"data:{mime};base64," + base64.b64encode(video.read_bytes()).decode("ascii") in text

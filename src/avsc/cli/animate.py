@@ -65,8 +65,16 @@ def cmd_animate(args: argparse.Namespace) -> int:
             return _animate_2d(args)
         except ValueError as exc:
             raise CliError(str(exc)) from None
+        paths = [path]
+        if (run_dir / "report.html").is_file():
+            from ..views.report import write_report
+
+            paths.append(write_report(run_dir, render_missing=False))
         if not args.quiet:
-            print(f"wrote {path}")
+            for p in paths:
+                print(f"wrote {p} ({p.stat().st_size / 1e6:.2f} MB)")
+            if path.suffix.lower() == ".gif" and out is None:
+                print("a GIF, not an MP4: imageio-ffmpeg is not installed (pip install 'avsc[video]')")
         return EXIT_OK
     return _animate_2d(args)
 

@@ -323,19 +323,39 @@ def _run_figures(folder: Path, sc: dict) -> list[str]:
     return out
 
 
+VIDEO_EMBED_LIMIT = 12_000_000
+"""Largest video [bytes] embedded in the page; a larger one is linked (it sits next to the page)."""
+
+
 def _animation_section(folder: Path) -> list[str]:
+    """The 2-D animation (``avsc animate``) and the 3-D MuJoCo view (``--engine mujoco``), embedded."""
+    out = []
     gif = folder / "animation.gif"
-    if not gif.is_file():
-        return []
-    out = [
-        "<h2>Animation</h2>",
-        f'<figure><img src="{_data_uri(gif, "image/gif")}" alt="animation of the arm">'
-        "<figcaption>The arm, the obstacle (a disc of its true radius), the desired path and the "
-        "traced path; plays in real time. <code>animation.gif</code></figcaption></figure>",
-    ]
-    if (folder / "animation.mp4").is_file():
-        out.append('<p>The same as video: <a href="animation.mp4"><code>animation.mp4</code></a> (next to this page).</p>')
-    return out
+    if gif.is_file():
+        out += [
+            f'<figure><img src="{_data_uri(gif, "image/gif")}" alt="animation of the arm">'
+            "<figcaption>The arm, the obstacle (a disc of its true radius), the desired path and the "
+            "traced path; plays in real time. <code>animation.gif</code></figcaption></figure>",
+        ]
+        if (folder / "animation.mp4").is_file():
+            out.append('<p>The same as video: <a href="animation.mp4"><code>animation.mp4</code></a> (next to this page).</p>')
+    cap3d = "The 3-D view rendered by MuJoCo: the arm's capsules, the obstacles and the path."
+    mp4, gif3d = folder / "animation_mujoco.mp4", folder / "animation_mujoco.gif"
+    if mp4.is_file():
+        if mp4.stat().st_size <= VIDEO_EMBED_LIMIT:
+            out.append(
+                f'<figure><video controls loop muted src="{_data_uri(mp4, "video/mp4")}" width="640"></video>'
+                f"<figcaption>{cap3d} <code>{mp4.name}</code></figcaption></figure>"
+            )
+        else:
+            out.append(f'<p>{cap3d} <a href="{mp4.name}"><code>{mp4.name}</code></a> (next to this page; '
+                       f"{mp4.stat().st_size / 1e6:.1f} MB, too large to embed).</p>")
+    elif gif3d.is_file():
+        out.append(
+            f'<figure><img src="{_data_uri(gif3d, "image/gif")}" alt="3-D view of the arm">'
+            f"<figcaption>{cap3d} <code>{gif3d.name}</code></figcaption></figure>"
+        )
+    return (["<h2>Animation</h2>"] + out) if out else []
 
 
 # --- pages --------------------------------------------------------------------------
