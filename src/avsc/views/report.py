@@ -215,7 +215,7 @@ _UNIT = re.compile(r"\[([^\]]*[A-Za-z\u00b0][^\]]*)\]")
 def scenario_units() -> dict[str, str]:
     """``"section.key"`` -> unit, read from the first ``[...]`` of each field's docstring in the
     scenario schema (``"name"`` for top-level keys); keys without a unit are absent."""
-    from .scenario import Scenario
+    from ..scenario import Scenario
 
     out: dict[str, str] = {}
 
