@@ -48,7 +48,7 @@ def _avsc(args, cwd):
         ["sweep", "paper", "--grid", "controller.Lambda1=5,10,20", "--grid", "controller.name=avs,avs-53",
          "--set", "simulation.duration=0.05", "--workers", "2", "-q"],
         ["stability", "paper", "--periods-ms", "0.1,0.2", "--values", "1,auto", "--duration", "0.05",
-         "--jobs", "2", "--no-figures", "-q"],
+         "--workers", "2", "--no-figures", "-q"],
     ],
     ids=["sweep", "stability"],
 )

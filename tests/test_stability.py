@@ -15,7 +15,7 @@ SHORT = ["--periods-ms", "0.1,1", "--values", "1,auto", "--duration", "1", "-q"]
 @pytest.fixture(scope="module")
 def short_map(tmp_path_factory):
     out = tmp_path_factory.mktemp("maps") / "m"
-    assert main(["stability", "paper", "--out", str(out), "--jobs", "1", *SHORT]) == 0
+    assert main(["stability", "paper", "--out", str(out), "--workers", "1", *SHORT]) == 0
     return out
 
 
@@ -60,7 +60,7 @@ def test_pool_and_in_process_runs_agree():
 def test_other_key_and_csv_round_trip(tmp_path):
     out = tmp_path / "bl"
     args = ["stability", "paper-1khz", "--out", str(out), "--key", "controller.boundary_layer",
-            "--values", "0,0.05", "--periods-ms", "1", "--duration", "0.3", "--jobs", "1", "-q", "--no-figures"]
+            "--values", "0,0.05", "--periods-ms", "1", "--duration", "0.3", "--workers", "1", "-q", "--no-figures"]
     assert main(args) == 0
     rows = st.read_csv(out / "stability.csv")
     assert [r["value"] for r in rows] == [0.0, 0.05]
@@ -81,7 +81,7 @@ def test_other_key_and_csv_round_trip(tmp_path):
         (["--periods-ms", "200"], "simulation.control_period"),
         (["--key", "robot.link_lengths", "--values", "0.5"], "robot.link_lengths"),
         (["--key", "controller.boundary_layer"], "--values"),
-        (["--jobs", "0"], "--jobs"),
+        (["--workers", "0"], "--workers"),
     ],
 )
 def test_bad_input_fails_in_one_line_and_writes_nothing(tmp_path, capsys, extra, fragment):

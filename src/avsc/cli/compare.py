@@ -5,6 +5,7 @@ import argparse
 from pathlib import Path
 
 from ..scenario import load_scenario
+from .folders import output_folder
 from .main import EXIT_OK, _fmt_mm, run_scenario_to_folder
 
 
@@ -16,7 +17,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     names = check_controller_names(args.controllers.split(",")) if args.controllers else list(CONTROLLERS)
     sc = load_scenario(args.scenario, args.set)
     variants = controller_variants(sc, names)
-    out = Path(args.out) if args.out else Path("runs") / f"{sc.name}-compare"
+    out = output_folder(args.out, args.scenario, "-compare", quiet=args.quiet)
     check_replaceable(out)  # before any simulation
     command = "avsc compare " + " ".join(
         [args.scenario]

@@ -48,6 +48,7 @@ from pathlib import Path
 from typing import Callable, Optional, Sequence
 
 from ..scenario import ScenarioError, builtin_names, load_scenario
+from .folders import output_folder
 
 EXIT_OK = 0
 EXIT_DIVERGED = 1
@@ -60,6 +61,14 @@ FIGURE_ROWS = 50_000
 
 class CliError(Exception):
     """A user error: printed as one line, exit status 2."""
+
+
+SET_HELP = (
+    "override a key; VALUE is a TOML value: 1e-3, [0.5, 0.5, 0.5], true, 'text' (bare words are text); "
+    "list entries by index: obstacles.0.radius=0.06, robot.q0.1=0.2 (repeatable)"
+)
+NO_FIGURES_HELP = "skip the figures (PNG and SVG); a report then shows none"
+NO_REPORT_HELP = "skip report.html (`avsc report DIR` writes it later from the saved folder)"
 
 
 def _progress(quiet: bool, label: str, unit: str = "{task.fields[t]:.2f}/{task.total:.2f} s sim"):
@@ -194,11 +203,9 @@ def _fmt_mm(v: float) -> str:
 
 def cmd_run(args: argparse.Namespace) -> int:
     sc = load_scenario(args.scenario, args.set)
-    out = Path(args.out) if args.out else Path("runs") / sc.name
-    # --no-report skips the visual outputs (the report and the figures it shows): they can be
-    # drawn later from the saved folder with `avsc report DIR`
+    out = output_folder(args.out, args.scenario, quiet=args.quiet)
     res, met = run_scenario_to_folder(
-        sc, out, figures=not (args.no_figures or args.no_report), report=not args.no_report, quiet=args.quiet
+        sc, out, figures=not args.no_figures, report=not args.no_report, quiet=args.quiet
     )
     if not args.quiet:
         print(
@@ -250,7 +257,7 @@ def cmd_soak(args: argparse.Namespace) -> int:
         raise CliError(f"--window: must be > 0 s; got {args.window:g}")
     overrides = [f"simulation.duration={args.duration!r}"] + args.set
     sc = load_scenario(args.scenario, overrides)
-    out = Path(args.out) if args.out else Path("runs") / f"{sc.name}-soak"
+    out = output_folder(args.out, args.scenario, "-soak", quiet=args.quiet)
     res, met = run_scenario_to_folder(
         sc, out, figures=not args.no_figures, report=not args.no_report, quiet=args.quiet, window=args.window
     )
@@ -280,6 +287,12 @@ def cmd_scenarios(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_show(args: argparse.Namespace) -> int:
+    sc = load_scenario(args.scenario, args.set)
+    sys.stdout.write(sc.to_toml())
+    return EXIT_OK
+
+
 def cmd_controllers(args: argparse.Namespace) -> int:
     from ..control.controllers import CONTROLLERS
 
@@ -301,19 +314,17 @@ def build_parser() -> argparse.ArgumentParser:
         description="Adaptive variable-structure control of redundant robots with obstacle avoidance "
         "(Madani, Daachi & Benallegue 2013).",
     )
+    from .. import __version__
+
+    p.add_argument("--version", action="version", version=f"avsc {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
-    sub.required = True
 
     r = sub.add_parser("run", help="simulate a scenario and write a run folder")
     r.add_argument("scenario", help="built-in name (see `avsc scenarios`) or path to a TOML file")
-    r.add_argument("--out", help="run folder to write (default: runs/NAME)")
-    r.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="override a key")
-    r.add_argument("--no-figures", action="store_true", help="skip the figures (PNG and SVG); the report shows none")
-    r.add_argument(
-        "--no-report",
-        action="store_true",
-        help="skip report.html and the figures (draw both later with `avsc report DIR`)",
-    )
+    r.add_argument("--out", help="run folder to write; an earlier avsc output there is replaced (default: runs/NAME, numbered -2, -3, ... if taken)")
+    r.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help=SET_HELP)
+    r.add_argument("--no-figures", action="store_true", help=NO_FIGURES_HELP)
+    r.add_argument("--no-report", action="store_true", help=NO_REPORT_HELP)
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
     r.set_defaults(func=cmd_run)
 
@@ -321,10 +332,10 @@ def build_parser() -> argparse.ArgumentParser:
     k.add_argument("scenario", help="built-in name or path to a TOML file")
     k.add_argument("--duration", type=float, default=600.0, help="simulated time [s] (default 600)")
     k.add_argument("--window", type=float, default=20.0, help="window of windows.csv [s] (default 20)")
-    k.add_argument("--out", help="run folder to write (default: runs/NAME-soak)")
-    k.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="override a key")
-    k.add_argument("--no-figures", action="store_true", help="skip the figures")
-    k.add_argument("--no-report", action="store_true", help="skip the HTML report")
+    k.add_argument("--out", help="run folder to write (default: runs/NAME-soak, numbered if taken)")
+    k.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help=SET_HELP)
+    k.add_argument("--no-figures", action="store_true", help=NO_FIGURES_HELP)
+    k.add_argument("--no-report", action="store_true", help=NO_REPORT_HELP)
     k.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
     k.set_defaults(func=cmd_soak)
 
@@ -357,10 +368,10 @@ def build_parser() -> argparse.ArgumentParser:
     cp.add_argument(
         "--controllers", metavar="A,B,...", help="comma-separated names from `avsc controllers` (default: all)"
     )
-    cp.add_argument("--out", help="compare folder to write (default: runs/NAME-compare)")
-    cp.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="override a key")
-    cp.add_argument("--no-figures", action="store_true", help="skip all figures")
-    cp.add_argument("--no-report", action="store_true", help="skip the HTML reports")
+    cp.add_argument("--out", help="compare folder to write (default: runs/NAME-compare, numbered if taken)")
+    cp.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help=SET_HELP)
+    cp.add_argument("--no-figures", action="store_true", help=NO_FIGURES_HELP)
+    cp.add_argument("--no-report", action="store_true", help=NO_REPORT_HELP)
     cp.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")
     cp.set_defaults(func=cmd_compare)
     w = sub.add_parser(
@@ -373,7 +384,7 @@ def build_parser() -> argparse.ArgumentParser:
         "is crossed with the same sampled points.",
     )
     w.add_argument("scenario", help="built-in name or path to a TOML file")
-    w.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="fixed override for every run")
+    w.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help=SET_HELP + " (every run)")
     w.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2,...", help="grid values of KEY (repeatable; Cartesian product)")
     w.add_argument("--sample", type=int, metavar="N", help="number of random points over the --range keys")
     w.add_argument(
@@ -385,25 +396,35 @@ def build_parser() -> argparse.ArgumentParser:
     )
     w.add_argument("--seed", type=int, default=0, help="seed of the random sample (default 0)")
     w.add_argument("--workers", type=int, metavar="N", help="processes (default: all cores)")
-    w.add_argument("--out", help="folder to write (default: runs/sweep-NAME)")
+    w.add_argument("--out", help="folder to write (default: runs/NAME-sweep, numbered if taken)")
     w.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
     w.set_defaults(func=cmd_sweep)
 
     s = sub.add_parser("scenarios", help="list the built-in scenarios")
     s.set_defaults(func=cmd_scenarios)
 
+    sh = sub.add_parser(
+        "show",
+        help="print a scenario fully resolved, as TOML (a template for your own)",
+        description="Print the scenario with every default written out, exactly as a run folder's "
+        "scenario.toml holds it: save it, edit it, and run it with `avsc run FILE`.",
+    )
+    sh.add_argument("scenario", help="built-in name or path to a TOML file")
+    sh.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help=SET_HELP)
+    sh.set_defaults(func=cmd_show)
+
     c = sub.add_parser("controllers", help="list the control laws")
     c.set_defaults(func=cmd_controllers)
 
     m = sub.add_parser("stability", help="map stable/diverged over the control period against a scenario key")
     m.add_argument("scenario", help="built-in name or path to a TOML file (the base of every cell)")
-    m.add_argument("--out", help="folder to write (default: runs/stability-NAME)")
-    m.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="override a key in every cell")
+    m.add_argument("--out", help="folder to write (default: runs/NAME-stability, numbered if taken)")
+    m.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help=SET_HELP + " (every cell)")
     m.add_argument("--periods-ms", help="comma-separated control periods [ms] (default: 0.05,0.1,0.2,0.35,0.5,0.75,1,1.5,2)")
     m.add_argument("--key", default="criterion.h_scale", help="the scenario key of the rows (default: criterion.h_scale)")
     m.add_argument("--values", help="comma-separated values of --key (default for h_scale: 0.05,0.1,0.2,auto,0.5,0.7,1)")
     m.add_argument("--duration", type=float, help="simulated time per cell [s] (default: the scenario's)")
-    m.add_argument("--jobs", type=int, help="worker processes (default: the usable cores, at most 2)")
+    m.add_argument("--workers", "--jobs", dest="workers", type=int, metavar="N", help="processes (default: all cores)")
     m.add_argument("--no-figures", action="store_true", help="write the CSV only")
     m.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")
     m.set_defaults(func=cmd_stability)
@@ -421,6 +442,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 
     parser = build_parser()
     args = parser.parse_args(argv)
+    if getattr(args, "func", None) is None:  # a bare `avsc`: the help, not an error
+        parser.print_help()
+        return EXIT_OK
     previous_term = None
     try:
         if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:

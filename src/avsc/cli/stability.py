@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Callable
 
 from ..scenario import load_scenario
+from .folders import output_folder
 from .main import EXIT_OK, CliError
 
 
@@ -65,17 +66,17 @@ def cmd_stability(args: argparse.Namespace) -> int:
     values = _split(args.values, "--values") if args.values else list(st.DEFAULT_VALUES)
     if args.values is None and args.key != st.DEFAULT_KEY:
         raise CliError(f"--values: needed with --key {args.key} (the defaults are for {st.DEFAULT_KEY})")
-    if args.jobs is not None and args.jobs < 1:
-        raise CliError(f"--jobs: must be >= 1; got {args.jobs}")
+    if args.workers is not None and args.workers < 1:
+        raise CliError(f"--workers: must be >= 1; got {args.workers}")
     base = load_scenario(args.scenario, args.set)
     cells = st.build_cells(args.scenario, args.set, periods, args.key, values, args.duration)
-    out = Path(args.out) if args.out else Path("runs") / f"stability-{base.name}"
+    out = output_folder(args.out, args.scenario, "-stability", quiet=args.quiet)
     from ..results.result import check_replaceable
 
     check_replaceable(out)  # before the map is computed
     from ..studies.batch import default_workers
 
-    jobs = args.jobs or default_workers()
+    jobs = args.workers or default_workers()
 
     def describe(i: int) -> str:
         return f"T = {cells[i].period * 1e3:g} ms, {args.key} = {cells[i].requested}"

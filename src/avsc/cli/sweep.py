@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 from ..scenario import load_scenario
+from .folders import output_folder
 from .main import EXIT_OK, CliError
 
 
@@ -50,7 +51,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     except SweepError as exc:
         raise CliError(str(exc)) from None
     scenarios = check_points(args.scenario, args.set, points)
-    out = Path(args.out) if args.out else Path("runs") / f"sweep-{base.name}"
+    out = output_folder(args.out, args.scenario, "-sweep", quiet=args.quiet)
     workers = min(args.workers or default_workers(), len(scenarios))
     t0 = time.perf_counter()
     with _batch_progress(args.quiet, len(scenarios)) as bar:

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import copy
+import difflib
 import os
 import re
 import stat
@@ -133,7 +134,11 @@ def _raw_scenario(spec: str | Path, _depth: int = 0) -> dict:
         target = ext
         if base_dir is not None and _kind(base_dir / ext) is not None:
             target = str(base_dir / ext)
-        base = _raw_scenario(target, _depth + 1)
+        try:
+            base = _raw_scenario(target, _depth + 1)
+        except ScenarioError as exc:  # name the key and the file that asked for it
+            inner = str(exc)
+            raise ScenarioError(inner if inner.startswith(f"{label}: extends") else f"{label}: extends = {_short(ext)}: {inner}") from None
         base.pop("name", None)
         base.pop("description", None)
         data = _deep_merge(base, data)
@@ -185,7 +190,9 @@ def apply_overrides(data: dict, overrides: list[str] | None) -> dict:
             node = node[p]
         last = parts[-1]
         val = parse_value(value.strip(), key)
-        if isinstance(node, list):
+        if isinstance(node, dict) and not node and last.isdigit() and len(parts) >= 2:
+            # `robot.q0.1=0.2` where the file leaves robot.q0 at its default: index the resolved list
+            node = _resolved_list(data, parts[:-1], key)
             try:
                 idx = int(last)
             except ValueError:
@@ -200,6 +207,26 @@ def apply_overrides(data: dict, overrides: list[str] | None) -> dict:
     return data
 
 
+def _resolved_list(data: dict, path: list[str], key: str) -> list:
+    """The list at ``path`` once ``data`` is resolved (defaults filled), put into ``data``."""
+    parent: Any = data
+    for p in path[:-1]:
+        parent = parent[int(p)] if isinstance(parent, list) else parent[p]
+    if isinstance(parent, dict):
+        parent.pop(path[-1], None)  # the empty table the walk above made
+    hint = f"--set {key}: set the whole list instead, e.g. --set {'.'.join(path)}=[...]"
+    try:
+        resolved: Any = Scenario.model_validate(data).model_dump()
+        for p in path:
+            resolved = resolved[int(p)] if isinstance(resolved, list) else resolved[p]
+    except (ValidationError, KeyError, IndexError, ValueError, TypeError):
+        raise ScenarioError(hint) from None
+    if not isinstance(resolved, list) or not isinstance(parent, dict):
+        raise ScenarioError(f"--set {key}: {'.'.join(path)} is not a list")
+    parent[path[-1]] = list(resolved)
+    return parent[path[-1]]
+
+
 def _default_obstacles() -> list[dict]:
     return [Obstacle().model_dump()]
 
@@ -207,12 +234,47 @@ def _default_obstacles() -> list[dict]:
 _UNION_TAG = re.compile(r"^(float|int|str|bool|list\[.*\])$")
 
 
-def _format_error(exc: ValidationError, label: str) -> str:
-    """One line from pydantic's errors: ``LABEL: section.key: what is wrong (got VALUE)``.
+MAX_LISTED_ERRORS = 6
+"""Problems named in the one line of an invalid scenario at most; the rest are counted."""
 
-    Union members (``Lambda1`` is a number or a list) show up in pydantic's
-    locations as type tags; they are dropped, and for a list input the error of
-    the list branch (which names the bad entry) is reported.
+
+def _model_at(loc: tuple) -> Any:
+    """The schema class at ``loc`` (list indices skipped), or None."""
+    model: Any = Scenario
+    for part in loc:
+        if isinstance(part, int):
+            continue
+        field = getattr(model, "model_fields", {}).get(part)
+        if field is None:
+            return None
+        ann = field.annotation
+        args = [a for a in getattr(ann, "__args__", ()) if hasattr(a, "model_fields")]
+        model = args[0] if args else ann
+    return model if hasattr(model, "model_fields") else None
+
+
+def _did_you_mean(loc: tuple) -> str:
+    """`` ; did you mean section.key?`` for an unknown key close to a valid one (else ``""``)."""
+    if not loc or not isinstance(loc[-1], str):
+        return ""
+    model = _model_at(loc[:-1])
+    if model is None:
+        return ""
+    close = difflib.get_close_matches(loc[-1], list(model.model_fields), n=1, cutoff=0.6)
+    if not close:
+        return ""
+    where = ".".join(str(x) for x in (*loc[:-1], close[0]))
+    return f"; did you mean {where}?"
+
+
+def _format_error(exc: ValidationError, label: str) -> str:
+    """One line from pydantic's errors: ``LABEL: section.key: what is wrong (got VALUE); ...``.
+
+    Every field with a problem is named (up to :data:`MAX_LISTED_ERRORS`, then counted), so
+    that a file can be fixed in one pass.  Union members (``Lambda1`` is a number or a list)
+    show up in pydantic's locations as type tags; they are dropped, and for a list input the
+    error of the list branch (which names the bad entry) is reported.  An unknown key close
+    to a valid one gets a suggestion.
     """
     errors = exc.errors()
 
@@ -231,40 +293,43 @@ def _format_error(exc: ValidationError, label: str) -> str:
     def where(e: dict) -> tuple:
         return tuple(x for x in e["loc"] if not is_tag(x))
 
-    err = errors[0]
-    union = any(is_tag(x) for x in err["loc"])
-    union_scalar = False
-    if union:
-        value = err.get("input")  # the first branch sees the whole field value
-        listy = [
-            e for e in errors
-            if field_of(e) == field_of(err) and any(isinstance(x, str) and x.startswith("list[") for x in e["loc"])
-        ]
-        if isinstance(value, list) and listy:
-            err = listy[0]
-        else:
-            union_scalar = True
-    loc = ".".join(str(x) for x in where(err))
-    msg = err["msg"].replace(" after validation", "")
-    if msg.startswith("Value error, "):
-        msg = msg[len("Value error, ") :]
-    if err["type"] == "extra_forbidden":
-        msg = "unknown key"
-    elif err["type"] == "missing":
-        msg = "missing"
-    elif union_scalar:
-        msg = "must be a number or a list of numbers"
-    got = ""
-    if err["type"] not in ("extra_forbidden", "missing") and "got" not in msg and not isinstance(err.get("input"), dict):
-        got = f" (got {_short(err.get('input'))})"
-    mfield = re.match(r"^([A-Za-z_][A-Za-z0-9_]*(?:\[\d+\])?): ", msg)
-    if loc and mfield:
-        loc = f"{loc}.{mfield.group(1)}"
-        msg = msg[mfield.end() :]
-    head = f"{loc}: " if loc else ""
-    n_more = len({field_of(e) for e in errors}) - 1
-    more = f" [+{n_more} more]" if n_more else ""
-    return f"{label}: {head}{msg}{got}{more}"
+    def one(group: list[dict]) -> str:
+        err = group[0]
+        union = any(is_tag(x) for x in err["loc"])
+        union_scalar = False
+        if union:
+            value = err.get("input")  # the first branch sees the whole field value
+            listy = [e for e in group if any(isinstance(x, str) and x.startswith("list[") for x in e["loc"])]
+            if isinstance(value, list) and listy:
+                err = listy[0]
+            else:
+                union_scalar = True
+        loc = ".".join(str(x) for x in where(err))
+        msg = err["msg"].replace(" after validation", "")
+        if msg.startswith("Value error, "):
+            msg = msg[len("Value error, ") :]
+        if err["type"] == "extra_forbidden":
+            msg = "unknown key" + _did_you_mean(where(err))
+        elif err["type"] == "missing":
+            msg = "missing"
+        elif union_scalar:
+            msg = "must be a number or a list of numbers"
+        got = ""
+        if err["type"] not in ("extra_forbidden", "missing") and "got" not in msg and not isinstance(err.get("input"), dict):
+            got = f" (got {_short(err.get('input'))})"
+        mfield = re.match(r"^([A-Za-z_][A-Za-z0-9_]*(?:\[\d+\])?): ", msg)
+        if loc and mfield:
+            loc = f"{loc}.{mfield.group(1)}"
+            msg = msg[mfield.end() :]
+        return (f"{loc}: " if loc else "") + msg + got
+
+    groups: dict[tuple, list[dict]] = {}
+    for e in errors:
+        groups.setdefault(field_of(e), []).append(e)
+    parts = [one(g) for g in list(groups.values())[:MAX_LISTED_ERRORS]]
+    extra = len(groups) - len(parts)
+    more = f" [+{extra} more]" if extra > 0 else ""
+    return f"{label}: " + "; ".join(parts) + more
 
 
 def validate(data: dict, label: str = "scenario") -> Scenario:
@@ -297,5 +362,10 @@ def load_scenario(spec: str | Path, overrides: list[str] | None = None) -> Scena
         With a one-line message naming the offending field.
     """
     data = _raw_scenario(spec)
+    if "name" not in data and _kind(Path(str(spec))) == "file":
+        # a file that names no scenario is named after itself, not after the default (paper)
+        stem = Path(str(spec)).stem
+        if re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}", stem):
+            data["name"] = stem
     data = apply_overrides(data, overrides)
     return validate(data, label=_label(str(spec)))

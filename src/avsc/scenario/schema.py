@@ -77,11 +77,13 @@ class Robot(_Section):
     link_lengths: list[float] = Field(default=[0.5, 0.5, 0.5], min_length=2, max_length=20)
     """Link lengths [m], each > 0."""
     link_masses: list[float] = Field(default=[1.0, 1.0, 1.0], min_length=2, max_length=20)
-    """Link masses [kg], each > 0."""
+    """Link masses [kg], each > 0; one number is used for every link (absent: 1 kg each)."""
     link_com: list[float] = Field(default=[0.25, 0.25, 0.25], min_length=2, max_length=20)
-    """Distance from each joint to its link's centre of mass [m], in [0, length]."""
+    """Distance from each joint to its link's centre of mass [m], in [0, length]; one number is
+    used for every link (absent: the middle of each link, as for a uniform rod)."""
     link_inertias: list[float] = Field(default=[1.0 / 48.0] * 3, min_length=2, max_length=20)
-    """Inertia of each link about its centre of mass [kg m^2], >= 0 (uniform rod: m L^2 / 12)."""
+    """Inertia of each link about its centre of mass [kg m^2], >= 0; one number is used for every
+    link (absent: the uniform rod's m L^2 / 12 from link_masses and link_lengths)."""
     gravity: float = Field(default=9.81, ge=0.0, le=100.0)
     """Gravity [m/s^2], acting along -y."""
     viscous_friction: list[float] = Field(default_factory=list)
@@ -114,27 +116,45 @@ class Robot(_Section):
         if not isinstance(lengths, list):
             return data
         n = len(lengths)
-        for key in ("viscous_friction", "coulomb_friction", "q0", "dq0", "torque_limits"):
+        for key in ("link_masses", "link_com", "link_inertias", "viscous_friction", "coulomb_friction", "q0", "dq0",
+                    "torque_limits"):
             v = data.get(key, [])
             if isinstance(v, (int, float)) and not isinstance(v, bool):
                 if isinstance(v, float) or abs(v) <= 2**53:  # a huge integer is left for the field to refuse
                     data[key] = [float(v)] * n
-            elif isinstance(v, list) and not v and key != "torque_limits":
+            elif isinstance(v, list) and not v and key in ("viscous_friction", "coulomb_friction", "q0", "dq0"):
                 data[key] = [0.0] * n
+        # the dynamics a user need not write out: 1 kg uniform rods of the given lengths
+        numbers = all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in lengths)
+        if "link_masses" not in data:
+            data["link_masses"] = [1.0] * n
+        masses = data["link_masses"]
+        if numbers and "link_com" not in data:
+            data["link_com"] = [0.5 * float(L) for L in lengths]
+        if numbers and "link_inertias" not in data:
+            ok = isinstance(masses, list) and len(masses) == n and all(
+                isinstance(x, (int, float)) and not isinstance(x, bool) for x in masses
+            )
+            # with unusable masses (reported on their own) the rods are 1 kg ones, of the right count
+            data["link_inertias"] = [
+                (float(m) if ok else 1.0) * float(L) ** 2 / 12.0 for m, L in zip(masses if ok else [1.0] * n, lengths)
+            ]
         return data
 
     @model_validator(mode="after")
     def _check(self) -> "Robot":
+        problems = []  # every problem at once, in one line
         n = self.n
         for key in ("link_masses", "link_com", "link_inertias", "viscous_friction", "coulomb_friction", "q0", "dq0"):
             v = getattr(self, key)
             if len(v) != n:
-                raise ValueError(f"{key}: needs {n} entries, one per link (link_lengths has {n}); got {len(v)}")
+                problems.append(f"{key}: needs {n} entries, one per link (link_lengths has {n}), or one number; "
+                                f"got {len(v)}")
         if self.torque_limits and len(self.torque_limits) != n:
-            raise ValueError(f"torque_limits: needs {n} entries or none; got {len(self.torque_limits)}")
+            problems.append(f"torque_limits: needs {n} entries, one number or none; got {len(self.torque_limits)}")
         for i, x in enumerate(self.link_lengths):
             if not 1e-6 <= x <= 1e6:
-                raise ValueError(f"link_lengths[{i}]: must be > 0 (at least 1e-6) and <= 1e6; got {x}")
+                problems.append(f"link_lengths[{i}]: must be > 0 (at least 1e-6) and <= 1e6; got {x}")
         for key, lo, strict in (
             ("link_masses", 0.0, True),
             ("link_inertias", 0.0, False),
@@ -145,14 +165,16 @@ class Robot(_Section):
             for i, x in enumerate(getattr(self, key)):
                 if (strict and x <= lo) or (not strict and x < lo) or x > 1e6:
                     rel = ">" if strict else ">="
-                    raise ValueError(f"{key}[{i}]: must be {rel} {lo} and <= 1e6; got {x}")
+                    problems.append(f"{key}[{i}]: must be {rel} {lo} and <= 1e6; got {x}")
         for i, (c, L) in enumerate(zip(self.link_com, self.link_lengths)):
             if not 0.0 <= c <= L:
-                raise ValueError(f"link_com[{i}]: must be in [0, link_lengths[{i}]] = [0, {L}]; got {c}")
+                problems.append(f"link_com[{i}]: must be in [0, link_lengths[{i}]] = [0, {L}]; got {c}")
         for key in ("q0", "dq0"):
             for i, x in enumerate(getattr(self, key)):
                 if abs(x) > 1e3:
-                    raise ValueError(f"{key}[{i}]: must be within [-1000, 1000]; got {x}")
+                    problems.append(f"{key}[{i}]: must be within [-1000, 1000]; got {x}")
+        if problems:
+            raise ValueError("; ".join(problems))
         return self
 
 

@@ -1,0 +1,77 @@
+"""Where a command writes when no ``--out`` is given, so that no result is lost silently.
+
+The rule, the same for every command:
+
+* ``--out DIR`` names the folder: an earlier avsc output there is replaced (anything else
+  is refused, see :func:`avsc.results.result.check_replaceable`).
+* Without ``--out`` the folder is named after the scenario, plus the command's suffix
+  (``runs/NAME``, ``runs/NAME-soak``, ``runs/NAME-compare``, ``runs/NAME-sweep``,
+  ``runs/NAME-stability``, ...):
+
+  - a built-in scenario gives ``runs/NAME``;
+  - a scenario file gives its own file name, ``runs/my_arm`` for ``my_arm.toml``;
+  - the ``scenario.toml`` of a run folder gives a folder beside that run, named after it
+    (re-running ``runs/p/scenario.toml`` writes ``runs/p-2``).
+
+  If that folder already exists, the first free ``NAME-2``, ``NAME-3``, ... is written
+  instead and a line says so: an earlier result is never replaced unless named with ``--out``.
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Optional
+
+from ..scenario import builtin_names
+
+RESOLVED_NAME = "scenario.toml"
+
+
+def base_folder(spec: str, suffix: str = "") -> Path:
+    """The default folder of scenario ``spec`` (a built-in name or a path), before numbering."""
+    path = Path(spec)
+    if spec in builtin_names() and not path.exists():
+        return Path("runs") / f"{spec}{suffix}"
+    if path.name == RESOLVED_NAME and path.parent.name not in ("", ".", ".."):
+        run = path.resolve().parent
+        return run.parent / f"{run.name}{suffix}"
+    return Path("runs") / f"{path.stem}{suffix}"
+
+
+def _taken(folder: Path) -> bool:
+    try:
+        return folder.exists() and (not folder.is_dir() or any(folder.iterdir()))
+    except OSError:
+        return True
+
+
+def output_folder(out: Optional[str], spec: str, suffix: str = "", *, quiet: bool = False) -> Path:
+    """The folder a command writes: ``out`` if given, else a free default (see the module docstring).
+
+    Parameters
+    ----------
+    out : str or None
+        The ``--out`` argument.
+    spec : str
+        The scenario argument (built-in name or path).
+    suffix : str
+        The command's suffix (``"-soak"``, ``"-compare"``, ...; ``""`` for ``run``).
+    quiet : bool
+        Do not print the line that names a numbered folder.
+    """
+    if out:
+        return Path(out)
+    base = base_folder(spec, suffix)
+    if not _taken(base):
+        return base
+    k = 2
+    while _taken(base.with_name(f"{base.name}-{k}")):
+        k += 1
+    chosen = base.with_name(f"{base.name}-{k}")
+    if not quiet:
+        print(
+            f"avsc: {base} holds an earlier result, kept; writing {chosen} "
+            f"(name a folder with --out to replace it)",
+            file=sys.stderr,
+        )
+    return chosen
