@@ -1,0 +1,68 @@
+"""The README's "Using it" commands run in order, as printed, and lose no result.
+
+Every command is run as the README prints it, in a fresh folder, with one addition so that the
+suite stays fast: ``--set simulation.duration=0.3`` (the commands' own options still apply).
+After each command, every earlier run's ``trajectory.csv`` must be unchanged: a command may
+add to a folder (``animate``, ``report``) but never replace an earlier result silently.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import re
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+SHORT = ["--set", "simulation.duration=0.3"]
+TAKES_SET = {"run", "compare", "soak", "sweep", "stability"}
+
+
+def using_it_commands() -> list[list[str]]:
+    text = README.read_text(encoding="utf-8")
+    section = text.split("\n## Using it\n", 1)[1]
+    block = re.search(r"```bash\n(.*?)```", section, re.S).group(1)
+    cmds = []
+    for line in block.splitlines():
+        line = line.split("  #")[0].strip()
+        if line.startswith("avsc "):
+            cmds.append(shlex.split(line)[1:])
+    return cmds
+
+
+def _digests(root: Path) -> dict[str, str]:
+    return {
+        str(p.relative_to(root)): hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in root.rglob("trajectory.csv")
+    }
+
+
+def test_the_readme_lists_the_commands():
+    cmds = using_it_commands()
+    assert len(cmds) >= 10 and cmds[0] == ["scenarios"]
+
+
+@pytest.mark.skipif(__import__("importlib").util.find_spec("mujoco") is None, reason="needs the mujoco extra")
+def test_using_it_runs_in_order_and_loses_nothing(tmp_path):
+    env = dict(os.environ, PYTHONWARNINGS="ignore")
+    seen: dict[str, str] = {}
+    for args in using_it_commands():
+        full = list(args) + (SHORT if args[0] in TAKES_SET else [])
+        if args[0] == "soak":
+            full += ["--window", "0.1"]
+        proc = subprocess.run(
+            [sys.executable, "-m", "avsc.cli", *full], cwd=tmp_path, env=env,
+            capture_output=True, text=True, timeout=600,
+        )
+        # a diverged run (exit 1) is a result; usage errors (2) and crashes are not
+        assert proc.returncode in (0, 1), f"avsc {' '.join(full)}: {proc.stderr}"
+        assert "Traceback" not in proc.stderr, proc.stderr
+        now = _digests(tmp_path)
+        for path, digest in seen.items():
+            assert now.get(path) == digest, f"avsc {' '.join(args)} replaced or removed {path}"
+        seen = now
+    assert (tmp_path / "runs/p/trajectory.csv").is_file()
