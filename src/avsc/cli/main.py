@@ -89,6 +89,20 @@ def _progress(quiet: bool, label: str, unit: str = "{task.fields[t]:.2f}/{task.t
     )
 
 
+COMPILE_NOTICE = {
+    "builtin": "compiling the loop once, about 40 s; later runs load it from the cache",
+    "mujoco": "compiling the MuJoCo loop once, about 20 s; later runs load it from the cache",
+}
+
+
+def compile_notice(sc, quiet: bool) -> None:
+    """Say on stderr, before it happens, that the first run compiles (else the bar sits at 0)."""
+    from ..sim.simulate import compile_pending
+
+    if not quiet and compile_pending(sc):
+        print(f"avsc: {COMPILE_NOTICE[sc.plant.engine]}", file=sys.stderr, flush=True)
+
+
 def run_scenario_to_folder(
     sc,
     out: Path,
@@ -163,6 +177,7 @@ def run_scenario_to_folder(
                 wall[w] = wall.get(w, 0.0) + now - clock[0]
                 clock[0] = now
 
+        compile_notice(sc, quiet)
         with _progress(quiet, label or sc.name) as bar:
             task = bar.add_task("sim", total=sc.simulation.duration, t=0.0) if bar else None
 

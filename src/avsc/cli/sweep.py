@@ -7,7 +7,7 @@ from pathlib import Path
 
 from ..scenario import load_scenario
 from .folders import output_folder
-from .main import EXIT_OK, CliError
+from .main import EXIT_OK, CliError, compile_notice
 
 
 def _batch_progress(quiet: bool, total: int):
@@ -53,6 +53,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     scenarios = check_points(args.scenario, args.set, points)
     out = output_folder(args.out, args.scenario, "-sweep", quiet=args.quiet)
     workers = min(args.workers or default_workers(), len(scenarios))
+    compile_notice(scenarios[0], args.quiet)
     t0 = time.perf_counter()
     with _batch_progress(args.quiet, len(scenarios)) as bar:
         task = bar.add_task("runs", total=len(scenarios)) if bar else None

@@ -76,3 +76,19 @@ def install(package_dir: str | os.PathLike) -> None:
     bases = [_numba_class(n) for n in ("UserProvidedCacheLocator", "InTreeCacheLocator", "UserWideCacheLocator")]
     impl._locator_classes[:0] = [_locator_for(b, root) for b in bases]
     _installed.add(root)
+
+
+def will_compile(dispatcher) -> bool:
+    """Whether the next call of ``dispatcher`` in this process compiles it.
+
+    True when no overload is loaded yet and numba's on-disk cache holds none that is valid
+    for the current :func:`package_stamp` (a fresh install, or an edited package).  Used to
+    say so before a long first call.  It reads numba's cache index through internals; if they
+    change, it answers False (nothing is announced) rather than guess.
+    """
+    try:
+        if dispatcher.overloads:
+            return False
+        return len(dispatcher._cache._cache_file._load_index()) == 0
+    except Exception:  # noqa: BLE001 - numba internals: never let the notice break a run
+        return False

@@ -110,6 +110,21 @@ def plant_chunks(scenario: Scenario, ctrl, plant, loopset, state) -> Iterator[Ca
         yield advance
 
 
+def compile_pending(scenario: Scenario) -> bool:
+    """Whether simulating ``scenario`` here first compiles its loop (tens of seconds, once).
+
+    The compiled loop is cached on disk (:mod:`avsc.sim.jitcache`), so this is True on a
+    fresh install or after the package changed, and False afterwards.
+    """
+    from .jitcache import will_compile
+
+    if scenario.plant.engine == "mujoco":
+        from .engines.mujoco_plant import run_chunk_mujoco
+
+        return will_compile(run_chunk_mujoco)
+    return will_compile(run_chunk)
+
+
 def simulate(
     scenario: Scenario,
     *,
