@@ -20,6 +20,7 @@ from .simulate import simulate  # noqa: E402
 from .result import Result, load_run  # noqa: E402
 from .metrics import compute_metrics  # noqa: E402
 from .batch import RunOutcome, simulate_many  # noqa: E402
+from .tuning import tune  # noqa: E402  (optuna is imported only when it runs)
 
 __all__ = [
     "Scenario",
@@ -31,5 +32,6 @@ __all__ = [
     "Result",
     "load_run",
     "compute_metrics",
+    "tune",
 ]
 __version__ = "0.1.0"

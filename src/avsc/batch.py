@@ -146,8 +146,10 @@ def _run_indexed(job: tuple[int, Scenario, bool]) -> tuple[int, RunOutcome]:
 
 
 def _ignore_sigint() -> None:
-    # Ctrl-C goes to the parent, which stops the pool; workers must not print tracebacks
+    # Ctrl-C goes to the parent, which stops the pool; workers must not print tracebacks, nor
+    # turn the SIGTERM of the pool's shutdown into one through a handler inherited by the fork
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _warm_up(sc: Scenario) -> None:

@@ -17,6 +17,8 @@
 ``avsc sweep SCENARIO (--grid KEY=V1,V2,... | --sample N --range KEY=LO:HI ...) [--out DIR]``
     Run a grid or a random sample of scenarios over all cores; write one
     table row per run (see :mod:`avsc.sweep`).
+``avsc tune SCENARIO [--trials 200] [--range KEY=LO:HI[:log] ...] [--robust K] [--out DIR]``
+    Tune the law's gains with Optuna (see :mod:`avsc.tuning_cli`).
 ``avsc scenarios``
     List the built-in scenarios.
 ``avsc controllers``
@@ -713,6 +715,10 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--out", help="folder to write (default: runs/sweep-NAME)")
     w.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
     w.set_defaults(func=cmd_sweep)
+
+    from .tuning_cli import register as register_tune
+
+    register_tune(sub)
 
     s = sub.add_parser("scenarios", help="list the built-in scenarios")
     s.set_defaults(func=cmd_scenarios)

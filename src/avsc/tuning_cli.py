@@ -1,0 +1,147 @@
+"""``avsc tune SCENARIO``: the command line of :mod:`avsc.tuning` (registered by :mod:`avsc.cli`).
+
+Every input is checked before anything runs (one line naming the key, exit
+status 2).  The study's journal is ``OUT.journal`` beside the output folder
+unless ``--journal`` says otherwise: running the same command again resumes the
+study, and several processes given the same ``--journal`` and ``--study``
+share it.  Ctrl-C keeps every finished trial in the journal (exit status 130)
+and writes no folder; the folder is written once, at the end.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from contextlib import nullcontext
+from pathlib import Path
+
+from .tuning_space import DEFAULT_PERTURB, DEFAULT_SPACE, Weights
+
+
+def _space_help() -> str:
+    return ", ".join(f"{k.split('.', 1)[1]} {lo:g}:{hi:g}{':log' if log else ''}" for k, (lo, hi, log) in DEFAULT_SPACE.items())
+
+
+def register(sub) -> None:
+    """Add the ``tune`` subcommand to the ``avsc`` subparsers ``sub``."""
+    t = sub.add_parser(
+        "tune",
+        help="find the law's gains for a scenario (Optuna: CMA-ES or TPE), on all cores",
+        description="Search the gains of the control law for a scenario.  Score: RMS error over the second "
+        "half + a weight on chattering and on peak torque; collisions, divergence and torque-limit hits are "
+        f"penalised.  Default space (controller.*): {_space_help()}.",
+    )
+    t.add_argument("scenario", help="built-in name or path to a TOML file")
+    t.add_argument("--trials", type=int, default=200, help="finished trials the study should hold (default 200)")
+    t.add_argument("--seed", type=int, default=0, help="seed of the sampler (default 0)")
+    t.add_argument("--sampler", choices=["cmaes", "tpe"], default="cmaes", help="CMA-ES (default) or TPE")
+    t.add_argument("--workers", type=int, metavar="N", help="processes (default: all cores)")
+    t.add_argument("--batch", type=int, metavar="N", help="candidates run together (default: --workers)")
+    t.add_argument("--timeout", type=float, metavar="S", help="start no new batch after S seconds")
+    t.add_argument("--range", action="append", default=[], metavar="KEY=LO:HI[:log]",
+                   help="search KEY (controller.* or criterion.*) in [LO, HI], replacing its default range")
+    t.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="fixed override (not searched)")
+    t.add_argument("--robust", type=int, default=0, metavar="K", help="score every candidate on K perturbed plants")
+    t.add_argument("--robust-seed", type=int, default=0, help="seed of the perturbed plants (default 0)")
+    t.add_argument("--robust-score", choices=["worst", "mean-std"], default="worst",
+                   help="worst plant (default), or mean + C x std")
+    t.add_argument("--robust-c", type=float, default=1.0, metavar="C", help="C of mean-std (default 1)")
+    t.add_argument("--perturb", action="append", default=[], metavar="NAME=LO:HI",
+                   help="range of a plant perturbation; defaults: "
+                   + ", ".join(f"{k} {lo:g}:{hi:g}" for k, (lo, hi) in DEFAULT_PERTURB.items()))
+    t.add_argument("--chatter-weight", type=float, default=Weights.chatter,
+                   help=f"score weight on torque_variation_per_s [m s/(N m)] (default {Weights.chatter:g})")
+    t.add_argument("--peak-weight", type=float, default=Weights.peak,
+                   help=f"score weight on peak_torque [m/(N m)] (default {Weights.peak:g})")
+    t.add_argument("--out", help="folder to write (default: runs/tune-NAME)")
+    t.add_argument("--study", help="study name in the journal (default: tune-NAME)")
+    t.add_argument("--journal", help="Optuna journal file (default: OUT.journal beside the folder)")
+    t.add_argument("--no-figures", action="store_true", help="skip the figures and the report")
+    t.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
+    t.set_defaults(func=cmd_tune)
+
+
+def _bar(quiet: bool):
+    """A rich bar over trials (refreshed only by updates: workers fork from a single-threaded process)."""
+    if quiet or not sys.stderr.isatty():
+        return nullcontext(None)
+    from rich.console import Console
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    return Progress(
+        TextColumn("[bold]tune[/bold]"),
+        BarColumn(),
+        TextColumn("{task.completed:.0f}/{task.total:.0f} trials"),
+        TextColumn("best {task.fields[best]}"),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+        transient=True,
+        auto_refresh=False,
+        console=Console(stderr=True),
+    )
+
+
+def _mm(v) -> str:
+    return "n/a" if v is None or v != v else f"{v * 1e3:.4g} mm"
+
+
+def cmd_tune(args: argparse.Namespace) -> int:
+    from .cli import EXIT_OK, CliError
+    from .result import check_replaceable
+    from .scenario import load_scenario
+    from .tuning_space import Robust, TuneError, parse_perturb
+
+    try:
+        from .tuning import _optuna
+
+        _optuna()
+        for name, v in (("--chatter-weight", args.chatter_weight), ("--peak-weight", args.peak_weight)):
+            if not 0.0 <= v < float("inf"):
+                raise TuneError(f"{name}: must be >= 0 and finite; got {v}")
+        if args.robust_c < 0.0:
+            raise TuneError(f"--robust-c: must be >= 0; got {args.robust_c}")
+        ranges = parse_perturb(args.perturb)
+        base = load_scenario(args.scenario, args.set)
+        out = Path(args.out) if args.out else Path("runs") / f"tune-{base.name}"
+        check_replaceable(out)
+        journal = Path(args.journal) if args.journal else out.with_name(out.name + ".journal")
+        robust = Robust(k=args.robust, seed=args.robust_seed, mode=args.robust_score, c=args.robust_c, ranges=ranges)
+        weights = Weights(chatter=args.chatter_weight, peak=args.peak_weight)
+        return _run(args, base, out, journal, robust, weights, EXIT_OK)
+    except TuneError as exc:
+        raise CliError(str(exc)) from None
+
+
+def _run(args, base, out, journal, robust, weights, exit_ok) -> int:
+    from .tuning import tune
+    from .tuning_output import write_tune_folder
+
+    with _bar(args.quiet) as bar:
+        task = bar.add_task("tune", total=args.trials, best="-") if bar else None
+
+        def progress(done: float, total: int, best: float) -> None:
+            if bar is not None:
+                bar.update(task, completed=min(done, total), best=_mm(best), refresh=True)
+
+        result = tune(args.scenario, trials=args.trials, space=args.range, fixed=args.set, robust=robust,
+                      weights=weights, sampler=args.sampler, seed=args.seed, workers=args.workers,
+                      batch=args.batch, timeout=args.timeout, journal=journal, study=args.study, progress=progress)
+    request = {k: v for k, v in vars(args).items() if k != "func"}
+    info = write_tune_folder(out, result, extends=args.scenario, fixed=args.set, figures=not args.no_figures,
+                             workers=args.workers, request=request)
+    if not args.quiet:
+        d, t = info["default_nominal"], info["tuned_nominal"]
+        print(f"{result.study_name}: {len(result.rows)} trials ({result.new_trials} new, {result.wall_time:.1f} s wall); "
+              f"best trial {result.best_trial}, score {_mm(result.best_value)}")
+        print(f"  default gains: rms error (2nd half) {_mm(d['rms_error_second_half_m'])}, "
+              f"collision {'yes' if d['collision'] else 'no'}")
+        print(f"  tuned gains:   rms error (2nd half) {_mm(t['rms_error_second_half_m'])}, "
+              f"collision {'yes' if t['collision'] else 'no'}")
+        if "plants_worst" in info:
+            pw = info["plants_worst"]
+            print(f"  worst of {robust.k} plants: default {_mm(pw['default_rms_2nd_half_m'])} "
+                  f"(score {_mm(pw['default_score_m'])}), tuned {_mm(pw['tuned_rms_2nd_half_m'])} "
+                  f"(score {_mm(pw['tuned_score_m'])})")
+        cpu = info["cpu"]
+        print(f"  cpu: {cpu['cores']} cores, load average {', '.join(f'{x:.1f}' for x in cpu['load_average_1_5_15min'])}")
+        print(f"wrote {out}/ (journal {journal})")
+    return exit_ok
