@@ -193,3 +193,21 @@ def test_default_space_and_fixed_keys():
     assert "controller.beta" not in keys and "controller.Lambda1" in keys and "controller.boundary_layer" in keys
     with pytest.raises(TuneError, match="nothing to tune"):
         build_space({"controller": {"name": "pd-sign"}}, [], [])
+
+
+def test_timeout_stops_after_the_first_batch(tmp_path):
+    r = _study(tmp_path, trials=50, timeout=1e-9, batch=2)
+    assert r.new_trials == 2 and len(r.rows) == 2
+
+
+def test_python_api_on_a_scenario_object(tmp_path):
+    import avsc
+    from avsc.tuning_output import write_tune_folder
+
+    sc = load_scenario("paper", SHORT)
+    r = avsc.tune(sc, trials=2, space=SMALL, workers=1)
+    assert isinstance(r.best, avsc.Scenario) and [t["trial"] for t in r.trials] == [0, 1]
+    assert r.best.controller.Lambda1 == r.best_params["controller.Lambda1"]
+    info = write_tune_folder(tmp_path / "o", r, extends=None, figures=False, workers=1)
+    assert 'extends = "base.toml"' in (tmp_path / "o" / "tuned.toml").read_text()
+    assert info["tuned_toml_reproduces_best_trial"] is True

@@ -121,6 +121,11 @@ class TuneResult:
     best_plant_scores: list = field(default_factory=list)
     config: dict = field(default_factory=dict)
 
+    @property
+    def trials(self) -> list[dict]:
+        """The trials table as one dictionary per trial (keys: :attr:`header`)."""
+        return [dict(zip(self.header, r)) for r in self.rows]
+
 
 def _resolve_base(scenario: Any, fixed: Sequence[str]) -> Scenario:
     if isinstance(scenario, Scenario):
@@ -244,7 +249,7 @@ def tune(
     batch : int, optional
         Candidates asked together (default: ``workers``).
     timeout : float, optional
-        No new batch starts after this many seconds.
+        No new batch starts after this many seconds (the first batch always runs).
     journal : str or Path, optional
         The journal file (default: a temporary file, removed at the end, so the study is not kept).
     study : str, optional
@@ -318,7 +323,7 @@ def tune(
         best = _best_value(st)
         if progress is not None:
             progress(done, trials, best)
-        while done < trials and (timeout is None or time.perf_counter() - t0 < timeout):
+        while done < trials and (timeout is None or new == 0 or time.perf_counter() - t0 < timeout):
             asked = [st.ask(dists) for _ in range(min(batch, trials - done))]
             runs = []
             for tr in asked:
@@ -367,6 +372,8 @@ def tune(
             if progress is not None:
                 progress(done, trials, best)
         wall = time.perf_counter() - t0
+        if done == 0:
+            raise TuneError(f"--study {name}: no finished trial")
         header, rows = trials_table(st, params)
         bt = st.best_trial
         best_params = {p.key: bt.params[p.key] for p in params}
