@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import pytest
 
-from avsc import compute_metrics, load_scenario, simulate
+from avsc import compute_metrics, load_run, load_scenario, simulate
 from avsc.cli import main
 from avsc.models import build_models
 from avsc.tuning import SUMMARY_KEYS, tune
@@ -75,7 +75,13 @@ def test_tuned_toml_reproduces_the_best_trial_bit_for_bit(tmp_path, capsys):
     best = min(rows, key=lambda r: float(r["score"]))
     run = tmp_path / "run"
     assert main(["run", str(out / "tuned.toml"), "--out", str(run), "-q", "--no-report"]) == 0
-    met = json.loads((run / "metrics.json").read_text())
+    # the trajectory written by `avsc run tuned.toml` is the best trial's run: its metrics, computed
+    # in one pass as for the trial (metrics.json sums chunk by chunk), equal the trial's exactly
+    res = load_run(run)
+    met = compute_metrics(res)
+    gains = [f"{k}={float(best[k])!r}" for k in best if k.startswith("controller.")]
+    trial = simulate(load_scenario("paper", SHORT + gains))
+    assert np.array_equal(res.data, trial.data)
     for k in SUMMARY_KEYS:
         if k == "status":
             assert met[k] == best[k]
