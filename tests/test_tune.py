@@ -135,6 +135,26 @@ def test_interrupt_keeps_finished_trials_and_resumes(tmp_path):
     assert r.new_trials == 4
 
 
+def test_a_ctrl_c_inside_a_run_stops_the_study_not_scores_it(tmp_path, monkeypatch):
+    import avsc.batch as batch
+
+    real, calls = batch._run_one, []
+
+    def run_one(sc, keep):
+        out = real(sc, keep)
+        calls.append(1)
+        if len(calls) == 3:  # what simulate() returns after the first Ctrl-C in this process
+            out = dataclasses.replace(out, status="interrupted")
+        return out
+
+    monkeypatch.setattr(batch, "_run_one", run_one)
+    with pytest.raises(KeyboardInterrupt, match="2 finished trials kept"):
+        _study(tmp_path, trials=6, workers=1)
+    monkeypatch.setattr(batch, "_run_one", real)
+    r = _study(tmp_path, trials=4, workers=1)
+    assert [row[1] for row in r.rows].count("fail") == 1 and "interrupted" not in [row[3] for row in r.rows]
+
+
 @pytest.mark.parametrize(
     "extra, needle",
     [

@@ -338,7 +338,10 @@ def tune(
                     progress(_done + finished[0] / len(plants), trials, best)
 
             try:
-                outcomes = iter(simulate_many(flat, workers=workers, on_outcome=on_run) if flat else [])
+                outs = simulate_many(flat, workers=workers, on_outcome=on_run) if flat else []
+                # a run in this process turns the first Ctrl-C into an "interrupted" result
+                if any(o.status == "interrupted" for o in outs):
+                    raise KeyboardInterrupt
             except KeyboardInterrupt:
                 for tr in asked:
                     st.tell(tr, state=TrialState.FAIL)
@@ -346,6 +349,7 @@ def tune(
                     f"{_complete(st)} finished trials kept in study {name!r} of {journal}; "
                     "run the same command again to resume"
                 ) from None
+            outcomes = iter(outs)
             for tr, cands in zip(asked, runs):
                 scores, fails, mets = [], [], []
                 for sc in cands:
