@@ -237,3 +237,16 @@ def test_python_api_on_a_scenario_object(tmp_path):
     info = write_tune_folder(tmp_path / "o", r, extends=None, figures=False, workers=1)
     assert 'extends = "base.toml"' in (tmp_path / "o" / "tuned.toml").read_text()
     assert info["tuned_toml_reproduces_best_trial"] is True
+
+
+def test_robust_folder_shows_default_and_tuned_gains_on_every_plant(tmp_path):
+    from avsc.tuning_output import write_tune_folder
+
+    r = _study(tmp_path, trials=2, robust=Robust(k=2, seed=1))
+    info = write_tune_folder(tmp_path / "o", r, extends="paper", fixed=SHORT, workers=1)
+    assert info["tuned_toml_reproduces_best_trial"] is True
+    assert info["plants_worst"]["tuned_score_m"] == r.best_value
+    plants = list(csv.DictReader(open(tmp_path / "o" / "plants.csv")))
+    assert [float(p["tuned_score"]) for p in plants] == r.best_plant_scores
+    for name in ("history.png", "params.png", "default_vs_tuned.png", "plants.png", "report.html"):
+        assert (tmp_path / "o" / name).stat().st_size > 0

@@ -24,7 +24,6 @@ in the order asked.  The space, the objective and the plants are in
 """
 from __future__ import annotations
 
-import copy
 import hashlib
 import json
 import math
@@ -422,28 +421,3 @@ def trials_table(study, space: Sequence[Param]) -> tuple[list[str], list[list[An
             dur,
         ])
     return header, rows
-
-
-def tuned_toml(result: TuneResult, extends: str, fixed: Sequence[str] = ()) -> str:
-    """A scenario that ``extends`` the input and sets only the best gains (and the fixed ``--set`` keys).
-
-    Every touched field is written whole from the best scenario (an indexed key such as
-    ``controller.alpha.3`` writes the whole ``alpha``; ``obstacles.*`` the whole list).
-    """
-    import tomli_w
-
-    best = result.best.model_dump(mode="python")
-    data: dict[str, Any] = {"extends": extends}
-    name = f"{result.base.name}-tuned"
-    data["name"] = name if len(name) <= 100 else result.base.name
-    data["description"] = (f"{result.base.name} with the gains of trial {result.best_trial} of study "
-                           f"{result.study_name} (score {result.best_value:.6g} m)")
-    keys = [p.key for p in result.space] + [item.partition("=")[0].strip() for item in fixed]
-    for key in keys:
-        parts = key.split(".")
-        if parts[0] == "obstacles" or len(parts) == 1:
-            data[parts[0]] = copy.deepcopy(best[parts[0]])
-            continue
-        data.setdefault(parts[0], {})[parts[1]] = copy.deepcopy(best[parts[0]][parts[1]])
-    head = "# written by avsc tune: the input scenario with the best gains found; `avsc run` this file\n"
-    return head + tomli_w.dumps(data)

@@ -16,19 +16,45 @@ file               what it holds
 """
 from __future__ import annotations
 
+import copy
 import json
 import math
 import os
 import shutil
 from pathlib import Path
-from typing import Optional, Sequence
+from typing import Any, Optional, Sequence
 
 from .batch import default_workers, simulate_many
 from .result import atomic_folder
 from .scenario import load_scenario
 from .sweep import to_csv
-from .tuning import SUMMARY_KEYS, TuneResult, _candidate, tuned_toml
+from .tuning import SUMMARY_KEYS, TuneResult, _candidate
 from .tuning_space import run_score
+
+
+def tuned_toml(result: TuneResult, extends: str, fixed: Sequence[str] = ()) -> str:
+    """A scenario that ``extends`` the input and sets only the best gains (and the fixed ``--set`` keys).
+
+    Every touched field is written whole from the best scenario (an indexed key such as
+    ``controller.alpha.3`` writes the whole ``alpha``; ``obstacles.*`` the whole list).
+    """
+    import tomli_w
+
+    best = result.best.model_dump(mode="python")
+    data: dict[str, Any] = {"extends": extends}
+    name = f"{result.base.name}-tuned"
+    data["name"] = name if len(name) <= 100 else result.base.name
+    data["description"] = (f"{result.base.name} with the gains of trial {result.best_trial} of study "
+                           f"{result.study_name} (score {result.best_value:.6g} m)")
+    keys = [p.key for p in result.space] + [item.partition("=")[0].strip() for item in fixed]
+    for key in keys:
+        parts = key.split(".")
+        if parts[0] == "obstacles" or len(parts) == 1:
+            data[parts[0]] = copy.deepcopy(best[parts[0]])
+            continue
+        data.setdefault(parts[0], {})[parts[1]] = copy.deepcopy(best[parts[0]][parts[1]])
+    head = "# written by avsc tune: the input scenario with the best gains found; `avsc run` this file\n"
+    return head + tomli_w.dumps(data)
 
 
 def _same_run(a, b) -> bool:
@@ -49,15 +75,17 @@ def cpu_note() -> dict:
 def evaluate(result: TuneResult, tuned, workers: Optional[int]) -> dict:
     """Run the default and the tuned gains on the nominal plant (kept for figures) and on every robust plant."""
     base, raw = result.base, result.base.model_dump(mode="python")
-    scs = [base, tuned]
     tuned_raw = tuned.model_dump(mode="python")
+    scs = []
     for items in result.plants:
         scs += [_candidate(raw, items, base.name), _candidate(tuned_raw, items, base.name)]
-    outs = simulate_many(scs, workers=min(workers or default_workers(), len(scs)), keep=True)
+    workers = workers or default_workers()
+    nominal = simulate_many([base, tuned], workers=min(workers, 2), keep=True)
+    outs = simulate_many(scs, workers=min(workers, len(scs)), keep=False) if scs else []
     limited = bool(base.robot.torque_limits)
-    ev = {"default": outs[0], "tuned": outs[1], "plants": []}
+    ev = {"default": nominal[0], "tuned": nominal[1], "plants": []}
     for k in range(len(result.plants)):
-        d, t = outs[2 + 2 * k], outs[3 + 2 * k]
+        d, t = outs[2 * k], outs[2 * k + 1]
         ev["plants"].append({
             "plant": k + 1,
             "items": result.plants[k],
@@ -68,7 +96,6 @@ def evaluate(result: TuneResult, tuned, workers: Optional[int]) -> dict:
             "default_collision": d.metrics["collision"],
             "tuned_collision": t.metrics["collision"],
         })
-        d.result = t.result = None
     return ev
 
 
