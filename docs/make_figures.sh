@@ -2,6 +2,7 @@
 # Regenerates the README's images with the commands the README lists:
 #   docs/fig07_path.png       Fig. 7 of `avsc run paper`
 #   docs/animation_frame.png  the frame at t = 5 s of `avsc animate runs/paper`
+#   docs/tune_5kg_*.png       the figures of the 5 kg example of "Tuning the gains"
 set -euo pipefail
 cd "$(dirname "$0")/.."
 avsc run paper --out runs/paper
@@ -9,4 +10,7 @@ avsc animate runs/paper
 avsc animate runs/paper --still 5.0
 cp runs/paper/fig07_path.png docs/fig07_path.png
 cp runs/paper/animation_frame.png docs/animation_frame.png
+I=0.10416666666666667
+avsc tune paper --set 'robot.link_masses=[5,5,5]' --set "robot.link_inertias=[$I,$I,$I]" --trials 200 --out runs/tune-5kg
+for f in history params default_vs_tuned; do cp "runs/tune-5kg/$f.png" "docs/tune_5kg_$f.png"; done
 ls -l docs/*.png
