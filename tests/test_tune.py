@@ -250,3 +250,11 @@ def test_robust_folder_shows_default_and_tuned_gains_on_every_plant(tmp_path):
     assert [float(p["tuned_score"]) for p in plants] == r.best_plant_scores
     for name in ("history.png", "params.png", "default_vs_tuned.png", "plants.png", "report.html"):
         assert (tmp_path / "o" / name).stat().st_size > 0
+
+
+def test_tpe_sampler_is_seeded_too(tmp_path):
+    a = _study(tmp_path, "ta", sampler="tpe", trials=3)
+    b = _study(tmp_path, "tb", sampler="tpe", trials=3)
+    assert [_cells(r) for r in a.rows] == [_cells(r) for r in b.rows]
+    with pytest.raises(TuneError, match="--sampler: must be one of"):
+        _study(tmp_path, "tc", sampler="grid")
