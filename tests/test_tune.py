@@ -97,10 +97,15 @@ def test_tuned_toml_reproduces_the_best_trial_bit_for_bit(tmp_path, capsys):
     assert json.loads((out / "tune.json").read_text())["new_trials"] == 0
 
 
-def test_failed_runs_are_penalised_not_fatal(tmp_path):
+def test_failed_runs_are_penalised_not_fatal(tmp_path, capsys):
     # every command reaches the 0.5 N m torque limit: all trials fail and the study still ends
     r = _study(tmp_path, fixed=SHORT + ["robot.torque_limits=[0.5, 0.5, 0.5]"], trials=3)
     assert all(row[1] == "complete" and row[3] == "torque limit" and row[2] >= 1.0 for row in r.rows)
+    out = tmp_path / "o"
+    argv = ["tune", "paper", "--trials", "2", "--workers", "1", "--no-figures", "--out", str(out),
+            "--set", SHORT[0], "--set", "robot.torque_limits=[0.5, 0.5, 0.5]"]
+    assert main(argv) == 0
+    assert "no trial passed: the best one failed (torque limit)" in capsys.readouterr().out
     w = Weights()
     ok = {"status": "ok", "all_finite": True, "collision": False, "rms_error_second_half_m": 1e-3,
           "torque_variation_per_s": 1e6, "peak_torque": 100.0, "rms_error_m": 2e-3, "faults": {"saturated_fraction": 0.0}}

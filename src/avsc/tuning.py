@@ -27,6 +27,8 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import os
+import tempfile
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -304,11 +306,7 @@ def tune(
     name = study or f"tune-{base.name}"
     tmp_journal = None
     if journal is None:
-        import tempfile
-
         fd, tmp_journal = tempfile.mkstemp(prefix="avsc-tune-", suffix=".journal")
-        import os
-
         os.close(fd)
         journal = tmp_journal
     try:

@@ -136,6 +136,8 @@ def _run(args, base, out, journal, robust, weights, exit_ok) -> int:
               f"collision {'yes' if d['collision'] else 'no'}")
         print(f"  tuned gains:   rms error (2nd half) {_mm(t['rms_error_second_half_m'])}, "
               f"collision {'yes' if t['collision'] else 'no'}")
+        if info["best_failure"]:
+            print(f"  no trial passed: the best one failed ({info['best_failure']}); widen the space with --range")
         if "plants_worst" in info:
             pw = info["plants_worst"]
             print(f"  worst of {robust.k} plants: default {_mm(pw['default_rms_2nd_half_m'])} "
