@@ -3,6 +3,7 @@
 #   docs/fig07_path.png       Fig. 7 of `avsc run paper`
 #   docs/animation_frame.png  the frame at t = 5 s of `avsc animate runs/paper`
 #   docs/tune_5kg_*.png       the figures of the 5 kg example of "Tuning the gains"
+#   docs/tune_payload_robust_plants.png  its --robust 8 example
 set -euo pipefail
 cd "$(dirname "$0")/.."
 avsc run paper --out runs/paper
@@ -13,4 +14,6 @@ cp runs/paper/animation_frame.png docs/animation_frame.png
 I=0.10416666666666667
 avsc tune paper --set 'robot.link_masses=[5,5,5]' --set "robot.link_inertias=[$I,$I,$I]" --trials 200 --out runs/tune-5kg
 for f in history params default_vs_tuned; do cp "runs/tune-5kg/$f.png" "docs/tune_5kg_$f.png"; done
+avsc tune paper-payload --robust 8 --trials 120 --out runs/tune-payload-robust
+cp runs/tune-payload-robust/plants.png docs/tune_payload_robust_plants.png
 ls -l docs/*.png
