@@ -20,6 +20,7 @@ from .sim.simulate import simulate  # noqa: E402
 from .results.result import Result, load_run  # noqa: E402
 from .results.metrics import compute_metrics  # noqa: E402
 from .studies.batch import RunOutcome, simulate_many  # noqa: E402
+from .studies.tune import tune  # noqa: E402  (optuna is imported only when a study runs)
 
 __all__ = [
     "Scenario",
@@ -31,5 +32,6 @@ __all__ = [
     "Result",
     "load_run",
     "compute_metrics",
+    "tune",
 ]
 __version__ = "0.1.0"
