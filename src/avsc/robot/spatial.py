@@ -1,0 +1,466 @@
+"""Kinematics of a spatial serial arm of hinge joints (pose task, m = 6, k = n - 6 = 1).
+
+Geometry only (frames, axes, capsules): no mass or inertia, so the controller
+may use all of it.  The arrays come from :func:`avsc.robot.load.load_arm`.
+
+Conventions
+-----------
+* ``n`` hinge joints.  Body ``i`` carries joint ``i``; before its joint moves,
+  it sits at the fixed pose ``(T_pos[i], T_rot[i])`` in the frame of body
+  ``i - 1`` (of the world for ``i = 0``); the end-effector frame sits at
+  ``(T_pos[n], T_rot[n])`` in body ``n - 1``.  Joint ``i`` turns body ``i`` by
+  ``q_i - q_ref_i`` about the unit axis ``j_axis[i]`` through the point
+  ``j_pos[i]``, both in body ``i``'s frame (MuJoCo's hinge convention).
+* Frames: ``R[i], p[i]`` (i < n) is body ``i`` in the world after its joint,
+  ``R[n], p[n]`` the end effector; ``w[i]`` and ``o[i]`` are joint ``i``'s axis
+  and anchor in the world.
+* The pose task ``x = (p_e, r)`` [m, rad]: the end-effector position and the
+  orientation error ``r = log(R_e R_ref^T)`` as a rotation vector (world
+  frame) about a fixed reference orientation ``R_ref``.  Its Jacobian is
+  ``J = [J_v; A(r) J_w]`` with the geometric Jacobian ``(J_v, J_w)`` and
+  ``A(r) = J_l(r)^{-1}``, the inverse left Jacobian of SO(3), because
+  ``d/dt log(E) = J_l(r)^{-1} w`` for ``E' = [w]x E``.  ``A`` is smooth for
+  ``|r| < 2 pi``, but ``log`` itself is not differentiable at ``|r| = pi``
+  (180 deg of orientation error), where ``r`` jumps: choose ``R_ref`` equal
+  to the desired orientation so that the task stays near ``r = 0``.
+* Derivatives in q are stored as in the planar module:
+  ``dJ[i, :, j] = d J[:, j] / d q_i`` and ``dN[i] = d N / d q_i``.
+* The null-space basis for k = 1 is the generalized cross product of the six
+  rows of ``J``: ``N[i, 0] = (-1)^i det(J without column i)``.  ``J N = 0``,
+  ``|N|^2 = det(J J^T)`` (Cauchy-Binet), so ``N`` vanishes only where ``J``
+  loses rank; it is a polynomial in the entries of ``J``, hence smooth.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+
+class SpatialKin(NamedTuple):
+    """Geometry of a spatial arm, as plain arrays (see the module conventions).
+
+    T_pos : (n+1, 3)  T_rot : (n+1, 3, 3)  j_pos, j_axis : (n, 3)  q_ref : (n,)
+    cap_link : (c,) int, the body carrying capsule ``c`` (-1: the fixed base,
+    whose capsule ends are given in the world frame); cap_a, cap_b : (c, 3)
+    capsule end points in that body's frame [m]; cap_r : (c,) radii [m].
+    """
+
+    T_pos: np.ndarray
+    T_rot: np.ndarray
+    j_pos: np.ndarray
+    j_axis: np.ndarray
+    q_ref: np.ndarray
+    cap_link: np.ndarray
+    cap_a: np.ndarray
+    cap_b: np.ndarray
+    cap_r: np.ndarray
+
+
+@njit(cache=True, inline="always")
+def _cross(a0, a1, a2, b0, b1, b2):
+    return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+
+
+@njit(cache=True)
+def frames_into(kin, q, R, p, w, o):
+    """World frames of every body, the end effector, the joint axes and anchors.
+
+    Parameters
+    ----------
+    kin : SpatialKin
+    q : (n,) joint angles [rad]
+    R : (n+1, 3, 3) out, p : (n+1, 3) out
+        Body ``i`` after its joint (``i < n``) and the end effector (``i = n``).
+    w : (n, 3) out, o : (n, 3) out
+        Joint axes (unit) and anchors [m] in the world.
+    """
+    n = q.shape[0]
+    Rb = np.empty((3, 3))
+    Rq = np.empty((3, 3))
+    for i in range(n + 1):
+        # pre-joint pose of body i (or of the end effector) from its parent's frame
+        for a in range(3):
+            s = kin.T_pos[i, a]
+            if i > 0:
+                s = p[i - 1, a]
+                for c in range(3):
+                    s += R[i - 1, a, c] * kin.T_pos[i, c]
+            p[i, a] = s
+            for b in range(3):
+                if i > 0:
+                    s = 0.0
+                    for c in range(3):
+                        s += R[i - 1, a, c] * kin.T_rot[i, c, b]
+                else:
+                    s = kin.T_rot[i, a, b]
+                Rb[a, b] = s
+        if i == n:
+            R[n] = Rb
+            break
+        ux, uy, uz = kin.j_axis[i, 0], kin.j_axis[i, 1], kin.j_axis[i, 2]
+        th = q[i] - kin.q_ref[i]
+        c_, s_ = np.cos(th), np.sin(th)
+        v = 1.0 - c_
+        Rq[0, 0] = c_ + ux * ux * v
+        Rq[0, 1] = ux * uy * v - uz * s_
+        Rq[0, 2] = ux * uz * v + uy * s_
+        Rq[1, 0] = uy * ux * v + uz * s_
+        Rq[1, 1] = c_ + uy * uy * v
+        Rq[1, 2] = uy * uz * v - ux * s_
+        Rq[2, 0] = uz * ux * v - uy * s_
+        Rq[2, 1] = uz * uy * v + ux * s_
+        Rq[2, 2] = c_ + uz * uz * v
+        for a in range(3):
+            wa = 0.0
+            oa = p[i, a]
+            for c in range(3):
+                wa += Rb[a, c] * kin.j_axis[i, c]
+                oa += Rb[a, c] * kin.j_pos[i, c]
+            w[i, a] = wa
+            o[i, a] = oa
+            for b in range(3):
+                s = 0.0
+                for c in range(3):
+                    s += Rb[a, c] * Rq[c, b]
+                R[i, a, b] = s
+        for a in range(3):
+            s = o[i, a]
+            for c in range(3):
+                s -= R[i, a, c] * kin.j_pos[i, c]
+            p[i, a] = s
+
+
+@njit(cache=True)
+def rotation_log(E, r):
+    """Rotation vector ``r`` (3,) [rad] of the rotation matrix ``E`` (|r| <= pi)."""
+    vx = 0.5 * (E[2, 1] - E[1, 2])
+    vy = 0.5 * (E[0, 2] - E[2, 0])
+    vz = 0.5 * (E[1, 0] - E[0, 1])
+    s = np.sqrt(vx * vx + vy * vy + vz * vz)
+    c = 0.5 * (E[0, 0] + E[1, 1] + E[2, 2] - 1.0)
+    th = np.arctan2(s, c)
+    if c > -0.99:
+        k = 1.0 + th * th / 6.0 if s < 1e-8 else th / s
+        r[0], r[1], r[2] = k * vx, k * vy, k * vz
+        return
+    # near pi: the axis from the symmetric part (1 - cos) a a^T
+    best, col = -1.0, 0
+    for a in range(3):
+        if E[a, a] > best:
+            best, col = E[a, a], a
+    ax = np.empty(3)
+    for a in range(3):
+        ax[a] = 0.5 * (E[a, col] + E[col, a]) - (c if a == col else 0.0)
+    nrm = np.sqrt(ax[0] ** 2 + ax[1] ** 2 + ax[2] ** 2)
+    sg = 1.0 if ax[0] * vx + ax[1] * vy + ax[2] * vz >= 0.0 else -1.0
+    for a in range(3):
+        r[a] = sg * th * ax[a] / nrm
+
+
+@njit(cache=True, inline="always")
+def _jl_inv_coeffs(th):
+    """``f(th) = 1/th^2 - (1 + cos th)/(2 th sin th)`` and ``g = f'(th)/th``."""
+    if th < 0.1:
+        t2 = th * th
+        return (1.0 / 12.0 + t2 / 720.0 + t2 * t2 / 30240.0,
+                1.0 / 360.0 + t2 / 7560.0 + t2 * t2 / 201600.0)
+    s, c = np.sin(th), np.cos(th)
+    f = 1.0 / (th * th) - (1.0 + c) / (2.0 * th * s)
+    g = -2.0 / th ** 4 + (th + s) / (2.0 * th ** 3 * (1.0 - c))
+    return f, g
+
+
+@njit(cache=True)
+def jl_inv_into(r, A):
+    """``A = J_l(r)^{-1} = I - [r]/2 + f(|r|) [r]^2`` (3, 3), the inverse left Jacobian of SO(3)."""
+    th = np.sqrt(r[0] ** 2 + r[1] ** 2 + r[2] ** 2)
+    f, _ = _jl_inv_coeffs(th)
+    rr = r[0] ** 2 + r[1] ** 2 + r[2] ** 2
+    for a in range(3):
+        for b in range(3):
+            A[a, b] = f * (r[a] * r[b] - (rr if a == b else 0.0)) + (1.0 if a == b else 0.0)
+    A[0, 1] += 0.5 * r[2]
+    A[1, 0] -= 0.5 * r[2]
+    A[0, 2] -= 0.5 * r[1]
+    A[2, 0] += 0.5 * r[1]
+    A[1, 2] += 0.5 * r[0]
+    A[2, 1] -= 0.5 * r[0]
+
+
+@njit(cache=True)
+def jl_inv_dr_into(r, dA):
+    """``dA[k] = d A / d r_k`` (3, 3, 3) for :func:`jl_inv_into`."""
+    th = np.sqrt(r[0] ** 2 + r[1] ** 2 + r[2] ** 2)
+    f, g = _jl_inv_coeffs(th)
+    rr = th * th
+    for k in range(3):
+        for a in range(3):
+            for b in range(3):
+                # [r]^2 = r r^T - |r|^2 I ; d/dr_k = e_k r^T + r e_k^T - 2 r_k I
+                sq = r[a] * r[b] - (rr if a == b else 0.0)
+                dsq = ((r[b] if a == k else 0.0) + (r[a] if b == k else 0.0)
+                       - (2.0 * r[k] if a == b else 0.0))
+                dA[k, a, b] = g * r[k] * sq + f * dsq
+        # -[e_k]/2
+        k1, k2 = (k + 1) % 3, (k + 2) % 3
+        dA[k, k1, k2] += 0.5
+        dA[k, k2, k1] -= 0.5
+
+
+@njit(cache=True)
+def geometric_jacobian_into(pe, w, o, Jg):
+    """Geometric Jacobian ``Jg = [J_v; J_w]`` (6, n) of the point ``pe`` (3,) carried by the tip."""
+    n = w.shape[0]
+    for j in range(n):
+        cx, cy, cz = _cross(w[j, 0], w[j, 1], w[j, 2], pe[0] - o[j, 0], pe[1] - o[j, 1], pe[2] - o[j, 2])
+        Jg[0, j], Jg[1, j], Jg[2, j] = cx, cy, cz
+        Jg[3, j], Jg[4, j], Jg[5, j] = w[j, 0], w[j, 1], w[j, 2]
+
+
+@njit(cache=True)
+def geometric_jacobian_dq_into(pe, w, o, dJg):
+    """``dJg[i, :, j] = d Jg[:, j] / d q_i`` (n, 6, n) for :func:`geometric_jacobian_into`."""
+    n = w.shape[0]
+    for i in range(n):
+        for j in range(n):
+            if i < j:
+                # d w_j = w_i x w_j ;  d v_j = (w_i x w_j) x (pe - o_j) + w_j x (w_i x (pe - o_j))
+                ax, ay, az = _cross(w[i, 0], w[i, 1], w[i, 2], w[j, 0], w[j, 1], w[j, 2])
+                dx, dy, dz = pe[0] - o[j, 0], pe[1] - o[j, 1], pe[2] - o[j, 2]
+                bx, by, bz = _cross(ax, ay, az, dx, dy, dz)
+                ux, uy, uz = _cross(w[i, 0], w[i, 1], w[i, 2], dx, dy, dz)
+                cx, cy, cz = _cross(w[j, 0], w[j, 1], w[j, 2], ux, uy, uz)
+                dJg[i, 0, j], dJg[i, 1, j], dJg[i, 2, j] = bx + cx, by + cy, bz + cz
+                dJg[i, 3, j], dJg[i, 4, j], dJg[i, 5, j] = ax, ay, az
+            else:
+                # only the tip moves: d v_j = w_j x (w_i x (pe - o_i))
+                ux, uy, uz = _cross(w[i, 0], w[i, 1], w[i, 2],
+                                    pe[0] - o[i, 0], pe[1] - o[i, 1], pe[2] - o[i, 2])
+                cx, cy, cz = _cross(w[j, 0], w[j, 1], w[j, 2], ux, uy, uz)
+                dJg[i, 0, j], dJg[i, 1, j], dJg[i, 2, j] = cx, cy, cz
+                dJg[i, 3, j] = 0.0
+                dJg[i, 4, j] = 0.0
+                dJg[i, 5, j] = 0.0
+
+
+@njit(cache=True)
+def pose_task_into(R, p, R_ref, Jg, x, J):
+    """Pose task ``x`` (6,) and its Jacobian ``J`` (6, n) from the frames and ``Jg``.
+
+    ``x = (p_e, log(R_e R_ref^T))``, ``J = [J_v; A(r) J_w]`` (module conventions).
+    """
+    n = Jg.shape[1]
+    E = np.empty((3, 3))
+    for a in range(3):
+        x[a] = p[n, a]
+        for b in range(3):
+            s = 0.0
+            for c in range(3):
+                s += R[n, a, c] * R_ref[b, c]
+            E[a, b] = s
+    r = np.empty(3)
+    rotation_log(E, r)
+    x[3], x[4], x[5] = r[0], r[1], r[2]
+    A = np.empty((3, 3))
+    jl_inv_into(r, A)
+    for j in range(n):
+        J[0, j], J[1, j], J[2, j] = Jg[0, j], Jg[1, j], Jg[2, j]
+        for a in range(3):
+            J[3 + a, j] = A[a, 0] * Jg[3, j] + A[a, 1] * Jg[4, j] + A[a, 2] * Jg[5, j]
+
+
+@njit(cache=True)
+def pose_task_dq_into(x, J, Jg, dJg, dJ):
+    """``dJ[i, :, j] = d J[:, j] / d q_i`` (n, 6, n) of the pose task (with dA/dr)."""
+    n = J.shape[1]
+    r = x[3:6]
+    A = np.empty((3, 3))
+    dA = np.empty((3, 3, 3))
+    jl_inv_into(r, A)
+    jl_inv_dr_into(r, dA)
+    for i in range(n):
+        for j in range(n):
+            dJ[i, 0, j], dJ[i, 1, j], dJ[i, 2, j] = dJg[i, 0, j], dJg[i, 1, j], dJg[i, 2, j]
+            for a in range(3):
+                s = 0.0
+                for b in range(3):
+                    s += A[a, b] * dJg[i, 3 + b, j]
+                    dAab = dA[0, a, b] * J[3, i] + dA[1, a, b] * J[4, i] + dA[2, a, b] * J[5, i]
+                    s += dAab * Jg[3 + b, j]
+                dJ[i, 3 + a, j] = s
+
+
+@njit(cache=True)
+def jacobian_dot_into(dJ, dq, Jd):
+    """``Jd = sum_i dJ[i] dq_i``: the time derivative of a Jacobian (m, n)."""
+    n, m = dJ.shape[0], dJ.shape[1]
+    for a in range(m):
+        for j in range(dJ.shape[2]):
+            s = 0.0
+            for i in range(n):
+                s += dJ[i, a, j] * dq[i]
+            Jd[a, j] = s
+
+
+@njit(cache=True)
+def _det_without_column(J, skip, M):
+    """``det`` of the square matrix ``J`` (m, m+1) without column ``skip`` (Gauss, partial pivoting)."""
+    m = J.shape[0]
+    for a in range(m):
+        c = 0
+        for j in range(m + 1):
+            if j != skip:
+                M[a, c] = J[a, j]
+                c += 1
+    det = 1.0
+    for k in range(m):
+        piv, big = k, abs(M[k, k])
+        for a in range(k + 1, m):
+            if abs(M[a, k]) > big:
+                piv, big = a, abs(M[a, k])
+        if big == 0.0:
+            return 0.0
+        if piv != k:
+            for b in range(k, m):
+                M[k, b], M[piv, b] = M[piv, b], M[k, b]
+            det = -det
+        det *= M[k, k]
+        inv = 1.0 / M[k, k]
+        for a in range(k + 1, m):
+            f = M[a, k] * inv
+            if f != 0.0:
+                for b in range(k + 1, m):
+                    M[a, b] -= f * M[k, b]
+    return det
+
+
+@njit(cache=True)
+def null_space_into(J, N):
+    """Generalized cross product ``N[i, 0] = (-1)^i det(J without column i)`` (n, 1), n = m + 1."""
+    m = J.shape[0]
+    M = np.empty((m, m))
+    for i in range(m + 1):
+        d = _det_without_column(J, i, M)
+        N[i, 0] = -d if i % 2 else d
+
+
+@njit(cache=True)
+def null_space_dq_into(J, dJ, N, dN):
+    """``dN[k] = d N / d q_k`` (n, n, 1) for :func:`null_space_into`.
+
+    With ``c = N[:, 0]`` and ``J^+ = J^T (J J^T)^{-1}``:
+    ``dc = -J^+ dJ c + tr(J^+ dJ) c``, which follows from ``J c = 0`` and
+    ``|c|^2 = det(J J^T)``.  Needs ``J`` of full rank (where ``N != 0``).
+    """
+    m, n = J.shape[0], J.shape[1]
+    # G = J J^T, then Jp = J^T G^{-1} via Gauss-Jordan on [G | I]
+    G = np.empty((m, 2 * m))
+    for a in range(m):
+        for b in range(m):
+            s = 0.0
+            for j in range(n):
+                s += J[a, j] * J[b, j]
+            G[a, b] = s
+            G[a, m + b] = 1.0 if a == b else 0.0
+    for k in range(m):
+        piv, big = k, abs(G[k, k])
+        for a in range(k + 1, m):
+            if abs(G[a, k]) > big:
+                piv, big = a, abs(G[a, k])
+        if piv != k:
+            for b in range(2 * m):
+                G[k, b], G[piv, b] = G[piv, b], G[k, b]
+        inv = 1.0 / G[k, k]
+        for b in range(2 * m):
+            G[k, b] *= inv
+        for a in range(m):
+            if a != k and G[a, k] != 0.0:
+                f = G[a, k]
+                for b in range(2 * m):
+                    G[a, b] -= f * G[k, b]
+    Jp = np.empty((n, m))
+    for j in range(n):
+        for b in range(m):
+            s = 0.0
+            for a in range(m):
+                s += J[a, j] * G[a, m + b]
+            Jp[j, b] = s
+    u = np.empty(m)
+    for k in range(n):
+        tr = 0.0
+        for a in range(m):
+            s = 0.0
+            for j in range(n):
+                s += dJ[k, a, j] * N[j, 0]
+                tr += Jp[j, a] * dJ[k, a, j]
+            u[a] = s
+        for j in range(n):
+            s = 0.0
+            for a in range(m):
+                s += Jp[j, a] * u[a]
+            dN[k, j, 0] = tr * N[j, 0] - s
+
+
+@njit(cache=True)
+def capsule_points_into(kin, R, p, A, B):
+    """World end points ``A, B`` (c, 3) [m] of the link capsules, from :func:`frames_into`."""
+    for c in range(kin.cap_link.shape[0]):
+        L = kin.cap_link[c]
+        for a in range(3):
+            if L < 0:
+                A[c, a] = kin.cap_a[c, a]
+                B[c, a] = kin.cap_b[c, a]
+            else:
+                sa, sb = p[L, a], p[L, a]
+                for b in range(3):
+                    sa += R[L, a, b] * kin.cap_a[c, b]
+                    sb += R[L, a, b] * kin.cap_b[c, b]
+                A[c, a], B[c, a] = sa, sb
+
+
+# --- allocating wrappers for interactive use and tests --------------------------------------
+
+def frames(kin: SpatialKin, q: np.ndarray):
+    """``(R, p, w, o)`` of :func:`frames_into`, freshly allocated."""
+    n = q.shape[0]
+    R, p = np.empty((n + 1, 3, 3)), np.empty((n + 1, 3))
+    w, o = np.empty((n, 3)), np.empty((n, 3))
+    frames_into(kin, np.ascontiguousarray(q, dtype=np.float64), R, p, w, o)
+    return R, p, w, o
+
+
+def pose_task(kin: SpatialKin, q: np.ndarray, R_ref: np.ndarray):
+    """``(x (6,), J (6, n), dJ (n, 6, n))`` of the pose task at ``q``."""
+    n = q.shape[0]
+    R, p, w, o = frames(kin, q)
+    Jg, dJg = np.empty((6, n)), np.empty((n, 6, n))
+    geometric_jacobian_into(p[n], w, o, Jg)
+    geometric_jacobian_dq_into(p[n], w, o, dJg)
+    x, J, dJ = np.empty(6), np.empty((6, n)), np.empty((n, 6, n))
+    R_ref = np.ascontiguousarray(R_ref, dtype=np.float64)
+    pose_task_into(R, p, R_ref, Jg, x, J)
+    pose_task_dq_into(x, J, Jg, dJg, dJ)
+    return x, J, dJ
+
+
+def null_space(J: np.ndarray, dJ: np.ndarray | None = None):
+    """``N`` (n, 1) of :func:`null_space_into`, and ``dN`` (n, n, 1) when ``dJ`` is given."""
+    m, n = J.shape
+    N = np.empty((n, 1))
+    null_space_into(J, N)
+    if dJ is None:
+        return N
+    dN = np.empty((n, n, 1))
+    null_space_dq_into(J, dJ, N, dN)
+    return N, dN
+
+
+def capsule_points(kin: SpatialKin, q: np.ndarray):
+    """World capsule end points ``(A, B)``, each (c, 3) [m]."""
+    R, p, _, _ = frames(kin, q)
+    c = kin.cap_link.shape[0]
+    A, B = np.empty((c, 3)), np.empty((c, 3))
+    capsule_points_into(kin, R, p, A, B)
+    return A, B
