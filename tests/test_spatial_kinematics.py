@@ -1,0 +1,172 @@
+"""Compiled spatial kinematics against MuJoCo, finite differences and the identities of N."""
+import numpy as np
+import pytest
+
+mujoco = pytest.importorskip("mujoco")
+
+from avsc.robot import spatial as S  # noqa: E402
+from avsc.robot.load import load_arm  # noqa: E402
+
+ARMS = ("panda", "iiwa14")
+POSES = 8
+
+
+@pytest.fixture(scope="module", params=ARMS)
+def arm(request):
+    return load_arm(request.param)
+
+
+def _random_q(arm, rng):
+    lo = np.where(np.isfinite(arm.q_min), arm.q_min, -np.pi)
+    hi = np.where(np.isfinite(arm.q_max), arm.q_max, np.pi)
+    return rng.uniform(lo, hi)
+
+
+def _rot_from_vec(r):
+    quat = np.empty(4)
+    th = np.linalg.norm(r)
+    mujoco.mju_axisAngle2Quat(quat, r / th if th > 0 else np.array([1.0, 0, 0]), th)
+    E = np.empty(9)
+    mujoco.mju_quat2Mat(E, quat)
+    return E.reshape(3, 3)
+
+
+def test_frames_jacobian_and_jdot_match_mujoco(arm):
+    m = arm.model
+    d = mujoco.MjData(m)
+    sid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, arm.end_effector)
+    geoms = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, g) for g in arm.capsule_names]
+    rng = np.random.default_rng(1)
+    n = arm.n
+    worst = np.zeros(5)
+    for _ in range(POSES):
+        q, dq = _random_q(arm, rng), rng.normal(size=n)
+        d.qpos[arm.qpos_adr], d.qvel[arm.dof_adr] = q, dq
+        mujoco.mj_forward(m, d)
+        R, p, w, o = S.frames(arm.kin, q)
+        Jg, dJg, Jd = np.empty((6, n)), np.empty((n, 6, n)), np.empty((6, n))
+        S.geometric_jacobian_into(p[n], w, o, Jg)
+        S.geometric_jacobian_dq_into(p[n], w, o, dJg)
+        S.jacobian_dot_into(dJg, dq, Jd)
+        jp, jr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+        mujoco.mj_jacSite(m, d, jp, jr, sid)
+        jdp, jdr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+        mujoco.mj_jacDot(m, d, jdp, jdr, d.site_xpos[sid], m.site_bodyid[sid])
+        A, B = S.capsule_points(arm.kin, q)
+        half = m.geom_size[geoms, 1][:, None] * d.geom_xmat[geoms].reshape(-1, 3, 3)[:, :, 2]
+        worst = np.maximum(worst, [
+            np.abs(p[n] - d.site_xpos[sid]).max(),
+            np.abs(R[n] - d.site_xmat[sid].reshape(3, 3)).max(),
+            np.abs(Jg - np.vstack([jp, jr])[:, arm.dof_adr]).max(),
+            np.abs(Jd - np.vstack([jdp, jdr])[:, arm.dof_adr]).max(),
+            max(np.abs(A - (d.geom_xpos[geoms] - half)).max(), np.abs(B - (d.geom_xpos[geoms] + half)).max()),
+        ])
+        for i in range(n):   # body frames and joint axes too
+            b = m.jnt_bodyid[i]
+            assert np.abs(p[i] - d.xpos[b]).max() < 1e-10
+            assert np.abs(w[i] - d.xaxis[i]).max() < 1e-10
+            assert np.abs(o[i] - d.xanchor[i]).max() < 1e-10
+    print(arm.name, "worst |FK pos|, |FK rot|, |J|, |Jdot|, |capsules|:", worst)
+    assert np.all(worst < 1e-10)
+
+
+def test_pose_task_orientation_is_the_rotation_vector(arm):
+    rng = np.random.default_rng(2)
+    for _ in range(POSES):
+        q = _random_q(arm, rng)
+        R, p, _, _ = S.frames(arm.kin, q)
+        R_ref = _rot_from_vec(rng.normal(size=3) * 0.8)
+        x, _, _ = S.pose_task(arm.kin, q, R_ref)
+        E = R[arm.n] @ R_ref.T
+        quat, r = np.empty(4), np.empty(3)
+        mujoco.mju_mat2Quat(quat, E.ravel())
+        mujoco.mju_quat2Vel(r, quat, 1.0)
+        np.testing.assert_allclose(x[:3], p[arm.n], atol=1e-14)
+        np.testing.assert_allclose(x[3:], r, atol=1e-10)
+
+
+def _fd(fun, q, h=1e-6):
+    cols = []
+    for i in range(q.size):
+        e = np.zeros_like(q)
+        e[i] = h
+        cols.append((fun(q + e) - fun(q - e)) / (2 * h))
+    return np.stack(cols)
+
+
+def test_task_jacobian_and_its_derivatives_against_finite_differences(arm):
+    rng = np.random.default_rng(3)
+    R_ref = _rot_from_vec(np.array([0.3, -0.5, 0.4]))
+    for _ in range(4):
+        q = _random_q(arm, rng)
+        x, J, dJ = S.pose_task(arm.kin, q, R_ref)
+        Jfd = _fd(lambda z: S.pose_task(arm.kin, z, R_ref)[0], q).T
+        np.testing.assert_allclose(J, Jfd, atol=1e-8)
+        dJfd = _fd(lambda z: S.pose_task(arm.kin, z, R_ref)[1], q)
+        np.testing.assert_allclose(dJ, dJfd, atol=1e-7)
+        N, dN = S.null_space(J, dJ)
+        dNfd = _fd(lambda z: S.null_space(S.pose_task(arm.kin, z, R_ref)[1]), q)
+        scale = max(1.0, np.abs(dN).max())
+        np.testing.assert_allclose(dN, dNfd, atol=1e-7 * scale)
+
+
+def test_null_space_identities(arm):
+    rng = np.random.default_rng(4)
+    for _ in range(POSES):
+        q = _random_q(arm, rng)
+        _, J, _ = S.pose_task(arm.kin, q, np.eye(3))
+        N = S.null_space(J)
+        assert np.abs(J @ N).max() < 1e-12 * max(1.0, np.abs(N).max())
+        assert (N ** 2).sum() == pytest.approx(np.linalg.det(J @ J.T), rel=1e-10)
+        # it is the (unnormalised) null direction of J: an independent SVD agrees
+        v = np.linalg.svd(J)[2][-1]
+        assert abs(abs(v @ N[:, 0]) / np.linalg.norm(N) - 1.0) < 1e-9
+
+
+def test_null_space_is_a_polynomial_cofactor_vector():
+    rng = np.random.default_rng(5)
+    J = rng.normal(size=(6, 7))
+    N = S.null_space(J)
+    ref = [(-1) ** i * np.linalg.det(np.delete(J, i, axis=1)) for i in range(7)]
+    np.testing.assert_allclose(N[:, 0], ref, rtol=1e-12, atol=1e-14)
+    J[:, 3] = J[:, 1] + J[:, 2]          # a known null vector (0, 1, 1, -1, 0, 0, 0)
+    N = S.null_space(J)[:, 0]
+    np.testing.assert_allclose(N / N[1], [0, 1, 1, -1, 0, 0, 0], atol=1e-12)
+    J[:, 5] = J[:, 0]                    # rank 5: N vanishes (no division anywhere)
+    assert np.abs(S.null_space(J)).max() < 1e-12
+
+
+@pytest.mark.parametrize("theta", [0.0, 1e-9, 0.05, 0.0999999, 0.1000001, 1.0, 2.5, 3.1])
+def test_inverse_left_jacobian_and_its_derivative(theta):
+    rng = np.random.default_rng(int(theta * 1e3))
+    axis = rng.normal(size=3)
+    r = theta * axis / np.linalg.norm(axis)
+    A, dA = np.empty((3, 3)), np.empty((3, 3, 3))
+    S.jl_inv_into(r, A)
+    S.jl_inv_dr_into(r, dA)
+    K = np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]])
+    if theta > 1e-3:   # the left Jacobian J_l(r), written independently (series near 0)
+        a, b = (1 - np.cos(theta)) / theta ** 2, (theta - np.sin(theta)) / theta ** 3
+    else:
+        a, b = 0.5 - theta ** 2 / 24, 1 / 6 - theta ** 2 / 120
+    Jl = np.eye(3) + a * K + b * K @ K
+    np.testing.assert_allclose(A @ Jl, np.eye(3), atol=1e-13)
+
+    def a_of(z):
+        out = np.empty((3, 3))
+        S.jl_inv_into(z, out)
+        return out
+
+    np.testing.assert_allclose(dA, _fd(a_of, r, 1e-6), atol=1e-9)
+
+
+@pytest.mark.parametrize("theta", [1e-12, 0.3, 3.0, 3.13, np.pi - 1e-7, np.pi])
+def test_rotation_log_inverts_exp(theta):
+    rng = np.random.default_rng(7)
+    axis = rng.normal(size=3)
+    axis /= np.linalg.norm(axis)
+    E = _rot_from_vec(theta * axis)
+    r = np.empty(3)
+    S.rotation_log(E, r)
+    assert np.linalg.norm(r) == pytest.approx(theta, abs=1e-9)
+    np.testing.assert_allclose(_rot_from_vec(r), E, atol=1e-12)
