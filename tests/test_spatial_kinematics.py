@@ -5,7 +5,9 @@ import pytest
 mujoco = pytest.importorskip("mujoco")
 
 from avsc.robot import spatial as S  # noqa: E402
+from avsc.robot import spatial_null as SN  # noqa: E402
 from avsc.robot.load import load_arm  # noqa: E402
+from avsc.robot.spatial_step import new_work, pose_kinematics_into  # noqa: E402
 
 ARMS = ("panda", "iiwa14")
 POSES = 8
@@ -104,8 +106,8 @@ def test_task_jacobian_and_its_derivatives_against_finite_differences(arm):
         np.testing.assert_allclose(J, Jfd, atol=1e-8)
         dJfd = _fd(lambda z: S.pose_task(arm.kin, z, R_ref)[1], q)
         np.testing.assert_allclose(dJ, dJfd, atol=1e-7)
-        N, dN = S.null_space(J, dJ)
-        dNfd = _fd(lambda z: S.null_space(S.pose_task(arm.kin, z, R_ref)[1]), q)
+        N, dN = SN.null_space(J, dJ)
+        dNfd = _fd(lambda z: SN.null_space(S.pose_task(arm.kin, z, R_ref)[1]), q)
         scale = max(1.0, np.abs(dN).max())
         np.testing.assert_allclose(dN, dNfd, atol=1e-7 * scale)
 
@@ -115,7 +117,7 @@ def test_null_space_identities(arm):
     for _ in range(POSES):
         q = _random_q(arm, rng)
         _, J, _ = S.pose_task(arm.kin, q, np.eye(3))
-        N = S.null_space(J)
+        N = SN.null_space(J)
         assert np.abs(J @ N).max() < 1e-12 * max(1.0, np.abs(N).max())
         assert (N ** 2).sum() == pytest.approx(np.linalg.det(J @ J.T), rel=1e-10)
         # it is the (unnormalised) null direction of J: an independent SVD agrees
@@ -125,15 +127,19 @@ def test_null_space_identities(arm):
 
 def test_null_space_is_a_polynomial_cofactor_vector():
     rng = np.random.default_rng(5)
-    J = rng.normal(size=(6, 7))
-    N = S.null_space(J)
-    ref = [(-1) ** i * np.linalg.det(np.delete(J, i, axis=1)) for i in range(7)]
-    np.testing.assert_allclose(N[:, 0], ref, rtol=1e-12, atol=1e-14)
+    for trial in range(60):   # random pivot orders, badly scaled and zero columns
+        J = rng.normal(size=(6, 7)) * rng.uniform(0.01, 10.0, size=7)
+        if trial % 5 == 0:
+            J[:, trial % 7] = 0.0
+        N = SN.null_space(J)
+        ref = [(-1) ** i * np.linalg.det(np.delete(J, i, axis=1)) for i in range(7)]
+        np.testing.assert_allclose(N[:, 0], ref, rtol=1e-10, atol=1e-12 * np.abs(ref).max())
     J[:, 3] = J[:, 1] + J[:, 2]          # a known null vector (0, 1, 1, -1, 0, 0, 0)
-    N = S.null_space(J)[:, 0]
+    N = SN.null_space(J)[:, 0]
     np.testing.assert_allclose(N / N[1], [0, 1, 1, -1, 0, 0, 0], atol=1e-12)
-    J[:, 5] = J[:, 0]                    # rank 5: N vanishes (no division anywhere)
-    assert np.abs(S.null_space(J)).max() < 1e-12
+    J[:, 5] = J[:, 0]                    # rank 5: N vanishes (to rounding of its Hadamard bound)
+    hadamard = np.prod(np.sort(np.linalg.norm(J, axis=0))[1:])
+    assert np.abs(SN.null_space(J)).max() < 1e-14 * hadamard
 
 
 @pytest.mark.parametrize("theta", [0.0, 1e-9, 0.05, 0.0999999, 0.1000001, 1.0, 2.5, 3.1])
@@ -170,3 +176,23 @@ def test_rotation_log_inverts_exp(theta):
     S.rotation_log(E, r)
     assert np.linalg.norm(r) == pytest.approx(theta, abs=1e-9)
     np.testing.assert_allclose(_rot_from_vec(r), E, atol=1e-12)
+
+
+def test_one_call_step_kernel_matches_the_pieces_and_time_derivatives(arm):
+    rng = np.random.default_rng(8)
+    R_ref = _rot_from_vec(np.array([0.2, 0.1, -0.3]))
+    ws = new_work(arm.kin)
+    for _ in range(4):
+        q, dq = _random_q(arm, rng), rng.normal(size=arm.n)
+        pose_kinematics_into(arm.kin, q, dq, R_ref, ws)
+        x, J, dJ = S.pose_task(arm.kin, q, R_ref)
+        N, dN = SN.null_space(J, dJ)
+        A, B = S.capsule_points(arm.kin, q)
+        for got, want in [(ws.x, x), (ws.J, J), (ws.dJ, dJ), (ws.N, N), (ws.dN, dN),
+                          (ws.cap_A, A), (ws.cap_B, B)]:
+            np.testing.assert_array_equal(got, want)
+        h = 1e-6      # J_dot and N_dot against a finite difference along dq
+        Jp, Jm = S.pose_task(arm.kin, q + h * dq, R_ref)[1], S.pose_task(arm.kin, q - h * dq, R_ref)[1]
+        np.testing.assert_allclose(ws.Jd, (Jp - Jm) / (2 * h), atol=1e-7)
+        Np, Nm = SN.null_space(Jp), SN.null_space(Jm)
+        np.testing.assert_allclose(ws.Nd, (Np - Nm) / (2 * h), atol=1e-7 * max(1.0, np.abs(ws.Nd).max()))

@@ -25,10 +25,8 @@ Conventions
   to the desired orientation so that the task stays near ``r = 0``.
 * Derivatives in q are stored as in the planar module:
   ``dJ[i, :, j] = d J[:, j] / d q_i`` and ``dN[i] = d N / d q_i``.
-* The null-space basis for k = 1 is the generalized cross product of the six
-  rows of ``J``: ``N[i, 0] = (-1)^i det(J without column i)``.  ``J N = 0``,
-  ``|N|^2 = det(J J^T)`` (Cauchy-Binet), so ``N`` vanishes only where ``J``
-  loses rank; it is a polynomial in the entries of ``J``, hence smooth.
+* The null-space basis ``N`` and its derivative are in :mod:`avsc.robot.spatial_null`;
+  :mod:`avsc.robot.spatial_step` computes everything a control step needs in one call.
 """
 from __future__ import annotations
 
@@ -76,9 +74,13 @@ def frames_into(kin, q, R, p, w, o):
     w : (n, 3) out, o : (n, 3) out
         Joint axes (unit) and anchors [m] in the world.
     """
+    frames_ws(kin, q, R, p, w, o, np.empty((3, 3)), np.empty((3, 3)))
+
+
+@njit(cache=True)
+def frames_ws(kin, q, R, p, w, o, Rb, Rq):
+    """:func:`frames_into` with caller-provided scratch ``Rb, Rq`` (3, 3)."""
     n = q.shape[0]
-    Rb = np.empty((3, 3))
-    Rq = np.empty((3, 3))
     for i in range(n + 1):
         # pre-joint pose of body i (or of the end effector) from its parent's frame
         for a in range(3):
@@ -252,8 +254,13 @@ def pose_task_into(R, p, R_ref, Jg, x, J):
 
     ``x = (p_e, log(R_e R_ref^T))``, ``J = [J_v; A(r) J_w]`` (module conventions).
     """
+    pose_task_ws(R, p, R_ref, Jg, x, J, np.empty((3, 3)), np.empty(3), np.empty((3, 3)))
+
+
+@njit(cache=True)
+def pose_task_ws(R, p, R_ref, Jg, x, J, E, r, A):
+    """:func:`pose_task_into` with scratch ``E`` (3, 3), ``r`` (3,) and ``A`` (3, 3) (out: A(r))."""
     n = Jg.shape[1]
-    E = np.empty((3, 3))
     for a in range(3):
         x[a] = p[n, a]
         for b in range(3):
@@ -261,10 +268,8 @@ def pose_task_into(R, p, R_ref, Jg, x, J):
             for c in range(3):
                 s += R[n, a, c] * R_ref[b, c]
             E[a, b] = s
-    r = np.empty(3)
     rotation_log(E, r)
     x[3], x[4], x[5] = r[0], r[1], r[2]
-    A = np.empty((3, 3))
     jl_inv_into(r, A)
     for j in range(n):
         J[0, j], J[1, j], J[2, j] = Jg[0, j], Jg[1, j], Jg[2, j]
@@ -276,21 +281,36 @@ def pose_task_into(R, p, R_ref, Jg, x, J):
 def pose_task_dq_into(x, J, Jg, dJg, dJ):
     """``dJ[i, :, j] = d J[:, j] / d q_i`` (n, 6, n) of the pose task (with dA/dr)."""
     n = J.shape[1]
-    r = x[3:6]
     A = np.empty((3, 3))
-    dA = np.empty((3, 3, 3))
-    jl_inv_into(r, A)
-    jl_inv_dr_into(r, dA)
+    jl_inv_into(x[3:6], A)
+    pose_task_dq_ws(x, J, Jg, dJg, dJ, A, np.empty((3, 3, 3)), np.empty((n, 3, 3)))
+
+
+@njit(cache=True)
+def pose_task_dq_ws(x, J, Jg, dJg, dJ, A, dA, dAq):
+    """:func:`pose_task_dq_into` given ``A = A(r)``; scratch ``dA`` (3, 3, 3), ``dAq`` (n, 3, 3).
+
+    ``d(A J_w)[:, j]/dq_i = A dJ_w[:, j]/dq_i + (sum_k dA/dr_k J_r[k, i]) J_w[:, j]``,
+    with ``dr/dq_i = J[3:, i]``.
+    """
+    n = J.shape[1]
+    jl_inv_dr_into(x[3:6], dA)
+    for i in range(n):
+        for a in range(3):
+            for b in range(3):
+                dAq[i, a, b] = dA[0, a, b] * J[3, i] + dA[1, a, b] * J[4, i] + dA[2, a, b] * J[5, i]
     for i in range(n):
         for j in range(n):
             dJ[i, 0, j], dJ[i, 1, j], dJ[i, 2, j] = dJg[i, 0, j], dJg[i, 1, j], dJg[i, 2, j]
-            for a in range(3):
-                s = 0.0
-                for b in range(3):
-                    s += A[a, b] * dJg[i, 3 + b, j]
-                    dAab = dA[0, a, b] * J[3, i] + dA[1, a, b] * J[4, i] + dA[2, a, b] * J[5, i]
-                    s += dAab * Jg[3 + b, j]
-                dJ[i, 3 + a, j] = s
+            w0, w1, w2 = Jg[3, j], Jg[4, j], Jg[5, j]
+            if i < j:
+                d0, d1, d2 = dJg[i, 3, j], dJg[i, 4, j], dJg[i, 5, j]
+                for a in range(3):
+                    dJ[i, 3 + a, j] = (A[a, 0] * d0 + A[a, 1] * d1 + A[a, 2] * d2
+                                       + dAq[i, a, 0] * w0 + dAq[i, a, 1] * w1 + dAq[i, a, 2] * w2)
+            else:   # the axis of joint j does not move with joint i >= j
+                for a in range(3):
+                    dJ[i, 3 + a, j] = dAq[i, a, 0] * w0 + dAq[i, a, 1] * w1 + dAq[i, a, 2] * w2
 
 
 @njit(cache=True)
@@ -303,105 +323,6 @@ def jacobian_dot_into(dJ, dq, Jd):
             for i in range(n):
                 s += dJ[i, a, j] * dq[i]
             Jd[a, j] = s
-
-
-@njit(cache=True)
-def _det_without_column(J, skip, M):
-    """``det`` of the square matrix ``J`` (m, m+1) without column ``skip`` (Gauss, partial pivoting)."""
-    m = J.shape[0]
-    for a in range(m):
-        c = 0
-        for j in range(m + 1):
-            if j != skip:
-                M[a, c] = J[a, j]
-                c += 1
-    det = 1.0
-    for k in range(m):
-        piv, big = k, abs(M[k, k])
-        for a in range(k + 1, m):
-            if abs(M[a, k]) > big:
-                piv, big = a, abs(M[a, k])
-        if big == 0.0:
-            return 0.0
-        if piv != k:
-            for b in range(k, m):
-                M[k, b], M[piv, b] = M[piv, b], M[k, b]
-            det = -det
-        det *= M[k, k]
-        inv = 1.0 / M[k, k]
-        for a in range(k + 1, m):
-            f = M[a, k] * inv
-            if f != 0.0:
-                for b in range(k + 1, m):
-                    M[a, b] -= f * M[k, b]
-    return det
-
-
-@njit(cache=True)
-def null_space_into(J, N):
-    """Generalized cross product ``N[i, 0] = (-1)^i det(J without column i)`` (n, 1), n = m + 1."""
-    m = J.shape[0]
-    M = np.empty((m, m))
-    for i in range(m + 1):
-        d = _det_without_column(J, i, M)
-        N[i, 0] = -d if i % 2 else d
-
-
-@njit(cache=True)
-def null_space_dq_into(J, dJ, N, dN):
-    """``dN[k] = d N / d q_k`` (n, n, 1) for :func:`null_space_into`.
-
-    With ``c = N[:, 0]`` and ``J^+ = J^T (J J^T)^{-1}``:
-    ``dc = -J^+ dJ c + tr(J^+ dJ) c``, which follows from ``J c = 0`` and
-    ``|c|^2 = det(J J^T)``.  Needs ``J`` of full rank (where ``N != 0``).
-    """
-    m, n = J.shape[0], J.shape[1]
-    # G = J J^T, then Jp = J^T G^{-1} via Gauss-Jordan on [G | I]
-    G = np.empty((m, 2 * m))
-    for a in range(m):
-        for b in range(m):
-            s = 0.0
-            for j in range(n):
-                s += J[a, j] * J[b, j]
-            G[a, b] = s
-            G[a, m + b] = 1.0 if a == b else 0.0
-    for k in range(m):
-        piv, big = k, abs(G[k, k])
-        for a in range(k + 1, m):
-            if abs(G[a, k]) > big:
-                piv, big = a, abs(G[a, k])
-        if piv != k:
-            for b in range(2 * m):
-                G[k, b], G[piv, b] = G[piv, b], G[k, b]
-        inv = 1.0 / G[k, k]
-        for b in range(2 * m):
-            G[k, b] *= inv
-        for a in range(m):
-            if a != k and G[a, k] != 0.0:
-                f = G[a, k]
-                for b in range(2 * m):
-                    G[a, b] -= f * G[k, b]
-    Jp = np.empty((n, m))
-    for j in range(n):
-        for b in range(m):
-            s = 0.0
-            for a in range(m):
-                s += J[a, j] * G[a, m + b]
-            Jp[j, b] = s
-    u = np.empty(m)
-    for k in range(n):
-        tr = 0.0
-        for a in range(m):
-            s = 0.0
-            for j in range(n):
-                s += dJ[k, a, j] * N[j, 0]
-                tr += Jp[j, a] * dJ[k, a, j]
-            u[a] = s
-        for j in range(n):
-            s = 0.0
-            for a in range(m):
-                s += Jp[j, a] * u[a]
-            dN[k, j, 0] = tr * N[j, 0] - s
 
 
 @njit(cache=True)
@@ -444,18 +365,6 @@ def pose_task(kin: SpatialKin, q: np.ndarray, R_ref: np.ndarray):
     pose_task_into(R, p, R_ref, Jg, x, J)
     pose_task_dq_into(x, J, Jg, dJg, dJ)
     return x, J, dJ
-
-
-def null_space(J: np.ndarray, dJ: np.ndarray | None = None):
-    """``N`` (n, 1) of :func:`null_space_into`, and ``dN`` (n, n, 1) when ``dJ`` is given."""
-    m, n = J.shape
-    N = np.empty((n, 1))
-    null_space_into(J, N)
-    if dJ is None:
-        return N
-    dN = np.empty((n, n, 1))
-    null_space_dq_into(J, dJ, N, dN)
-    return N, dN
 
 
 def capsule_points(kin: SpatialKin, q: np.ndarray):

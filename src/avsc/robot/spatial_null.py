@@ -1,0 +1,163 @@
+"""The null-space basis of a 6 x 7 task Jacobian: the generalized cross product (k = n - 6 = 1).
+
+``N[i, 0] = c_i = (-1)^i det(J without column i)`` (i = 0..6).  Expanding the
+7 x 7 determinant of ``J`` with one of its rows repeated on top shows
+``J c = 0``; Cauchy-Binet gives ``|c|^2 = det(J J^T)``, so ``c`` vanishes only
+where ``J`` loses rank.  ``c`` is a polynomial in the entries of ``J``, hence
+smooth in ``q``: the paper's single coordinate ``h = N^T dOmega/dq`` carried
+to a spatial arm.  (The planar code's cofactor basis ``[-adj(Ja) Jb; det(Ja)]``
+with ``Ja`` a fixed column block does not carry over: on the Panda and the
+iiwa, a block of three shoulder columns is singular for every ``q``.)
+
+Computing ``c``: one Gaussian elimination of ``J`` with complete pivoting,
+``J[:, perm] = P L U``; the null vector ``y`` of ``U`` (``y_6 = 1``) scaled by
+``c_j = (-1)^j det(J without column j)`` for the column ``j = perm[6]`` left
+last, where ``det(J[:, perm[:6]]) = sgn(P) prod(U_kk)``.  Complete pivoting
+leaves last the column whose removal keeps the rest best conditioned, so the
+back substitution never divides by a small pivot unless ``J`` itself is
+near rank 5 (where ``c`` tends to 0 anyway).
+
+Derivative: with ``J^+ = J^T (J J^T)^{-1}``,
+``dc = -J^+ dJ c + tr(J^+ dJ) c``, from ``J dc = -dJ c`` (the row-space part)
+and ``c^T dc = |c|^2 tr(J^+ dJ)`` (from ``|c|^2 = det(J J^T)``).  It needs ``J``
+of full rank, i.e. ``c != 0``.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def null_space_into(J, N):
+    """``N[i, 0] = (-1)^i det(J without column i)`` (n, 1) for ``J`` (n-1, n)."""
+    m, n = J.shape
+    null_space_ws(J, N, np.empty((m, n)), np.empty(n), np.empty(n, dtype=np.int64))
+
+
+@njit(cache=True)
+def null_space_ws(J, N, M, y, perm):
+    """:func:`null_space_into` with scratch ``M`` (m, n), ``y`` (n,), ``perm`` (n,) int."""
+    m, n = J.shape
+    for a in range(m):
+        for b in range(n):
+            M[a, b] = J[a, b]
+    for b in range(n):
+        perm[b] = b
+    sign = 1.0
+    for k in range(m):
+        pa, pb, big = k, k, 0.0
+        for a in range(k, m):
+            for b in range(k, n):
+                v = abs(M[a, b])
+                if v > big:
+                    pa, pb, big = a, b, v
+        if big == 0.0:
+            for b in range(n):
+                N[b, 0] = 0.0
+            return
+        if pa != k:
+            sign = -sign
+            for b in range(n):
+                M[k, b], M[pa, b] = M[pa, b], M[k, b]
+        if pb != k:
+            perm[k], perm[pb] = perm[pb], perm[k]
+            for a in range(m):
+                M[a, k], M[a, pb] = M[a, pb], M[a, k]
+        inv = 1.0 / M[k, k]
+        for a in range(k + 1, m):
+            f = M[a, k] * inv
+            M[a, k] = 0.0
+            if f != 0.0:
+                for b in range(k + 1, n):
+                    M[a, b] -= f * M[k, b]
+    det = sign
+    for k in range(m):
+        det *= M[k, k]
+    # det(J[:, perm[:m]]) -> det(J without column perm[m]): sort the kept columns
+    inversions = 0
+    for a in range(m):
+        for b in range(a + 1, m):
+            if perm[a] > perm[b]:
+                inversions += 1
+    j = perm[m]
+    cj = det * (-1.0 if (inversions + j) % 2 else 1.0)
+    y[m] = 1.0
+    for k in range(m - 1, -1, -1):
+        s = M[k, m]
+        for b in range(k + 1, m):
+            s += M[k, b] * y[b]
+        y[k] = -s / M[k, k]
+    for b in range(n):
+        N[perm[b], 0] = cj * y[b]
+
+
+@njit(cache=True)
+def null_space_dq_into(J, dJ, N, dN):
+    """``dN[k] = d N / d q_k`` (n, n, 1) for :func:`null_space_into`, given ``dJ`` (n, m, n)."""
+    m, n = J.shape
+    null_space_dq_ws(J, dJ, N, dN, np.empty((m, 2 * m)), np.empty((n, m)), np.empty(m))
+
+
+@njit(cache=True)
+def null_space_dq_ws(J, dJ, N, dN, G, Jp, u):
+    """:func:`null_space_dq_into` with scratch ``G`` (m, 2m), ``Jp`` (n, m), ``u`` (m,)."""
+    m, n = J.shape
+    # G = [J J^T | I] -> [I | (J J^T)^{-1}] by Gauss-Jordan with partial pivoting
+    for a in range(m):
+        for b in range(a, m):
+            s = 0.0
+            for j in range(n):
+                s += J[a, j] * J[b, j]
+            G[a, b] = s
+            G[b, a] = s
+        for b in range(m):
+            G[a, m + b] = 1.0 if a == b else 0.0
+    for k in range(m):
+        piv, big = k, abs(G[k, k])
+        for a in range(k + 1, m):
+            if abs(G[a, k]) > big:
+                piv, big = a, abs(G[a, k])
+        if piv != k:
+            for b in range(2 * m):
+                G[k, b], G[piv, b] = G[piv, b], G[k, b]
+        inv = 1.0 / G[k, k]
+        for b in range(2 * m):
+            G[k, b] *= inv
+        for a in range(m):
+            if a != k and G[a, k] != 0.0:
+                f = G[a, k]
+                for b in range(2 * m):
+                    G[a, b] -= f * G[k, b]
+    for j in range(n):
+        for b in range(m):
+            s = 0.0
+            for a in range(m):
+                s += J[a, j] * G[a, m + b]
+            Jp[j, b] = s
+    for k in range(n):
+        tr = 0.0
+        for a in range(m):
+            s = 0.0
+            for j in range(n):
+                s += dJ[k, a, j] * N[j, 0]
+                tr += Jp[j, a] * dJ[k, a, j]
+            u[a] = s
+        for j in range(n):
+            s = 0.0
+            for a in range(m):
+                s += Jp[j, a] * u[a]
+            dN[k, j, 0] = tr * N[j, 0] - s
+
+
+def null_space(J: np.ndarray, dJ: np.ndarray | None = None):
+    """``N`` (n, 1) of :func:`null_space_into`, and ``dN`` (n, n, 1) when ``dJ`` is given."""
+    J = np.ascontiguousarray(J, dtype=np.float64)
+    m, n = J.shape
+    N = np.empty((n, 1))
+    null_space_into(J, N)
+    if dJ is None:
+        return N
+    dN = np.empty((n, n, 1))
+    null_space_dq_into(J, np.ascontiguousarray(dJ, dtype=np.float64), N, dN)
+    return N, dN
