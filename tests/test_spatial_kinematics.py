@@ -186,7 +186,15 @@ def test_one_call_step_kernel_matches_the_pieces_and_time_derivatives(arm):
         q, dq = _random_q(arm, rng), rng.normal(size=arm.n)
         pose_kinematics_into(arm.kin, q, dq, R_ref, ws)
         x, J, dJ = S.pose_task(arm.kin, q, R_ref)
-        N, dN = SN.null_space(J, dJ)
+        R, p, w, o = S.frames(arm.kin, q)
+        Jg, dJg = np.empty((6, arm.n)), np.empty((arm.n, 6, arm.n))
+        S.geometric_jacobian_into(p[arm.n], w, o, Jg)
+        S.geometric_jacobian_dq_into(p[arm.n], w, o, dJg)
+        N, dN = SN.null_space(Jg, dJg)
+        # the task Jacobian has the same null space: its cross product is det(A(r)) N
+        NJ = SN.null_space(J)
+        th = np.linalg.norm(x[3:])
+        np.testing.assert_allclose(NJ, th ** 2 / (2 * (1 - np.cos(th))) * N, rtol=1e-9, atol=1e-14)
         A, B = S.capsule_points(arm.kin, q)
         for got, want in [(ws.x, x), (ws.J, J), (ws.dJ, dJ), (ws.N, N), (ws.dN, dN),
                           (ws.cap_A, A), (ws.cap_B, B)]:
@@ -194,5 +202,10 @@ def test_one_call_step_kernel_matches_the_pieces_and_time_derivatives(arm):
         h = 1e-6      # J_dot and N_dot against a finite difference along dq
         Jp, Jm = S.pose_task(arm.kin, q + h * dq, R_ref)[1], S.pose_task(arm.kin, q - h * dq, R_ref)[1]
         np.testing.assert_allclose(ws.Jd, (Jp - Jm) / (2 * h), atol=1e-7)
-        Np, Nm = SN.null_space(Jp), SN.null_space(Jm)
+        def n_of(z):
+            R, p, w, o = S.frames(arm.kin, z)
+            S.geometric_jacobian_into(p[arm.n], w, o, Jg)
+            return SN.null_space(Jg)
+
+        Np, Nm = n_of(q + h * dq), n_of(q - h * dq)
         np.testing.assert_allclose(ws.Nd, (Np - Nm) / (2 * h), atol=1e-7 * max(1.0, np.abs(ws.Nd).max()))

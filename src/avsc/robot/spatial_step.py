@@ -6,6 +6,13 @@
 ``dN/dq``, ``N_dot`` and the world end points of the link capsules.  See
 :mod:`avsc.robot.spatial` and :mod:`avsc.robot.spatial_null` for the
 conventions and the formulas.
+
+``N`` is the generalized cross product of the rows of the *geometric* Jacobian
+``Jg``.  The task Jacobian ``J = diag(I, A(r)) Jg`` has the same null space
+(``A(r)`` is invertible for ``|r| < 2 pi``) and its cross product is
+``det(A(r)) N`` with ``det A(r) = |r|^2 / (2 (1 - cos |r|)) > 0``: the same
+direction, scaled by the orientation error.  Taking ``Jg`` makes ``N`` and ``h``
+functions of ``q`` alone, independent of the reference orientation.
 """
 from __future__ import annotations
 
@@ -84,7 +91,7 @@ def pose_kinematics_into(kin, q, dq, R_ref, ws):
     S.pose_task_ws(ws.R, ws.p, R_ref, ws.Jg, ws.x, ws.J, ws.s_E, ws.s_r, ws.s_A)
     S.pose_task_dq_ws(ws.x, ws.J, ws.Jg, ws.dJg, ws.dJ, ws.s_A, ws.s_dA, ws.s_dAq)
     S.jacobian_dot_into(ws.dJ, dq, ws.Jd)
-    SN.null_space_ws(ws.J, ws.N, ws.s_M, ws.s_y, ws.s_perm)
-    SN.null_space_dq_ws(ws.J, ws.dJ, ws.N, ws.dN, ws.s_G, ws.s_Jp, ws.s_u)
+    SN.null_space_ws(ws.Jg, ws.N, ws.s_M, ws.s_y, ws.s_perm)
+    SN.null_space_dq_ws(ws.Jg, ws.dJg, ws.N, ws.dN, ws.s_G, ws.s_Jp, ws.s_u)
     S.jacobian_dot_into(ws.dN, dq, ws.Nd)
     S.capsule_points_into(kin, ws.R, ws.p, ws.cap_A, ws.cap_B)
