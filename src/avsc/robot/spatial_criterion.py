@@ -1,0 +1,243 @@
+"""The null-space criterion of a spatial arm: posture term plus capsule-sphere barriers.
+
+::
+
+    Omega(q, xo) = 1/2 k_q sum_i w_i (q_i - c_i)^2 + sum_{j, l: mask[j, l]} B(d_jl(q, xo_j))
+    B(d)         = k_obs ((d0 - d)_+ / d0)^3          (as the planar criterion)
+    d_jl         = |xo_j - s_l*| - r_l - rho_j        (clearance of sphere j from capsule l)
+
+``s_l*`` is the point of capsule ``l``'s axis segment closest to the centre
+``xo_j``.  The posture term pulls each joint to the middle ``c_i`` of its range
+with weight ``w_i = (2 / range_i)^2`` (:func:`posture_from_limits`), so that it
+doubles as a joint-limit term; ``k_q`` [J] sets its strength.
+
+The extended coordinate (k = n - 6 = 1, ``N`` from
+:mod:`avsc.robot.spatial_step`)::
+
+    h0 = N^T dOmega/dq,   dh0/dq = dN/dq^T dOmega/dq + N^T d2Omega/dq2,
+    dh0/dxo_j = N^T d2Omega/dq dxo_j
+
+A state-dependent scale ``s(q, xo) > 0`` of ``h`` (``h = s h0``, the same zero set)
+is applied with :func:`scale_h`, which adds the product-rule terms; ``s = 1`` is
+the unscaled criterion.
+
+Clearance derivatives: ``d = min_t phi(q, t)``, ``phi = |xo - s(t)| - r - rho`` on
+``s(t) = A + t (B - A)``.  With ``n = (xo - s*) / |xo - s*|`` and the point
+Jacobian ``Js[:, i] = w_i x (s* - o_i)`` (joints up to the capsule's body):
+``dd/dq = -Js^T n`` and ``dd/dxo = n`` (envelope theorem); the second
+derivatives are those of ``phi`` at ``t*``, minus ``phi_qt phi_tt^-1 phi_tq``
+when ``t*`` is inside (0, 1).  ``d2 s / dq_i dq_j = w_a x (w_b x (s - o_b))``,
+``a = min(i, j)``, ``b = max(i, j)``.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+
+class CriterionWork(NamedTuple):
+    """Outputs and scratch of :func:`criterion_into` (n joints, m obstacles, c capsules).
+
+    omega (1,); grad (n,); hess (n, n); mixed (m, n, 3) = d2 Omega / dq dxo_j;
+    clear (m, c) [m]; h0 (1,); dh0 (n,); dh0_dxo (m, 3); scratch: Js, Ju (3, n),
+    gd (n,), dqq (n, n), dqo (n, 3), phi_qt (n,).
+    """
+
+    omega: np.ndarray
+    grad: np.ndarray
+    hess: np.ndarray
+    mixed: np.ndarray
+    clear: np.ndarray
+    h0: np.ndarray
+    dh0: np.ndarray
+    dh0_dxo: np.ndarray
+    Js: np.ndarray
+    Ju: np.ndarray
+    gd: np.ndarray
+    dqq: np.ndarray
+    dqo: np.ndarray
+    phi_qt: np.ndarray
+
+
+def new_criterion_work(n: int, m: int, c: int) -> CriterionWork:
+    """A :class:`CriterionWork` for ``n`` joints, ``m`` obstacles and ``c`` capsules."""
+    e = np.zeros
+    return CriterionWork(e(1), e(n), e((n, n)), e((m, n, 3)), e((m, c)), e(1), e(n), e((m, 3)),
+                         e((3, n)), e((3, n)), e(n), e((n, n)), e((n, 3)), e(n))
+
+
+def posture_from_limits(q_min: np.ndarray, q_max: np.ndarray):
+    """Centres ``c`` (n,) [rad] and weights ``w`` (n,) [1/rad^2] of the posture term.
+
+    ``c`` is the middle of each joint's range and ``w = (2 / range)^2``; a joint
+    without limits gets ``c = 0``, ``w = 1 / pi^2``.
+    """
+    lo, hi = np.asarray(q_min, float), np.asarray(q_max, float)
+    finite = np.isfinite(lo) & np.isfinite(hi)
+    c = np.where(finite, 0.5 * (lo + hi), 0.0)
+    w = np.where(finite, (2.0 / np.where(finite, hi - lo, 1.0)) ** 2, 1.0 / np.pi ** 2)
+    return c, w
+
+
+@njit(cache=True, inline="always")
+def _barrier(d, k_obs, d0):
+    if d >= d0:
+        return 0.0, 0.0, 0.0
+    z = (d0 - d) / d0
+    return k_obs * z * z * z, -3.0 * k_obs * z * z / d0, 6.0 * k_obs * z / (d0 * d0)
+
+
+@njit(cache=True, inline="always")
+def _cross(a0, a1, a2, b0, b1, b2):
+    return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+
+
+@njit(cache=True)
+def _pair(L, A, B, rad, xo, rho, w, o, cw, want):
+    """Clearance of a sphere from a capsule; with ``want`` its derivatives into cw.gd/dqq/dqo.
+
+    Returns ``(d, n0, n1, n2)``: the clearance [m] and the unit normal ``n`` (= dd/dxo).
+    """
+    n = w.shape[0]
+    u0, u1, u2 = B[0] - A[0], B[1] - A[1], B[2] - A[2]
+    uu = u0 * u0 + u1 * u1 + u2 * u2
+    t = 0.0
+    if uu > 1e-24:
+        t = ((xo[0] - A[0]) * u0 + (xo[1] - A[1]) * u1 + (xo[2] - A[2]) * u2) / uu
+        t = min(1.0, max(0.0, t))
+    s0, s1, s2 = A[0] + t * u0, A[1] + t * u1, A[2] + t * u2
+    e0, e1, e2 = xo[0] - s0, xo[1] - s1, xo[2] - s2
+    dist = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+    d = dist - rad - rho
+    if dist < 1e-12:
+        return d, 0.0, 0.0, 0.0
+    n0, n1, n2 = e0 / dist, e1 / dist, e2 / dist
+    if not want:
+        return d, n0, n1, n2
+    Js, Ju, gd, dqq, dqo = cw.Js, cw.Ju, cw.gd, cw.dqq, cw.dqo
+    for j in range(n):
+        if j <= L:
+            Js[0, j], Js[1, j], Js[2, j] = _cross(w[j, 0], w[j, 1], w[j, 2],
+                                                  s0 - o[j, 0], s1 - o[j, 1], s2 - o[j, 2])
+            Ju[0, j], Ju[1, j], Ju[2, j] = _cross(w[j, 0], w[j, 1], w[j, 2], u0, u1, u2)
+        else:
+            for a in range(3):
+                Js[a, j] = 0.0
+                Ju[a, j] = 0.0
+        gd[j] = -(Js[0, j] * n0 + Js[1, j] * n1 + Js[2, j] * n2)
+    # P = I - n n^T ; phi_qq = Js^T P Js / dist - sum_a n_a d2 s_a / dq dq
+    for i in range(n):
+        pi0 = Js[0, i] - n0 * (-gd[i])
+        pi1 = Js[1, i] - n1 * (-gd[i])
+        pi2 = Js[2, i] - n2 * (-gd[i])           # P Js[:, i]
+        for j in range(i, n):
+            v = (Js[0, j] * pi0 + Js[1, j] * pi1 + Js[2, j] * pi2) / dist
+            if j <= L:
+                # d2 s / dq_i dq_j = w_i x (w_j x (s - o_j)) = w_i x Js[:, j]   (i <= j)
+                c0, c1, c2 = _cross(w[i, 0], w[i, 1], w[i, 2], Js[0, j], Js[1, j], Js[2, j])
+                v -= n0 * c0 + n1 * c1 + n2 * c2
+            dqq[i, j] = v
+            dqq[j, i] = v
+        for a in range(3):   # phi_qo = -Js^T P / dist
+            dqo[i, a] = -(pi0 if a == 0 else (pi1 if a == 1 else pi2)) / dist
+    if uu > 1e-24 and 0.0 < t < 1.0:
+        nu = n0 * u0 + n1 * u1 + n2 * u2
+        pu0, pu1, pu2 = u0 - n0 * nu, u1 - n1 * nu, u2 - n2 * nu          # P u
+        ptt = (u0 * pu0 + u1 * pu1 + u2 * pu2) / dist
+        if ptt > 1e-18:
+            pqt = cw.phi_qt
+            for i in range(n):
+                pqt[i] = (-(Ju[0, i] * n0 + Ju[1, i] * n1 + Ju[2, i] * n2)
+                          + (Js[0, i] * pu0 + Js[1, i] * pu1 + Js[2, i] * pu2) / dist)
+            for i in range(n):
+                for j in range(n):
+                    dqq[i, j] -= pqt[i] * pqt[j] / ptt
+                # phi_to = -(P u)^T / dist
+                dqo[i, 0] += pqt[i] * pu0 / (dist * ptt)
+                dqo[i, 1] += pqt[i] * pu1 / (dist * ptt)
+                dqo[i, 2] += pqt[i] * pu2 / (dist * ptt)
+    return d, n0, n1, n2
+
+
+@njit(cache=True)
+def criterion_into(kin, sw, q, opos, orad, omask, params, q_c, q_w, cw):
+    """Omega, its derivatives, the clearances and ``h0`` with its derivatives.
+
+    Parameters
+    ----------
+    kin : SpatialKin
+        Capsule bodies and radii (``cap_link``, ``cap_r``).
+    sw : SpatialWork
+        Filled by :func:`avsc.robot.spatial_step.pose_kinematics_into` at ``q``
+        (uses ``w, o, N, dN, cap_A, cap_B``).
+    q : (n,) [rad];  opos : (m, 3) obstacle centres [m];  orad : (m,) radii [m]
+    omask : (m, c) float, 1 where obstacle ``j`` constrains capsule ``l``
+    params : (3,) ``[k_q, k_obs, d0]`` [J, J, m]
+    q_c, q_w : (n,) posture centres [rad] and weights [1/rad^2]
+    cw : CriterionWork, out
+    """
+    n, m, c = q.shape[0], opos.shape[0], kin.cap_link.shape[0]
+    k_q, k_obs, d0 = params[0], params[1], params[2]
+    om = 0.0
+    for i in range(n):
+        dq = q[i] - q_c[i]
+        om += 0.5 * k_q * q_w[i] * dq * dq
+        cw.grad[i] = k_q * q_w[i] * dq
+        for j in range(n):
+            cw.hess[i, j] = k_q * q_w[i] if i == j else 0.0
+    for jo in range(m):
+        for i in range(n):
+            for a in range(3):
+                cw.mixed[jo, i, a] = 0.0
+        for l in range(c):
+            want = omask[jo, l] != 0.0
+            d, n0, n1, n2 = _pair(kin.cap_link[l], sw.cap_A[l], sw.cap_B[l], kin.cap_r[l],
+                                  opos[jo], orad[jo], sw.w, sw.o, cw, False)
+            cw.clear[jo, l] = d
+            if not want or d >= d0:
+                continue
+            d, n0, n1, n2 = _pair(kin.cap_link[l], sw.cap_A[l], sw.cap_B[l], kin.cap_r[l],
+                                  opos[jo], orad[jo], sw.w, sw.o, cw, True)
+            b0, b1, b2 = _barrier(d, k_obs, d0)
+            om += b0
+            for i in range(n):
+                gi = cw.gd[i]
+                cw.grad[i] += b1 * gi
+                for j in range(n):
+                    cw.hess[i, j] += b2 * gi * cw.gd[j] + b1 * cw.dqq[i, j]
+                cw.mixed[jo, i, 0] += b2 * gi * n0 + b1 * cw.dqo[i, 0]
+                cw.mixed[jo, i, 1] += b2 * gi * n1 + b1 * cw.dqo[i, 1]
+                cw.mixed[jo, i, 2] += b2 * gi * n2 + b1 * cw.dqo[i, 2]
+    cw.omega[0] = om
+    h = 0.0
+    for i in range(n):
+        h += sw.N[i, 0] * cw.grad[i]
+    cw.h0[0] = h
+    for k in range(n):
+        s = 0.0
+        for i in range(n):
+            s += sw.dN[k, i, 0] * cw.grad[i] + sw.N[i, 0] * cw.hess[i, k]
+        cw.dh0[k] = s
+    for jo in range(m):
+        for a in range(3):
+            s = 0.0
+            for i in range(n):
+                s += sw.N[i, 0] * cw.mixed[jo, i, a]
+            cw.dh0_dxo[jo, a] = s
+
+
+@njit(cache=True)
+def scale_h(h0, dh0, dh0_dxo, s, ds_dq, ds_dxo, dh, dh_dxo):
+    """``h = s h0`` (returned) and its derivatives ``dh`` (n,), ``dh_dxo`` (m, 3), out.
+
+    ``s`` > 0 is a scale that may depend on the state, with derivatives
+    ``ds_dq`` (n,) and ``ds_dxo`` (m, 3); ``s = 1`` and zero derivatives give back ``h0``.
+    """
+    for k in range(dh0.shape[0]):
+        dh[k] = s * dh0[k] + h0 * ds_dq[k]
+    for j in range(dh0_dxo.shape[0]):
+        for a in range(3):
+            dh_dxo[j, a] = s * dh0_dxo[j, a] + h0 * ds_dxo[j, a]
+    return s * h0
