@@ -79,6 +79,8 @@ class LoadedArm:
         The ``home`` keyframe (or the first keyframe, or ``qpos0``) [rad].
     capsule_names : tuple of str
         One label per capsule in ``kin`` (geom name, or ``link{i}``).
+    spec : mujoco.MjSpec
+        The edited specification ``model`` was compiled from (to add scenery).
     """
 
     name: str
@@ -93,6 +95,7 @@ class LoadedArm:
     tau_max: np.ndarray
     q_home: np.ndarray
     capsule_names: tuple
+    spec: object = None
 
     @property
     def n(self) -> int:
@@ -254,7 +257,7 @@ def _force_limit(m, mujoco, j) -> float:
 
 
 def _edit(spec, mujoco, m0, jids, tau_max):
-    """Lock the other joints, drop what may name them, add one motor per chain joint."""
+    """Lock the other joints, drop what may name them, add one motor per chain joint (in place)."""
     keep = {m0.joint(j).name for j in jids}
     for group in ("actuators", "equalities", "tendons", "sensors", "keys"):
         for el in list(getattr(spec, group)):
@@ -420,5 +423,5 @@ def load_arm(model: str, joints: Sequence[str] | None = None, end_effector: str 
         qpos_adr=m.jnt_qposadr[jid].copy(), dof_adr=m.jnt_dofadr[jid].copy(),
         q_min=np.where(limited, m.jnt_range[jid, 0], -np.inf),
         q_max=np.where(limited, m.jnt_range[jid, 1], np.inf),
-        tau_max=tau_max, q_home=q_home, capsule_names=tuple(c[4] for c in caps),
+        tau_max=tau_max, q_home=q_home, capsule_names=tuple(c[4] for c in caps), spec=spec,
     )
