@@ -31,6 +31,25 @@ def test_panda_tracks_the_eight_for_two_seconds():
     assert pos <= 3e-3 and ori <= 0.01
 
 
+@pytest.mark.parametrize("model", ["panda", "iiwa14"])
+def test_the_obstacle_matters(model):
+    """A 5 cm sphere sweeps past the elbow (closest at t = 3.75 s and 8.75 s): without the barrier
+    it hits.  Errors over the second half of 10 s, as the run metrics define them."""
+    out = {}
+    for k_obs in (0.0, 2.0):
+        log, status, _ = simulate_spatial(SpatialRun(model=model, duration=10.0,
+                                                     criterion=(0.05, k_obs, 0.12)))
+        assert status == "ok"
+        half = log[5000:]
+        out[k_obs] = (log[:, 11].min(),
+                      np.sqrt(np.mean(np.sum((half[:, 1:4] - half[:, 7:10]) ** 2, axis=1))),
+                      np.sqrt(np.mean(np.sum(half[:, 4:7] ** 2, axis=1))))
+    print(model, {k: tuple(np.round(v, 5)) for k, v in out.items()})
+    assert out[0.0][0] < 0.0                        # collides
+    clearance, pos, ori = out[2.0]
+    assert clearance > 0.010 and pos <= 3e-3 and ori <= 0.01
+
+
 def test_controller_side_imports_no_simulator_or_dynamics():
     for name in CONTROLLER_SIDE:
         tree = ast.parse(Path(importlib.import_module(name).__file__).read_text())

@@ -17,6 +17,13 @@ period, stepped by address from compiled code as the planar MuJoCo engine is):
 4. the law (13)-(16) (:func:`avsc.controllers.avs.avs_law`), ``u = Je^T u*`` (eq. 2),
    clipped to the torque limits; ``kappa_hat`` by explicit Euler.
 
+The obstacle is a mocap sphere (no contact) moving back and forth along y
+through the space the elbow occupies: centre ``elbow(q0) + obstacle_offset``,
+``+ obstacle_travel sin(2 pi f t)`` in y.  Every capsule of the moving links is
+constrained.  The gains are a first hand choice for a 17 kg arm (a diagonal
+``K3bar = [Kp | Kd]`` on the seven extended axes, small adaptive rates), not
+the paper's.
+
 Gravity compensation stands for the arm's firmware: MuJoCo's ``gravcomp`` on
 every body of the arm (its own links only; never a payload).  The controller
 side reads only ``kin`` (geometry), the measured state and the reference.
@@ -37,7 +44,7 @@ from .robot.spatial_criterion import criterion_into, new_criterion_work, posture
 from .robot.spatial_step import new_work, pose_kinematics_into
 
 LOG_COLUMNS = ("t", "x", "y", "z", "rx", "ry", "rz", "x_d", "y_d", "z_d", "h0", "min_clearance",
-               "kappa_sum", "tau_max_abs")
+               "kappa_sum", "tau_max_abs", "q1", "q2", "q3", "q4", "q5", "q6", "q7")
 
 
 @dataclass(frozen=True)
@@ -52,7 +59,7 @@ class SpatialRun:
     eight_size: float = 0.1              # [m], the figure eight spans this in y
     eight_frequency: float = 0.25        # [Hz]
     obstacle_radius: float = 0.05
-    obstacle_offset: tuple = (0.0, 0.35, 0.0)   # from the elbow at the start [m]
+    obstacle_offset: tuple = (0.0, 0.2, 0.0)    # centre of its travel, from the elbow at the start [m]
     obstacle_travel: float = 0.1         # amplitude along y [m]
     obstacle_frequency: float = 0.2      # [Hz]
     criterion: tuple = (0.05, 2.0, 0.12)  # k_q [J], k_obs [J], d0 [m]
@@ -152,6 +159,8 @@ def run_loop(steps, kin, cp, crit, q_c, q_w, h_scale, R_ref, p0, eight, obst, ta
         for g in range(8):
             ks += kappa[g]
         row[12], row[13] = ks, tmax
+        for i in range(min(n, 7)):
+            row[14 + i] = q[i]
         for _ in range(substeps):
             call_void_pp(step_fn, m_addr, d_addr)
         for g in range(8):

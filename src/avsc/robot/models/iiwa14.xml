@@ -134,6 +134,8 @@
   </actuator>
 
   <keyframe>
-    <key name="home" qpos="0 0.785398 0 -1.5708 0 0 0"/>
+    <!-- q6 != 0: away from the alignment of the axes of joints 5 and 7 (and q2 != 0: 1 and 3),
+         where the self-motion is a pure internal rotation that moves no link -->
+    <key name="home" qpos="0 0.785398 0 -1.5708 0 0.785398 0"/>
   </keyframe>
 </mujoco>

@@ -103,6 +103,8 @@
   </actuator>
 
   <keyframe>
-    <key name="home" qpos="0 0 0 -1.57079 0 1.57079 -0.7853"/>
+    <!-- Franka's "ready" pose: away from the q2 = 0 alignment of the axes of joints 1 and 3,
+         where the self-motion is a pure internal rotation that moves no link -->
+    <key name="home" qpos="0 -0.785398 0 -2.356194 0 1.570796 0.785398"/>
   </keyframe>
 </mujoco>
