@@ -1,0 +1,93 @@
+"""The first spatial closed loop (built-in Panda, 1 kHz, MuJoCo plant) against MuJoCo stepping alone.
+
+* *loop*: :func:`avsc.spatial_sim.simulate_spatial` for 10 s minus the same call
+  for one step (the setup: loading, compiling the model, cache loads), per step;
+* *stepping alone*: ``mj_step`` of the same model (gravity compensation and the
+  mocap sphere included) called by address from a compiled loop, per step.
+
+Their ratio is the cost of the whole loop relative to the plant; the
+difference is the controller (kinematics, criterion, law) per step.
+
+    python benchmarks/bench_spatial_loop.py [--runs 5] [--json out.json]
+"""
+from __future__ import annotations
+
+import argparse
+import ctypes
+import time
+from pathlib import Path
+
+import numpy as np
+from numba import njit
+
+from common import load_average, machine, save, summary
+
+from avsc.engines.native import call_void_pp
+from avsc.robot.load import load_arm
+from avsc.spatial_sim import SpatialRun, simulate_spatial
+
+
+@njit(cache=True)
+def step_only(steps, step_fn, m_addr, d_addr, qvel):
+    acc = 0.0
+    for _ in range(steps):
+        call_void_pp(step_fn, m_addr, d_addr)
+        acc += qvel[0]
+    return acc
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=5)
+    ap.add_argument("--json")
+    args = ap.parse_args()
+    import mujoco
+
+    print("load average before:", load_average())
+    steps = 10000
+    simulate_spatial(SpatialRun(duration=0.001))          # compile / load caches
+    full, setup, cpu_full, cpu_setup = [], [], [], []
+    for _ in range(args.runs):
+        t0, c0 = time.perf_counter(), time.process_time()
+        simulate_spatial(SpatialRun(duration=steps * 1e-3))
+        full.append(time.perf_counter() - t0)
+        cpu_full.append(time.process_time() - c0)
+        t0, c0 = time.perf_counter(), time.process_time()
+        simulate_spatial(SpatialRun(duration=0.001))
+        setup.append(time.perf_counter() - t0)
+        cpu_setup.append(time.process_time() - c0)
+    loop_us = [(f - s) / steps * 1e6 for f, s in zip(full, setup)]
+    loop_cpu = [(f - s) / steps * 1e6 for f, s in zip(cpu_full, cpu_setup)]
+    arm = load_arm("panda")
+    sp = arm.spec.copy()
+    for b in sp.bodies:
+        b.gravcomp = 1.0
+    body = sp.worldbody.add_body(name="avsc_obstacle0", mocap=True)
+    body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.05, 0, 0], contype=0, conaffinity=0)
+    m = sp.compile()
+    m.opt.timestep = 1e-3
+    d = mujoco.MjData(m)
+    d.qpos[:] = arm.q_home
+    lib = ctypes.CDLL(str(sorted(Path(mujoco.__file__).parent.glob("libmujoco.so*"))[0]))
+    fn = ctypes.cast(lib.mj_step, ctypes.c_void_p).value
+    step_only(1, fn, m._address, d._address, d.qvel)
+    plant, plant_cpu = [], []
+    for _ in range(args.runs):
+        t0, c0 = time.perf_counter(), time.process_time()
+        step_only(steps, fn, m._address, d._address, d.qvel)
+        plant.append((time.perf_counter() - t0) / steps * 1e6)
+        plant_cpu.append((time.process_time() - c0) / steps * 1e6)
+    res = {"loop_us_per_step": summary(loop_us), "loop_cpu_us_per_step": summary(loop_cpu),
+           "mj_step_us": summary(plant), "mj_step_cpu_us": summary(plant_cpu)}
+    lm, pm = res["loop_us_per_step"]["median"], res["mj_step_us"]["median"]
+    lc, pc = res["loop_cpu_us_per_step"]["median"], res["mj_step_cpu_us"]["median"]
+    print(f"whole loop: {lm:.2f} µs wall, {lc:.2f} µs cpu per step; mj_step alone: {pm:.2f} µs wall, "
+          f"{pc:.2f} µs cpu; ratio {lm / pm:.2f} (wall), {lc / pc:.2f} (cpu); "
+          f"controller {lc - pc:.2f} µs cpu per step")
+    print("load average after:", load_average())
+    res["ratio_wall"], res["ratio_cpu"] = lm / pm, lc / pc
+    save(args.json, {"machine": machine(), **res})
+
+
+if __name__ == "__main__":
+    main()
