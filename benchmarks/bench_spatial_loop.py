@@ -17,7 +17,6 @@ import ctypes
 import time
 from pathlib import Path
 
-import numpy as np
 from numba import njit
 
 from common import load_average, machine, save, summary
