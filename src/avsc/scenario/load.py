@@ -237,6 +237,9 @@ _UNION_TAG = re.compile(r"^(float|int|str|bool|list\[.*\])$")
 MAX_LISTED_ERRORS = 6
 """Problems named in the one line of an invalid scenario at most; the rest are counted."""
 
+MAX_LINE = 400
+"""Characters of problems in that line at most (a longer first problem is shown whole)."""
+
 
 def _model_at(loc: tuple) -> Any:
     """The schema class at ``loc`` (list indices skipped), or None."""
@@ -326,7 +329,12 @@ def _format_error(exc: ValidationError, label: str) -> str:
     groups: dict[tuple, list[dict]] = {}
     for e in errors:
         groups.setdefault(field_of(e), []).append(e)
-    parts = [one(g) for g in list(groups.values())[:MAX_LISTED_ERRORS]]
+    parts: list[str] = []
+    for g in list(groups.values())[:MAX_LISTED_ERRORS]:
+        text = one(g)
+        if parts and sum(len(p) + 2 for p in parts) + len(text) > MAX_LINE:
+            break  # the line stays readable; the rest is counted
+        parts.append(text)
     extra = len(groups) - len(parts)
     more = f" [+{extra} more]" if extra > 0 else ""
     return f"{label}: " + "; ".join(parts) + more

@@ -125,7 +125,8 @@ class Robot(_Section):
             elif isinstance(v, list) and not v and key in ("viscous_friction", "coulomb_friction", "q0", "dq0"):
                 data[key] = [0.0] * n
         # the dynamics a user need not write out: 1 kg uniform rods of the given lengths
-        numbers = all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in lengths)
+        # (only from usable lengths: bad ones are reported on their own, not through their rods)
+        numbers = all(isinstance(x, (int, float)) and not isinstance(x, bool) and 1e-6 <= x <= 1e6 for x in lengths)
         if "link_masses" not in data:
             data["link_masses"] = [1.0] * n
         masses = data["link_masses"]
@@ -152,9 +153,15 @@ class Robot(_Section):
                                 f"got {len(v)}")
         if self.torque_limits and len(self.torque_limits) != n:
             problems.append(f"torque_limits: needs {n} entries, one number or none; got {len(self.torque_limits)}")
-        for i, x in enumerate(self.link_lengths):
-            if not 1e-6 <= x <= 1e6:
-                problems.append(f"link_lengths[{i}]: must be > 0 (at least 1e-6) and <= 1e6; got {x}")
+        def entries(key: str, bad: list[int], rule: str) -> None:
+            # the first bad entry of a list, and how many more: one line stays short
+            if bad:
+                i = bad[0]
+                more = f" (and {len(bad) - 1} more entries)" if len(bad) > 1 else ""
+                problems.append(f"{key}[{i}]: must be {rule}; got {getattr(self, key)[i]}{more}")
+
+        entries("link_lengths", [i for i, x in enumerate(self.link_lengths) if not 1e-6 <= x <= 1e6],
+                "> 0 (at least 1e-6) and <= 1e6")
         for key, lo, strict in (
             ("link_masses", 0.0, True),
             ("link_inertias", 0.0, False),
@@ -162,17 +169,16 @@ class Robot(_Section):
             ("coulomb_friction", 0.0, False),
             ("torque_limits", 0.0, True),
         ):
-            for i, x in enumerate(getattr(self, key)):
-                if (strict and x <= lo) or (not strict and x < lo) or x > 1e6:
-                    rel = ">" if strict else ">="
-                    problems.append(f"{key}[{i}]: must be {rel} {lo} and <= 1e6; got {x}")
-        for i, (c, L) in enumerate(zip(self.link_com, self.link_lengths)):
-            if not 0.0 <= c <= L:
-                problems.append(f"link_com[{i}]: must be in [0, link_lengths[{i}]] = [0, {L}]; got {c}")
+            bad = [i for i, x in enumerate(getattr(self, key)) if (strict and x <= lo) or (not strict and x < lo) or x > 1e6]
+            entries(key, bad, f"{'>' if strict else '>='} {lo} and <= 1e6")
+        bad = [i for i, (c, L) in enumerate(zip(self.link_com, self.link_lengths)) if not 0.0 <= c <= L]
+        if bad:
+            i = bad[0]
+            more = f" (and {len(bad) - 1} more entries)" if len(bad) > 1 else ""
+            problems.append(f"link_com[{i}]: must be in [0, link_lengths[{i}]] = [0, {self.link_lengths[i]}]; "
+                            f"got {self.link_com[i]}{more}")
         for key in ("q0", "dq0"):
-            for i, x in enumerate(getattr(self, key)):
-                if abs(x) > 1e3:
-                    problems.append(f"{key}[{i}]: must be within [-1000, 1000]; got {x}")
+            entries(key, [i for i, x in enumerate(getattr(self, key)) if abs(x) > 1e3], "within [-1000, 1000]")
         if problems:
             raise ValueError("; ".join(problems))
         return self
