@@ -30,6 +30,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from .hnorm import barrier_p, normalize_h_ws
 from .robot.kinematics import (
     jacobian_dq_into,
     jacobian_into,
@@ -126,6 +127,7 @@ def criterion_ws(P, q, opos, orad, omask, crit, grad, hess, mixed, clear, touche
     kq = crit[0]
     kobs = crit[1]
     d0 = crit[2]
+    power = crit[3] if crit.shape[0] > 3 else 3.0
     val = 0.0
     for i in range(n):
         val += 0.5 * kq * q[i] * q[i]
@@ -148,7 +150,10 @@ def criterion_ws(P, q, opos, orad, omask, crit, grad, hess, mixed, clear, touche
                 continue
             touched[j] = 1.0
             segment_clearance(P, link, opos[j], orad[j], gq, go, hqq, hqo, True)
-            b, b1, b2 = barrier(d, kobs, d0)
+            if power == 3.0:
+                b, b1, b2 = barrier(d, kobs, d0)
+            else:
+                b, b1, b2, _ = barrier_p(d, kobs, d0, power)
             val += b
             # d depends on q_0..q_link only
             for i in range(link + 1):
@@ -177,6 +182,8 @@ class ExtendedWork(NamedTuple):
     go: np.ndarray  # (2,)
     hqq: np.ndarray  # (n, n)
     hqo: np.ndarray  # (n, 2)
+    sq: np.ndarray  # (n,) dS/dq of avsc.hnorm
+    so: np.ndarray  # (m, 2) dS/dxo of avsc.hnorm
 
 
 @njit(cache=True)
@@ -198,6 +205,8 @@ def extended_workspace(n, m):
         np.empty(2),
         np.empty((n, n)),
         np.empty((n, 2)),
+        np.empty(n),
+        np.empty((m, 2)),
     )
 
 
@@ -293,6 +302,9 @@ def extended_state_ws(L, q, dq, opos, ovel, orad, omask, crit, X, Xdot, Je, clea
                 acc += N[ra, a] * G[j, ra, c]
                 hd += acc * ovel[j, c]
         Xdot[2 + a] = hd
+    if crit.shape[0] > 4 and crit[4] > 0.0:
+        # h -> c(q, xo) h (avsc.hnorm), criterion.h_normalize > 0
+        normalize_h_ws(P, dq, opos, ovel, orad, omask, crit, X, Xdot, Je, touched, ws.gq, ws.go, ws.hqq, ws.hqo, ws.sq, ws.so)
 
 
 def extended_state(L, q, dq, opos, ovel, orad, omask, crit):

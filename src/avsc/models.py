@@ -42,14 +42,17 @@ def link_table(robot: Robot, *, payload: float = 0.0, mass_scale: float = 1.0) -
 
 
 def criterion_row(cr: Criterion) -> np.ndarray:
-    """The packed criterion ``[c k_q, c k_obstacle, d0]`` (3,) with ``c = h_scale``.
+    """The packed criterion ``[c k_q, c k_obstacle, d0, p, nu]`` (5,) with ``c = h_scale``.
 
     Scaling both weights by ``c`` scales ``Omega`` and hence ``h = N^T dOmega/dq``,
     its Jacobian row and its rate by ``c`` (:mod:`avsc.hscale`); ``d0`` is a length
-    and stays.  ``h_scale`` must be resolved (a number) by now.
+    and stays.  ``h_scale`` must be resolved (a number) by now.  ``p`` is
+    ``barrier_power`` and ``nu`` is ``h_normalize`` (:mod:`avsc.hnorm`; the ratio
+    ``S / k_q`` it uses does not depend on ``c``).  The kernels read a (3,) row as
+    ``p = 3, nu = 0``.
     """
     c = float(cr.h_scale)
-    return np.array([c * cr.k_q, c * cr.k_obstacle, cr.d0])
+    return np.array([c * cr.k_q, c * cr.k_obstacle, cr.d0, float(cr.barrier_power), float(cr.h_normalize)])
 
 
 @dataclass(frozen=True)
@@ -74,7 +77,7 @@ class Models:
     obs_rows: np.ndarray  # (m, 8)
     obs_rad: np.ndarray  # (m,)
     obs_mask: np.ndarray  # (m, n)
-    crit: np.ndarray  # (3,) [c k_q, c k_obstacle, d0], c = criterion.h_scale: Omega scaled by c
+    crit: np.ndarray  # (5,) [c k_q, c k_obstacle, d0, p, nu], c = criterion.h_scale: Omega scaled by c
     path: np.ndarray  # (8,)
     ref_model: np.ndarray  # (3,)
     ref_start_desired: bool

@@ -281,6 +281,25 @@ class Criterion(_Section):
             raise ValueError(f'must be a number > 0 and <= 1e6, or "auto"; got {v!r}')
         return float(v)
 
+    barrier_power: float = Field(default=4.0, ge=3.0, le=12.0)
+    """``p`` in the barrier ``B(d) = k_obstacle ((d0 - d)_+ / d0)^p``; 3 is the paper scenes' cubic.
+    ``h_normalize > 0`` needs ``p >= 4`` (the barrier's third derivative continuous, so ``Je`` is)."""
+    h_normalize: float = Field(default=1.0, ge=0.0, le=1e6)
+    """``nu`` in the state-dependent scale ``c(q, xo) = 1 / (1 + nu S / k_q)`` of h,
+    ``S = sum B''(d) |dd/dq|^2`` over the constrained pairs within ``d0`` (:mod:`avsc.hnorm`):
+    it keeps the h-axis from speeding up when the barrier turns on.  0 is the paper's law."""
+
+    @model_validator(mode="after")
+    def _normalize_needs(self) -> "Criterion":
+        if self.h_normalize > 0.0:
+            if not self.k_q > 0.0:
+                raise ValueError(f"h_normalize > 0 needs k_q > 0 (c = 1 / (1 + nu S / k_q)); got k_q = {self.k_q}")
+            if self.barrier_power < 4.0:
+                raise ValueError(
+                    f"h_normalize > 0 needs barrier_power >= 4 (a continuous Je); got barrier_power = {self.barrier_power}"
+                )
+        return self
+
 
 class Controller(_Section):
     """The control law and its gains.  Defaults are the paper's Section 4."""

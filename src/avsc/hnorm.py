@@ -1,0 +1,161 @@
+"""A state-dependent scale of h that keeps the h-axis as fast near an obstacle as away from it.
+
+Why (README, "Avoidance where it matters").  The h-row of ``Je`` is
+``dh/dq = sum_r dN_r/dq g_r + N^T H`` with ``H`` the Hessian of ``Omega``.  A
+constrained obstacle-link pair within ``d0`` adds ``B''(d) dd/dq dd/dq^T`` to
+``H``: as soon as the barrier turns on, the h-row grows with ``B'' |dd/dq|^2``,
+which for the cubic barrier and the paper's arm is 30 times ``k_q`` within
+10 mm of the barrier's range.  The law (13)-(16) applies the same gains to
+every axis, so the h-axis loop, whose mobility grows with the square of the
+row, leaves the sampled loop's stable region: the run diverges while the
+obstacle is still far.
+
+The scale.  The paper leaves ``Omega`` free; any positive ``c(q, xo)`` keeps
+the zero set of ``h`` (``c h = 0`` iff ``h = 0``).  We regulate ``c h`` with::
+
+    c(q, xo) = 1 / (1 + nu S / k_q),     S = sum_{constrained pairs, d < d0} B''(d) |dd/dq|^2
+
+``nu = criterion.h_normalize`` (0: the paper's law, ``c = 1``).  ``S`` is an
+upper bound of the stiffness the barrier adds to ``H`` along any unit joint
+direction, so ``c H`` stays of the size of ``k_q`` and the h-row of the scaled
+``Je`` no larger than without obstacles (the ``dN g`` part is bounded too:
+``B'/B''`` is at most ``d0/(p-1)``).  ``c`` uses kinematics and the criterion
+only.  Its derivatives need ``B'''``, which is continuous at ``d = d0`` for a
+barrier power ``p >= 4`` (for the paper's cubic it jumps there, and so would
+``Je``): :class:`avsc.scenario.Criterion` asks for ``p >= 4`` when ``nu > 0``.
+
+With ``ch = c h`` the extended coordinates become (eqs. 1-3 with ``c h``)::
+
+    X_h    = c h
+    Je_h   = c dh/dq + h dc/dq
+    Xdot_h = c hdot + h (dc/dq dq + sum_j dc/dxo_j dxo_j)
+
+with ``dc/dS = -c^2 nu / k_q`` and::
+
+    dS/dq  = sum B''' dd/dq |dd/dq|^2 + 2 B'' d2d/dq2 dd/dq
+    dS/dxo = sum B''' dd/dxo |dd/dq|^2 + 2 B'' d2d/dq dxo^T dd/dq
+"""
+from __future__ import annotations
+
+from numba import njit
+
+from .robot.kinematics import segment_clearance, segment_distance
+
+
+@njit(cache=True)
+def barrier_p(d, k_obs, d0, p):
+    """``B(d) = k_obs ((d0 - d)_+ / d0)^p`` and its first three derivatives in ``d``.
+
+    Parameters
+    ----------
+    d : float
+        Clearance [m].
+    k_obs : float
+        Height at contact [J].
+    d0 : float
+        Range [m].
+    p : float
+        Power, >= 3 (3 is the cubic of :func:`avsc.criterion.barrier`).
+
+    Returns
+    -------
+    b, b1, b2, b3 : float
+        ``B`` [J], ``B'`` [J/m], ``B''`` [J/m^2], ``B'''`` [J/m^3].
+    """
+    if d >= d0:
+        return 0.0, 0.0, 0.0, 0.0
+    z = (d0 - d) / d0
+    zp3 = z ** (p - 3.0)
+    z2 = z * z
+    b3 = -p * (p - 1.0) * (p - 2.0) * k_obs * zp3 / (d0 * d0 * d0)
+    b2 = p * (p - 1.0) * k_obs * zp3 * z / (d0 * d0)
+    b1 = -p * k_obs * zp3 * z2 / d0
+    return k_obs * zp3 * z2 * z, b1, b2, b3
+
+
+@njit(cache=True, inline="always")
+def normalize_h_ws(P, dq, opos, ovel, orad, omask, crit, X, Xdot, Je, touched, gq, go, hqq, hqo, sq, so):
+    """Replace ``h``, its row of ``Je`` and its rate by those of ``c h`` (module docstring).
+
+    Called by :func:`avsc.criterion.extended_state_ws` after ``X``, ``Xdot``, ``Je``
+    hold ``h``'s; allocates nothing.
+
+    Parameters
+    ----------
+    P : (n+1, 2) float array
+        Joint positions [m].
+    dq : (n,) float array
+    opos, ovel : (m, 2) float arrays
+    orad : (m,) float array
+    omask : (m, n) float array
+    crit : (5,) float array
+        ``[c0 k_q, c0 k_obs, d0, p, nu]`` (:func:`avsc.models.criterion_row`).
+    X, Xdot : (n,) float arrays, in/out
+    Je : (n, n) float array, in/out
+    touched : (m,) float array
+        From :func:`avsc.criterion.criterion_ws`: 1 where obstacle ``j`` has a pair within ``d0``.
+    gq, go, hqq, hqo : scratch of shapes (n,), (2,), (n, n), (n, 2)
+    sq : (n,) float array, out
+        ``dS/dq``.
+    so : (m, 2) float array, out
+        ``dS/dxo_j``.
+
+    Returns
+    -------
+    float
+        ``c``.
+    """
+    n = P.shape[0] - 1
+    m = opos.shape[0]
+    kq = crit[0]
+    kobs = crit[1]
+    d0 = crit[2]
+    p = crit[3]
+    nu = crit[4]
+    S = 0.0
+    for i in range(n):
+        sq[i] = 0.0
+    for j in range(m):
+        so[j, 0] = 0.0
+        so[j, 1] = 0.0
+        if touched[j] == 0.0:
+            continue
+        for link in range(n):
+            if omask[j, link] == 0.0:
+                continue
+            d = segment_distance(P, link, opos[j], orad[j])
+            if d >= d0:
+                continue
+            segment_clearance(P, link, opos[j], orad[j], gq, go, hqq, hqo, True)
+            _, _, b2, b3 = barrier_p(d, kobs, d0, p)
+            g2 = 0.0
+            for i in range(link + 1):
+                g2 += gq[i] * gq[i]
+            S += b2 * g2
+            for i in range(link + 1):
+                acc = b3 * gq[i] * g2
+                for k in range(link + 1):
+                    acc += 2.0 * b2 * gq[k] * hqq[k, i]
+                sq[i] += acc
+            for c in range(2):
+                acc = b3 * go[c] * g2
+                for k in range(link + 1):
+                    acc += 2.0 * b2 * gq[k] * hqo[k, c]
+                so[j, c] += acc
+    if S == 0.0:
+        return 1.0
+    a = nu / kq
+    cn = 1.0 / (1.0 + a * S)
+    f = -cn * cn * a  # dc/dS
+    rate = 0.0  # dS/dt
+    for i in range(n):
+        rate += sq[i] * dq[i]
+    for j in range(m):
+        rate += so[j, 0] * ovel[j, 0] + so[j, 1] * ovel[j, 1]
+    for r in range(2, n):
+        h = X[r]
+        for i in range(n):
+            Je[r, i] = cn * Je[r, i] + h * f * sq[i]
+        Xdot[r] = cn * Xdot[r] + h * f * rate
+        X[r] = cn * h
+    return cn
