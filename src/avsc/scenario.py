@@ -265,9 +265,9 @@ class Criterion(_Section):
     """Barrier height at contact (d = 0) [J]."""
     d0: float = Field(default=0.1, gt=0.0, le=100.0)
     """Range of the barrier [m]: it acts where the clearance is below d0."""
-    h_scale: Union[float, Literal["auto"]] = 1.0
+    h_scale: Union[float, Literal["auto"]] = "auto"
     """``c`` in ``X = [x; c h]`` (> 0, <= 1e6): the same as using ``c Omega`` as the criterion, so the
-    zero set of h is unchanged; 1 is the paper's law.  ``"auto"`` is resolved when the scenario is
+    zero set of h is unchanged; 1 is the paper's law (the ``paper`` scenes set it).  ``"auto"`` is resolved when the scenario is
     validated, from the kinematics and the criterion only (:mod:`avsc.hscale`), and the resolved
     scenario holds the number."""
 
@@ -284,7 +284,7 @@ class Criterion(_Section):
     barrier_power: float = Field(default=4.0, ge=3.0, le=12.0)
     """``p`` in the barrier ``B(d) = k_obstacle ((d0 - d)_+ / d0)^p``; 3 is the paper scenes' cubic.
     ``h_normalize > 0`` needs ``p >= 4`` (the barrier's third derivative continuous, so ``Je`` is)."""
-    h_normalize: float = Field(default=1.0, ge=0.0, le=1e6)
+    h_normalize: float = Field(default=0.1, ge=0.0, le=1e6)
     """``nu`` in the state-dependent scale ``c(q, xo) = 1 / (1 + nu S / k_q)`` of h,
     ``S = sum B''(d) |dd/dq|^2`` over the constrained pairs within ``d0`` (:mod:`avsc.hnorm`):
     it keeps the h-axis from speeding up when the barrier turns on.  0 is the paper's law."""
