@@ -120,3 +120,37 @@ def test_criterion_keys_and_errors():
     paper = load_scenario("paper").criterion
     assert (paper.h_scale, paper.barrier_power, paper.h_normalize) == (1.0, 3.0, 0.0)
     assert "h_normalize = 0.1" in load_scenario("paper-intrude").to_toml()
+
+
+@pytest.mark.parametrize("d", [-0.049, -0.03, -0.01, -1e-4])
+def test_barrier_inside_matches_finite_differences_and_contact(d):
+    from avsc.hnorm import barrier_in
+
+    k, d0, p, R, e = 2.0, 0.1, 4.0, 0.05, 1e-7
+    b = barrier_in(d, k, d0, p, R)
+    for r in range(2):
+        fd = (barrier_in(d + e, k, d0, p, R)[r] - barrier_in(d - e, k, d0, p, R)[r]) / (2 * e)
+        assert b[r + 1] == pytest.approx(fd, rel=1e-6, abs=1e-6)
+    # C2 at contact, flat where the centre is on the link (r = d + R = 0)
+    np.testing.assert_allclose(barrier_in(-1e-12, k, d0, p, R), barrier_p(0.0, k, d0, p)[:3], rtol=1e-8)
+    assert abs(barrier_in(-R, k, d0, p, R)[1]) < 1e-12
+
+
+def test_criterion_inside_an_obstacle_matches_finite_differences():
+    """A link inside the obstacle (d < 0): Omega's gradient and Je of c h still match finite differences."""
+    L = np.array([0.5, 0.5, 0.5])
+    q = np.array([-0.7, 0.9, 0.8])
+    P = kin.link_points(L, q)
+    u = P[1] - P[0]
+    en = np.array([-u[1], u[0]]) / np.linalg.norm(u)
+    opos = np.array([P[0] + 0.5 * u + 0.02 * en])  # centre 20 mm from link 1: clearance -30 mm
+    orad = np.array([0.05])
+    omask = np.array([[1.0, 0.0, 0.0]])
+    _, g, H, _ = omega(L, q, opos, orad, omask, CRIT5)
+    assert_rel(g, central_diff(lambda qq: np.array([omega(L, qq, opos, orad, omask, CRIT5)[0]]), q)[0], 1e-6, "grad")
+    assert_rel(H, central_diff(lambda qq: omega(L, qq, opos, orad, omask, CRIT5)[1], q), 1e-6, "hess")
+    dq = np.array([0.3, -0.2, 0.5])
+    _, _, Je, clear = extended_state(L, q, dq, opos, np.zeros_like(opos), orad, omask, CRIT5)
+    assert clear[0, 0] == pytest.approx(-0.03, abs=1e-9)
+    fd = central_diff(lambda qq: extended_state(L, qq, dq, opos, np.zeros_like(opos), orad, omask, CRIT5)[0][2:], q)
+    assert_rel(Je[2:], fd, 1e-6, "d(c h)/dq inside")

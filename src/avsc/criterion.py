@@ -30,7 +30,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .hnorm import barrier_p, normalize_h_ws
+from .hnorm import barrier_in, normalize_h_ws
 from .robot.kinematics import (
     jacobian_dq_into,
     jacobian_into,
@@ -153,7 +153,7 @@ def criterion_ws(P, q, opos, orad, omask, crit, grad, hess, mixed, clear, touche
             if power == 3.0:
                 b, b1, b2 = barrier(d, kobs, d0)
             else:
-                b, b1, b2, _ = barrier_p(d, kobs, d0, power)
+                b, b1, b2 = barrier_in(d, kobs, d0, power, orad[j])
             val += b
             # d depends on q_0..q_link only
             for i in range(link + 1):

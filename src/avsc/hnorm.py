@@ -73,6 +73,29 @@ def barrier_p(d, k_obs, d0, p):
     return k_obs * zp3 * z2 * z, b1, b2, b3
 
 
+@njit(cache=True)
+def barrier_in(d, k_obs, d0, p, R):
+    """:func:`barrier_p` (value, first and second derivatives) continued inside the obstacle.
+
+    For ``d < 0`` (the link inside the circle of radius ``R``) the barrier is the
+    even quartic ``a0 + a2 r^2 + a4 r^4`` of the distance ``r = d + R`` from the
+    centre, matching ``B``, ``B'`` and ``B''`` at contact.  It is flat at ``r = 0``
+    (first and third derivatives zero), so ``dOmega/dq`` and ``Je`` stay continuous
+    when the centre crosses the link (where ``dd/dq`` flips sign): a collision is
+    reported, it does not blow up the loop.  ``d >= 0`` gives :func:`barrier_p`.
+    """
+    if d >= 0.0:
+        b, b1, b2, _ = barrier_p(d, k_obs, d0, p)
+        return b, b1, b2
+    c0, c1, c2, _ = barrier_p(0.0, k_obs, d0, p)
+    a4 = (c2 - c1 / R) / (8.0 * R * R)
+    a2 = (c1 - 4.0 * a4 * R * R * R) / (2.0 * R)
+    a0 = c0 - a2 * R * R - a4 * R * R * R * R
+    r = d + R
+    r2 = r * r
+    return a0 + a2 * r2 + a4 * r2 * r2, 2.0 * a2 * r + 4.0 * a4 * r2 * r, 2.0 * a2 + 12.0 * a4 * r2
+
+
 @njit(cache=True, inline="always")
 def normalize_h_ws(P, dq, opos, ovel, orad, omask, crit, X, Xdot, Je, touched, gq, go, hqq, hqo, sq, so):
     """Replace ``h``, its row of ``Je`` and its rate by those of ``c h`` (module docstring).
@@ -127,7 +150,10 @@ def normalize_h_ws(P, dq, opos, ovel, orad, omask, crit, X, Xdot, Je, touched, g
             if d >= d0:
                 continue
             segment_clearance(P, link, opos[j], orad[j], gq, go, hqq, hqo, True)
-            _, _, b2, b3 = barrier_p(d, kobs, d0, p)
+            # inside the obstacle the curvature of the normaliser stays at its value at contact
+            _, _, b2, b3 = barrier_p(max(d, 0.0), kobs, d0, p)
+            if d < 0.0:
+                b3 = 0.0
             g2 = 0.0
             for i in range(link + 1):
                 g2 += gq[i] * gq[i]

@@ -1,0 +1,204 @@
+"""The envelope of the law: which moving obstacles it avoids, by approach speed and offset.
+
+``avsc envelope SCENE`` replaces the scene's obstacles by one obstacle that
+bounces onto the arm as in eq. (49), constrained on ``links`` (default links 1
+and 2).  The arm's working posture is the reference configuration ``q_ref``
+(:func:`avsc.hscale.reference_configuration`, kinematics only); for an
+approach offset ``o`` the obstacle's deepest point is ``depth`` m below the
+point of links 1-2 of ``q_ref`` at ``x = o`` (links 1-2 of the paper's
+elbow-down posture run down and to the right, so the obstacle comes from
+above and reaches through the links)::
+
+    xo(t) = (o, y_link(o) - depth + amplitude (1 - |sin(pi f t)|)),  f = speed / (pi amplitude)
+
+so ``speed`` is the obstacle's peak speed.  A straight-line sweep across the
+whole arm is not used: the arm joins the base to the path, so such an
+obstacle always meets it, whatever the law.
+
+Each cell (speed, offset) is run twice through :func:`avsc.batch.simulate_many`:
+with the scene's criterion and without its obstacle term (``k_obstacle = 0``).
+Outcome of a cell, in this order of precedence:
+
+``diverged``
+    the run diverged (status ``"diverged"``);
+``collided``
+    a link had a negative clearance; the no-term run's outcome is given beside
+    it (a collision there too says the obstacle is in the way of the motion
+    the law would make without avoidance);
+``lost tracking``
+    ``max |x - x_m|`` after ``track_from`` s exceeds ``lost_m``;
+``avoided``
+    otherwise.
+"""
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Optional, Sequence
+
+import numpy as np
+
+from .batch import simulate_many
+from .scenario import load_scenario
+
+OUTCOMES = ("avoided", "collided", "lost tracking", "diverged")
+DEFAULT_SPEEDS = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0)
+DEFAULT_OFFSETS = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
+COLUMNS = (
+    "speed_m_s", "offset_m", "outcome", "status", "min_clearance_mm", "max_model_error_mm",
+    "rms_error_second_half_mm", "max_joint_speed_rad_s", "t_end_s",
+    "no_term_outcome", "no_term_min_clearance_mm",
+)
+
+
+@dataclass(frozen=True)
+class EnvelopeSpec:
+    """The map's axes and the obstacle's motion (module docstring).  Lengths [m], speeds [m/s], times [s]."""
+
+    speeds: tuple = DEFAULT_SPEEDS
+    offsets: tuple = DEFAULT_OFFSETS
+    links: tuple = (1, 2)
+    radius: float = 0.05
+    amplitude: float = 0.2
+    depth: float = 0.1
+    duration: float = 12.0
+    track_from: float = 3.0
+    lost_m: float = 0.02
+    log_period: float = 0.01
+
+    def __post_init__(self):
+        for name in ("speeds", "offsets"):
+            if not getattr(self, name):
+                raise ValueError(f"{name}: needs at least one value")
+        if min(self.speeds) <= 0.0:
+            raise ValueError(f"speeds: must be > 0 m/s; got {min(self.speeds):g}")
+        for name in ("radius", "amplitude", "duration", "lost_m", "log_period"):
+            if not getattr(self, name) > 0.0:
+                raise ValueError(f"{name}: must be > 0; got {getattr(self, name)}")
+
+
+def link_height(sc, x: float) -> float:
+    """``y`` [m] of links 1-2 of the working posture ``q_ref`` at abscissa ``x`` (nearest point if none)."""
+    from .hscale import reference_configuration
+    from .robot.kinematics import link_points
+
+    L = np.asarray(sc.robot.link_lengths, float)
+    P = link_points(L, reference_configuration(L, sc.reference.center, sc.criterion.k_q or 1.0))[:3]
+    for a, b in zip(P[:-1], P[1:]):
+        if min(a[0], b[0]) <= x <= max(a[0], b[0]) and a[0] != b[0]:
+            return float(a[1] + (b[1] - a[1]) * (x - a[0]) / (b[0] - a[0]))
+    return float(P[np.argmin(np.abs(P[:, 0] - x)), 1])
+
+
+def cell_overrides(spec: EnvelopeSpec, sc, speed: float, offset: float) -> list[str]:
+    """The ``--set`` overrides of one cell of base scenario ``sc``."""
+    f = speed / (math.pi * spec.amplitude)
+    y0 = link_height(sc, offset) - spec.depth
+    log_every = max(1, int(round(spec.log_period / sc.simulation.control_period)))
+    ob = (
+        f"[{{motion='paper', position=[{offset!r},{y0!r}], amplitude={spec.amplitude!r}, frequency={f!r}, "
+        f"radius={spec.radius!r}, links=[{','.join(str(li) for li in spec.links)}]}}]"
+    )
+    return [f"obstacles={ob}", f"simulation.duration={spec.duration!r}", f"simulation.log_every={log_every}"]
+
+
+def _classify(out, spec: EnvelopeSpec) -> dict:
+    met = out.metrics
+    res = out.result
+    t = res["t"]
+    keep = t >= spec.track_from
+    err = np.hypot(res["x"] - res["x_m"], res["y"] - res["y_m"])[keep]
+    err = err[np.isfinite(err)]
+    max_err = float(err.max()) if err.size else math.nan
+    n = res.scenario.robot.n
+    dq = np.abs(res.data[:, 1 + n : 1 + 2 * n])
+    dq = dq[np.isfinite(dq)]
+    if out.status == "diverged":
+        outcome = "diverged"
+    elif met["collision"]:
+        outcome = "collided"
+    elif not (max_err <= spec.lost_m):
+        outcome = "lost tracking"
+    else:
+        outcome = "avoided"
+    rms2 = met.get("rms_error_second_half_m")
+    return {
+        "outcome": outcome,
+        "status": out.status,
+        "min_clearance_mm": 1e3 * met["min_clearance_m"],
+        "max_model_error_mm": 1e3 * max_err,
+        "rms_error_second_half_mm": math.nan if rms2 is None else 1e3 * rms2,
+        "max_joint_speed_rad_s": float(dq.max()) if dq.size else math.nan,
+        "t_end_s": met["t_end"],
+    }
+
+
+def run_envelope(
+    scene: str,
+    overrides: Sequence[str] = (),
+    spec: EnvelopeSpec = EnvelopeSpec(),
+    *,
+    workers: Optional[int] = None,
+    progress: Optional[Callable[[int, int], None]] = None,
+) -> list[dict]:
+    """Run the map; one row (keys :data:`COLUMNS`) per (speed, offset), speeds outermost.
+
+    Raises
+    ------
+    avsc.scenario.ScenarioError
+        If a cell cannot be loaded (for instance the obstacle overlaps the arm at t = 0).
+    """
+    base = load_scenario(scene, list(overrides))
+    cells, scenarios = [], []
+    for v in spec.speeds:
+        for o in spec.offsets:
+            ov = list(overrides) + cell_overrides(spec, base, v, o)
+            cells.append((v, o))
+            scenarios.append(load_scenario(scene, ov))
+            scenarios.append(load_scenario(scene, ov + ["criterion.k_obstacle=0"]))
+    outs = simulate_many(scenarios, workers=workers, keep=True, progress=progress)
+    rows = []
+    for i, (v, o) in enumerate(cells):
+        row = {"speed_m_s": v, "offset_m": o}
+        row.update(_classify(outs[2 * i], spec))
+        free = _classify(outs[2 * i + 1], spec)
+        row["no_term_outcome"] = free["outcome"]
+        row["no_term_min_clearance_mm"] = free["min_clearance_mm"]
+        rows.append(row)
+    return rows
+
+
+def write_csv(path: Path, rows: Sequence[dict]) -> None:
+    """One line per cell, columns :data:`COLUMNS`."""
+    with open(path, "w", newline="", encoding="utf-8") as f:
+        w = csv.DictWriter(f, fieldnames=COLUMNS)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (f"{r[k]:.6g}" if isinstance(r[k], float) else r[k]) for k in COLUMNS})
+
+
+def report_section(scene: str, spec: EnvelopeSpec, rows: Sequence[dict], period: float) -> str:
+    """A markdown section: the counts of each outcome and the fastest obstacle avoided at each offset."""
+    lines = [
+        f"## Envelope of the law: `{scene}` at T = {period * 1e3:g} ms",
+        "",
+        f"One obstacle of radius {spec.radius:g} m, constrained on links {list(spec.links)}, bouncing (eq. 49, "
+        f"amplitude {spec.amplitude:g} m) down to {spec.depth:g} m below links 1-2 of the working posture "
+        f"at x = offset; speed is its peak speed; {spec.duration:g} s per cell. "
+        f"Lost tracking: max |x - x_m| > {spec.lost_m * 1e3:g} mm after {spec.track_from:g} s.",
+        "",
+        "| outcome | cells | of which the no-term run collides |",
+        "|---|---|---|",
+    ]
+    for oc in OUTCOMES:
+        sel = [r for r in rows if r["outcome"] == oc]
+        lines.append(f"| {oc} | {len(sel)} | {sum(r['no_term_outcome'] == 'collided' for r in sel)} |")
+    lines += ["", "| offset [m] | fastest avoided [m/s] | no-term run collides at |", "|---|---|---|"]
+    for o in spec.offsets:
+        sel = [r for r in rows if r["offset_m"] == o]
+        ok = [r["speed_m_s"] for r in sel if r["outcome"] == "avoided"]
+        hit = [f"{r['speed_m_s']:g}" for r in sel if r["no_term_outcome"] == "collided"]
+        lines.append(f"| {o:g} | {max(ok):g} | {', '.join(hit) or 'none'} |" if ok else f"| {o:g} | none | {', '.join(hit) or 'none'} |")
+    return "\n".join(lines) + "\n"
