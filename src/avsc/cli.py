@@ -21,6 +21,9 @@
     List the built-in scenarios.
 ``avsc controllers``
     List the control laws.
+``avsc envelope SCENARIO [--speeds ...] [--offsets ...] [--out DIR] [--set ...]``
+    Map obstacle speed against approach offset (:mod:`avsc.envelope`): avoided,
+    collided, lost tracking or diverged per cell; a CSV, a heat map and a report section.
 ``avsc stability SCENARIO [--out DIR] [--periods-ms ...] [--key KEY] [--values ...]``
     Map stability over the control period against a scenario key (default
     ``criterion.h_scale``): a CSV and a heat-map figure.
@@ -732,6 +735,9 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--no-figures", action="store_true", help="write the CSV only")
     m.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")
     m.set_defaults(func=cmd_stability)
+    from .cli_envelope import add_envelope_parser
+
+    add_envelope_parser(sub)
     return p
 
 

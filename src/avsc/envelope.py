@@ -41,11 +41,11 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 
 from .batch import simulate_many
-from .scenario import load_scenario
+from .scenario import ScenarioError, load_scenario
 
 OUTCOMES = ("avoided", "collided", "lost tracking", "diverged")
 DEFAULT_SPEEDS = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0)
-DEFAULT_OFFSETS = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
+DEFAULT_OFFSETS = (0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
 COLUMNS = (
     "speed_m_s", "offset_m", "outcome", "status", "min_clearance_mm", "max_model_error_mm",
     "rms_error_second_half_mm", "max_joint_speed_rad_s", "t_end_s",
@@ -156,7 +156,10 @@ def run_envelope(
         for o in spec.offsets:
             ov = list(overrides) + cell_overrides(spec, base, v, o)
             cells.append((v, o))
-            scenarios.append(load_scenario(scene, ov))
+            try:
+                scenarios.append(load_scenario(scene, ov))
+            except ScenarioError as exc:
+                raise ScenarioError(f"envelope cell speed {v:g} m/s, offset {o:g} m: {exc}") from None
             scenarios.append(load_scenario(scene, ov + ["criterion.k_obstacle=0"]))
     outs = simulate_many(scenarios, workers=workers, keep=True, progress=progress)
     rows = []

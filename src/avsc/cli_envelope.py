@@ -1,0 +1,102 @@
+"""``avsc envelope SCENE``: the outcome map of moving obstacles (:mod:`avsc.envelope`).
+
+Writes ``envelope.csv``, ``envelope_map.png``/``.svg``, ``envelope.md`` (a report
+section) and the base ``scenario.toml`` into one folder (default
+``runs/envelope-NAME``), atomically.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+
+def _numbers(text: str, what: str) -> tuple:
+    out = []
+    for x in (t.strip() for t in text.split(",")):
+        try:
+            v = float(x)
+        except ValueError:
+            raise ValueError(f"{what}: {x!r} is not a number") from None
+        if not math.isfinite(v):
+            raise ValueError(f"{what}: {x!r} is not finite")
+        out.append(v)
+    return tuple(out)
+
+
+def cmd_envelope(args: argparse.Namespace) -> int:
+    """Run the map and write its folder; returns the exit status."""
+    from .cli import EXIT_OK, CliError
+    from .envelope import EnvelopeSpec, report_section, run_envelope, write_csv
+    from .result import atomic_folder, check_replaceable
+    from .scenario import load_scenario
+
+    try:
+        kw = {}
+        if args.speeds:
+            kw["speeds"] = _numbers(args.speeds, "--speeds")
+        if args.offsets:
+            kw["offsets"] = _numbers(args.offsets, "--offsets")
+        if args.links:
+            kw["links"] = tuple(int(v) for v in _numbers(args.links, "--links"))
+        for key in ("depth", "amplitude", "duration", "radius"):
+            if getattr(args, key) is not None:
+                kw[key] = getattr(args, key)
+        if args.lost_mm is not None:
+            kw["lost_m"] = args.lost_mm * 1e-3
+        spec = EnvelopeSpec(**kw)
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    if args.jobs is not None and args.jobs < 1:
+        raise CliError(f"--jobs: must be >= 1; got {args.jobs}")
+    base = load_scenario(args.scenario, args.set)
+    out = Path(args.out) if args.out else Path("runs") / f"envelope-{base.name}"
+    check_replaceable(out)
+    n = len(spec.speeds) * len(spec.offsets)
+
+    def progress(done: int, total: int) -> None:
+        if not args.quiet:
+            print(f"[{done}/{total}] runs", file=sys.stderr, flush=True)
+
+    rows = run_envelope(args.scenario, args.set, spec, workers=args.jobs, progress=progress)
+    period = base.simulation.control_period
+    with atomic_folder(out) as folder:
+        (folder / "scenario.toml").write_text(base.to_toml(), encoding="utf-8")
+        write_csv(folder / "envelope.csv", rows)
+        (folder / "envelope.md").write_text(report_section(base.name, spec, rows, period), encoding="utf-8")
+        if not args.no_figures:
+            import matplotlib.pyplot as plt
+
+            from .envelope_plot import plot_envelope
+            from .plots import STYLE, save_figure
+
+            with plt.rc_context(STYLE):
+                fig, ax = plt.subplots(figsize=(2.5 + 0.6 * len(spec.offsets), 1.4 + 0.4 * len(spec.speeds)))
+                plot_envelope(rows, ax=ax, title=f"{base.name}, T = {period * 1e3:g} ms: outcome (min clearance [mm])")
+                save_figure(fig, folder, "envelope_map")
+    if not args.quiet:
+        counts = {oc: sum(r["outcome"] == oc for r in rows) for oc in ("avoided", "collided", "lost tracking", "diverged")}
+        print(", ".join(f"{k} {v}" for k, v in counts.items()) + f" of {n} cells")
+        print(f"wrote {out}/")
+    return EXIT_OK
+
+
+def add_envelope_parser(sub) -> None:
+    """Register ``avsc envelope`` on the CLI's subparsers."""
+    e = sub.add_parser("envelope", help="map obstacle speed against approach offset: avoided / collided / lost tracking / diverged")
+    e.add_argument("scenario", help="built-in name or path to a TOML file (its obstacles are replaced)")
+    e.add_argument("--speeds", help="comma-separated peak obstacle speeds [m/s] (default 0.1,0.2,0.5,1,2,5)")
+    e.add_argument("--offsets", help="comma-separated approach abscissae [m] (default 0.2,0.3,...,0.9)")
+    e.add_argument("--links", help="comma-separated constrained links (default 1,2)")
+    e.add_argument("--depth", type=float, help="how far below links 1-2 of the working posture the obstacle reaches [m] (default 0.1)")
+    e.add_argument("--amplitude", type=float, help="bounce amplitude [m] (default 0.2)")
+    e.add_argument("--radius", type=float, help="obstacle radius [m] (default 0.05)")
+    e.add_argument("--duration", type=float, help="simulated time per cell [s] (default 12)")
+    e.add_argument("--lost-mm", type=float, help="lost tracking: max |x - x_m| after 3 s above this [mm] (default 20)")
+    e.add_argument("--out", help="folder to write (default: runs/envelope-NAME)")
+    e.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="override a key in every cell")
+    e.add_argument("--jobs", type=int, help="worker processes (default: the usable cores)")
+    e.add_argument("--no-figures", action="store_true", help="no heat map")
+    e.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")
+    e.set_defaults(func=cmd_envelope)
