@@ -37,6 +37,8 @@ with ``dc/dS = -c^2 nu / k_q`` and::
 """
 from __future__ import annotations
 
+import math
+
 from numba import njit
 
 from .robot.kinematics import segment_clearance, segment_distance
@@ -150,13 +152,35 @@ def normalize_h_ws(P, dq, opos, ovel, orad, omask, crit, X, Xdot, Je, touched, g
             if d >= d0:
                 continue
             segment_clearance(P, link, opos[j], orad[j], gq, go, hqq, hqo, True)
-            # inside the obstacle the curvature of the normaliser stays at its value at contact
             _, _, b2, b3 = barrier_p(max(d, 0.0), kobs, d0, p)
-            if d < 0.0:
-                b3 = 0.0
             g2 = 0.0
             for i in range(link + 1):
                 g2 += gq[i] * gq[i]
+            if d < 0.0:
+                # inside the obstacle: B''(0) [w |dd/dq|^2 + (1 - w) l2], w = (r / R)^2, r = d + R the
+                # distance from the centre, l2 >= |dd/dq|^2 (the reaches from each joint to the
+                # link's end); d2d/dq2 grows as 1/r near a link's end, w r^-1 -> 0
+                l2 = 0.0
+                reach = 0.0
+                for i in range(link, -1, -1):
+                    reach += math.hypot(P[i + 1, 0] - P[i, 0], P[i + 1, 1] - P[i, 1])
+                    l2 += reach * reach
+                R = orad[j]
+                w = (d + R) / R
+                dw = 2.0 * w / R  # d(w^2)/dd
+                w *= w
+                S += b2 * (w * g2 + (1.0 - w) * l2)
+                for i in range(link + 1):
+                    acc = b2 * dw * (g2 - l2) * gq[i]
+                    for k in range(link + 1):
+                        acc += 2.0 * b2 * w * gq[k] * hqq[k, i]
+                    sq[i] += acc
+                for c in range(2):
+                    acc = b2 * dw * (g2 - l2) * go[c]
+                    for k in range(link + 1):
+                        acc += 2.0 * b2 * w * gq[k] * hqo[k, c]
+                    so[j, c] += acc
+                continue
             S += b2 * g2
             for i in range(link + 1):
                 acc = b3 * gq[i] * g2
