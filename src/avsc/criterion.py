@@ -9,7 +9,12 @@ with ``d_jl`` the clearance between obstacle ``j`` and link ``l``
 (:func:`avsc.robot.kinematics.segment_clearance`).  ``B`` is C2, vanishes
 with its first two derivatives at ``d = d0``, and its curvature
 ``B'' = 6 k_obs (d0 - d) / d0^3`` stays bounded, which keeps the h-row of
-``Je`` well scaled (a ``1/d^2`` barrier does not).  The joint-energy term
+``Je`` well scaled (a ``1/d^2`` barrier does not).  This cubic is the paper
+scenes' choice (``criterion.barrier_power = 3``).  The default is ``p = 4``,
+``B = k_obs ((d0 - d)_+ / d0)^4``, continued inside the obstacle by
+:func:`avsc.hnorm.barrier_in`, with ``h`` scaled by the state-dependent
+``c(q, xo)`` of :mod:`avsc.hnorm` (``criterion.h_normalize``); the packed
+``crit`` is ``[k_q, k_obs, d0]`` or ``[k_q, k_obs, d0, p, nu]``.  The joint-energy term
 keeps ``dOmega/dq`` from vanishing when no obstacle is in range: without it
 the self-motion is undamped.
 

@@ -34,6 +34,14 @@ with ``dc/dS = -c^2 nu / k_q`` and::
 
     dS/dq  = sum B''' dd/dq |dd/dq|^2 + 2 B'' d2d/dq2 dd/dq
     dS/dxo = sum B''' dd/dxo |dd/dq|^2 + 2 B'' d2d/dq dxo^T dd/dq
+
+Inside an obstacle (``d < 0``, a collision) a pair contributes
+``B''(0) (w |dd/dq|^2 + (1 - w) l2)`` with ``w = (r / R)^2``, ``r = d + R`` the
+distance from the obstacle's centre and ``l2`` the sum of the squared reaches
+from each joint to the link's end (an upper bound of ``|dd/dq|^2``): near a
+link's end ``d2d/dq2`` grows as ``1/r``, and the weight ``w`` keeps it out of
+``dc/dq`` as the centre reaches the link.  The criterion itself is continued
+inside by :func:`barrier_in`.
 """
 from __future__ import annotations
 
