@@ -2,6 +2,7 @@
 # Regenerates the README's images with the commands the README lists:
 #   docs/fig07_path.png       Fig. 7 of `avsc run paper`
 #   docs/animation_frame.png  the frame at t = 5 s of `avsc animate runs/paper`
+#   docs/h_axis_divergence.png, docs/envelope_paper-intrude*.png  "Avoidance where it matters"
 set -euo pipefail
 cd "$(dirname "$0")/.."
 avsc run paper --out runs/paper
@@ -9,4 +10,9 @@ avsc animate runs/paper
 avsc animate runs/paper --still 5.0
 cp runs/paper/fig07_path.png docs/fig07_path.png
 cp runs/paper/animation_frame.png docs/animation_frame.png
+python docs/h_axis_divergence.py
+avsc envelope paper-intrude --out runs/envelope-paper-intrude -q
+avsc envelope paper-intrude-1khz --out runs/envelope-paper-intrude-1khz -q
+cp runs/envelope-paper-intrude/envelope_map.png docs/envelope_paper-intrude.png
+cp runs/envelope-paper-intrude-1khz/envelope_map.png docs/envelope_paper-intrude-1khz.png
 ls -l docs/*.png
