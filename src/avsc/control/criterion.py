@@ -9,7 +9,12 @@ with ``d_jl`` the clearance between obstacle ``j`` and link ``l``
 (:func:`avsc.robot.kinematics.segment_clearance`).  ``B`` is C2, vanishes
 with its first two derivatives at ``d = d0``, and its curvature
 ``B'' = 6 k_obs (d0 - d) / d0^3`` stays bounded, which keeps the h-row of
-``Je`` well scaled (a ``1/d^2`` barrier does not).  The joint-energy term
+``Je`` well scaled (a ``1/d^2`` barrier does not).  This cubic is the paper
+scenes' choice (``criterion.barrier_power = 3``).  The default is ``p = 4``,
+``B = k_obs ((d0 - d)_+ / d0)^4``, continued inside the obstacle by
+:func:`avsc.control.hnorm.barrier_in`, with ``h`` scaled by the state-dependent
+``c(q, xo)`` of :mod:`avsc.control.hnorm` (``criterion.h_normalize``); the packed
+``crit`` is ``[k_q, k_obs, d0]`` or ``[k_q, k_obs, d0, p, nu]``.  The joint-energy term
 keeps ``dOmega/dq`` from vanishing when no obstacle is in range: without it
 the self-motion is undamped.
 
@@ -30,6 +35,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from .hnorm import barrier_in, normalize_h_ws
 from ..robot.kinematics import (
     jacobian_dq_into,
     jacobian_into,
@@ -126,6 +132,7 @@ def criterion_ws(P, q, opos, orad, omask, crit, grad, hess, mixed, clear, touche
     kq = crit[0]
     kobs = crit[1]
     d0 = crit[2]
+    power = crit[3] if crit.shape[0] > 3 else 3.0
     val = 0.0
     for i in range(n):
         val += 0.5 * kq * q[i] * q[i]
@@ -148,7 +155,10 @@ def criterion_ws(P, q, opos, orad, omask, crit, grad, hess, mixed, clear, touche
                 continue
             touched[j] = 1.0
             segment_clearance(P, link, opos[j], orad[j], gq, go, hqq, hqo, True)
-            b, b1, b2 = barrier(d, kobs, d0)
+            if power == 3.0:
+                b, b1, b2 = barrier(d, kobs, d0)
+            else:
+                b, b1, b2 = barrier_in(d, kobs, d0, power, orad[j])
             val += b
             # d depends on q_0..q_link only
             for i in range(link + 1):
@@ -177,6 +187,8 @@ class ExtendedWork(NamedTuple):
     go: np.ndarray  # (2,)
     hqq: np.ndarray  # (n, n)
     hqo: np.ndarray  # (n, 2)
+    sq: np.ndarray  # (n,) dS/dq of avsc.control.hnorm
+    so: np.ndarray  # (m, 2) dS/dxo of avsc.control.hnorm
 
 
 @njit(cache=True)
@@ -198,6 +210,8 @@ def extended_workspace(n, m):
         np.empty(2),
         np.empty((n, n)),
         np.empty((n, 2)),
+        np.empty(n),
+        np.empty((m, 2)),
     )
 
 
@@ -293,6 +307,9 @@ def extended_state_ws(L, q, dq, opos, ovel, orad, omask, crit, X, Xdot, Je, clea
                 acc += N[ra, a] * G[j, ra, c]
                 hd += acc * ovel[j, c]
         Xdot[2 + a] = hd
+    if crit.shape[0] > 4 and crit[4] > 0.0:
+        # h -> c(q, xo) h (avsc.control.hnorm), criterion.h_normalize > 0
+        normalize_h_ws(P, dq, opos, ovel, orad, omask, crit, X, Xdot, Je, touched, ws.gq, ws.go, ws.hqq, ws.hqo, ws.sq, ws.so)
 
 
 def extended_state(L, q, dq, opos, ovel, orad, omask, crit):
