@@ -8,7 +8,11 @@ the order of the input.
 Workers are forked processes where the platform allows it (Linux): they
 inherit the compiled kernels, which the parent loads once before forking, so
 a worker starts in milliseconds.  Elsewhere they are spawned and load the
-kernels from the on-disk cache.
+kernels from the on-disk cache.  With ``executor=`` a ``dask.distributed.Client``
+the same runs go to a Dask cluster instead (:mod:`avsc.executors`).
+
+A run that raises is an outcome with status ``"error"`` and the exception's
+message (and NaN metrics), never a lost batch.
 """
 from __future__ import annotations
 
@@ -37,7 +41,7 @@ class RunOutcome:
     metrics : dict
         :func:`avsc.metrics.compute_metrics` of the run.
     status : str
-        ``"ok"``, ``"diverged"`` or ``"interrupted"``.
+        ``"ok"``, ``"diverged"``, ``"interrupted"`` or ``"error"`` (the run raised).
     message : str
     wall_time : float
         Simulation wall time in the worker [s].
@@ -54,9 +58,25 @@ class RunOutcome:
 
 
 def _run_one(sc: Scenario, keep: bool) -> RunOutcome:
-    res = simulate(sc, keep=True)
-    met = compute_metrics(res)
+    """One run: a pure function of ``sc`` (the task of every executor)."""
+    try:
+        res = simulate(sc, keep=True)
+        met = compute_metrics(res)
+    except Exception as exc:  # a row saying why, never a lost batch
+        return error_outcome(sc, f"{type(exc).__name__}: {exc}".splitlines()[0])
     return RunOutcome(sc, met, res.status, res.message, res.wall_time, res if keep else None)
+
+
+def error_outcome(sc: Scenario, message: str) -> RunOutcome:
+    """The outcome of a run that raised: status ``"error"``, ``message``, NaN metrics of the usual keys."""
+    from .metrics import MetricsAccumulator
+    from .models import column_names
+
+    met = MetricsAccumulator(sc, column_names(sc.robot.n, len(sc.obstacles))).metrics("error", message, 0.0)
+    nan = float("nan")
+    met.update(min_clearance_m=nan, min_clearance_per_link_m=[nan] * sc.robot.n, control_energy=nan,
+               torque_variation_per_s=nan, peak_torque=nan, all_finite=False)
+    return RunOutcome(sc, met, "error", message, 0.0)
 
 
 def default_workers() -> int:
@@ -80,15 +100,17 @@ def simulate_many(
     keep: bool = False,
     progress: Optional[BatchProgress] = None,
     on_outcome: Optional[Callable[[int, RunOutcome], None]] = None,
+    executor=None,
 ) -> list[RunOutcome]:
-    """Simulate every scenario, spread over ``workers`` processes.
+    """Simulate every scenario, spread over ``workers`` processes or a Dask cluster.
 
     Parameters
     ----------
     scenarios : sequence of Scenario
     workers : int, optional
         Number of processes (default: all cores, :func:`default_workers`);
-        1 runs everything in this process.
+        1 runs everything in this process.  Ignored with a Dask ``executor``
+        (the cluster has its own workers).
     keep : bool
         Return each run's full :class:`~avsc.result.Result` (its logged
         rows travel back from the worker: about 5.6 MB for a paper run).
@@ -96,7 +118,11 @@ def simulate_many(
         ``progress(done, total)`` after each finished run.
     on_outcome : callable, optional
         ``on_outcome(i, outcome)`` as run ``i`` finishes (in completion order),
-        before ``progress``.
+        before ``progress``.  An exception in it stops the batch (the pool's
+        workers are terminated, a cluster's pending tasks cancelled).
+    executor : dask.distributed.Client, optional
+        Run on this Dask cluster (:func:`avsc.executors.open_executor`); ``None``
+        (default) is the process pool.  The outcomes are the same either way.
 
     Returns
     -------
@@ -116,6 +142,23 @@ def simulate_many(
     if total == 0:
         return []
     outcomes: list[Optional[RunOutcome]] = [None] * total
+    if executor is not None:
+        from .executors import is_dask_client, run_on_client
+
+        if not is_dask_client(executor):
+            raise TypeError(f"executor: expected None or a dask.distributed.Client; got {type(executor).__name__}")
+        done = [0]
+
+        def on_done(i: int, out: RunOutcome) -> None:
+            outcomes[i] = out
+            done[0] += 1
+            if on_outcome is not None:
+                on_outcome(i, out)
+            if progress is not None:
+                progress(done[0], total)
+
+        run_on_client(executor, scenarios, keep, _run_one, error_outcome, on_done)
+        return outcomes  # type: ignore[return-value]
     if workers == 1 or total == 1:
         for i, sc in enumerate(scenarios):
             outcomes[i] = _run_one(sc, keep)
@@ -146,8 +189,10 @@ def _run_indexed(job: tuple[int, Scenario, bool]) -> tuple[int, RunOutcome]:
 
 
 def _ignore_sigint() -> None:
-    # Ctrl-C goes to the parent, which stops the pool; workers must not print tracebacks
+    # Ctrl-C goes to the parent, which stops the pool; workers must not print tracebacks,
+    # nor when the pool ends them with SIGTERM (the CLI's own handler would raise there)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _warm_up(sc: Scenario) -> None:

@@ -404,10 +404,12 @@ def _batch_progress(quiet: bool, total: int):
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     import json
+    import resource
     import time
 
     from .batch import default_workers, simulate_many
-    from .sweep import SweepError, build_points, check_points, table_rows, to_csv, to_markdown, write_sweep_folder
+    from .result import atomic_folder, check_replaceable
+    from .sweep import SweepError, TableWriter, build_points, check_points, to_markdown
 
     if args.workers is not None and args.workers < 1:
         raise CliError(f"--workers: must be >= 1; got {args.workers}")
@@ -418,43 +420,76 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         raise CliError(str(exc)) from None
     scenarios = check_points(args.scenario, args.set, points)
     out = Path(args.out) if args.out else Path("runs") / f"sweep-{base.name}"
+    check_replaceable(out)  # before any cluster starts or run begins
     workers = min(args.workers or default_workers(), len(scenarios))
-    t0 = time.perf_counter()
-    with _batch_progress(args.quiet, len(scenarios)) as bar:
-        task = bar.add_task("runs", total=len(scenarios)) if bar else None
+    interrupted = False
+    with _executor(args.cluster) as ex, atomic_folder(out) as tmp:
+        if ex is not None:
+            workers = len(ex.nthreads())
+        table = TableWriter(tmp / "sweep.csv", keys, points)
+        t0 = time.perf_counter()
+        try:
+            with _batch_progress(args.quiet, len(scenarios)) as bar:
+                task = bar.add_task("runs", total=len(scenarios)) if bar else None
 
-        def progress(done: int, total: int) -> None:
-            if bar is not None:
-                bar.update(task, completed=done, refresh=True)
+                def on_outcome(i: int, o) -> None:
+                    if o.status == "interrupted":  # Ctrl-C during an in-process run
+                        raise KeyboardInterrupt
+                    table.add(i, o)
 
-        outcomes = simulate_many(scenarios, workers=workers, progress=progress)
-    wall = time.perf_counter() - t0
-    header, rows = table_rows(keys, points, outcomes)
-    spec = {
-        "scenario": args.scenario,
-        "set": list(args.set),
-        "grid": list(args.grid),
-        "range": list(args.range),
-        "sample": args.sample,
-        "seed": args.seed,
-        "runs": len(scenarios),
-        "workers": workers,
-        "wall_time_s": wall,
-    }
-    write_sweep_folder(
-        out,
-        {
-            "sweep.csv": to_csv(header, rows),
-            "sweep.md": to_markdown(header, rows),
-            "sweep.json": json.dumps(spec, indent=2) + "\n",
-            "scenario.toml": base.to_toml(),
-        },
-    )
+                def progress(done: int, total: int) -> None:
+                    if bar is not None:
+                        bar.update(task, completed=done, refresh=True)
+
+                simulate_many(scenarios, workers=workers, progress=progress, on_outcome=on_outcome, executor=ex)
+        except KeyboardInterrupt:  # keep the rows finished so far
+            interrupted = True
+        wall = time.perf_counter() - t0
+        table.close()
+        rows = table.rows
+        spec = {
+            "scenario": args.scenario,
+            "set": list(args.set),
+            "grid": list(args.grid),
+            "range": list(args.range),
+            "sample": args.sample,
+            "seed": args.seed,
+            "runs": len(scenarios),
+            "runs_done": len(rows),
+            "interrupted": interrupted,
+            "executor": args.cluster or "pool",
+            "workers": workers,
+            "wall_time_s": wall,
+            "client_peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        }
+        (tmp / "sweep.md").write_text(to_markdown(table.header, rows), encoding="utf-8")
+        (tmp / "sweep.json").write_text(json.dumps(spec, indent=2) + "\n", encoding="utf-8")
+        (tmp / "scenario.toml").write_text(base.to_toml(), encoding="utf-8")
+    if interrupted:
+        raise KeyboardInterrupt(f"the {len(rows)} of {len(scenarios)} runs finished are kept in {out}/")
     if not args.quiet:
-        bad = sum(o.status != "ok" for o in outcomes)
-        print(f"{len(outcomes)} runs ({len(outcomes) - bad} ok, {bad} not) in {wall:.2f} s on {workers} workers")
+        status = table.header.index("status")
+        bad = sum(r[status] != "ok" for r in rows)
+        where = f"on {workers} workers" + (f" of {args.cluster}" if args.cluster else "")
+        print(f"{len(rows)} runs ({len(rows) - bad} ok, {bad} not) in {wall:.2f} s {where}")
         print(f"wrote {out}/")
     return EXIT_OK
+
+
+def _executor(spec: Optional[str]):
+    """The executor of ``--cluster`` (:func:`avsc.executors.open_executor`); ``None`` is the process pool."""
+    from .executors import open_executor
+
+    return open_executor(spec)
+
+
+def _add_cluster_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--cluster",
+        metavar="ADDRESS|local:N",
+        help="run on a Dask cluster: a scheduler address (tcp://host:8786) or local:N, N single-threaded "
+        "worker processes started here (needs avsc[cluster])",
+    )
 
 
 def cmd_scenarios(args: argparse.Namespace) -> int:
@@ -711,6 +746,7 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--seed", type=int, default=0, help="seed of the random sample (default 0)")
     w.add_argument("--workers", type=int, metavar="N", help="processes (default: all cores)")
     w.add_argument("--out", help="folder to write (default: runs/sweep-NAME)")
+    _add_cluster_option(w)
     w.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
     w.set_defaults(func=cmd_sweep)
 
@@ -742,6 +778,7 @@ def _terminate(signum, frame) -> None:
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
+    from .executors import ClusterError
     from .result import OutputError
 
     parser = build_parser()
@@ -754,7 +791,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         pass
     try:
         return args.func(args)
-    except (ScenarioError, CliError, OutputError) as exc:
+    except (ScenarioError, CliError, OutputError, ClusterError) as exc:
         print(f"avsc: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt as exc:

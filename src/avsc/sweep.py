@@ -202,17 +202,61 @@ def overrides_of(point: dict[str, str]) -> list[str]:
 # --- the table -----------------------------------------------------------------------
 
 
+def table_header(keys: Sequence[str]) -> list[str]:
+    """Columns of the result table."""
+    return ["run", *keys, "status", *METRIC_COLUMNS, "wall_time_s", "message"]
+
+
+def table_row(i: int, keys: Sequence[str], point: dict[str, str], out) -> list[Any]:
+    """Row ``i`` of the result table, for run ``i`` at ``point`` with outcome ``out``."""
+    m = out.metrics
+    kap = list(m["final_kappa_hat"]) + [math.nan] * (8 - len(m["final_kappa_hat"]))
+    vals = {**m, **{f"final_kappa_hat{g + 1}": kap[g] for g in range(8)}}
+    return [i, *(parse_value(point[k], k) for k in keys), out.status, *(vals[c] for c in METRIC_COLUMNS),
+            out.wall_time, out.message]
+
+
 def table_rows(keys: Sequence[str], points: Sequence[dict[str, str]], outcomes) -> tuple[list[str], list[list[Any]]]:
     """Header and rows of the result table (one row per run)."""
-    header = ["run", *keys, "status", *METRIC_COLUMNS, "wall_time_s", "message"]
-    rows = []
-    for i, (pt, out) in enumerate(zip(points, outcomes)):
-        m = out.metrics
-        kap = list(m["final_kappa_hat"]) + [math.nan] * (8 - len(m["final_kappa_hat"]))
-        vals = {**m, **{f"final_kappa_hat{g + 1}": kap[g] for g in range(8)}}
-        rows.append([i, *(parse_value(pt[k], k) for k in keys), out.status, *(vals[c] for c in METRIC_COLUMNS),
-                     out.wall_time, out.message])
-    return header, rows
+    return table_header(keys), [table_row(i, keys, pt, out) for i, (pt, out) in enumerate(zip(points, outcomes))]
+
+
+class TableWriter:
+    """Writes ``sweep.csv`` row by row, in input order, as the runs finish.
+
+    A run that finishes before those ahead of it waits here as its row only
+    (never its trajectory); :meth:`close` writes the rows still waiting, in
+    input order, when a sweep stops early (Ctrl-C), so every finished run is kept.
+    The text is exactly :func:`to_csv` of the same rows.
+    """
+
+    def __init__(self, path: Path, keys: Sequence[str], points: Sequence[dict[str, str]]):
+        self.keys, self.points = list(keys), points
+        self.header = table_header(keys)
+        self.rows: list[list[Any]] = []
+        self._pending: dict[int, list[Any]] = {}
+        self._next = 0
+        self._fh = open(path, "w", encoding="utf-8", newline="")
+        self._csv = csv.writer(self._fh, lineterminator="\n")
+        self._csv.writerow(self.header)
+
+    def add(self, i: int, outcome) -> None:
+        """Take the outcome of run ``i``; write every row that is now next in order."""
+        self._pending[i] = table_row(i, self.keys, self.points[i], outcome)
+        while self._next in self._pending:
+            self._write(self._pending.pop(self._next))
+            self._next += 1
+        self._fh.flush()
+
+    def _write(self, row: list[Any]) -> None:
+        self._csv.writerow([_csv_cell(v) for v in row])
+        self.rows.append(row)
+
+    def close(self) -> None:
+        """Write the rows still waiting (in input order) and close the file."""
+        for i in sorted(self._pending):
+            self._write(self._pending.pop(i))
+        self._fh.close()
 
 
 def _csv_cell(v: Any) -> str:
@@ -248,17 +292,6 @@ def to_markdown(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(_md_cell(v) for v in r) + " |" for r in rows]
     return "\n".join(lines) + "\n"
-
-
-def write_sweep_folder(out: Path, files: dict[str, str]) -> Path:
-    """Write ``files`` (name -> text) into ``out`` atomically (:func:`avsc.result.atomic_folder`)."""
-    from .result import atomic_folder
-
-    out = Path(out)
-    with atomic_folder(out) as tmp:
-        for name, text in files.items():
-            (tmp / name).write_text(text, encoding="utf-8")
-    return out
 
 
 def check_points(base: str, fixed: Sequence[str], points: Sequence[dict[str, str]]):

@@ -1,0 +1,226 @@
+"""Where :func:`avsc.batch.simulate_many` runs: this machine's process pool, or a Dask cluster.
+
+Every study of many runs (sweep, compare, stability, tuning, envelopes) calls
+``simulate_many(scenarios, executor=...)`` and nothing else; ``executor`` is
+``None`` (the process pool of :mod:`avsc.batch`) or a
+``dask.distributed.Client``.  A study only passes the executor through.
+
+:func:`open_executor` turns the command line's ``--cluster`` into that
+argument:
+
+* ``None`` -> ``None`` (the process pool);
+* ``local:N`` -> a ``LocalCluster`` of N single-threaded worker processes on
+  this machine, started here and stopped at the end of the block;
+* anything else -> the address of a running scheduler (``tcp://host:8786``).
+
+On a cluster, each run is one task: a pure function of its scenario, which
+returns the run's metrics and status (not its trajectory, unless the study
+asks for it with ``keep=True``).  Tasks are submitted in input order and their
+outcomes handed over as they finish.  A worker that dies takes its tasks with
+it; the scheduler runs them again on the other workers, and since a run is a
+pure function of its scenario the outcome is the same.  A task that fails on
+the Dask side (a worker killed too often, a result that cannot be sent back)
+becomes an outcome with status ``"error"`` and the message.  On any exception
+in the client (Ctrl-C included) the pending tasks are cancelled.
+
+Warm workers: before the first task, one worker runs a one-step simulation of
+the first scenario (compiling the kernels, or loading them from numba's
+on-disk cache), then every worker does, through a worker plugin that also
+warms workers that join later.  When all workers share one cache folder
+(``NUMBA_CACHE_DIR``), only the first compiles; the others load its machine
+code.
+"""
+from __future__ import annotations
+
+import logging
+import weakref
+from contextlib import contextmanager
+from typing import TYPE_CHECKING, Any, Callable, Iterator, Optional, Sequence
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .batch import RunOutcome
+    from .scenario import Scenario
+
+INSTALL_HINT = "pip install 'avsc[cluster]'"
+CONNECT_TIMEOUT_S = 10.0
+"""How long :func:`open_executor` waits for a scheduler to answer [s]."""
+ALLOWED_FAILURES = 3
+"""Times a run may be on a worker that dies before it counts as failed (Dask's default)."""
+
+
+class ClusterError(Exception):
+    """A ``--cluster`` that cannot be used; the message is one line naming it."""
+
+
+def _distributed():
+    try:
+        import distributed
+    except ImportError:
+        raise ClusterError(f"--cluster: needs Dask distributed, which is not installed: {INSTALL_HINT}") from None
+    return distributed
+
+
+def is_dask_client(executor: Any) -> bool:
+    """Whether ``executor`` is a ``dask.distributed.Client`` (without importing Dask)."""
+    return type(executor).__module__.startswith("distributed") and hasattr(executor, "submit")
+
+
+def parse_cluster(spec: str) -> tuple[str, Optional[int]]:
+    """``("local", N)`` for ``local:N``, else ``(address, None)``.
+
+    Raises
+    ------
+    ClusterError
+        For ``local:`` without a whole number >= 1, or an empty address.
+    """
+    spec = spec.strip()
+    if spec.startswith("local"):
+        _, sep, n = spec.partition(":")
+        if spec != "local" and not sep:
+            return spec, None  # a host name that starts with "local"
+        try:
+            workers = int(n)
+        except ValueError:
+            workers = 0
+        if workers < 1:
+            raise ClusterError(f"--cluster {spec}: local:N needs a whole number of workers N >= 1")
+        return "local", workers
+    if not spec:
+        raise ClusterError("--cluster: needs a scheduler address (tcp://host:8786) or local:N")
+    return spec, None
+
+
+@contextmanager
+def open_executor(spec: Optional[str], *, timeout: float = CONNECT_TIMEOUT_S) -> Iterator[Any]:
+    """The executor for ``--cluster spec``: ``None``, or a connected ``Client`` closed after the block.
+
+    Parameters
+    ----------
+    spec : str or None
+        ``None`` (the process pool), ``local:N`` or a scheduler address.
+    timeout : float
+        Seconds to wait for the scheduler [s].
+
+    Raises
+    ------
+    ClusterError
+        Dask missing, a malformed spec, or no scheduler answering at the address
+        (one line naming it); raised before the block runs.
+    """
+    if spec is None:
+        yield None
+        return
+    where, workers = parse_cluster(spec)
+    distributed = _distributed()
+    if workers is not None:
+        cluster = distributed.LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+            host="127.0.0.1", silence_logs=logging.ERROR,
+        )
+        try:
+            with distributed.Client(cluster) as client:
+                yield client
+        finally:
+            cluster.close()
+        return
+    try:
+        client = distributed.Client(where, timeout=f"{timeout}s")
+    except (OSError, TimeoutError, ValueError) as exc:
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ClusterError(f"--cluster {where}: no scheduler answers there ({reason})") from None
+    try:
+        yield client
+    finally:
+        client.close()
+
+
+# --- running on a client --------------------------------------------------------------------
+
+
+_warmed: "weakref.WeakKeyDictionary[Any, bool]" = weakref.WeakKeyDictionary()
+
+
+def _warm_plugin(sc: "Scenario"):
+    """A worker plugin that loads the compiled kernels once per worker (also on workers that join later)."""
+    from distributed.diagnostics.plugin import WorkerPlugin
+
+    class WarmKernels(WorkerPlugin):
+        name = "avsc-warm-kernels"
+
+        def __init__(self, scenario):
+            self.scenario = scenario
+
+        def setup(self, worker):
+            from .batch import _warm_up
+
+            _warm_up(self.scenario)
+
+    return WarmKernels(sc)
+
+
+def warm_workers(client: Any, sc: "Scenario") -> None:
+    """Load the kernels on every worker of ``client``, once per client.
+
+    One worker goes first, so that with a shared numba cache the others load
+    its machine code instead of compiling it too.
+    """
+    if _warmed.get(client):
+        return
+    from .batch import _warm_up
+
+    workers = sorted(client.nthreads())
+    if workers:
+        client.submit(_warm_up, sc, workers=workers[:1], pure=False).result()
+    client.register_plugin(_warm_plugin(sc))
+    _warmed[client] = True
+
+
+def run_on_client(
+    client: Any,
+    scenarios: Sequence["Scenario"],
+    keep: bool,
+    task: Callable[["Scenario", bool], "RunOutcome"],
+    failed: Callable[["Scenario", str], "RunOutcome"],
+    on_done: Callable[[int, "RunOutcome"], None],
+) -> None:
+    """Run ``task(scenarios[i], keep)`` on the cluster; ``on_done(i, outcome)`` as each finishes.
+
+    Parameters
+    ----------
+    client : dask.distributed.Client
+    scenarios : sequence of Scenario
+    keep : bool
+        Passed to ``task`` (whether the full result travels back).
+    task : callable
+        The pure function of one scenario run on a worker.
+    failed : callable
+        ``failed(scenario, message)`` builds the outcome of a task that Dask could not run.
+    on_done : callable
+        Called in this thread, in completion order; an exception in it (or a
+        Ctrl-C) cancels every task not yet finished and propagates.
+    """
+    distributed = _distributed()
+    warm_workers(client, scenarios[0])
+    futures = client.map(task, list(scenarios), [keep] * len(scenarios), pure=False,
+                         key=[f"avsc-run-{_token()}-{i}" for i in range(len(scenarios))])
+    index = {f.key: i for i, f in enumerate(futures)}
+    try:
+        for fut in distributed.as_completed(futures):
+            i = index[fut.key]
+            if fut.status == "finished":
+                out = fut.result()
+                out.scenario = scenarios[i]  # the client's own object, not a copy from the worker
+            else:
+                exc = fut.exception()
+                out = failed(scenarios[i], f"{type(exc).__name__}: {exc}".splitlines()[0])
+            fut.release()
+            on_done(i, out)
+    except BaseException:
+        client.cancel(futures)
+        raise
+
+
+def _token() -> str:
+    import uuid
+
+    return uuid.uuid4().hex[:12]
