@@ -87,6 +87,7 @@ def run_scenario_to_folder(
     extra_outputs: Optional[Callable[[object, Path], None]] = None,
     window: Optional[float] = None,
     figure_rows: int = FIGURE_ROWS,
+    result=None,
 ):
     """Simulate ``sc`` and write its run folder atomically, streaming the log.
 
@@ -119,6 +120,9 @@ def run_scenario_to_folder(
         and writing), so that a slow-down would show.
     figure_rows : int
         Rows kept for the figures at most.
+    result : Result, optional
+        A finished run of ``sc`` with all its logged rows (``simulate_many(..., keep=True)``):
+        its folder is written from it instead of simulating again.
 
     Returns
     -------
@@ -157,7 +161,12 @@ def run_scenario_to_folder(
                 if bar is not None:
                     bar.update(task, completed=t_done, t=t_done)
 
-            res = simulate(sc, progress=progress, on_chunk=on_chunk, keep=False)
+            if result is None:
+                res = simulate(sc, progress=progress, on_chunk=on_chunk, keep=False)
+            else:
+                res = result
+                if len(res.data):
+                    on_chunk(res.data)
         res = dataclasses.replace(res, data=kept.data(len(cols)), stride=kept.stride)
         met = acc.metrics(res.status, res.message, res.t_end)
         write_json(writer.path / "metrics.json", json_safe(met))
@@ -339,27 +348,38 @@ def cmd_compare(args: argparse.Namespace) -> int:
         + ([f"--controllers {args.controllers}"] if args.controllers else [])
         + [f"--set {x}" for x in args.set]
     )
-    with atomic_folder(out) as tmp:
-        metrics: dict[str, dict] = {}
-        runs = []
-        for i, var in enumerate(variants):
-            name = var.controller.name
-            label = f"[{i + 1}/{len(variants)}] {name}"
-            res, met = run_scenario_to_folder(
-                var, tmp / name, figures=not args.no_figures, report=not args.no_report, quiet=args.quiet, label=label
-            )
-            if res.status == "interrupted":
+    from .batch import default_workers, simulate_many
+
+    with _executor(args.cluster) as ex, atomic_folder(out) as tmp:
+        labels = [f"[{i + 1}/{len(variants)}] {var.controller.name}" for i, var in enumerate(variants)]
+
+        def finished(i: int, o) -> None:  # one line per law as it finishes
+            if o.status == "interrupted":
                 raise KeyboardInterrupt
-            metrics[name] = met
-            runs.append((name, res))
             if not args.quiet:
-                extra = f" ({res.message})" if res.status != "ok" else ""
+                met = o.metrics
+                extra = f" ({o.message})" if o.status != "ok" else ""
                 print(
-                    f"{label:24s} {met['status']:9s} rms error (2nd half) {_fmt_mm(met['rms_error_second_half_m'])}"
+                    f"{labels[i]:24s} {met['status']:9s} rms error (2nd half) {_fmt_mm(met['rms_error_second_half_m'])}"
                     f"  min clearance {_fmt_mm(met['min_clearance_m'])}"
-                    f"  collision {'yes' if met['collision'] else 'no'}  ({res.wall_time:.2f} s wall){extra}",
+                    f"  collision {'yes' if met['collision'] else 'no'}  ({o.wall_time:.2f} s wall){extra}",
                     flush=True,
                 )
+
+        # the laws run as one batch (the pool or --cluster); their run folders are written here
+        outcomes = simulate_many(variants, keep=True, workers=min(default_workers(), len(variants)),
+                                 on_outcome=finished, executor=ex)
+        metrics: dict[str, dict] = {}
+        runs = []
+        for var, o in zip(variants, outcomes):
+            name = var.controller.name
+            if o.result is None:  # the run raised: a row, no run folder
+                metrics[name] = o.metrics
+                continue
+            res, metrics[name] = run_scenario_to_folder(
+                var, tmp / name, figures=not args.no_figures, report=not args.no_report, quiet=True, result=o.result
+            )
+            runs.append((name, res))
         rows = comparison_rows(metrics)
         (tmp / "comparison.csv").write_text(comparison_csv(rows), encoding="utf-8")
         (tmp / "comparison.md").write_text(comparison_markdown(rows, sc, command), encoding="utf-8")
@@ -576,8 +596,8 @@ def cmd_stability(args: argparse.Namespace) -> int:
     def describe(i: int) -> str:
         return f"T = {cells[i].period * 1e3:g} ms, {args.key} = {cells[i].requested}"
 
-    with _cell_progress(args.quiet, len(cells), describe) as prog:
-        metrics = st.simulate_cells([c.scenario for c in cells], jobs=jobs, progress=prog)
+    with _executor(args.cluster) as ex, _cell_progress(args.quiet, len(cells), describe) as prog:
+        metrics = st.simulate_cells([c.scenario for c in cells], jobs=jobs, progress=prog, executor=ex)
     rows = st.stability_rows(cells, metrics, args.key)
 
     def write(folder: Path) -> None:
@@ -721,6 +741,7 @@ def build_parser() -> argparse.ArgumentParser:
     cp.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="override a key")
     cp.add_argument("--no-figures", action="store_true", help="skip all figures")
     cp.add_argument("--no-report", action="store_true", help="skip the HTML reports")
+    _add_cluster_option(cp)
     cp.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")
     cp.set_defaults(func=cmd_compare)
     w = sub.add_parser(
@@ -766,6 +787,7 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--duration", type=float, help="simulated time per cell [s] (default: the scenario's)")
     m.add_argument("--jobs", type=int, help="worker processes (default: the usable cores, at most 2)")
     m.add_argument("--no-figures", action="store_true", help="write the CSV only")
+    _add_cluster_option(m)
     m.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")
     m.set_defaults(func=cmd_stability)
     return p

@@ -44,8 +44,6 @@ if TYPE_CHECKING:  # pragma: no cover
 INSTALL_HINT = "pip install 'avsc[cluster]'"
 CONNECT_TIMEOUT_S = 10.0
 """How long :func:`open_executor` waits for a scheduler to answer [s]."""
-ALLOWED_FAILURES = 3
-"""Times a run may be on a worker that dies before it counts as failed (Dask's default)."""
 
 
 class ClusterError(Exception):
@@ -91,15 +89,15 @@ def parse_cluster(spec: str) -> tuple[str, Optional[int]]:
 
 
 @contextmanager
-def open_executor(spec: Optional[str], *, timeout: float = CONNECT_TIMEOUT_S) -> Iterator[Any]:
+def open_executor(spec: Optional[str], *, timeout: Optional[float] = None) -> Iterator[Any]:
     """The executor for ``--cluster spec``: ``None``, or a connected ``Client`` closed after the block.
 
     Parameters
     ----------
     spec : str or None
         ``None`` (the process pool), ``local:N`` or a scheduler address.
-    timeout : float
-        Seconds to wait for the scheduler [s].
+    timeout : float, optional
+        Seconds to wait for the scheduler [s] (default :data:`CONNECT_TIMEOUT_S`).
 
     Raises
     ------
@@ -114,7 +112,7 @@ def open_executor(spec: Optional[str], *, timeout: float = CONNECT_TIMEOUT_S) ->
     distributed = _distributed()
     if workers is not None:
         cluster = distributed.LocalCluster(
-            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address="127.0.0.1:0",
             host="127.0.0.1", silence_logs=logging.ERROR,
         )
         try:
@@ -123,6 +121,7 @@ def open_executor(spec: Optional[str], *, timeout: float = CONNECT_TIMEOUT_S) ->
         finally:
             cluster.close()
         return
+    timeout = CONNECT_TIMEOUT_S if timeout is None else timeout
     try:
         client = distributed.Client(where, timeout=f"{timeout}s")
     except (OSError, TimeoutError, ValueError) as exc:

@@ -135,7 +135,9 @@ def cell_metrics(outcome: RunOutcome) -> dict:
     return met
 
 
-def simulate_cells(scenarios: Sequence[Scenario], *, jobs: int = 1, progress: Optional[ProgressFn] = None) -> list[dict]:
+def simulate_cells(
+    scenarios: Sequence[Scenario], *, jobs: int = 1, progress: Optional[ProgressFn] = None, executor=None
+) -> list[dict]:
     """Metrics of every scenario (:func:`cell_metrics`), in input order, over ``jobs`` processes.
 
     The runs go through :func:`avsc.batch.simulate_many`, so a cell is a pure
@@ -149,6 +151,8 @@ def simulate_cells(scenarios: Sequence[Scenario], *, jobs: int = 1, progress: Op
         Worker processes; 1 runs everything in this process.
     progress : callable, optional
         :data:`ProgressFn`, called as each run ends (in completion order).
+    executor : dask.distributed.Client, optional
+        Passed to :func:`~avsc.batch.simulate_many` (``None``: the process pool of ``jobs``).
 
     Returns
     -------
@@ -170,7 +174,7 @@ def simulate_cells(scenarios: Sequence[Scenario], *, jobs: int = 1, progress: Op
         if progress is not None:
             progress(done[0], total, i, cell_metrics(out))
 
-    outcomes = simulate_many(scenarios, workers=max(1, jobs), on_outcome=on_outcome)
+    outcomes = simulate_many(scenarios, workers=max(1, jobs), on_outcome=on_outcome, executor=executor)
     return [cell_metrics(o) for o in outcomes]
 
 
