@@ -16,6 +16,7 @@ BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
     [
         ("bench_closed_loop.py", ["--b-duration", "0.02", "--c-duration", "0.002"]),
         ("bench_batch.py", ["--count", "2", "--workers", "2"]),
+        ("bench_cluster.py", ["--count", "4"]),
         ("bench_scaling.py", []),
     ],
 )
