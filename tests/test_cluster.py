@@ -247,3 +247,21 @@ def test_ctrl_c_keeps_the_finished_rows(tmp_path, where):
     assert runs == sorted(runs) and runs[:streamed] == list(range(streamed))
     assert {r["status"] for r in rows} == {"ok"}
     assert not [d for d in tmp_path.iterdir() if d.name.startswith(".")]
+
+
+def test_compare_and_stability_on_a_cluster_match_the_pool(tmp_path):
+    cmp = ["compare", "paper", "--controllers", "avs,pd-sliding", "--set", "simulation.duration=0.2", "--no-figures",
+           "--no-report", "-q"]
+    assert main([*cmp, "--out", str(tmp_path / "c0")]) == 0
+    assert main([*cmp, "--out", str(tmp_path / "c1"), "--cluster", "local:1"]) == 0
+    assert (tmp_path / "c0" / "comparison.csv").read_text() == (tmp_path / "c1" / "comparison.csv").read_text()
+    for law in ("avs", "pd-sliding"):
+        assert (tmp_path / "c0" / law / "trajectory.csv").read_bytes() == (tmp_path / "c1" / law / "trajectory.csv").read_bytes()
+    # and the folder written from the batch's result is the one `avsc run` streams
+    assert main(["run", "paper", "--set", "simulation.duration=0.2", "--no-report", "-q", "--out", str(tmp_path / "r")]) == 0
+    assert (tmp_path / "r" / "trajectory.csv").read_bytes() == (tmp_path / "c1" / "avs" / "trajectory.csv").read_bytes()
+    assert (tmp_path / "r" / "metrics.json").read_text() == (tmp_path / "c1" / "avs" / "metrics.json").read_text()
+    st = ["stability", "paper", "--periods-ms", "0.5,2", "--values", "1,auto", "--duration", "0.3", "--no-figures", "-q"]
+    assert main([*st, "--out", str(tmp_path / "s0"), "--jobs", "1"]) == 0
+    assert main([*st, "--out", str(tmp_path / "s1"), "--cluster", "local:1"]) == 0
+    assert (tmp_path / "s0" / "stability.csv").read_text() == (tmp_path / "s1" / "stability.csv").read_text()

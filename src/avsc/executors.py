@@ -24,11 +24,12 @@ becomes an outcome with status ``"error"`` and the message.  On any exception
 in the client (Ctrl-C included) the pending tasks are cancelled.
 
 Warm workers: before the first task, one worker runs a one-step simulation of
-the first scenario (compiling the kernels, or loading them from numba's
+the first scenario (compiling the kernels, or loading them from Numba's
 on-disk cache), then every worker does, through a worker plugin that also
 warms workers that join later.  When all workers share one cache folder
 (``NUMBA_CACHE_DIR``), only the first compiles; the others load its machine
-code.
+code.  (This module never says the compiler's name in lower case: every module
+that does is part of the compiled-code cache stamp, :mod:`avsc.jitcache`.)
 """
 from __future__ import annotations
 
@@ -102,8 +103,9 @@ def open_executor(spec: Optional[str], *, timeout: Optional[float] = None) -> It
     Raises
     ------
     ClusterError
-        Dask missing, a malformed spec, or no scheduler answering at the address
-        (one line naming it); raised before the block runs.
+        Dask missing, a malformed spec, no scheduler answering at the address, or
+        a scheduler without a worker after ``timeout`` (one line naming it);
+        raised before the block runs.
     """
     if spec is None:
         yield None
@@ -111,10 +113,13 @@ def open_executor(spec: Optional[str], *, timeout: Optional[float] = None) -> It
     where, workers = parse_cluster(spec)
     distributed = _distributed()
     if workers is not None:
-        cluster = distributed.LocalCluster(
-            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address="127.0.0.1:0",
-            host="127.0.0.1", silence_logs=logging.ERROR,
-        )
+        try:
+            cluster = distributed.LocalCluster(
+                n_workers=workers, threads_per_worker=1, processes=True, dashboard_address="127.0.0.1:0",
+                host="127.0.0.1", silence_logs=logging.ERROR,
+            )
+        except Exception as exc:
+            raise ClusterError(f"--cluster {spec}: the local cluster did not start ({_first_line(exc)})") from None
         try:
             with distributed.Client(cluster) as client:
                 yield client
@@ -125,12 +130,20 @@ def open_executor(spec: Optional[str], *, timeout: Optional[float] = None) -> It
     try:
         client = distributed.Client(where, timeout=f"{timeout}s")
     except (OSError, TimeoutError, ValueError) as exc:
-        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise ClusterError(f"--cluster {where}: no scheduler answers there ({reason})") from None
+        raise ClusterError(f"--cluster {where}: no scheduler answers there ({_first_line(exc)})") from None
+    try:
+        client.wait_for_workers(1, timeout=timeout)
+    except (OSError, TimeoutError) as exc:
+        client.close()
+        raise ClusterError(f"--cluster {where}: the scheduler has no workers ({_first_line(exc)})") from None
     try:
         yield client
     finally:
         client.close()
+
+
+def _first_line(exc: BaseException) -> str:
+    return str(exc).splitlines()[0] if str(exc) else type(exc).__name__
 
 
 # --- running on a client --------------------------------------------------------------------
@@ -160,7 +173,7 @@ def _warm_plugin(sc: "Scenario"):
 def warm_workers(client: Any, sc: "Scenario") -> None:
     """Load the kernels on every worker of ``client``, once per client.
 
-    One worker goes first, so that with a shared numba cache the others load
+    One worker goes first, so that with a shared Numba cache the others load
     its machine code instead of compiling it too.
     """
     if _warmed.get(client):
