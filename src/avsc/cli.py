@@ -14,9 +14,9 @@
     ``comparison.csv``, ``comparison.md``, overlay figures (Figs. 11-13) and ``report.html``.
 ``avsc soak SCENARIO [--duration 600] [--window 20] [--out DIR] [--set ...]``
     A long run, with the metrics of every window (``windows.csv``) and ``soak.png``.
-``avsc sweep SCENARIO (--grid KEY=V1,V2,... | --sample N --range KEY=LO:HI ...) [--out DIR]``
-    Run a grid or a random sample of scenarios over all cores; write one
-    table row per run (see :mod:`avsc.sweep`).
+``avsc sweep SCENARIO (--grid KEY=V1,V2,... | --sample N --range KEY=LO:HI ...) [--out DIR] [--cluster C]``
+    Run a grid or a random sample of scenarios over all cores (or a Dask
+    cluster, :mod:`avsc.executors`); write one table row per run (see :mod:`avsc.sweep`).
 ``avsc scenarios``
     List the built-in scenarios.
 ``avsc controllers``
@@ -30,7 +30,9 @@ status 2 and nothing written.  A diverged run exits with status 1, an
 interrupted one with 130: the first Ctrl-C during the simulation keeps the
 samples so far in a run folder marked ``"status": "interrupted"``; a Ctrl-C
 (or SIGTERM) at any other moment leaves no folder.  A sweep exits with 0 once its table is written,
-whatever the runs' status (the table says which diverged).
+whatever the runs' status (the table says which diverged); stopped by Ctrl-C, it keeps the rows
+finished so far and exits with 130.  ``sweep``, ``compare`` and ``stability`` take
+``--cluster ADDRESS`` (a Dask scheduler) or ``--cluster local:N``.
 """
 from __future__ import annotations
 
