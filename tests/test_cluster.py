@@ -51,6 +51,19 @@ def _without_wall_time(folder: Path) -> str:
     return json.dumps(out)
 
 
+@pytest.fixture(autouse=True)
+def deadline():
+    """No test here waits forever on a cluster: after 300 s the main thread gets a KeyboardInterrupt."""
+    import _thread
+    import threading
+
+    timer = threading.Timer(300.0, _thread.interrupt_main)
+    timer.daemon = True
+    timer.start()
+    yield
+    timer.cancel()
+
+
 @pytest.fixture(scope="module")
 def in_process_client():
     """A Dask client whose single worker is a thread of this process (so monkeypatches reach it)."""
