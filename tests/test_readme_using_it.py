@@ -22,7 +22,8 @@ SHORT = ["--set", "simulation.duration=0.3"]
 TAKES_SET = {"run", "compare", "soak", "sweep", "stability"}
 
 
-def using_it_commands() -> list[list[str]]:
+def using_it_commands() -> list[str]:
+    """The command lines of the section, without ``avsc`` and without their comments."""
     text = README.read_text(encoding="utf-8")
     section = text.split("\n## Using it\n", 1)[1]
     block = re.search(r"```bash\n(.*?)```", section, re.S).group(1)
@@ -30,7 +31,7 @@ def using_it_commands() -> list[list[str]]:
     for line in block.splitlines():
         line = line.split("  #")[0].strip()
         if line.startswith("avsc "):
-            cmds.append(shlex.split(line)[1:])
+            cmds.append(line[len("avsc "):])
     return cmds
 
 
@@ -43,26 +44,32 @@ def _digests(root: Path) -> dict[str, str]:
 
 def test_the_readme_lists_the_commands():
     cmds = using_it_commands()
-    assert len(cmds) >= 10 and cmds[0] == ["scenarios"]
+    assert len(cmds) >= 10 and cmds[0] == "scenarios"
 
 
 @pytest.mark.skipif(__import__("importlib").util.find_spec("mujoco") is None, reason="needs the mujoco extra")
 def test_using_it_runs_in_order_and_loses_nothing(tmp_path):
     env = dict(os.environ, PYTHONWARNINGS="ignore")
     seen: dict[str, str] = {}
-    for args in using_it_commands():
-        full = list(args) + (SHORT if args[0] in TAKES_SET else [])
-        if args[0] == "soak":
-            full += ["--window", "0.1"]
+    avsc = f"{shlex.quote(sys.executable)} -m avsc.cli"
+    for line in using_it_commands():
+        # run as printed, through the shell (a line may redirect its output)
+        command, redirect = (line.split(" > ", 1) + [""])[:2]
+        words = command.split()
+        extra = (SHORT if words[0] in TAKES_SET else []) + (["--window", "0.1"] if words[0] == "soak" else [])
+        full = " ".join([command, *map(shlex.quote, extra)] + ([">", redirect] if redirect else []))
         proc = subprocess.run(
-            [sys.executable, "-m", "avsc.cli", *full], cwd=tmp_path, env=env,
-            capture_output=True, text=True, timeout=600,
+            f"{avsc} {full}", shell=True, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600,
         )
         # a diverged run (exit 1) is a result; usage errors (2) and crashes are not
-        assert proc.returncode in (0, 1), f"avsc {' '.join(full)}: {proc.stderr}"
+        assert proc.returncode in (0, 1), f"avsc {full}: {proc.stderr}"
         assert "Traceback" not in proc.stderr, proc.stderr
         now = _digests(tmp_path)
         for path, digest in seen.items():
-            assert now.get(path) == digest, f"avsc {' '.join(args)} replaced or removed {path}"
+            assert now.get(path) == digest, f"avsc {line} replaced or removed {path}"
         seen = now
     assert (tmp_path / "runs/p/trajectory.csv").is_file()
+    if (tmp_path / "my_scene.toml").exists():  # `avsc show` wrote a template that loads as it is
+        from avsc import load_scenario
+
+        assert load_scenario(str(tmp_path / "my_scene.toml")).name == "paper"

@@ -6,7 +6,7 @@ from pathlib import Path
 
 from ..scenario import load_scenario
 from .folders import output_folder
-from .main import EXIT_OK, _fmt_mm, run_scenario_to_folder
+from .main import EXIT_OK, _fmt_mm, compile_notice, executor_for, run_scenario_to_folder
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
@@ -24,27 +24,39 @@ def cmd_compare(args: argparse.Namespace) -> int:
         + ([f"--controllers {args.controllers}"] if args.controllers else [])
         + [f"--set {x}" for x in args.set]
     )
-    with atomic_folder(out) as tmp:
-        metrics: dict[str, dict] = {}
-        runs = []
-        for i, var in enumerate(variants):
-            name = var.controller.name
-            label = f"[{i + 1}/{len(variants)}] {name}"
-            res, met = run_scenario_to_folder(
-                var, tmp / name, figures=not args.no_figures, report=not args.no_report, quiet=args.quiet, label=label
-            )
-            if res.status == "interrupted":
+    from ..studies.batch import default_workers, simulate_many
+
+    with executor_for(args.cluster) as ex, atomic_folder(out) as tmp:
+        labels = [f"[{i + 1}/{len(variants)}] {var.controller.name}" for i, var in enumerate(variants)]
+
+        def finished(i: int, o) -> None:  # one line per law as it finishes
+            if o.status == "interrupted":
                 raise KeyboardInterrupt
-            metrics[name] = met
-            runs.append((name, res))
             if not args.quiet:
-                extra = f" ({res.message})" if res.status != "ok" else ""
+                met = o.metrics
+                extra = f" ({o.message})" if o.status != "ok" else ""
                 print(
-                    f"{label:24s} {met['status']:9s} rms error (2nd half) {_fmt_mm(met['rms_error_second_half_m'])}"
+                    f"{labels[i]:24s} {met['status']:9s} rms error (2nd half) {_fmt_mm(met['rms_error_second_half_m'])}"
                     f"  min clearance {_fmt_mm(met['min_clearance_m'])}"
-                    f"  collision {'yes' if met['collision'] else 'no'}  ({res.wall_time:.2f} s wall){extra}",
+                    f"  collision {'yes' if met['collision'] else 'no'}  ({o.wall_time:.2f} s wall){extra}",
                     flush=True,
                 )
+
+        compile_notice(variants[0], args.quiet)
+        # the laws run as one batch (the pool or --cluster); their run folders are written here
+        outcomes = simulate_many(variants, keep=True, workers=min(default_workers(), len(variants)),
+                                 on_outcome=finished, executor=ex)
+        metrics: dict[str, dict] = {}
+        runs = []
+        for var, o in zip(variants, outcomes):
+            name = var.controller.name
+            if o.result is None:  # the run raised: a row, no run folder
+                metrics[name] = o.metrics
+                continue
+            res, metrics[name] = run_scenario_to_folder(
+                var, tmp / name, figures=not args.no_figures, report=not args.no_report, quiet=True, result=o.result
+            )
+            runs.append((name, res))
         rows = comparison_rows(metrics)
         (tmp / "comparison.csv").write_text(comparison_csv(rows), encoding="utf-8")
         (tmp / "comparison.md").write_text(comparison_markdown(rows, sc, command), encoding="utf-8")

@@ -14,9 +14,9 @@
     ``comparison.csv``, ``comparison.md``, overlay figures (Figs. 11-13) and ``report.html``.
 ``avsc soak SCENARIO [--duration 600] [--window 20] [--out DIR] [--set ...]``
     A long run, with the metrics of every window (``windows.csv``) and ``soak.png``.
-``avsc sweep SCENARIO (--grid KEY=V1,V2,... | --sample N --range KEY=LO:HI ...) [--out DIR]``
-    Run a grid or a random sample of scenarios over all cores; write one
-    table row per run (see :mod:`avsc.studies.sweep`).
+``avsc sweep SCENARIO (--grid KEY=V1,V2,... | --sample N --range KEY=LO:HI ...) [--out DIR] [--cluster C]``
+    Run a grid or a random sample of scenarios over all cores (or a Dask
+    cluster, :mod:`avsc.studies.executors`); write one table row per run (see :mod:`avsc.studies.sweep`).
 ``avsc tune SCENARIO [--trials 200] [--range KEY=LO:HI[:log] ...] [--robust K] [--out DIR]``
     Tune the law's gains with Optuna (see :mod:`avsc.cli.tune`).
 ``avsc scenarios``
@@ -35,7 +35,9 @@ status 2 and nothing written.  A diverged run exits with status 1, an
 interrupted one with 130: the first Ctrl-C during the simulation keeps the
 samples so far in a run folder marked ``"status": "interrupted"``; a Ctrl-C
 (or SIGTERM) at any other moment leaves no folder.  A sweep exits with 0 once its table is written,
-whatever the runs' status (the table says which diverged).
+whatever the runs' status (the table says which diverged); stopped by Ctrl-C, it keeps the rows
+finished so far and exits with 130.  ``sweep``, ``compare``, ``stability``, ``tune`` and
+``envelope`` take ``--cluster ADDRESS`` (a Dask scheduler) or ``--cluster local:N``.
 """
 # One piece on purpose (~440 lines): the dispatcher holds every subcommand's arguments in one
 # parser, so that `avsc --help` and the options of all commands read in one place, beside the
@@ -119,6 +121,7 @@ def run_scenario_to_folder(
     extra_outputs: Optional[Callable[[object, Path], None]] = None,
     window: Optional[float] = None,
     figure_rows: int = FIGURE_ROWS,
+    result=None,
 ):
     """Simulate ``sc`` and write its run folder atomically, streaming the log.
 
@@ -151,6 +154,9 @@ def run_scenario_to_folder(
         and writing), so that a slow-down would show.
     figure_rows : int
         Rows kept for the figures at most.
+    result : Result, optional
+        A run already simulated (elsewhere: a worker, a cluster) with all its rows: it is
+        written instead of simulating ``sc`` again.
 
     Returns
     -------
@@ -182,15 +188,20 @@ def run_scenario_to_folder(
                 wall[w] = wall.get(w, 0.0) + now - clock[0]
                 clock[0] = now
 
-        compile_notice(sc, quiet)
-        with _progress(quiet, label or sc.name) as bar:
-            task = bar.add_task("sim", total=sc.simulation.duration, t=0.0) if bar else None
+        if result is not None:
+            res = result
+            if len(res.data):
+                on_chunk(res.data)
+        else:
+            compile_notice(sc, quiet)
+            with _progress(quiet, label or sc.name) as bar:
+                task = bar.add_task("sim", total=sc.simulation.duration, t=0.0) if bar else None
 
-            def progress(t_done: float, t_total: float) -> None:
-                if bar is not None:
-                    bar.update(task, completed=t_done, t=t_done)
+                def progress(t_done: float, t_total: float) -> None:
+                    if bar is not None:
+                        bar.update(task, completed=t_done, t=t_done)
 
-            res = simulate(sc, progress=progress, on_chunk=on_chunk, keep=False)
+                res = simulate(sc, progress=progress, on_chunk=on_chunk, keep=False)
         res = dataclasses.replace(res, data=kept.data(len(cols)), stride=kept.stride)
         met = acc.metrics(res.status, res.message, res.t_end)
         write_json(writer.path / "metrics.json", json_safe(met))
@@ -300,6 +311,24 @@ def _run_dir(path: str) -> Path:
     return folder
 
 
+def executor_for(spec: Optional[str]):
+    """The executor of ``--cluster`` (:func:`avsc.studies.executors.open_executor`): a context
+    manager giving ``None`` (the process pool) or a Dask client."""
+    from ..studies.executors import open_executor
+
+    return open_executor(spec)
+
+
+def add_cluster_option(p: argparse.ArgumentParser) -> None:
+    """``--cluster ADDRESS|local:N`` on a subcommand that runs many simulations."""
+    p.add_argument(
+        "--cluster",
+        metavar="ADDRESS|local:N",
+        help="run on a Dask cluster: a scheduler address (tcp://host:8786) or local:N, N single-threaded "
+        "worker processes started here (needs avsc[cluster])",
+    )
+
+
 def cmd_scenarios(args: argparse.Namespace) -> int:
     for name in builtin_names():
         sc = load_scenario(name)
@@ -393,6 +422,7 @@ def build_parser() -> argparse.ArgumentParser:
     cp.add_argument("--no-figures", action="store_true", help=NO_FIGURES_HELP)
     cp.add_argument("--no-report", action="store_true", help=NO_REPORT_HELP)
     cp.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")
+    add_cluster_option(cp)
     cp.set_defaults(func=cmd_compare)
     w = sub.add_parser(
         "sweep",
@@ -418,6 +448,7 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--workers", type=int, metavar="N", help="processes (default: all cores)")
     w.add_argument("--out", help="folder to write (default: runs/NAME-sweep, numbered if taken)")
     w.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
+    add_cluster_option(w)
     w.set_defaults(func=cmd_sweep)
 
     from .tune import register as register_tune
@@ -451,6 +482,7 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--workers", "--jobs", dest="workers", type=int, metavar="N", help="processes (default: all cores)")
     m.add_argument("--no-figures", action="store_true", help="write the CSV only")
     m.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")
+    add_cluster_option(m)
     m.set_defaults(func=cmd_stability)
     from .envelope import add_envelope_parser
 
@@ -466,6 +498,7 @@ def _terminate(signum, frame) -> None:
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     from ..results.result import OutputError
+    from ..studies.executors import ClusterError
 
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -480,7 +513,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         pass
     try:
         return args.func(args)
-    except (ScenarioError, CliError, OutputError) as exc:
+    except (ScenarioError, CliError, OutputError, ClusterError) as exc:
         print(f"avsc: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt as exc:

@@ -9,7 +9,7 @@ from typing import Callable
 
 from ..scenario import load_scenario
 from .folders import output_folder
-from .main import EXIT_OK, CliError
+from .main import EXIT_OK, CliError, executor_for
 
 
 def _split(text: str, what: str) -> list[str]:
@@ -81,8 +81,8 @@ def cmd_stability(args: argparse.Namespace) -> int:
     def describe(i: int) -> str:
         return f"T = {cells[i].period * 1e3:g} ms, {args.key} = {cells[i].requested}"
 
-    with _cell_progress(args.quiet, len(cells), describe) as prog:
-        metrics = st.simulate_cells([c.scenario for c in cells], jobs=jobs, progress=prog)
+    with executor_for(args.cluster) as ex, _cell_progress(args.quiet, len(cells), describe) as prog:
+        metrics = st.simulate_cells([c.scenario for c in cells], jobs=jobs, progress=prog, executor=ex)
     rows = st.stability_rows(cells, metrics, args.key)
 
     def write(folder: Path) -> None:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from ..scenario import load_scenario
 from .folders import output_folder
-from .main import EXIT_OK, CliError, compile_notice
+from .main import EXIT_OK, CliError, compile_notice, executor_for
 
 
 def _batch_progress(quiet: bool, total: int):
@@ -38,10 +38,12 @@ def _batch_progress(quiet: bool, total: int):
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     import json
+    import resource
     import time
 
+    from ..results.result import atomic_folder, check_replaceable
     from ..studies.batch import default_workers, simulate_many
-    from ..studies.sweep import SweepError, build_points, check_points, table_rows, to_csv, to_markdown, write_sweep_folder
+    from ..studies.sweep import SweepError, TableWriter, build_points, check_points, to_markdown
 
     if args.workers is not None and args.workers < 1:
         raise CliError(f"--workers: must be >= 1; got {args.workers}")
@@ -52,41 +54,59 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         raise CliError(str(exc)) from None
     scenarios = check_points(args.scenario, args.set, points)
     out = output_folder(args.out, args.scenario, "-sweep", quiet=args.quiet)
+    check_replaceable(out)  # before any cluster starts or run begins
     workers = min(args.workers or default_workers(), len(scenarios))
-    compile_notice(scenarios[0], args.quiet)
-    t0 = time.perf_counter()
-    with _batch_progress(args.quiet, len(scenarios)) as bar:
-        task = bar.add_task("runs", total=len(scenarios)) if bar else None
+    interrupted = False
+    with executor_for(args.cluster) as ex, atomic_folder(out) as tmp:
+        if ex is not None:
+            workers = len(ex.nthreads())
+        else:
+            compile_notice(scenarios[0], args.quiet)
+        table = TableWriter(tmp / "sweep.csv", keys, points)
+        t0 = time.perf_counter()
+        try:
+            with _batch_progress(args.quiet, len(scenarios)) as bar:
+                task = bar.add_task("runs", total=len(scenarios)) if bar else None
 
-        def progress(done: int, total: int) -> None:
-            if bar is not None:
-                bar.update(task, completed=done, refresh=True)
+                def on_outcome(i: int, o) -> None:
+                    if o.status == "interrupted":  # Ctrl-C during an in-process run
+                        raise KeyboardInterrupt
+                    table.add(i, o)
 
-        outcomes = simulate_many(scenarios, workers=workers, progress=progress)
-    wall = time.perf_counter() - t0
-    header, rows = table_rows(keys, points, outcomes)
-    spec = {
-        "scenario": args.scenario,
-        "set": list(args.set),
-        "grid": list(args.grid),
-        "range": list(args.range),
-        "sample": args.sample,
-        "seed": args.seed,
-        "runs": len(scenarios),
-        "workers": workers,
-        "wall_time_s": wall,
-    }
-    write_sweep_folder(
-        out,
-        {
-            "sweep.csv": to_csv(header, rows),
-            "sweep.md": to_markdown(header, rows),
-            "sweep.json": json.dumps(spec, indent=2) + "\n",
-            "scenario.toml": base.to_toml(),
-        },
-    )
+                def progress(done: int, total: int) -> None:
+                    if bar is not None:
+                        bar.update(task, completed=done, refresh=True)
+
+                simulate_many(scenarios, workers=workers, progress=progress, on_outcome=on_outcome, executor=ex)
+        except KeyboardInterrupt:  # keep the rows finished so far
+            interrupted = True
+        wall = time.perf_counter() - t0
+        table.close()
+        rows = table.rows
+        spec = {
+            "scenario": args.scenario,
+            "set": list(args.set),
+            "grid": list(args.grid),
+            "range": list(args.range),
+            "sample": args.sample,
+            "seed": args.seed,
+            "runs": len(scenarios),
+            "runs_done": len(rows),
+            "interrupted": interrupted,
+            "executor": args.cluster or "pool",
+            "workers": workers,
+            "wall_time_s": wall,
+            "client_peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        }
+        (tmp / "sweep.md").write_text(to_markdown(table.header, rows), encoding="utf-8")
+        (tmp / "sweep.json").write_text(json.dumps(spec, indent=2) + "\n", encoding="utf-8")
+        (tmp / "scenario.toml").write_text(base.to_toml(), encoding="utf-8")
+    if interrupted:
+        raise KeyboardInterrupt(f"the {len(rows)} of {len(scenarios)} runs finished are kept in {out}/")
     if not args.quiet:
-        bad = sum(o.status != "ok" for o in outcomes)
-        print(f"{len(outcomes)} runs ({len(outcomes) - bad} ok, {bad} not) in {wall:.2f} s on {workers} workers")
+        status = table.header.index("status")
+        bad = sum(r[status] != "ok" for r in rows)
+        where = f"on {workers} workers" + (f" of {args.cluster}" if args.cluster else "")
+        print(f"{len(rows)} runs ({len(rows) - bad} ok, {bad} not) in {wall:.2f} s {where}")
         print(f"wrote {out}/")
     return EXIT_OK

@@ -15,7 +15,7 @@ so ``speed`` is the obstacle's peak speed.  A straight-line sweep across the
 whole arm is not used: the arm joins the base to the path, so such an
 obstacle always meets it, whatever the law.
 
-Each cell (speed, offset) is run twice through :func:`avsc.batch.simulate_many`:
+Each cell (speed, offset) is run twice through :func:`avsc.studies.batch.simulate_many`:
 with the scene's criterion and without its obstacle term (``k_obstacle = 0``).
 Outcome of a cell, in this order of precedence:
 
