@@ -52,6 +52,18 @@ def _animate_2d(args: argparse.Namespace) -> int:
 
 
 def cmd_animate(args: argparse.Namespace) -> int:
+    """``avsc animate``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``avsc animate --help`` lists the options).
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
     if args.engine == "mujoco":
         from ..views.animate_mujoco import RenderUnavailable, render_mujoco_animation
 

@@ -9,6 +9,18 @@ from .main import EXIT_OK, _fmt_mm, run_scenario_to_folder
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
+    """``avsc compare``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``avsc compare --help`` lists the options).
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
     from ..studies.compare import check_controller_names, comparison_csv, comparison_markdown, comparison_rows, controller_variants
     from ..control.controllers import CONTROLLERS
     from ..results.result import atomic_folder, check_replaceable

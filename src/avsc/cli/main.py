@@ -193,6 +193,18 @@ def _fmt_mm(v: float) -> str:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    """``avsc run``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``avsc run --help`` lists the options).
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
     sc = load_scenario(args.scenario, args.set)
     out = Path(args.out) if args.out else Path("runs") / sc.name
     # --no-report skips the visual outputs (the report and the figures it shows): they can be
@@ -246,6 +258,18 @@ def _fault_line(f: dict) -> str:
 
 
 def cmd_soak(args: argparse.Namespace) -> int:
+    """``avsc soak``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``avsc soak --help`` lists the options).
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
     if not args.window > 0:
         raise CliError(f"--window: must be > 0 s; got {args.window:g}")
     overrides = [f"simulation.duration={args.duration!r}"] + args.set
@@ -274,6 +298,18 @@ def _run_dir(path: str) -> Path:
 
 
 def cmd_scenarios(args: argparse.Namespace) -> int:
+    """``avsc scenarios``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``avsc scenarios --help`` lists the options).
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
     for name in builtin_names():
         sc = load_scenario(name)
         print(f"{name:24s} {sc.description}")
@@ -281,6 +317,18 @@ def cmd_scenarios(args: argparse.Namespace) -> int:
 
 
 def cmd_controllers(args: argparse.Namespace) -> int:
+    """``avsc controllers``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``avsc controllers --help`` lists the options).
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
     from ..control.controllers import CONTROLLERS
 
     for name, info in CONTROLLERS.items():
@@ -289,6 +337,7 @@ def cmd_controllers(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``avsc`` with every subcommand."""
     # imported here: the subcommands' modules import this one (run_scenario_to_folder, the helpers)
     from .animate import cmd_animate
     from .compare import cmd_compare
@@ -417,6 +466,19 @@ def _terminate(signum, frame) -> None:
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
+    """Run the ``avsc`` command.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments after ``avsc`` (None: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit status: 0 ok, 1 a run diverged, 2 bad input (one line on stderr, nothing
+        written), 130 interrupted.
+    """
     from ..results.result import OutputError
 
     parser = build_parser()

@@ -8,6 +8,18 @@ from .main import EXIT_OK, CliError
 
 
 def cmd_report(args: argparse.Namespace) -> int:
+    """``avsc report``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``avsc report --help`` lists the options).
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
     from ..views.report import write_report
 
     folder = Path(args.dir)

@@ -59,6 +59,18 @@ def _cell_progress(quiet: bool, total: int, describe: Callable[[int], str]):
 
 
 def cmd_stability(args: argparse.Namespace) -> int:
+    """``avsc stability``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``avsc stability --help`` lists the options).
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
     from ..studies import stability as st
 
     periods = _periods_ms(args.periods_ms) if args.periods_ms else list(st.DEFAULT_PERIODS)

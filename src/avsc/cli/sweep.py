@@ -36,6 +36,18 @@ def _batch_progress(quiet: bool, total: int):
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
+    """``avsc sweep``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``avsc sweep --help`` lists the options).
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
     import json
     import time
 

@@ -56,6 +56,13 @@ def rod_metric(L: np.ndarray, q: np.ndarray) -> np.ndarray:
     the Jacobian of link ``i``'s midpoint and ``jw_i`` (n,) its angular-rate
     row (``1`` for joints ``0..i``).  Units [m^3] per unit density; it depends
     on the link lengths ``L`` (n,) [m] and angles ``q`` (n,) [rad] only.
+
+    Parameters
+    ----------
+    L : (n,) array
+        Link lengths [m].
+    q : (n,) array
+        Joint angles [rad].
     """
     L = np.asarray(L, dtype=float)
     n = L.shape[0]
@@ -89,6 +96,15 @@ def reference_configuration(L, center, k_q: float = 1.0) -> np.ndarray:
     Solved by damped Newton steps on ``X(q) = [center; 0]`` from a few bent
     starting poses (both elbow signs); the solution with the smallest ``|q|``
     is returned.
+
+    Parameters
+    ----------
+    L : (n,) array
+        Link lengths [m].
+    center : (2,) array
+        Centre of the desired path [m].
+    k_q : float, optional
+        Joint-energy weight of the criterion [N m/rad].
 
     Raises
     ------
@@ -147,6 +163,15 @@ def axis_mobilities(L, q, k_q: float = 1.0) -> np.ndarray:
     """Diagonal of ``Je G^-1 Je^T`` (n,): the mobility of each axis of X under :func:`rod_metric`.
 
     ``Je`` is taken at ``h_scale = 1`` with the joint-energy term only.
+
+    Parameters
+    ----------
+    L : (n,) array
+        Link lengths [m].
+    q : (n,) array
+        Joint angles [rad].
+    k_q : float, optional
+        Joint-energy weight of the criterion [N m/rad].
     """
     L = np.asarray(L, dtype=float)
     _, Je = _joint_only(L, np.asarray(q, dtype=float), k_q)

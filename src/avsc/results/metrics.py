@@ -59,7 +59,13 @@ WINDOW_COLUMNS = (
 
 
 def tracking_error(res: Result) -> np.ndarray:
-    """``|x - x_d|`` at every logged sample (rows,) [m]."""
+    """``|x - x_d|`` at every logged sample (rows,) [m].
+
+    Parameters
+    ----------
+    res : Result
+        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
+    """
     return np.linalg.norm(res.x - res.x_d, axis=1)
 
 
@@ -279,21 +285,41 @@ class MetricsAccumulator:
 
 
 def compute_metrics(res: Result) -> dict:
-    """All metrics of a run as a JSON-ready dict (see the module docstring)."""
+    """All metrics of a run as a JSON-ready dict (see the module docstring).
+
+    Parameters
+    ----------
+    res : Result
+        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
+    """
     acc = MetricsAccumulator(res.scenario, res.columns)
     acc.update(res.data)
     return acc.metrics(res.status, res.message, res.t_end)
 
 
 def window_metrics(res: Result, window: float) -> list[dict]:
-    """Metrics of consecutive windows of ``window`` seconds (see :meth:`MetricsAccumulator.windows`)."""
+    """Metrics of consecutive windows of ``window`` seconds (see :meth:`MetricsAccumulator.windows`).
+
+    Parameters
+    ----------
+    res : Result
+        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
+    window : float
+        Window length [s], > 0.
+    """
     acc = MetricsAccumulator(res.scenario, res.columns, window=window)
     acc.update(res.data)
     return acc.windows()
 
 
 def json_safe(obj):
-    """Replace non-finite floats by None so that the JSON is standard."""
+    """Replace non-finite floats by None so that the JSON is standard.
+
+    Parameters
+    ----------
+    obj : object
+        A JSON-ready structure (dicts, lists, numbers, strings), nested.
+    """
     if isinstance(obj, float):
         return obj if math.isfinite(obj) else None
     if isinstance(obj, list):

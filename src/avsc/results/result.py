@@ -151,7 +151,13 @@ class Result:
 
 
 def format_rows(rows: np.ndarray) -> str:
-    """CSV text of float rows, each value in its shortest round-trip form (exactly ``repr``)."""
+    """CSV text of float rows, each value in its shortest round-trip form (exactly ``repr``).
+
+    Parameters
+    ----------
+    rows : (rows, ncol) float array
+        The values to write.
+    """
     from .floatfmt import format_rows as _compiled  # compiled; imported only by writers
 
     return _compiled(rows)
@@ -182,6 +188,11 @@ def check_replaceable(out: Path) -> None:
     """Raise :class:`OutputError` unless ``out`` is free or an earlier avsc output.
 
     Called before any work, so that a mistaken ``--out ~`` costs nothing and deletes nothing.
+
+    Parameters
+    ----------
+    out : Path
+        The output folder a command is about to write.
     """
     out = Path(out)
     if out.name in ("", ".", ".."):
@@ -214,6 +225,13 @@ def replace_folder(tmp: Path, out: Path) -> Path:
 
     A Ctrl-C during the renames is held until they are done, then raised as
     ``KeyboardInterrupt("... committed complete ...")``: the folder at ``out`` is complete.
+
+    Parameters
+    ----------
+    tmp : Path
+        The finished temporary folder, a sibling of ``out``.
+    out : Path
+        The final folder.
     """
     tmp, out = Path(tmp), Path(out)
     check_replaceable(out)
@@ -235,6 +253,11 @@ def staging_folder(out: Path) -> Path:
 
     It gets the permissions of an ordinary new folder (``mkdtemp`` alone would
     leave it private to its owner once renamed into place).
+
+    Parameters
+    ----------
+    out : Path
+        The final folder; the temporary one is made next to it.
 
     Raises
     ------
@@ -260,6 +283,11 @@ def atomic_folder(out: Path) -> Iterator[Path]:
 
     On any exception (``KeyboardInterrupt`` included) the temporary folder is
     removed and ``out`` is left as it was.
+
+    Parameters
+    ----------
+    out : Path
+        The final folder.
     """
     tmp = staging_folder(out)
     try:
@@ -275,6 +303,13 @@ class RunWriter:
 
     Use as a context manager; on an exception (including ``KeyboardInterrupt``)
     the temporary folder is removed and nothing appears at ``out``.
+
+    Parameters
+    ----------
+    out : Path
+        The run folder to write.
+    columns : list of str
+        The header of ``trajectory.csv`` (:func:`avsc.sim.models.column_names`).
 
     Raises
     ------
@@ -354,14 +389,32 @@ class RowDecimator:
 
 
 def write_windows(path: Path, windows: list[dict], columns: list[str]) -> None:
-    """Write per-window metrics (:meth:`avsc.results.metrics.MetricsAccumulator.windows`) as CSV."""
+    """Write per-window metrics (:meth:`avsc.results.metrics.MetricsAccumulator.windows`) as CSV.
+
+    Parameters
+    ----------
+    path : Path
+        The CSV file to write (``windows.csv``).
+    windows : list of dict
+        One dict per window, keyed by column.
+    columns : list of str
+        The columns to write, in order.
+    """
     lines = [",".join(columns)]
     lines += [",".join(repr(float(w[c])) for c in columns) for w in windows]
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
 def write_json(path: Path, obj: dict) -> None:
-    """Write ``obj`` as indented JSON with a trailing newline."""
+    """Write ``obj`` as indented JSON with a trailing newline.
+
+    Parameters
+    ----------
+    path : Path
+        The file to write.
+    obj : dict
+        A JSON-ready dict (:func:`avsc.results.metrics.json_safe`).
+    """
     path.write_text(json.dumps(obj, indent=2, sort_keys=False) + "\n", encoding="utf-8")
 
 
@@ -370,6 +423,11 @@ def write_json(path: Path, obj: dict) -> None:
 
 def load_run(folder: str | Path) -> Result:
     """Load a run folder written by ``avsc run`` (no simulation is re-run).
+
+    Parameters
+    ----------
+    folder : str or Path
+        A run folder (holding ``scenario.toml`` and ``trajectory.csv``).
 
     Raises
     ------
@@ -397,7 +455,13 @@ def load_run(folder: str | Path) -> Result:
 
 
 def find_runs(folder: str | Path) -> list[Path]:
-    """Run folders directly inside ``folder`` (for compare folders), sorted by name."""
+    """Run folders directly inside ``folder`` (for compare folders), sorted by name.
+
+    Parameters
+    ----------
+    folder : str or Path
+        A compare folder.
+    """
     folder = Path(folder)
     return sorted(p for p in folder.iterdir() if p.is_dir() and (p / "trajectory.csv").is_file())
 

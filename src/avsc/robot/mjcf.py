@@ -60,6 +60,11 @@ def check_representable(sc: Scenario) -> None:
     MuJoCo rejects a moving body whose mass or any principal inertia is below
     ``mjMINVAL`` = 1e-15, so a link with ``link_inertias[i] = 0`` (a point mass,
     which the built-in plant accepts) cannot be simulated on MuJoCo.
+
+    Parameters
+    ----------
+    sc : Scenario
+        A validated scenario.
     """
     rb = sc.robot
     for key in ("link_masses", "link_inertias"):

@@ -21,7 +21,15 @@ _PATH_SAMPLES = 4096
 
 
 def desired_path_points(ref: Reference, samples: int = _PATH_SAMPLES) -> np.ndarray:
-    """Points of one period of the desired path (samples, 2) [m] (see :mod:`avsc.control.reference`)."""
+    """Points of one period of the desired path (samples, 2) [m] (see :mod:`avsc.control.reference`).
+
+    Parameters
+    ----------
+    ref : Reference
+        The ``[reference]`` table.
+    samples : int, optional
+        Number of points over one period.
+    """
     u = np.linspace(0.0, 2.0 * np.pi, samples, endpoint=False)
     (cx, cy), (ax, ay), ph = ref.center, ref.amplitude, ref.phase
     if ref.path == "eight":
@@ -49,7 +57,13 @@ def _check_reach(robot: Robot, ref: Reference) -> None:
 
 
 def obstacle_start(ob: Obstacle) -> tuple[float, float]:
-    """Centre of an obstacle at t = 0 [m] (see :mod:`avsc.control.obstacles`)."""
+    """Centre of an obstacle at t = 0 [m] (see :mod:`avsc.control.obstacles`).
+
+    Parameters
+    ----------
+    ob : Obstacle
+        One ``[[obstacles]]`` entry.
+    """
     px, py = ob.position
     if ob.motion == "paper":  # eq. (49): y = py + amplitude (1 - |sin 0|)
         return px, py + ob.amplitude
@@ -59,7 +73,15 @@ def obstacle_start(ob: Obstacle) -> tuple[float, float]:
 
 
 def initial_clearances(robot: Robot, ob: Obstacle) -> np.ndarray:
-    """Clearance of an obstacle from every link at t = 0 (n,) [m]: distance to the segment minus the radius."""
+    """Clearance of an obstacle from every link at t = 0 (n,) [m]: distance to the segment minus the radius.
+
+    Parameters
+    ----------
+    robot : Robot
+        The ``[robot]`` table (link lengths and ``q0``).
+    ob : Obstacle
+        One ``[[obstacles]]`` entry.
+    """
     L = np.asarray(robot.link_lengths)
     th = np.cumsum(robot.q0)
     P = np.vstack([[0.0, 0.0], np.cumsum(np.column_stack([L * np.cos(th), L * np.sin(th)]), axis=0)])

@@ -141,7 +141,15 @@ def _raw_scenario(spec: str | Path, _depth: int = 0) -> dict:
 
 
 def parse_value(text: str, key: str = "value") -> Any:
-    """Parse a `--set` value as a TOML value; anything that is not TOML stays a string."""
+    """Parse a `--set` value as a TOML value; anything that is not TOML stays a string.
+
+    Parameters
+    ----------
+    text : str
+        The text after ``=`` in ``--set KEY=VALUE``.
+    key : str, optional
+        The key, for the error message.
+    """
     try:
         return tomllib.loads(f"v = {text}")["v"]
     except tomllib.TOMLDecodeError:
@@ -154,6 +162,13 @@ def apply_overrides(data: dict, overrides: list[str] | None) -> dict:
     """Apply ``section.key=value`` overrides (``obstacles.0.radius=0.06`` indexes lists).
 
     Values are parsed as TOML values (``1e-3``, ``[0.5, 0.5]``, ``true``); anything else is a string.
+
+    Parameters
+    ----------
+    data : dict
+        The raw scenario (parsed TOML), not modified.
+    overrides : list of str or None
+        ``section.key=value`` items, applied in order.
     """
     data = copy.deepcopy(data)
     for item in overrides or []:
@@ -268,7 +283,15 @@ def _format_error(exc: ValidationError, label: str) -> str:
 
 
 def validate(data: dict, label: str = "scenario") -> Scenario:
-    """Validate a raw dictionary into a :class:`Scenario`, or raise :class:`ScenarioError`."""
+    """Validate a raw dictionary into a :class:`Scenario`, or raise :class:`ScenarioError`.
+
+    Parameters
+    ----------
+    data : dict
+        The raw scenario (parsed TOML, ``extends`` resolved).
+    label : str, optional
+        What to call the input in an error message (a file name, say).
+    """
     if not isinstance(data, dict):
         raise ScenarioError(f"{label}: must be a table of sections")
     _check_nesting(data, "", label)

@@ -10,7 +10,13 @@ import tomli_w
 
 
 def resolved_h_scale(scenario) -> float:
-    """The number ``criterion.h_scale = "auto"`` stands for (kinematics and criterion only)."""
+    """The number ``criterion.h_scale = "auto"`` stands for (kinematics and criterion only).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A scenario whose ``criterion.h_scale`` may be ``"auto"``.
+    """
     from ..control.hscale import auto_h_scale
 
     try:
@@ -20,5 +26,11 @@ def resolved_h_scale(scenario) -> float:
 
 
 def to_toml(scenario) -> str:
-    """The resolved scenario as TOML text; loading it gives back an equal object."""
+    """The resolved scenario as TOML text; loading it gives back an equal object.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated scenario.
+    """
     return tomli_w.dumps(scenario.model_dump(mode="python"))

@@ -37,6 +37,11 @@ class ScenarioError(ValueError):
 
     Control characters (a newline in a file name, say) are escaped, so the
     message always prints as a single line.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong, naming the field (``robot.link_masses: ...``).
     """
 
     def __init__(self, message: str):
@@ -53,7 +58,11 @@ class _Section(BaseModel):
     # strict: TOML values are typed, so a string, a boolean or a float where an
     # integer is expected is an error, never a silent conversion ("nan" as text
     # would otherwise become a NaN); allow_inf_nan=False: every float is finite.
-    model_config = ConfigDict(frozen=True, extra="forbid", strict=True, allow_inf_nan=False)
+    # use_attribute_docstrings: the docstring under each field is its description, which the
+    # documentation's scenario reference is generated from (keydoc.py).
+    model_config = ConfigDict(
+        frozen=True, extra="forbid", strict=True, allow_inf_nan=False, use_attribute_docstrings=True
+    )
 
 
 def _within(v: list[float], bound: float) -> list[float]:
@@ -196,16 +205,18 @@ class Obstacle(_Section):
     radius: float = Field(default=0.05, gt=0.0, le=100.0)
     """Radius [m]; the paper wraps the obstacle in a circle of 0.05 m."""
     motion: Literal["paper", "static", "linear", "circular"] = "paper"
+    """How the obstacle moves: ``paper`` (eq. 49), ``static``, ``linear`` or ``circular`` (see above)."""
     position: list[float] = Field(default=[0.1, 0.0], min_length=2, max_length=2)
-    """[m]"""
+    """Position [m]: the fixed point (``static``), the start (``linear``), the centre of the orbit
+    (``circular``) or ``x`` and the lowest ``y`` of the bounce (``paper``)."""
     velocity: list[float] = Field(default=[0.0, 0.0], min_length=2, max_length=2)
-    """[m/s], ``linear`` only."""
+    """Velocity [m/s], ``linear`` only."""
     amplitude: float = Field(default=0.2, ge=0.0, le=100.0)
-    """[m], ``paper`` and ``circular``."""
+    """Amplitude [m]: the height of the bounce (``paper``) or the orbit radius (``circular``)."""
     frequency: float = Field(default=0.5, ge=0.0, le=1000.0)
-    """[Hz], ``paper`` and ``circular``."""
+    """Frequency [Hz], ``paper`` and ``circular``."""
     phase: float = Field(default=0.0, ge=-1e3, le=1e3)
-    """[rad], ``circular`` only."""
+    """Phase [rad], ``circular`` only."""
     links: list[int] = Field(default=[1], max_length=20)
     """Links (1-based) kept clear of this obstacle by the criterion; the paper constrains link 1."""
 
@@ -219,14 +230,16 @@ class Reference(_Section):
     """The desired path and the reference model (eq. 8)."""
 
     path: Literal["eight", "circle"] = "eight"
+    """The desired path: ``eight`` (the paper's Fig. 4, ``x = cx + ax sin 4 pi f t``,
+    ``y = cy + ay cos 2 pi f t``) or ``circle`` (radius ``amplitude``)."""
     center: list[float] = Field(default=[1.0, 0.0], min_length=2, max_length=2)
-    """[m]"""
+    """Centre of the desired path [m]."""
     amplitude: list[float] = Field(default=[0.1, 0.1], min_length=2, max_length=2)
     """Half-widths along x and y [m]."""
     frequency: float = Field(default=0.5, gt=0.0, le=100.0)
     """``fo`` [Hz]."""
     phase: float = Field(default=0.0, ge=-1e3, le=1e3)
-    """[rad]"""
+    """Phase of the desired path [rad]."""
     model: list[float] = Field(default=[-1.0, -1.0, 1.0], min_length=3, max_length=3)
     """``[a1, a2, b]``: ``Xm'' = a1 Xm + a2 Xm' + b r``; the corrected paper values are [-1, -1, 1]."""
     start: Literal["robot", "desired"] = "robot"
@@ -251,7 +264,7 @@ class Criterion(_Section):
     """The null-space criterion Omega behind h = N^T dOmega/dq (our choice; see :mod:`avsc.control.criterion`)."""
 
     k_q: float = Field(default=1.0, ge=0.0, le=1e6)
-    """Joint-energy weight [N m/rad]: Omega contains 1/2 k_q |q|^2."""
+    """Joint-energy weight [N m/rad]: Omega contains ``1/2 k_q |q|^2``."""
     k_obstacle: float = Field(default=2.0, ge=0.0, le=1e6)
     """Barrier height at contact (d = 0) [J]."""
     d0: float = Field(default=0.1, gt=0.0, le=100.0)
@@ -300,7 +313,7 @@ class Controller(_Section):
     """phi: 0 keeps the paper's sgn(.); phi > 0 uses sat(./phi) (laws avs*, pd-sign, pd-sliding)."""
     # --- the paper's fixed-gain comparison laws (51), (52); Section 4 gains
     Kp: float = Field(default=200.0, ge=0.0, le=1e6)
-    """Proportional gain of (51) and (52) [N/m on the end-effector rows of u*]."""
+    """Proportional gain of (51) and (52) on the end-effector rows of u* [N/m]."""
     Kv: float = Field(default=20.0, ge=0.0, le=1e6)
     """Derivative gain of (51) and (52) [N s/m]."""
     rho: float = Field(default=200.0, ge=0.0, le=1e6)

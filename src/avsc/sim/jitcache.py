@@ -68,6 +68,11 @@ def install(package_dir: str | os.PathLike) -> None:
 
     Call it before the first ``@njit(cache=True)`` of the package runs (the
     locator is chosen when a function is decorated).  Idempotent.
+
+    Parameters
+    ----------
+    package_dir : str or os.PathLike
+        The folder of the package whose kernels are cached (``avsc/``).
     """
     root = os.path.realpath(package_dir)
     if root in _installed:

@@ -23,6 +23,15 @@ def link_table(robot: Robot, *, payload: float = 0.0, mass_scale: float = 1.0) -
 
     A point ``payload`` [kg] at the end effector is merged into the last link
     (mass, centre of mass and inertia by the parallel-axis theorem).
+
+    Parameters
+    ----------
+    robot : Robot
+        The ``[robot]`` table.
+    payload : float, optional
+        Point mass at the end effector [kg], merged into the last link.
+    mass_scale : float, optional
+        Factor on every mass and inertia (an estimated model).
     """
     dyn = np.column_stack(
         [
@@ -47,6 +56,11 @@ def criterion_row(cr: Criterion) -> np.ndarray:
     Scaling both weights by ``c`` scales ``Omega`` and hence ``h = N^T dOmega/dq``,
     its Jacobian row and its rate by ``c`` (:mod:`avsc.control.hscale`); ``d0`` is a length
     and stays.  ``h_scale`` must be resolved (a number) by now.
+
+    Parameters
+    ----------
+    cr : Criterion
+        The ``[criterion]`` table, ``h_scale`` resolved.
     """
     c = float(cr.h_scale)
     return np.array([c * cr.k_q, c * cr.k_obstacle, cr.d0])
@@ -54,7 +68,72 @@ def criterion_row(cr: Criterion) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Models:
-    """Packed arrays of one scenario.  Shapes use ``n`` joints, ``k = n - 2``, ``m`` obstacles."""
+    """Packed arrays of one scenario.  Shapes use ``n`` joints, ``k = n - 2``, ``m`` obstacles.
+
+    Attributes
+    ----------
+    n : int
+        Number of joints.
+    m : int
+        Number of obstacles.
+    L : (n,) array
+        Link lengths [m]; kinematics, shared by the controller and the plant.
+    plant_dyn : (n, 4) array
+        The true plant's links ``[length, mass, com, inertia]`` (payload merged into the
+        last link; simulator only).
+    plant_g : float
+        Gravity [m/s^2] (plant).
+    plant_visc : (n,) array
+        Viscous friction [N m s/rad] (plant).
+    plant_coul : (n,) array
+        Coulomb friction [N m] (plant).
+    plant_vc : float
+        Velocity scale of the smooth Coulomb model [rad/s] (plant).
+    torque_limit : (n,) array
+        Actuator limits [N m], inf for none.
+    est_dyn : (n, 4) array
+        The estimated links, for model-based baselines only (``[estimate]``).
+    est_aux : (1 + n,) array
+        ``[g, visc...]`` of the estimated model.
+    obs_rows : (m, 8) array
+        Packed obstacle motions (:mod:`avsc.control.obstacles`).
+    obs_rad : (m,) array
+        Obstacle radii [m].
+    obs_mask : (m, n) array
+        1 where the criterion keeps link l clear of obstacle j.
+    crit : (3,) array
+        ``[c k_q, c k_obstacle, d0]`` with ``c = criterion.h_scale`` (Omega scaled by
+        c).
+    path : (8,) array
+        Packed desired path (:mod:`avsc.control.reference`).
+    ref_model : (3,) array
+        ``[a1, a2, b]`` of the reference model (eq. 8).
+    ref_start_desired : bool
+        Whether ``xm(0)`` is the desired state (else the robot's).
+    ctrl_code : int
+        The law's code in :data:`avsc.control.controllers.CONTROLLERS`.
+    ctrl_params : array
+        The law's packed parameters.
+    kappa0 : (8,) array
+        Initial adaptive gains.
+    q0 : (n,) array
+        Initial joint angles [rad].
+    dq0 : (n,) array
+        Initial joint rates [rad/s].
+    T : float
+        Control period [s].
+    substeps : int
+        RK4 steps of the plant per period.
+    n_steps : int
+        Control periods in the run.
+    log_every : int
+        Log stride in control periods.
+    max_speed : float
+        Joint rate above which the run counts as diverged [rad/s].
+    faults : (7,) array
+        ``[q_std, dq_std, p_drop, delay, failed_joint (0-based, -1 none), t_fail,
+        seed]``.
+    """
 
     n: int
     m: int
@@ -94,7 +173,13 @@ class Models:
 
 
 def build_models(sc: Scenario) -> Models:
-    """Pack a validated scenario into arrays."""
+    """Pack a validated scenario into arrays.
+
+    Parameters
+    ----------
+    sc : Scenario
+        A validated scenario.
+    """
     rb = sc.robot
     n = rb.n
     m = len(sc.obstacles)
@@ -166,7 +251,15 @@ def build_models(sc: Scenario) -> Models:
 
 
 def column_names(n: int, m: int) -> list[str]:
-    """Header of ``trajectory.csv`` for ``n`` joints and ``m`` obstacles."""
+    """Header of ``trajectory.csv`` for ``n`` joints and ``m`` obstacles.
+
+    Parameters
+    ----------
+    n : int
+        Number of joints.
+    m : int
+        Number of obstacles.
+    """
     k = n - 2
     cols = ["t"]
     cols += [f"q{i + 1}" for i in range(n)]

@@ -77,6 +77,13 @@ def loop_tuples(md: Models, st: dict[str, np.ndarray]):
     """The tuples handed to the compiled loop (see :func:`avsc.sim.loop.controller_sample`).
 
     ``ctrl`` holds only what a controller may know; ``plant`` holds the true dynamics.
+
+    Parameters
+    ----------
+    md : Models
+        The packed scenario (:func:`avsc.sim.models.build_models`).
+    st : dict of str to array
+        The initial loop state (``q``, ``dq``, ``xm``, ``kappa``, ...).
     """
     ctrl = (
         md.L,
@@ -103,6 +110,19 @@ def plant_chunks(scenario: Scenario, ctrl, plant, loopset, state) -> Iterator[Ca
 
     It returns ``(status, k_end, n_logged, bad)`` as :func:`avsc.sim.loop.run_chunk`
     does; every engine runs the same compiled controller code.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario; ``plant.engine`` selects the engine.
+    ctrl : tuple
+        The controller's arrays (:func:`loop_tuples`).
+    plant : tuple
+        The true plant's arrays (:func:`loop_tuples`), for the built-in engine.
+    loopset : tuple
+        The loop settings (:func:`loop_tuples`).
+    state : tuple
+        The loop state arrays, advanced in place.
     """
     if scenario.plant.engine == "mujoco":
         from .engines.mujoco_plant import mujoco_chunks

@@ -25,6 +25,11 @@ from ..scenario import Scenario, ScenarioError, validate
 def check_controller_names(names: Sequence[str]) -> list[str]:
     """Validate a list of law names; return it without blanks.
 
+    Parameters
+    ----------
+    names : sequence of str
+        Law names, as given to ``--controllers``.
+
     Raises
     ------
     ScenarioError
@@ -113,7 +118,13 @@ def _csv_value(v) -> str:
 
 
 def comparison_csv(rows: list[dict]) -> str:
-    """``comparison.csv``: a header and one row per law (floats in shortest round-trip form)."""
+    """``comparison.csv``: a header and one row per law (floats in shortest round-trip form).
+
+    Parameters
+    ----------
+    rows : list of dict
+        One dict per law (:func:`comparison_rows`).
+    """
     if not rows:
         return ""
     buf = io.StringIO()
@@ -134,7 +145,17 @@ def _g(v) -> str:
 
 
 def comparison_markdown(rows: list[dict], sc: Scenario, command: str = "") -> str:
-    """``comparison.md``: the main metrics of every law as a Markdown table."""
+    """``comparison.md``: the main metrics of every law as a Markdown table.
+
+    Parameters
+    ----------
+    rows : list of dict
+        One dict per law (:func:`comparison_rows`).
+    sc : Scenario
+        A validated scenario.
+    command : str, optional
+        The command line that produced the table, shown above it.
+    """
     lines = [f"# Comparison on `{sc.name}`", ""]
     if sc.description:
         lines += [sc.description, ""]

@@ -52,7 +52,17 @@ ProgressFn = Callable[[int, int, int, dict], None]
 
 @dataclass(frozen=True)
 class Cell:
-    """One cell of the map: its coordinates and the scenario that it simulates."""
+    """One cell of the map: its coordinates and the scenario that it simulates.
+
+    Attributes
+    ----------
+    period : float
+        Control period [s].
+    requested : str
+        The value of the row key as requested (``auto`` stays ``auto``).
+    scenario : Scenario
+        The validated scenario of the cell.
+    """
 
     period: float
     requested: str
@@ -60,12 +70,26 @@ class Cell:
 
 
 def log_every_for(period: float) -> int:
-    """``log_every`` that logs about every millisecond at control period ``period`` [s]."""
+    """``log_every`` that logs about every millisecond at control period ``period`` [s].
+
+    Parameters
+    ----------
+    period : float
+        Control period [s].
+    """
     return max(1, int(round(1e-3 / period)))
 
 
 def resolved_value(sc: Scenario, key: str) -> float:
-    """The value of a dotted ``key`` in a validated scenario (``"auto"`` resolved), as a float."""
+    """The value of a dotted ``key`` in a validated scenario (``"auto"`` resolved), as a float.
+
+    Parameters
+    ----------
+    sc : Scenario
+        A validated scenario.
+    key : str
+        A dotted key such as ``criterion.h_scale``.
+    """
     node = sc.model_dump(mode="python")
     for part in key.split("."):
         if isinstance(node, list):
@@ -129,7 +153,13 @@ def build_cells(
 
 
 def cell_metrics(outcome: RunOutcome) -> dict:
-    """The metrics of one cell's run, plus ``max_kappa_hat``: the largest adaptive gain over the run."""
+    """The metrics of one cell's run, plus ``max_kappa_hat``: the largest adaptive gain over the run.
+
+    Parameters
+    ----------
+    outcome : RunOutcome
+        The outcome of one cell's run.
+    """
     met = dict(outcome.metrics)
     met["max_kappa_hat"] = max(met["max_kappa_hat"])
     return met
@@ -175,7 +205,17 @@ def simulate_cells(scenarios: Sequence[Scenario], *, jobs: int = 1, progress: Op
 
 
 def stability_rows(cells: Sequence[Cell], metrics: Sequence[dict], key: str) -> list[dict]:
-    """One CSV row (:data:`CSV_COLUMNS`) per cell."""
+    """One CSV row (:data:`CSV_COLUMNS`) per cell.
+
+    Parameters
+    ----------
+    cells : sequence of Cell
+        The cells of the map.
+    metrics : sequence of dict
+        The metrics of each cell (:func:`cell_metrics`), in the same order.
+    key : str
+        The scenario key of the rows (``criterion.h_scale`` by default).
+    """
     rows = []
     for c, m in zip(cells, metrics):
         rows.append(
@@ -200,7 +240,15 @@ def stability_rows(cells: Sequence[Cell], metrics: Sequence[dict], key: str) -> 
 
 
 def write_csv(path: Path, rows: Sequence[dict]) -> None:
-    """Write the map as CSV (floats in their shortest round-trip form)."""
+    """Write the map as CSV (floats in their shortest round-trip form).
+
+    Parameters
+    ----------
+    path : Path
+        The file to write (``stability.csv``).
+    rows : sequence of dict
+        The rows of :func:`stability_rows`.
+    """
     with open(path, "w", encoding="utf-8", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=CSV_COLUMNS, lineterminator="\n")
         w.writeheader()
@@ -209,7 +257,13 @@ def write_csv(path: Path, rows: Sequence[dict]) -> None:
 
 
 def read_csv(path: Path) -> list[dict]:
-    """Read a map written by :func:`write_csv` (numbers as floats, ``collision`` as bool)."""
+    """Read a map written by :func:`write_csv` (numbers as floats, ``collision`` as bool).
+
+    Parameters
+    ----------
+    path : Path
+        A ``stability.csv``.
+    """
     num = {"control_period_s", "value", "t_end_s", "rms_error_second_half_m", "max_error_second_half_m",
            "min_clearance_m", "torque_variation_per_s", "peak_torque", "max_kappa_hat"}
     rows = []
@@ -225,6 +279,11 @@ def read_csv(path: Path) -> list[dict]:
 
 def grid_arrays(rows: Sequence[dict]) -> dict:
     """The map as arrays for :func:`avsc.views.stability_plot.plot_stability_map`.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        The rows of :func:`stability_rows` or :func:`read_csv`.
 
     Returns
     -------

@@ -53,7 +53,23 @@ class SweepError(ValueError):
 
 @dataclass(frozen=True)
 class Axis:
-    """One swept key: either explicit grid ``values`` or a sampling range."""
+    """One swept key: either explicit grid ``values`` or a sampling range.
+
+    Attributes
+    ----------
+    key : str
+        The dotted scenario key.
+    values : tuple of str
+        The grid's value texts (empty for a range).
+    lo : float
+        Lower end of a range.
+    hi : float
+        Upper end of a range.
+    log : bool
+        Draw log-uniformly.
+    integer : bool
+        Draw integers (an integer key).
+    """
 
     key: str
     values: tuple = ()
@@ -64,7 +80,13 @@ class Axis:
 
 
 def split_top_level(text: str) -> list[str]:
-    """Split ``text`` on commas outside brackets, braces and quotes."""
+    """Split ``text`` on commas outside brackets, braces and quotes.
+
+    Parameters
+    ----------
+    text : str
+        A comma-separated list of TOML values.
+    """
     parts, depth, quote, cur = [], 0, "", []
     for ch in text:
         if quote:
@@ -98,7 +120,13 @@ def _key_and_rest(item: str, flag: str) -> tuple[str, str]:
 
 
 def parse_grid(item: str) -> Axis:
-    """``KEY=V1,V2,...`` -> an :class:`Axis` with the raw value texts."""
+    """``KEY=V1,V2,...`` -> an :class:`Axis` with the raw value texts.
+
+    Parameters
+    ----------
+    item : str
+        The argument of one ``--grid``.
+    """
     key, rest = _key_and_rest(item, "--grid")
     values = tuple(split_top_level(rest))
     if not rest or any(v == "" for v in values):
@@ -107,7 +135,13 @@ def parse_grid(item: str) -> Axis:
 
 
 def parse_range(item: str) -> Axis:
-    """``KEY=LO:HI`` or ``KEY=LO:HI:log`` -> an :class:`Axis`."""
+    """``KEY=LO:HI`` or ``KEY=LO:HI:log`` -> an :class:`Axis`.
+
+    Parameters
+    ----------
+    item : str
+        The argument of one ``--range``.
+    """
     key, rest = _key_and_rest(item, "--range")
     parts = rest.split(":")
     log = len(parts) == 3 and parts[2].strip() == "log"
@@ -138,7 +172,17 @@ def _value_at(data: Any, key: str) -> Any:
 
 
 def sample_points(axes: Sequence[Axis], n: int, seed: int) -> list[dict[str, str]]:
-    """``n`` random points over the range axes (value texts keyed by key), a pure function of ``seed``."""
+    """``n`` random points over the range axes (value texts keyed by key), a pure function of ``seed``.
+
+    Parameters
+    ----------
+    axes : sequence of Axis
+        The range axes (:func:`parse_range`).
+    n : int
+        Number of points.
+    seed : int
+        Seed of the draws.
+    """
     rng = np.random.default_rng(seed)
     u = rng.random((n, len(axes)))
     points = []
@@ -163,6 +207,19 @@ def build_points(
     """Sweep points from the command-line items: ``(swept keys, [{key: value text}, ...])``.
 
     ``base`` (the base scenario as a dictionary) tells which range keys are integers.
+
+    Parameters
+    ----------
+    grid : sequence of str
+        The ``--grid`` items.
+    ranges : sequence of str
+        The ``--range`` items.
+    sample : int or None
+        The ``--sample`` count (None: no sampling).
+    seed : int
+        The ``--seed`` of the draws.
+    base : dict, optional
+        The base scenario as a dict, to tell integer keys from float ones.
     """
     gaxes = [parse_grid(g) for g in grid]
     raxes = []
@@ -195,7 +252,13 @@ def build_points(
 
 
 def overrides_of(point: dict[str, str]) -> list[str]:
-    """The ``--set`` items of one point."""
+    """The ``--set`` items of one point.
+
+    Parameters
+    ----------
+    point : dict of str to str
+        One sweep point: key -> value text.
+    """
     return [f"{k}={v}" for k, v in point.items()]
 
 
@@ -203,7 +266,17 @@ def overrides_of(point: dict[str, str]) -> list[str]:
 
 
 def table_rows(keys: Sequence[str], points: Sequence[dict[str, str]], outcomes) -> tuple[list[str], list[list[Any]]]:
-    """Header and rows of the result table (one row per run)."""
+    """Header and rows of the result table (one row per run).
+
+    Parameters
+    ----------
+    keys : sequence of str
+        The swept keys (the columns after ``run``).
+    points : sequence of dict
+        The sweep points, in run order.
+    outcomes : sequence of RunOutcome
+        The outcome of each point's run, in the same order.
+    """
     header = ["run", *keys, "status", *METRIC_COLUMNS, "wall_time_s", "message"]
     rows = []
     for i, (pt, out) in enumerate(zip(points, outcomes)):
@@ -236,6 +309,15 @@ def _md_cell(v: Any) -> str:
 
 
 def to_csv(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
+    """``sweep.csv``: the header and one line per run.
+
+    Parameters
+    ----------
+    header : sequence of str
+        Column names (:func:`table_rows`).
+    rows : sequence of sequence
+        One row per run, in the order of ``header``.
+    """
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(header)
@@ -245,13 +327,30 @@ def to_csv(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
 
 
 def to_markdown(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
+    """``sweep.md``: the same table as :func:`to_csv`, in Markdown.
+
+    Parameters
+    ----------
+    header : sequence of str
+        Column names (:func:`table_rows`).
+    rows : sequence of sequence
+        One row per run, in the order of ``header``.
+    """
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(_md_cell(v) for v in r) + " |" for r in rows]
     return "\n".join(lines) + "\n"
 
 
 def write_sweep_folder(out: Path, files: dict[str, str]) -> Path:
-    """Write ``files`` (name -> text) into ``out`` atomically (:func:`avsc.results.result.atomic_folder`)."""
+    """Write ``files`` (name -> text) into ``out`` atomically (:func:`avsc.results.result.atomic_folder`).
+
+    Parameters
+    ----------
+    out : Path
+        The sweep folder.
+    files : dict of str to str
+        File name -> text.
+    """
     from ..results.result import atomic_folder
 
     out = Path(out)
@@ -262,7 +361,17 @@ def write_sweep_folder(out: Path, files: dict[str, str]) -> Path:
 
 
 def check_points(base: str, fixed: Sequence[str], points: Sequence[dict[str, str]]):
-    """Load and validate every point's scenario (raises :class:`~avsc.scenario.ScenarioError` naming the key)."""
+    """Load and validate every point's scenario (raises :class:`~avsc.scenario.ScenarioError` naming the key).
+
+    Parameters
+    ----------
+    base : str
+        The base scenario: a built-in name or a TOML path.
+    fixed : sequence of str
+        The ``--set`` items applied to every point.
+    points : sequence of dict
+        The sweep points.
+    """
     from ..scenario import load_scenario
 
     scenarios = []

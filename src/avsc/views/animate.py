@@ -42,7 +42,15 @@ ProgressCallback = Callable[[int, int], None]
 
 
 def frame_times(res: Result, fps: float = FPS) -> np.ndarray:
-    """Frame instants ``k / fps`` [s] from 0 to the last logged sample, shape (frames,)."""
+    """Frame instants ``k / fps`` [s] from 0 to the last logged sample, shape (frames,).
+
+    Parameters
+    ----------
+    res : Result
+        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
+    fps : float, optional
+        Frames per second of simulated time.
+    """
     if fps <= 0:
         raise ValueError(f"fps: must be > 0; got {fps}")
     if len(res.t) == 0:
@@ -140,7 +148,19 @@ class _Scene:
 def render_frames(
     res: Result, fps: float = FPS, *, size: tuple[int, int] = FRAME_SIZE, progress: Optional[ProgressCallback] = None
 ) -> Iterator[np.ndarray]:
-    """Yield the frames of :func:`frame_times` as (H, W, 3) uint8 arrays."""
+    """Yield the frames of :func:`frame_times` as (H, W, 3) uint8 arrays.
+
+    Parameters
+    ----------
+    res : Result
+        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
+    fps : float, optional
+        Frames per second of simulated time.
+    size : (int, int), optional
+        Frame width and height [px].
+    progress : callable, optional
+        Called as ``progress(done, total)`` after each frame.
+    """
     times = frame_times(res, fps)
     idx = _nearest(res.t, times)
     scene = _Scene(res, size)
@@ -156,7 +176,19 @@ def render_frames(
 
 
 def save_still(res: Result, t: float, path: Path, *, size: tuple[int, int] = FRAME_SIZE) -> Path:
-    """Write the animation frame nearest to time ``t`` [s] as a PNG (for documentation)."""
+    """Write the animation frame nearest to time ``t`` [s] as a PNG (for documentation).
+
+    Parameters
+    ----------
+    res : Result
+        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
+    t : float
+        Simulated time of the frame [s].
+    path : Path
+        The PNG file to write.
+    size : (int, int), optional
+        Frame width and height [px].
+    """
     if len(res.t) == 0:
         raise ValueError("the run has no logged samples")
     if not res.t[0] <= t <= res.t[-1]:
@@ -236,6 +268,8 @@ def write_animation(
         None (default): write it if ffmpeg is available.
     progress : callable, optional
         ``progress(frames_done, frames_total)``.
+    size : (int, int), optional
+        Frame width and height [px].
 
     Returns
     -------

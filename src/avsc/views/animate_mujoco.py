@@ -86,7 +86,13 @@ def _writer(out: Path, fps: float, size: tuple[int, int]):
 
 
 def default_output(run_dir: Path) -> Path:
-    """``RUN_DIR/animation_mujoco.mp4`` when imageio-ffmpeg is installed, else ``.gif``."""
+    """``RUN_DIR/animation_mujoco.mp4`` when imageio-ffmpeg is installed, else ``.gif``.
+
+    Parameters
+    ----------
+    run_dir : Path
+        The run folder.
+    """
     try:
         import imageio_ffmpeg  # noqa: F401
 
@@ -107,6 +113,21 @@ def render_frames(
     """Yield the RGB frames ``(height, width, 3) uint8`` of a run's 3-D view.
 
     Shadows make software (CPU) EGL rendering about four times slower, so they are off by default.
+
+    Parameters
+    ----------
+    res : Result
+        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
+    fps : float, optional
+        Frames per second of simulated time.
+    width : int, optional
+        Frame width [px].
+    height : int, optional
+        Frame height [px].
+    shadows : bool, optional
+        Render shadows (about four times slower on a software renderer).
+    progress : callable, optional
+        Called as ``progress(done, total)`` after each frame.
 
     Raises
     ------

@@ -56,6 +56,14 @@ def draw_arm(
         Link lengths [m].
     q : (n,) array
         Joint angles [rad] (relative, see :mod:`avsc.robot.kinematics`).
+    color : str, optional
+        Matplotlib colour of the links and joints.
+    alpha : float, optional
+        Opacity.
+    lw : float, optional
+        Line width of the links [pt].
+    label : str, optional
+        Legend label.
 
     Returns
     -------
@@ -66,7 +74,13 @@ def draw_arm(
 
 
 def draw_base(ax: Axes) -> list:
-    """Mark the fixed base at the origin."""
+    """Mark the fixed base at the origin.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes to draw on.
+    """
     return ax.plot([0.0], [0.0], marker="^", color="0.3", ms=8, ls="none", zorder=3)
 
 
@@ -80,7 +94,25 @@ def draw_obstacle(
     fill: bool = True,
     label: Optional[str] = None,
 ) -> list:
-    """Draw an obstacle as a disc of its true radius [m] centred at ``center`` (2,) [m]."""
+    """Draw an obstacle as a disc of its true radius [m] centred at ``center`` (2,) [m].
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes to draw on.
+    center : (2,) array
+        Centre [m].
+    radius : float
+        Radius [m].
+    color : str, optional
+        Matplotlib colour.
+    alpha : float, optional
+        Opacity of the fill.
+    fill : bool, optional
+        Fill the disc (else only its outline).
+    label : str, optional
+        Legend label.
+    """
     patch = plt.Circle(
         (float(center[0]), float(center[1])), radius, color=color, alpha=alpha, fill=fill, lw=1.2, label=label
     )
@@ -89,7 +121,17 @@ def draw_obstacle(
 
 
 def draw_desired(ax: Axes, res: Result, **kw) -> list:
-    """The desired path ``x_d`` over the run (thin black line)."""
+    """The desired path ``x_d`` over the run (thin black line).
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes to draw on.
+    res : Result
+        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
+    **kw
+        Passed to :meth:`matplotlib.axes.Axes.plot`.
+    """
     kw.setdefault("lw", 0.8)
     kw.setdefault("label", "desired path")
     return ax.plot(res["x_d"], res["y_d"], "-", color=DESIRED_COLOR, **kw)
@@ -99,6 +141,13 @@ def plot_initial(res: Result, ax: Optional[Axes] = None) -> list:
     """The initial configuration of the arm and the obstacles at t = 0 (Fig. 5).
 
     The desired path is drawn for reference; obstacles are discs of their true radius.
+
+    Parameters
+    ----------
+    res : Result
+        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
+    ax : matplotlib.axes.Axes, optional
+        The axes to draw on; None makes a new figure.
     """
     ax = _ax(ax)
     L = np.asarray(res.scenario.robot.link_lengths)
@@ -117,6 +166,15 @@ def plot_snapshots(res: Result, ax: Optional[Axes] = None, count: int = 12) -> l
     """Stroboscopic snapshots of the arm and obstacles over the run (Fig. 6).
 
     ``count`` configurations evenly spaced in time; later ones are drawn more opaque.
+
+    Parameters
+    ----------
+    res : Result
+        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
+    ax : matplotlib.axes.Axes, optional
+        The axes to draw on; None makes a new figure.
+    count : int, optional
+        Number of snapshots.
     """
     ax = _ax(ax)
     L = np.asarray(res.scenario.robot.link_lengths)
@@ -144,6 +202,13 @@ def configuration_times(res: Result, count: int = 4) -> np.ndarray:
     so that one period of the task is covered; instants past the end are moved back by one
     period.  Without obstacles, or when the run is too short for distinct instants, they are
     evenly spread over the run.
+
+    Parameters
+    ----------
+    res : Result
+        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
+    count : int, optional
+        Number of instants.
 
     Returns
     -------
@@ -179,6 +244,10 @@ def plot_configurations(res: Result, ax: Optional[Axes] = None, times: Optional[
     ----------
     times : sequence of float, optional
         Instants [s]; default :func:`configuration_times`.
+    res : Result
+        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
+    ax : matplotlib.axes.Axes, optional
+        The axes to draw on; None makes a new figure.
     """
     ax = _ax(ax)
     L = np.asarray(res.scenario.robot.link_lengths)

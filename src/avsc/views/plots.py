@@ -92,6 +92,13 @@ def plot_desired_path(res: Result, ax: Optional[Axes] = None) -> list:
 
     Drawn from the logged ``x_d, y_d`` over the first ``1/reference.frequency`` seconds
     (the whole log if the run is shorter); the circle marks ``x_d(0)``.
+
+    Parameters
+    ----------
+    res : Result
+        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
+    ax : matplotlib.axes.Axes, optional
+        The axes to draw on; None makes a new figure.
     """
     ax = _ax(ax)
     t = res.t
@@ -120,7 +127,15 @@ def plot_desired_path(res: Result, ax: Optional[Axes] = None) -> list:
 
 
 def plot_path(res: Result, ax: Optional[Axes] = None) -> list:
-    """Task-space path of the end effector against the desired one (Fig. 7)."""
+    """Task-space path of the end effector against the desired one (Fig. 7).
+
+    Parameters
+    ----------
+    res : Result
+        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
+    ax : matplotlib.axes.Axes, optional
+        The axes to draw on; None makes a new figure.
+    """
     ax = _ax(ax)
     a = ax.plot(res["x_d"], res["y_d"], "-", color="k", lw=1.2, label="desired $x_d$")
     b = ax.plot(res["x"], res["y"], "--", color="C0", lw=1.0, label="end effector $x$")
@@ -133,7 +148,15 @@ def plot_path(res: Result, ax: Optional[Axes] = None) -> list:
 
 
 def plot_xy_time(res: Result, ax: Optional[Axes] = None) -> list:
-    """End-effector x and y against time with the desired ones (Fig. 8)."""
+    """End-effector x and y against time with the desired ones (Fig. 8).
+
+    Parameters
+    ----------
+    res : Result
+        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
+    ax : matplotlib.axes.Axes, optional
+        The axes to draw on; None makes a new figure.
+    """
     ax = _ax(ax)
     k = _thin(res)
     t = res.t[k]
@@ -150,7 +173,15 @@ def plot_xy_time(res: Result, ax: Optional[Axes] = None) -> list:
 
 
 def plot_joints(res: Result, ax: Optional[Axes] = None) -> list:
-    """Joint angles against time (Fig. 9)."""
+    """Joint angles against time (Fig. 9).
+
+    Parameters
+    ----------
+    res : Result
+        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
+    ax : matplotlib.axes.Axes, optional
+        The axes to draw on; None makes a new figure.
+    """
     ax = _ax(ax)
     k = _thin(res)
     q = res.q[k]
@@ -165,7 +196,15 @@ def plot_joints(res: Result, ax: Optional[Axes] = None) -> list:
 
 
 def plot_clearance(res: Result, ax: Optional[Axes] = None) -> list:
-    """Clearance of every obstacle from every link against time (Fig. 13 for link 1)."""
+    """Clearance of every obstacle from every link against time (Fig. 13 for link 1).
+
+    Parameters
+    ----------
+    res : Result
+        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
+    ax : matplotlib.axes.Axes, optional
+        The axes to draw on; None makes a new figure.
+    """
     ax = _ax(ax)
     arts = []
     k = _thin(res)
@@ -190,6 +229,13 @@ def plot_s_norm(res: Result, ax: Optional[Axes] = None) -> list:
 
     ``s = Lambda1 eps + eps'`` with ``eps = Xm - X`` in the extended task space; its x and
     y rows are in m/s, its null-space rows in units of ``h`` per second.
+
+    Parameters
+    ----------
+    res : Result
+        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
+    ax : matplotlib.axes.Axes, optional
+        The axes to draw on; None makes a new figure.
     """
     ax = _ax(ax)
     sn = np.linalg.norm(res.s, axis=1)
@@ -212,6 +258,13 @@ def plot_kappa_hat(res: Result, ax: Optional[Axes] = None) -> list:
 
     Order ``k10, k11, k12, k20, k21, k22, k3, k4``; each gain's unit is that of the
     torque term it scales divided by the matching norm (eq. 15), shown as [-].
+
+    Parameters
+    ----------
+    res : Result
+        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
+    ax : matplotlib.axes.Axes, optional
+        The axes to draw on; None makes a new figure.
     """
     ax = _ax(ax)
     k = _thin(res)
@@ -231,6 +284,13 @@ def plot_h(res: Result, ax: Optional[Axes] = None) -> list:
 
     ``h`` is in J m^2/rad (``N`` is a product of Jacobian entries): a coordinate to regulate
     to zero, not a physical quantity.
+
+    Parameters
+    ----------
+    res : Result
+        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
+    ax : matplotlib.axes.Axes, optional
+        The axes to draw on; None makes a new figure.
     """
     ax = _ax(ax)
     k = res.n - 2
@@ -252,7 +312,17 @@ def plot_h(res: Result, ax: Optional[Axes] = None) -> list:
 
 @dataclass(frozen=True)
 class FigureSpec:
-    """One per-run figure: its plot function, caption and size in inches at :data:`STYLE`'s dpi."""
+    """One per-run figure: its plot function, caption and size in inches at :data:`STYLE`'s dpi.
+
+    Attributes
+    ----------
+    plot : callable
+        ``plot(res, ax=...)``, the plot function.
+    caption : str
+        The caption in the report.
+    size : (float, float)
+        Figure size [in].
+    """
 
     plot: Callable[..., list]
     caption: str
@@ -290,6 +360,17 @@ def save_figure(fig, folder: Path, stem: str, formats: tuple[str, ...] = ("png",
 
     Each file is written to a temporary name and renamed into place, so an existing
     file is complete.  No date or software URL is embedded, so reruns give equal PNGs.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure to save (closed afterwards).
+    folder : Path
+        The folder to write into.
+    stem : str
+        File name without extension.
+    formats : tuple of str, optional
+        The formats to write, one file each.
     """
     fig.tight_layout()
     paths = []
@@ -375,7 +456,17 @@ def plot_soak(res: Result, windows: list[dict], axes=None) -> list:
 
 
 def save_soak_figure(res: Result, windows: list[dict], folder: Path) -> list[Path]:
-    """Render :func:`plot_soak` into ``folder/soak.png`` and ``.svg``."""
+    """Render :func:`plot_soak` into ``folder/soak.png`` and ``.svg``.
+
+    Parameters
+    ----------
+    res : Result
+        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
+    windows : list of dict
+        Per-window metrics (:func:`avsc.results.metrics.window_metrics`).
+    folder : Path
+        The folder to write ``soak.png`` into.
+    """
     with plt.rc_context(STYLE):
         fig, axes = plt.subplots(3, 1, sharex=True, figsize=(6.4, 7.5))
         plot_soak(res, windows, axes)

@@ -60,12 +60,28 @@ def _plot_coordinate(runs: Runs, ax: Optional[Axes], coord: str) -> list:
 
 
 def plot_x_time(runs: Runs, ax: Optional[Axes] = None) -> list:
-    """End-effector x against time for every law, with the desired x_d (the paper's Fig. 11)."""
+    """End-effector x against time for every law, with the desired x_d (the paper's Fig. 11).
+
+    Parameters
+    ----------
+    runs : sequence of (str, Result)
+        ``(label, run)`` pairs, one per law, all on the same scenario.
+    ax : matplotlib.axes.Axes, optional
+        The axes to draw on; None makes a new figure.
+    """
     return _plot_coordinate(runs, ax, "x")
 
 
 def plot_y_time(runs: Runs, ax: Optional[Axes] = None) -> list:
-    """End-effector y against time for every law, with the desired y_d (the paper's Fig. 12)."""
+    """End-effector y against time for every law, with the desired y_d (the paper's Fig. 12).
+
+    Parameters
+    ----------
+    runs : sequence of (str, Result)
+        ``(label, run)`` pairs, one per law, all on the same scenario.
+    ax : matplotlib.axes.Axes, optional
+        The axes to draw on; None makes a new figure.
+    """
     return _plot_coordinate(runs, ax, "y")
 
 
@@ -74,6 +90,15 @@ def plot_clearance_link(runs: Runs, ax: Optional[Axes] = None, *, link: int = 1)
 
     With several obstacles the nearest one is shown at every sample.  Negative
     values are collisions; the red dotted line is contact.
+
+    Parameters
+    ----------
+    runs : sequence of (str, Result)
+        ``(label, run)`` pairs, one per law, all on the same scenario.
+    ax : matplotlib.axes.Axes, optional
+        The axes to draw on; None makes a new figure.
+    link : int, optional
+        The link (1-based).
     """
     ax = _ax(ax)
     arts = []
@@ -92,7 +117,15 @@ def plot_clearance_link(runs: Runs, ax: Optional[Axes] = None, *, link: int = 1)
 
 
 def plot_tracking_error(runs: Runs, ax: Optional[Axes] = None) -> list:
-    """Task-space error ``|x - x_d|`` against time for every law, on a log scale."""
+    """Task-space error ``|x - x_d|`` against time for every law, on a log scale.
+
+    Parameters
+    ----------
+    runs : sequence of (str, Result)
+        ``(label, run)`` pairs, one per law, all on the same scenario.
+    ax : matplotlib.axes.Axes, optional
+        The axes to draw on; None makes a new figure.
+    """
     ax = _ax(ax)
     arts = []
     for k, (label, res) in enumerate(runs):
@@ -110,6 +143,13 @@ def plot_model_error(runs: Runs, ax: Optional[Axes] = None) -> list:
 
     This is what the laws regulate; ``|x - x_d|`` adds the reference model's own
     transient from the robot's initial position.
+
+    Parameters
+    ----------
+    runs : sequence of (str, Result)
+        ``(label, run)`` pairs, one per law, all on the same scenario.
+    ax : matplotlib.axes.Axes, optional
+        The axes to draw on; None makes a new figure.
     """
     ax = _ax(ax)
     arts = []
@@ -129,6 +169,18 @@ def plot_torque(runs: Runs, ax: Optional[Axes] = None, *, joint: int = 1, robust
     With ``robust`` the vertical range is 1.5 times the 99th percentile of
     ``|tau|`` over all runs, so that a few chattering spikes do not flatten the
     other curves (the peaks are in ``comparison.csv``, ``peak_torque``).
+
+    Parameters
+    ----------
+    runs : sequence of (str, Result)
+        ``(label, run)`` pairs, one per law, all on the same scenario.
+    ax : matplotlib.axes.Axes, optional
+        The axes to draw on; None makes a new figure.
+    joint : int, optional
+        The joint (1-based).
+    robust : bool, optional
+        Limit the vertical range to 1.5 times the 99th percentile of abs(tau), so that
+        peaks do not hide the rest.
     """
     ax = _ax(ax)
     arts = []
@@ -148,7 +200,15 @@ def plot_torque(runs: Runs, ax: Optional[Axes] = None, *, joint: int = 1, robust
 
 
 def plot_torques(runs: Runs, ax: Optional[Sequence[Axes]] = None) -> list:
-    """Every joint's torque for every law: one axes per joint (``ax``: a sequence of n axes)."""
+    """Every joint's torque for every law: one axes per joint (``ax``: a sequence of n axes).
+
+    Parameters
+    ----------
+    runs : sequence of (str, Result)
+        ``(label, run)`` pairs, one per law, all on the same scenario.
+    ax : sequence of matplotlib.axes.Axes, optional
+        One axes per joint; None makes a new figure.
+    """
     n = runs[0][1].n if runs else 1
     if ax is None:
         _, axs = plt.subplots(n, 1, sharex=True, figsize=(6.4, 2.0 * n + 0.6))
@@ -175,7 +235,15 @@ COMPARE_FIGURES = {
 
 
 def save_compare_figures(runs: Runs, folder: Path) -> list[Path]:
-    """Render every overlay figure into ``folder`` (PNG and SVG, stable stems); return the paths."""
+    """Render every overlay figure into ``folder`` (PNG and SVG, stable stems); return the paths.
+
+    Parameters
+    ----------
+    runs : sequence of (str, Result)
+        ``(label, run)`` pairs, one per law, all on the same scenario.
+    folder : Path
+        The compare folder to write into.
+    """
     out: list[Path] = []
     with plt.rc_context(STYLE):
         for stem, fn in COMPARE_FIGURES.items():

@@ -280,12 +280,24 @@ def _animation_section(folder: Path) -> list[str]:
 
 
 def is_run_folder(folder: Path) -> bool:
-    """A folder written by ``avsc run``."""
+    """A folder written by ``avsc run``.
+
+    Parameters
+    ----------
+    folder : Path
+        A folder.
+    """
     return (Path(folder) / "trajectory.csv").is_file() and (Path(folder) / "scenario.toml").is_file()
 
 
 def is_compare_folder(folder: Path) -> bool:
-    """A folder written by ``avsc compare`` (``comparison.csv`` or run folders inside)."""
+    """A folder written by ``avsc compare`` (``comparison.csv`` or run folders inside).
+
+    Parameters
+    ----------
+    folder : Path
+        A folder.
+    """
     folder = Path(folder)
     if (folder / "comparison.csv").is_file():
         return True
@@ -305,7 +317,13 @@ def _ensure_run_figures(folder: Path) -> None:
 
 
 def run_report_html(folder: Path) -> str:
-    """The report page of a run folder (see the module docstring)."""
+    """The report page of a run folder (see the module docstring).
+
+    Parameters
+    ----------
+    folder : Path
+        A run folder.
+    """
     folder = Path(folder)
     sc = _read_scenario(folder)
     met = _read_json(folder / "metrics.json")
@@ -354,6 +372,11 @@ def compare_report_html(folder: Path) -> str:
     """The report page of a compare folder (see the module docstring).
 
     Each run's own ``report.html`` is written first if it is missing, so that the links work.
+
+    Parameters
+    ----------
+    folder : Path
+        A compare folder.
     """
     folder = Path(folder)
     runs = sorted(p for p in folder.iterdir() if p.is_dir() and is_run_folder(p))

@@ -1,16 +1,16 @@
 """Control laws, all driven by the same extended-task-space error ``Xm - X``.
 
-==================  ======================================================  ===========================
-name                law                                                      module
-==================  ======================================================  ===========================
-``avs``             the paper's adaptive law (13)-(16), i.e. (54)            :mod:`.avs`
-``avs-53``          (53): the same without the anticipation term K4.r        :mod:`.avs`
-``avs-frozen``      (13) with kappa_hat frozen at kappa_hat(0)               :mod:`.avs`
-``pd-sign``         (51): PD + sign                                          :mod:`.pd_sign`
-``pd-sliding``      (52): PD + sliding sign                                  :mod:`.pd_sign`
-``computed-torque`` inverse dynamics in the extended task space              :mod:`.computed_torque`
-``osc``             Khatib's operational-space control, null-space FIRAS     :mod:`.osc`
-==================  ======================================================  ===========================
+===================  ======================================================  ===========================
+name                 law                                                      module
+===================  ======================================================  ===========================
+``avs``              the paper's adaptive law (13)-(16), i.e. (54)            :mod:`.avs`
+``avs-53``           (53): the same without the anticipation term K4.r        :mod:`.avs`
+``avs-frozen``       (13) with kappa_hat frozen at kappa_hat(0)               :mod:`.avs`
+``pd-sign``          (51): PD + sign                                          :mod:`.pd_sign`
+``pd-sliding``       (52): PD + sliding sign                                  :mod:`.pd_sign`
+``computed-torque``  inverse dynamics in the extended task space              :mod:`.computed_torque`
+``osc``              Khatib's operational-space control, null-space FIRAS     :mod:`.osc`
+===================  ======================================================  ===========================
 
 Every law is registered in :data:`CONTROLLERS` under the name used by
 ``controller.name`` and ``avsc controllers``.  A law is a compiled function

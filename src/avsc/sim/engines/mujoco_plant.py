@@ -67,6 +67,11 @@ def _libmujoco(mujoco) -> ctypes.CDLL:
 def build_model(sc: Scenario):
     """Compile the scenario's MJCF: ``(MjModel, MjData, xml)``.
 
+    Parameters
+    ----------
+    sc : Scenario
+        A validated scenario.
+
     Raises
     ------
     ScenarioError
@@ -267,6 +272,20 @@ def mujoco_chunks(sc: Scenario, ctrl: tuple, loopset: tuple, state: tuple) -> It
 
     The MuJoCo model is built on entry (a one-line :class:`ScenarioError` if it
     cannot be) and the Coulomb callback stays installed until exit.
+
+    Parameters
+    ----------
+    sc : Scenario
+        A validated scenario.
+    ctrl : tuple
+        The controller's arrays (:func:`avsc.sim.simulate.loop_tuples`): what the law
+        may see.
+    loopset : tuple
+        The loop settings (period, log stride, fault settings, ...) of
+        :func:`avsc.sim.simulate.loop_tuples`.
+    state : tuple
+        The loop state arrays (``q``, ``dq``, ``xm``, ``kappa``, ...), advanced in
+        place.
     """
     plant = MujocoPlant(sc)
     plant.data.qpos[:] = state[0]
