@@ -43,7 +43,17 @@ from ..robot.kinematics import (
 
 @njit(cache=True)
 def barrier(d, k_obs, d0):
-    """The clearance barrier ``B(d)`` and its first two derivatives in ``d``."""
+    """The clearance barrier ``B(d)`` and its first two derivatives in ``d``.
+
+    Parameters
+    ----------
+    d : float
+        Clearance [m].
+    k_obs : float
+        Barrier height at contact [J].
+    d0 : float
+        Range of the barrier [m].
+    """
     if d >= d0:
         return 0.0, 0.0, 0.0
     z = (d0 - d) / d0
@@ -120,6 +130,27 @@ def criterion_ws(P, q, opos, orad, omask, crit, grad, hess, mixed, clear, touche
     all_clear : bool
         Fill ``clear`` for every pair; when False, only the constrained pairs
         (the others are set to NaN).
+    P : (n+1, 2) float array
+        Joint positions [m] (:func:`avsc.robot.kinematics.link_points`); row n is the
+        end effector.
+    q : (n,) float array
+        Joint angles [rad].
+    opos : (m, 2) float array
+        Obstacle centres [m].
+    orad : (m,) float array
+        Obstacle radii [m].
+    omask : (m, n) float array
+        1 where the criterion keeps link l clear of obstacle j, else 0.
+    crit : (3,) float array
+        ``[c k_q, c k_obstacle, d0]`` (:func:`avsc.sim.models.criterion_row`).
+    grad : (n,) float array
+        Output: dOmega/dq.
+    hess : (n, n) float array
+        Output: d2Omega/dq2.
+    mixed : (m, n, 2) float array
+        Output: d2Omega/dq dxo.
+    clear : (m, n) float array
+        Output: clearance of every obstacle from every link [m].
     """
     n = q.shape[0]
     m = opos.shape[0]
@@ -161,7 +192,39 @@ def criterion_ws(P, q, opos, orad, omask, crit, grad, hess, mixed, clear, touche
 
 
 class ExtendedWork(NamedTuple):
-    """Scratch arrays of :func:`extended_state_ws` (see :func:`extended_workspace`)."""
+    """Scratch arrays of :func:`extended_state_ws` (see :func:`extended_workspace`).
+
+    Attributes
+    ----------
+    P : ndarray
+        (n+1, 2) joint positions.
+    J : ndarray
+        (2, n) end-effector Jacobian.
+    dJ : ndarray
+        (n, 2, n) dJ/dq_i.
+    N : ndarray
+        (n, k) null-space basis.
+    dN01 : ndarray
+        (n, 2, k), see null_space_dq_compact_into.
+    ddet : ndarray
+        (n,) scratch of the null-space derivative.
+    g : ndarray
+        (n,) dOmega/dq.
+    H : ndarray
+        (n, n) d2Omega/dq2.
+    G : ndarray
+        (m, n, 2) d2Omega/dq dxo.
+    touched : ndarray
+        (m,) whether obstacle j is within range of a constrained link.
+    gq : ndarray
+        (n,) scratch: clearance derivative in q.
+    go : ndarray
+        (2,) scratch: clearance derivative in the obstacle centre.
+    hqq : ndarray
+        (n, n) scratch: clearance second derivative in q.
+    hqo : ndarray
+        (n, 2) scratch: clearance mixed derivative.
+    """
 
     P: np.ndarray  # (n+1, 2) joint positions
     J: np.ndarray  # (2, n)
@@ -181,7 +244,15 @@ class ExtendedWork(NamedTuple):
 
 @njit(cache=True)
 def extended_workspace(n, m):
-    """Allocate the scratch arrays of :func:`extended_state_ws` for ``n`` joints, ``m`` obstacles."""
+    """Allocate the scratch arrays of :func:`extended_state_ws` for ``n`` joints, ``m`` obstacles.
+
+    Parameters
+    ----------
+    n : int
+        Number of joints.
+    m : int
+        Number of obstacles.
+    """
     k = n - 2
     return ExtendedWork(
         np.empty((n + 1, 2)),
@@ -238,6 +309,38 @@ def extended_state_ws(L, q, dq, opos, ovel, orad, omask, crit, X, Xdot, Je, clea
     within ``d0``: the sums below skip the entries of ``N`` and ``dN/dq``
     that are zero by construction (:func:`~avsc.robot.kinematics.null_space_into`).
     With ``all_clear`` False only the constrained pairs of ``clear`` are filled.
+
+    Parameters
+    ----------
+    L : (n,) float array
+        Link lengths [m].
+    q : (n,) float array
+        Joint angles [rad].
+    dq : (n,) float array
+        Joint rates [rad/s].
+    opos : (m, 2) float array
+        Obstacle centres [m].
+    ovel : (m, 2) float array
+        Obstacle velocities [m/s].
+    orad : (m,) float array
+        Obstacle radii [m].
+    omask : (m, n) float array
+        1 where the criterion keeps link l clear of obstacle j, else 0.
+    crit : (3,) float array
+        ``[c k_q, c k_obstacle, d0]`` (:func:`avsc.sim.models.criterion_row`).
+    X : (n,) float array
+        Output: ``[x; h]``.
+    Xdot : (n,) float array
+        Output: its time derivative.
+    Je : (n, n) float array
+        Output: ``[J; dh/dq]``.
+    clear : (m, n) float array
+        Output: clearances [m].
+    ws : ExtendedWork
+        Scratch arrays (:func:`extended_workspace`).
+    all_clear : bool
+        Compute the clearance of every obstacle-link pair (for the log), not only the
+        constrained ones.
     """
     n = q.shape[0]
     k = n - 2
@@ -298,6 +401,25 @@ def extended_state_ws(L, q, dq, opos, ovel, orad, omask, crit, X, Xdot, Je, clea
 def extended_state(L, q, dq, opos, ovel, orad, omask, crit):
     """Allocating wrapper of :func:`extended_state_into`.
 
+    Parameters
+    ----------
+    L : (n,) float array
+        Link lengths [m].
+    q : (n,) float array
+        Joint angles [rad].
+    dq : (n,) float array
+        Joint rates [rad/s].
+    opos : (m, 2) float array
+        Obstacle centres [m].
+    ovel : (m, 2) float array
+        Obstacle velocities [m/s].
+    orad : (m,) float array
+        Obstacle radii [m].
+    omask : (m, n) float array
+        1 where the criterion keeps link l clear of obstacle j, else 0.
+    crit : (3,) float array
+        ``[c k_q, c k_obstacle, d0]`` (:func:`avsc.sim.models.criterion_row`).
+
     Returns
     -------
     X : (n,) array
@@ -331,7 +453,23 @@ def extended_state(L, q, dq, opos, ovel, orad, omask, crit):
 
 
 def omega(L, q, opos, orad, omask, crit):
-    """The criterion ``Omega`` and its gradient (n,) and Hessian (n, n) in q, and mixed (m, n, 2)."""
+    """The criterion ``Omega`` and its gradient (n,) and Hessian (n, n) in q, and mixed (m, n, 2).
+
+    Parameters
+    ----------
+    L : (n,) float array
+        Link lengths [m].
+    q : (n,) float array
+        Joint angles [rad].
+    opos : (m, 2) float array
+        Obstacle centres [m].
+    orad : (m,) float array
+        Obstacle radii [m].
+    omask : (m, n) float array
+        1 where the criterion keeps link l clear of obstacle j, else 0.
+    crit : (3,) float array
+        ``[c k_q, c k_obstacle, d0]`` (:func:`avsc.sim.models.criterion_row`).
+    """
     L = np.ascontiguousarray(L, dtype=float)
     n = L.shape[0]
     q = np.ascontiguousarray(q, dtype=float)

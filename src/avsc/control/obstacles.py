@@ -27,6 +27,17 @@ def obstacle_state(row, t, pos, vel):
 
     For eq. (49) the velocity jumps at the kinks ``sin(pi f t) = 0``
     (t = 0, 2, 4, ... s for f = 0.5 Hz); the right-hand derivative is used there.
+
+    Parameters
+    ----------
+    row : (8,) float array
+        Packed motion of one obstacle (:func:`avsc.sim.models.build_models`).
+    t : float
+        Time [s].
+    pos : (2,) float array
+        Output: position [m].
+    vel : (2,) float array
+        Output: velocity [m/s].
     """
     kind = int(row[0])
     if kind == 0:
@@ -60,7 +71,15 @@ def obstacle_state(row, t, pos, vel):
 
 
 def obstacle_path(row: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Positions (m, 2) and velocities (m, 2) of one obstacle at times ``t`` (m,)."""
+    """Positions (m, 2) and velocities (m, 2) of one obstacle at times ``t`` (m,).
+
+    Parameters
+    ----------
+    row : (8,) float array
+        Packed motion of one obstacle.
+    t : (m,) float array
+        Times [s].
+    """
     row = np.ascontiguousarray(row, dtype=float)
     t = np.atleast_1d(np.asarray(t, dtype=float))
     pos = np.empty((t.size, 2))

@@ -84,6 +84,18 @@ def reference_input_into(path, model, t, r):
     """Reference-model input ``r(t) = (Xd'' - a1 Xd - a2 Xd') / b`` (n,), into ``r``.
 
     ``model = [a1, a2, b]``.
+
+    Parameters
+    ----------
+    path : (8,) float array
+        Packed desired path ``[kind, cx, cy, ax, ay, f, phase, 0]``
+        (:mod:`avsc.control.reference`).
+    model : (3,) float array
+        ``[a1, a2, b]`` of the reference model (eq. 8).
+    t : float
+        Time [s].
+    r : (n,) float array
+        Output, written in place.
     """
     n = r.shape[0]
     reference_input_ws(path, model, t, r, np.empty(n), np.empty(n), np.empty(n))
@@ -91,7 +103,26 @@ def reference_input_into(path, model, t, r):
 
 @njit(cache=True, inline="always")
 def reference_input_ws(path, model, t, r, Xd, dXd, ddXd):
-    """:func:`reference_input_into` that also returns ``Xd, Xd', Xd''`` (n,) at ``t`` in the given arrays."""
+    """:func:`reference_input_into` that also returns ``Xd, Xd', Xd''`` (n,) at ``t`` in the given arrays.
+
+    Parameters
+    ----------
+    path : (8,) float array
+        Packed desired path ``[kind, cx, cy, ax, ay, f, phase, 0]``
+        (:mod:`avsc.control.reference`).
+    model : (3,) float array
+        ``[a1, a2, b]`` of the reference model (eq. 8).
+    t : float
+        Time [s].
+    r : (n,) float array
+        Output: r(t).
+    Xd : (n,) float array
+        Output: Xd(t).
+    dXd : (n,) float array
+        Output: Xd'(t).
+    ddXd : (n,) float array
+        Output: Xd''(t).
+    """
     desired_into(path, t, Xd, dXd, ddXd)
     for i in range(r.shape[0]):
         r[i] = (ddXd[i] - model[0] * Xd[i] - model[1] * dXd[i]) / model[2]
@@ -106,7 +137,31 @@ def _model_rhs(model, xm, r, out):
 
 
 class ReferenceWork(NamedTuple):
-    """Scratch arrays of :func:`reference_step_ws` (see :func:`reference_workspace`)."""
+    """Scratch arrays of :func:`reference_step_ws` (see :func:`reference_workspace`).
+
+    Attributes
+    ----------
+    rh : ndarray
+        (n,) r(t + dt/2).
+    r1 : ndarray
+        (n,) r(t + dt).
+    Xd : ndarray
+        (n,) scratch for desired_into.
+    dXd : ndarray
+        (n,) scratch for Xd'.
+    ddXd : ndarray
+        (n,) scratch for Xd''.
+    k1 : ndarray
+        (2n,) RK4 stages.
+    k2 : ndarray
+        (2n,) RK4 stage.
+    k3 : ndarray
+        (2n,) RK4 stage.
+    k4 : ndarray
+        (2n,) RK4 stage.
+    tmp : ndarray
+        (2n,) RK4 stage state.
+    """
 
     rh: np.ndarray  # (n,) r(t + dt/2)
     r1: np.ndarray  # (n,) r(t + dt)
@@ -122,7 +177,13 @@ class ReferenceWork(NamedTuple):
 
 @njit(cache=True)
 def reference_workspace(n):
-    """Allocate the scratch arrays of :func:`reference_step_ws` for ``n`` extended coordinates."""
+    """Allocate the scratch arrays of :func:`reference_step_ws` for ``n`` extended coordinates.
+
+    Parameters
+    ----------
+    n : int
+        Number of extended coordinates (joints).
+    """
     return ReferenceWork(
         np.empty(n),
         np.empty(n),
@@ -142,6 +203,20 @@ def reference_step(path, model, t, dt, xm):
     """Advance the reference-model state ``xm = [Xm; Xm']`` (2n,) in place by one RK4 step.
 
     The input ``r`` is evaluated exactly at ``t``, ``t + dt/2`` and ``t + dt``.
+
+    Parameters
+    ----------
+    path : (8,) float array
+        Packed desired path ``[kind, cx, cy, ax, ay, f, phase, 0]``
+        (:mod:`avsc.control.reference`).
+    model : (3,) float array
+        ``[a1, a2, b]`` of the reference model (eq. 8).
+    t : float
+        Time at the start of the step [s].
+    dt : float
+        Step [s].
+    xm : (2n,) float array
+        Reference-model state, advanced in place.
     """
     n = xm.shape[0] // 2
     r0 = np.empty(n)
@@ -154,6 +229,24 @@ def reference_step_ws(path, model, t, dt, xm, r0, ws):
     """:func:`reference_step` given ``r0 = r(t)`` (n,) and scratch ``ws`` (:func:`reference_workspace`).
 
     Allocates nothing; the controller has already evaluated ``r(t)``.
+
+    Parameters
+    ----------
+    path : (8,) float array
+        Packed desired path ``[kind, cx, cy, ax, ay, f, phase, 0]``
+        (:mod:`avsc.control.reference`).
+    model : (3,) float array
+        ``[a1, a2, b]`` of the reference model (eq. 8).
+    t : float
+        Time at the start of the step [s].
+    dt : float
+        Step [s].
+    xm : (2n,) float array
+        Reference-model state, advanced in place.
+    r0 : (n,) float array
+        r(t), already computed by the controller.
+    ws : ReferenceWork
+        Scratch arrays (:func:`reference_workspace`).
     """
     n2 = xm.shape[0]
     rh = ws.rh
@@ -180,7 +273,18 @@ def reference_step_ws(path, model, t, dt, xm, r0, ws):
 
 
 def desired(path: np.ndarray, t, n: int = 3):
-    """Desired ``Xd``, ``Xd'``, ``Xd''`` at times ``t`` (m,), each of shape (m, n)."""
+    """Desired ``Xd``, ``Xd'``, ``Xd''`` at times ``t`` (m,), each of shape (m, n).
+
+    Parameters
+    ----------
+    path : (8,) float array
+        Packed desired path ``[kind, cx, cy, ax, ay, f, phase, 0]``
+        (:mod:`avsc.control.reference`).
+    t : (m,) float array
+        Times [s].
+    n : int
+        Number of extended coordinates (joints).
+    """
     path = np.ascontiguousarray(path, dtype=float)
     t = np.atleast_1d(np.asarray(t, dtype=float))
     out = np.empty((3, t.size, n))
@@ -190,7 +294,20 @@ def desired(path: np.ndarray, t, n: int = 3):
 
 
 def reference_input(path: np.ndarray, model: np.ndarray, t, n: int = 3) -> np.ndarray:
-    """Reference input ``r`` at times ``t`` (m,), shape (m, n)."""
+    """Reference input ``r`` at times ``t`` (m,), shape (m, n).
+
+    Parameters
+    ----------
+    path : (8,) float array
+        Packed desired path ``[kind, cx, cy, ax, ay, f, phase, 0]``
+        (:mod:`avsc.control.reference`).
+    model : (3,) float array
+        ``[a1, a2, b]`` of the reference model (eq. 8).
+    t : (m,) float array
+        Times [s].
+    n : int
+        Number of extended coordinates (joints).
+    """
     path = np.ascontiguousarray(path, dtype=float)
     model = np.ascontiguousarray(model, dtype=float)
     t = np.atleast_1d(np.asarray(t, dtype=float))

@@ -106,6 +106,11 @@ def shortest_digits(bits):
     """Shortest round-trip decimal of a finite, non-zero double given by its IEEE ``bits`` (uint64).
 
     Returns ``(digits, e10)``: ``|x|`` reads back from ``digits * 10**e10``.
+
+    Parameters
+    ----------
+    bits : uint64
+        The IEEE 754 bits of the double.
     """
     ieee_m = bits & np.uint64((1 << 52) - 1)
     ieee_e = int((bits >> np.uint64(52)) & np.uint64(0x7FF))
@@ -217,6 +222,19 @@ def format_into(x, bits, buf, pos, tmp):
 
     ``bits`` is ``x``'s IEEE bit pattern (uint64); ``tmp`` is (20,) uint8 scratch.
     At most 24 bytes are written.
+
+    Parameters
+    ----------
+    x : float
+        The value.
+    bits : uint64
+        Its IEEE 754 bits.
+    buf : uint8 array
+        Output buffer.
+    pos : int
+        Where to write in ``buf``.
+    tmp : uint8 array
+        Scratch for the digits.
     """
     if x != x:
         return _put3(buf, pos, 110, 97, 110)  # nan
@@ -289,7 +307,13 @@ def format_into(x, bits, buf, pos, tmp):
 
 @njit(cache=True)
 def format_rows_bytes(rows):
-    """CSV bytes (uint8 array) of a (r, c) float array: ``repr`` of each value, ``,`` between, ``\\n`` after each row."""
+    """CSV bytes (uint8 array) of a (r, c) float array: ``repr`` of each value, ``,`` between, ``\n`` after each row.
+
+    Parameters
+    ----------
+    rows : (r, c) float array
+        The values.
+    """
     r, c = rows.shape
     bits = rows.view(np.uint64)
     buf = np.empty(r * c * 25 + r, dtype=np.uint8)
@@ -307,7 +331,13 @@ def format_rows_bytes(rows):
 
 
 def format_rows(rows: np.ndarray) -> str:
-    """CSV text of float rows (r, c), each value exactly as ``repr`` writes it."""
+    """CSV text of float rows (r, c), each value exactly as ``repr`` writes it.
+
+    Parameters
+    ----------
+    rows : (r, c) float array
+        The values.
+    """
     rows = np.ascontiguousarray(rows, dtype=np.float64)
     if rows.ndim != 2:
         raise ValueError(f"rows: expected a 2-D array, got shape {rows.shape}")

@@ -35,6 +35,19 @@ def friction_into(visc, coul, v_coul, dq, out):
 
     The Coulomb term is skipped on joints without Coulomb friction, where it is
     an exact zero (``x - 0 tanh(.) == x``), which saves a ``tanh`` per joint.
+
+    Parameters
+    ----------
+    visc : (n,) float array
+        Viscous friction per joint [N m s/rad].
+    coul : (n,) float array
+        Coulomb friction per joint [N m].
+    v_coul : float
+        Velocity scale of the smooth Coulomb model [rad/s].
+    dq : (n,) float array
+        Joint rates [rad/s].
+    out : (n,) float array
+        Output: friction torque [N m].
     """
     for i in range(dq.shape[0]):
         f = -visc[i] * dq[i]
@@ -45,14 +58,62 @@ def friction_into(visc, coul, v_coul, dq, out):
 
 @njit(cache=True)
 def plant_rhs(dyn, g, visc, coul, v_coul, q, dq, tau, ddq):
-    """Joint accelerations of the true plant under applied torque ``tau`` (n,) [N m]."""
+    """Joint accelerations of the true plant under applied torque ``tau`` (n,) [N m].
+
+    Parameters
+    ----------
+    dyn : (n, 4) float array
+        Links ``[length, mass, com, inertia]`` (:func:`avsc.sim.models.link_table`).
+    g : float
+        Gravity [m/s^2], acting along -y.
+    visc : (n,) float array
+        Viscous friction per joint [N m s/rad].
+    coul : (n,) float array
+        Coulomb friction per joint [N m].
+    v_coul : float
+        Velocity scale of the smooth Coulomb model [rad/s].
+    q : (n,) float array
+        Joint angles [rad].
+    dq : (n,) float array
+        Joint rates [rad/s].
+    tau : (n,) float array
+        Applied joint torques [N m].
+    ddq : (n,) float array
+        Output: joint accelerations [rad/s^2].
+    """
     n = q.shape[0]
     plant_rhs_ws(dyn, g, visc, coul, v_coul, q, dq, tau, ddq, np.empty(n), aba_workspace(n))
 
 
 @njit(cache=True, inline="always")
 def plant_rhs_ws(dyn, g, visc, coul, v_coul, q, dq, tau, ddq, tot, ws):
-    """:func:`plant_rhs` with scratch ``tot`` (n,) and ``ws`` (:func:`aba_workspace`)."""
+    """:func:`plant_rhs` with scratch ``tot`` (n,) and ``ws`` (:func:`aba_workspace`).
+
+    Parameters
+    ----------
+    dyn : (n, 4) float array
+        Links ``[length, mass, com, inertia]`` (:func:`avsc.sim.models.link_table`).
+    g : float
+        Gravity [m/s^2], acting along -y.
+    visc : (n,) float array
+        Viscous friction per joint [N m s/rad].
+    coul : (n,) float array
+        Coulomb friction per joint [N m].
+    v_coul : float
+        Velocity scale of the smooth Coulomb model [rad/s].
+    q : (n,) float array
+        Joint angles [rad].
+    dq : (n,) float array
+        Joint rates [rad/s].
+    tau : (n,) float array
+        Applied joint torques [N m].
+    ddq : (n,) float array
+        Output: joint accelerations [rad/s^2].
+    tot : (n,) float array
+        Scratch: applied plus friction torque.
+    ws : AbaWork
+        Scratch arrays (:func:`avsc.robot.rigid_body.aba_workspace`).
+    """
     friction_into(visc, coul, v_coul, dq, tot)
     for i in range(q.shape[0]):
         tot[i] += tau[i]
@@ -60,7 +121,23 @@ def plant_rhs_ws(dyn, g, visc, coul, v_coul, q, dq, tau, ddq, tot, ws):
 
 
 class Rk4Work(NamedTuple):
-    """Scratch arrays of :func:`rk4_step_ws` for ``n`` joints (see :func:`rk4_workspace`)."""
+    """Scratch arrays of :func:`rk4_step_ws` for ``n`` joints (see :func:`rk4_workspace`).
+
+    Attributes
+    ----------
+    kq : ndarray
+        (4, n) stage slopes of q.
+    kv : ndarray
+        (4, n) stage slopes of dq.
+    qt : ndarray
+        (n,) stage state.
+    vt : ndarray
+        (n,) stage rate.
+    tot : ndarray
+        (n,) applied plus friction torque.
+    aba : AbaWork
+        Scratch of :func:`avsc.robot.rigid_body.aba_ws`.
+    """
 
     kq: np.ndarray  # (4, n) stage slopes of q
     kv: np.ndarray  # (4, n) stage slopes of dq
@@ -72,7 +149,13 @@ class Rk4Work(NamedTuple):
 
 @njit(cache=True)
 def rk4_workspace(n):
-    """Allocate the scratch arrays of :func:`rk4_step_ws` for ``n`` joints."""
+    """Allocate the scratch arrays of :func:`rk4_step_ws` for ``n`` joints.
+
+    Parameters
+    ----------
+    n : int
+        Number of joints.
+    """
     return Rk4Work(np.empty((4, n)), np.empty((4, n)), np.empty(n), np.empty(n), np.empty(n), aba_workspace(n))
 
 
@@ -81,13 +164,62 @@ def rk4_step(dyn, g, visc, coul, v_coul, q, dq, tau, dt, substeps):
     """Advance ``(q, dq)`` in place by ``dt`` with ``substeps`` classical RK4 steps.
 
     The torque ``tau`` is held constant over ``dt`` (zero-order hold).
+
+    Parameters
+    ----------
+    dyn : (n, 4) float array
+        Links ``[length, mass, com, inertia]`` (:func:`avsc.sim.models.link_table`).
+    g : float
+        Gravity [m/s^2], acting along -y.
+    visc : (n,) float array
+        Viscous friction per joint [N m s/rad].
+    coul : (n,) float array
+        Coulomb friction per joint [N m].
+    v_coul : float
+        Velocity scale of the smooth Coulomb model [rad/s].
+    q : (n,) float array
+        Joint angles [rad], advanced in place.
+    dq : (n,) float array
+        Joint rates [rad/s], advanced in place.
+    tau : (n,) float array
+        Applied torques, held over ``dt`` [N m].
+    dt : float
+        Time step [s].
+    substeps : int
+        Number of RK4 steps over ``dt``.
     """
     rk4_step_ws(dyn, g, visc, coul, v_coul, q, dq, tau, dt, substeps, rk4_workspace(q.shape[0]))
 
 
 @njit(cache=True, inline="always")
 def rk4_step_ws(dyn, g, visc, coul, v_coul, q, dq, tau, dt, substeps, ws):
-    """:func:`rk4_step` with preallocated scratch arrays ``ws`` (:func:`rk4_workspace`): allocates nothing."""
+    """:func:`rk4_step` with preallocated scratch arrays ``ws`` (:func:`rk4_workspace`): allocates nothing.
+
+    Parameters
+    ----------
+    dyn : (n, 4) float array
+        Links ``[length, mass, com, inertia]`` (:func:`avsc.sim.models.link_table`).
+    g : float
+        Gravity [m/s^2], acting along -y.
+    visc : (n,) float array
+        Viscous friction per joint [N m s/rad].
+    coul : (n,) float array
+        Coulomb friction per joint [N m].
+    v_coul : float
+        Velocity scale of the smooth Coulomb model [rad/s].
+    q : (n,) float array
+        Joint angles [rad], advanced in place.
+    dq : (n,) float array
+        Joint rates [rad/s], advanced in place.
+    tau : (n,) float array
+        Applied torques, held over ``dt`` [N m].
+    dt : float
+        Time step [s].
+    substeps : int
+        Number of RK4 steps over ``dt``.
+    ws : Rk4Work
+        Scratch arrays (:func:`rk4_workspace`).
+    """
     n = q.shape[0]
     h = dt / substeps
     kq = ws.kq

@@ -167,6 +167,23 @@ class AbaWork(NamedTuple):
     """Scratch arrays of :func:`aba_ws` for ``n`` joints (see :func:`aba_workspace`).
 
     Spatial inertias are symmetric, so only ``[I00, I01, I02, I11, I12, I22]`` is kept.
+
+    Attributes
+    ----------
+    S : ndarray
+        (n, 3) joint motion subspaces [1, P_iy, -P_ix].
+    IA : ndarray
+        (n, 6) articulated inertias (upper triangle).
+    c : ndarray
+        (n, 3) velocity-product accelerations.
+    pA : ndarray
+        (n, 3) articulated bias forces.
+    U : ndarray
+        (n, 3) IA S.
+    D : ndarray
+        (n,) S^T IA S.
+    u : ndarray
+        (n,) tau - S^T pA.
     """
 
     S: np.ndarray  # (n, 3) joint motion subspaces [1, P_iy, -P_ix]
@@ -180,7 +197,13 @@ class AbaWork(NamedTuple):
 
 @njit(cache=True)
 def aba_workspace(n):
-    """Allocate the scratch arrays of :func:`aba_ws` for ``n`` joints."""
+    """Allocate the scratch arrays of :func:`aba_ws` for ``n`` joints.
+
+    Parameters
+    ----------
+    n : int
+        Number of joints.
+    """
     return AbaWork(
         np.empty((n, 3)),
         np.empty((n, 6)),
@@ -218,6 +241,23 @@ def aba_ws(dyn, g, q, dq, tau, ddq, ws):
     The planar spatial vectors are written out as scalars, with the same
     operations in the same order as the matrix form (Featherstone, Table 7.1)
     and the products by the constant ``S_i[0] = 1`` dropped (they are exact).
+
+    Parameters
+    ----------
+    dyn : (n, 4) float array
+        Links ``[length, mass, com, inertia]`` (:func:`avsc.sim.models.link_table`).
+    g : float
+        Gravity [m/s^2], acting along -y.
+    q : (n,) float array
+        Joint angles [rad].
+    dq : (n,) float array
+        Joint rates [rad/s].
+    tau : (n,) float array
+        Applied joint torques [N m].
+    ddq : (n,) float array
+        Output: joint accelerations [rad/s^2].
+    ws : AbaWork
+        Scratch arrays (:func:`aba_workspace`).
     """
     n = dyn.shape[0]
     S = ws.S
@@ -339,7 +379,15 @@ def aba_ws(dyn, g, q, dq, tau, ddq, ws):
 
 
 def mass_matrix(dyn: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Joint-space inertia matrix ``M(q)`` (n, n) [kg m^2]."""
+    """Joint-space inertia matrix ``M(q)`` (n, n) [kg m^2].
+
+    Parameters
+    ----------
+    dyn : (n, 4) float array
+        Links ``[length, mass, com, inertia]`` (:func:`avsc.sim.models.link_table`).
+    q : (n,) float array
+        Joint angles [rad].
+    """
     dyn = np.ascontiguousarray(dyn, dtype=float)
     M = np.empty((dyn.shape[0], dyn.shape[0]))
     mass_matrix_into(dyn, np.ascontiguousarray(q, dtype=float), M)
@@ -347,7 +395,21 @@ def mass_matrix(dyn: np.ndarray, q: np.ndarray) -> np.ndarray:
 
 
 def inverse_dynamics(dyn: np.ndarray, g: float, q, dq, ddq) -> np.ndarray:
-    """``M ddq + C dq + G`` (n,) [N m], without friction."""
+    """``M ddq + C dq + G`` (n,) [N m], without friction.
+
+    Parameters
+    ----------
+    dyn : (n, 4) float array
+        Links ``[length, mass, com, inertia]`` (:func:`avsc.sim.models.link_table`).
+    g : float
+        Gravity [m/s^2], acting along -y.
+    q : (n,) float array
+        Joint angles [rad].
+    dq : (n,) float array
+        Joint rates [rad/s].
+    ddq : (n,) float array
+        Joint accelerations [rad/s^2].
+    """
     dyn = np.ascontiguousarray(dyn, dtype=float)
     tau = np.empty(dyn.shape[0])
     rnea(dyn, float(g), *(np.ascontiguousarray(a, dtype=float) for a in (q, dq, ddq)), tau)
@@ -355,12 +417,38 @@ def inverse_dynamics(dyn: np.ndarray, g: float, q, dq, ddq) -> np.ndarray:
 
 
 def bias_forces(dyn: np.ndarray, g: float, q, dq) -> np.ndarray:
-    """Coriolis, centrifugal and gravity torques ``C dq + G`` (n,) [N m]."""
+    """Coriolis, centrifugal and gravity torques ``C dq + G`` (n,) [N m].
+
+    Parameters
+    ----------
+    dyn : (n, 4) float array
+        Links ``[length, mass, com, inertia]`` (:func:`avsc.sim.models.link_table`).
+    g : float
+        Gravity [m/s^2], acting along -y.
+    q : (n,) float array
+        Joint angles [rad].
+    dq : (n,) float array
+        Joint rates [rad/s].
+    """
     return inverse_dynamics(dyn, g, q, dq, np.zeros(len(q)))
 
 
 def forward_dynamics(dyn: np.ndarray, g: float, q, dq, tau) -> np.ndarray:
-    """Joint accelerations (n,) [rad/s^2] for applied torque ``tau`` (no friction)."""
+    """Joint accelerations (n,) [rad/s^2] for applied torque ``tau`` (no friction).
+
+    Parameters
+    ----------
+    dyn : (n, 4) float array
+        Links ``[length, mass, com, inertia]`` (:func:`avsc.sim.models.link_table`).
+    g : float
+        Gravity [m/s^2], acting along -y.
+    q : (n,) float array
+        Joint angles [rad].
+    dq : (n,) float array
+        Joint rates [rad/s].
+    tau : (n,) float array
+        Applied joint torques [N m].
+    """
     dyn = np.ascontiguousarray(dyn, dtype=float)
     ddq = np.empty(dyn.shape[0])
     aba(dyn, float(g), *(np.ascontiguousarray(a, dtype=float) for a in (q, dq, tau)), ddq)

@@ -27,7 +27,17 @@ from numba import njit
 
 @njit(cache=True)
 def hash_uniform(seed, k, i):
-    """A uniform number in (0, 1) that depends only on ``(seed, k, i)`` (splitmix64)."""
+    """A uniform number in (0, 1) that depends only on ``(seed, k, i)`` (splitmix64).
+
+    Parameters
+    ----------
+    seed : int
+        Seed of the faults (``faults.seed``).
+    k : int
+        Index of the control period (time ``k T``).
+    i : int
+        Channel index within the sample.
+    """
     z = np.uint64(seed) * np.uint64(0x9E3779B97F4A7C15)
     z = z + np.uint64(k) * np.uint64(0xBF58476D1CE4E5B9) + np.uint64(i + 1) * np.uint64(0x94D049BB133111EB)
     z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
@@ -38,7 +48,17 @@ def hash_uniform(seed, k, i):
 
 @njit(cache=True)
 def hash_normal(seed, k, i):
-    """A standard normal number that depends only on ``(seed, k, i)`` (Box-Muller on uniforms ``2i, 2i+1``)."""
+    """A standard normal number that depends only on ``(seed, k, i)`` (Box-Muller on uniforms ``2i, 2i+1``).
+
+    Parameters
+    ----------
+    seed : int
+        Seed of the faults (``faults.seed``).
+    k : int
+        Index of the control period (time ``k T``).
+    i : int
+        Channel index within the sample.
+    """
     u1 = hash_uniform(seed, k, 2 * i)
     u2 = hash_uniform(seed, k, 2 * i + 1)
     return np.sqrt(-2.0 * np.log(u1)) * np.cos(2.0 * np.pi * u2)
@@ -49,13 +69,36 @@ def sample_dropped(seed, k, n, p):
     """Whether control sample ``k`` of an ``n``-joint loop is lost (probability ``p``).
 
     Uses uniform index ``4n + 7``, above the ``4n`` uniforms of the noise.
+
+    Parameters
+    ----------
+    seed : int
+        Seed of the faults (``faults.seed``).
+    k : int
+        Index of the control period (time ``k T``).
+    n : int
+        Number of joints.
+    p : float
+        Drop probability.
     """
     return p > 0.0 and hash_uniform(seed, k, 4 * n + 7) < p
 
 
 @njit(cache=True)
 def count_dropped(seed, n, p, k_end):
-    """Number of dropped samples among control periods ``0 <= k < k_end``."""
+    """Number of dropped samples among control periods ``0 <= k < k_end``.
+
+    Parameters
+    ----------
+    seed : int
+        Seed of the faults (``faults.seed``).
+    n : int
+        Number of joints.
+    p : float
+        Drop probability.
+    k_end : int
+        End of the range of control periods.
+    """
     c = 0
     if p <= 0.0:
         return 0
@@ -70,6 +113,11 @@ def active_faults(scenario) -> list[str]:
 
     ``measurement_noise``, ``dropped_samples``, ``delay``, ``torque_saturation``,
     ``actuator_failure``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated scenario.
     """
     f = scenario.faults
     out = []

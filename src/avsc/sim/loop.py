@@ -62,6 +62,39 @@ class ControllerWork(NamedTuple):
     """Scratch arrays of the controller side of the loop (see :func:`controller_workspace`).
 
     :func:`run_chunk` allocates one per call, so the steps allocate nothing.
+
+    Attributes
+    ----------
+    qm : ndarray
+        (n,) measured q.
+    dqm : ndarray
+        (n,) measured dq.
+    Xdot : ndarray
+        (n,) measured time derivative of X.
+    Je : ndarray
+        (n, n) extended Jacobian.
+    clear : ndarray
+        (m, n) clearances [m].
+    xs : ndarray
+        (2n,) [X; Xdot].
+    r : ndarray
+        (n,) reference input r(kT), reused by the reference-model step.
+    Xd : ndarray
+        (n,) desired Xd(kT), Xd', Xd'' (r's by-products, reused by the log).
+    dXd : ndarray
+        (n,) Xd'(kT).
+    ddXd : ndarray
+        (n,) Xd''(kT).
+    u : ndarray
+        (n,) torque of the law [N m].
+    ustar : ndarray
+        (n,) extended-space command u*.
+    Plog : ndarray
+        (n+1, 2) true link points, for the log.
+    ext : ExtendedWork
+        Scratch of :func:`avsc.control.criterion.extended_state_ws`.
+    ref : ReferenceWork
+        Scratch of :func:`avsc.control.reference.reference_step_ws`.
     """
 
     qm: np.ndarray  # (n,) measured q
@@ -83,7 +116,15 @@ class ControllerWork(NamedTuple):
 
 @njit(cache=True)
 def controller_workspace(n, m):
-    """Allocate the scratch arrays of :func:`controller_sample_ws` for ``n`` joints, ``m`` obstacles."""
+    """Allocate the scratch arrays of :func:`controller_sample_ws` for ``n`` joints, ``m`` obstacles.
+
+    Parameters
+    ----------
+    n : int
+        Number of joints.
+    m : int
+        Number of obstacles.
+    """
     return ControllerWork(
         np.empty(n),
         np.empty(n),
@@ -135,6 +176,30 @@ def controller_sample_ws(k, ctrl, loopset, state, tau, opos, ovel, X, ws):
 
     Leaves ``r(kT)`` and ``Xd(kT)`` in ``ws`` for :func:`advance_controller_state_ws`
     and :func:`log_sample_ws`.
+
+    Parameters
+    ----------
+    k : int
+        Index of the control period (time ``k T``).
+    ctrl : tuple
+        What the controller may see (:func:`avsc.sim.simulate.loop_tuples`): kinematics,
+        estimated model, obstacles, criterion, reference, law and its parameters.
+    loopset : tuple
+        Loop settings ``(T, log_every, max_speed, faults, torque_limit)``
+        (:func:`avsc.sim.simulate.loop_tuples`).
+    state : tuple
+        Loop state ``(q, dq, xm, kappa, u_hold, u_pending, acc, dkappa, s)``, updated in
+        place.
+    tau : (n,) float array
+        Output: the torque to apply over the period [N m].
+    opos : (m, 2) float array
+        Output: obstacle centres at kT [m].
+    ovel : (m, 2) float array
+        Output: obstacle velocities at kT [m/s].
+    X : (n,) float array
+        Output: the measured ``[x; h]``.
+    ws : ControllerWork
+        Scratch arrays (:func:`controller_workspace`).
     """
     L, est_dyn, est_aux, obs_rows, obs_rad, obs_mask, crit, path, ref_model, ctrl_code, ctrl_params = ctrl
     T, log_every, max_speed, faults, torque_limit = loopset
@@ -214,6 +279,28 @@ def log_sample(row, k, ctrl, loopset, state, tau, opos, X):
 
     The state logged is the true one before the step; ``tau`` is the torque
     applied over the following period.
+
+    Parameters
+    ----------
+    row : (ncol,) float array
+        Output: one row of ``trajectory.csv``.
+    k : int
+        Index of the control period (time ``k T``).
+    ctrl : tuple
+        What the controller may see (:func:`avsc.sim.simulate.loop_tuples`): kinematics,
+        estimated model, obstacles, criterion, reference, law and its parameters.
+    loopset : tuple
+        Loop settings ``(T, log_every, max_speed, faults, torque_limit)``
+        (:func:`avsc.sim.simulate.loop_tuples`).
+    state : tuple
+        Loop state ``(q, dq, xm, kappa, u_hold, u_pending, acc, dkappa, s)``, updated in
+        place.
+    tau : (n,) float array
+        The torque applied over the period [N m].
+    opos : (m, 2) float array
+        Obstacle centres at kT [m].
+    X : (n,) float array
+        The measured ``[x; h]``.
     """
     n = state[0].shape[0]
     ws = controller_workspace(n, opos.shape[0])
@@ -223,7 +310,32 @@ def log_sample(row, k, ctrl, loopset, state, tau, opos, X):
 
 @njit(cache=True, inline="always")
 def log_sample_ws(row, k, ctrl, loopset, state, tau, opos, X, ws):
-    """:func:`log_sample` after :func:`controller_sample_ws` at the same ``k`` (uses its ``ws.Xd``)."""
+    """:func:`log_sample` after :func:`controller_sample_ws` at the same ``k`` (uses its ``ws.Xd``).
+
+    Parameters
+    ----------
+    row : (ncol,) float array
+        Output: one row of ``trajectory.csv``.
+    k : int
+        Index of the control period (time ``k T``).
+    ctrl : tuple
+        What the controller may see (:func:`avsc.sim.simulate.loop_tuples`): kinematics,
+        estimated model, obstacles, criterion, reference, law and its parameters.
+    loopset : tuple
+        Loop settings ``(T, log_every, max_speed, faults, torque_limit)``
+        (:func:`avsc.sim.simulate.loop_tuples`).
+    state : tuple
+        Loop state ``(q, dq, xm, kappa, u_hold, u_pending, acc, dkappa, s)``, updated in
+        place.
+    tau : (n,) float array
+        The torque applied over the period [N m].
+    opos : (m, 2) float array
+        Obstacle centres at kT [m].
+    X : (n,) float array
+        The measured ``[x; h]``.
+    ws : ControllerWork
+        The scratch of :func:`controller_sample_ws` at the same ``k``.
+    """
     L = ctrl[0]
     obs_rad = ctrl[4]
     T = loopset[0]
@@ -272,7 +384,22 @@ def log_sample_ws(row, k, ctrl, loopset, state, tau, opos, X, ws):
 
 @njit(cache=True)
 def advance_controller_state(k, ctrl, loopset, state):
-    """Step 5: the reference model (RK4) and kappa_hat (forward Euler, clamped at 0) over one period."""
+    """Step 5: the reference model (RK4) and kappa_hat (forward Euler, clamped at 0) over one period.
+
+    Parameters
+    ----------
+    k : int
+        Index of the control period (time ``k T``).
+    ctrl : tuple
+        What the controller may see (:func:`avsc.sim.simulate.loop_tuples`): kinematics,
+        estimated model, obstacles, criterion, reference, law and its parameters.
+    loopset : tuple
+        Loop settings ``(T, log_every, max_speed, faults, torque_limit)``
+        (:func:`avsc.sim.simulate.loop_tuples`).
+    state : tuple
+        Loop state ``(q, dq, xm, kappa, u_hold, u_pending, acc, dkappa, s)``, updated in
+        place.
+    """
     n = state[0].shape[0]
     ws = controller_workspace(n, ctrl[3].shape[0])
     reference_input_into(ctrl[7], ctrl[8], k * loopset[0], ws.r)
@@ -281,7 +408,24 @@ def advance_controller_state(k, ctrl, loopset, state):
 
 @njit(cache=True, inline="always")
 def advance_controller_state_ws(k, ctrl, loopset, state, ws):
-    """:func:`advance_controller_state` after :func:`controller_sample_ws` at the same ``k`` (uses its ``ws.r``)."""
+    """:func:`advance_controller_state` after :func:`controller_sample_ws` at the same ``k`` (uses its ``ws.r``).
+
+    Parameters
+    ----------
+    k : int
+        Index of the control period (time ``k T``).
+    ctrl : tuple
+        What the controller may see (:func:`avsc.sim.simulate.loop_tuples`): kinematics,
+        estimated model, obstacles, criterion, reference, law and its parameters.
+    loopset : tuple
+        Loop settings ``(T, log_every, max_speed, faults, torque_limit)``
+        (:func:`avsc.sim.simulate.loop_tuples`).
+    state : tuple
+        Loop state ``(q, dq, xm, kappa, u_hold, u_pending, acc, dkappa, s)``, updated in
+        place.
+    ws : ControllerWork
+        The scratch of :func:`controller_sample_ws` at the same ``k``.
+    """
     path = ctrl[7]
     ref_model = ctrl[8]
     T = loopset[0]
@@ -297,7 +441,17 @@ def advance_controller_state_ws(k, ctrl, loopset, state, ws):
 
 @njit(cache=True)
 def check_state(loopset, state):
-    """Divergence test after a step: ``(status, index of the offending quantity)``."""
+    """Divergence test after a step: ``(status, index of the offending quantity)``.
+
+    Parameters
+    ----------
+    loopset : tuple
+        Loop settings ``(T, log_every, max_speed, faults, torque_limit)``
+        (:func:`avsc.sim.simulate.loop_tuples`).
+    state : tuple
+        Loop state ``(q, dq, xm, kappa, u_hold, u_pending, acc, dkappa, s)``, updated in
+        place.
+    """
     max_speed = loopset[2]
     q = state[0]
     dq = state[1]
@@ -343,7 +497,23 @@ def run_chunk(k0, k1, ctrl, plant, loopset, state, log):
 
 
 class LoopWork(NamedTuple):
-    """Scratch arrays of :func:`run_chunk_ws` (see :func:`loop_workspace`)."""
+    """Scratch arrays of :func:`run_chunk_ws` (see :func:`loop_workspace`).
+
+    Attributes
+    ----------
+    tau : ndarray
+        (n,) torque held over the period.
+    opos : ndarray
+        (m, 2) obstacle centres.
+    ovel : ndarray
+        (m, 2) obstacle velocities.
+    X : ndarray
+        (n,) measured [x; h].
+    ctrl : ControllerWork
+        Scratch of the controller side (:class:`ControllerWork`).
+    plant : Rk4Work
+        Scratch of the plant step (:class:`avsc.robot.plant.Rk4Work`).
+    """
 
     tau: np.ndarray  # (n,) torque held over the period
     opos: np.ndarray  # (m, 2) obstacle centres
@@ -355,7 +525,15 @@ class LoopWork(NamedTuple):
 
 @njit(cache=True)
 def loop_workspace(n, m):
-    """Allocate the scratch arrays of :func:`run_chunk_ws` for ``n`` joints, ``m`` obstacles."""
+    """Allocate the scratch arrays of :func:`run_chunk_ws` for ``n`` joints, ``m`` obstacles.
+
+    Parameters
+    ----------
+    n : int
+        Number of joints.
+    m : int
+        Number of obstacles.
+    """
     return LoopWork(
         np.zeros(n), np.empty((m, 2)), np.empty((m, 2)), np.empty(n), controller_workspace(n, m), rk4_workspace(n)
     )
@@ -367,6 +545,29 @@ def run_chunk_ws(k0, k1, ctrl, plant, loopset, state, log, ws):
 
     Every array is used through a borrowed view (:func:`avsc.sim.borrow.borrowed`):
     the caller keeps the arguments alive for the whole call.
+
+    Parameters
+    ----------
+    k0 : int
+        First control period of the chunk.
+    k1 : int
+        One past the last control period.
+    ctrl : tuple
+        What the controller may see (:func:`avsc.sim.simulate.loop_tuples`): kinematics,
+        estimated model, obstacles, criterion, reference, law and its parameters.
+    plant : tuple
+        The true plant (:func:`avsc.sim.simulate.loop_tuples`): links, gravity,
+        friction, substeps.
+    loopset : tuple
+        Loop settings ``(T, log_every, max_speed, faults, torque_limit)``
+        (:func:`avsc.sim.simulate.loop_tuples`).
+    state : tuple
+        Loop state ``(q, dq, xm, kappa, u_hold, u_pending, acc, dkappa, s)``, updated in
+        place.
+    log : (rows, ncol) float array
+        Output: the logged rows of the chunk.
+    ws : LoopWork
+        Scratch arrays (:func:`loop_workspace`).
     """
     ctrl = borrowed(ctrl)
     plant = borrowed(plant)
@@ -401,7 +602,27 @@ def run_chunk_ws(k0, k1, ctrl, plant, loopset, state, log, ws):
 
 @njit(cache=True)
 def initial_extended_state(L, q, dq, obs_rows, obs_rad, obs_mask, crit, t):
-    """``xs = [X; Xdot]`` (2n,) at time ``t`` for joint state ``(q, dq)``."""
+    """``xs = [X; Xdot]`` (2n,) at time ``t`` for joint state ``(q, dq)``.
+
+    Parameters
+    ----------
+    L : (n,) float array
+        Link lengths [m].
+    q : (n,) float array
+        Joint angles [rad].
+    dq : (n,) float array
+        Joint rates [rad/s].
+    obs_rows : (m, 8) float array
+        Packed obstacle motions.
+    obs_rad : (m,) float array
+        Obstacle radii [m].
+    obs_mask : (m, n) float array
+        Constrained obstacle-link pairs.
+    crit : (3,) float array
+        ``[c k_q, c k_obstacle, d0]`` (:func:`avsc.sim.models.criterion_row`).
+    t : float
+        Time [s].
+    """
     n = q.shape[0]
     m = obs_rows.shape[0]
     opos = np.empty((m, 2))

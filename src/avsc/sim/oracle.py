@@ -37,19 +37,44 @@ _ROT90 = np.array([-1.0, 1.0])
 
 
 def perp(v: np.ndarray) -> np.ndarray:
-    """``z x v`` for planar vectors ``v`` (..., 2)."""
+    """``z x v`` for planar vectors ``v`` (..., 2).
+
+    Parameters
+    ----------
+    v : (..., 2) float array
+        Planar vectors.
+    """
     return v[..., ::-1] * _ROT90
 
 
 def link_points(L: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Joint positions (n+1, 2) [m]; joint 0 at the origin, row n the end effector."""
+    """Joint positions (n+1, 2) [m]; joint 0 at the origin, row n the end effector.
+
+    Parameters
+    ----------
+    L : (n,) float array
+        Link lengths [m].
+    q : (n,) float array
+        Joint angles [rad].
+    """
     th = np.cumsum(q)
     steps = L[:, None] * np.stack([np.cos(th), np.sin(th)], axis=1)
     return np.vstack([np.zeros(2), np.cumsum(steps, axis=0)])
 
 
 def point_jacobian(P: np.ndarray, p: np.ndarray, upto: int) -> np.ndarray:
-    """Jacobian (2, n) of a point ``p`` fixed to link ``upto - 1``: column i is ``z x (p - P_i)`` for i < upto."""
+    """Jacobian (2, n) of a point ``p`` fixed to link ``upto - 1``: column i is ``z x (p - P_i)`` for i < upto.
+
+    Parameters
+    ----------
+    P : (n+1, 2) float array
+        Joint positions [m] (:func:`avsc.robot.kinematics.link_points`); row n is the
+        end effector.
+    p : (2,) float array
+        The point [m].
+    upto : int
+        The point moves with joints 0 .. upto-1.
+    """
     Jp = np.zeros((2, P.shape[0] - 1))
     Jp[:, :upto] = perp(p - P[:upto]).T
     return Jp
@@ -59,7 +84,15 @@ def point_jacobian(P: np.ndarray, p: np.ndarray, upto: int) -> np.ndarray:
 
 
 def obstacle_state(ob, t: float) -> tuple[np.ndarray, np.ndarray]:
-    """Centre (2,) [m] and velocity (2,) [m/s] of one obstacle at ``t`` (eq. 49 for ``paper``)."""
+    """Centre (2,) [m] and velocity (2,) [m/s] of one obstacle at ``t`` (eq. 49 for ``paper``).
+
+    Parameters
+    ----------
+    ob : Obstacle
+        One ``[[obstacles]]`` entry.
+    t : float
+        Time [s].
+    """
     p = np.array(ob.position, float)
     if ob.motion == "paper":
         w = math.pi * ob.frequency
@@ -77,7 +110,17 @@ def obstacle_state(ob, t: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def desired(ref, t: float, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``Xd, Xd', Xd''`` (n,) at ``t``: the path for x, zero for h (eq. 50)."""
+    """``Xd, Xd', Xd''`` (n,) at ``t``: the path for x, zero for h (eq. 50).
+
+    Parameters
+    ----------
+    ref : Reference
+        The ``[reference]`` table.
+    t : float
+        Time [s].
+    n : int
+        Number of extended coordinates (joints).
+    """
     c = np.array(ref.center, float)
     a = np.array(ref.amplitude, float)
     w = 2.0 * math.pi * ref.frequency
@@ -97,7 +140,17 @@ def desired(ref, t: float, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def reference_input(ref, t: float, n: int) -> np.ndarray:
-    """``r = (Xd'' - a1 Xd - a2 Xd') / b`` (n,), so that ``Xm = Xd`` solves eq. (8)."""
+    """``r = (Xd'' - a1 Xd - a2 Xd') / b`` (n,), so that ``Xm = Xd`` solves eq. (8).
+
+    Parameters
+    ----------
+    ref : Reference
+        The ``[reference]`` table.
+    t : float
+        Time [s].
+    n : int
+        Number of extended coordinates (joints).
+    """
     a1, a2, b = ref.model
     Xd, dXd, ddXd = desired(ref, t, n)
     return (ddXd - a1 * Xd - a2 * dXd) / b
@@ -108,7 +161,20 @@ def reference_input(ref, t: float, n: int) -> np.ndarray:
 
 def clearance(P: np.ndarray, link: int, o: np.ndarray, R: float):
     """Clearance ``d`` [m] of circle (o, R) from a link, with ``dd/dq`` (n,), ``dd/do`` (2,),
-    ``d2d/dq2`` (n, n) and ``d2d/dq do`` (n, 2)."""
+    ``d2d/dq2`` (n, n) and ``d2d/dq do`` (n, 2).
+
+    Parameters
+    ----------
+    P : (n+1, 2) float array
+        Joint positions [m] (:func:`avsc.robot.kinematics.link_points`); row n is the
+        end effector.
+    link : int
+        Link index, 0-based.
+    o : (2,) float array
+        Centre of the circle [m].
+    R : float
+        Radius of the circle [m].
+    """
     n = P.shape[0] - 1
     A, B = P[link], P[link + 1]
     u = B - A
@@ -145,7 +211,20 @@ def clearance(P: np.ndarray, link: int, o: np.ndarray, R: float):
 
 
 def criterion(sc: Scenario, P, q, opos):
-    """``Omega``'s gradient (n,), Hessian (n, n) and mixed derivative (m, n, 2), over the constrained pairs."""
+    """``Omega``'s gradient (n,), Hessian (n, n) and mixed derivative (m, n, 2), over the constrained pairs.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario (criterion, obstacles and their links).
+    P : (n+1, 2) float array
+        Joint positions [m] (:func:`avsc.robot.kinematics.link_points`); row n is the
+        end effector.
+    q : (n,) float array
+        Joint angles [rad].
+    opos : (m, 2) float array
+        Obstacle centres [m].
+    """
     cr = sc.criterion
     n = q.size
     grad = cr.k_q * q
@@ -166,7 +245,15 @@ def criterion(sc: Scenario, P, q, opos):
 
 
 def null_space(J: np.ndarray, dJ: np.ndarray):
-    """``N = [-adj(Ja) Jb; det(Ja) I]`` (n, n-2) and ``dN/dq_i`` (n, n, n-2), with ``dJ[i] = dJ/dq_i``."""
+    """``N = [-adj(Ja) Jb; det(Ja) I]`` (n, n-2) and ``dN/dq_i`` (n, n, n-2), with ``dJ[i] = dJ/dq_i``.
+
+    Parameters
+    ----------
+    J : (2, n) float array
+        End-effector Jacobian.
+    dJ : (n, 2, n) float array
+        ``dJ[i] = dJ/dq_i``.
+    """
     n = J.shape[1]
 
     def adj(A):
@@ -183,7 +270,21 @@ def null_space(J: np.ndarray, dJ: np.ndarray):
 
 
 def extended_state(sc: Scenario, q, dq, opos, ovel):
-    """``X = [x; h]``, ``Xdot`` and ``Je = [J; dh/dq]`` (eqs. 1-3)."""
+    """``X = [x; h]``, ``Xdot`` and ``Je = [J; dh/dq]`` (eqs. 1-3).
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario.
+    q : (n,) float array
+        Joint angles [rad].
+    dq : (n,) float array
+        Joint rates [rad/s].
+    opos : (m, 2) float array
+        Obstacle centres [m].
+    ovel : (m, 2) float array
+        Obstacle velocities [m/s].
+    """
     L = np.array(sc.robot.link_lengths, float)
     n = q.size
     P = link_points(L, q)
@@ -207,7 +308,33 @@ def extended_state(sc: Scenario, q, dq, opos, ovel):
 
 @dataclass(frozen=True)
 class Gains:
-    """The ``[controller]`` table as arrays (eqs. 10, 14-16)."""
+    """The ``[controller]`` table as arrays (eqs. 10, 14-16).
+
+    Attributes
+    ----------
+    Lambda1 : ndarray
+        (n, n) sliding-surface matrix (eq. 10).
+    alpha : ndarray
+        (8,) in the order k10, k11, k12, k20, k21, k22, k3, k4.
+    w : ndarray
+        (8,) adaptation rates.
+    beta : ndarray
+        (8,) sigma-modification weights.
+    K1 : ndarray
+        (n,) K1bar.
+    K2 : ndarray
+        (n, 2n) K2bar.
+    K3 : ndarray
+        (n, 2n) K3bar.
+    K4 : ndarray
+        (n, n) K4bar.
+    phi : float
+        Boundary layer, 0 for sgn.
+    use_k4 : bool
+        False: law (53).
+    adapt : bool
+        False: kappa_hat frozen.
+    """
 
     Lambda1: np.ndarray  # (n, n)
     alpha: np.ndarray  # (8,) in the order k10, k11, k12, k20, k21, k22, k3, k4
@@ -238,7 +365,23 @@ class Gains:
 
 
 def avs_control(gains: Gains, xs, xm, r, Je, kappa):
-    """Torques ``u = Je^T u*`` (n,), switching vector ``s`` (n,) and ``d kappa_hat/dt`` (8,)."""
+    """Torques ``u = Je^T u*`` (n,), switching vector ``s`` (n,) and ``d kappa_hat/dt`` (8,).
+
+    Parameters
+    ----------
+    gains : Gains
+        The law's gains.
+    xs : (2n,) float array
+        Measured extended state ``[X; Xdot]``.
+    xm : (2n,) float array
+        Reference-model state.
+    r : (n,) float array
+        Reference input.
+    Je : (n, n) float array
+        Extended Jacobian.
+    kappa : (8,) float array
+        Adaptive gains kappa_hat.
+    """
     n = r.size
     G = gains
     e = xm - xs  # eq. (9)
@@ -267,6 +410,29 @@ class Arm:
 
     Body ``k`` (a link or the payload) of mass ``m_k`` and inertia ``I_k``
     about its centre ``c_k`` moves with the joints ``j`` where ``moves[k, j] = 1``.
+
+    Attributes
+    ----------
+    L : ndarray
+        (n,) [m].
+    com : ndarray
+        (n,) joint to centre of mass [m].
+    mass : ndarray
+        (bodies,) [kg].
+    inertia : ndarray
+        (bodies,) [kg m^2].
+    moves : ndarray
+        (bodies, n).
+    payload : bool
+        Whether the last body is the payload (a point mass at the end effector).
+    visc : ndarray
+        (n,) [N m s/rad].
+    coul : ndarray
+        (n,) [N m].
+    v_coul : float
+        [rad/s].
+    gravity : ndarray
+        (2,) [0, g] [m/s^2].
     """
 
     L: np.ndarray  # (n,) [m]
@@ -305,6 +471,17 @@ def plant_acceleration(arm: Arm, q, dq, tau):
     ``k`` moves with; ``M = sum_k m_k Jc_k^T Jc_k + I_k Jw_k^T Jw_k`` and, by
     the principle of virtual work, ``b = sum_k m_k Jc_k^T (dJc_k/dt dq + [0, g])``
     with ``dJc_k/dt dq = sum_j z x (v_ck - v_Pj) dq_j``.
+
+    Parameters
+    ----------
+    arm : Arm
+        The true arm.
+    q : (n,) float array
+        Joint angles [rad].
+    dq : (n,) float array
+        Joint rates [rad/s].
+    tau : (n,) float array
+        Applied joint torques [N m].
     """
     n = q.size
     P = link_points(arm.L, q)
@@ -326,7 +503,17 @@ def plant_acceleration(arm: Arm, q, dq, tau):
 
 
 def rk4(f, y, dt):
-    """One classical Runge-Kutta step of ``y' = f(y)``."""
+    """One classical Runge-Kutta step of ``y' = f(y)``.
+
+    Parameters
+    ----------
+    f : callable
+        ``f(y) -> y'``.
+    y : float array
+        The state.
+    dt : float
+        Step.
+    """
     k1 = f(y)
     k2 = f(y + 0.5 * dt * k1)
     k3 = f(y + 0.5 * dt * k2)
@@ -335,7 +522,23 @@ def rk4(f, y, dt):
 
 
 def reference_model_step(xm, r0, r_half, r_end, model, dt):
-    """One RK4 step of ``Xm'' = a1 Xm + a2 Xm' + b r`` (eq. 8), ``r`` taken at t, t + dt/2, t + dt."""
+    """One RK4 step of ``Xm'' = a1 Xm + a2 Xm' + b r`` (eq. 8), ``r`` taken at t, t + dt/2, t + dt.
+
+    Parameters
+    ----------
+    xm : (2n,) float array
+        Reference-model state.
+    r0 : (n,) float array
+        r(t).
+    r_half : (n,) float array
+        r(t + dt/2).
+    r_end : (n,) float array
+        r(t + dt).
+    model : (3,) float array
+        ``[a1, a2, b]`` of the reference model (eq. 8).
+    dt : float
+        Time step [s].
+    """
     a1, a2, b = model
     n = r0.size
 
@@ -357,6 +560,13 @@ def simulate(sc: Scenario, duration: float | None = None) -> tuple[list[str], np
 
     Returns the column names and the logged rows, in the layout of
     ``trajectory.csv`` (:func:`avsc.sim.models.column_names`).
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario.
+    duration : float, optional
+        Simulated time [s] (default: ``simulation.duration``).
     """
     name = sc.controller.name
     if name not in ("avs", "avs-53", "avs-frozen"):

@@ -38,7 +38,22 @@ from .dispatch import CODE_AVS, CODE_COMPUTED_TORQUE, CODE_OSC, CODE_PD_SIGN, CO
 
 @dataclass(frozen=True)
 class ControllerInfo:
-    """A registered law: its dispatch code, a one-line summary and its packer."""
+    """A registered law: its dispatch code, a one-line summary and its packer.
+
+    Attributes
+    ----------
+    code : int
+        The law's code in the compiled dispatch
+        (:mod:`avsc.control.controllers.dispatch`).
+    summary : str
+        One line, shown by ``avsc controllers``.
+    pack : callable
+        ``pack(controller_table, n) -> float array``: the law's packed parameters.
+    adaptive : bool
+        Whether the law has adaptive gains kappa_hat.
+    model_based : bool
+        Whether the law uses the estimated model (``[estimate]``).
+    """
 
     code: int
     summary: str
@@ -60,7 +75,19 @@ def _lambda1(v, n: int) -> np.ndarray:
 
 
 def pack_avs(c, n: int, *, use_k4: bool = True, adapt: bool = True) -> np.ndarray:
-    """Pack the ``[controller]`` table for the law (13)-(16); see :mod:`avsc.control.controllers.avs`."""
+    """Pack the ``[controller]`` table for the law (13)-(16); see :mod:`avsc.control.controllers.avs`.
+
+    Parameters
+    ----------
+    c : Controller
+        The ``[controller]`` table.
+    n : int
+        Number of joints.
+    use_k4 : bool
+        Include the anticipation term K4.r (False: law 53).
+    adapt : bool
+        Adapt kappa_hat (False: frozen at kappa_hat(0)).
+    """
     parts = [
         _lambda1(c.Lambda1, n).ravel(),
         _eight(c.alpha),
@@ -78,22 +105,54 @@ def pack_avs(c, n: int, *, use_k4: bool = True, adapt: bool = True) -> np.ndarra
 
 
 def pack_pd_sign(c, n: int) -> np.ndarray:
-    """``[Kp, Kv, rho, phi]`` for law (51); see :mod:`avsc.control.controllers.pd_sign`."""
+    """``[Kp, Kv, rho, phi]`` for law (51); see :mod:`avsc.control.controllers.pd_sign`.
+
+    Parameters
+    ----------
+    c : Controller
+        The ``[controller]`` table.
+    n : int
+        Number of joints (unused: the gains are scalars).
+    """
     return np.array([c.Kp, c.Kv, c.rho, c.boundary_layer])
 
 
 def pack_pd_sliding(c, n: int) -> np.ndarray:
-    """``[Kp, Kv, upsilon, zeta, phi]`` for law (52)."""
+    """``[Kp, Kv, upsilon, zeta, phi]`` for law (52).
+
+    Parameters
+    ----------
+    c : Controller
+        The ``[controller]`` table.
+    n : int
+        Number of joints (unused: the gains are scalars).
+    """
     return np.array([c.Kp, c.Kv, c.upsilon, c.zeta, c.boundary_layer])
 
 
 def pack_computed_torque(c, n: int) -> np.ndarray:
-    """``[ct_Kp, ct_Kv, dls_sigma, dls_damping]``; see :mod:`avsc.control.controllers.computed_torque`."""
+    """``[ct_Kp, ct_Kv, dls_sigma, dls_damping]``; see :mod:`avsc.control.controllers.computed_torque`.
+
+    Parameters
+    ----------
+    c : Controller
+        The ``[controller]`` table.
+    n : int
+        Number of joints (unused: the gains are scalars).
+    """
     return np.array([c.ct_Kp, c.ct_Kv, c.dls_sigma, c.dls_damping])
 
 
 def pack_osc(c, n: int) -> np.ndarray:
-    """``[osc_Kp, osc_Kv, dls_sigma, dls_damping, osc_eta, osc_d0, osc_posture, osc_null_damping]``."""
+    """``[osc_Kp, osc_Kv, dls_sigma, dls_damping, osc_eta, osc_d0, osc_posture, osc_null_damping]``.
+
+    Parameters
+    ----------
+    c : Controller
+        The ``[controller]`` table.
+    n : int
+        Number of joints (unused: the gains are scalars).
+    """
     return np.array(
         [c.osc_Kp, c.osc_Kv, c.dls_sigma, c.dls_damping, c.osc_eta, c.osc_d0, c.osc_posture, c.osc_null_damping]
     )
@@ -134,5 +193,11 @@ CONTROLLERS: dict[str, ControllerInfo] = {
 
 
 def initial_kappa(c) -> np.ndarray:
-    """kappa_hat(0) (8,) from the ``[controller]`` table."""
+    """kappa_hat(0) (8,) from the ``[controller]`` table.
+
+    Parameters
+    ----------
+    c : Controller
+        The ``[controller]`` table.
+    """
     return _eight(c.kappa_hat0)

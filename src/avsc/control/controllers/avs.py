@@ -49,13 +49,27 @@ GAIN_NAMES = ("k10", "k11", "k12", "k20", "k21", "k22", "k3", "k4")
 
 
 def avs_param_size(n: int) -> int:
-    """Length of the packed parameter vector for ``n`` joints."""
+    """Length of the packed parameter vector for ``n`` joints.
+
+    Parameters
+    ----------
+    n : int
+        Number of joints.
+    """
     return n * n + 3 * N_GAINS + n + 2 * (2 * n * n) + n * n + 3
 
 
 @njit(cache=True)
 def switch(v, phi):
-    """``sgn(v)`` for ``phi = 0``, else the boundary layer ``sat(v / phi)``."""
+    """``sgn(v)`` for ``phi = 0``, else the boundary layer ``sat(v / phi)``.
+
+    Parameters
+    ----------
+    v : float
+        The argument.
+    phi : float
+        Boundary-layer width; 0 gives ``sgn``.
+    """
     if phi > 0.0:
         z = v / phi
         if z > 1.0:
@@ -173,7 +187,17 @@ def avs_law(cp, xs, xm, r, kappa, ustar, dkappa, s):
 
 @njit(cache=True)
 def torques_from_ustar(Je, ustar, u):
-    """Joint torques ``u = Je^T u*`` (eq. 2), into ``u`` (n,)."""
+    """Joint torques ``u = Je^T u*`` (eq. 2), into ``u`` (n,).
+
+    Parameters
+    ----------
+    Je : (n, n) float array
+        Extended Jacobian ``[J; dh/dq]``.
+    ustar : (n,) float array
+        The extended-space command ``u*``.
+    u : (n,) float array
+        Output: joint torques [N m], written in place.
+    """
     n = ustar.shape[0]
     for j in range(n):
         acc = 0.0

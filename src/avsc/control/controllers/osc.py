@@ -99,7 +99,19 @@ def avoidance_torque_into(P, q, dq, opos, orad, omask, eta, d0, k_post, damp, ta
 
 @njit(cache=True)
 def null_space_torque_into(J, Jbar, tau0, out):
-    """Dynamically consistent projection ``(I - J^T Jbar^T) tau0`` (n,), into ``out``."""
+    """Dynamically consistent projection ``(I - J^T Jbar^T) tau0`` (n,), into ``out``.
+
+    Parameters
+    ----------
+    J : (2, n) float array
+        End-effector Jacobian [m/rad].
+    Jbar : (n, 2) float array
+        Its dynamically consistent generalized inverse.
+    tau0 : (n,) float array
+        The null-space torque to project [N m].
+    out : (n,) float array
+        Output, written in place.
+    """
     n = tau0.shape[0]
     k = J.shape[0]
     f = np.empty(k)
