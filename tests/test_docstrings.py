@@ -125,3 +125,23 @@ def test_every_parameter_is_documented(name):
     assert inspect.getdoc(_unwrap(obj)), f"{name} has no docstring"
     missing = undocumented(obj)
     assert not missing, f"{name}: parameters not in its numpydoc docstring: {', '.join(missing)}"
+
+
+def test_importing_every_module_compiles_no_kernel():
+    # the API reference imports every module; the kernels must compile on their first call only
+    import subprocess
+    import sys
+
+    code = (
+        "import importlib, pkgutil, avsc\n"
+        "from numba.core.registry import CPUDispatcher\n"
+        "names = [m.name for m in pkgutil.walk_packages(avsc.__path__, 'avsc.') if '__main__' not in m.name]\n"
+        "mods = [importlib.import_module(n) for n in names]\n"
+        "kernels = {id(o): o for m in mods for o in vars(m).values() if isinstance(o, CPUDispatcher)}\n"
+        "compiled = sorted(k.__name__ for k in kernels.values() if k.signatures)\n"
+        "print(len(kernels), compiled)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    count, compiled = out.split(" ", 1)
+    assert int(count) > 50
+    assert compiled.strip() == "[]"
