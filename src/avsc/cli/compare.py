@@ -10,6 +10,18 @@ from .main import EXIT_OK, _fmt_mm, compile_notice, executor_for, run_scenario_t
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
+    """``avsc compare``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``avsc compare --help`` lists the options).
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
     from ..studies.compare import check_controller_names, comparison_csv, comparison_markdown, comparison_rows, controller_variants
     from ..control.controllers import CONTROLLERS
     from ..results.result import atomic_folder, check_replaceable

@@ -233,6 +233,18 @@ def _fmt_mm(v: float) -> str:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    """``avsc run``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``avsc run --help`` lists the options).
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
     sc = load_scenario(args.scenario, args.set)
     out = output_folder(args.out, args.scenario, quiet=args.quiet)
     res, met = run_scenario_to_folder(
@@ -284,6 +296,18 @@ def _fault_line(f: dict) -> str:
 
 
 def cmd_soak(args: argparse.Namespace) -> int:
+    """``avsc soak``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``avsc soak --help`` lists the options).
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
     if not args.window > 0:
         raise CliError(f"--window: must be > 0 s; got {args.window:g}")
     overrides = [f"simulation.duration={args.duration!r}"] + args.set
@@ -330,6 +354,18 @@ def add_cluster_option(p: argparse.ArgumentParser) -> None:
 
 
 def cmd_scenarios(args: argparse.Namespace) -> int:
+    """``avsc scenarios``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``avsc scenarios --help`` lists the options).
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
     for name in builtin_names():
         sc = load_scenario(name)
         print(f"{name:24s} {sc.description}")
@@ -343,6 +379,18 @@ def cmd_show(args: argparse.Namespace) -> int:
 
 
 def cmd_controllers(args: argparse.Namespace) -> int:
+    """``avsc controllers``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``avsc controllers --help`` lists the options).
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
     from ..control.controllers import CONTROLLERS
 
     for name, info in CONTROLLERS.items():
@@ -351,6 +399,7 @@ def cmd_controllers(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``avsc`` with every subcommand."""
     # imported here: the subcommands' modules import this one (run_scenario_to_folder, the helpers)
     from .animate import cmd_animate
     from .compare import cmd_compare
@@ -497,6 +546,19 @@ def _terminate(signum, frame) -> None:
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
+    """Run the ``avsc`` command.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments after ``avsc`` (None: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit status: 0 ok, 1 a run diverged, 2 bad input (one line on stderr, nothing
+        written), 130 interrupted.
+    """
     from ..results.result import OutputError
     from ..studies.executors import ClusterError
 

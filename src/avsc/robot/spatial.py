@@ -136,7 +136,15 @@ def frames_ws(kin, q, R, p, w, o, Rb, Rq):
 
 @njit(cache=True)
 def rotation_log(E, r):
-    """Rotation vector ``r`` (3,) [rad] of the rotation matrix ``E`` (|r| <= pi)."""
+    """Rotation vector ``r`` (3,) [rad] of the rotation matrix ``E`` (``norm(r) <= pi``).
+
+    Parameters
+    ----------
+    E : (3, 3) float array
+        A rotation matrix.
+    r : (3,) float array
+        Output: the rotation vector [rad].
+    """
     vx = 0.5 * (E[2, 1] - E[1, 2])
     vy = 0.5 * (E[0, 2] - E[2, 0])
     vz = 0.5 * (E[1, 0] - E[0, 1])

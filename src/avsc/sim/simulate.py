@@ -81,6 +81,13 @@ def loop_tuples(md: Models, st: dict[str, np.ndarray]):
     ``ctrl`` (:class:`ControllerModel`) holds only what a controller may know;
     ``plant`` (:class:`PlantModel`) holds the true dynamics; ``state``
     (:class:`LoopState`) holds the arrays of ``st`` themselves, updated in place.
+
+    Parameters
+    ----------
+    md : Models
+        The packed scenario (:func:`avsc.sim.models.build_models`).
+    st : dict of str to array
+        The initial loop state (``q``, ``dq``, ``xm``, ``kappa``, ...).
     """
     law = Law(md.ctrl_code, md.ctrl_params, md.est_dyn, md.est_aux, md.ref_model)
     ctrl = ControllerModel(law, Geometry(md.L, md.crit), md.obs_rows, md.obs_rad, md.obs_mask, md.path, md.ref_model)
@@ -96,6 +103,19 @@ def plant_chunks(scenario: Scenario, ctrl, plant, loopset, state) -> Iterator[Ca
 
     It returns ``(status, k_end, n_logged, bad)`` as :func:`avsc.sim.loop.run_chunk`
     does; every engine runs the same compiled controller code.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario; ``plant.engine`` selects the engine.
+    ctrl : tuple
+        The controller's arrays (:func:`loop_tuples`).
+    plant : tuple
+        The true plant's arrays (:func:`loop_tuples`), for the built-in engine.
+    loopset : tuple
+        The loop settings (:func:`loop_tuples`).
+    state : tuple
+        The loop state arrays, advanced in place.
     """
     if scenario.plant.engine == "mujoco":
         from .engines.mujoco_plant import mujoco_chunks

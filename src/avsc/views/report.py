@@ -362,12 +362,24 @@ def _animation_section(folder: Path) -> list[str]:
 
 
 def is_run_folder(folder: Path) -> bool:
-    """A folder written by ``avsc run``."""
+    """A folder written by ``avsc run``.
+
+    Parameters
+    ----------
+    folder : Path
+        A folder.
+    """
     return (Path(folder) / "trajectory.csv").is_file() and (Path(folder) / "scenario.toml").is_file()
 
 
 def is_compare_folder(folder: Path) -> bool:
-    """A folder written by ``avsc compare`` (``comparison.csv`` or run folders inside)."""
+    """A folder written by ``avsc compare`` (``comparison.csv`` or run folders inside).
+
+    Parameters
+    ----------
+    folder : Path
+        A folder.
+    """
     folder = Path(folder)
     if (folder / "comparison.csv").is_file():
         return True
@@ -387,7 +399,13 @@ def _ensure_run_figures(folder: Path) -> None:
 
 
 def run_report_html(folder: Path) -> str:
-    """The report page of a run folder (see the module docstring)."""
+    """The report page of a run folder (see the module docstring).
+
+    Parameters
+    ----------
+    folder : Path
+        A run folder.
+    """
     folder = Path(folder)
     sc = _read_scenario(folder)
     met = _read_json(folder / "metrics.json")
@@ -443,6 +461,13 @@ def compare_report_html(folder: Path, title: str | None = None) -> str:
     Each run's own ``report.html`` is written first if it is missing, so that the links work.
     ``title`` names the study in the heading (default: the folder's name); a study written
     into a temporary folder passes the name of its final folder.
+
+    Parameters
+    ----------
+    folder : Path
+        A compare folder.
+    title : str, optional
+        The study's name in the title and heading.
     """
     folder = Path(folder)
     title = folder.name if title is None else title
