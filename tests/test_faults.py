@@ -235,7 +235,8 @@ def test_fast_obstacle_without_torque_limits_stops_cleanly_as_diverged(tmp_path)
     sc = load_scenario("fast-obstacle", ["robot.torque_limits=[]", "simulation.duration=1"])
     res, met = run_scenario_to_folder(sc, tmp_path / "run", figures=False, quiet=True)
     assert res.status == "diverged" and met["status"] == "diverged"
-    assert 0.1 < res.t_end < 0.3 and "exceeds simulation.max_joint_speed" in res.message
+    # the exploding torque (2e7 N m) is refused before it is applied
+    assert 0.1 < res.t_end < 0.3 and "exceeds simulation.max_torque" in res.message
     assert met["collision"] is False and met["min_clearance_m"] > 0.0  # it diverged before contact
     lines = (tmp_path / "run" / "trajectory.csv").read_text().splitlines()
     assert len(lines) - 1 == met["samples"] and all(len(ln.split(",")) == 35 for ln in lines)

@@ -121,9 +121,10 @@ def test_diverging_run(overrides):
     assert 0.0 < t_div < sc.simulation.duration
     assert t_div == pytest.approx(res.t_end, abs=1e-4)
     assert re.search(r"\bdq\d\b|kappa_hat\d|joint \d", m.group(2)), m.group(2)
-    assert "max_joint_speed" in m.group(2) or "not finite" in m.group(2)
-    # the log stops at the divergence, and the metrics carry the status
-    assert len(res.t) > 0 and res.t[-1] < res.t_end
+    assert "max_joint_speed" in m.group(2) or "not finite" in m.group(2) or "max_torque" in m.group(2)
+    # the log stops at the divergence (a torque stop logs the period it refused to step), and the
+    # metrics carry the status
+    assert len(res.t) > 0 and res.t[-1] <= res.t_end
     met = compute_metrics(res)
     assert met["status"] == "diverged" and met["message"] == res.message
 

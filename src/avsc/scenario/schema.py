@@ -202,6 +202,10 @@ class Simulation(_Section):
     """Log one sample every this many control periods (default: 1 kHz at 10 kHz)."""
     max_joint_speed: float = Field(default=100.0, gt=0.0, le=1e6)
     """A joint rate above this [rad/s] counts as divergence and stops the run."""
+    max_torque: float = Field(default=1e4, gt=0.0, le=1e12)
+    """A commanded joint torque above this [N m] counts as divergence and stops the run before
+    it is applied: an unstable sampled loop makes the torques grow by orders of magnitude from one
+    control period to the next, before the joint rates do."""
 
     @model_validator(mode="after")
     def _check(self) -> "Simulation":

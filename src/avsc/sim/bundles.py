@@ -68,6 +68,8 @@ class LoopSettings(NamedTuple):
     """(7,) ``[q_std, dq_std, p_drop, delay, failed joint, failure time, seed]`` (:mod:`avsc.sim.faults`)."""
     torque_limit: np.ndarray
     """(n,) saturation [N m] (inf: none)."""
+    max_torque: float
+    """A commanded torque above this [N m] stops the run as diverged (``simulation.max_torque``)."""
 
 
 class LoopState(NamedTuple):

@@ -60,6 +60,7 @@ from .borrow import borrowed
 STATUS_OK = 0
 STATUS_NONFINITE = 1
 STATUS_SPEED = 2
+STATUS_TORQUE = 3
 
 
 class ControllerWork(NamedTuple):
@@ -545,6 +546,28 @@ def loop_workspace(n, m):
     )
 
 
+@njit(cache=True, inline="always")
+def check_torque(loopset, tau):
+    """Divergence test before a step: ``(STATUS_TORQUE, joint)`` if a torque to apply exceeds ``max_torque``.
+
+    An unstable sampled loop multiplies the torques by orders of magnitude from one control
+    period to the next (3.7, 3.4e3, 5.7e10 N m); stopping before such a torque is applied keeps
+    the state finite and the message about its cause.
+
+    Parameters
+    ----------
+    loopset : LoopSettings
+        Its ``max_torque`` [N m] (:mod:`avsc.sim.bundles`).
+    tau : (n,) float array
+        The torques about to be applied over the period [N m].
+    """
+    lim = loopset.max_torque
+    for i in range(tau.shape[0]):
+        if not abs(tau[i]) <= lim:  # also catches NaN
+            return STATUS_TORQUE, i
+    return STATUS_OK, -1
+
+
 @njit(cache=True)
 def run_chunk_ws(k0, k1, ctrl, plant, loopset, state, log, ws):
     """:func:`run_chunk` with scratch arrays ``ws`` (:func:`loop_workspace`); the steps allocate nothing.
@@ -598,6 +621,9 @@ def run_chunk_ws(k0, k1, ctrl, plant, loopset, state, log, ws):
         if k % log_every == 0:
             log_sample_ws(log[n_logged], k, ctrl, loopset, state, tau, opos, X, cws)
             n_logged += 1
+        status, bad = check_torque(loopset, tau)
+        if status != STATUS_OK:
+            return status, k, n_logged, bad
         rk4_step_ws(plant_dyn, plant_g, plant_visc, plant_coul, plant_vc, q, dq, tau, T, substeps, pws)
         advance_controller_state_ws(k, ctrl, loopset, state, cws)
         status, bad = check_state(loopset, state)

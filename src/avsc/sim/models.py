@@ -172,6 +172,7 @@ class Models:
     n_steps: int
     log_every: int
     max_speed: float
+    max_torque: float  # [N m], above it a commanded torque stops the run
     faults: np.ndarray  # (7,) [q_std, dq_std, p_drop, delay, failed_joint(0-based, -1 none), t_fail, seed]
 
 
@@ -239,6 +240,7 @@ def build_models(sc: Scenario) -> Models:
         n_steps=sc.simulation.n_steps,
         log_every=int(sc.simulation.log_every),
         max_speed=float(sc.simulation.max_joint_speed),
+        max_torque=float(sc.simulation.max_torque),
         faults=np.array(
             [
                 f.q_noise_std,

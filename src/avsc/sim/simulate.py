@@ -11,7 +11,7 @@ import numpy as np
 
 from ..control.bundles import Geometry, Law
 from .bundles import ControllerModel, LoopSettings, LoopState, PlantModel
-from .loop import STATUS_NONFINITE, STATUS_OK, initial_extended_state, run_chunk
+from .loop import STATUS_NONFINITE, STATUS_OK, STATUS_TORQUE, initial_extended_state, run_chunk
 from .models import Models, build_models, column_names
 from ..control.reference import desired
 from ..results.result import Result
@@ -92,7 +92,7 @@ def loop_tuples(md: Models, st: dict[str, np.ndarray]):
     law = Law(md.ctrl_code, md.ctrl_params, md.est_dyn, md.est_aux, md.ref_model)
     ctrl = ControllerModel(law, Geometry(md.L, md.crit), md.obs_rows, md.obs_rad, md.obs_mask, md.path, md.ref_model)
     plant = PlantModel(md.plant_dyn, md.plant_g, md.plant_visc, md.plant_coul, md.plant_vc, md.substeps)
-    loopset = LoopSettings(md.T, md.log_every, md.max_speed, md.faults, md.torque_limit)
+    loopset = LoopSettings(md.T, md.log_every, md.max_speed, md.faults, md.torque_limit, md.max_torque)
     state = LoopState(**st)
     return ctrl, plant, loopset, state
 
@@ -236,9 +236,21 @@ def _divergence_message(code: int, bad: int, t: float, md: Models, st: dict) -> 
             what = f"joint {bad + 1} state is not finite (q = {st['q'][bad]:.4g}, dq = {st['dq'][bad]:.4g})"
         else:
             what = f"kappa_hat{bad - n + 1} is not finite"
+    elif code == STATUS_TORQUE:
+        what = (
+            f"the torque of joint {bad + 1} (commanded {abs(st['u_hold'][bad]):.4g} N m) exceeds "
+            f"simulation.max_torque = {md.max_torque:g} N m; it was not applied"
+        )
     else:
         what = (
             f"joint {bad + 1} rate |dq{bad + 1}| = {abs(st['dq'][bad]):.4g} rad/s exceeds "
             f"simulation.max_joint_speed = {md.max_speed:g}"
         )
-    return f"diverged at t = {t:.4f} s: {what}"
+    return f"diverged at t = {t:.4f} s: {what}; {DIVERGENCE_HINT}"
+
+
+DIVERGENCE_HINT = (
+    "the sampled loop is unstable at these gains and this rate: try a shorter simulation.control_period, "
+    "controller.boundary_layer > 0 (e.g. 0.01), criterion.h_scale = \"auto\", or gains found by `avsc tune`"
+)
+"""What a divergence message suggests (see the stability map, ``avsc stability``)."""

@@ -35,7 +35,7 @@ from typing import Callable, Iterator
 import numpy as np
 from numba import carray, cfunc, njit, types
 
-from ..loop import STATUS_OK, advance_controller_state, check_state, controller_sample, log_sample
+from ..loop import STATUS_OK, advance_controller_state, check_state, check_torque, controller_sample, log_sample
 from ...robot.mjcf import arm_mjcf
 from ...scenario import Scenario, ScenarioError
 from .native import address_to_voidptr, call_void_pp, voidptr_to_address
@@ -247,6 +247,9 @@ def run_chunk_mujoco(k0, k1, ctrl, loopset, state, log, engine):
         if k % log_every == 0:
             log_sample(log[n_logged], k, ctrl, loopset, state, tau, opos, X)
             n_logged += 1
+        status, bad = check_torque(loopset, tau)
+        if status != STATUS_OK:
+            return status, k, n_logged, bad
         for i in range(n):
             qpos[i] = q[i]
             qvel[i] = dq[i]
