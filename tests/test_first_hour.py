@@ -151,3 +151,15 @@ def test_version_bare_and_show(capsys):
     shown = tomllib.loads(text)
     assert shown["controller"]["Lambda1"] == 7 and shown["robot"]["link_inertias"] == [1.0 / 48.0] * 3
     assert text == load_scenario("paper", ["controller.Lambda1=7"]).to_toml()
+
+
+def test_the_built_in_own_arm_runs_clean_on_the_defaults():
+    from avsc import compute_metrics, simulate
+
+    sc = load_scenario("four-link")
+    assert sc.robot.n == 4 and sc.robot.link_inertias == pytest.approx([0.4**2 / 12.0] * 4)
+    assert sc.criterion.h_normalize > 0 and sc.criterion.barrier_power == 4  # the default criterion
+    met = compute_metrics(simulate(sc))
+    assert met["status"] == "ok" and not met["collision"]
+    assert 0.01 < met["min_clearance_m"] < sc.criterion.d0  # the barrier is in range, and holds
+    assert met["rms_error_second_half_m"] < 10e-3
