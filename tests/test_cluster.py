@@ -278,3 +278,28 @@ def test_compare_and_stability_on_a_cluster_match_the_pool(tmp_path):
     assert main([*st, "--out", str(tmp_path / "s0"), "--jobs", "1"]) == 0
     assert main([*st, "--out", str(tmp_path / "s1"), "--cluster", "local:1"]) == 0
     assert (tmp_path / "s0" / "stability.csv").read_text() == (tmp_path / "s1" / "stability.csv").read_text()
+
+
+def test_tune_and_envelope_on_a_cluster_match_the_pool(tmp_path):
+    tn = ["tune", "paper", "--trials", "3", "--seed", "1", "--set", "simulation.duration=0.2", "--no-figures",
+          "--no-report", "-q"]
+    assert main([*tn, "--workers", "1", "--out", str(tmp_path / "t0")]) == 0
+    assert main([*tn, "--workers", "1", "--out", str(tmp_path / "t1"), "--cluster", "local:1"]) == 0
+    # the study ran in this process (its journal beside the folder), the runs on the worker
+    assert (tmp_path / "t1.journal").is_file()
+    for name in ("tuned.toml", "trials.csv"):
+        a = (tmp_path / "t0" / name).read_text().splitlines()
+        b = (tmp_path / "t1" / name).read_text().splitlines()
+        if name == "trials.csv":  # apart from the wall-time columns
+            wall = {i for i, h in enumerate(a[0].split(",")) if h in ("duration_s", "wall_time_s")}
+            assert wall
+
+            def strip(rows):
+                return [",".join(c for i, c in enumerate(r.split(",")) if i not in wall) for r in rows]
+
+            a, b = strip(a), strip(b)
+        assert a == b, name
+    env = ["envelope", "paper-intrude", "--speeds", "0.5", "--offsets", "0.3", "--no-figures", "-q"]
+    assert main([*env, "--out", str(tmp_path / "e0"), "--workers", "1"]) == 0
+    assert main([*env, "--out", str(tmp_path / "e1"), "--cluster", "local:1"]) == 0
+    assert (tmp_path / "e0" / "envelope.csv").read_text() == (tmp_path / "e1" / "envelope.csv").read_text()

@@ -28,7 +28,7 @@ def _numbers(text: str, what: str) -> tuple:
 def cmd_envelope(args: argparse.Namespace) -> int:
     """Run the map and write its folder; returns the exit status."""
     from .folders import output_folder
-    from .main import EXIT_OK, CliError
+    from .main import EXIT_OK, CliError, executor_for
     from ..studies.envelope import EnvelopeSpec, report_section, run_envelope, write_csv
     from ..results.result import atomic_folder, check_replaceable
     from ..scenario import load_scenario
@@ -60,7 +60,8 @@ def cmd_envelope(args: argparse.Namespace) -> int:
         if not args.quiet:
             print(f"[{done}/{total}] runs", file=sys.stderr, flush=True)
 
-    rows = run_envelope(args.scenario, args.set, spec, workers=args.workers, progress=progress)
+    with executor_for(args.cluster) as ex:
+        rows = run_envelope(args.scenario, args.set, spec, workers=args.workers, progress=progress, executor=ex)
     period = base.simulation.control_period
     with atomic_folder(out) as folder:
         (folder / "scenario.toml").write_text(base.to_toml(), encoding="utf-8")
@@ -100,4 +101,7 @@ def add_envelope_parser(sub) -> None:
     e.add_argument("--workers", "--jobs", dest="workers", type=int, metavar="N", help="processes (default: all cores)")
     e.add_argument("--no-figures", action="store_true", help="no heat map")
     e.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")
+    from .main import add_cluster_option
+
+    add_cluster_option(e)
     e.set_defaults(func=cmd_envelope)

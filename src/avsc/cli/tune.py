@@ -60,6 +60,9 @@ def register(sub) -> None:
     t.add_argument("--no-figures", action="store_true", help="skip the figures (PNG); a report then shows the tables only")
     t.add_argument("--no-report", action="store_true", help="skip report.html")
     t.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
+    from .main import add_cluster_option
+
+    add_cluster_option(t)
     t.set_defaults(func=cmd_tune)
 
 
@@ -119,8 +122,10 @@ def cmd_tune(args: argparse.Namespace) -> int:
 def _run(args, base, out, journal, robust, weights, exit_ok) -> int:
     from ..studies.tune import tune
     from ..studies.tune_output import write_tune_folder
+    from .main import executor_for
 
-    with _bar(args.quiet) as bar:
+    # the study and its journal stay here; with --cluster the trials' runs go to the workers
+    with executor_for(args.cluster) as ex, _bar(args.quiet) as bar:
         task = bar.add_task("tune", total=args.trials, best="-") if bar else None
 
         def progress(done: float, total: int, best: float) -> None:
@@ -129,10 +134,11 @@ def _run(args, base, out, journal, robust, weights, exit_ok) -> int:
 
         result = tune(args.scenario, trials=args.trials, space=args.range, fixed=args.set, robust=robust,
                       weights=weights, sampler=args.sampler, seed=args.seed, workers=args.workers,
-                      batch=args.batch, timeout=args.timeout, journal=journal, study=args.study, progress=progress)
-    request = {k: v for k, v in vars(args).items() if k != "func"}
-    info = write_tune_folder(out, result, extends=args.scenario, fixed=args.set, figures=not args.no_figures,
-                             report=not args.no_report, workers=args.workers, request=request)
+                      batch=args.batch, timeout=args.timeout, journal=journal, study=args.study, progress=progress,
+                      executor=ex)
+        request = {k: v for k, v in vars(args).items() if k != "func"}
+        info = write_tune_folder(out, result, extends=args.scenario, fixed=args.set, figures=not args.no_figures,
+                                 report=not args.no_report, workers=args.workers, request=request, executor=ex)
     if not args.quiet:
         d, t = info["default_nominal"], info["tuned_nominal"]
         print(f"{result.study_name}: {len(result.rows)} trials ({result.new_trials} new, {result.wall_time:.1f} s wall); "

@@ -142,8 +142,24 @@ def run_envelope(
     *,
     workers: Optional[int] = None,
     progress: Optional[Callable[[int, int], None]] = None,
+    executor=None,
 ) -> list[dict]:
     """Run the map; one row (keys :data:`COLUMNS`) per (speed, offset), speeds outermost.
+
+    Parameters
+    ----------
+    scene : str
+        A built-in name or a TOML file: the arm, the path and the obstacle to move.
+    overrides : sequence of str
+        ``--set`` items applied to every cell.
+    spec : EnvelopeSpec
+        The speeds, offsets and the other settings of the map.
+    workers : int, optional
+        Processes of :func:`~avsc.studies.batch.simulate_many` (default: all cores).
+    progress : callable, optional
+        ``progress(done, total)`` after each run.
+    executor : dask.distributed.Client, optional
+        Run on this Dask cluster (``None``: the process pool).
 
     Raises
     ------
@@ -161,7 +177,7 @@ def run_envelope(
             except ScenarioError as exc:
                 raise ScenarioError(f"envelope cell speed {v:g} m/s, offset {o:g} m: {exc}") from None
             scenarios.append(load_scenario(scene, ov + ["criterion.k_obstacle=0"]))
-    outs = simulate_many(scenarios, workers=workers, keep=True, progress=progress)
+    outs = simulate_many(scenarios, workers=workers, keep=True, progress=progress, executor=executor)
     rows = []
     for i, (v, o) in enumerate(cells):
         row = {"speed_m_s": v, "offset_m": o}

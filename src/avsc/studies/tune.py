@@ -225,6 +225,7 @@ def tune(
     journal: Optional[str | Path] = None,
     study: Optional[str] = None,
     progress: Optional[TuneProgress] = None,
+    executor: Any = None,
 ) -> TuneResult:
     """Tune the law's gains of ``scenario``.
 
@@ -257,6 +258,9 @@ def tune(
         Study name in the journal (default: ``tune-NAME``).
     progress : callable, optional
         ``progress(trials_done, trials_total, best_score)``, after every finished run.
+    executor : dask.distributed.Client, optional
+        Run the trials' simulations on this Dask cluster (:mod:`avsc.studies.executors`);
+        the study itself, and its journal, stay in this process.  ``None``: the process pool.
 
     Returns
     -------
@@ -278,6 +282,8 @@ def tune(
         raise TuneError(f"--trials: must be >= 1; got {trials}")
     if timeout is not None and not timeout > 0:
         raise TuneError(f"--timeout: must be > 0 s; got {timeout}")
+    if workers is None and executor is not None:
+        workers = max(1, sum(executor.nthreads().values()))  # one candidate per cluster thread
     workers = default_workers() if workers is None else int(workers)
     if workers < 1:
         raise TuneError(f"--workers: must be >= 1; got {workers}")
@@ -335,7 +341,7 @@ def tune(
                     progress(_done + finished[0] / len(plants), trials, best)
 
             try:
-                outs = simulate_many(flat, workers=workers, on_outcome=on_run) if flat else []
+                outs = simulate_many(flat, workers=workers, on_outcome=on_run, executor=executor) if flat else []
                 # a run in this process turns the first Ctrl-C into an "interrupted" result
                 if any(o.status == "interrupted" for o in outs):
                     raise KeyboardInterrupt

@@ -72,7 +72,7 @@ def cpu_note() -> dict:
     return {"cores": default_workers(), "cpu_count": os.cpu_count(), "load_average_1_5_15min": load}
 
 
-def evaluate(result: TuneResult, tuned, workers: Optional[int]) -> dict:
+def evaluate(result: TuneResult, tuned, workers: Optional[int], executor=None) -> dict:
     """Run the default and the tuned gains on the nominal plant (kept for figures) and on every robust plant."""
     base, raw = result.base, result.base.model_dump(mode="python")
     tuned_raw = tuned.model_dump(mode="python")
@@ -80,8 +80,8 @@ def evaluate(result: TuneResult, tuned, workers: Optional[int]) -> dict:
     for items in result.plants:
         scs += [_candidate(raw, items, base.name), _candidate(tuned_raw, items, base.name)]
     workers = workers or default_workers()
-    nominal = simulate_many([base, tuned], workers=min(workers, 2), keep=True)
-    outs = simulate_many(scs, workers=min(workers, len(scs)), keep=False) if scs else []
+    nominal = simulate_many([base, tuned], workers=min(workers, 2), keep=True, executor=executor)
+    outs = simulate_many(scs, workers=min(workers, len(scs)), keep=False, executor=executor) if scs else []
     limited = bool(base.robot.torque_limits)
     ev = {"default": nominal[0], "tuned": nominal[1], "plants": []}
     for k in range(len(result.plants)):
@@ -114,7 +114,8 @@ def _summary(met: dict) -> dict:
 
 
 def write_tune_folder(out: Path, result: TuneResult, *, extends: Optional[str], fixed: Sequence[str] = (),
-                      figures: bool = True, report: bool = True, workers: Optional[int] = None, request: Optional[dict] = None) -> dict:
+                      figures: bool = True, report: bool = True, workers: Optional[int] = None,
+                      request: Optional[dict] = None, executor=None) -> dict:
     """Write the tuning folder ``out`` (module docstring); returns the contents of ``tune.json``.
 
     Parameters
@@ -130,6 +131,8 @@ def write_tune_folder(out: Path, result: TuneResult, *, extends: Optional[str], 
         Draw the study's figures (PNG).
     report : bool
         Write ``report.html``.
+    executor : dask.distributed.Client, optional
+        Run the evaluation runs on this cluster (``None``: the process pool).
     workers : int, optional
     request : dict, optional
         The command line, stored in ``tune.json``.
@@ -157,7 +160,7 @@ def write_tune_folder(out: Path, result: TuneResult, *, extends: Optional[str], 
         (tmp / "trials.csv").write_text(to_csv(result.header, result.rows), encoding="utf-8")
         if Path(result.journal).is_file():
             shutil.copyfile(result.journal, tmp / "study.journal")
-        ev = evaluate(result, tuned, workers)
+        ev = evaluate(result, tuned, workers, executor)
         info = {
             "request": request or {},
             "study": result.study_name,
