@@ -60,12 +60,27 @@ def test_the_docs_page_uses_the_generator():
 
 
 def test_every_listed_key_is_accepted_with_its_default():
-    # what the page says is the default loads, through the same --set path a user would take
-    for k in scenario_keys():
-        if k.key in ("extends",):
+    # what the page says is the default loads, through the same --set path a user would take, on
+    # top of the paper scene: each key alone, and each table with all its keys at their defaults.
+    # A table's validator may tie its keys together: h_normalize's default (0.1) needs
+    # barrier_power >= 4 (its default, 4), but the paper scene keeps the printed cubic barrier
+    # (barrier_power = 3, h_normalize = 0). Such a key, refused alone, must be refused in one
+    # line that names its table, and must load with its table's documented defaults.
+    keys = [k for k in scenario_keys() if k.key != "extends"]
+    for table in dict.fromkeys(k.table for k in keys):
+        items = [f"{k.dotted}={_value(k)}" for k in keys if k.table == table]
+        assert isinstance(avsc.load_scenario("paper", items), Scenario), table
+    tied = []
+    for k in keys:
+        try:
+            sc = avsc.load_scenario("paper", [f"{k.dotted}={_value(k)}"])
+        except ScenarioError as exc:
+            msg = str(exc)
+            assert "\n" not in msg and f": {k.table}: " in msg, (k.dotted, msg)
+            tied.append(k.dotted)
             continue
-        sc = avsc.load_scenario("paper", [f"{k.dotted}={_value(k)}"])
         assert isinstance(sc, Scenario)
+    assert tied in ([], ["criterion.h_normalize"]), tied  # the only key tied to another's paper value
 
 
 def _value(k: KeyDoc) -> str:

@@ -26,7 +26,18 @@ def _numbers(text: str, what: str) -> tuple:
 
 
 def cmd_envelope(args: argparse.Namespace) -> int:
-    """Run the map and write its folder; returns the exit status."""
+    """Run the map and write its folder; returns the exit status.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``avsc envelope --help`` lists the options).
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
     from .folders import output_folder
     from .main import EXIT_OK, CliError
     from ..studies.envelope import EnvelopeSpec, report_section, run_envelope, write_csv
@@ -84,7 +95,13 @@ def cmd_envelope(args: argparse.Namespace) -> int:
 
 
 def add_envelope_parser(sub) -> None:
-    """Register ``avsc envelope`` on the CLI's subparsers."""
+    """Register ``avsc envelope`` on the CLI's subparsers.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        What ``ArgumentParser.add_subparsers`` returned.
+    """
     e = sub.add_parser("envelope", help="map obstacle speed against approach offset: avoided / collided / lost tracking / diverged")
     e.add_argument("scenario", help="built-in name or path to a TOML file (its obstacles are replaced)")
     e.add_argument("--speeds", help="comma-separated peak obstacle speeds [m/s] (default 0.1,0.2,0.5,1,2,5)")

@@ -28,7 +28,21 @@ RESOLVED_NAME = "scenario.toml"
 
 
 def base_folder(spec: str, suffix: str = "") -> Path:
-    """The default folder of scenario ``spec`` (a built-in name or a path), before numbering."""
+    """The default folder of scenario ``spec`` (a built-in name or a path), before numbering.
+
+    Parameters
+    ----------
+    spec : str
+        The scenario as given on the command line: a built-in name, a TOML path, or the
+        ``scenario.toml`` of a run folder (whose folder name is then reused).
+    suffix : str
+        Appended to the folder's name (``"-tune"``, ...).
+
+    Returns
+    -------
+    Path
+        ``runs/<name><suffix>``, or ``<run folder><suffix>`` beside a run folder.
+    """
     path = Path(spec)
     if spec in builtin_names() and not path.exists():
         return Path("runs") / f"{spec}{suffix}"

@@ -103,7 +103,15 @@ COMPILE_NOTICE = {
 
 
 def compile_notice(sc, quiet: bool) -> None:
-    """Say on stderr, before it happens, that the first run compiles (else the bar sits at 0)."""
+    """Say on stderr, before it happens, that the first run compiles (else the bar sits at 0).
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario about to be run (its ``plant.engine`` picks the loop).
+    quiet : bool
+        Say nothing.
+    """
     from ..sim.simulate import compile_pending
 
     if not quiet and compile_pending(sc):
@@ -336,15 +344,31 @@ def _run_dir(path: str) -> Path:
 
 
 def executor_for(spec: Optional[str]):
-    """The executor of ``--cluster`` (:func:`avsc.studies.executors.open_executor`): a context
-    manager giving ``None`` (the process pool) or a Dask client."""
+    """The executor of ``--cluster`` (:func:`avsc.studies.executors.open_executor`).
+
+    Parameters
+    ----------
+    spec : str or None
+        The ``--cluster`` value (``ADDRESS`` or ``local:N``); None for the process pool.
+
+    Returns
+    -------
+    context manager
+        Entering it gives ``None`` (the process pool) or a ``dask.distributed.Client``.
+    """
     from ..studies.executors import open_executor
 
     return open_executor(spec)
 
 
 def add_cluster_option(p: argparse.ArgumentParser) -> None:
-    """``--cluster ADDRESS|local:N`` on a subcommand that runs many simulations."""
+    """``--cluster ADDRESS|local:N`` on a subcommand that runs many simulations.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The subcommand's parser.
+    """
     p.add_argument(
         "--cluster",
         metavar="ADDRESS|local:N",
@@ -373,6 +397,19 @@ def cmd_scenarios(args: argparse.Namespace) -> int:
 
 
 def cmd_show(args: argparse.Namespace) -> int:
+    """``avsc show``: print the fully resolved scenario as TOML (what a run writes as ``scenario.toml``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: ``scenario`` (a built-in name or a TOML path) and ``set``
+        (the ``--set KEY=VALUE`` overrides).
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
     sc = load_scenario(args.scenario, args.set)
     sys.stdout.write(sc.to_toml())
     return EXIT_OK

@@ -23,7 +23,13 @@ def _space_help() -> str:
 
 
 def register(sub) -> None:
-    """Add the ``tune`` subcommand to the ``avsc`` subparsers ``sub``."""
+    """Add the ``tune`` subcommand to the ``avsc`` subparsers ``sub``.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        What ``ArgumentParser.add_subparsers`` returned.
+    """
     t = sub.add_parser(
         "tune",
         help="find the law's gains for a scenario (Optuna: CMA-ES or TPE), on all cores",
@@ -88,6 +94,24 @@ def _mm(v) -> str:
 
 
 def cmd_tune(args: argparse.Namespace) -> int:
+    """``avsc tune``: search the law's gains and write the tuning folder.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``avsc tune --help`` lists the options).
+
+    Returns
+    -------
+    int
+        The exit status.
+
+    Raises
+    ------
+    CliError
+        One line naming the option, for a malformed request (a bad range, perturbation or
+        weight, a study made for another problem).
+    """
     from .main import EXIT_OK, CliError
     from ..results.result import check_replaceable
     from ..scenario import load_scenario

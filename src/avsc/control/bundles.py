@@ -22,72 +22,117 @@ import numpy as np
 
 
 class Law(NamedTuple):
-    """Which law, its parameters and the model it may use: never the plant's."""
+    """Which law, its parameters and the model it may use: never the plant's.
+
+    Attributes
+    ----------
+    code : int
+        Dispatch code (:data:`avsc.control.controllers.CONTROLLERS`).
+    params : ndarray
+        The law's packed parameters (flat).
+    est_dyn : ndarray
+        (n, 4) the *estimated* links ``[length, mass, com, inertia]`` of model-based laws.
+    est_aux : ndarray
+        ``[g, visc...]`` (1 + n,) of the estimated model.
+    ref_model : ndarray
+        (3,) ``[a1, a2, b]`` of the reference model (eq. 8), which the model-based laws impose.
+    """
 
     code: int
-    """Dispatch code (:data:`avsc.control.controllers.CONTROLLERS`)."""
     params: np.ndarray
-    """The law's packed parameters (flat)."""
     est_dyn: np.ndarray
-    """(n, 4) the *estimated* links ``[length, mass, com, inertia]`` of model-based laws."""
     est_aux: np.ndarray
-    """``[g, visc...]`` (1 + n,) of the estimated model."""
     ref_model: np.ndarray
-    """(3,) ``[a1, a2, b]`` of the reference model (eq. 8), which the model-based laws impose."""
 
 
 class Geometry(NamedTuple):
-    """The kinematics and the criterion the law may see (eqs. 1-3)."""
+    """The kinematics and the criterion the law may see (eqs. 1-3).
+
+    Attributes
+    ----------
+    L : ndarray
+        (n,) link lengths [m].
+    crit : ndarray
+        (5,) packed criterion ``[c k_q, c k_obs, d0, p, nu]`` of eq. (3) with ``c`` the
+        resolved ``h_scale``, ``p`` the barrier power and ``nu`` the ``h_normalize`` weight
+        (:func:`avsc.sim.models.criterion_row`); a (3,) row reads as ``p = 3, nu = 0``.
+    """
 
     L: np.ndarray
-    """(n,) link lengths [m]."""
     crit: np.ndarray
-    """(3,) criterion ``[k_q, k_obs, d0]``."""
 
 
 class Obstacles(NamedTuple):
-    """The obstacles as the law sees them at one sample."""
+    """The obstacles as the law sees them at one sample.
+
+    Attributes
+    ----------
+    pos : ndarray
+        (m, 2) measured centres [m].
+    vel : ndarray
+        (m, 2) measured velocities [m/s].
+    rad : ndarray
+        (m,) radii [m].
+    mask : ndarray
+        (m, n) 1 where the obstacle constrains the link.
+    """
 
     pos: np.ndarray
-    """(m, 2) measured centres [m]."""
     vel: np.ndarray
-    """(m, 2) measured velocities [m/s]."""
     rad: np.ndarray
-    """(m,) radii [m]."""
     mask: np.ndarray
-    """(m, n) 1 where the obstacle constrains the link."""
 
 
 class ControlState(NamedTuple):
-    """The law's inputs at one sample: measurements, extended state, reference and its own state."""
+    """The law's inputs at one sample: measurements, extended state, reference and its own state.
+
+    Attributes
+    ----------
+    t : float
+        Time [s].
+    q : ndarray
+        (n,) measured joint angles [rad].
+    dq : ndarray
+        (n,) measured joint rates [rad/s].
+    xs : ndarray
+        (2n,) measured extended state ``[X; Xdot]``.
+    Je : ndarray
+        (n, n) extended Jacobian.
+    xm : ndarray
+        (2n,) reference-model state (eq. 8).
+    r : ndarray
+        (n,) reference input.
+    kappa : ndarray
+        (8,) adaptive gains ``kappa_hat`` (eq. 16).
+    """
 
     t: float
-    """Time [s]."""
     q: np.ndarray
-    """(n,) measured joint angles [rad]."""
     dq: np.ndarray
-    """(n,) measured joint rates [rad/s]."""
     xs: np.ndarray
-    """(2n,) measured extended state ``[X; Xdot]``."""
     Je: np.ndarray
-    """(n, n) extended Jacobian."""
     xm: np.ndarray
-    """(2n,) reference-model state (eq. 8)."""
     r: np.ndarray
-    """(n,) reference input."""
     kappa: np.ndarray
-    """(8,) adaptive gains ``kappa_hat`` (eq. 16)."""
 
 
 class ControlOut(NamedTuple):
-    """What the law writes."""
+    """What the law writes.
+
+    Attributes
+    ----------
+    u : ndarray
+        (n,) joint torques [N m].
+    ustar : ndarray
+        (n,) extended control ``u*`` of the laws ``u = Je^T u*`` (codes 0-2; untouched by computed
+        torque and OSC, which form their torques in joint space).
+    dkappa : ndarray
+        (8,) adaptive rates (zero for the laws that do not adapt).
+    s : ndarray
+        (n,) switching vector (zero for the laws that have none).
+    """
 
     u: np.ndarray
-    """(n,) joint torques [N m]."""
     ustar: np.ndarray
-    """(n,) extended control ``u*`` of the laws ``u = Je^T u*`` (codes 0-2; untouched by
-    computed torque and OSC, which form their torques in joint space)."""
     dkappa: np.ndarray
-    """(8,) adaptive rates (zero for the laws that do not adapt)."""
     s: np.ndarray
-    """(n,) switching vector (zero for the laws that have none)."""

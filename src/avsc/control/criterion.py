@@ -234,6 +234,10 @@ class ExtendedWork(NamedTuple):
         (n, n) scratch: clearance second derivative in q.
     hqo : ndarray
         (n, 2) scratch: clearance mixed derivative.
+    sq : ndarray
+        (n,) ``dS/dq`` of the barrier stiffness ``S`` of :mod:`avsc.control.hnorm` [J/rad^3].
+    so : ndarray
+        (m, 2) ``dS/dxo`` of ``S`` in each obstacle centre [J/(rad^2 m)].
     """
 
     P: np.ndarray  # (n+1, 2) joint positions

@@ -93,6 +93,24 @@ def barrier_in(d, k_obs, d0, p, R):
     (first and third derivatives zero), so ``dOmega/dq`` and ``Je`` stay continuous
     when the centre crosses the link (where ``dd/dq`` flips sign): a collision is
     reported, it does not blow up the loop.  ``d >= 0`` gives :func:`barrier_p`.
+
+    Parameters
+    ----------
+    d : float
+        Clearance [m]; negative inside the obstacle.
+    k_obs : float
+        Height of the barrier at contact [J].
+    d0 : float
+        Range of the barrier [m].
+    p : float
+        Barrier power, >= 3.
+    R : float
+        Obstacle radius [m], > 0 (the centre is at ``d = -R``).
+
+    Returns
+    -------
+    b, b1, b2 : float
+        ``B`` [J], ``B'`` [J/m], ``B''`` [J/m^2] at ``d``.
     """
     if d >= 0.0:
         b, b1, b2, _ = barrier_p(d, k_obs, d0, p)

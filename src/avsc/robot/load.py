@@ -47,7 +47,14 @@ _CAPSULE_TYPES = ("capsule", "sphere", "cylinder")
 
 
 class RobotModelError(ValueError):
-    """A robot model that cannot be used; the message is one line naming the field."""
+    """A robot model that cannot be used; the message is one line naming the field.
+
+    Parameters
+    ----------
+    message : str
+        Why, naming the field; its whitespace (newlines included) is collapsed into single
+        spaces so the message stays one line.
+    """
 
     def __init__(self, message: str):
         super().__init__(" ".join(str(message).split()))
@@ -104,7 +111,23 @@ class LoadedArm:
 
 
 def builtin_path(name: str) -> Path:
-    """Path of the built-in MJCF file of arm ``name`` (see :data:`BUILTIN`)."""
+    """Path of the built-in MJCF file of arm ``name`` (see :data:`BUILTIN`).
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`BUILTIN` (``"panda"``, ``"iiwa14"``).
+
+    Returns
+    -------
+    Path
+        The MJCF file inside the installed package.
+
+    Raises
+    ------
+    KeyError
+        For a name that is not built in.
+    """
     return Path(str(resources.files("avsc.robot") / "models" / BUILTIN[name][0]))
 
 

@@ -319,7 +319,9 @@ class Criterion(_Section):
     h_normalize: float = Field(default=0.1, ge=0.0, le=1e6)
     """``nu`` in the state-dependent scale ``c(q, xo) = 1 / (1 + nu S / k_q)`` of h,
     ``S = sum B''(d) |dd/dq|^2`` over the constrained pairs within ``d0`` (:mod:`avsc.control.hnorm`):
-    it keeps the h-axis from speeding up when the barrier turns on.  0 is the paper's law."""
+    it keeps the h-axis from speeding up when the barrier turns on.  0 is the paper's law.  A value
+    > 0 needs ``barrier_power >= 4`` and ``k_q > 0``: on a scene that keeps the paper's cubic
+    barrier (``barrier_power = 3``, the ``paper`` scenes), set ``barrier_power`` with it."""
 
     @model_validator(mode="after")
     def _normalize_needs(self) -> "Criterion":

@@ -22,72 +22,119 @@ from ..control.bundles import Geometry, Law
 
 
 class ControllerModel(NamedTuple):
-    """What the controller may know: its law, the kinematics, the obstacles' motions, the reference."""
+    """What the controller may know: its law, the kinematics, the obstacles' motions, the reference.
+
+    Attributes
+    ----------
+    law : Law
+        The law's dispatch code, packed parameters and its own *estimated* model
+        (:class:`avsc.control.bundles.Law`).
+    geometry : Geometry
+        Link lengths and packed criterion (:class:`avsc.control.bundles.Geometry`).
+    obs_rows : ndarray
+        (m, 8) packed obstacle motions (:func:`avsc.control.obstacles.obstacle_state`).
+    obs_rad : ndarray
+        (m,) obstacle radii [m].
+    obs_mask : ndarray
+        (m, n) 1 where the obstacle constrains the link.
+    path : ndarray
+        Packed desired path (:mod:`avsc.control.reference`).
+    ref_model : ndarray
+        (3,) ``[a1, a2, b]`` of the reference model (eq. 8).
+    """
 
     law: Law
     geometry: Geometry
     obs_rows: np.ndarray
-    """(m, k) packed obstacle motions (:func:`avsc.control.obstacles.obstacle_state`)."""
     obs_rad: np.ndarray
-    """(m,) obstacle radii [m]."""
     obs_mask: np.ndarray
-    """(m, n) 1 where the obstacle constrains the link."""
     path: np.ndarray
-    """Packed desired path (:mod:`avsc.control.reference`)."""
     ref_model: np.ndarray
-    """(3,) ``[a1, a2, b]`` of the reference model (eq. 8)."""
 
 
 class PlantModel(NamedTuple):
-    """The true plant (:mod:`avsc.robot.plant`): never handed to a controller."""
+    """The true plant (:mod:`avsc.robot.plant`): never handed to a controller.
+
+    Attributes
+    ----------
+    dyn : ndarray
+        (n, 4) true links ``[length, mass, com, inertia]``, payload merged.
+    g : float
+        Gravity [m/s^2].
+    visc : ndarray
+        (n,) viscous friction [N m s/rad].
+    coul : ndarray
+        (n,) Coulomb friction [N m].
+    v_coul : float
+        Rate scale of the smoothed Coulomb term [rad/s].
+    substeps : int
+        RK4 steps per control period.
+    """
 
     dyn: np.ndarray
-    """(n, 4) true links ``[length, mass, com, inertia]``, payload merged."""
     g: float
-    """Gravity [m/s^2]."""
     visc: np.ndarray
-    """(n,) viscous friction [N m s/rad]."""
     coul: np.ndarray
-    """(n,) Coulomb friction [N m]."""
     v_coul: float
-    """Rate scale of the smoothed Coulomb term [rad/s]."""
     substeps: int
-    """RK4 steps per control period."""
 
 
 class LoopSettings(NamedTuple):
-    """The digital loop's settings."""
+    """The digital loop's settings.
+
+    Attributes
+    ----------
+    T : float
+        Control period [s].
+    log_every : int
+        A log row every ``log_every`` periods.
+    max_speed : float
+        Joint rate above which the run is diverged [rad/s].
+    faults : ndarray
+        (7,) ``[q_std, dq_std, p_drop, delay, failed joint, failure time, seed]``
+        (:mod:`avsc.sim.faults`).
+    torque_limit : ndarray
+        (n,) saturation [N m] (inf: none).
+    """
 
     T: float
-    """Control period [s]."""
     log_every: int
-    """A log row every ``log_every`` periods."""
     max_speed: float
-    """Joint rate above which the run is diverged [rad/s]."""
     faults: np.ndarray
-    """(7,) ``[q_std, dq_std, p_drop, delay, failed joint, failure time, seed]`` (:mod:`avsc.sim.faults`)."""
     torque_limit: np.ndarray
-    """(n,) saturation [N m] (inf: none)."""
 
 
 class LoopState(NamedTuple):
-    """The state of the loop, updated in place and carried between chunks."""
+    """The state of the loop, updated in place and carried between chunks.
+
+    Attributes
+    ----------
+    q : ndarray
+        (n,) true joint angles [rad].
+    dq : ndarray
+        (n,) true joint rates [rad/s].
+    xm : ndarray
+        (2n,) reference-model state (eq. 8).
+    kappa : ndarray
+        (8,) adaptive gains ``kappa_hat`` (eq. 16).
+    u_hold : ndarray
+        (n,) last torque computed (held when a sample is dropped).
+    u_pending : ndarray
+        (n,) torque waiting one period (one-sample delay).
+    acc : ndarray
+        (2 + n,) control energy, total variation, last applied torque.
+    dkappa : ndarray
+        (8,) last adaptive rates.
+    s : ndarray
+        (n,) last switching vector.
+    """
 
     q: np.ndarray
-    """(n,) true joint angles [rad]."""
     dq: np.ndarray
-    """(n,) true joint rates [rad/s]."""
     xm: np.ndarray
-    """(2n,) reference-model state (eq. 8)."""
     kappa: np.ndarray
-    """(8,) adaptive gains ``kappa_hat`` (eq. 16)."""
     u_hold: np.ndarray
-    """(n,) last torque computed (held when a sample is dropped)."""
     u_pending: np.ndarray
-    """(n,) torque waiting one period (one-sample delay)."""
     acc: np.ndarray
-    """(2 + n,) control energy, total variation, last applied torque."""
     dkappa: np.ndarray
-    """(8,) last adaptive rates."""
     s: np.ndarray
-    """(n,) last switching vector."""

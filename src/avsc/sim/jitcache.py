@@ -90,6 +90,15 @@ def will_compile(dispatcher) -> bool:
     for the current :func:`package_stamp` (a fresh install, or an edited package).  Used to
     say so before a long first call.  It reads numba's cache index through internals; if they
     change, it answers False (nothing is announced) rather than guess.
+
+    Parameters
+    ----------
+    dispatcher : numba CPUDispatcher
+        A compiled kernel declared with ``cache=True``.
+
+    Returns
+    -------
+    bool
     """
     try:
         if dispatcher.overloads:

@@ -135,6 +135,15 @@ def compile_pending(scenario: Scenario) -> bool:
 
     The compiled loop is cached on disk (:mod:`avsc.sim.jitcache`), so this is True on a
     fresh install or after the package changed, and False afterwards.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario; its ``plant.engine`` picks the loop (built-in or MuJoCo).
+
+    Returns
+    -------
+    bool
     """
     from .jitcache import will_compile
 

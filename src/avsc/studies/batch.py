@@ -68,7 +68,20 @@ def _run_one(sc: Scenario, keep: bool) -> RunOutcome:
 
 
 def error_outcome(sc: Scenario, message: str) -> RunOutcome:
-    """The outcome of a run that raised: status ``"error"``, ``message``, NaN metrics of the usual keys."""
+    """The outcome of a run that raised: status ``"error"``, ``message``, NaN metrics of the usual keys.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario that was run.
+    message : str
+        Why the run raised (one line).
+
+    Returns
+    -------
+    RunOutcome
+        Status ``"error"``, wall time 0 s, no result.
+    """
     from ..results.metrics import MetricsAccumulator
     from ..sim.models import column_names
 

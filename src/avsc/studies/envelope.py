@@ -55,7 +55,31 @@ COLUMNS = (
 
 @dataclass(frozen=True)
 class EnvelopeSpec:
-    """The map's axes and the obstacle's motion (module docstring).  Lengths [m], speeds [m/s], times [s]."""
+    """The map's axes and the obstacle's motion (module docstring).  Lengths [m], speeds [m/s], times [s].
+
+    Attributes
+    ----------
+    speeds : tuple of float
+        Peak speeds of the obstacle [m/s], > 0 (one row of the map each).
+    offsets : tuple of float
+        Abscissae ``o`` of the obstacle's approach [m] (one column each).
+    links : tuple of int
+        The links the obstacle constrains (1-based, as ``obstacles.links``).
+    radius : float
+        Obstacle radius [m], > 0.
+    amplitude : float
+        Amplitude of the bounce of eq. (49) [m], > 0.
+    depth : float
+        How far below links 1-2 of ``q_ref`` the obstacle's deepest point lies [m].
+    duration : float
+        Simulated time per cell [s], > 0.
+    track_from : float
+        Time after which the tracking error is judged [s].
+    lost_m : float
+        ``max |x - x_m|`` above which tracking is lost [m], > 0.
+    log_period : float
+        Period of the logged rows [s], > 0 (rounded to a multiple of the control period).
+    """
 
     speeds: tuple = DEFAULT_SPEEDS
     offsets: tuple = DEFAULT_OFFSETS
@@ -80,7 +104,21 @@ class EnvelopeSpec:
 
 
 def link_height(sc, x: float) -> float:
-    """``y`` [m] of links 1-2 of the working posture ``q_ref`` at abscissa ``x`` (nearest point if none)."""
+    """``y`` [m] of links 1-2 of the working posture ``q_ref`` at abscissa ``x`` (nearest point if none).
+
+    Parameters
+    ----------
+    sc : Scenario
+        The base scenario (its link lengths, reference centre and ``criterion.k_q``).
+    x : float
+        Abscissa [m].
+
+    Returns
+    -------
+    float
+        Height of links 1-2 at ``x`` [m], or of their joint nearest to ``x`` when they do not
+        span it.
+    """
     from ..control.hscale import reference_configuration
     from ..robot.kinematics import link_points
 
@@ -93,7 +131,24 @@ def link_height(sc, x: float) -> float:
 
 
 def cell_overrides(spec: EnvelopeSpec, sc, speed: float, offset: float) -> list[str]:
-    """The ``--set`` overrides of one cell of base scenario ``sc``."""
+    """The ``--set`` overrides of one cell of base scenario ``sc``.
+
+    Parameters
+    ----------
+    spec : EnvelopeSpec
+        The map's axes and the obstacle's motion.
+    sc : Scenario
+        The base scenario (its arm and control period).
+    speed : float
+        Peak speed of the obstacle [m/s]; its frequency is ``speed / (pi amplitude)`` [Hz].
+    offset : float
+        Abscissa of the approach [m].
+
+    Returns
+    -------
+    list of str
+        ``obstacles=[...]``, ``simulation.duration`` and ``simulation.log_every`` items.
+    """
     f = speed / (math.pi * spec.amplitude)
     y0 = link_height(sc, offset) - spec.depth
     log_every = max(1, int(round(spec.log_period / sc.simulation.control_period)))
@@ -145,6 +200,25 @@ def run_envelope(
 ) -> list[dict]:
     """Run the map; one row (keys :data:`COLUMNS`) per (speed, offset), speeds outermost.
 
+    Parameters
+    ----------
+    scene : str
+        A built-in scenario name or a TOML path.
+    overrides : sequence of str
+        ``--set`` items applied to the scene before each cell's own.
+    spec : EnvelopeSpec
+        The map's axes and the obstacle's motion.
+    workers : int or None
+        Worker processes (None: :func:`avsc.studies.batch.default_workers`).
+    progress : callable or None
+        ``progress(done, total)`` over the ``2 len(speeds) len(offsets)`` runs.
+
+    Returns
+    -------
+    list of dict
+        One row per cell, keys :data:`COLUMNS` (clearances and errors in mm, speeds in m/s
+        and rad/s, times in s).
+
     Raises
     ------
     avsc.scenario.ScenarioError
@@ -174,7 +248,15 @@ def run_envelope(
 
 
 def write_csv(path: Path, rows: Sequence[dict]) -> None:
-    """One line per cell, columns :data:`COLUMNS`."""
+    """One line per cell, columns :data:`COLUMNS`.
+
+    Parameters
+    ----------
+    path : Path
+        The CSV file (overwritten).
+    rows : sequence of dict
+        The rows of :func:`run_envelope`; floats written with 6 significant digits.
+    """
     with open(path, "w", newline="", encoding="utf-8") as f:
         w = csv.DictWriter(f, fieldnames=COLUMNS)
         w.writeheader()
@@ -183,7 +265,24 @@ def write_csv(path: Path, rows: Sequence[dict]) -> None:
 
 
 def report_section(scene: str, spec: EnvelopeSpec, rows: Sequence[dict], period: float) -> str:
-    """A markdown section: the counts of each outcome and the fastest obstacle avoided at each offset."""
+    """A markdown section: the counts of each outcome and the fastest obstacle avoided at each offset.
+
+    Parameters
+    ----------
+    scene : str
+        The scene's name, for the heading.
+    spec : EnvelopeSpec
+        The map's axes and the obstacle's motion.
+    rows : sequence of dict
+        The rows of :func:`run_envelope`.
+    period : float
+        The control period [s], for the heading.
+
+    Returns
+    -------
+    str
+        The markdown text, ending with a newline.
+    """
     lines = [
         f"## Envelope of the law: `{scene}` at T = {period * 1e3:g} ms",
         "",

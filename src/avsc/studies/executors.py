@@ -60,12 +60,35 @@ def _distributed():
 
 
 def is_dask_client(executor: Any) -> bool:
-    """Whether ``executor`` is a ``dask.distributed.Client`` (without importing Dask)."""
+    """Whether ``executor`` is a ``dask.distributed.Client`` (without importing Dask).
+
+    Parameters
+    ----------
+    executor : object
+        Anything given as an executor (None, a ``concurrent.futures`` executor, a client).
+
+    Returns
+    -------
+    bool
+    """
     return type(executor).__module__.startswith("distributed") and hasattr(executor, "submit")
 
 
 def parse_cluster(spec: str) -> tuple[str, Optional[int]]:
     """``("local", N)`` for ``local:N``, else ``(address, None)``.
+
+    Parameters
+    ----------
+    spec : str
+        The ``--cluster`` value: ``local:N`` (a local cluster of ``N`` workers) or a
+        scheduler address (``tcp://host:8786``).
+
+    Returns
+    -------
+    address : str
+        ``"local"`` or the address as given (stripped).
+    workers : int or None
+        ``N`` for ``local:N``, else None.
 
     Raises
     ------
@@ -175,6 +198,13 @@ def warm_workers(client: Any, sc: "Scenario") -> None:
 
     One worker goes first, so that with a shared Numba cache the others load
     its machine code instead of compiling it too.
+
+    Parameters
+    ----------
+    client : dask.distributed.Client
+        The client; a client already warmed is left alone.
+    sc : Scenario
+        A scenario of the batch, whose kernels the workers compile or load.
     """
     if _warmed.get(client):
         return

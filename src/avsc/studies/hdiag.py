@@ -82,7 +82,19 @@ def h_axis_trace(res: Result, every: int = 1) -> dict:
 
 
 def plot_h_axis(trace: dict, *, axes, label: str = "") -> None:
-    """Draw :func:`h_axis_trace` on four axes: row norms, mobilities, h and s, clearance/curvature."""
+    """Draw :func:`h_axis_trace` on four axes: row norms, mobilities, h and s, clearance/curvature.
+
+    Parameters
+    ----------
+    trace : dict
+        What :func:`h_axis_trace` returns: ``t`` (N,) [s]; ``row_norm``, ``mobility`` (N, n);
+        ``h`` (N, n - 2); ``s`` (N, n); ``clearance`` (N,) [m]; ``curvature`` (N,) [J/rad^2].
+    axes : sequence of 4 matplotlib Axes
+        Row norms of ``Je``; mobilities ``(Je M^-1 Je^T)_rr``; ``h`` and ``s``; clearance [mm]
+        (with the curvature ``N^T H N / |N|^2`` on a twin axis).
+    label : str
+        Title of the first axes ("" for none).
+    """
     t = trace["t"]
     n = trace["row_norm"].shape[1]
     names = ["x", "y"] + (["h"] if n == 3 else [f"h{a + 1}" for a in range(n - 2)])

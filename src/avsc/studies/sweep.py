@@ -266,12 +266,40 @@ def overrides_of(point: dict[str, str]) -> list[str]:
 
 
 def table_header(keys: Sequence[str]) -> list[str]:
-    """Columns of the result table."""
+    """Columns of the result table.
+
+    Parameters
+    ----------
+    keys : sequence of str
+        The swept keys (the columns after ``run``).
+
+    Returns
+    -------
+    list of str
+        ``run``, the keys, ``status``, :data:`METRIC_COLUMNS`, ``wall_time_s``, ``message``.
+    """
     return ["run", *keys, "status", *METRIC_COLUMNS, "wall_time_s", "message"]
 
 
 def table_row(i: int, keys: Sequence[str], point: dict[str, str], out) -> list[Any]:
-    """Row ``i`` of the result table, for run ``i`` at ``point`` with outcome ``out``."""
+    """Row ``i`` of the result table, for run ``i`` at ``point`` with outcome ``out``.
+
+    Parameters
+    ----------
+    i : int
+        Index of the run (its ``run`` column).
+    keys : sequence of str
+        The swept keys.
+    point : dict
+        ``key: value`` text of the run's sweep point (parsed into numbers for the row).
+    out : RunOutcome
+        The run's outcome; ``final_kappa_hat`` is spread over eight columns (NaN-padded).
+
+    Returns
+    -------
+    list
+        The row, in the order of :func:`table_header`.
+    """
     m = out.metrics
     kap = list(m["final_kappa_hat"]) + [math.nan] * (8 - len(m["final_kappa_hat"]))
     vals = {**m, **{f"final_kappa_hat{g + 1}": kap[g] for g in range(8)}}
@@ -301,6 +329,15 @@ class TableWriter:
     (never its trajectory); :meth:`close` writes the rows still waiting, in
     input order, when a sweep stops early (Ctrl-C), so every finished run is kept.
     The text is exactly :func:`to_csv` of the same rows.
+
+    Parameters
+    ----------
+    path : Path
+        The CSV file, created (overwritten) with its header at once.
+    keys : sequence of str
+        The swept keys.
+    points : sequence of dict
+        The sweep points, in run order (``key: value`` text).
     """
 
     def __init__(self, path: Path, keys: Sequence[str], points: Sequence[dict[str, str]]):

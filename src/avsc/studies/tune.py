@@ -139,7 +139,20 @@ def _candidate(raw: dict, items: list[str], label: str) -> Scenario:
 
 
 def check_space(base: Scenario, space: Sequence[Param]) -> None:
-    """Refuse, in one line, a range whose ends do not give a valid scenario (``Lambda1 = -1``)."""
+    """Refuse, in one line, a range whose ends do not give a valid scenario (``Lambda1 = -1``).
+
+    Parameters
+    ----------
+    base : Scenario
+        The base scenario.
+    space : sequence of Param
+        The search space; both ends of every range are tried.
+
+    Raises
+    ------
+    TuneError
+        ``--range KEY=LO:HI: <why>`` for the first end that fails the scenario's validation.
+    """
     raw = base.model_dump(mode="python")
     for p in space:
         for v in (p.lo, p.hi):
@@ -178,7 +191,33 @@ def _distributions(optuna, space: Sequence[Param]) -> dict:
 
 
 def open_study(journal: str | Path, name: str, config: dict, sampler_name: str, seed: Optional[int]):
-    """Create or load study ``name`` in the journal file; refuse a study made for another problem."""
+    """Create or load study ``name`` in the journal file; refuse a study made for another problem.
+
+    Parameters
+    ----------
+    journal : str or Path
+        The Optuna journal file (created with its folder if missing).
+    name : str
+        The study's name in the journal.
+    config : dict
+        The problem the study is made for (scenario hash, space, robust plants, weights,
+        sampler); stored on creation and compared on reuse.
+    sampler_name : str
+        ``"cmaes"`` or ``"tpe"`` (multivariate TPE with a constant liar).
+    seed : int or None
+        The sampler's seed.
+
+    Returns
+    -------
+    optuna.Study
+        A minimising study.
+
+    Raises
+    ------
+    TuneError
+        The journal cannot be opened, or the stored study was made for another ``config``
+        (the message names the differing entries).
+    """
     optuna = _optuna()
     from optuna.storages import JournalStorage
     from optuna.storages.journal import JournalFileBackend
@@ -403,7 +442,23 @@ def _best_value(study) -> float:
 
 
 def trials_table(study, space: Sequence[Param]) -> tuple[list[str], list[list[Any]]]:
-    """``trials.csv``: one row per trial (number, state, score, failure, gains, worst plant's metrics)."""
+    """``trials.csv``: one row per trial (number, state, score, failure, gains, worst plant's metrics).
+
+    Parameters
+    ----------
+    study : optuna.Study
+        The study (every trial, in the journal's order).
+    space : sequence of Param
+        The search space (one column per key).
+
+    Returns
+    -------
+    header : list of str
+        ``trial, state, score, failure``, the searched keys, :data:`SUMMARY_KEYS` and
+        ``duration_s``.
+    rows : list of list
+        One row per trial; NaN where a value is missing (score [m], duration [s]).
+    """
     header = ["trial", "state", "score", "failure", *[p.key for p in space], *SUMMARY_KEYS, "duration_s"]
     rows = []
     for t in study.get_trials(deepcopy=False):

@@ -37,6 +37,20 @@ def tuned_toml(result: TuneResult, extends: str, fixed: Sequence[str] = ()) -> s
 
     Every touched field is written whole from the best scenario (an indexed key such as
     ``controller.alpha.3`` writes the whole ``alpha``; ``obstacles.*`` the whole list).
+
+    Parameters
+    ----------
+    result : TuneResult
+        The finished study (the base and best scenarios, the space, the best trial).
+    extends : str
+        What the written scenario extends (a built-in name or a path).
+    fixed : sequence of str
+        The ``--set`` items (``KEY=VALUE``) the study kept fixed; their keys are written too.
+
+    Returns
+    -------
+    str
+        The TOML text of ``tuned.toml``.
     """
     import tomli_w
 
@@ -73,7 +87,24 @@ def cpu_note() -> dict:
 
 
 def evaluate(result: TuneResult, tuned, workers: Optional[int]) -> dict:
-    """Run the default and the tuned gains on the nominal plant (kept for figures) and on every robust plant."""
+    """Run the default and the tuned gains on the nominal plant (kept for figures) and on every robust plant.
+
+    Parameters
+    ----------
+    result : TuneResult
+        The finished study (base scenario, robust plants, weights).
+    tuned : Scenario
+        The scenario of ``tuned.toml``.
+    workers : int or None
+        Worker processes (None: :func:`avsc.studies.batch.default_workers`).
+
+    Returns
+    -------
+    dict
+        ``{"default": RunOutcome, "tuned": RunOutcome, "plants": [...]}``: the nominal runs
+        (with their results) and, per robust plant, its ``--set`` items, both scores [m], both
+        RMS errors over the second half [m] and both collision flags.
+    """
     base, raw = result.base, result.base.model_dump(mode="python")
     tuned_raw = tuned.model_dump(mode="python")
     scs = []
@@ -100,7 +131,21 @@ def evaluate(result: TuneResult, tuned, workers: Optional[int]) -> dict:
 
 
 def reproduces(result: TuneResult, ev: dict) -> bool:
-    """Whether the runs of ``tuned.toml`` give the best trial's stored numbers exactly."""
+    """Whether the runs of ``tuned.toml`` give the best trial's stored numbers exactly.
+
+    Parameters
+    ----------
+    result : TuneResult
+        The finished study, with the best trial's stored row and plant scores.
+    ev : dict
+        What :func:`evaluate` returned.
+
+    Returns
+    -------
+    bool
+        With robust plants: the tuned plant scores equal the stored ones; otherwise every
+        finite summary metric of the nominal tuned run equals the stored one (bit for bit).
+    """
     row = next(r for r in result.rows if r[0] == result.best_trial)
     if result.plants:
         return [p["tuned_score"] for p in ev["plants"]] == list(result.best_plant_scores)

@@ -86,7 +86,19 @@ PLANT_KEYS = ("robot.link_masses", "robot.link_inertias", "robot.payload_mass",
 
 @dataclass(frozen=True)
 class Param:
-    """One searched key: ``lo <= value <= hi``, log-uniform if ``log``, integers if ``integer``."""
+    """One searched key: ``lo <= value <= hi``, log-uniform if ``log``, integers if ``integer``.
+
+    Attributes
+    ----------
+    key : str
+        Dotted scenario key (``controller.*`` or ``criterion.*``), e.g. ``"controller.alpha"``.
+    lo, hi : float
+        Bounds of the search, in the key's own units, ``lo <= hi``.
+    log : bool
+        Search ``log(value)`` uniformly (``lo > 0``).
+    integer : bool
+        The key is an integer: values are rounded.
+    """
 
     key: str
     lo: float
@@ -116,7 +128,21 @@ class Weights:
 
 @dataclass(frozen=True)
 class Robust:
-    """The robust plants: ``k`` plants drawn from ``seed`` in ``ranges``; the score mode and ``c``."""
+    """The robust plants: ``k`` plants drawn from ``seed`` in ``ranges``; the score mode and ``c``.
+
+    Attributes
+    ----------
+    k : int
+        Number of robust plants (0: the base plant only).
+    seed : int
+        Seed of the plants' draw (:func:`draw_plants`).
+    mode : str
+        ``"worst"`` (the worst plant's ``J``) or ``"mean-std"`` (``mean(J) + c std(J)``).
+    c : float
+        Weight of ``std(J)`` in the ``"mean-std"`` mode.
+    ranges : dict
+        ``name: (lo, hi)`` of each perturbation (:data:`DEFAULT_PERTURB`; see the module docstring).
+    """
 
     k: int = 0
     seed: int = 0
@@ -187,7 +213,20 @@ def build_space(base: dict, ranges: Sequence[str] = (), fixed: Sequence[str] = (
 
 
 def start_point(base: dict, space: Sequence[Param]) -> dict[str, float]:
-    """The base scenario's values clipped into the space: the first trial and CMA-ES's mean."""
+    """The base scenario's values clipped into the space: the first trial and CMA-ES's mean.
+
+    Parameters
+    ----------
+    base : dict
+        The base scenario as a dictionary (``Scenario.model_dump()``).
+    space : sequence of Param
+        The search space (:func:`build_space`).
+
+    Returns
+    -------
+    dict
+        ``key: value`` of every searched key (an int for an integer key).
+    """
     out = {}
     for p in space:
         v = _base_number(_value_at(base, p.key))
@@ -197,7 +236,18 @@ def start_point(base: dict, space: Sequence[Param]) -> dict[str, float]:
 
 
 def gain_items(params: dict[str, Any]) -> list[str]:
-    """The ``--set`` items of one candidate."""
+    """The ``--set`` items of one candidate.
+
+    Parameters
+    ----------
+    params : dict
+        ``key: value`` of the candidate's searched keys.
+
+    Returns
+    -------
+    list of str
+        ``KEY=VALUE`` items, the values as Python literals.
+    """
     return [f"{k}={v!r}" for k, v in params.items()]
 
 
@@ -205,7 +255,21 @@ def gain_items(params: dict[str, Any]) -> list[str]:
 
 
 def run_failure(met: dict, torque_limited: bool) -> str:
-    """Why a run fails the objective ("" if it does not)."""
+    """Why a run fails the objective ("" if it does not).
+
+    Parameters
+    ----------
+    met : dict
+        The run's metrics (:func:`avsc.results.metrics.compute_metrics`).
+    torque_limited : bool
+        Whether ``robot.torque_limits`` is set, so that reaching a limit fails the run.
+
+    Returns
+    -------
+    str
+        ``""``, the run's status (``"diverged"``, ...), ``"non-finite"``, ``"collision"`` or
+        ``"torque limit"``.
+    """
     if met["status"] != "ok":
         return met["status"]
     if not met["all_finite"]:
@@ -218,7 +282,24 @@ def run_failure(met: dict, torque_limited: bool) -> str:
 
 
 def run_score(met: dict, weights: Weights, torque_limited: bool = False) -> tuple[float, str]:
-    """``(J, failure)`` of one run's metrics (:func:`avsc.results.metrics.compute_metrics`); see the module docstring."""
+    """``(J, failure)`` of one run's metrics (:func:`avsc.results.metrics.compute_metrics`); see the module docstring.
+
+    Parameters
+    ----------
+    met : dict
+        The run's metrics (:func:`avsc.results.metrics.compute_metrics`).
+    weights : Weights
+        The objective's weights and the failure penalty.
+    torque_limited : bool
+        Whether ``robot.torque_limits`` is set (see :func:`run_failure`).
+
+    Returns
+    -------
+    J : float
+        The score [m]; ``weights.penalty + min(e, 1 m)`` for a failed run.
+    failure : str
+        Why the run failed (``""`` if it did not).
+    """
     failure = run_failure(met, torque_limited)
     if failure:
         e = met.get("rms_error_m", math.nan)
@@ -229,7 +310,24 @@ def run_score(met: dict, weights: Weights, torque_limited: bool = False) -> tupl
 
 
 def aggregate(scores: Sequence[float], failures: Sequence[str], robust: Robust) -> tuple[float, str]:
-    """One trial's score from its plants' scores (a single run: its own score)."""
+    """One trial's score from its plants' scores (a single run: its own score).
+
+    Parameters
+    ----------
+    scores : sequence of float
+        ``J`` of each plant [m] (:func:`run_score`).
+    failures : sequence of str
+        The failure of each plant (``""`` for a sound one), in the order of ``scores``.
+    robust : Robust
+        The score mode and ``c``.
+
+    Returns
+    -------
+    J : float
+        The trial's score [m]: the worst plant's if any failed.
+    failure : str
+        ``""``, or ``"F/K plants: <first failure>"``.
+    """
     s = np.asarray(scores, float)
     fails = [f for f in failures if f]
     if len(s) == 1:
@@ -245,7 +343,23 @@ def aggregate(scores: Sequence[float], failures: Sequence[str], robust: Robust) 
 
 
 def parse_perturb(items: Sequence[str]) -> dict[str, tuple[float, float]]:
-    """:data:`DEFAULT_PERTURB` updated by ``NAME=LO:HI`` items (``mass_scale=0.8:1.2``)."""
+    """:data:`DEFAULT_PERTURB` updated by ``NAME=LO:HI`` items (``mass_scale=0.8:1.2``).
+
+    Parameters
+    ----------
+    items : sequence of str
+        The ``--perturb`` items; ``NAME`` is a key of :data:`DEFAULT_PERTURB`.
+
+    Returns
+    -------
+    dict
+        ``name: (lo, hi)`` of every perturbation.
+
+    Raises
+    ------
+    TuneError
+        One line naming the item: an unknown name, not ``LO:HI``, or out of range.
+    """
     ranges = dict(DEFAULT_PERTURB)
     for item in items:
         name, _, rest = item.partition("=")
@@ -268,6 +382,19 @@ def draw_plants(base: dict, robust: Robust) -> list[list[str]]:
     """The ``--set`` items of each of the ``robust.k`` plants (keys of :data:`PLANT_KEYS` only).
 
     A pure function of ``robust.seed``, the ranges and the base robot (numpy's PCG64).
+
+    Parameters
+    ----------
+    base : dict
+        The base scenario as a dictionary (``Scenario.model_dump()``); its ``robot`` table
+        gives the nominal masses [kg] and inertias [kg m^2].
+    robust : Robust
+        How many plants, the seed and the ranges.
+
+    Returns
+    -------
+    list of list of str
+        ``robust.k`` lists of ``--set`` items.
     """
     rb = base["robot"]
     n = len(rb["link_lengths"])

@@ -16,6 +16,16 @@ def plot_envelope(rows: Sequence[dict], *, ax, title: str = "") -> None:
 
     Each cell shows the minimum clearance [mm]; a cross marks cells whose
     no-term run (``k_obstacle = 0``) collides.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        The rows of :func:`avsc.studies.envelope.run_envelope` (``speed_m_s``, ``offset_m``,
+        ``outcome``, ``min_clearance_mm``, ``no_term_outcome``).
+    ax : matplotlib Axes
+        Where to draw (the legend goes to its right).
+    title : str
+        The axes' title ("" for none).
     """
     speeds = sorted({r["speed_m_s"] for r in rows})
     offsets = sorted({r["offset_m"] for r in rows})

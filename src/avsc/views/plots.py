@@ -201,6 +201,16 @@ def constrained_pairs(res: Result) -> list[tuple[int, int]]:
 
     These are the links each obstacle lists in ``obstacles.N.links``; the other pairs are
     logged but not constrained.
+
+    Parameters
+    ----------
+    res : Result
+        A run (its scenario's obstacles and the number of joints ``n``).
+
+    Returns
+    -------
+    list of (int, int)
+        ``(obstacle, link)`` pairs, links beyond ``n`` left out.
     """
     return [(j, li - 1) for j, ob in enumerate(res.scenario.obstacles) for li in ob.links if li <= res.n]
 

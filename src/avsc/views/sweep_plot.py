@@ -26,7 +26,19 @@ CLEARANCE_BAR_M = 10e-3
 
 
 def read_table(path: Path) -> dict[str, np.ndarray]:
-    """The columns of a ``sweep.csv``: floats where every cell is a number, else strings."""
+    """The columns of a ``sweep.csv``: floats where every cell is a number, else strings.
+
+    Parameters
+    ----------
+    path : Path
+        A ``sweep.csv`` written by ``avsc sweep``.
+
+    Returns
+    -------
+    dict
+        ``column: (runs,) array``: floats where every cell is a number (SI units, as in the
+    file), else strings.
+    """
     with open(path, encoding="utf-8", newline="") as fh:
         rows = list(csv.DictReader(fh))
     out: dict[str, np.ndarray] = {}
@@ -40,13 +52,33 @@ def read_table(path: Path) -> dict[str, np.ndarray]:
 
 
 def swept_keys(table: dict[str, np.ndarray]) -> list[str]:
-    """The swept keys: the columns between ``run`` and ``status``."""
+    """The swept keys: the columns between ``run`` and ``status``.
+
+    Parameters
+    ----------
+    table : dict
+        The columns of a ``sweep.csv`` (:func:`read_table`).
+
+    Returns
+    -------
+    list of str
+    """
     cols = list(table)
     return cols[cols.index("run") + 1 : cols.index("status")]
 
 
 def meets_bar(table: dict[str, np.ndarray]) -> np.ndarray:
-    """Boolean (runs,): finished, RMS error (2nd half) <= 2 mm, clearance > 10 mm, no collision."""
+    """Boolean (runs,): finished, RMS error (2nd half) <= 2 mm, clearance > 10 mm, no collision.
+
+    Parameters
+    ----------
+    table : dict
+        The columns of a ``sweep.csv`` (:func:`read_table`).
+
+    Returns
+    -------
+    (runs,) bool array
+    """
     rms = table["rms_error_second_half_m"]
     clear = table["min_clearance_m"]
     return ((table["status"] == "ok") & (rms <= RMS_BAR_M) & (clear > CLEARANCE_BAR_M)
@@ -90,7 +122,22 @@ def plot_distribution(values: np.ndarray, bar: float, *, ax, label: str, good_be
 
 
 def plot_map(table: dict[str, np.ndarray], x: str, y: str, *, ax):
-    """Each run at its (x, y) swept values, coloured by its RMS error (2nd half) [mm]; misses of the bar ringed."""
+    """Each run at its (x, y) swept values, coloured by its RMS error (2nd half) [mm]; misses of the bar ringed.
+
+    Parameters
+    ----------
+    table : dict
+        The columns of a ``sweep.csv`` (:func:`read_table`).
+    x, y : str
+        Two numeric swept keys, for the x and y axes.
+    ax : matplotlib Axes
+        Where to draw (a colour bar is added beside it).
+
+    Returns
+    -------
+    matplotlib Axes
+        ``ax``.
+    """
     ok = meets_bar(table)
     rms = table["rms_error_second_half_m"] * 1e3
     from matplotlib.colors import LogNorm
@@ -106,7 +153,20 @@ def plot_map(table: dict[str, np.ndarray], x: str, y: str, *, ax):
 
 
 def robustness_figure(table: dict[str, np.ndarray], title: str = ""):
-    """The figure: RMS error and clearance histograms, and the runs over the first two swept keys."""
+    """The figure: RMS error and clearance histograms, and the runs over the first two swept keys.
+
+    Parameters
+    ----------
+    table : dict
+        The columns of a ``sweep.csv`` (:func:`read_table`).
+    title : str
+        The figure's title ("" for none).
+
+    Returns
+    -------
+    matplotlib Figure
+        Two panels (one swept key or none) or three.
+    """
     import matplotlib.pyplot as plt
 
     keys = [k for k in swept_keys(table) if table[k].dtype.kind == "f"]
@@ -124,6 +184,18 @@ def robustness_figure(table: dict[str, np.ndarray], title: str = ""):
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
+    """The ``python -m avsc.views.sweep_plot`` command (module docstring).
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments (None: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        0, or 2 when the folder holds no ``sweep.csv``.
+    """
     ap = argparse.ArgumentParser(prog="python -m avsc.views.sweep_plot", description=__doc__.splitlines()[0])
     ap.add_argument("sweep_dir", help="a folder written by avsc sweep")
     ap.add_argument("--out", help="figure to write, .png (an .svg next to it); default SWEEP_DIR/robustness.png")

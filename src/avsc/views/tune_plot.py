@@ -43,7 +43,15 @@ def plot_history(header: Sequence[str], rows: Sequence[Sequence], ax: Optional[A
     Parameters
     ----------
     header, rows
-        The trials table (:func:`avsc.studies.tune.trials_table`).
+        The trials table (:func:`avsc.studies.tune.trials_table`); scores in metres, drawn
+        in millimetres.
+    ax : matplotlib Axes, optional
+        Where to draw (None: a new figure).
+
+    Returns
+    -------
+    list
+        The artists drawn.
     """
     ax = _ax(ax)
     num, score, failed, _ = _finished(header, rows)
@@ -64,7 +72,25 @@ def plot_history(header: Sequence[str], rows: Sequence[Sequence], ax: Optional[A
 
 
 def plot_param_scores(header: Sequence[str], rows: Sequence[Sequence], space: Sequence, axes=None) -> list:
-    """Each searched gain against the score (one panel per gain; the best trial ringed)."""
+    """Each searched gain against the score (one panel per gain; the best trial ringed).
+
+    Parameters
+    ----------
+    header, rows
+        The trials table (:func:`avsc.studies.tune.trials_table`); scores in metres, drawn in
+        millimetres. Only complete trials are drawn; failed ones as crosses.
+    space : sequence of Param
+        The searched keys (:class:`avsc.studies.tune_space.Param`), one panel each; a ``log``
+        key gets a log x axis.
+    axes : array of matplotlib Axes, optional
+        At least ``len(space)`` axes (the extra ones are hidden); None: a new figure of up to
+        three columns.
+
+    Returns
+    -------
+    list
+        The artists drawn.
+    """
     k = len(space)
     if axes is None:
         cols = min(3, k)
@@ -94,7 +120,23 @@ def plot_param_scores(header: Sequence[str], rows: Sequence[Sequence], space: Se
 
 def plot_plants(default_mm: Sequence[float], tuned_mm: Sequence[float], ax: Optional[Axes] = None,
                 *, ylabel: str = "RMS error, 2nd half [mm]") -> list:
-    """Default against tuned gains on each robust plant (bars), with each one's worst case as a line."""
+    """Default against tuned gains on each robust plant (bars), with each one's worst case as a line.
+
+    Parameters
+    ----------
+    default_mm, tuned_mm : sequence of float
+        The default and tuned gains' value on each robust plant, in the unit of ``ylabel``
+        (by default the RMS error over the second half [mm]).
+    ax : matplotlib Axes, optional
+        Where to draw (None: a new figure).
+    ylabel : str
+        Label of the y axis (log scale).
+
+    Returns
+    -------
+    list
+        The artists drawn.
+    """
     ax = _ax(ax)
     k = len(default_mm)
     x = np.arange(k)

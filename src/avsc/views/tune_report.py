@@ -16,6 +16,21 @@ def write_figures(folder: Path, result, ev: dict) -> dict[str, Path]:
 
     ``result`` is the study's :class:`~avsc.studies.tune.TuneResult` (read only: a view never
     imports the study); ``ev`` the evaluation of the default and tuned gains.
+
+    Parameters
+    ----------
+    folder : Path
+        The tuning folder the PNG files are written into.
+    result : TuneResult
+        The finished study (trials table, space).
+    ev : dict
+        What :func:`avsc.studies.tune_output.evaluate` returned (the nominal runs with their
+        results, and the robust plants' rows).
+
+    Returns
+    -------
+    dict
+        ``stem: path`` of every figure written.
     """
     figs = {}
     with plt.rc_context(STYLE):
@@ -51,6 +66,24 @@ def write_figures_and_report(folder: Path, result, ev: dict, info: dict, tuned_t
 
     Returns the report's path, or None when ``report`` is False.  A report without figures
     shows the tables only.
+
+    Parameters
+    ----------
+    folder : Path
+        The tuning folder.
+    result : TuneResult
+        The finished study.
+    ev : dict
+        What :func:`avsc.studies.tune_output.evaluate` returned.
+    info : dict
+        The contents of ``tune.json`` (trial counts, wall time [s], objective, nominal
+        metrics of the default and tuned gains, ...).
+    tuned_text : str
+        The text of ``tuned.toml``, shown in the report.
+    figures : bool
+        Draw the figures (:func:`write_figures`).
+    report : bool
+        Write ``report.html``.
     """
     figs = write_figures(folder, result, ev) if figures else {}
     if not report:
