@@ -133,6 +133,8 @@ class Models:
         Log stride in control periods.
     max_speed : float
         Joint rate above which the run counts as diverged [rad/s].
+    max_torque : float
+        Commanded torque above which the run counts as diverged [N m] (not applied).
     faults : (7,) array
         ``[q_std, dq_std, p_drop, delay, failed_joint (0-based, -1 none), t_fail,
         seed]``.
