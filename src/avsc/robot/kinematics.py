@@ -14,6 +14,8 @@ Every function here is compiled with numba and writes into caller-provided
 arrays, so that the closed loop allocates nothing per step.  Thin Python
 wrappers that allocate are given for interactive use and tests.
 """
+# Over 400 lines only with its numpydoc docstrings (every parameter documented, with units and
+# shapes); its code is about 200 lines, which read as one piece.
 from __future__ import annotations
 
 import numpy as np

@@ -27,6 +27,8 @@ What the loader does to the model
   fixed frame such as ``panda_link8`` can be the end effector); visual
   geometry is discarded.
 """
+# Over 400 lines only with its numpydoc docstrings (every parameter documented, with units and
+# shapes); its code is about 290 lines, which read as one piece.
 from __future__ import annotations
 
 import re

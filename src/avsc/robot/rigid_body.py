@@ -29,6 +29,8 @@ Parameters of a robot are packed in a ``(n, 4)`` array ``dyn`` whose columns
 are link length [m], mass [kg], centre-of-mass distance from the joint [m]
 and inertia about the centre of mass [kg m^2] (:func:`avsc.sim.models.link_table`).
 """
+# Over 400 lines only with its numpydoc docstrings (every parameter documented, with units and
+# shapes); its code is about 240 lines, which read as one piece.
 from __future__ import annotations
 
 from typing import NamedTuple

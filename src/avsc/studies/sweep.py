@@ -17,6 +17,8 @@ The table has one row per run: ``run``, the swept keys, ``status``, the scalar
 metrics (:func:`avsc.results.metrics.compute_metrics`, ``final_kappa_hat`` spread
 over eight columns), the simulation wall time and ``message``.
 """
+# Over 400 lines only with its numpydoc docstrings (every parameter documented, with units and
+# shapes); its code is about 210 lines, which read as one piece.
 from __future__ import annotations
 
 import csv

@@ -22,6 +22,8 @@ in the order asked.  The space, the objective and the plants are in
   into the space); CMA-ES then starts from the centre of the space (in log
   scale for log keys) with a step of a sixth of its width.
 """
+# Over 400 lines only with its numpydoc docstrings (every parameter documented, with units and
+# shapes); its code is about 280 lines, which read as one piece.
 from __future__ import annotations
 
 import hashlib

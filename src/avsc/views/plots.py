@@ -9,6 +9,8 @@ itself (Figs. 5, 6, 10) are in :mod:`avsc.views.drawing`.
 :data:`RUN_FIGURES` lists every per-run figure under its stable file stem;
 :func:`save_run_figures` writes them all as ``STEM.png`` and ``STEM.svg``.
 """
+# Over 400 lines only with its numpydoc docstrings (every parameter documented, with units and
+# shapes); its code is about 290 lines, which read as one piece.
 from __future__ import annotations
 
 import os
