@@ -9,7 +9,10 @@ fixed for a run is kept apart from what changes at every sample:
   states at the sample;
 * :class:`ControlState` - the measurements and the controller's own state at one
   sample (inputs);
-* :class:`ControlOut` - what the law writes (outputs).
+* :class:`ControlOut` - what the law writes (outputs);
+* :class:`ControllerModel` - the law with the kinematics, the obstacles' motions and the
+  reference: everything fixed that the controller may know (the simulator's loop and
+  :class:`avsc.Controller` both carry it).
 
 Each field is a float array (or a scalar) of the shape given; the bundles hold
 references, never copies, so building one in compiled code costs nothing.
@@ -42,7 +45,8 @@ class Geometry(NamedTuple):
     L: np.ndarray
     """(n,) link lengths [m]."""
     crit: np.ndarray
-    """(3,) criterion ``[k_q, k_obs, d0]``."""
+    """(5,) criterion ``[c k_q, c k_obs, d0, barrier_power, h_normalize]`` (:func:`avsc.sim.models.criterion_row`;
+    a (3,) row reads as power 3, no normalisation)."""
 
 
 class Obstacles(NamedTuple):
@@ -91,3 +95,20 @@ class ControlOut(NamedTuple):
     """(8,) adaptive rates (zero for the laws that do not adapt)."""
     s: np.ndarray
     """(n,) switching vector (zero for the laws that have none)."""
+
+
+class ControllerModel(NamedTuple):
+    """What the controller may know: its law, the kinematics, the obstacles' motions, the reference."""
+
+    law: Law
+    geometry: Geometry
+    obs_rows: np.ndarray
+    """(m, k) packed obstacle motions (:func:`avsc.control.obstacles.obstacle_state`)."""
+    obs_rad: np.ndarray
+    """(m,) obstacle radii [m]."""
+    obs_mask: np.ndarray
+    """(m, n) 1 where the obstacle constrains the link."""
+    path: np.ndarray
+    """Packed desired path (:mod:`avsc.control.reference`)."""
+    ref_model: np.ndarray
+    """(3,) ``[a1, a2, b]`` of the reference model (eq. 8)."""

@@ -2,7 +2,8 @@
 
 As in pinocchio's ``Model``/``Data`` and MuJoCo's ``mjModel``/``mjData``:
 
-* :class:`ControllerModel` - what the controller may know, fixed for a run;
+* :class:`ControllerModel` - what the controller may know, fixed for a run
+  (defined in :mod:`avsc.control.bundles`, which the deployed controller shares);
 * :class:`PlantModel` - the true plant, fixed for a run (simulator only);
 * :class:`LoopSettings` - the loop's period, logging, limits and faults;
 * :class:`LoopState` - everything the loop changes, carried between chunks.
@@ -18,24 +19,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..control.bundles import Geometry, Law
-
-
-class ControllerModel(NamedTuple):
-    """What the controller may know: its law, the kinematics, the obstacles' motions, the reference."""
-
-    law: Law
-    geometry: Geometry
-    obs_rows: np.ndarray
-    """(m, k) packed obstacle motions (:func:`avsc.control.obstacles.obstacle_state`)."""
-    obs_rad: np.ndarray
-    """(m,) obstacle radii [m]."""
-    obs_mask: np.ndarray
-    """(m, n) 1 where the obstacle constrains the link."""
-    path: np.ndarray
-    """Packed desired path (:mod:`avsc.control.reference`)."""
-    ref_model: np.ndarray
-    """(3,) ``[a1, a2, b]`` of the reference model (eq. 8)."""
+from ..control.bundles import ControllerModel, Geometry, Law  # noqa: F401 (re-exported)
 
 
 class PlantModel(NamedTuple):

@@ -32,7 +32,8 @@ bit-identical to the allocating forms (``tests/test_loop_kernels.py``).
 """
 # One piece on purpose (~430 lines): the step kernels (steps 1-5 above), their workspaces and
 # run_chunk_ws, which inlines them, are one algorithm read top to bottom; the other plants
-# (engines/) call the same step kernels.
+# (engines/) call the same step kernels, and the controller side of a period is
+# avsc.control.step, which avsc.Controller runs too.
 from __future__ import annotations
 
 from typing import NamedTuple
@@ -40,19 +41,11 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from ..control.bundles import ControlOut, ControlState, Obstacles
-from ..control.controllers.dispatch import control
-from ..control.criterion import ExtendedWork, extended_state_into, extended_state_ws, extended_workspace
+from ..control.criterion import extended_state_into
+from ..control.step import ControllerWork, advance_ws, controller_workspace, law_ws, sense_ws  # noqa: F401 (re-exported)
 from .faults import hash_normal, hash_uniform, sample_dropped  # noqa: F401 (hash_uniform re-exported)
 from ..control.obstacles import obstacle_state
-from ..control.reference import (
-    ReferenceWork,
-    desired_into,
-    reference_input_into,
-    reference_input_ws,
-    reference_step_ws,
-    reference_workspace,
-)
+from ..control.reference import desired_into, reference_input_into
 from ..robot.kinematics import link_points_into, segment_distance
 from ..robot.plant import Rk4Work, rk4_step_ws, rk4_workspace
 from .borrow import borrowed
@@ -60,51 +53,6 @@ from .borrow import borrowed
 STATUS_OK = 0
 STATUS_NONFINITE = 1
 STATUS_SPEED = 2
-
-
-class ControllerWork(NamedTuple):
-    """Scratch arrays of the controller side of the loop (see :func:`controller_workspace`).
-
-    :func:`run_chunk` allocates one per call, so the steps allocate nothing.
-    """
-
-    qm: np.ndarray  # (n,) measured q
-    dqm: np.ndarray  # (n,) measured dq
-    Xdot: np.ndarray  # (n,)
-    Je: np.ndarray  # (n, n)
-    clear: np.ndarray  # (m, n)
-    xs: np.ndarray  # (2n,) [X; Xdot]
-    r: np.ndarray  # (n,) reference input r(kT), reused by the reference-model step
-    Xd: np.ndarray  # (n,) desired Xd(kT), Xd', Xd'' (r's by-products, reused by the log)
-    dXd: np.ndarray
-    ddXd: np.ndarray
-    u: np.ndarray  # (n,)
-    ustar: np.ndarray  # (n,)
-    Plog: np.ndarray  # (n+1, 2) true link points, for the log
-    ext: ExtendedWork
-    ref: ReferenceWork
-
-
-@njit(cache=True)
-def controller_workspace(n, m):
-    """Allocate the scratch arrays of :func:`controller_sample_ws` for ``n`` joints, ``m`` obstacles."""
-    return ControllerWork(
-        np.empty(n),
-        np.empty(n),
-        np.empty(n),
-        np.empty((n, n)),
-        np.empty((m, n)),
-        np.empty(2 * n),
-        np.empty(n),
-        np.empty(n),
-        np.empty(n),
-        np.empty(n),
-        np.empty(n),
-        np.empty(n),
-        np.empty((n + 1, 2)),
-        extended_workspace(n, m),
-        reference_workspace(n),
-    )
 
 
 @njit(cache=True)
@@ -139,11 +87,7 @@ def controller_sample_ws(k, ctrl, loopset, state, tau, opos, ovel, X, ws):
     Leaves ``r(kT)`` and ``Xd(kT)`` in ``ws`` for :func:`advance_controller_state_ws`
     and :func:`log_sample_ws`.
     """
-    L = ctrl.geometry.L
-    crit = ctrl.geometry.crit
     obs_rows = ctrl.obs_rows
-    obs_rad = ctrl.obs_rad
-    obs_mask = ctrl.obs_mask
     T = loopset.T
     faults = loopset.faults
     torque_limit = loopset.torque_limit
@@ -168,15 +112,7 @@ def controller_sample_ws(k, ctrl, loopset, state, tau, opos, ovel, X, ws):
             dqm[i] += dq_std * hash_normal(seed, k, n + i)
     dropped = sample_dropped(seed, k, n, faults[2])
     # 2. controller: measurements, kinematics, reference (and an estimated model for model-based laws)
-    Xdot = ws.Xdot
-    Je = ws.Je
-    extended_state_ws(L, qm, dqm, opos, ovel, obs_rad, obs_mask, crit, X, Xdot, Je, ws.clear, ws.ext, False)
-    xs = ws.xs
-    for i in range(n):
-        xs[i] = X[i]
-        xs[n + i] = Xdot[i]
-    r = ws.r
-    reference_input_ws(ctrl.path, ctrl.ref_model, t, r, ws.Xd, ws.dXd, ws.ddXd)
+    sense_ws(ctrl, t, qm, dqm, opos, ovel, X, ws)
     u = ws.u
     if dropped:
         for i in range(n):
@@ -184,13 +120,7 @@ def controller_sample_ws(k, ctrl, loopset, state, tau, opos, ovel, X, ws):
         for g in range(8):
             dkappa[g] = 0.0
     else:
-        control(
-            ctrl.law,
-            ctrl.geometry,
-            Obstacles(opos, ovel, obs_rad, obs_mask),
-            ControlState(t, qm, dqm, xs, Je, xm, r, kappa),
-            ControlOut(u, ws.ustar, dkappa, s),
-        )
+        law_ws(ctrl, t, qm, dqm, opos, ovel, xm, kappa, u, dkappa, s, ws)
         for i in range(n):
             u_hold[i] = u[i]
     # 3. actuation: delay, saturation, failure; held over the period
@@ -294,15 +224,7 @@ def advance_controller_state(k, ctrl, loopset, state):
 @njit(cache=True, inline="always")
 def advance_controller_state_ws(k, ctrl, loopset, state, ws):
     """:func:`advance_controller_state` after :func:`controller_sample_ws` at the same ``k`` (uses its ``ws.r``)."""
-    T = loopset.T
-    xm = state.xm
-    kappa = state.kappa
-    dkappa = state.dkappa
-    reference_step_ws(ctrl.path, ctrl.ref_model, k * T, T, xm, ws.r, ws.ref)
-    for g in range(8):
-        kappa[g] += T * dkappa[g]
-        if kappa[g] < 0.0:
-            kappa[g] = 0.0
+    advance_ws(ctrl.path, ctrl.ref_model, k * loopset.T, loopset.T, state.xm, state.kappa, state.dkappa, ws.r, ws.ref)
 
 
 @njit(cache=True)

@@ -1,0 +1,150 @@
+"""The controller's side of one control period, shared by the loop and :class:`avsc.Controller`.
+
+Three compiled pieces, inlined into their callers (:func:`avsc.sim.loop.run_chunk_ws`
+and :func:`avsc.control.deployed.controller_step`), so that the simulator and a
+deployed controller run the same machine code path:
+
+* :func:`sense_ws`: from measured ``q, dq`` and obstacle states, the extended
+  state ``X, Xdot`` and Jacobian ``Je`` (eqs. 1-3), ``xs = [X; Xdot]`` and the
+  reference input ``r(t)`` with ``Xd(t)`` (eq. 8);
+* :func:`law_ws`: the registered law (:func:`avsc.control.controllers.dispatch.control`):
+  torques ``u`` (n,) and adaptive rates ``dkappa`` (8,);
+* :func:`advance_ws`: the reference model with RK4 and ``kappa_hat`` with
+  forward Euler (clamped at 0) over ``dt``.
+
+Nothing here knows the plant: ``ctrl`` is a :class:`~avsc.control.bundles.ControllerModel`
+(the law with its parameters and, for model-based laws, the *estimated* model; the
+kinematics and criterion; the obstacles' radii and masks; the reference).
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from .bundles import ControlOut, ControlState, Obstacles
+from .controllers.dispatch import control
+from .criterion import ExtendedWork, extended_state_ws, extended_workspace
+from .reference import ReferenceWork, reference_input_ws, reference_step_ws, reference_workspace
+
+
+class ControllerWork(NamedTuple):
+    """Scratch arrays of the controller side of one period (see :func:`controller_workspace`).
+
+    :func:`avsc.sim.loop.run_chunk` allocates one per call, so the steps allocate nothing.
+    """
+
+    qm: np.ndarray  # (n,) measured q
+    dqm: np.ndarray  # (n,) measured dq
+    Xdot: np.ndarray  # (n,)
+    Je: np.ndarray  # (n, n)
+    clear: np.ndarray  # (m, n)
+    xs: np.ndarray  # (2n,) [X; Xdot]
+    r: np.ndarray  # (n,) reference input r(t), reused by the reference-model step
+    Xd: np.ndarray  # (n,) desired Xd(t), Xd', Xd'' (r's by-products, reused by the log)
+    dXd: np.ndarray
+    ddXd: np.ndarray
+    u: np.ndarray  # (n,)
+    ustar: np.ndarray  # (n,)
+    Plog: np.ndarray  # (n+1, 2) true link points, for the log
+    ext: ExtendedWork
+    ref: ReferenceWork
+
+
+@njit(cache=True)
+def controller_workspace(n, m):
+    """Allocate the scratch arrays of the controller side for ``n`` joints, ``m`` obstacles."""
+    return ControllerWork(
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty((n, n)),
+        np.empty((m, n)),
+        np.empty(2 * n),
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty((n + 1, 2)),
+        extended_workspace(n, m),
+        reference_workspace(n),
+    )
+
+
+@njit(cache=True, inline="always")
+def sense_ws(ctrl, t, qm, dqm, opos, ovel, X, ws):
+    """Extended state from measurements and the reference at ``t`` [s]; allocates nothing.
+
+    Parameters
+    ----------
+    ctrl : ControllerModel
+        What the controller may know (:mod:`avsc.control.bundles`).
+    t : float
+        Sampling time [s].
+    qm, dqm : (n,) float arrays
+        Measured joint positions [rad] and rates [rad/s].
+    opos, ovel : (m, 2) float arrays
+        Obstacle centres [m] and velocities [m/s] at ``t``.
+    X : (n,) float array, out
+        Extended position ``[x; h]`` (eqs. 1-2).
+    ws : ControllerWork
+        Receives ``Xdot, Je, clear, xs``, ``r(t)`` and ``Xd(t), Xd', Xd''``.
+    """
+    geo = ctrl.geometry
+    extended_state_ws(
+        geo.L, qm, dqm, opos, ovel, ctrl.obs_rad, ctrl.obs_mask, geo.crit, X, ws.Xdot, ws.Je, ws.clear, ws.ext, False
+    )
+    n = qm.shape[0]
+    xs = ws.xs
+    Xdot = ws.Xdot
+    for i in range(n):
+        xs[i] = X[i]
+        xs[n + i] = Xdot[i]
+    reference_input_ws(ctrl.path, ctrl.ref_model, t, ws.r, ws.Xd, ws.dXd, ws.ddXd)
+
+
+@njit(cache=True, inline="always")
+def law_ws(ctrl, t, qm, dqm, opos, ovel, xm, kappa, u, dkappa, s, ws):
+    """The registered law after :func:`sense_ws` at the same ``t``.
+
+    Writes ``u`` (n,) [N m], ``dkappa`` (8,) and ``s`` (n,) from the measurements,
+    ``ws.xs, ws.Je, ws.r``, the reference-model state ``xm`` (2n,) and ``kappa`` (8,).
+    """
+    control(
+        ctrl.law,
+        ctrl.geometry,
+        Obstacles(opos, ovel, ctrl.obs_rad, ctrl.obs_mask),
+        ControlState(t, qm, dqm, ws.xs, ws.Je, xm, ws.r, kappa),
+        ControlOut(u, ws.ustar, dkappa, s),
+    )
+
+
+@njit(cache=True, inline="always")
+def advance_ws(path, ref_model, t, dt, xm, kappa, dkappa, r0, ref_ws):
+    """Advance the reference model (RK4, eq. 8) and ``kappa_hat`` (Euler, clamped at 0) from ``t`` to ``t + dt``.
+
+    Parameters
+    ----------
+    path, ref_model : float arrays
+        Packed desired path (8,) and reference model ``[a1, a2, b]`` (3,).
+    t, dt : float
+        Start time and step [s].
+    xm : (2n,) float array, in/out
+        Reference-model state ``[Xm; Xm']``.
+    kappa : (8,) float array, in/out
+        Adaptive gains ``kappa_hat``.
+    dkappa : (8,) float array
+        Their rates (eq. 16), held over the step.
+    r0 : (n,) float array
+        ``r(t)``.
+    ref_ws : ReferenceWork
+        Scratch arrays.
+    """
+    reference_step_ws(path, ref_model, t, dt, xm, r0, ref_ws)
+    for g in range(8):
+        kappa[g] += dt * dkappa[g]
+        if kappa[g] < 0.0:
+            kappa[g] = 0.0
