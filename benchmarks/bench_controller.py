@@ -28,7 +28,7 @@ from numba import njit
 from common import load_average, machine, repeat, save, summary
 
 from avsc.sim import loop
-from avsc.sim.borrow import borrowed
+from avsc.control.borrow import borrowed
 from avsc.sim.models import build_models, column_names
 from avsc.robot.plant import rk4_step_ws
 from avsc.scenario import load_scenario

@@ -21,6 +21,7 @@ from .results.result import Result, load_run  # noqa: E402
 from .results.metrics import compute_metrics  # noqa: E402
 from .studies.batch import RunOutcome, simulate_many  # noqa: E402
 from .studies.tune import tune  # noqa: E402  (optuna is imported only when a study runs)
+from .deploy.controller import Controller  # noqa: E402
 
 __all__ = [
     "Scenario",
@@ -33,5 +34,6 @@ __all__ = [
     "load_run",
     "compute_metrics",
     "tune",
+    "Controller",
 ]
 __version__ = "0.1.0"

@@ -26,7 +26,7 @@ Speed.  Each step kernel has an allocating form (``controller_sample``,
 ``log_sample``, ``advance_controller_state``; convenient from Python) and a
 ``*_ws`` form that takes preallocated scratch arrays (:func:`loop_workspace`)
 and allocates nothing.  :func:`run_chunk_ws` uses the latter through borrowed
-views (:mod:`avsc.sim.borrow`), and the ``*_ws`` kernels are inlined into it, so
+views (:mod:`avsc.control.borrow`), and the ``*_ws`` kernels are inlined into it, so
 that a step costs no heap allocation and no reference counting; the result is
 bit-identical to the allocating forms (``tests/test_loop_kernels.py``).
 """
@@ -48,7 +48,7 @@ from ..control.obstacles import obstacle_state
 from ..control.reference import desired_into, reference_input_into
 from ..robot.kinematics import link_points_into, segment_distance
 from ..robot.plant import Rk4Work, rk4_step_ws, rk4_workspace
-from .borrow import borrowed
+from ..control.borrow import borrowed
 
 STATUS_OK = 0
 STATUS_NONFINITE = 1
@@ -297,7 +297,7 @@ def loop_workspace(n, m):
 def run_chunk_ws(k0, k1, ctrl, plant, loopset, state, log, ws):
     """:func:`run_chunk` with scratch arrays ``ws`` (:func:`loop_workspace`); the steps allocate nothing.
 
-    Every array is used through a borrowed view (:func:`avsc.sim.borrow.borrowed`):
+    Every array is used through a borrowed view (:func:`avsc.control.borrow.borrowed`):
     the caller keeps the arguments alive for the whole call.
     """
     ctrl = borrowed(ctrl)

@@ -1,0 +1,196 @@
+"""``avsc.Controller``: the law as a step, outside the simulator.
+
+The reference is :func:`avsc.simulate`: a plain Python loop of ``Controller.step``,
+the scenario's plant (the compiled RK4 step) and the zero-order hold must give
+the same trajectory.  The other tests pin the step's contract: no allocation,
+one-line refusals, never a non-finite torque, resumable state, no plant inside.
+"""
+from __future__ import annotations
+
+import tracemalloc
+
+import numpy as np
+import pytest
+from numba.core.runtime import nrt, rtsys
+
+_nrt = nrt._nrt  # NRT allocation counters (numba.core.runtime.nrt)
+
+from avsc import load_scenario, simulate
+from avsc.deploy.controller import Controller
+from avsc.control.controllers import CONTROLLERS
+from avsc.sim.models import build_models
+from avsc.control.obstacles import obstacle_state
+from avsc.control.reference import reference_input, reference_step
+from avsc.robot.plant import rk4_step
+
+
+def _python_loop(sc):
+    """Controller.step + the scenario's plant + zero-order hold, in Python; logged like ``trajectory.csv``."""
+    md = build_models(sc)
+    ctl = Controller.from_scenario(sc)
+    q, dq = md.q0.copy(), md.dq0.copy()
+    ctl.reset(q, dq, 0.0)
+    opos, ovel = np.empty((md.m, 2)), np.empty((md.m, 2))
+    rows = []
+    for k in range(md.n_steps):
+        t = k * md.T
+        for j in range(md.m):
+            obstacle_state(md.obs_rows[j], t, opos[j], ovel[j])
+        tau = ctl.step(t, q, dq, opos, ovel)
+        if k % md.log_every == 0:
+            st = ctl.state()
+            rows.append(np.concatenate([[t], q, dq, tau, st["xm"][:2], ctl.s, st["kappa_hat"]]))
+        rk4_step(md.plant_dyn, md.plant_g, md.plant_visc, md.plant_coul, md.plant_vc, q, dq, tau, md.T, md.substeps)
+    return np.array(rows)
+
+
+def _columns(n):
+    return (["t"] + [f"q{i + 1}" for i in range(n)] + [f"dq{i + 1}" for i in range(n)] + [f"tau{i + 1}" for i in range(n)]
+            + ["x_m", "y_m"] + [f"s{i + 1}" for i in range(n)] + [f"kappa_hat{g + 1}" for g in range(8)])
+
+
+@pytest.mark.parametrize(
+    "name, duration",
+    [("paper", 1.5), ("paper-1khz", 1.5), ("paper-intrude", 6.0), ("fast-obstacle", 0.3)],
+)
+def test_python_loop_of_controller_step_reproduces_avsc_run(name, duration):
+    # paper-intrude has the default criterion (quartic barrier, state-dependent scale of h);
+    # fast-obstacle has torque limits
+    sc = load_scenario(name, [f"simulation.duration={duration}"])
+    res = simulate(sc)
+    mine = _python_loop(sc)
+    ref = res.block(*_columns(sc.robot.n))
+    assert mine.shape == ref.shape and res.status == "ok"
+    assert np.abs(mine - ref).max() <= 1e-12
+    assert np.abs(ref[:, 7:10]).max() > 1.0  # the torques are not trivially zero
+    if name == "paper-intrude":  # the obstacle term of the criterion is active
+        clear = res.block(*[f"clearance{j + 1}_{i + 1}" for j in range(len(sc.obstacles)) for i in range(sc.robot.n)])
+        assert clear.min() < sc.criterion.d0
+
+
+@pytest.mark.parametrize("law", sorted(CONTROLLERS))
+def test_every_registered_law_reproduces_avsc_run(law):
+    sc = load_scenario("paper", ["simulation.duration=0.3", f"controller.name={law!r}".replace("'", '"')])
+    res = simulate(sc)
+    mine = _python_loop(sc)
+    ref = res.block(*_columns(sc.robot.n))
+    assert np.abs(mine - ref).max() <= 1e-12
+
+
+def _ready(name="paper"):
+    sc = load_scenario(name)
+    ctl = Controller.from_scenario(sc)
+    q = np.array(sc.robot.q0, float)
+    dq = np.zeros(3)
+    op, ov = np.array([[1.0, 0.5]]), np.zeros((1, 2))
+    ctl.reset(q, dq, 0.0)
+    return ctl, q, dq, op, ov
+
+
+def test_step_allocates_nothing_and_returns_its_own_buffer():
+    ctl, q, dq, op, ov = _ready()
+    T = ctl.T
+    first = ctl.step(0.0, q, dq, op, ov)
+    for k in range(1, 50):  # warm up
+        ctl.step(k * T, q, dq, op, ov)
+    _nrt.memsys_enable_stats()
+    stats0 = rtsys.get_allocation_stats()
+    tracemalloc.start()
+    c0, _ = tracemalloc.get_traced_memory()
+    for k in range(50, 5050):
+        tau = ctl.step(k * T, q, dq, op, ov)
+        assert tau is first
+    c1, _ = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    stats1 = rtsys.get_allocation_stats()
+    _nrt.memsys_disable_stats()
+    # the compiled step allocates no array; numba wraps each of its 7 array arguments
+    # (buffer, offsets, shapes, q, dq, obs_pos, obs_vel) in a MemInfo on every call, freed on return
+    assert stats1.alloc - stats0.alloc <= 7 * 5000
+    assert stats1.alloc - stats1.free == stats0.alloc - stats0.free
+    assert c1 - c0 < 1024  # no Python-side growth over 5000 steps
+
+
+def test_bad_measurements_are_refused_in_one_line_and_change_nothing():
+    ctl, q, dq, op, ov = _ready()
+    ctl.step(0.0, q, dq, op, ov)
+    before = ctl.state()
+    cases = [
+        ((ctl.T, q[:2], dq, op, ov), "q: expected shape (3,)"),
+        ((ctl.T, q, dq, op[:, :1], ov), "obs_pos: expected shape (1, 2)"),
+        ((ctl.T, q, np.array([0.0, np.nan, 0.0]), op, ov), "dq: non-finite"),
+        ((ctl.T, q, dq, op, np.array([[np.inf, 0.0]])), "obs_vel: non-finite"),
+        ((-ctl.T, q, dq, op, ov), "is before the previous call"),
+        ((float("nan"), q, dq, op, ov), "is before the previous call"),
+        ((5.0, q, dq, op, ov), "exceeds max_gap"),
+    ]
+    for args, msg in cases:
+        with pytest.raises(ValueError, match=msg.replace("(", r"\(").replace(")", r"\)")) as ei:
+            ctl.step(*args)
+        assert "\n" not in str(ei.value)
+        after = ctl.state()
+        for key in before:
+            assert np.array_equal(before[key], after[key]), (msg, key)
+    with pytest.raises(ValueError, match="call reset"):
+        Controller.from_scenario(load_scenario("paper")).step(0.0, q, dq, op, ov)
+
+
+def test_a_non_finite_law_output_holds_the_last_finite_torque():
+    ctl, q, dq, op, ov = _ready()
+    good = ctl.step(0.0, q, dq, op, ov).copy()
+    st = ctl.state()
+    st["xm"][:] = 1e308  # an absurd reference-model state: the law overflows
+    ctl.set_state(st)
+    tau = ctl.step(ctl.T, q, dq, op, ov)
+    assert ctl.held_count == 1
+    assert np.isfinite(tau).all() and np.array_equal(tau, good)
+    assert np.array_equal(ctl.state()["dkappa"], np.zeros(8))
+
+
+def test_state_round_trip_resumes_bit_for_bit():
+    sc = load_scenario("paper")
+    ctl, q, dq, op, ov = _ready()
+    rng = np.random.default_rng(0)
+    meas = [(q + 0.01 * rng.standard_normal(3), 0.1 * rng.standard_normal(3)) for _ in range(60)]
+    T = ctl.T
+    for k in range(30):
+        ctl.step(k * T, *meas[k], op, ov)
+    saved = ctl.state()
+    a = [ctl.step(k * T, *meas[k], op, ov).copy() for k in range(30, 60)]
+    other = Controller.from_scenario(sc)
+    other.set_state(saved)
+    b = [other.step(k * T, *meas[k], op, ov).copy() for k in range(30, 60)]
+    assert np.array_equal(np.array(a), np.array(b))
+    assert np.array_equal(ctl.state()["kappa_hat"], other.state()["kappa_hat"])
+
+
+def test_a_longer_gap_is_integrated_in_periods_with_the_rates_held():
+    ctl, q, dq, op, ov = _ready()
+    T = ctl.T
+    ctl.step(0.0, q, dq, op, ov)
+    st = ctl.state()
+    ctl.step(3 * T, q, dq, op, ov)
+    xm = st["xm"].copy()
+    for i in range(3):  # the reference model (eq. 8) alone, RK4 period by period
+        reference_step(ctl._v["path"].copy(), ctl._v["ref_model"].copy(), i * T, T, xm)  # in place
+    np.testing.assert_allclose(ctl.state()["xm"], xm, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ctl.state()["kappa_hat"], np.maximum(st["kappa_hat"] + 3 * T * st["dkappa"], 0.0),
+                               rtol=1e-13, atol=0)
+    assert reference_input(ctl._v["path"], ctl._v["ref_model"], 0.0).shape == (1, 3)
+
+
+def test_the_controller_never_sees_the_plant():
+    """Changing the plant's masses, friction and payload leaves a model-free controller's torques unchanged."""
+    base = load_scenario("paper")
+    other = load_scenario("paper", ["robot.viscous_friction=[3.0, 2.0, 1.0]", "robot.coulomb_friction=0.4",
+                                    "robot.payload_mass=2.5"])
+    assert not np.array_equal(build_models(base).plant_dyn, build_models(other).plant_dyn)
+    outs = []
+    for sc in (base, other):
+        ctl = Controller.from_scenario(sc)
+        q = np.array(sc.robot.q0, float)
+        ctl.reset(q, np.zeros(3))
+        outs.append([ctl.step(k * ctl.T, q + 0.01 * k, np.full(3, 0.1), np.array([[1.0, 0.5]]), np.zeros((1, 2))).copy()
+                     for k in range(20)])
+    assert np.array_equal(np.array(outs[0]), np.array(outs[1]))
+    assert np.abs(np.array(outs[0])).max() > 0.0
