@@ -18,6 +18,7 @@ BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
         ("bench_batch.py", ["--count", "2", "--workers", "2"]),
         ("bench_cluster.py", ["--count", "4"]),
         ("bench_scaling.py", []),
+        ("bench_step.py", ["--calls", "500"]),
     ],
 )
 def test_benchmark_script_runs(tmp_path, script, extra):
@@ -29,5 +30,7 @@ def test_benchmark_script_runs(tmp_path, script, extra):
     if script == "bench_closed_loop.py":
         assert res["max_xy_deviation_b_vs_a_m"] < 1e-9  # MuJoCo integrates the same arm
         assert res["max_rel_deviation_c_vs_a"] < 1e-9
+    if script == "bench_step.py":
+        assert res["step_along_trajectory"]["calls"] == 500 and res["law_us"] > 0
     if script == "bench_scaling.py":
         assert [r["status"] for r in res["rows"]] == ["ok"] * 4

@@ -133,6 +133,19 @@ def test_no_controller_module_imports_the_plant():
         assert not {m for m in reached if m.startswith(("avsc.robot.plant", "avsc.sim."))}, f"{mod} reaches the plant"
 
 
+def test_the_deployed_controller_never_reaches_the_plant():
+    # avsc drive runs Controller in its own process: nothing it can import steps a plant
+    # (sim.models packs the scenario, of which Controller.from_scenario keeps the controller's side;
+    # the rigid-body dynamics are reached as the model-based baselines' *estimated* model)
+    for mod in ("avsc.deploy.controller", "avsc.deploy.drive", "avsc.control.deployed", "avsc.control.step"):
+        reached = _reach(mod)
+        assert "avsc.control.step" in reached
+        bad = {m for m in reached if m.startswith(("avsc.robot.plant", "avsc.sim.loop",
+                                                   "avsc.sim.simulate", "avsc.sim.engines", "avsc.sim.spatial_loop"))}
+        assert not bad, f"{mod} reaches {sorted(bad)}"
+    assert "avsc.robot.plant" in _reach("avsc.deploy.robot")  # the guard can fail
+
+
 def test_the_compiled_core_never_imports_studies_views_cli_or_report():
     mods = _modules("robot", "control", "sim")
     assert "avsc.sim.loop" in mods and "avsc.robot.kinematics" in mods

@@ -26,6 +26,10 @@
 ``avsc envelope SCENARIO [--speeds ...] [--offsets ...] [--out DIR] [--set ...]``
     Map obstacle speed against approach offset (:mod:`avsc.studies.envelope`): avoided,
     collided, lost tracking or diverged per cell; a CSV, a heat map and a report section.
+``avsc robot SCENARIO --listen 127.0.0.1:PORT --token-file PATH [--out DIR] [--watchdog N]``
+    The scenario's plant in real time at the control rate, driven over UDP (:mod:`avsc.deploy`).
+``avsc drive SCENARIO --robot udp://127.0.0.1:PORT --token-file PATH [--out DIR]``
+    :class:`avsc.Controller` against such a robot, with nothing but its packets (:mod:`avsc.cli.deploy`).
 ``avsc stability SCENARIO [--out DIR] [--periods-ms ...] [--key KEY] [--values ...]``
     Map stability over the control period against a scenario key (default
     ``criterion.h_scale``): a CSV and a heat-map figure.
@@ -487,6 +491,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .envelope import add_envelope_parser
 
     add_envelope_parser(sub)
+    from .deploy import add_deploy_parsers
+
+    add_deploy_parsers(sub)
     return p
 
 

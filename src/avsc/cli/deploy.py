@@ -1,0 +1,92 @@
+"""``avsc robot`` and ``avsc drive``: the plant in real time and :class:`avsc.Controller` against it.
+
+See :mod:`avsc.deploy`.  Both write a run folder in the format of ``avsc run``
+(default ``runs/NAME-robot`` and ``runs/NAME-drive``, numbered if taken, as
+:mod:`avsc.cli.folders` says).
+"""
+from __future__ import annotations
+
+import argparse
+
+def cmd_robot(args: argparse.Namespace) -> int:
+    """Serve the scenario's plant over UDP until its duration ends or the watchdog stops it."""
+    from ..deploy.protocol import parse_address
+    from ..deploy.robot import DeployError, run_robot
+    from ..scenario import load_scenario
+    from .folders import output_folder
+    from .main import EXIT_DIVERGED, EXIT_OK, CliError
+
+    try:
+        host, port = parse_address(args.listen)
+    except ValueError as exc:
+        raise CliError(f"--listen {exc}") from None
+    sc = load_scenario(args.scenario, args.set)
+    out = output_folder(args.out, args.scenario, "-robot", quiet=args.quiet)
+    try:
+        rep = run_robot(sc, host, port, token_file=args.token_file, out=out, allow_remote=args.allow_remote,
+                        watchdog=args.watchdog, realtime=args.realtime, figures=not (args.no_figures or args.no_report),
+                        report=not args.no_report, quiet=args.quiet)
+    except DeployError as exc:
+        raise CliError(str(exc)) from None
+    return EXIT_OK if rep["status"] == "ok" else EXIT_DIVERGED
+
+
+def cmd_drive(args: argparse.Namespace) -> int:
+    """Run the scenario's controller against an ``avsc robot``."""
+    from ..deploy.drive import run_drive
+    from ..deploy.protocol import parse_address
+    from ..scenario import load_scenario
+    from .folders import output_folder
+    from .main import EXIT_DIVERGED, EXIT_OK, CliError
+
+    try:
+        host, port = parse_address(args.robot, scheme="udp")
+        sc = load_scenario(args.scenario, args.set)
+        out = output_folder(args.out, args.scenario, "-drive", quiet=args.quiet)
+        rep = run_drive(sc, host, port, token_file=args.token_file, out=out, drop_rate=args.inject_drop,
+                        delay_rate=args.inject_delay, delay=args.inject_delay_ms * 1e-3, seed=args.inject_seed,
+                        realtime=args.realtime, figures=not (args.no_figures or args.no_report),
+                        report=not args.no_report, quiet=args.quiet)
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    return EXIT_OK if rep["status"] == "ok" else EXIT_DIVERGED
+
+
+def _common(p) -> None:
+    from .main import SET_HELP
+
+    p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help=SET_HELP)
+    p.add_argument("--no-figures", action="store_true", help="skip the figures")
+    p.add_argument("--no-report", action="store_true", help="skip report.html and the figures")
+    p.add_argument("-q", "--quiet", action="store_true", help="no summary")
+    p.add_argument("--realtime", type=int, nargs="?", const=50, metavar="PRIORITY",
+                   help="run under SCHED_FIFO at PRIORITY (default 50) if permitted (root or CAP_SYS_NICE)")
+
+
+def add_deploy_parsers(sub) -> None:
+    """Register ``avsc robot`` and ``avsc drive`` on the CLI's subparsers."""
+    rb = sub.add_parser("robot", help="run the scenario's plant in real time, driven by torques over UDP")
+    rb.add_argument("scenario", help="built-in name or path to a TOML file")
+    rb.add_argument("--listen", default="127.0.0.1:47017", metavar="HOST:PORT",
+                    help="UDP address to serve (default 127.0.0.1:47017; loopback only unless --allow-remote)")
+    rb.add_argument("--allow-remote", action="store_true",
+                    help="allow a non-loopback --listen address (the protocol is neither authenticated nor encrypted)")
+    rb.add_argument("--token-file", required=True, metavar="PATH", help="write the session token here (mode 0600)")
+    rb.add_argument("--watchdog", type=int, default=20, metavar="N",
+                    help="safe stop after N periods without a valid torque (default 20)")
+    rb.add_argument("--out", help="run folder to write (default: runs/NAME-robot, numbered if taken)")
+    _common(rb)
+    rb.set_defaults(func=cmd_robot)
+    dr = sub.add_parser("drive", help="run avsc.Controller against an `avsc robot`, over UDP")
+    dr.add_argument("scenario", help="built-in name or path to a TOML file (the controller's side of it)")
+    dr.add_argument("--robot", required=True, metavar="udp://HOST:PORT", help="the robot's address")
+    dr.add_argument("--token-file", required=True, metavar="PATH", help="the session token written by `avsc robot`")
+    dr.add_argument("--out", help="run folder to write (default: runs/NAME-drive, numbered if taken)")
+    dr.add_argument("--inject-drop", type=float, default=0.0, metavar="P",
+                    help="fault injection: withhold a torque packet with probability P")
+    dr.add_argument("--inject-delay", type=float, default=0.0, metavar="P",
+                    help="fault injection: delay a torque packet with probability P")
+    dr.add_argument("--inject-delay-ms", type=float, default=5.0, metavar="MS", help="the injected delay [ms] (default 5)")
+    dr.add_argument("--inject-seed", type=int, default=0, help="seed of the fault injection (default 0)")
+    _common(dr)
+    dr.set_defaults(func=cmd_drive)

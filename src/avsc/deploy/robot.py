@@ -1,0 +1,277 @@
+"""``avsc robot``: the scenario's plant in real time, driven by torques over UDP.
+
+Per control period ``k`` (wall clock ``start + k T``):
+
+1. the true state ``q, dq`` at ``k T`` and the obstacles' states are sent in a
+   STATE packet (:mod:`avsc.deploy.protocol`);
+2. the robot waits at most ``window T`` for the session controller's TORQUE
+   answering period ``k``; without it the torque held is the newest one received:
+   an answer to an earlier period arriving now (*late*, counted) replaces an older
+   one, an answer more than ``stale_after`` periods old is *stale* (counted, dropped);
+3. the torque held (clipped to the torque limits) is applied over
+   ``[k T, (k + 1) T)``: the plant is integrated with RK4 as in ``avsc run``;
+4. the watchdog: after ``watchdog`` consecutive periods without a valid torque
+   the robot makes a *safe stop*: zero torque plus joint damping
+   ``tau = -D dq`` for ``stop_time`` seconds, then the run ends, reported as
+   ``"safe-stop"``.
+
+Only the controller that opened the session (the first HELLO carrying the
+token, its source address) may send torques; every other datagram is counted
+and dropped.
+"""
+from __future__ import annotations
+
+import ipaddress
+import os
+import secrets
+import socket
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..sim.models import build_models
+from ..control.obstacles import obstacle_state
+from ..robot.plant import rk4_step
+from . import protocol as P
+from .runlog import build_rows, percentiles, write_run
+
+
+class DeployError(Exception):
+    """A user error (address, token file, no controller): one line."""
+
+
+def is_loopback(host: str) -> bool:
+    """Whether every address ``host`` resolves to is a loopback address."""
+    try:
+        infos = socket.getaddrinfo(host, None, family=socket.AF_INET, type=socket.SOCK_DGRAM)
+    except socket.gaierror as exc:
+        raise DeployError(f"--listen {host}: cannot resolve ({exc.strerror})") from None
+    return all(ipaddress.ip_address(info[4][0]).is_loopback for info in infos)
+
+
+def write_token(path) -> bytes:
+    """A fresh session token, written to ``path`` as hex with owner-only permissions (0600)."""
+    tok = secrets.token_bytes(P.TOKEN_BYTES)
+    path = Path(path)
+    if path.exists() and not path.is_file():
+        raise DeployError(f"--token-file {path}: exists and is not a file")
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+        with os.fdopen(fd, "w", encoding="ascii") as fh:
+            fh.write(tok.hex() + "\n")
+        os.chmod(tmp, 0o600)
+        os.replace(tmp, path)
+    except OSError as exc:
+        raise DeployError(f"--token-file {path}: {exc.strerror}") from None
+    return tok
+
+
+def _wait_until(t_target: float) -> None:
+    """Sleep, then spin the last 0.3 ms, until ``perf_counter() >= t_target``."""
+    while True:
+        left = t_target - time.perf_counter()
+        if left <= 0.0:
+            return
+        if left > 3e-4:
+            time.sleep(left - 2.5e-4)
+
+
+def run_robot(sc, host: str, port: int, *, token_file, out, allow_remote: bool = False, watchdog: int = 20,
+              window: float = 0.8, connect_timeout: float = 120.0, stop_time: float = 0.5, damping: float = 5.0,
+              stale_after: int = 5, realtime: int | None = None, figures: bool = True, report: bool = True,
+              quiet: bool = False) -> dict:
+    """Serve the plant of ``sc`` at ``host:port`` and write the robot's run folder ``out``.
+
+    ``realtime``: ask for ``SCHED_FIFO`` at this priority once the kernels are compiled
+    (:func:`avsc.deploy.protocol.set_realtime`).  Returns the figures of ``deploy.json``
+    (with ``status``: ``"ok"``, ``"safe-stop"`` or ``"diverged"``).
+    """
+    if not allow_remote and not is_loopback(host):
+        raise DeployError(f"--listen {host}: not a loopback address; pass --allow-remote to listen on it "
+                          "(the protocol is neither authenticated nor encrypted)")
+    if watchdog < 1:
+        raise DeployError(f"--watchdog: must be at least 1 period; got {watchdog}")
+    md = build_models(sc)
+    n, m, T = md.n, md.m, md.T
+    token = write_token(token_file)
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        sock.bind((host, port))
+    except OSError as exc:
+        sock.close()
+        raise DeployError(f"--listen {host}:{port}: {exc.strerror}") from None
+    try:
+        return _serve(sc, md, sock, token, out=out, watchdog=watchdog, window=window,
+                      connect_timeout=connect_timeout, stop_time=stop_time, damping=damping, stale_after=stale_after,
+                      realtime=realtime,
+                      figures=figures,
+                      report=report, quiet=quiet, n=n, m=m, T=T)
+    finally:
+        sock.close()
+
+
+def _serve(sc, md, sock, token, *, out, watchdog, window, connect_timeout, stop_time, damping, stale_after, realtime,
+           figures, report, quiet, n, m, T) -> dict:
+    # compile (or load) every kernel of the loop before serving
+    qw, dqw = md.q0.copy(), md.dq0.copy()
+    rk4_step(md.plant_dyn, md.plant_g, md.plant_visc, md.plant_coul, md.plant_vc, qw, dqw, np.zeros(n), T, md.substeps)
+    for j in range(m):
+        obstacle_state(md.obs_rows[j], 0.0, np.empty(2), np.empty(2))
+    sched_class = "normal scheduling" if realtime is None else P.set_realtime(realtime)
+    host, port = sock.getsockname()[:2]
+    print(f"avsc robot: listening on {host}:{port}", flush=True)
+    cnt = P.Counters(extra={"hello": 0, "not_torque": 0, "late": 0})
+    P.collector_off()  # before the session: a collection takes milliseconds
+    # 1. a session: the first HELLO with the token
+    sock.settimeout(0.1)
+    session = None
+    t_give_up = time.perf_counter() + connect_timeout
+    while session is None:
+        if time.perf_counter() > t_give_up:
+            raise DeployError(f"no controller opened a session within {connect_timeout:g} s")
+        try:
+            data, addr = sock.recvfrom(65536)
+        except socket.timeout:
+            continue
+        pk = P.parse(data, n, m, token, cnt)
+        if pk is not None and pk.kind == P.HELLO:
+            session = addr
+            cnt.extra["hello"] += 1
+    if not quiet:
+        print(f"avsc robot: session opened by {session[0]}:{session[1]}", flush=True)
+    # 2. the real-time loop
+    q, dq = md.q0.copy(), md.dq0.copy()
+    K = md.n_steps
+    K_stop = int(round(stop_time / T))
+    rows_max = K + K_stop + 1
+    log_q, log_dq = np.empty((rows_max, n)), np.empty((rows_max, n))
+    log_tau, log_o = np.empty((rows_max, n)), np.empty((rows_max, 2 * m))
+    starts = np.empty(rows_max)
+    rtt = []
+    opos, ovel = np.empty((m, 2)), np.empty((m, 2))
+    body = np.empty(2 * n + 4 * m)
+    tau_cmd = np.zeros(n)
+    tau = np.zeros(n)
+    lim = md.torque_limit
+    last_seq = -1
+    last_valid = 0
+    late = 0
+    misses = 0
+    status, message = "ok", ""
+    k_stop = None
+    start = time.perf_counter() + 0.01
+    k = 0
+    while k < rows_max - 1:
+        sched = start + k * T
+        _wait_until(sched)
+        t0 = time.perf_counter()
+        if t0 > sched + T:  # more than a period late: re-anchor the clock rather than race to catch up
+            start += t0 - sched
+            sched = t0
+        starts[k] = t0
+        t = k * T
+        for j in range(m):
+            obstacle_state(md.obs_rows[j], t, opos[j], ovel[j])
+        stopping = k_stop is not None
+        body[:n], body[n:2 * n] = q, dq
+        body[2 * n:2 * n + 2 * m], body[2 * n + 2 * m:] = opos.ravel(), ovel.ravel()
+        sock.sendto(P.pack(P.STATE, n, m, k, t, token, body, P.SAFE_STOP if stopping else P.RUNNING), session)
+        # wait for the answer to period k (or anything until the window closes)
+        got = False
+        deadline = sched + window * T
+        while not got:
+            left = deadline - time.perf_counter()
+            if left <= 0.0:
+                break
+            sock.settimeout(left)
+            try:
+                data, addr = sock.recvfrom(65536)
+            except (socket.timeout, BlockingIOError):
+                break
+            except OSError:  # e.g. ICMP port unreachable after the controller died
+                continue
+            pk = P.parse(data, n, m, token, cnt)
+            if pk is None:
+                continue
+            if addr != session:
+                cnt.foreign += 1
+                continue
+            if pk.kind != P.TORQUE:
+                cnt.extra["not_torque"] += 1
+                continue
+            if pk.seq == last_seq:
+                cnt.duplicate += 1
+            elif pk.seq < last_seq or pk.seq > k:
+                cnt.out_of_order += 1
+            elif pk.seq < k - stale_after:
+                cnt.stale += 1
+                last_seq = pk.seq
+            elif pk.seq < k:  # late but newer than the torque held: held from now on
+                cnt.extra["late"] += 1
+                last_seq = pk.seq
+                tau_cmd[:] = pk.body
+            else:
+                cnt.accepted += 1
+                last_seq = pk.seq
+                tau_cmd[:] = pk.body
+                got = True
+                rtt.append(time.perf_counter() - t0)
+        if got:
+            last_valid = k
+        elif not stopping:
+            late += 1
+        if not stopping and k - last_valid >= watchdog:
+            k_stop = k
+            stopping = True
+            status = "safe-stop"
+            message = (f"watchdog: no valid torque for {watchdog} periods ({watchdog * T * 1e3:g} ms) at "
+                       f"t = {t:.4f} s; safe stop (zero torque, damping {damping:g} N m s/rad)")
+            print(f"avsc robot: {message}", file=sys.stderr, flush=True)
+        if stopping:
+            tau[:] = -damping * dq
+        else:
+            np.clip(tau_cmd, -lim, lim, out=tau)
+        log_q[k], log_dq[k], log_tau[k], log_o[k] = q, dq, tau, opos.ravel()
+        rk4_step(md.plant_dyn, md.plant_g, md.plant_visc, md.plant_coul, md.plant_vc, q, dq, tau, T, md.substeps)
+        k += 1
+        if time.perf_counter() > sched + T:
+            misses += 1
+        if not (np.isfinite(q).all() and np.isfinite(dq).all()) or np.abs(dq).max() > md.max_speed:
+            status, message = "diverged", f"diverged at t = {k * T:.4f} s"
+            break
+        if k_stop is None and k >= K:
+            break
+        if k_stop is not None and k >= k_stop + K_stop:
+            break
+    P.collector_on()
+    end_status = P.SAFE_STOP if status == "safe-stop" else P.FINISHED
+    for _ in range(3):
+        sock.sendto(P.pack(P.END, n, m, k, k * T, token, None, end_status), session)
+    periods = np.diff(starts[:k]) * 1e3
+    deploy = {
+        "side": "robot",
+        "status": status,
+        "periods": k,
+        "control_period_ms": T * 1e3,
+        "deadline_misses": misses,
+        "period_ms": percentiles(periods),
+        "jitter_ms": percentiles(np.abs(periods - T * 1e3)),
+        "torque_round_trip_ms": percentiles(np.array(rtt) * 1e3),
+        "periods_without_torque": late,
+        "watchdog_periods": watchdog,
+        "safe_stop_at_s": None if k_stop is None else k_stop * T,
+        "packets": cnt.as_dict(),
+        "session": f"{session[0]}:{session[1]}",
+        "scheduling": sched_class,
+    }
+    cols, data = build_rows(sc, np.arange(k) * T, log_q[:k], log_dq[:k], log_tau[:k], log_o[:k])
+    folder = write_run(Path(out), sc, cols, data, status=status, message=message, t_end=k * T, deploy=deploy,
+                       figures=figures, report=report)
+    if not quiet:
+        print(f"avsc robot: {status}; {k} periods, {misses} deadline misses, {late} without a torque, "
+              f"period p50/p99 {deploy['period_ms']['p50']:.3f}/{deploy['period_ms']['p99']:.3f} ms; wrote {folder}",
+              flush=True)
+    return deploy

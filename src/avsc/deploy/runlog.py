@@ -1,0 +1,117 @@
+"""Run folders of ``avsc robot`` and ``avsc drive``, in the format of ``avsc run``.
+
+Each side logs only what it has: the robot its true state, the torque it
+applied and the obstacles; the controller the measurements it received, its
+torque and its own state (``x_m``, ``h``, ``s``, ``kappa_hat``).  Columns a side
+cannot know are NaN (the robot does not know the controller's reference model,
+``h``, ``s`` or ``kappa_hat``).  ``x, y`` and the clearances come from the
+kinematics, ``x_d, y_d`` from the scenario's path.  ``deploy.json`` holds the
+link's figures (periods, deadline misses, packets).
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+from numba import njit
+
+from ..sim.models import column_names
+from ..control.reference import desired
+from ..robot.kinematics import link_points_into, segment_distance
+
+
+@njit(cache=True)
+def _geometry(L, q, opos, orad, xy, clear):
+    n = L.shape[0]
+    m = orad.shape[0]
+    P = np.empty((n + 1, 2))
+    for r in range(q.shape[0]):
+        link_points_into(L, q[r], P)
+        xy[r, 0] = P[n, 0]
+        xy[r, 1] = P[n, 1]
+        for j in range(m):
+            for li in range(n):
+                clear[r, j * n + li] = segment_distance(P, li, opos[r, j], orad[j])
+
+
+def build_rows(sc, t, q, dq, tau, opos, *, xm=None, h=None, s=None, kappa=None) -> tuple[list[str], np.ndarray]:
+    """``trajectory.csv`` rows ``(columns, data)`` from logged arrays (r rows; NaN where not given)."""
+    from ..sim.models import build_models
+
+    md = build_models(sc)
+    n, m, r = md.n, md.m, len(t)
+    cols = column_names(n, m)
+    data = np.full((r, len(cols)), np.nan)
+    ix = {c: i for i, c in enumerate(cols)}
+    data[:, 0] = t
+    data[:, 1:1 + n] = q
+    data[:, 1 + n:1 + 2 * n] = dq
+    data[:, 1 + 2 * n:1 + 3 * n] = tau
+    xy = np.empty((r, 2))
+    clear = np.empty((r, m * n))
+    _geometry(md.L, np.ascontiguousarray(q), np.ascontiguousarray(opos.reshape(r, m, 2)), md.obs_rad, xy, clear)
+    data[:, ix["x"]], data[:, ix["y"]] = xy[:, 0], xy[:, 1]
+    if r:
+        Xd, _, _ = desired(md.path, t, n)
+        data[:, ix["x_d"]], data[:, ix["y_d"]] = Xd[:, 0], Xd[:, 1]
+    if xm is not None:
+        data[:, ix["x_m"]], data[:, ix["y_m"]] = xm[:, 0], xm[:, 1]
+    hcols = [c for c in cols if c == "h" or (c.startswith("h") and c[1:].isdigit())]
+    if h is not None:
+        data[:, [ix[c] for c in hcols]] = h
+    if s is not None:
+        data[:, [ix[f"s{i + 1}"] for i in range(n)]] = s
+    if kappa is not None:
+        data[:, [ix[f"kappa_hat{g + 1}"] for g in range(8)]] = kappa
+    for j in range(m):
+        data[:, ix[f"obs{j + 1}_x"]] = opos[:, 2 * j]
+        data[:, ix[f"obs{j + 1}_y"]] = opos[:, 2 * j + 1]
+    c0 = ix["clearance1_1"] if m else None
+    if m:
+        data[:, c0:c0 + m * n] = clear
+    T = md.T
+    data[:, ix["energy"]] = np.cumsum(np.sum(tau * tau, axis=1)) * T
+    tv = np.zeros(r)
+    if r > 1:
+        tv[1:] = np.sum(np.abs(np.diff(tau, axis=0)), axis=1)
+    data[:, ix["torque_variation"]] = np.cumsum(tv)
+    return cols, data
+
+
+def write_run(out: Path, sc, cols, data, *, status: str, message: str, t_end: float, deploy: dict,
+              figures: bool = True, report: bool = True) -> Path:
+    """Write a run folder atomically (``scenario.toml``, ``trajectory.csv``, ``metrics.json``, ``deploy.json``...)."""
+    from ..results.metrics import MetricsAccumulator, json_safe
+    from ..results.result import Result, RunWriter, write_json
+
+    with RunWriter(Path(out), cols) as writer:
+        (writer.path / "scenario.toml").write_text(sc.to_toml(), encoding="utf-8")
+        writer.write_rows(data)
+        acc = MetricsAccumulator(sc, cols)
+        if len(data):
+            acc.update(data)
+        met = acc.metrics(status, message, t_end)
+        met["deploy"] = deploy
+        write_json(writer.path / "metrics.json", json_safe(met))
+        write_json(writer.path / "deploy.json", json_safe(deploy))
+        if figures and len(data) > 1:
+            from ..views.plots import save_run_figures
+
+            save_run_figures(Result(scenario=sc, columns=cols, data=data, status=status, message=message,
+                                    t_end=t_end), writer.path)
+        if report:
+            from ..views.report import write_report
+
+            write_report(writer.path, render_missing=False)
+        return writer.commit()
+
+
+def percentiles(values, qs=(50, 99, 99.9)) -> dict:
+    """``{"p50": ..., "p99": ..., "p99.9": ..., "max": ...}`` of ``values`` (NaN when empty)."""
+    v = np.asarray(values, dtype=float)
+    if v.size == 0:
+        return {f"p{q:g}": math.nan for q in qs} | {"max": math.nan}
+    out = {f"p{q:g}": float(np.percentile(v, q)) for q in qs}
+    out["max"] = float(v.max())
+    return out

@@ -1,0 +1,196 @@
+"""``avsc robot`` and ``avsc drive`` over loopback: faults across the process boundary.
+
+Every test runs on 127.0.0.1 only, is bounded in time and stops by itself.
+The robot serves a second or so of ``paper-1khz`` in real time.
+"""
+from __future__ import annotations
+
+import ast
+import json
+import os
+import socket
+import stat
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from avsc.deploy import protocol as P
+
+SRC = Path(__file__).resolve().parents[1] / "src" / "avsc"
+CLI = "import sys; from avsc.cli import main; sys.exit(main(sys.argv[1:]))"
+LIMIT = 600  # s: a cold numba compile on a busy machine included
+
+
+def _cli(*args):
+    return [sys.executable, "-c", CLI, *args]
+
+
+def _start_robot(tmp_path, *extra, duration=1.0):
+    tok = tmp_path / "token"
+    proc = subprocess.Popen(
+        _cli("robot", "paper-1khz", "--listen", "127.0.0.1:0", "--token-file", str(tok), "--out",
+             str(tmp_path / "robot"), "--set", f"simulation.duration={duration}", "--no-report", *extra),
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    t_end = time.time() + LIMIT
+    port = None
+    while time.time() < t_end:
+        line = proc.stdout.readline()
+        if not line:
+            break
+        if "listening on" in line:
+            port = int(line.strip().rsplit(":", 1)[1])
+            break
+    if port is None:
+        proc.kill()
+        pytest.fail(f"the robot did not start: {proc.stderr.read()}")
+    return proc, port, tok
+
+
+def _drive(tmp_path, port, tok, *extra, duration=1.0):
+    return subprocess.Popen(
+        _cli("drive", "paper-1khz", "--robot", f"udp://127.0.0.1:{port}", "--token-file", str(tok), "--out",
+             str(tmp_path / "drive"), "--set", f"simulation.duration={duration}", "--no-report", *extra),
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _finish(proc):
+    try:
+        out, err = proc.communicate(timeout=LIMIT)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, err = proc.communicate()
+        pytest.fail(f"did not stop by itself: {err}")
+    return proc.returncode, out, err
+
+
+def _deploy(folder):
+    return json.loads((folder / "deploy.json").read_text())
+
+
+def test_a_killed_controller_makes_the_robot_stop_safely(tmp_path):
+    robot, port, tok = _start_robot(tmp_path, "--watchdog", "20", duration=30.0)
+    assert stat.S_IMODE(os.stat(tok).st_mode) == 0o600
+    drive = _drive(tmp_path, port, tok, duration=30.0)
+    t_end = time.time() + LIMIT
+    while "session opened" not in robot.stdout.readline():
+        assert time.time() < t_end and robot.poll() is None
+    time.sleep(1.0)
+    drive.kill()
+    drive.wait(timeout=60)
+    code, out, err = _finish(robot)
+    rep = _deploy(tmp_path / "robot")
+    assert code == 1 and rep["status"] == "safe-stop", err
+    assert "watchdog" in err and rep["safe_stop_at_s"] < 30.0
+    met = json.loads((tmp_path / "robot" / "metrics.json").read_text())
+    assert met["status"] == "safe-stop"
+    data = np.loadtxt(tmp_path / "robot" / "trajectory.csv", delimiter=",", skiprows=1)
+    k_stop = int(round(rep["safe_stop_at_s"] / 1e-3))
+    dq, tau = data[k_stop + 1:, 4:7], data[k_stop + 1:, 7:10]
+    np.testing.assert_allclose(tau, -5.0 * dq, rtol=1e-12, atol=1e-12)  # zero torque plus damping
+
+
+def test_dropped_and_delayed_torques_are_counted_and_the_run_goes_on(tmp_path):
+    robot, port, tok = _start_robot(tmp_path, "--watchdog", "500")
+    drive = _drive(tmp_path, port, tok, "--inject-drop", "0.02", "--inject-delay", "0.02", "--inject-delay-ms", "3")
+    dcode, _, derr = _finish(drive)
+    rcode, _, rerr = _finish(robot)
+    r, d = _deploy(tmp_path / "robot"), _deploy(tmp_path / "drive")
+    assert rcode == 0 and dcode == 0, (rerr, derr, r)
+    assert r["status"] == "ok" and r["periods"] == 1000
+    injected = d["packets"]["injected_drop"], d["packets"]["injected_delay"]
+    assert min(injected) > 5
+    assert r["periods_without_torque"] >= sum(injected)  # a withheld or late torque leaves the period without one
+    # a torque delayed by 3 periods arrives after its period: held if it is still newer than the torque
+    # held (late), dropped if a newer one came meanwhile (out of order: loopback keeps the order of
+    # the others); only the last few may arrive after the robot stopped
+    pk = r["packets"]
+    assert pk["out_of_order"] <= d["packets"]["injected_delay"]
+    assert pk["late"] + pk["out_of_order"] + pk["stale"] >= d["packets"]["injected_delay"] - 3
+    assert r["packets"]["accepted"] + r["periods_without_torque"] == 1000
+
+
+def test_a_garbage_flood_at_the_port_crashes_nothing(tmp_path):
+    robot, port, tok = _start_robot(tmp_path, "--watchdog", "500")
+    drive = _drive(tmp_path, port, tok)
+    stop = threading.Event()
+    sent = [0]
+
+    def flood():
+        rng = np.random.default_rng(1)
+        token = bytes.fromhex(tok.read_text().strip())
+        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        while not stop.is_set():
+            kind = sent[0] % 4
+            if kind == 0:
+                data = rng.bytes(int(rng.integers(0, 300)))
+            elif kind == 1:  # well-formed, wrong token
+                data = P.pack(P.TORQUE, 3, 1, 5, 0.0, b"\0" * 16, np.full(3, 1e3))
+            elif kind == 2:  # the right token from another sender: not the session's controller
+                data = P.pack(P.TORQUE, 3, 1, sent[0], 0.0, token, np.full(3, 1e3))
+            else:  # truncated
+                data = P.pack(P.TORQUE, 3, 1, 5, 0.0, token, np.full(3, 1e3))[:-3]
+            try:
+                s.sendto(data, ("127.0.0.1", port))
+            except OSError:
+                pass
+            sent[0] += 1
+            time.sleep(1e-4)
+        s.close()
+
+    th = threading.Thread(target=flood, daemon=True)
+    th.start()
+    dcode, _, derr = _finish(drive)
+    stop.set()
+    th.join(timeout=10)
+    rcode, _, rerr = _finish(robot)
+    assert rcode == 0 and dcode == 0, rerr + derr
+    pk = _deploy(tmp_path / "robot")["packets"]
+    assert pk["malformed"] > 0 and pk["foreign"] > 0
+    data = np.loadtxt(tmp_path / "robot" / "trajectory.csv", delimiter=",", skiprows=1)
+    assert np.abs(data[:, 7:10]).max() < 1e3  # no flooded torque was ever applied
+
+
+def test_a_non_loopback_address_is_refused_without_the_flag(tmp_path):
+    res = subprocess.run(_cli("robot", "paper", "--listen", "0.0.0.0:0", "--token-file", str(tmp_path / "t")),
+                         capture_output=True, text=True, timeout=LIMIT)
+    assert res.returncode == 2
+    assert res.stderr.count("\n") == 1 and "not a loopback address" in res.stderr and "--allow-remote" in res.stderr
+    assert not (tmp_path / "t").exists()
+
+
+def test_parse_drops_and_counts_bad_datagrams():
+    tok = bytes(range(16))
+    c = P.Counters()
+    good = P.pack(P.STATE, 3, 1, 7, 0.007, tok, np.arange(10.0))
+    pk = P.parse(good, 3, 1, tok, c)
+    assert pk.seq == 7 and pk.t == 0.007 and np.array_equal(pk.body, np.arange(10.0)) and c.accepted == 0
+    bad = [good[:-1], good + b"x", b"", b"AVSD" + good[4:], good[:4] + b"\x02" + good[5:],
+           P.pack(P.STATE, 3, 2, 7, 0.0, tok, np.zeros(14)), P.pack(P.STATE, 3, 1, 7, 0.0, tok, np.full(10, np.nan)),
+           P.pack(P.STATE, 3, 1, 7, float("inf"), tok, np.zeros(10))]
+    for d in bad:
+        assert P.parse(d, 3, 1, tok, c) is None
+    assert c.malformed == len(bad)
+    assert P.parse(P.pack(P.STATE, 3, 1, 7, 0.0, b"\1" * 16, np.zeros(10)), 3, 1, tok, c) is None and c.foreign == 1
+    rng = np.random.default_rng(0)
+    for _ in range(2000):
+        assert P.parse(rng.bytes(int(rng.integers(0, 200))), 3, 1, tok, c) is None
+
+
+@pytest.mark.parametrize("module", ["deploy/controller.py", "control/deployed.py", "control/step.py", "deploy/drive.py",
+                                    "deploy/protocol.py", "deploy/runlog.py", "cli/deploy.py"])
+def test_the_controller_side_never_imports_the_plant(module):
+    tree = ast.parse((SRC / module).read_text())
+    names = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            names.add((node.module or "") + ":" + ",".join(a.name for a in node.names))
+        elif isinstance(node, ast.Import):
+            names.update(a.name for a in node.names)
+    for name in names:
+        for banned in ("plant", "loop", "simulate", "engines", "mujoco", "rigid_body"):
+            assert banned not in name, (module, name)
