@@ -194,3 +194,23 @@ def test_the_controller_never_sees_the_plant():
                      for k in range(20)])
     assert np.array_equal(np.array(outs[0]), np.array(outs[1]))
     assert np.abs(np.array(outs[0])).max() > 0.0
+
+
+def test_the_buffer_follows_the_workspace_constructors_and_the_guard_can_fail():
+    from avsc.control.deployed import buffer_layout, check_layout, pack_layout
+    from avsc.control.step import controller_workspace
+
+    ctl, *_ = _ready("paper-intrude")
+    n, m = ctl.n, ctl.m
+    layout = dict(buffer_layout(n, m, {k: ctl._v[k] for k in ("L", "crit", "params", "est_dyn", "est_aux", "obs_rows",
+                                                               "obs_rad", "obs_mask", "path", "ref_model")}))
+    ws = controller_workspace(n, m)
+    assert layout["ws.ext.sq"] == ws.ext.sq.shape == (n,) and layout["ws.ext.so"] == ws.ext.so.shape == (m, 2)
+    assert layout["crit"] == (5,) and ctl._v["crit"][4] > 0.0  # h_normalize of the default criterion
+    bad = list(buffer_layout(n, m, {k: ctl._v[k] for k in ("L", "crit", "params", "est_dyn", "est_aux", "obs_rows",
+                                                            "obs_rad", "obs_mask", "path", "ref_model")}))
+    i = [name for name, _ in bad].index("ws.ext.so")
+    bad[i] = ("ws.ext.so", (m, 2, 1))  # a workspace array of another rank than the carve's
+    offs, shp = pack_layout(bad)
+    with pytest.raises(RuntimeError, match="ws.ext.so"):
+        check_layout(np.zeros(int(offs[-1])), offs, shp, ctl._code, bad)
