@@ -9,7 +9,10 @@ fixed for a run is kept apart from what changes at every sample:
   states at the sample;
 * :class:`ControlState` - the measurements and the controller's own state at one
   sample (inputs);
-* :class:`ControlOut` - what the law writes (outputs).
+* :class:`ControlOut` - what the law writes (outputs);
+* :class:`ControllerModel` - the law with the kinematics, the obstacles' motions and the
+  reference: everything fixed that the controller may know (the simulator's loop and
+  :class:`avsc.Controller` both carry it).
 
 Each field is a float array (or a scalar) of the shape given; the bundles hold
 references, never copies, so building one in compiled code costs nothing.
@@ -136,3 +139,34 @@ class ControlOut(NamedTuple):
     ustar: np.ndarray
     dkappa: np.ndarray
     s: np.ndarray
+
+
+class ControllerModel(NamedTuple):
+    """What the controller may know: its law, the kinematics, the obstacles' motions, the reference.
+
+    Attributes
+    ----------
+    law : Law
+        The law's dispatch code, packed parameters and its own *estimated* model
+        (:class:`avsc.control.bundles.Law`).
+    geometry : Geometry
+        Link lengths and packed criterion (:class:`avsc.control.bundles.Geometry`).
+    obs_rows : ndarray
+        (m, 8) packed obstacle motions (:func:`avsc.control.obstacles.obstacle_state`).
+    obs_rad : ndarray
+        (m,) obstacle radii [m].
+    obs_mask : ndarray
+        (m, n) 1 where the obstacle constrains the link.
+    path : ndarray
+        Packed desired path (:mod:`avsc.control.reference`).
+    ref_model : ndarray
+        (3,) ``[a1, a2, b]`` of the reference model (eq. 8).
+    """
+
+    law: Law
+    geometry: Geometry
+    obs_rows: np.ndarray
+    obs_rad: np.ndarray
+    obs_mask: np.ndarray
+    path: np.ndarray
+    ref_model: np.ndarray

@@ -26,13 +26,14 @@ Speed.  Each step kernel has an allocating form (``controller_sample``,
 ``log_sample``, ``advance_controller_state``; convenient from Python) and a
 ``*_ws`` form that takes preallocated scratch arrays (:func:`loop_workspace`)
 and allocates nothing.  :func:`run_chunk_ws` uses the latter through borrowed
-views (:mod:`avsc.sim.borrow`), and the ``*_ws`` kernels are inlined into it, so
+views (:mod:`avsc.control.borrow`), and the ``*_ws`` kernels are inlined into it, so
 that a step costs no heap allocation and no reference counting; the result is
 bit-identical to the allocating forms (``tests/test_loop_kernels.py``).
 """
 # One piece on purpose (~430 lines): the step kernels (steps 1-5 above), their workspaces and
 # run_chunk_ws, which inlines them, are one algorithm read top to bottom; the other plants
-# (engines/) call the same step kernels.
+# (engines/) call the same step kernels, and the controller side of a period is
+# avsc.control.step, which avsc.Controller runs too.
 from __future__ import annotations
 
 from typing import NamedTuple
@@ -40,113 +41,19 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from ..control.bundles import ControlOut, ControlState, Obstacles
-from ..control.controllers.dispatch import control
-from ..control.criterion import ExtendedWork, extended_state_into, extended_state_ws, extended_workspace
+from ..control.criterion import extended_state_into
+from ..control.step import ControllerWork, advance_ws, controller_workspace, law_ws, sense_ws  # noqa: F401 (re-exported)
 from .faults import hash_normal, hash_uniform, sample_dropped  # noqa: F401 (hash_uniform re-exported)
 from ..control.obstacles import obstacle_state
-from ..control.reference import (
-    ReferenceWork,
-    desired_into,
-    reference_input_into,
-    reference_input_ws,
-    reference_step_ws,
-    reference_workspace,
-)
+from ..control.reference import desired_into, reference_input_into
 from ..robot.kinematics import link_points_into, segment_distance
 from ..robot.plant import Rk4Work, rk4_step_ws, rk4_workspace
-from .borrow import borrowed
+from ..control.borrow import borrowed
 
 STATUS_OK = 0
 STATUS_NONFINITE = 1
 STATUS_SPEED = 2
 STATUS_TORQUE = 3
-
-
-class ControllerWork(NamedTuple):
-    """Scratch arrays of the controller side of the loop (see :func:`controller_workspace`).
-
-    :func:`run_chunk` allocates one per call, so the steps allocate nothing.
-
-    Attributes
-    ----------
-    qm : ndarray
-        (n,) measured q.
-    dqm : ndarray
-        (n,) measured dq.
-    Xdot : ndarray
-        (n,) measured time derivative of X.
-    Je : ndarray
-        (n, n) extended Jacobian.
-    clear : ndarray
-        (m, n) clearances [m].
-    xs : ndarray
-        (2n,) [X; Xdot].
-    r : ndarray
-        (n,) reference input r(kT), reused by the reference-model step.
-    Xd : ndarray
-        (n,) desired Xd(kT), Xd', Xd'' (r's by-products, reused by the log).
-    dXd : ndarray
-        (n,) Xd'(kT).
-    ddXd : ndarray
-        (n,) Xd''(kT).
-    u : ndarray
-        (n,) torque of the law [N m].
-    ustar : ndarray
-        (n,) extended-space command u*.
-    Plog : ndarray
-        (n+1, 2) true link points, for the log.
-    ext : ExtendedWork
-        Scratch of :func:`avsc.control.criterion.extended_state_ws`.
-    ref : ReferenceWork
-        Scratch of :func:`avsc.control.reference.reference_step_ws`.
-    """
-
-    qm: np.ndarray  # (n,) measured q
-    dqm: np.ndarray  # (n,) measured dq
-    Xdot: np.ndarray  # (n,)
-    Je: np.ndarray  # (n, n)
-    clear: np.ndarray  # (m, n)
-    xs: np.ndarray  # (2n,) [X; Xdot]
-    r: np.ndarray  # (n,) reference input r(kT), reused by the reference-model step
-    Xd: np.ndarray  # (n,) desired Xd(kT), Xd', Xd'' (r's by-products, reused by the log)
-    dXd: np.ndarray
-    ddXd: np.ndarray
-    u: np.ndarray  # (n,)
-    ustar: np.ndarray  # (n,)
-    Plog: np.ndarray  # (n+1, 2) true link points, for the log
-    ext: ExtendedWork
-    ref: ReferenceWork
-
-
-@njit(cache=True)
-def controller_workspace(n, m):
-    """Allocate the scratch arrays of :func:`controller_sample_ws` for ``n`` joints, ``m`` obstacles.
-
-    Parameters
-    ----------
-    n : int
-        Number of joints.
-    m : int
-        Number of obstacles.
-    """
-    return ControllerWork(
-        np.empty(n),
-        np.empty(n),
-        np.empty(n),
-        np.empty((n, n)),
-        np.empty((m, n)),
-        np.empty(2 * n),
-        np.empty(n),
-        np.empty(n),
-        np.empty(n),
-        np.empty(n),
-        np.empty(n),
-        np.empty(n),
-        np.empty((n + 1, 2)),
-        extended_workspace(n, m),
-        reference_workspace(n),
-    )
 
 
 @njit(cache=True)
@@ -205,11 +112,7 @@ def controller_sample_ws(k, ctrl, loopset, state, tau, opos, ovel, X, ws):
     ws : ControllerWork
         Scratch arrays (:func:`controller_workspace`).
     """
-    L = ctrl.geometry.L
-    crit = ctrl.geometry.crit
     obs_rows = ctrl.obs_rows
-    obs_rad = ctrl.obs_rad
-    obs_mask = ctrl.obs_mask
     T = loopset.T
     faults = loopset.faults
     torque_limit = loopset.torque_limit
@@ -234,15 +137,7 @@ def controller_sample_ws(k, ctrl, loopset, state, tau, opos, ovel, X, ws):
             dqm[i] += dq_std * hash_normal(seed, k, n + i)
     dropped = sample_dropped(seed, k, n, faults[2])
     # 2. controller: measurements, kinematics, reference (and an estimated model for model-based laws)
-    Xdot = ws.Xdot
-    Je = ws.Je
-    extended_state_ws(L, qm, dqm, opos, ovel, obs_rad, obs_mask, crit, X, Xdot, Je, ws.clear, ws.ext, False)
-    xs = ws.xs
-    for i in range(n):
-        xs[i] = X[i]
-        xs[n + i] = Xdot[i]
-    r = ws.r
-    reference_input_ws(ctrl.path, ctrl.ref_model, t, r, ws.Xd, ws.dXd, ws.ddXd)
+    sense_ws(ctrl, t, qm, dqm, opos, ovel, X, ws)
     u = ws.u
     if dropped:
         for i in range(n):
@@ -250,13 +145,7 @@ def controller_sample_ws(k, ctrl, loopset, state, tau, opos, ovel, X, ws):
         for g in range(8):
             dkappa[g] = 0.0
     else:
-        control(
-            ctrl.law,
-            ctrl.geometry,
-            Obstacles(opos, ovel, obs_rad, obs_mask),
-            ControlState(t, qm, dqm, xs, Je, xm, r, kappa),
-            ControlOut(u, ws.ustar, dkappa, s),
-        )
+        law_ws(ctrl, t, qm, dqm, opos, ovel, xm, kappa, u, dkappa, s, ws)
         for i in range(n):
             u_hold[i] = u[i]
     # 3. actuation: delay, saturation, failure; held over the period
@@ -436,15 +325,7 @@ def advance_controller_state_ws(k, ctrl, loopset, state, ws):
     ws : ControllerWork
         The scratch of :func:`controller_sample_ws` at the same ``k``.
     """
-    T = loopset.T
-    xm = state.xm
-    kappa = state.kappa
-    dkappa = state.dkappa
-    reference_step_ws(ctrl.path, ctrl.ref_model, k * T, T, xm, ws.r, ws.ref)
-    for g in range(8):
-        kappa[g] += T * dkappa[g]
-        if kappa[g] < 0.0:
-            kappa[g] = 0.0
+    advance_ws(ctrl.path, ctrl.ref_model, k * loopset.T, loopset.T, state.xm, state.kappa, state.dkappa, ws.r, ws.ref)
 
 
 @njit(cache=True)
@@ -572,7 +453,7 @@ def check_torque(loopset, tau):
 def run_chunk_ws(k0, k1, ctrl, plant, loopset, state, log, ws):
     """:func:`run_chunk` with scratch arrays ``ws`` (:func:`loop_workspace`); the steps allocate nothing.
 
-    Every array is used through a borrowed view (:func:`avsc.sim.borrow.borrowed`):
+    Every array is used through a borrowed view (:func:`avsc.control.borrow.borrowed`):
     the caller keeps the arguments alive for the whole call.
 
     Parameters
