@@ -38,11 +38,42 @@ from numba import njit
 
 
 class CriterionWork(NamedTuple):
-    """Outputs and scratch of :func:`criterion_into` (n joints, m obstacles, c capsules).
+    """Outputs and scratch of :func:`criterion_into`, allocated by :func:`new_criterion_work`.
 
-    omega (1,); grad (n,); hess (n, n); mixed (m, n, 3) = d2 Omega / dq dxo_j;
-    clear (m, c) [m]; h0 (1,); dh0 (n,); dh0_dxo (m, 3); scratch: Js, Ju (3, n),
-    gd (n,), dqq (n, n), dqo (n, 3), phi_qt (n,).
+    Sizes: ``n`` joints, ``m`` obstacles (spheres), ``c`` capsules.  The scratch
+    block holds the derivatives of one sphere-capsule clearance ``d`` at a time.
+
+    Attributes
+    ----------
+    omega : (1,) float64 array
+        The criterion ``Omega(q, xo)`` [J].
+    grad : (n,) float64 array
+        ``dOmega/dq`` [J/rad].
+    hess : (n, n) float64 array
+        ``d2Omega/dq2`` [J/rad^2].
+    mixed : (m, n, 3) float64 array
+        ``mixed[j, i, a] = d2Omega / dq_i dxo_{j,a}`` [J/(rad m)].
+    clear : (m, c) float64 array
+        Clearance ``d_jl`` [m] of sphere ``j`` from capsule ``l``, for every pair
+        (masked or not); negative when they overlap.
+    h0 : (1,) float64 array
+        The unscaled extended coordinate ``h0 = N^T dOmega/dq`` (eq. 3) [J m^3/rad].
+    dh0 : (n,) float64 array
+        ``dh0/dq = dN/dq^T dOmega/dq + N^T d2Omega/dq2``.
+    dh0_dxo : (m, 3) float64 array
+        ``dh0/dxo_j = N^T d2Omega/dq dxo_j``.
+    Js : (3, n) float64 array
+        Scratch: Jacobian [m/rad] of the capsule-axis point ``s*`` closest to the sphere.
+    Ju : (3, n) float64 array
+        Scratch: Jacobian [m/rad] of the capsule axis ``B - A``.
+    gd : (n,) float64 array
+        Scratch: ``dd/dq = -Js^T n`` [m/rad].
+    dqq : (n, n) float64 array
+        Scratch: ``d2d/dq2`` [m/rad^2].
+    dqo : (n, 3) float64 array
+        Scratch: ``d2d/dq dxo`` [1/rad].
+    phi_qt : (n,) float64 array
+        Scratch: ``d2phi/dq dt`` [m/rad] at the closest segment parameter ``t*``.
     """
 
     omega: np.ndarray
@@ -62,17 +93,47 @@ class CriterionWork(NamedTuple):
 
 
 def new_criterion_work(n: int, m: int, c: int) -> CriterionWork:
-    """A :class:`CriterionWork` for ``n`` joints, ``m`` obstacles and ``c`` capsules."""
+    """A zero-filled :class:`CriterionWork`.
+
+    Parameters
+    ----------
+    n : int
+        Number of joints.
+    m : int
+        Number of obstacles (spheres).
+    c : int
+        Number of capsules.
+
+    Returns
+    -------
+    CriterionWork
+        Arrays sized for ``n``, ``m`` and ``c``.
+    """
     e = np.zeros
     return CriterionWork(e(1), e(n), e((n, n)), e((m, n, 3)), e((m, c)), e(1), e(n), e((m, 3)),
                          e((3, n)), e((3, n)), e(n), e((n, n)), e((n, 3)), e(n))
 
 
 def posture_from_limits(q_min: np.ndarray, q_max: np.ndarray):
-    """Centres ``c`` (n,) [rad] and weights ``w`` (n,) [1/rad^2] of the posture term.
+    """Centres and weights of the posture term ``1/2 k_q sum_i w_i (q_i - c_i)^2``.
 
-    ``c`` is the middle of each joint's range and ``w = (2 / range)^2``; a joint
-    without limits gets ``c = 0``, ``w = 1 / pi^2``.
+    ``c`` is the middle of each joint's range and ``w = (2 / range)^2``, so that
+    the term is ``k_q / 2`` at either limit; a joint without finite limits gets
+    ``c = 0``, ``w = 1 / pi^2``.
+
+    Parameters
+    ----------
+    q_min : (n,) array_like
+        Lower joint limits [rad] (``-inf`` for none).
+    q_max : (n,) array_like
+        Upper joint limits [rad] (``inf`` for none).
+
+    Returns
+    -------
+    c : (n,) ndarray
+        Posture centres [rad].
+    w : (n,) ndarray
+        Posture weights [1/rad^2].
     """
     lo, hi = np.asarray(q_min, float), np.asarray(q_max, float)
     finite = np.isfinite(lo) & np.isfinite(hi)
@@ -163,20 +224,37 @@ def _pair(L, A, B, rad, xo, rho, w, o, cw, want):
 
 @njit(cache=True)
 def criterion_into(kin, sw, q, opos, orad, omask, params, q_c, q_w, cw):
-    """Omega, its derivatives, the clearances and ``h0`` with its derivatives.
+    """Omega, the clearances and ``h0 = N^T dOmega/dq`` (eq. 3), each with its derivatives.
+
+    The posture term plus a barrier ``B(d) = k_obs ((d0 - d)_+ / d0)^3`` for every
+    masked sphere-capsule pair (module docstring).  Clearances are computed for
+    every pair; the derivatives of a pair only when it is masked and ``d < d0``.
+    Allocates nothing.
 
     Parameters
     ----------
     kin : SpatialKin
-        Capsule bodies and radii (``cap_link``, ``cap_r``).
+        Capsule bodies and radii (``cap_link``, ``cap_r``); ``n`` joints, ``c`` capsules.
     sw : SpatialWork
         Filled by :func:`avsc.robot.spatial_step.pose_kinematics_into` at ``q``
         (uses ``w, o, N, dN, cap_A, cap_B``).
-    q : (n,) [rad];  opos : (m, 3) obstacle centres [m];  orad : (m,) radii [m]
-    omask : (m, c) float, 1 where obstacle ``j`` constrains capsule ``l``
-    params : (3,) ``[k_q, k_obs, d0]`` [J, J, m]
-    q_c, q_w : (n,) posture centres [rad] and weights [1/rad^2]
-    cw : CriterionWork, out
+    q : (n,) float64 array
+        Joint angles [rad].
+    opos : (m, 3) float64 array
+        Obstacle (sphere) centres ``xo_j`` [m] in the world.
+    orad : (m,) float64 array
+        Obstacle radii ``rho_j`` [m].
+    omask : (m, c) float64 array
+        Nonzero where obstacle ``j`` constrains capsule ``l``.
+    params : (3,) float64 array
+        ``[k_q, k_obs, d0]``: posture gain [J], barrier gain [J], barrier range [m].
+    q_c : (n,) float64 array
+        Posture centres [rad] (:func:`posture_from_limits`).
+    q_w : (n,) float64 array
+        Posture weights [1/rad^2] (:func:`posture_from_limits`).
+    cw : CriterionWork
+        Output (:func:`new_criterion_work` for ``n``, ``m``, ``c``): ``omega``,
+        ``grad``, ``hess``, ``mixed``, ``clear``, ``h0``, ``dh0``, ``dh0_dxo``.
     """
     n, m, c = q.shape[0], opos.shape[0], kin.cap_link.shape[0]
     k_q, k_obs, d0 = params[0], params[1], params[2]
@@ -230,10 +308,34 @@ def criterion_into(kin, sw, q, opos, orad, omask, params, q_c, q_w, cw):
 
 @njit(cache=True)
 def scale_h(h0, dh0, dh0_dxo, s, ds_dq, ds_dxo, dh, dh_dxo):
-    """``h = s h0`` (returned) and its derivatives ``dh`` (n,), ``dh_dxo`` (m, 3), out.
+    """Scaled coordinate ``h = s h0`` and its derivatives by the product rule.
 
-    ``s`` > 0 is a scale that may depend on the state, with derivatives
-    ``ds_dq`` (n,) and ``ds_dxo`` (m, 3); ``s = 1`` and zero derivatives give back ``h0``.
+    ``dh = s dh0 + h0 ds_dq`` and ``dh_dxo = s dh0_dxo + h0 ds_dxo``; ``s = 1``
+    with zero derivatives gives back ``h0``.  Allocates nothing.
+
+    Parameters
+    ----------
+    h0 : float
+        Unscaled coordinate ``N^T dOmega/dq`` (``CriterionWork.h0[0]``).
+    dh0 : (n,) float64 array
+        ``dh0/dq``.
+    dh0_dxo : (m, 3) float64 array
+        ``dh0/dxo_j``.
+    s : float
+        Scale, > 0 (so that ``h`` and ``h0`` have the same zero set); may depend on ``(q, xo)``.
+    ds_dq : (n,) float64 array
+        ``ds/dq``.
+    ds_dxo : (m, 3) float64 array
+        ``ds/dxo_j``.
+    dh : (n,) float64 array
+        Output: ``dh/dq``.
+    dh_dxo : (m, 3) float64 array
+        Output: ``dh/dxo_j``.
+
+    Returns
+    -------
+    float
+        ``h = s h0``.
     """
     for k in range(dh0.shape[0]):
         dh[k] = s * dh0[k] + h0 * ds_dq[k]

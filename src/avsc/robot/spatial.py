@@ -37,12 +37,35 @@ from numba import njit
 
 
 class SpatialKin(NamedTuple):
-    """Geometry of a spatial arm, as plain arrays (see the module conventions).
+    """Geometry of a spatial arm of ``n`` hinge joints and ``c`` capsules, as plain arrays.
 
-    T_pos : (n+1, 3)  T_rot : (n+1, 3, 3)  j_pos, j_axis : (n, 3)  q_ref : (n,)
-    cap_link : (c,) int, the body carrying capsule ``c`` (-1: the fixed base,
-    whose capsule ends are given in the world frame); cap_a, cap_b : (c, 3)
-    capsule end points in that body's frame [m]; cap_r : (c,) radii [m].
+    Built by :func:`avsc.robot.load.load_arm`; see the module conventions for the
+    frames.  Geometry only (no mass or inertia), so the controller may use all of it.
+
+    Attributes
+    ----------
+    T_pos : (n+1, 3) float array
+        Fixed position [m] of body ``i`` before its joint moves, in the frame of body
+        ``i - 1`` (of the world for ``i = 0``); row ``n`` is the end-effector frame
+        in body ``n - 1``.
+    T_rot : (n+1, 3, 3) float array
+        Fixed orientation (rotation matrix) that goes with ``T_pos``.
+    j_pos : (n, 3) float array
+        Point [m] on the axis of joint ``i``, in body ``i``'s frame.
+    j_axis : (n, 3) float array
+        Unit axis of joint ``i``, in body ``i``'s frame.
+    q_ref : (n,) float array
+        Joint angles [rad] at which every body sits at its pre-joint pose:
+        joint ``i`` turns body ``i`` by ``q_i - q_ref_i``.
+    cap_link : (c,) int array
+        Body carrying capsule ``l``; ``-1`` is the fixed base, whose capsule ends
+        are given in the world frame.
+    cap_a : (c, 3) float array
+        First end point [m] of each capsule's axis segment, in the frame of its body.
+    cap_b : (c, 3) float array
+        Second end point [m] of each capsule's axis segment, in the frame of its body.
+    cap_r : (c,) float array
+        Capsule radii [m].
     """
 
     T_pos: np.ndarray
@@ -65,21 +88,50 @@ def _cross(a0, a1, a2, b0, b1, b2):
 def frames_into(kin, q, R, p, w, o):
     """World frames of every body, the end effector, the joint axes and anchors.
 
+    Compiled kernel; allocates two (3, 3) scratch arrays (:func:`frames_ws` allocates nothing).
+
     Parameters
     ----------
     kin : SpatialKin
-    q : (n,) joint angles [rad]
-    R : (n+1, 3, 3) out, p : (n+1, 3) out
-        Body ``i`` after its joint (``i < n``) and the end effector (``i = n``).
-    w : (n, 3) out, o : (n, 3) out
-        Joint axes (unit) and anchors [m] in the world.
+        Geometry of the arm (``n`` joints).
+    q : (n,) float64 array
+        Joint angles [rad].
+    R : (n+1, 3, 3) float64 array
+        Output: ``R[i]`` is the orientation of body ``i`` after its joint (``i < n``),
+        ``R[n]`` that of the end effector, in the world.
+    p : (n+1, 3) float64 array
+        Output: origins [m] of the same frames in the world.
+    w : (n, 3) float64 array
+        Output: unit axis of joint ``i`` in the world.
+    o : (n, 3) float64 array
+        Output: anchor [m] of joint ``i`` (its ``j_pos`` point) in the world.
     """
     frames_ws(kin, q, R, p, w, o, np.empty((3, 3)), np.empty((3, 3)))
 
 
 @njit(cache=True)
 def frames_ws(kin, q, R, p, w, o, Rb, Rq):
-    """:func:`frames_into` with caller-provided scratch ``Rb, Rq`` (3, 3)."""
+    """:func:`frames_into` with caller-provided scratch, allocating nothing.
+
+    Parameters
+    ----------
+    kin : SpatialKin
+        Geometry of the arm (``n`` joints).
+    q : (n,) float64 array
+        Joint angles [rad].
+    R : (n+1, 3, 3) float64 array
+        Output: body orientations after their joints, then the end effector's (world).
+    p : (n+1, 3) float64 array
+        Output: origins [m] of the same frames (world).
+    w : (n, 3) float64 array
+        Output: unit joint axes (world).
+    o : (n, 3) float64 array
+        Output: joint anchors [m] (world).
+    Rb : (3, 3) float64 array
+        Scratch: the pre-joint orientation of the body being placed.
+    Rq : (3, 3) float64 array
+        Scratch: the rotation of its joint about ``j_axis`` by ``q_i - q_ref_i``.
+    """
     n = q.shape[0]
     for i in range(n + 1):
         # pre-joint pose of body i (or of the end effector) from its parent's frame
@@ -185,7 +237,19 @@ def _jl_inv_coeffs(th):
 
 @njit(cache=True)
 def jl_inv_into(r, A):
-    """``A = J_l(r)^{-1} = I - [r]/2 + f(|r|) [r]^2`` (3, 3), the inverse left Jacobian of SO(3)."""
+    """Inverse left Jacobian of SO(3), ``A = J_l(r)^{-1} = I - [r]x / 2 + f(|r|) [r]x^2``.
+
+    ``f(t) = 1/t^2 - (1 + cos t) / (2 t sin t)`` (a Taylor series below
+    ``|r| = 0.1``).  ``A`` maps the world angular velocity to the rate of the
+    rotation vector: ``dr/dt = A(r) w``.  Smooth for ``|r| < 2 pi``.
+
+    Parameters
+    ----------
+    r : (3,) float64 array
+        Rotation vector [rad].
+    A : (3, 3) float64 array
+        Output: ``J_l(r)^{-1}`` (dimensionless).
+    """
     th = np.sqrt(r[0] ** 2 + r[1] ** 2 + r[2] ** 2)
     f, _ = _jl_inv_coeffs(th)
     rr = r[0] ** 2 + r[1] ** 2 + r[2] ** 2
@@ -202,7 +266,15 @@ def jl_inv_into(r, A):
 
 @njit(cache=True)
 def jl_inv_dr_into(r, dA):
-    """``dA[k] = d A / d r_k`` (3, 3, 3) for :func:`jl_inv_into`."""
+    """Derivative of :func:`jl_inv_into` in the rotation vector: ``dA[k] = dA / dr_k``.
+
+    Parameters
+    ----------
+    r : (3,) float64 array
+        Rotation vector [rad].
+    dA : (3, 3, 3) float64 array
+        Output: ``dA[k, a, b] = d A[a, b] / d r_k`` [1/rad].
+    """
     th = np.sqrt(r[0] ** 2 + r[1] ** 2 + r[2] ** 2)
     f, g = _jl_inv_coeffs(th)
     rr = th * th
@@ -222,7 +294,22 @@ def jl_inv_dr_into(r, dA):
 
 @njit(cache=True)
 def geometric_jacobian_into(pe, w, o, Jg):
-    """Geometric Jacobian ``Jg = [J_v; J_w]`` (6, n) of the point ``pe`` (3,) carried by the tip."""
+    """Geometric Jacobian ``Jg = [J_v; J_w]`` of a point carried by the last body.
+
+    ``J_v[:, j] = w_j x (pe - o_j)`` and ``J_w[:, j] = w_j``: joint ``j``'s
+    contribution to the point's linear and the body's angular velocity (world frame).
+
+    Parameters
+    ----------
+    pe : (3,) float64 array
+        The point [m] in the world, fixed to the last body (the end effector ``p[n]``).
+    w : (n, 3) float64 array
+        Unit joint axes in the world (:func:`frames_into`).
+    o : (n, 3) float64 array
+        Joint anchors [m] in the world (:func:`frames_into`).
+    Jg : (6, n) float64 array
+        Output: rows 0-2 ``J_v`` [m/rad], rows 3-5 ``J_w`` [rad/rad].
+    """
     n = w.shape[0]
     for j in range(n):
         cx, cy, cz = _cross(w[j, 0], w[j, 1], w[j, 2], pe[0] - o[j, 0], pe[1] - o[j, 1], pe[2] - o[j, 2])
@@ -232,7 +319,23 @@ def geometric_jacobian_into(pe, w, o, Jg):
 
 @njit(cache=True)
 def geometric_jacobian_dq_into(pe, w, o, dJg):
-    """``dJg[i, :, j] = d Jg[:, j] / d q_i`` (n, 6, n) for :func:`geometric_jacobian_into`."""
+    """``dJg[i, :, j] = d Jg[:, j] / d q_i``, the q-derivative of :func:`geometric_jacobian_into`.
+
+    For ``i < j`` joint ``i`` moves axis ``j``: ``d w_j = w_i x w_j`` and
+    ``d v_j = (w_i x w_j) x (pe - o_j) + w_j x (w_i x (pe - o_j))``; for
+    ``i >= j`` only the point moves: ``d v_j = w_j x (w_i x (pe - o_i))``, ``d w_j = 0``.
+
+    Parameters
+    ----------
+    pe : (3,) float64 array
+        The point [m] in the world, fixed to the last body (the end effector ``p[n]``).
+    w : (n, 3) float64 array
+        Unit joint axes in the world.
+    o : (n, 3) float64 array
+        Joint anchors [m] in the world.
+    dJg : (n, 6, n) float64 array
+        Output: rows 0-2 [m/rad^2], rows 3-5 [1/rad].
+    """
     n = w.shape[0]
     for i in range(n):
         for j in range(n):
@@ -258,16 +361,55 @@ def geometric_jacobian_dq_into(pe, w, o, dJg):
 
 @njit(cache=True)
 def pose_task_into(R, p, R_ref, Jg, x, J):
-    """Pose task ``x`` (6,) and its Jacobian ``J`` (6, n) from the frames and ``Jg``.
+    """Pose task ``x`` and its analytic Jacobian ``J`` from the frames and ``Jg``.
 
-    ``x = (p_e, log(R_e R_ref^T))``, ``J = [J_v; A(r) J_w]`` (module conventions).
+    ``x = (p_e, r)`` with ``r = log(R_e R_ref^T)`` (:func:`rotation_log`) and
+    ``J = [J_v; A(r) J_w]``, ``A = J_l(r)^{-1}`` (:func:`jl_inv_into`), so that
+    ``dx/dt = J dq``.  Allocates its scratch (:func:`pose_task_ws` does not).
+
+    Parameters
+    ----------
+    R : (n+1, 3, 3) float64 array
+        Frame orientations from :func:`frames_into` (uses the end effector's ``R[n]``).
+    p : (n+1, 3) float64 array
+        Frame origins [m] from :func:`frames_into` (uses ``p[n]``).
+    R_ref : (3, 3) float64 array
+        Fixed reference orientation of the orientation error.
+    Jg : (6, n) float64 array
+        Geometric Jacobian of the end effector (:func:`geometric_jacobian_into`).
+    x : (6,) float64 array
+        Output: end-effector position [m] then rotation vector ``r`` [rad] (world frame).
+    J : (6, n) float64 array
+        Output: ``dx/dq``, rows 0-2 [m/rad], rows 3-5 [rad/rad].
     """
     pose_task_ws(R, p, R_ref, Jg, x, J, np.empty((3, 3)), np.empty(3), np.empty((3, 3)))
 
 
 @njit(cache=True)
 def pose_task_ws(R, p, R_ref, Jg, x, J, E, r, A):
-    """:func:`pose_task_into` with scratch ``E`` (3, 3), ``r`` (3,) and ``A`` (3, 3) (out: A(r))."""
+    """:func:`pose_task_into` with caller-provided scratch, allocating nothing.
+
+    Parameters
+    ----------
+    R : (n+1, 3, 3) float64 array
+        Frame orientations from :func:`frames_into` (uses ``R[n]``).
+    p : (n+1, 3) float64 array
+        Frame origins [m] from :func:`frames_into` (uses ``p[n]``).
+    R_ref : (3, 3) float64 array
+        Fixed reference orientation.
+    Jg : (6, n) float64 array
+        Geometric Jacobian of the end effector.
+    x : (6,) float64 array
+        Output: position [m] and rotation vector [rad] of the pose task.
+    J : (6, n) float64 array
+        Output: the task Jacobian ``[J_v; A(r) J_w]``.
+    E : (3, 3) float64 array
+        Scratch: the orientation error ``R_e R_ref^T``.
+    r : (3,) float64 array
+        Scratch: its rotation vector [rad] (a copy of ``x[3:]``).
+    A : (3, 3) float64 array
+        Output: ``A(r) = J_l(r)^{-1}``, which :func:`pose_task_dq_ws` takes.
+    """
     n = Jg.shape[1]
     for a in range(3):
         x[a] = p[n, a]
@@ -287,7 +429,24 @@ def pose_task_ws(R, p, R_ref, Jg, x, J, E, r, A):
 
 @njit(cache=True)
 def pose_task_dq_into(x, J, Jg, dJg, dJ):
-    """``dJ[i, :, j] = d J[:, j] / d q_i`` (n, 6, n) of the pose task (with dA/dr)."""
+    """Derivative of the pose-task Jacobian in ``q``: ``dJ[i, :, j] = d J[:, j] / d q_i``.
+
+    Rows 0-2 are those of ``dJg``; rows 3-5 add the change of ``A(r)`` through
+    ``dr/dq_i = J[3:, i]`` (see :func:`pose_task_dq_ws`).  Allocates its scratch.
+
+    Parameters
+    ----------
+    x : (6,) float64 array
+        Pose task from :func:`pose_task_into` (uses the rotation vector ``x[3:]``).
+    J : (6, n) float64 array
+        Task Jacobian from :func:`pose_task_into`.
+    Jg : (6, n) float64 array
+        Geometric Jacobian of the end effector.
+    dJg : (n, 6, n) float64 array
+        Its derivative (:func:`geometric_jacobian_dq_into`).
+    dJ : (n, 6, n) float64 array
+        Output: rows 0-2 [m/rad^2], rows 3-5 [1/rad].
+    """
     n = J.shape[1]
     A = np.empty((3, 3))
     jl_inv_into(x[3:6], A)
@@ -296,10 +455,29 @@ def pose_task_dq_into(x, J, Jg, dJg, dJ):
 
 @njit(cache=True)
 def pose_task_dq_ws(x, J, Jg, dJg, dJ, A, dA, dAq):
-    """:func:`pose_task_dq_into` given ``A = A(r)``; scratch ``dA`` (3, 3, 3), ``dAq`` (n, 3, 3).
+    """:func:`pose_task_dq_into` given ``A = A(r)``, with caller-provided scratch.
 
-    ``d(A J_w)[:, j]/dq_i = A dJ_w[:, j]/dq_i + (sum_k dA/dr_k J_r[k, i]) J_w[:, j]``,
-    with ``dr/dq_i = J[3:, i]``.
+    ``d(A J_w)[:, j] / dq_i = A dJ_w[:, j] / dq_i + (sum_k dA/dr_k J[3 + k, i]) J_w[:, j]``,
+    with ``dr/dq_i = J[3:, i]``; ``dJ_w[:, j] / dq_i = 0`` for ``i >= j``.
+
+    Parameters
+    ----------
+    x : (6,) float64 array
+        Pose task (uses the rotation vector ``x[3:]`` [rad]).
+    J : (6, n) float64 array
+        Task Jacobian from :func:`pose_task_ws`.
+    Jg : (6, n) float64 array
+        Geometric Jacobian of the end effector.
+    dJg : (n, 6, n) float64 array
+        Its derivative in ``q``.
+    dJ : (n, 6, n) float64 array
+        Output: ``dJ[i, :, j] = d J[:, j] / d q_i``.
+    A : (3, 3) float64 array
+        ``A(r)`` as left by :func:`pose_task_ws` (input).
+    dA : (3, 3, 3) float64 array
+        Scratch: ``dA/dr_k`` (:func:`jl_inv_dr_into`).
+    dAq : (n, 3, 3) float64 array
+        Scratch: ``dA/dq_i`` [1/rad].
     """
     n = J.shape[1]
     jl_inv_dr_into(x[3:6], dA)
@@ -323,7 +501,20 @@ def pose_task_dq_ws(x, J, Jg, dJg, dJ, A, dA, dAq):
 
 @njit(cache=True)
 def jacobian_dot_into(dJ, dq, Jd):
-    """``Jd = sum_i dJ[i] dq_i``: the time derivative of a Jacobian (m, n)."""
+    """Time derivative of a matrix from its ``q``-derivative: ``Jd = sum_i dJ[i] dq_i``.
+
+    Used for the task Jacobian (``dJ`` (n, 6, n) -> ``Jd`` (6, n)) and for the
+    null-space vector (``dN`` (n, n, 1) -> ``N_dot`` (n, 1)).
+
+    Parameters
+    ----------
+    dJ : (n, m, k) float64 array
+        ``dJ[i] = d J / d q_i`` of an (m, k) matrix ``J``.
+    dq : (n,) float64 array
+        Joint rates [rad/s].
+    Jd : (m, k) float64 array
+        Output: ``dJ/dt`` (the units of ``J`` per second).
+    """
     n, m = dJ.shape[0], dJ.shape[1]
     for a in range(m):
         for j in range(dJ.shape[2]):
@@ -335,7 +526,23 @@ def jacobian_dot_into(dJ, dq, Jd):
 
 @njit(cache=True)
 def capsule_points_into(kin, R, p, A, B):
-    """World end points ``A, B`` (c, 3) [m] of the link capsules, from :func:`frames_into`."""
+    """World end points of the capsules' axis segments, from the body frames.
+
+    A capsule on the base (``cap_link = -1``) keeps its world-frame end points.
+
+    Parameters
+    ----------
+    kin : SpatialKin
+        Geometry of the arm (``c`` capsules).
+    R : (n+1, 3, 3) float64 array
+        Body orientations from :func:`frames_into`.
+    p : (n+1, 3) float64 array
+        Body origins [m] from :func:`frames_into`.
+    A : (c, 3) float64 array
+        Output: world position [m] of each capsule's ``cap_a`` end.
+    B : (c, 3) float64 array
+        Output: world position [m] of each capsule's ``cap_b`` end.
+    """
     for c in range(kin.cap_link.shape[0]):
         L = kin.cap_link[c]
         for a in range(3):
@@ -353,7 +560,26 @@ def capsule_points_into(kin, R, p, A, B):
 # --- allocating wrappers for interactive use and tests --------------------------------------
 
 def frames(kin: SpatialKin, q: np.ndarray):
-    """``(R, p, w, o)`` of :func:`frames_into`, freshly allocated."""
+    """The frames of :func:`frames_into` at ``q``, freshly allocated.
+
+    Parameters
+    ----------
+    kin : SpatialKin
+        Geometry of the arm (``n`` joints).
+    q : (n,) array_like
+        Joint angles [rad].
+
+    Returns
+    -------
+    R : (n+1, 3, 3) ndarray
+        Orientations of the bodies after their joints, then of the end effector.
+    p : (n+1, 3) ndarray
+        Origins [m] of the same frames.
+    w : (n, 3) ndarray
+        Unit joint axes.
+    o : (n, 3) ndarray
+        Joint anchors [m].  All in the world frame.
+    """
     n = q.shape[0]
     R, p = np.empty((n + 1, 3, 3)), np.empty((n + 1, 3))
     w, o = np.empty((n, 3)), np.empty((n, 3))
@@ -362,7 +588,26 @@ def frames(kin: SpatialKin, q: np.ndarray):
 
 
 def pose_task(kin: SpatialKin, q: np.ndarray, R_ref: np.ndarray):
-    """``(x (6,), J (6, n), dJ (n, 6, n))`` of the pose task at ``q``."""
+    """The pose task, its Jacobian and the Jacobian's ``q``-derivative at ``q``, freshly allocated.
+
+    Parameters
+    ----------
+    kin : SpatialKin
+        Geometry of the arm (``n`` joints).
+    q : (n,) array_like
+        Joint angles [rad].
+    R_ref : (3, 3) array_like
+        Fixed reference orientation of the orientation error ``r = log(R_e R_ref^T)``.
+
+    Returns
+    -------
+    x : (6,) ndarray
+        End-effector position [m] and rotation vector ``r`` [rad] (world frame).
+    J : (6, n) ndarray
+        ``dx/dq = [J_v; A(r) J_w]`` (:func:`pose_task_into`).
+    dJ : (n, 6, n) ndarray
+        ``dJ[i, :, j] = d J[:, j] / d q_i`` (:func:`pose_task_dq_into`).
+    """
     n = q.shape[0]
     R, p, w, o = frames(kin, q)
     Jg, dJg = np.empty((6, n)), np.empty((n, 6, n))
@@ -376,7 +621,22 @@ def pose_task(kin: SpatialKin, q: np.ndarray, R_ref: np.ndarray):
 
 
 def capsule_points(kin: SpatialKin, q: np.ndarray):
-    """World capsule end points ``(A, B)``, each (c, 3) [m]."""
+    """World end points of the capsules' axis segments at ``q``, freshly allocated.
+
+    Parameters
+    ----------
+    kin : SpatialKin
+        Geometry of the arm (``c`` capsules).
+    q : (n,) array_like
+        Joint angles [rad].
+
+    Returns
+    -------
+    A : (c, 3) ndarray
+        World position [m] of each capsule's ``cap_a`` end.
+    B : (c, 3) ndarray
+        World position [m] of each capsule's ``cap_b`` end.
+    """
     R, p, _, _ = frames(kin, q)
     c = kin.cap_link.shape[0]
     A, B = np.empty((c, 3)), np.empty((c, 3))

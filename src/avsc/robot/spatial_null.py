@@ -30,14 +30,46 @@ from numba import njit
 
 @njit(cache=True)
 def null_space_into(J, N):
-    """``N[i, 0] = (-1)^i det(J without column i)`` (n, 1) for ``J`` (n-1, n)."""
+    """Null-space vector of ``J`` (n-1, n): the generalized cross product of its rows.
+
+    ``N[i, 0] = (-1)^i det(J without column i)``.
+
+    ``J N = 0`` and ``|N|^2 = det(J J^T)``, so ``N`` vanishes only where ``J``
+    loses rank (then ``N = 0``).  Allocates its scratch (:func:`null_space_ws` does not).
+
+    Parameters
+    ----------
+    J : (m, n) float64 array, m = n - 1
+        The Jacobian (for the arm, the geometric Jacobian ``Jg`` (6, 7)).
+    N : (n, 1) float64 array
+        Output: the null-space vector, a degree-``m`` polynomial in the entries of
+        ``J`` (for ``Jg``: [m^3], three linear-velocity rows [m] and three angular ones).
+    """
     m, n = J.shape
     null_space_ws(J, N, np.empty((m, n)), np.empty(n), np.empty(n, dtype=np.int64))
 
 
 @njit(cache=True)
 def null_space_ws(J, N, M, y, perm):
-    """:func:`null_space_into` with scratch ``M`` (m, n), ``y`` (n,), ``perm`` (n,) int."""
+    """:func:`null_space_into` with caller-provided scratch, allocating nothing.
+
+    One Gaussian elimination with complete pivoting, ``J[:, perm] = P L U``; the
+    null vector of ``U`` with its last entry 1, scaled by the cofactor of the
+    column left last (module docstring).
+
+    Parameters
+    ----------
+    J : (m, n) float64 array, m = n - 1
+        The Jacobian.
+    N : (n, 1) float64 array
+        Output: ``N[i, 0] = (-1)^i det(J without column i)``.
+    M : (m, n) float64 array
+        Scratch: the eliminated, column-permuted copy of ``J`` (``U`` in its upper triangle).
+    y : (n,) float64 array
+        Scratch: the null vector of ``U`` in permuted order.
+    perm : (n,) int64 array
+        Scratch: the column permutation of the complete pivoting.
+    """
     m, n = J.shape
     for a in range(m):
         for b in range(n):
@@ -94,14 +126,48 @@ def null_space_ws(J, N, M, y, perm):
 
 @njit(cache=True)
 def null_space_dq_into(J, dJ, N, dN):
-    """``dN[k] = d N / d q_k`` (n, n, 1) for :func:`null_space_into`, given ``dJ`` (n, m, n)."""
+    """Derivative of :func:`null_space_into` in ``q``: ``dN[k] = d N / d q_k``.
+
+    ``dN_k = tr(J^+ dJ_k) N - J^+ dJ_k N`` with ``J^+ = J^T (J J^T)^{-1}`` and
+    ``dJ_k = dJ[k]``; needs ``J`` of full rank (``N != 0``).  Allocates its
+    scratch (:func:`null_space_dq_ws` does not).
+
+    Parameters
+    ----------
+    J : (m, n) float64 array, m = n - 1
+        The Jacobian.
+    dJ : (n, m, n) float64 array
+        ``dJ[k, :, j] = d J[:, j] / d q_k``.
+    N : (n, 1) float64 array
+        The null-space vector of ``J`` (:func:`null_space_into`).
+    dN : (n, n, 1) float64 array
+        Output: ``dN[k, i, 0] = d N[i, 0] / d q_k`` (for ``Jg``: [m^3/rad]).
+    """
     m, n = J.shape
     null_space_dq_ws(J, dJ, N, dN, np.empty((m, 2 * m)), np.empty((n, m)), np.empty(m))
 
 
 @njit(cache=True)
 def null_space_dq_ws(J, dJ, N, dN, G, Jp, u):
-    """:func:`null_space_dq_into` with scratch ``G`` (m, 2m), ``Jp`` (n, m), ``u`` (m,)."""
+    """:func:`null_space_dq_into` with caller-provided scratch, allocating nothing.
+
+    Parameters
+    ----------
+    J : (m, n) float64 array, m = n - 1
+        The Jacobian (full rank).
+    dJ : (n, m, n) float64 array
+        ``dJ[k, :, j] = d J[:, j] / d q_k``.
+    N : (n, 1) float64 array
+        The null-space vector of ``J``.
+    dN : (n, n, 1) float64 array
+        Output: ``dN[k] = d N / d q_k``.
+    G : (m, 2 m) float64 array
+        Scratch: ``[J J^T | I]``, reduced by Gauss-Jordan to ``[I | (J J^T)^{-1}]``.
+    Jp : (n, m) float64 array
+        Scratch: the pseudo-inverse ``J^+ = J^T (J J^T)^{-1}``.
+    u : (m,) float64 array
+        Scratch: ``dJ[k] N``.
+    """
     m, n = J.shape
     # G = [J J^T | I] -> [I | (J J^T)^{-1}] by Gauss-Jordan with partial pivoting
     for a in range(m):
@@ -151,7 +217,22 @@ def null_space_dq_ws(J, dJ, N, dN, G, Jp, u):
 
 
 def null_space(J: np.ndarray, dJ: np.ndarray | None = None):
-    """``N`` (n, 1) of :func:`null_space_into`, and ``dN`` (n, n, 1) when ``dJ`` is given."""
+    """Null-space vector of :func:`null_space_into`, with its ``q``-derivative when ``dJ`` is given.
+
+    Parameters
+    ----------
+    J : (n-1, n) array_like
+        The Jacobian.
+    dJ : (n, n-1, n) array_like, optional
+        ``dJ[k, :, j] = d J[:, j] / d q_k``; needs ``J`` of full rank.
+
+    Returns
+    -------
+    N : (n, 1) ndarray
+        ``N[i, 0] = (-1)^i det(J without column i)``.
+    dN : (n, n, 1) ndarray
+        ``dN[k] = d N / d q_k``; returned, as ``(N, dN)``, only when ``dJ`` is given.
+    """
     J = np.ascontiguousarray(J, dtype=np.float64)
     m, n = J.shape
     N = np.empty((n, 1))

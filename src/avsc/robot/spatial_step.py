@@ -26,13 +26,70 @@ from . import spatial_null as SN
 
 
 class SpatialWork(NamedTuple):
-    """Outputs (first block) and scratch (second block) of :func:`pose_kinematics_into`.
+    """Outputs and scratch of :func:`pose_kinematics_into`, allocated once by :func:`new_work`.
 
-    R (n+1, 3, 3), p (n+1, 3), w (n, 3), o (n, 3): frames, joint axes, anchors [m];
-    Jg (6, n), dJg (n, 6, n): geometric Jacobian of the end effector and dJg/dq;
-    x (6,), J (6, n), dJ (n, 6, n), Jd (6, n): pose task, its Jacobian, dJ/dq, dJ/dt;
-    N (n, 1), dN (n, n, 1), Nd (n, 1): null-space vector, dN/dq, dN/dt;
-    cap_A, cap_B (c, 3): capsule end points in the world [m].
+    Sizes: ``n = 7`` joints (one null-space vector, ``k = n - 6 = 1``), ``c``
+    capsules, ``m = 6`` task rows.  World frame throughout; ``d/dq`` arrays are
+    stored ``dX[i] = d X / d q_i``.
+
+    Attributes
+    ----------
+    R : (n+1, 3, 3) float64 array
+        Orientations of the bodies after their joints, then of the end effector.
+    p : (n+1, 3) float64 array
+        Origins [m] of the same frames.
+    w : (n, 3) float64 array
+        Unit joint axes.
+    o : (n, 3) float64 array
+        Joint anchors [m].
+    Jg : (6, n) float64 array
+        Geometric Jacobian ``[J_v; J_w]`` of the end effector ([m/rad]; [rad/rad]).
+    dJg : (n, 6, n) float64 array
+        ``dJg[i, :, j] = d Jg[:, j] / d q_i``.
+    x : (6,) float64 array
+        Pose task: end-effector position [m] and rotation vector ``log(R_e R_ref^T)`` [rad].
+    J : (6, n) float64 array
+        Task Jacobian ``dx/dq = [J_v; A(r) J_w]``.
+    dJ : (n, 6, n) float64 array
+        ``dJ[i, :, j] = d J[:, j] / d q_i``.
+    Jd : (6, n) float64 array
+        ``dJ/dt = sum_i dJ[i] dq_i`` (so ``d2x/dt2 = J ddq + Jd dq``).
+    N : (n, 1) float64 array
+        Null-space vector of ``Jg`` (generalized cross product, [m^3]); ``J N = 0`` too.
+    dN : (n, n, 1) float64 array
+        ``dN[i] = d N / d q_i`` [m^3/rad].
+    Nd : (n, 1) float64 array
+        ``dN/dt = sum_i dN[i] dq_i`` [m^3/s].
+    cap_A : (c, 3) float64 array
+        World position [m] of each capsule's ``cap_a`` end.
+    cap_B : (c, 3) float64 array
+        World position [m] of each capsule's ``cap_b`` end.
+    s_Rb : (3, 3) float64 array
+        Scratch of :func:`avsc.robot.spatial.frames_ws` (pre-joint orientation).
+    s_Rq : (3, 3) float64 array
+        Scratch of :func:`avsc.robot.spatial.frames_ws` (joint rotation).
+    s_E : (3, 3) float64 array
+        Scratch of :func:`avsc.robot.spatial.pose_task_ws` (``R_e R_ref^T``).
+    s_r : (3,) float64 array
+        Scratch of :func:`avsc.robot.spatial.pose_task_ws` (rotation vector [rad]).
+    s_A : (3, 3) float64 array
+        ``A(r) = J_l(r)^{-1}``, left by :func:`avsc.robot.spatial.pose_task_ws`.
+    s_dA : (3, 3, 3) float64 array
+        Scratch of :func:`avsc.robot.spatial.pose_task_dq_ws` (``dA/dr_k``).
+    s_dAq : (n, 3, 3) float64 array
+        Scratch of :func:`avsc.robot.spatial.pose_task_dq_ws` (``dA/dq_i``).
+    s_M : (6, n) float64 array
+        Scratch of :func:`avsc.robot.spatial_null.null_space_ws` (eliminated ``Jg``).
+    s_y : (n,) float64 array
+        Scratch of :func:`avsc.robot.spatial_null.null_space_ws` (null vector of ``U``).
+    s_perm : (n,) int64 array
+        Scratch of :func:`avsc.robot.spatial_null.null_space_ws` (column permutation).
+    s_G : (6, 12) float64 array
+        Scratch of :func:`avsc.robot.spatial_null.null_space_dq_ws` (``[Jg Jg^T | I]``).
+    s_Jp : (n, 6) float64 array
+        Scratch of :func:`avsc.robot.spatial_null.null_space_dq_ws` (``Jg^+``).
+    s_u : (6,) float64 array
+        Scratch of :func:`avsc.robot.spatial_null.null_space_dq_ws` (``dJg[k] N``).
     """
 
     R: np.ndarray
@@ -66,7 +123,18 @@ class SpatialWork(NamedTuple):
 
 
 def new_work(kin: S.SpatialKin) -> SpatialWork:
-    """A :class:`SpatialWork` sized for ``kin`` (n joints, c capsules, m = 6)."""
+    """A zero-filled :class:`SpatialWork` sized for ``kin``.
+
+    Parameters
+    ----------
+    kin : SpatialKin
+        Geometry of the arm: ``n`` joints (``kin.j_axis``) and ``c`` capsules (``kin.cap_link``).
+
+    Returns
+    -------
+    SpatialWork
+        Arrays for ``n`` joints, ``c`` capsules and ``m = 6`` task rows.
+    """
     n, c, m = kin.j_axis.shape[0], kin.cap_link.shape[0], 6
     e = np.zeros
     return SpatialWork(
@@ -80,9 +148,24 @@ def new_work(kin: S.SpatialKin) -> SpatialWork:
 
 @njit(cache=True)
 def pose_kinematics_into(kin, q, dq, R_ref, ws):
-    """Fill ``ws`` (:class:`SpatialWork`) at joint angles ``q`` and rates ``dq`` (n,).
+    """Fill ``ws`` with everything a control step needs at ``(q, dq)``; allocates nothing.
 
-    ``R_ref`` (3, 3) is the fixed reference orientation of the pose task.
+    In order: frames, ``Jg`` and ``dJg``, the pose task ``x``, ``J``, ``dJ`` and
+    ``Jd``, the null-space vector ``N`` of ``Jg`` with ``dN`` and ``Nd``, and the
+    world capsule end points (see :class:`SpatialWork`).
+
+    Parameters
+    ----------
+    kin : SpatialKin
+        Geometry of the arm (``n = 7`` joints, ``c`` capsules).
+    q : (n,) float64 array
+        Joint angles [rad].
+    dq : (n,) float64 array
+        Joint rates [rad/s] (for ``Jd`` and ``Nd`` only).
+    R_ref : (3, 3) float64 array
+        Fixed reference orientation of the pose task's orientation error.
+    ws : SpatialWork
+        Output, from :func:`new_work` for ``kin``.
     """
     n = q.shape[0]
     S.frames_ws(kin, q, ws.R, ws.p, ws.w, ws.o, ws.s_Rb, ws.s_Rq)
