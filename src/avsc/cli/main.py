@@ -156,11 +156,11 @@ def run_scenario_to_folder(
         decimated) and the metrics of all the rows.
     """
     from ..results.metrics import WINDOW_COLUMNS, MetricsAccumulator, json_safe
-    from ..sim.models import column_names
+    from ..sim.models import scenario_columns
     from ..results.result import RowDecimator, RunWriter, write_json, write_windows
     from ..sim.simulate import simulate
 
-    cols = column_names(sc.robot.n, len(sc.obstacles))
+    cols = scenario_columns(sc)
     expected_rows = sc.simulation.n_steps // sc.simulation.log_every + 1
     with RunWriter(out, cols) as writer:
         (writer.path / "scenario.toml").write_text(sc.to_toml(), encoding="utf-8")
@@ -196,7 +196,11 @@ def run_scenario_to_folder(
             for rec in windows:
                 rec["wall_s"] = wall.get(int(round(rec["t_start"] / window)), 0.0)
             write_windows(writer.path / "windows.csv", windows, WINDOW_COLUMNS + ["wall_s"])
-        if figures and len(res.t) > 1:
+        if figures and len(res.t) > 1 and sc.robot.spatial:
+            from ..views.spatial_plots import save_spatial_figures
+
+            save_spatial_figures(res, writer.path)
+        elif figures and len(res.t) > 1:
             from ..views.plots import save_run_figures
 
             save_run_figures(res, writer.path)

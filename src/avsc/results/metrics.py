@@ -11,6 +11,9 @@ key                                meaning
 ``rms_error_second_half_m``        the same over ``t >= duration / 2`` [m]
 ``max_error_second_half_m``        [m]
 ``rms_model_error_second_half_m``  RMS of ``|x - x_m|`` (against the reference model) over ``t >= duration / 2`` [m]
+``rms_orientation_error_second_half_rad``, ``max_orientation_error_second_half_rad``
+                                   spatial arms only: the orientation error ``|log(R_e R_ref^T)|`` over
+                                   ``t >= duration / 2`` [rad]
 ``min_clearance_m``                smallest clearance of any obstacle from any link [m]
 ``min_clearance_per_link_m``       per link, over all obstacles [m]
 ``collision``                      whether any clearance was negative
@@ -85,9 +88,12 @@ class MetricsAccumulator:
         self.n, self.m = n, m
         ix = {c: i for i, c in enumerate(columns)}
         self._t = ix["t"]
-        self._xy = [ix["x"], ix["y"]]
-        self._xyd = [ix["x_d"], ix["y_d"]]
-        self._xym = [ix["x_m"], ix["y_m"]]
+        xyz = ["x", "y", "z"] if "z" in ix else ["x", "y"]  # a spatial arm's position is 3-D
+        self._xy = [ix[a] for a in xyz]
+        self._xyd = [ix[f"{a}_d"] for a in xyz]
+        self._xym = [ix[f"{a}_m"] for a in xyz]
+        self._ori = ix.get("orientation_error")
+        self.ori_sq2, self.ori_max2 = 0.0, -math.inf
         self._tau = [ix[f"tau{i + 1}"] for i in range(n)]
         self._kap = [ix[f"kappa_hat{g + 1}"] for g in range(8)]
         self._clear = [[ix[f"clearance{j + 1}_{i + 1}"] for i in range(n)] for j in range(m)]
@@ -124,7 +130,7 @@ class MetricsAccumulator:
         self.rows += rows.shape[0]
         self.all_finite = self.all_finite and bool(np.all(np.isfinite(rows)))
         t = rows[:, self._t]
-        err = np.hypot(rows[:, self._xy[0]] - rows[:, self._xyd[0]], rows[:, self._xy[1]] - rows[:, self._xyd[1]])
+        err = _distance(rows, self._xy, self._xyd)
         e2 = err * err
         self.sq += float(np.sum(e2))
         self.max_err = max(self.max_err, float(np.max(err)))
@@ -133,9 +139,12 @@ class MetricsAccumulator:
             self.sq2 += float(np.sum(e2[second]))
             self.count2 += int(np.count_nonzero(second))
             self.max_err2 = max(self.max_err2, float(np.max(err[second])))
-            em = np.hypot(rows[second, self._xy[0]] - rows[second, self._xym[0]],
-                          rows[second, self._xy[1]] - rows[second, self._xym[1]])
+            em = _distance(rows[second], self._xy, self._xym)
             self.sq_model2 += float(np.sum(em * em))
+            if self._ori is not None:
+                eo = rows[second, self._ori]
+                self.ori_sq2 += float(np.sum(eo * eo))
+                self.ori_max2 = max(self.ori_max2, float(np.max(eo)))
         clear = None
         if self.m:
             clear = np.min(np.stack([rows[:, c] for c in self._clear]), axis=0)  # (r, n) over obstacles
@@ -221,7 +230,7 @@ class MetricsAccumulator:
         tv = float(last[self._tv]) if have else 0.0
         min_clear = float(np.min(self.min_clear)) if self.m and have else math.inf
         per_link = self.min_clear if self.m and have else np.full(self.n, math.inf)
-        return {
+        out = {
             "status": status,
             "message": message,
             "t_end": float(t_end),
@@ -245,6 +254,11 @@ class MetricsAccumulator:
             "all_finite": self.all_finite,
             "faults": self._faults(t_end),
         }
+        if self._ori is not None:  # spatial arms: the orientation error |log(R_e R_ref^T)| [rad]
+            out["rms_orientation_error_second_half_rad"] = (
+                math.sqrt(self.ori_sq2 / self.count2) if self.count2 else math.nan)
+            out["max_orientation_error_second_half_rad"] = self.ori_max2 if self.count2 else math.nan
+        return out
 
     def _faults(self, t_end: float) -> dict:
         sc = self.sc
@@ -276,6 +290,13 @@ class MetricsAccumulator:
             if failed and self.count_fail
             else None,
         }
+
+
+def _distance(rows: np.ndarray, a: list[int], b: list[int]) -> np.ndarray:
+    """Euclidean distance between the column groups ``a`` and ``b`` (2 or 3 columns each), (rows,)."""
+    if len(a) == 2:  # the planar arms' exact historical formula (bit-identical metrics)
+        return np.hypot(rows[:, a[0]] - rows[:, b[0]], rows[:, a[1]] - rows[:, b[1]])
+    return np.sqrt(np.sum((rows[:, a] - rows[:, b]) ** 2, axis=1))
 
 
 def compute_metrics(res: Result) -> dict:

@@ -18,7 +18,7 @@ Loading never executes code: TOML only.  Errors are raised as
 from __future__ import annotations
 
 import re
-from typing import Any, Literal, Union
+from typing import Any, Literal, Optional, Union
 
 from pydantic import (
     BaseModel,
@@ -71,8 +71,26 @@ class Robot(_Section):
     """The arm. Link lists have one entry per link; their common length is ``n``.
 
     The controller of the paper sees only ``link_lengths`` (kinematics); masses,
-    inertias, friction and payload belong to the simulated plant.
+    inertias, friction and payload belong to the simulated plant.  With a spatial
+    ``model`` (a built-in arm or an MJCF/URDF file, :mod:`avsc.scenario.spatial`) the
+    link lists are unused and ``n`` is the number of ``joints``.
     """
+
+    model: str = Field(default="planar", min_length=1, max_length=4096)
+    """``planar`` (the chain of ``link_lengths``), a built-in spatial arm (``panda``, ``iiwa14``) or the
+    path of an MJCF (``.xml``) or URDF (``.urdf``) file, relative to the working folder."""
+    joints: list[str] = Field(default_factory=list, max_length=20)
+    """Spatial arms: the controlled joints in chain order (empty: every hinge joint; resolved to names)."""
+    end_effector: str = Field(default="", max_length=200)
+    """Spatial arms: the end-effector site or body (empty: the built-in's ``flange``, else the last
+    joint's body; resolved to a name)."""
+    capsules: Literal["geometry", "joints"] = "geometry"
+    """Spatial arms: link capsules from the model's capsule/sphere/cylinder geoms, or one per link from
+    each joint origin to the next with ``capsule_radius``."""
+    capsule_radius: float = Field(default=0.05, gt=0.0, le=10.0)
+    """Spatial arms with ``capsules = "joints"``: the capsules' radius [m]."""
+    package_paths: list[str] = Field(default_factory=list, max_length=20)
+    """Spatial arms from URDF: folders searched for ``package://`` URIs."""
 
     link_lengths: list[float] = Field(default=[0.5, 0.5, 0.5], min_length=2, max_length=20)
     """Link lengths [m], each > 0."""
@@ -102,15 +120,20 @@ class Robot(_Section):
     """Initial joint rates [rad/s] (empty: zeros)."""
 
     @property
+    def spatial(self) -> bool:
+        """Whether the arm is a spatial one (``model`` other than ``planar``)."""
+        return self.model != "planar"
+
+    @property
     def n(self) -> int:
         """Number of joints."""
-        return len(self.link_lengths)
+        return len(self.joints) if self.spatial else len(self.link_lengths)
 
     @model_validator(mode="before")
     @classmethod
     def _broadcast(cls, data: Any) -> Any:
-        if not isinstance(data, dict):
-            return data
+        if not isinstance(data, dict) or data.get("model", "planar") != "planar":
+            return data  # a spatial arm's lists are checked against its model (scenario.spatial)
         data = dict(data)
         lengths = data.get("link_lengths", [0.5, 0.5, 0.5])
         if not isinstance(lengths, list):
@@ -143,6 +166,8 @@ class Robot(_Section):
 
     @model_validator(mode="after")
     def _check(self) -> "Robot":
+        if self.spatial:
+            return self
         problems = []  # every problem at once, in one line
         n = self.n
         for key in ("link_masses", "link_com", "link_inertias", "viscous_friction", "coulomb_friction", "q0", "dq0"):
@@ -210,7 +235,11 @@ class Simulation(_Section):
 
 
 class Obstacle(_Section):
-    """A moving circle.  ``motion`` selects how ``position`` etc. are used.
+    """A moving circle (a sphere for spatial arms).  ``motion`` selects how ``position`` etc. are used.
+
+    Planar arms take 2 entries in ``position`` and ``velocity``, spatial arms 3, and on
+    spatial arms the bounce moves along ``direction`` and the circle lies in the plane
+    normal to ``axis`` (:mod:`avsc.control.spatial_obstacles`).
 
     * ``paper`` (eq. 49): ``x = position[0]``,
       ``y = position[1] + amplitude (1 - |sin(pi frequency t)|)``;
@@ -222,10 +251,14 @@ class Obstacle(_Section):
     radius: float = Field(default=0.05, gt=0.0, le=100.0)
     """Radius [m]; the paper wraps the obstacle in a circle of 0.05 m."""
     motion: Literal["paper", "static", "linear", "circular"] = "paper"
-    position: list[float] = Field(default=[0.1, 0.0], min_length=2, max_length=2)
-    """[m]"""
-    velocity: list[float] = Field(default=[0.0, 0.0], min_length=2, max_length=2)
-    """[m/s], ``linear`` only."""
+    position: list[float] = Field(default=[0.1, 0.0], min_length=2, max_length=3)
+    """[m]; 3 entries for spatial arms."""
+    velocity: list[float] = Field(default=[0.0, 0.0], min_length=2, max_length=3)
+    """[m/s], ``linear`` only; 3 entries for spatial arms (absent: zero)."""
+    direction: list[float] = Field(default=[0.0, 1.0, 0.0], min_length=3, max_length=3)
+    """Spatial arms, ``paper``: the direction of the bounce (normalised; planar arms: +y only)."""
+    axis: list[float] = Field(default=[0.0, 0.0, 1.0], min_length=3, max_length=3)
+    """Spatial arms, ``circular``: the axis of the orbit (normalised; z gives the planar circle)."""
     amplitude: float = Field(default=0.2, ge=0.0, le=100.0)
     """[m], ``paper`` and ``circular``."""
     frequency: float = Field(default=0.5, ge=0.0, le=1000.0)
@@ -240,15 +273,24 @@ class Obstacle(_Section):
     def _bounded(cls, v: list[float]) -> list[float]:
         return _within(v, 1e6)
 
+    @field_validator("direction", "axis")
+    @classmethod
+    def _unit(cls, v: list[float]) -> list[float]:
+        _within(v, 1e6)
+        if sum(x * x for x in v) < 1e-12:
+            raise ValueError(f"must be a non-zero vector; got {v}")
+        return v
+
 
 class Reference(_Section):
     """The desired path and the reference model (eq. 8)."""
 
     path: Literal["eight", "circle"] = "eight"
-    center: list[float] = Field(default=[1.0, 0.0], min_length=2, max_length=2)
-    """[m]"""
-    amplitude: list[float] = Field(default=[0.1, 0.1], min_length=2, max_length=2)
-    """Half-widths along x and y [m]."""
+    center: list[float] = Field(default=[1.0, 0.0], min_length=2, max_length=3)
+    """[m]; 3 entries for spatial arms."""
+    amplitude: list[float] = Field(default=[0.1, 0.1], min_length=2, max_length=3)
+    """Half-widths along x and y [m]; spatial arms: along x, y, z, the z entry following the x
+    formula (:mod:`avsc.control.spatial_reference`), at the start orientation of the end effector."""
     frequency: float = Field(default=0.5, gt=0.0, le=100.0)
     """``fo`` [Hz]."""
     phase: float = Field(default=0.0, ge=-1e3, le=1e3)
@@ -320,6 +362,11 @@ class Controller(_Section):
     """Fill value of K3bar = [C C] (n, 2n)."""
     K4_bar: float = 2.0
     """Fill value of K4bar = C (n, n)."""
+    K3_diagonal: list[float] = Field(default_factory=list, max_length=6)
+    """Spatial arms: ``K3bar = [diag(Kp) | diag(Kd)]`` from the 6 values ``[Kp position [N/m],
+    Kp orientation [N m/rad], Kp h, Kd position [N s/m], Kd orientation [N m s/rad], Kd h]``, with
+    K1bar = K2bar = K4bar = 0 (K1_bar, K2_bar, K3_bar and K4_bar are the planar arms' fills and
+    unused there); empty: resolved to ``[1500, 60, 5, 80, 4, 0.5]``."""
     kappa_hat0: Union[float, list[float]] = 0.0
     """Initial adaptive gains kappa_hat(0): scalar or 8 values, >= 0."""
     boundary_layer: float = Field(default=0.0, ge=0.0, le=1e3)
@@ -433,6 +480,9 @@ class Plant(_Section):
     """``mujoco`` only: the obstacles collide with the links (default: they pass through)."""
     link_radius: float = Field(default=0.02, gt=0.0, le=10.0)
     """``mujoco`` only: radius of the links' capsules [m], for contact and the 3-D view."""
+    gravity_compensation: Optional[bool] = None
+    """The arm's firmware adds its own links' gravity torque to the commanded one (never a payload's);
+    absent: on for spatial arms, off for planar ones (which refuse it)."""
 
     @model_validator(mode="after")
     def _check(self) -> "Plant":
@@ -479,6 +529,12 @@ class Scenario(_Section):
 
     @model_validator(mode="after")
     def _cross(self) -> "Scenario":
+        from .spatial import check_planar, resolve_spatial
+
+        if self.robot.spatial:
+            resolve_spatial(self)  # loads the arm: joints, end effector, q0, gains, plant resolved
+        else:
+            check_planar(self)
         n = self.robot.n
         for j, ob in enumerate(self.obstacles):
             for li in ob.links:
@@ -495,6 +551,8 @@ class Scenario(_Section):
             raise ValueError(
                 f"controller.name: must be one of {', '.join(sorted(CONTROLLERS))}; got {_short(self.controller.name)}"
             )
+        if self.robot.spatial:
+            return self
         _check_reach(self.robot, self.reference)
         _check_obstacles_clear(self.robot, self.obstacles)
         if self.criterion.h_scale == "auto":

@@ -165,6 +165,15 @@ def build_models(sc: Scenario) -> Models:
     )
 
 
+def scenario_columns(sc: Scenario) -> list[str]:
+    """Header of ``trajectory.csv`` for a scenario, planar (:func:`column_names`) or spatial."""
+    if sc.robot.spatial:
+        from .spatial_loop import spatial_columns
+
+        return spatial_columns(sc.robot.n, len(sc.obstacles))
+    return column_names(sc.robot.n, len(sc.obstacles))
+
+
 def column_names(n: int, m: int) -> list[str]:
     """Header of ``trajectory.csv`` for ``n`` joints and ``m`` obstacles."""
     k = n - 2

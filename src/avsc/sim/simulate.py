@@ -118,6 +118,10 @@ def compile_pending(scenario: Scenario) -> bool:
     """
     from .jitcache import will_compile
 
+    if scenario.robot.spatial:
+        from .spatial_loop import run_spatial_chunk
+
+        return will_compile(run_spatial_chunk)
     if scenario.plant.engine == "mujoco":
         from .engines.mujoco_plant import run_chunk_mujoco
 
@@ -164,6 +168,10 @@ def simulate(
         simulated so far with status ``"interrupted"`` (see
         :func:`stop_on_sigint`); a second one raises ``KeyboardInterrupt``.
     """
+    if scenario.robot.spatial:  # a spatial arm: its own loop (MuJoCo plant, pose task)
+        from .spatial_loop import simulate_spatial
+
+        return simulate_spatial(scenario, progress=progress, on_chunk=on_chunk, keep=keep, chunk_rows=chunk_rows)
     md = build_models(scenario)
     st = _initial_state(md)
     cols = column_names(md.n, md.m)

@@ -1,120 +1,105 @@
-"""A first closed loop of the paper's law on a spatial arm, with MuJoCo as the plant.
+"""The paper's law on a spatial arm, with MuJoCo as the plant: a scenario in, a Result out.
 
-Not yet wired to scenarios or the CLI: :func:`simulate_spatial` takes a
-:class:`SpatialRun` (plain values) and returns the logged arrays.
+Per control period ``T`` (time ``t = kT``; zero-order hold, ``plant_substeps`` MuJoCo
+steps per period, stepped by address from compiled code as the planar MuJoCo engine is):
 
-Per control period ``T`` (zero-order hold, ``substeps`` MuJoCo steps per
-period, stepped by address from compiled code as the planar MuJoCo engine is):
+1. sphere states at ``t`` (:mod:`avsc.control.spatial_obstacles`); measure ``q, dq``;
+2. kinematics (:func:`~avsc.robot.spatial_step.pose_kinematics_into`) and the criterion
+   (:func:`~avsc.control.spatial_criterion.criterion_into`, ``Omega`` scaled by
+   ``criterion.h_scale``); the extended state (eqs. 1-3) ``X = [p; r; h]``,
+   ``Je = [J; dh/dq]``, ``Xdot = [J dq; dh/dq dq + dh/dxo . dxo]``;
+3. the reference input ``r(t)`` of the reference model (eq. 8,
+   :mod:`avsc.control.spatial_reference`), the law (13)-(16)
+   (:func:`avsc.control.controllers.avs.avs_law`) and ``u = Je^T u*`` (eq. 2), clipped
+   to the model's torque limits;
+4. MuJoCo advances over the period with ``u`` held; the reference model (RK4) and
+   ``kappa_hat`` (forward Euler, clamped at 0) advance by ``T``.
 
-1. measure ``q, dq``; kinematics (:func:`~avsc.robot.spatial_step.pose_kinematics_into`),
-   the criterion (:func:`~avsc.control.spatial_criterion.criterion_into`);
-2. extended state (eqs. 1-3): ``X = [x; c_h h0]``, ``Je = [J; c_h dh0/dq]``,
-   ``Xdot = [J dq; c_h (dh0/dq dq + dh0/dxo . dxo)]``;
-3. desired pose: a figure eight in the y-z plane about the start position
-   (``p_d = p0 + a (0, sin wt, sin 2wt / 2)``), constant orientation (the start
-   orientation is ``R_ref``, so the orientation target is ``r = 0``), ``h = 0``;
-   ``xm = [X_d; X_d']`` is that path itself (no reference-model filter yet);
-4. the law (13)-(16) (:func:`avsc.controllers.avs.avs_law`), ``u = Je^T u*`` (eq. 2),
-   clipped to the torque limits; ``kappa_hat`` by explicit Euler.
-
-The obstacle is a mocap sphere (no contact) moving back and forth along y
-through the space the elbow occupies: centre ``elbow(q0) + obstacle_offset``,
-``+ obstacle_travel sin(2 pi f t)`` in y.  Every capsule of the moving links is
-constrained.  The gains are a first hand choice for a 17 kg arm (a diagonal
-``K3bar = [Kp | Kd]`` on the seven extended axes, small adaptive rates), not
-the paper's.
-
-Gravity compensation stands for the arm's firmware: MuJoCo's ``gravcomp`` on
-every body of the arm (its own links only; never a payload).  The controller
-side reads only ``kin`` (geometry), the measured state and the reference.
+Gravity compensation (``plant.gravity_compensation``) stands for the arm's firmware:
+MuJoCo's ``gravcomp`` on every body of the arm file, never on the payload body
+(``robot.payload_mass`` at the end effector), which no controller knows.  The
+controller side reads only ``kin`` (geometry), the measured state and the reference.
 """
 from __future__ import annotations
 
 import ctypes
-from dataclasses import dataclass, field
+import time
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 from numba import njit
 
 from ..control.controllers.avs import avs_law, avs_param_size
-from .engines.native import call_void_pp
-from ..robot.load import load_arm
 from ..control.spatial_criterion import criterion_into, new_criterion_work, posture_from_limits
+from ..control.spatial_obstacles import pack_obstacle, sphere_state
+from ..control.spatial_reference import desired_pose_into, pack_path, pose_input_into, pose_reference_step
 from ..robot.spatial_step import new_work, pose_kinematics_into
+from .engines.native import call_void_pp
 
-LOG_COLUMNS = ("t", "x", "y", "z", "rx", "ry", "rz", "x_d", "y_d", "z_d", "h0", "min_clearance",
-               "kappa_sum", "tau_max_abs", "q1", "q2", "q3", "q4", "q5", "q6", "q7")
-
-
-@dataclass(frozen=True)
-class SpatialRun:
-    """Plain settings of one spatial run (units: m, rad, s, N m)."""
-
-    model: str = "panda"
-    duration: float = 2.0
-    control_period: float = 1e-3
-    substeps: int = 1
-    gravity_compensation: bool = True
-    eight_size: float = 0.1              # [m], the figure eight spans this in y
-    eight_frequency: float = 0.25        # [Hz]
-    obstacle_radius: float = 0.05
-    obstacle_offset: tuple = (0.0, 0.2, 0.0)    # centre of its travel, from the elbow at the start [m]
-    obstacle_travel: float = 0.1         # amplitude along y [m]
-    obstacle_frequency: float = 0.2      # [Hz]
-    criterion: tuple = (0.05, 2.0, 0.12)  # k_q [J], k_obs [J], d0 [m]
-    h_scale: float = 1.0
-    Lambda1: float = 20.0
-    Kp: tuple = (1500.0, 60.0, 5.0)      # position [N/m], orientation [N m/rad], h
-    Kd: tuple = (80.0, 4.0, 0.5)
-    alpha: float = 1.0
-    w: float = 0.05
-    beta: float = 0.05
-    boundary_layer: float = 0.05
-    q0: tuple = field(default=())
+STATUS_OK, STATUS_NONFINITE, STATUS_SPEED = 0, 1, 2
 
 
-def pack_law(run: SpatialRun, n: int) -> np.ndarray:
-    """Packed parameters of :func:`avsc.controllers.avs.avs_law` for the 7 extended axes."""
-    kp = np.array([run.Kp[0]] * 3 + [run.Kp[1]] * 3 + [run.Kp[2]] * (n - 6))
-    kd = np.array([run.Kd[0]] * 3 + [run.Kd[1]] * 3 + [run.Kd[2]] * (n - 6))
-    K3 = np.hstack([np.diag(kp), np.diag(kd)])
-    cp = np.concatenate([
-        (run.Lambda1 * np.eye(n)).ravel(), np.full(8, run.alpha), np.full(8, run.w),
-        np.full(8, run.beta), np.zeros(n), np.zeros(2 * n * n), K3.ravel(), np.zeros(n * n),
-        np.array([run.boundary_layer, 0.0, 1.0]),
-    ])
+def spatial_columns(n: int, m: int) -> list[str]:
+    """Header of a spatial arm's ``trajectory.csv`` for ``n`` joints (k = n - 6 = 1) and ``m`` spheres."""
+    cols = ["t"] + [f"q{i + 1}" for i in range(n)] + [f"dq{i + 1}" for i in range(n)]
+    cols += [f"tau{i + 1}" for i in range(n)]
+    cols += ["x", "y", "z", "x_d", "y_d", "z_d", "x_m", "y_m", "z_m", "rx", "ry", "rz", "orientation_error", "h"]
+    cols += [f"s{i + 1}" for i in range(n)] + [f"kappa_hat{g + 1}" for g in range(8)]
+    for j in range(m):
+        cols += [f"obs{j + 1}_x", f"obs{j + 1}_y", f"obs{j + 1}_z"]
+    for j in range(m):
+        cols += [f"clearance{j + 1}_{i + 1}" for i in range(n)]
+    return cols + ["energy", "torque_variation"]
+
+
+def pack_law(ct, n: int) -> np.ndarray:
+    """Packed parameters of :func:`avsc.control.controllers.avs.avs_law` on a spatial arm.
+
+    ``Lambda1`` (scalar or n), ``alpha, w, beta`` (1 or 8), ``K3bar = [diag(Kp) | diag(Kd)]``
+    from ``controller.K3_diagonal`` over the groups position (3), orientation (3), h (n - 6);
+    ``K1bar = K2bar = K4bar = 0``; ``phi = boundary_layer``.
+    """
+    lam = np.asarray(ct.Lambda1, float) * np.ones(n)
+    g = ct.K3_diagonal
+    groups = np.array([0] * 3 + [1] * 3 + [2] * (n - 6))
+    K3 = np.hstack([np.diag(np.asarray(g[:3])[groups]), np.diag(np.asarray(g[3:])[groups])])
+    eight = [np.asarray(v, float) * np.ones(8) for v in (ct.alpha, ct.w, ct.beta)]
+    cp = np.concatenate([np.diag(lam).ravel(), *eight, np.zeros(n), np.zeros(2 * n * n), K3.ravel(),
+                         np.zeros(n * n), np.array([ct.boundary_layer, 0.0, 1.0])])
     assert cp.size == avs_param_size(n)
     return cp
 
 
 @njit(cache=True)
-def run_loop(steps, kin, cp, crit, q_c, q_w, h_scale, R_ref, p0, eight, obst, tau_max,
-             step_fn, m_addr, d_addr, substeps, qpos, qvel, ctrl, mocap_pos, sw, cw, log):
-    """The compiled loop; ``eight = [a, f]``, ``obst = [cx, cy, cz, radius, travel, f]``."""
+def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask, path, ref_model, R_ref,
+                      tau_max, loopset, step_fn, m_addr, d_addr, qpos, qvel, ctrl, mocap_pos,
+                      xm, kappa, u_prev, acc, sw, cw, rws, log):
+    """Control periods ``k0 <= k < k1``; logged rows into ``log``.  Returns ``(status, k_end, n_log, bad)``.
+
+    ``loopset = [T, log_every, substeps, max_speed]``; ``xm`` (2n,), ``kappa`` (8,), ``u_prev`` (n,)
+    and ``acc`` (2,) ``[energy, torque variation]`` are the state carried between chunks.
+    """
     n = qpos.shape[0]
-    T = log[1, 0] - log[0, 0]
+    m = obs_rows.shape[0]
+    c = kin.cap_link.shape[0]
+    T, log_every, substeps, vmax = loopset[0], int(loopset[1]), int(loopset[2]), loopset[3]
     q, dq = np.empty(n), np.empty(n)
-    xs, xm = np.zeros(2 * n), np.zeros(2 * n)
-    r = np.zeros(n)
-    kappa, dkappa = np.zeros(8), np.zeros(8)
+    xs = np.zeros(2 * n)
+    r, Xd, dXd, ddXd = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    dkappa = np.zeros(8)
     ustar, s, u = np.empty(n), np.empty(n), np.empty(n)
     Je = np.empty((n, n))
-    opos, ovel, orad = np.empty((1, 3)), np.empty((1, 3)), np.empty(1)
-    omask = np.ones((1, kin.cap_link.shape[0]))
-    for a in range(kin.cap_link.shape[0]):
-        if kin.cap_link[a] < 0:
-            omask[0, a] = 0.0
-    orad[0] = obst[3]
-    for k in range(steps):
+    opos, ovel = np.empty((m, 3)), np.empty((m, 3))
+    n_log = 0
+    for k in range(k0, k1):
         t = k * T
+        for j in range(m):
+            sphere_state(obs_rows[j], t, opos[j], ovel[j])
         for i in range(n):
             q[i], dq[i] = qpos[i], qvel[i]
-        ph = 2.0 * np.pi * obst[5] * t
-        opos[0, 0], opos[0, 1], opos[0, 2] = obst[0], obst[1] + obst[4] * np.sin(ph), obst[2]
-        ovel[0, 0], ovel[0, 1], ovel[0, 2] = 0.0, obst[4] * 2.0 * np.pi * obst[5] * np.cos(ph), 0.0
         pose_kinematics_into(kin, q, dq, R_ref, sw)
-        criterion_into(kin, sw, q, opos, orad, omask, crit, q_c, q_w, cw)
+        criterion_into(kin, sw, q, opos, obs_rad, omask, crit, q_c, q_w, cw)
         for a in range(6):
             xs[a] = sw.x[a]
             v = 0.0
@@ -122,100 +107,214 @@ def run_loop(steps, kin, cp, crit, q_c, q_w, h_scale, R_ref, p0, eight, obst, ta
                 Je[a, j] = sw.J[a, j]
                 v += sw.J[a, j] * dq[j]
             xs[n + a] = v
-        xs[6] = h_scale * cw.h0[0]
+        xs[6] = cw.h0[0]
         v = 0.0
         for j in range(n):
-            Je[6, j] = h_scale * cw.dh0[j]
+            Je[6, j] = cw.dh0[j]
             v += cw.dh0[j] * dq[j]
-        for a in range(3):
-            v += cw.dh0_dxo[0, a] * ovel[0, a]
-        xs[n + 6] = h_scale * v
-        w8 = 2.0 * np.pi * eight[1]
-        amp = eight[0] / 2.0
-        xm[0], xm[1], xm[2] = p0[0], p0[1] + amp * np.sin(w8 * t), p0[2] + 0.5 * amp * np.sin(2 * w8 * t)
-        xm[n], xm[n + 1], xm[n + 2] = 0.0, amp * w8 * np.cos(w8 * t), amp * w8 * np.cos(2 * w8 * t)
+        for jo in range(m):
+            for a in range(3):
+                v += cw.dh0_dxo[jo, a] * ovel[jo, a]
+        xs[n + 6] = v
+        pose_input_into(path, ref_model, t, r, Xd, dXd, ddXd)
         avs_law(cp, xs, xm, r, kappa, ustar, dkappa, s)
-        tmax = 0.0
+        e2 = 0.0
         for j in range(n):
-            acc = 0.0
+            acc_j = 0.0
             for a in range(n):
-                acc += Je[a, j] * ustar[a]
-            acc = min(tau_max[j], max(-tau_max[j], acc))
-            u[j] = acc
-            ctrl[j] = acc
-            tmax = max(tmax, abs(acc))
-        for a in range(3):
-            mocap_pos[0, a] = opos[0, a]
-        cmin = 1e300
-        for a in range(cw.clear.shape[1]):
-            if omask[0, a] != 0.0:
-                cmin = min(cmin, cw.clear[0, a])
-        row = log[k]
-        row[1], row[2], row[3] = sw.x[0], sw.x[1], sw.x[2]
-        row[4], row[5], row[6] = sw.x[3], sw.x[4], sw.x[5]
-        row[7], row[8], row[9] = xm[0], xm[1], xm[2]
-        row[10], row[11] = cw.h0[0], cmin
-        ks = 0.0
-        for g in range(8):
-            ks += kappa[g]
-        row[12], row[13] = ks, tmax
-        for i in range(min(n, 7)):
-            row[14 + i] = q[i]
+                acc_j += Je[a, j] * ustar[a]
+            u[j] = min(tau_max[j], max(-tau_max[j], acc_j))
+        if k % log_every == 0:
+            row = log[n_log]
+            n_log += 1
+            row[0] = t
+            for i in range(n):
+                row[1 + i], row[1 + n + i], row[1 + 2 * n + i] = q[i], dq[i], u[i]
+            o = 1 + 3 * n
+            for a in range(3):
+                row[o + a], row[o + 3 + a], row[o + 6 + a], row[o + 9 + a] = sw.x[a], Xd[a], xm[a], sw.x[3 + a]
+                e2 += sw.x[3 + a] * sw.x[3 + a]
+            row[o + 12], row[o + 13] = np.sqrt(e2), xs[6]
+            o += 14
+            for i in range(n):
+                row[o + i] = s[i]
+            o += n
+            for g in range(8):
+                row[o + g] = kappa[g]
+            o += 8
+            for jo in range(m):
+                for a in range(3):
+                    row[o + 3 * jo + a] = opos[jo, a]
+            o += 3 * m
+            for jo in range(m):
+                for i in range(n):
+                    row[o + jo * n + i] = np.inf
+                for l in range(c):
+                    li = kin.cap_link[l]
+                    if li >= 0:
+                        row[o + jo * n + li] = min(row[o + jo * n + li], cw.clear[jo, l])
+            o += m * n
+            row[o], row[o + 1] = acc[0], acc[1]
+        for j in range(n):
+            acc[0] += T * u[j] * u[j]
+            acc[1] += abs(u[j] - u_prev[j])
+            u_prev[j] = u[j]
+            ctrl[j] = u[j]
+        for jo in range(m):
+            for a in range(3):
+                mocap_pos[jo, a] = opos[jo, a]
         for _ in range(substeps):
             call_void_pp(step_fn, m_addr, d_addr)
+        pose_reference_step(path, ref_model, t, T, xm, r, rws)
         for g in range(8):
-            kappa[g] += T * dkappa[g]
-        bad = False
+            kappa[g] = max(0.0, kappa[g] + T * dkappa[g])
         for i in range(n):
-            if not np.isfinite(qpos[i]) or not np.isfinite(qvel[i]):
-                bad = True
-        if bad:
-            return k + 1
-    return steps
+            if not (np.isfinite(qpos[i]) and np.isfinite(qvel[i])):
+                return STATUS_NONFINITE, k + 1, n_log, i
+        for g in range(8):
+            if not np.isfinite(kappa[g]):
+                return STATUS_NONFINITE, k + 1, n_log, n + g
+        for i in range(n):
+            if abs(qvel[i]) > vmax:
+                return STATUS_SPEED, k + 1, n_log, i
+    return STATUS_OK, k1, n_log, -1
 
 
-def simulate_spatial(run: SpatialRun):
-    """Run ``run``; returns ``(log (steps, len(LOG_COLUMNS)), status, arm)``.
-
-    ``status`` is ``"ok"`` or ``"diverged"`` (non-finite state, the log is cut there).
-    """
+def build_plant(sc, arm):
+    """The MuJoCo model and data of ``sc``: the arm's torque motors, its firmware's gravity
+    compensation, the unknown payload and the mocap spheres (no contact unless asked)."""
     import mujoco
 
-    arm = load_arm(run.model)
-    m = arm.model
-    if m.nq != arm.n or m.nv != arm.n:
-        raise ValueError("spatial loop: the plant must have exactly the controlled joints")
-    # the obstacle: a mocap sphere without contact, added to a copy of the arm's spec
     sp = arm.spec.copy()
-    if run.gravity_compensation:      # the firmware's compensation of the arm's own links
-        for b in sp.bodies:           # (set before compiling: MuJoCo counts gravcomp bodies then)
+    if sc.plant.gravity_compensation:      # the arm's own links only (set before the payload is added)
+        for b in sp.bodies:
             b.gravcomp = 1.0
-    body = sp.worldbody.add_body(name="avsc_obstacle0", mocap=True)
-    body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[run.obstacle_radius, 0, 0],
-                  contype=0, conaffinity=0, rgba=[0.8, 0.2, 0.2, 0.6])
+    m0 = arm.model
+    sid = mujoco.mj_name2id(m0, mujoco.mjtObj.mjOBJ_SITE, arm.end_effector)
+    if sid >= 0:
+        ee_body, ee_pos = m0.body(m0.site_bodyid[sid]).name, m0.site_pos[sid].copy()
+    else:
+        ee_body, ee_pos = arm.end_effector, np.zeros(3)
+    if sc.robot.payload_mass > 0.0:
+        pb = sp.body(ee_body).add_body(name="avsc_payload", pos=ee_pos)
+        pb.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.03, 0, 0], mass=sc.robot.payload_mass,
+                    contype=0, conaffinity=0, rgba=[0.9, 0.7, 0.1, 1.0])
+    contact = 1 if sc.plant.obstacle_contact else 0
+    for j, ob in enumerate(sc.obstacles):
+        body = sp.worldbody.add_body(name=f"avsc_obstacle{j}", mocap=True, pos=list(ob.position))
+        body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[ob.radius, 0, 0], contype=contact,
+                      conaffinity=contact, rgba=[0.8, 0.2, 0.2, 0.6])
     m = sp.compile()
-    m.opt.timestep = run.control_period / run.substeps
-    d = mujoco.MjData(m)
-    q0 = np.array(run.q0, float) if run.q0 else arm.q_home.copy()
-    d.qpos[:] = q0
-    mujoco.mj_forward(m, d)
-    sw = new_work(arm.kin)
-    pose_kinematics_into(arm.kin, q0, np.zeros(arm.n), np.eye(3), sw)
-    R_ref = sw.R[arm.n].copy()
-    p0 = sw.p[arm.n].copy()
-    elbow = sw.p[3].copy()
-    obst = np.array([*(elbow + np.array(run.obstacle_offset)), run.obstacle_radius,
-                     run.obstacle_travel, run.obstacle_frequency])
-    c, nc = arm.kin.cap_link.shape[0], 1
-    cw = new_criterion_work(arm.n, nc, c)
-    q_c, q_w = posture_from_limits(arm.q_min, arm.q_max)
-    steps = int(round(run.duration / run.control_period))
-    log = np.zeros((steps, len(LOG_COLUMNS)))
-    log[:, 0] = np.arange(steps) * run.control_period
+    if m.nq != arm.n or m.nv != arm.n or m.nmocap != len(sc.obstacles):
+        raise ValueError(f"robot.model: the plant must have exactly the {arm.n} controlled joints "
+                         f"(got nq = {m.nq}) and no mocap body of its own")
+    m.opt.timestep = sc.simulation.control_period / sc.simulation.plant_substeps
+    return m, mujoco.MjData(m)
+
+
+def _mj_step_address() -> int:
+    import mujoco
+
     lib = ctypes.CDLL(str(sorted(Path(mujoco.__file__).parent.glob("libmujoco.so*"))[0]))
-    step_fn = ctypes.cast(lib.mj_step, ctypes.c_void_p).value
-    done = run_loop(steps, arm.kin, pack_law(run, arm.n), np.array(run.criterion, float), q_c, q_w,
-                    float(run.h_scale), R_ref, p0, np.array([run.eight_size, run.eight_frequency]), obst,
-                    arm.tau_max, step_fn, m._address, d._address, int(run.substeps), d.qpos, d.qvel,
-                    d.ctrl, d.mocap_pos, sw, cw, log)
-    return log[:done], ("ok" if done == steps else "diverged"), arm
+    return ctypes.cast(lib.mj_step, ctypes.c_void_p).value
+
+
+def simulate_spatial(sc, *, progress=None, on_chunk=None, keep: bool = True, chunk_rows: int = 1000):
+    """Simulate a validated spatial scenario; arguments and result as :func:`avsc.sim.simulate.simulate`."""
+    import mujoco
+
+    from ..robot.load import load_arm
+    from ..results.result import Result
+    from .models import criterion_row
+    from .simulate import MAX_CHUNK_STEPS, stop_on_sigint
+
+    rb = sc.robot
+    arm = load_arm(rb.model, joints=rb.joints, end_effector=rb.end_effector, capsules=rb.capsules,
+                   capsule_radius=rb.capsule_radius, package_paths=rb.package_paths)
+    n, mo = arm.n, len(sc.obstacles)
+    m, d = build_plant(sc, arm)
+    q0, dq0 = np.asarray(rb.q0, float), np.asarray(rb.dq0, float)
+    d.qpos[:], d.qvel[:] = q0, dq0
+    mujoco.mj_forward(m, d)
+    kin = arm.kin
+    sw = new_work(kin)
+    pose_kinematics_into(kin, q0, dq0, np.eye(3), sw)
+    R_ref = sw.R[n].copy()                     # the constant desired orientation: the start one
+    c = kin.cap_link.shape[0]
+    cw = new_criterion_work(n, mo, c)
+    q_c, q_w = posture_from_limits(arm.q_min, arm.q_max)
+    obs_rows = np.array([pack_obstacle(ob) for ob in sc.obstacles]).reshape(mo, 19)
+    obs_rad = np.array([ob.radius for ob in sc.obstacles], float)
+    omask = np.zeros((mo, c))
+    for j, ob in enumerate(sc.obstacles):
+        for l in range(c):
+            omask[j, l] = 1.0 if kin.cap_link[l] + 1 in ob.links else 0.0
+    crit = criterion_row(sc.criterion)
+    path = pack_path(sc.reference)
+    ref_model = np.asarray(sc.reference.model, float)
+    xm = np.zeros(2 * n)
+    if sc.reference.start == "desired":
+        Xd, dXd, dd = np.zeros(n), np.zeros(n), np.zeros(n)
+        desired_pose_into(path, 0.0, Xd, dXd, dd)
+        xm[:n], xm[n:] = Xd, dXd
+    else:                                      # the robot's own extended state at t = 0
+        opos, ovel = np.zeros((mo, 3)), np.zeros((mo, 3))
+        from ..control.spatial_obstacles import sphere_state as _ss
+        for j in range(mo):
+            _ss(obs_rows[j], 0.0, opos[j], ovel[j])
+        pose_kinematics_into(kin, q0, dq0, R_ref, sw)
+        criterion_into(kin, sw, q0, opos, obs_rad, omask, crit, q_c, q_w, cw)
+        xm[:6], xm[6] = sw.x[:6], cw.h0[0]
+        xm[n:n + 6] = sw.J @ dq0
+        xm[n + 6] = cw.dh0 @ dq0 + float(np.sum(cw.dh0_dxo * ovel))
+    from ..control.controllers import initial_kappa
+
+    kappa = initial_kappa(sc.controller).copy()
+    u_prev, acc = np.zeros(n), np.zeros(2)
+    rws = np.zeros((10, 2 * n))
+    cp = pack_law(sc.controller, n)
+    sim = sc.simulation
+    loopset = np.array([sim.control_period, sim.log_every, sim.plant_substeps, sim.max_joint_speed], float)
+    cols = spatial_columns(n, mo)
+    buf = np.zeros((chunk_rows, len(cols)))
+    chunk_steps = min(chunk_rows * sim.log_every, MAX_CHUNK_STEPS)
+    step_fn = _mj_step_address()
+    kept, status, message, k = [], "ok", "", 0
+    total = sim.n_steps * sim.control_period
+    with stop_on_sigint() as stop_requested:
+        t0 = time.perf_counter()
+        while k < sim.n_steps:
+            k1 = min(sim.n_steps, k + chunk_steps)
+            code, k_end, n_log, bad = run_spatial_chunk(
+                k, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask, path, ref_model, R_ref, arm.tau_max,
+                loopset, step_fn, m._address, d._address, d.qpos, d.qvel, d.ctrl, d.mocap_pos,
+                xm, kappa, u_prev, acc, sw, cw, rws, buf)
+            rows = buf[:n_log].copy()
+            if on_chunk is not None and n_log:
+                on_chunk(rows)
+            if keep and n_log:
+                kept.append(rows)
+            k = k_end
+            if progress is not None:
+                progress(k * sim.control_period, total)
+            if code != STATUS_OK:
+                status = "diverged"
+                message = _divergence(code, bad, k * sim.control_period, d, kappa, n, sim.max_joint_speed)
+                break
+            if stop_requested() and k < sim.n_steps:
+                status, message = "interrupted", f"interrupted at t = {k * sim.control_period:.4f} s (Ctrl-C)"
+                break
+        wall = time.perf_counter() - t0
+    data = np.concatenate(kept) if kept else np.zeros((0, len(cols)))
+    final = {"q": d.qpos.copy(), "dq": d.qvel.copy(), "xm": xm, "kappa": kappa, "u_hold": u_prev, "acc": acc}
+    return Result(scenario=sc, columns=cols, data=data, status=status, message=message,
+                  t_end=k * sim.control_period, wall_time=wall, final_state=final)
+
+
+def _divergence(code: int, bad: int, t: float, d, kappa, n: int, vmax: float) -> str:
+    if code == STATUS_NONFINITE:
+        what = (f"joint {bad + 1} state is not finite" if bad < n else f"kappa_hat{bad - n + 1} is not finite")
+    else:
+        what = (f"joint {bad + 1} rate |dq{bad + 1}| = {abs(d.qvel[bad]):.4g} rad/s exceeds "
+                f"simulation.max_joint_speed = {vmax:g}")
+    return f"diverged at t = {t:.4f} s: {what}"

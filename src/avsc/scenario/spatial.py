@@ -1,0 +1,114 @@
+"""What a scenario's arm decides: the planar chain's 2-D keys, or a spatial arm resolved.
+
+:func:`check_planar` refuses the spatial-only keys on a planar arm (and resolves
+``plant.gravity_compensation`` to off).  :func:`resolve_spatial` loads the spatial arm
+(:func:`avsc.robot.load.load_arm`, a MuJoCo compile of a few milliseconds) and writes
+into the validated scenario what the resolved ``scenario.toml`` must hold: the
+controlled joints by name, the end effector, ``q0`` (the model's home pose when absent)
+and ``dq0``, the gains ``controller.K3_diagonal`` and the plant's gravity compensation
+(on by default), so that re-running the file reproduces the run.
+"""
+from __future__ import annotations
+
+DEFAULT_K3_DIAGONAL = [1500.0, 60.0, 5.0, 80.0, 4.0, 0.5]
+"""Hand-chosen stiffness and damping for a 17 kg arm at 1 kHz: position, orientation, h."""
+
+SPATIAL_LAWS = ("avs",)
+
+
+def _set(sc, table: str, **update) -> None:
+    """Swap in a copy of the frozen table ``sc.<table>`` with ``update``, once, at validation time.
+
+    A copy, never the table itself: default tables are shared between scenarios."""
+    object.__setattr__(sc, table, getattr(sc, table).model_copy(update=update))
+
+
+def check_planar(sc) -> None:
+    """Refuse keys that only a spatial arm reads; resolve ``plant.gravity_compensation``."""
+    if sc.plant.gravity_compensation:
+        raise ValueError('plant.gravity_compensation: only for spatial arms (robot.model = "panda", '
+                         '"iiwa14" or a file); the planar arms have none')
+    _set(sc, "plant", gravity_compensation=False)
+    rb = sc.robot
+    for key in ("joints", "end_effector", "package_paths"):
+        if getattr(rb, key):
+            raise ValueError(f'robot.{key}: only for spatial arms (robot.model); got it with robot.model = "planar"')
+    for j, ob in enumerate(sc.obstacles):
+        for key in ("position", "velocity"):
+            if len(getattr(ob, key)) != 2:
+                raise ValueError(f"obstacles.{j}.{key}: needs 2 entries on a planar arm; got {len(getattr(ob, key))}")
+        if ob.direction != [0.0, 1.0, 0.0] or ob.axis != [0.0, 0.0, 1.0]:
+            raise ValueError(f"obstacles.{j}.direction/axis: only for spatial arms; the planar motions are in x-y")
+    for key in ("center", "amplitude"):
+        if len(getattr(sc.reference, key)) != 2:
+            raise ValueError(f"reference.{key}: needs 2 entries on a planar arm; got {len(getattr(sc.reference, key))}")
+    if sc.controller.K3_diagonal:
+        raise ValueError("controller.K3_diagonal: only for spatial arms; planar arms use K3_bar")
+
+
+def resolve_spatial(sc) -> None:
+    """Load the arm of ``sc.robot.model`` and resolve what depends on it (module docstring).
+
+    Raises ``ValueError`` with one line naming the field.
+    """
+    from ..robot.load import RobotModelError, load_arm
+
+    rb = sc.robot
+    try:
+        arm = load_arm(rb.model, joints=rb.joints or None, end_effector=rb.end_effector or None,
+                       capsules=rb.capsules, capsule_radius=rb.capsule_radius, package_paths=rb.package_paths)
+    except RobotModelError as exc:
+        raise ValueError(str(exc)) from None
+    except ImportError:
+        raise ValueError("robot.model: spatial arms need MuJoCo (pip install 'avsc[mujoco]')") from None
+    n = arm.n
+    problems = []
+    for key in ("q0", "dq0"):
+        v = getattr(rb, key)
+        if v and len(v) != n:
+            problems.append(f"robot.{key}: needs {n} entries, one per joint of {arm.name}; got {len(v)}")
+        for i, x in enumerate(v):
+            if abs(x) > 1e3:
+                problems.append(f"robot.{key}[{i}]: must be within [-1000, 1000]; got {x}")
+    for key in ("viscous_friction", "coulomb_friction", "torque_limits"):
+        if getattr(rb, key):
+            problems.append(f"robot.{key}: not for spatial arms (the model file holds damping and "
+                            f"torque limits)")
+    for j, ob in enumerate(sc.obstacles):
+        if len(ob.position) != 3:
+            problems.append(f"obstacles.{j}.position: needs 3 entries [m] on a spatial arm; got {len(ob.position)}")
+        if len(ob.velocity) != 3 and not (ob.velocity == [0.0, 0.0] and "velocity" not in ob.model_fields_set):
+            problems.append(f"obstacles.{j}.velocity: needs 3 entries [m/s] on a spatial arm; got {len(ob.velocity)}")
+        for li in ob.links:
+            if not 1 <= li <= n:
+                problems.append(f"obstacles.{j}.links: link numbers run from 1 to {n}; got {li}")
+    for key in ("center", "amplitude"):
+        if len(getattr(sc.reference, key)) != 3:
+            problems.append(f"reference.{key}: needs 3 entries (x, y, z) on a spatial arm; "
+                            f"got {len(getattr(sc.reference, key))}")
+    if sc.criterion.h_scale == "auto":
+        problems.append('criterion.h_scale: "auto" is for planar arms; give a number on a spatial arm')
+    ct = sc.controller
+    if ct.name not in SPATIAL_LAWS:
+        problems.append(f"controller.name: spatial arms run {', '.join(SPATIAL_LAWS)} so far; got {ct.name!r}")
+    if ct.K3_diagonal and len(ct.K3_diagonal) != 6:
+        problems.append(f"controller.K3_diagonal: needs 6 values (Kp position, orientation, h, Kd position, "
+                        f"orientation, h); got {len(ct.K3_diagonal)}")
+    for i, x in enumerate(ct.K3_diagonal):
+        if not 0.0 <= x <= 1e8:
+            problems.append(f"controller.K3_diagonal[{i}]: must be >= 0 and <= 1e8; got {x}")
+    f = sc.faults
+    if f.q_noise_std or f.dq_noise_std or f.drop_probability or f.delay_samples or f.failed_joint:
+        problems.append("faults: not yet supported on spatial arms (leave the [faults] table at its defaults)")
+    if "engine" in sc.plant.model_fields_set and sc.plant.engine != "mujoco":
+        problems.append(f'plant.engine: spatial arms run on "mujoco"; got "{sc.plant.engine}"')
+    if problems:
+        raise ValueError("; ".join(problems))
+    object.__setattr__(sc, "obstacles", [ob if len(ob.velocity) == 3 else ob.model_copy(update={"velocity": [0.0] * 3})
+                                         for ob in sc.obstacles])
+    _set(sc, "robot", joints=list(arm.joints), end_effector=arm.end_effector,
+         q0=list(rb.q0) or [float(v) for v in arm.q_home], dq0=list(rb.dq0) or [0.0] * n)
+    if not ct.K3_diagonal:
+        _set(sc, "controller", K3_diagonal=list(DEFAULT_K3_DIAGONAL))
+    _set(sc, "plant", engine="mujoco",
+         gravity_compensation=True if sc.plant.gravity_compensation is None else sc.plant.gravity_compensation)

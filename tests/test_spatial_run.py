@@ -1,0 +1,208 @@
+"""Spatial arms from scenarios: the closed loop on the built-in arms, the 3-D reference and
+obstacle motions, the scenario keys, the run folder, and what the controller may see."""
+import ast
+import importlib
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+mujoco = pytest.importorskip("mujoco")
+
+import avsc  # noqa: E402
+from avsc.control.obstacles import obstacle_state  # noqa: E402
+from avsc.control.spatial_obstacles import pack_obstacle, sphere_state  # noqa: E402
+from avsc.control.spatial_reference import desired_pose_into, pose_input_into, pose_reference_step  # noqa: E402
+from avsc.robot.load import builtin_path, load_arm  # noqa: E402
+from avsc.robot.spatial import SpatialKin  # noqa: E402
+from avsc.scenario import ScenarioError, load_scenario  # noqa: E402
+
+CONTROLLER_SIDE = ("avsc.robot.spatial", "avsc.robot.spatial_null", "avsc.robot.spatial_step",
+                   "avsc.control.spatial_criterion", "avsc.control.controllers.avs",
+                   "avsc.control.spatial_reference", "avsc.control.spatial_obstacles")
+
+
+def _metrics(name, *sets):
+    res = avsc.simulate(load_scenario(name, list(sets)))
+    return res, avsc.compute_metrics(res)
+
+
+def test_panda_two_seconds_tracks_the_reference_model():
+    res, m = _metrics("panda", "simulation.duration=2")
+    assert res.status == "ok" and res.data.shape[0] == 2000
+    # the desired path really moves (a quarter period of the eight: 5 cm in y), so a frozen arm cannot pass
+    assert np.ptp(res["y_d"]) > 0.049 and np.ptp(res["y"]) > 0.03
+    assert m["rms_model_error_second_half_m"] <= 3e-3
+    assert m["rms_orientation_error_second_half_rad"] <= 0.01
+
+
+@pytest.mark.parametrize("name", ["panda", "iiwa14"])
+def test_the_obstacle_matters(name):
+    """The scene's bars (issue acceptance), and without the barrier the same scene collides."""
+    _, m = _metrics(name)
+    print(name, {k: m[k] for k in ("rms_error_second_half_m", "rms_orientation_error_second_half_rad",
+                                   "min_clearance_m")})
+    assert m["status"] == "ok" and not m["collision"] and m["min_clearance_m"] > 0.010
+    assert m["rms_error_second_half_m"] <= 3e-3 and m["rms_orientation_error_second_half_rad"] <= 0.01
+    _, m0 = _metrics(name, "criterion.k_obstacle=0")
+    assert m0["collision"]
+
+
+def test_desired_pose_derivatives_and_the_reference_input():
+    sc = load_scenario("panda")
+    from avsc.control.spatial_reference import pack_path
+
+    for path_kind in ("eight", "circle"):
+        path = pack_path(sc.reference.model_copy(update={"path": path_kind, "amplitude": [0.02, 0.05, 0.03]}))
+        path[0] = 0.0 if path_kind == "eight" else 1.0
+        n, h, t = 7, 1e-6, 0.37
+        X = [np.zeros(n) for _ in range(9)]
+        desired_pose_into(path, t, X[0], X[1], X[2])
+        desired_pose_into(path, t + h, X[3], X[4], X[5])
+        desired_pose_into(path, t - h, X[6], X[7], X[8])
+        np.testing.assert_allclose((X[3] - X[6]) / (2 * h), X[1], atol=1e-8)
+        np.testing.assert_allclose((X[4] - X[7]) / (2 * h), X[2], atol=1e-7)
+        model = np.array([-4.0, -3.0, 2.0])
+        r = np.zeros(n)
+        pose_input_into(path, model, t, r, *[np.zeros(n) for _ in range(3)])
+        np.testing.assert_allclose(model[0] * X[0] + model[1] * X[1] + model[2] * r, X[2], atol=1e-12)
+        # started on the desired path, the reference model stays on it (Xm = Xd solves eq. 8)
+        xm = np.concatenate([X[0], X[1]])
+        r0 = r.copy()
+        pose_reference_step(path, model, t, 1e-3, xm, r0, np.zeros((10, 2 * n)))
+        nxt = [np.zeros(n) for _ in range(3)]
+        desired_pose_into(path, t + 1e-3, *nxt)
+        np.testing.assert_allclose(xm[:n], nxt[0], atol=1e-11)
+
+
+def test_sphere_motions_match_the_planar_ones_and_their_velocities():
+    sc = load_scenario("panda")
+    base = sc.obstacles[0]
+    for motion in ("paper", "static", "linear", "circular"):
+        ob = base.model_copy(update={"motion": motion, "velocity": [0.1, -0.2, 0.3], "phase": 0.4,
+                                     "amplitude": 0.15, "frequency": 0.3})
+        row = pack_obstacle(ob)
+        p, v, p1, v1, p2, v2 = (np.zeros(3) for _ in range(6))
+        t, h = 1.234, 1e-6
+        sphere_state(row, t, p, v)
+        sphere_state(row, t + h, p1, v1)
+        sphere_state(row, t - h, p2, v2)
+        np.testing.assert_allclose((p1 - p2) / (2 * h), v, atol=1e-7)
+        planar = np.array([0, *ob.position[:2], *ob.velocity[:2], ob.amplitude, ob.frequency, ob.phase], float)
+        planar[0] = {"paper": 0, "static": 1, "linear": 2, "circular": 3}[motion]
+        pp, vv = np.zeros(2), np.zeros(2)
+        obstacle_state(planar, t, pp, vv)
+        np.testing.assert_allclose(p[:2], pp, atol=1e-14)   # direction y, axis z: the planar motion
+    # a circle about x stays in the plane x = const, at the orbit radius
+    ob = base.model_copy(update={"motion": "circular", "axis": [2.0, 0.0, 0.0], "amplitude": 0.1})
+    row = pack_obstacle(ob)
+    p, v = np.zeros(3), np.zeros(3)
+    for t in (0.0, 0.7, 1.9):
+        sphere_state(row, t, p, v)
+        assert p[0] == pytest.approx(ob.position[0]) and np.linalg.norm(p - ob.position) == pytest.approx(0.1)
+
+
+@pytest.mark.parametrize("sets, field", [
+    (["robot.joints=[\"joint1\", \"nope\"]"], "robot.joints"),
+    (["robot.end_effector=\"nowhere\""], "robot.end_effector"),
+    (["obstacles.0.position=[0.1, 0.2]"], "obstacles.0.position"),
+    (["reference.center=[0.3, 0.0]"], "reference.center"),
+    (["robot.q0=[0.0, 0.1]"], "robot.q0"),
+    (["controller.name=\"pd-sign\""], "controller.name"),
+    (["faults.q_noise_std=0.001"], "faults"),
+    (["robot.model=\"/no/such/arm.xml\""], "robot.model"),
+])
+def test_spatial_keys_refused_in_one_line(sets, field):
+    with pytest.raises(ScenarioError) as err:
+        load_scenario("panda", sets)
+    msg = str(err.value)
+    assert "\n" not in msg and field in msg, msg
+
+
+@pytest.mark.parametrize("sets, field", [
+    (["plant.gravity_compensation=true"], "plant.gravity_compensation"),
+    (["obstacles.0.position=[0.1, 0.0, 0.2]"], "obstacles.0.position"),
+    (["robot.joints=[\"a\"]"], "robot.joints"),
+    (["controller.K3_diagonal=[1.0, 1.0, 1.0, 1.0, 1.0, 1.0]"], "controller.K3_diagonal"),
+])
+def test_planar_arms_refuse_the_spatial_keys(sets, field):
+    with pytest.raises(ScenarioError) as err:
+        load_scenario("paper", sets)
+    assert field in str(err.value) and "\n" not in str(err.value)
+
+
+def test_resolved_spatial_scenario_names_everything():
+    sc = load_scenario("panda")
+    assert sc.robot.joints == [f"joint{i}" for i in range(1, 8)] and sc.robot.end_effector == "flange"
+    assert sc.robot.n == 7 and len(sc.robot.q0) == 7 and sc.plant.gravity_compensation is True
+    assert sc.plant.engine == "mujoco" and len(sc.controller.K3_diagonal) == 6
+    assert load_scenario("paper").plant.gravity_compensation is False
+    again = avsc.scenario.validate(__import__("tomllib").loads(sc.to_toml()), "resolved")
+    assert again == sc
+
+
+def test_run_folder_of_a_spatial_arm(tmp_path):
+    from avsc.cli import main
+
+    out = tmp_path / "p"
+    assert main(["run", "panda", "--set", "simulation.duration=1", "--out", str(out), "--no-report", "-q"]) == 0
+    header = (out / "trajectory.csv").read_text().split("\n", 1)[0].split(",")
+    for col in ("x", "y", "z", "x_d", "y_d", "z_d", "rx", "ry", "rz", "orientation_error", "obs1_x", "obs1_y",
+                "obs1_z", "clearance1_4", "q7", "dq7", "tau7", "s7", "kappa_hat8"):
+        assert col in header
+    met = json.loads((out / "metrics.json").read_text())
+    for key in ("rms_error_second_half_m", "rms_orientation_error_second_half_rad",
+                "max_orientation_error_second_half_rad", "min_clearance_m", "collision"):
+        assert key in met
+    assert (out / "spatial_path.png").is_file() and (out / "spatial_clearance.png").is_file()
+    again = tmp_path / "q"
+    assert main(["run", str(out / "scenario.toml"), "--out", str(again), "--no-report", "--no-figures", "-q"]) == 0
+    assert (out / "trajectory.csv").read_bytes() == (again / "trajectory.csv").read_bytes()
+
+
+def test_payload_is_in_the_plant_only():
+    a, _ = _metrics("panda", "simulation.duration=0.5")
+    b, _ = _metrics("panda", "simulation.duration=0.5", "robot.payload_mass=2.0")
+    assert not np.array_equal(a["q2"], b["q2"])       # the plant feels it ...
+    assert a["x_d"][0] == b["x_d"][0]
+
+
+def test_controller_side_imports_no_simulator_or_dynamics():
+    for name in CONTROLLER_SIDE:
+        tree = ast.parse(Path(importlib.import_module(name).__file__).read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                mods = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                mods = [node.module or ""]
+            else:
+                continue
+            for mod in mods:
+                assert not re.search(r"mujoco|pinocchio|plant|rigid_body|engines", mod), (name, mod)
+
+
+def test_the_compiled_loop_gets_no_dynamic_parameter():
+    """The kernel's controller inputs are geometry, gains, criterion, reference and obstacle rows:
+    none of them changes when the masses, armature and damping of the model do."""
+    from avsc.sim import spatial_loop
+
+    src = Path(spatial_loop.__file__).read_text()
+    kernel = src[src.index("def run_spatial_chunk"):src.index("def build_plant")]
+    assert "body_mass" not in kernel and "qfrc_bias" not in kernel and "mj_fullM" not in kernel
+
+
+def test_geometry_arrays_do_not_change_with_the_dynamics(tmp_path):
+    """Heavier links, other armature and damping: the controller's arrays are bit-identical."""
+    text = builtin_path("panda").read_text()
+    text = re.sub(r'mass="([0-9.e-]+)"', lambda m_: f'mass="{3 * float(m_.group(1))}"', text)
+    text = text.replace('armature="0.1" damping="1"', 'armature="0.3" damping="5"')
+    heavy = tmp_path / "heavy_panda.xml"
+    heavy.write_text(text)
+    a, b = load_arm("panda"), load_arm(str(heavy), end_effector="flange")
+    assert b.model.body_mass.sum() == pytest.approx(3 * a.model.body_mass.sum())
+    assert SpatialKin._fields == ("T_pos", "T_rot", "j_pos", "j_axis", "q_ref",
+                                  "cap_link", "cap_a", "cap_b", "cap_r")
+    for fa, fb in zip(a.kin, b.kin):
+        np.testing.assert_array_equal(fa, fb)
