@@ -1,9 +1,10 @@
-"""The first spatial closed loop (built-in Panda, 1 kHz, MuJoCo plant) against MuJoCo stepping alone.
+"""The spatial closed loop of the ``panda`` scene (1 kHz, MuJoCo plant) against MuJoCo stepping alone.
 
-* *loop*: :func:`avsc.sim.spatial_loop.simulate_spatial` for 10 s minus the same call
+* *loop*: :func:`avsc.simulate` of the ``panda`` scene for 10 s minus the same call
   for one step (the setup: loading, compiling the model, cache loads), per step;
 * *stepping alone*: ``mj_step`` of the same model (gravity compensation and the
-  mocap sphere included) called by address from a compiled loop, per step.
+  mocap sphere included, :func:`avsc.sim.spatial_loop.build_plant`) called by address
+  from a compiled loop, per step.
 
 Their ratio is the cost of the whole loop relative to the plant; the
 difference is the controller (kinematics, criterion, law) per step.
@@ -21,9 +22,14 @@ from numba import njit
 
 from common import load_average, machine, save, summary
 
+import avsc
 from avsc.sim.engines.native import call_void_pp
 from avsc.robot.load import load_arm
-from avsc.sim.spatial_loop import SpatialRun, simulate_spatial
+from avsc.sim.spatial_loop import build_plant
+
+
+def simulate_spatial(duration: float) -> None:
+    avsc.simulate(avsc.load_scenario("panda", [f"simulation.duration={duration!r}"]), keep=False)
 
 
 @njit(cache=True)
@@ -44,28 +50,21 @@ def main() -> None:
 
     print("load average before:", load_average())
     steps = 10000
-    simulate_spatial(SpatialRun(duration=0.001))          # compile / load caches
+    simulate_spatial(0.001)          # compile / load caches
     full, setup, cpu_full, cpu_setup = [], [], [], []
     for _ in range(args.runs):
         t0, c0 = time.perf_counter(), time.process_time()
-        simulate_spatial(SpatialRun(duration=steps * 1e-3))
+        simulate_spatial(steps * 1e-3)
         full.append(time.perf_counter() - t0)
         cpu_full.append(time.process_time() - c0)
         t0, c0 = time.perf_counter(), time.process_time()
-        simulate_spatial(SpatialRun(duration=0.001))
+        simulate_spatial(0.001)
         setup.append(time.perf_counter() - t0)
         cpu_setup.append(time.process_time() - c0)
     loop_us = [(f - s) / steps * 1e6 for f, s in zip(full, setup)]
     loop_cpu = [(f - s) / steps * 1e6 for f, s in zip(cpu_full, cpu_setup)]
     arm = load_arm("panda")
-    sp = arm.spec.copy()
-    for b in sp.bodies:
-        b.gravcomp = 1.0
-    body = sp.worldbody.add_body(name="avsc_obstacle0", mocap=True)
-    body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.05, 0, 0], contype=0, conaffinity=0)
-    m = sp.compile()
-    m.opt.timestep = 1e-3
-    d = mujoco.MjData(m)
+    m, d = build_plant(avsc.load_scenario("panda"), arm)
     d.qpos[:] = arm.q_home
     lib = ctypes.CDLL(str(sorted(Path(mujoco.__file__).parent.glob("libmujoco.so*"))[0]))
     fn = ctypes.cast(lib.mj_step, ctypes.c_void_p).value
