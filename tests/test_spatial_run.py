@@ -50,6 +50,14 @@ def test_the_obstacle_matters(name):
     assert m0["collision"]
 
 
+def test_payload_and_a_faster_control_rate():
+    """The issue's bars on panda-payload (<= 5 mm, no collision) and panda at 0.1 ms (<= 2 mm)."""
+    _, m = _metrics("panda-payload")
+    assert m["status"] == "ok" and not m["collision"] and m["rms_error_second_half_m"] <= 5e-3
+    _, m = _metrics("panda", "simulation.control_period=1e-4", "simulation.log_every=10")
+    assert m["status"] == "ok" and m["rms_error_second_half_m"] <= 2e-3
+
+
 def test_desired_pose_derivatives_and_the_reference_input():
     sc = load_scenario("panda")
     from avsc.control.spatial_reference import pack_path
