@@ -51,6 +51,10 @@ def test_using_it_runs_in_order_and_loses_nothing(tmp_path):
     env = dict(os.environ, PYTHONWARNINGS="ignore")
     seen: dict[str, str] = {}
     for args in using_it_commands():
+        redirect = None
+        if ">" in args:  # "avsc show paper > my_scene.toml": the shell's redirection of stdout
+            i = args.index(">")
+            args, redirect = args[:i], args[i + 1]
         full = list(args) + (SHORT if args[0] in TAKES_SET else [])
         if args[0] == "soak":
             full += ["--window", "0.1"]
@@ -58,6 +62,8 @@ def test_using_it_runs_in_order_and_loses_nothing(tmp_path):
             [sys.executable, "-m", "avsc.cli", *full], cwd=tmp_path, env=env,
             capture_output=True, text=True, timeout=600,
         )
+        if redirect is not None:
+            (tmp_path / redirect).write_text(proc.stdout, encoding="utf-8")
         # a diverged run (exit 1) is a result; usage errors (2) and crashes are not
         assert proc.returncode in (0, 1), f"avsc {' '.join(full)}: {proc.stderr}"
         assert "Traceback" not in proc.stderr, proc.stderr

@@ -165,9 +165,49 @@ def test_run_folder_of_a_spatial_arm(tmp_path):
                 "max_orientation_error_second_half_rad", "min_clearance_m", "collision"):
         assert key in met
     assert (out / "spatial_path.png").is_file() and (out / "spatial_clearance.png").is_file()
+    (out / "spatial_path.png").unlink()
+    assert main(["report", str(out)]) == 0          # the report draws what the folder lacks
+    assert (out / "spatial_path.png").is_file() and "spatial path" in (out / "report.html").read_text()
     again = tmp_path / "q"
     assert main(["run", str(out / "scenario.toml"), "--out", str(again), "--no-report", "--no-figures", "-q"]) == 0
     assert (out / "trajectory.csv").read_bytes() == (again / "trajectory.csv").read_bytes()
+
+
+def test_an_arm_from_a_urdf_no_one_here_wrote(tmp_path, monkeypatch):
+    """example-robot-data's panda.urdf (hand and fingers removed), capsules from the joint origins,
+    named by a relative path: the resolved scenario holds the absolute path and runs the scene."""
+    from importlib import metadata
+
+    try:
+        files = metadata.files("example-robot-data") or []
+    except metadata.PackageNotFoundError:
+        pytest.skip("example-robot-data is not installed (pip install '.[test]')")
+    hits = [f for f in files if str(f).endswith("panda_description/urdf/panda.urdf")]
+    if not hits:
+        pytest.skip("example-robot-data has no panda.urdf")
+    import xml.etree.ElementTree as ET
+
+    hand = {"panda_hand", "panda_hand_tcp", "panda_leftfinger", "panda_rightfinger"}
+    urdf = Path(hits[0].locate())
+    tree = ET.parse(urdf)
+    root = tree.getroot()
+    for el in list(root):
+        if (el.tag == "link" and el.get("name") in hand) or (el.tag == "joint" and el.find("child").get("link") in hand):
+            root.remove(el)
+    tree.write(tmp_path / "arm.urdf")
+    monkeypatch.chdir(tmp_path)
+    home = load_scenario("panda").robot.q0
+    sc = load_scenario("panda", ['robot.model="arm.urdf"', 'robot.end_effector="panda_link8"',
+                                 'robot.capsules="joints"', "robot.capsule_radius=0.06",
+                                 f"robot.package_paths=[{str(urdf.parents[3])!r}]", f"robot.q0={home}",
+                                 "simulation.duration=2"])
+    assert sc.robot.model == str(tmp_path / "arm.urdf") and len(sc.robot.joints) == 7
+    res = avsc.simulate(sc)
+    m = avsc.compute_metrics(res)
+    print("urdf panda 2 s:", m["rms_model_error_second_half_m"], m["min_clearance_m"])
+    # it follows the eight (a frozen arm moves 0 in y), though worse than the built-in panda: the URDF
+    # has no armature or damping, and its light wrist is what the built-in models' armature is for
+    assert res.status == "ok" and np.ptp(res["y"]) > 0.03 and m["rms_model_error_second_half_m"] < 0.05
 
 
 def test_payload_is_in_the_plant_only():

@@ -196,14 +196,15 @@ def run_scenario_to_folder(
             for rec in windows:
                 rec["wall_s"] = wall.get(int(round(rec["t_start"] / window)), 0.0)
             write_windows(writer.path / "windows.csv", windows, WINDOW_COLUMNS + ["wall_s"])
-        if figures and len(res.t) > 1 and sc.robot.spatial:
-            from ..views.spatial_plots import save_spatial_figures
+        if figures and len(res.t) > 1:
+            if sc.robot.spatial:
+                from ..views.spatial_plots import save_spatial_figures
 
-            save_spatial_figures(res, writer.path)
-        elif figures and len(res.t) > 1:
-            from ..views.plots import save_run_figures
+                save_spatial_figures(res, writer.path)
+            else:
+                from ..views.plots import save_run_figures
 
-            save_run_figures(res, writer.path)
+                save_run_figures(res, writer.path)
             if window is not None:
                 from ..views.plots import save_soak_figure
 

@@ -53,7 +53,15 @@ def resolve_spatial(sc) -> None:
     """
     from ..robot.load import RobotModelError, load_arm
 
+    from pathlib import Path
+
+    from ..robot.load import BUILTIN
+
     rb = sc.robot
+    if rb.model not in BUILTIN and Path(rb.model).expanduser().is_file():
+        # a file: its absolute path, so that the resolved scenario re-runs from any folder
+        _set(sc, "robot", model=str(Path(rb.model).expanduser().resolve()))
+        rb = sc.robot
     try:
         arm = load_arm(rb.model, joints=rb.joints or None, end_effector=rb.end_effector or None,
                        capsules=rb.capsules, capsule_radius=rb.capsule_radius, package_paths=rb.package_paths)

@@ -379,6 +379,14 @@ def _ensure_run_figures(folder: Path) -> None:
     from .plots import RUN_FIGURES, save_run_figures
     from ..results.result import load_run
 
+    if _read_scenario(folder).get("robot", {}).get("model", "planar") != "planar":
+        if not (folder / "spatial_path.png").is_file():  # a spatial arm's run has its own figures
+            from .spatial_plots import save_spatial_figures
+
+            res = load_run(folder)
+            if res.scenario.robot.spatial and len(res.t) > 1:
+                save_spatial_figures(res, folder)
+        return
     missing = [s for s in RUN_FIGURES if not (folder / f"{s}.png").is_file()]
     if missing:
         res = load_run(folder)
