@@ -254,3 +254,28 @@ def test_geometry_arrays_do_not_change_with_the_dynamics(tmp_path):
                                   "cap_link", "cap_a", "cap_b", "cap_r")
     for fa, fb in zip(a.kin, b.kin):
         np.testing.assert_array_equal(fa, fb)
+
+
+def test_the_3d_view_of_a_spatial_run(tmp_path):
+    """``avsc animate --engine mujoco`` renders the arm, its capsules and the sphere (a fresh process:
+    MuJoCo must be imported with EGL)."""
+    import os
+    import subprocess
+    import sys
+
+    from avsc.cli import main
+
+    out = tmp_path / "p"
+    assert main(["run", "panda", "--set", "simulation.duration=0.4", "--out", str(out), "--no-report",
+                 "--no-figures", "-q"]) == 0
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM")}
+    proc = subprocess.run([sys.executable, "-m", "avsc.cli", "animate", "--engine", "mujoco", str(out), "--fps", "5",
+                           "--out", str(tmp_path / "a.gif"), "-q"], env=env, capture_output=True, text=True,
+                          timeout=600)
+    if "no 3-D view" in proc.stderr:
+        pytest.skip(f"no EGL here: {proc.stderr.strip()}")
+    assert proc.returncode == 0, proc.stderr
+    from PIL import Image
+
+    with Image.open(tmp_path / "a.gif") as im:
+        assert im.n_frames >= 2

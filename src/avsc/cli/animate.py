@@ -16,6 +16,9 @@ def _animate_2d(args: argparse.Namespace) -> int:
     if not 1 <= args.fps <= 100:
         raise CliError(f"--fps: must be within [1, 100] frames per second; got {args.fps:g}")
     res = load_run(folder)
+    if res.scenario.robot.spatial:
+        raise CliError(f"RUN_DIR {args.run_dir}: the 2-D animation draws planar arms only; "
+                       "a spatial arm's run needs --engine mujoco (EGL)")
     if len(res.t) < 2:
         raise CliError(f"RUN_DIR {args.run_dir}: the run has fewer than 2 logged samples")
     if args.still is not None:

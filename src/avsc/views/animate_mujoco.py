@@ -63,7 +63,8 @@ def _add_line(mujoco, scene, a, b, rgba, width: float) -> None:
         return
     g = scene.geoms[scene.ngeom]
     mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_LINE, np.zeros(3), np.zeros(3), np.eye(3).ravel(), rgba)
-    mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_LINE, width, np.array([a[0], a[1], 0.0]), np.array([b[0], b[1], 0.0]))
+    za, zb = (a[2], b[2]) if len(a) == 3 else (0.0, 0.0)  # a spatial arm's path is 3-D
+    mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_LINE, width, np.array([a[0], a[1], za]), np.array([b[0], b[1], zb]))
     scene.ngeom += 1
 
 
@@ -95,6 +96,24 @@ def default_output(run_dir: Path) -> Path:
         return Path(run_dir) / "animation_mujoco.gif"
 
 
+def _spatial_scene(mujoco, sc):
+    """A spatial arm's model (its capsules) with a light, a floor and the scenario's spheres as mocap bodies."""
+    from ..robot.load import load_arm
+
+    rb = sc.robot
+    arm = load_arm(rb.model, joints=rb.joints, end_effector=rb.end_effector, capsules=rb.capsules,
+                   capsule_radius=rb.capsule_radius, package_paths=rb.package_paths)
+    sp = arm.spec.copy()
+    sp.worldbody.add_light(pos=[0.5, -0.5, 2.5], dir=[-0.2, 0.2, -1.0], diffuse=[0.8, 0.8, 0.8])
+    sp.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_PLANE, size=[1.5, 1.5, 0.01], rgba=[0.85, 0.85, 0.85, 1],
+                          contype=0, conaffinity=0)
+    for j, ob in enumerate(sc.obstacles):
+        body = sp.worldbody.add_body(name=f"avsc_obstacle{j}", mocap=True, pos=list(ob.position))
+        body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[ob.radius, 0, 0], contype=0, conaffinity=0,
+                      rgba=[0.8, 0.2, 0.2, 0.6])
+    return sp.compile()
+
+
 def render_frames(
     res: Result,
     *,
@@ -115,8 +134,15 @@ def render_frames(
     """
     mujoco = _mujoco_with_egl()
     sc = res.scenario
-    model = mujoco.MjModel.from_xml_string(arm_mjcf(sc))
+    spatial = sc.robot.spatial
+    model = _spatial_scene(mujoco, sc) if spatial else mujoco.MjModel.from_xml_string(arm_mjcf(sc))
     data = mujoco.MjData(model)
+    camera = "front"
+    if spatial:  # a free camera on the arm, from the front left and a little above
+        camera = mujoco.MjvCamera()
+        camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+        camera.lookat[:] = [0.25, 0.0, 0.45]
+        camera.distance, camera.azimuth, camera.elevation = 2.0, 60.0, -15.0
     try:
         renderer = mujoco.Renderer(model, height=height, width=width)
     except Exception as exc:  # EGL missing or broken: any backend error means no 3-D view
@@ -128,9 +154,13 @@ def render_frames(
     t = res.t
     q = res.q
     m = len(sc.obstacles)
-    obs = [res.obstacle(j) for j in range(m)]
-    x = res.x
-    xd = res.x_d
+    if spatial:
+        obs = [res.block(f"obs{j + 1}_x", f"obs{j + 1}_y", f"obs{j + 1}_z") for j in range(m)]
+        x, xd = res.block("x", "y", "z"), res.block("x_d", "y_d", "z_d")
+    else:
+        obs = [res.obstacle(j) for j in range(m)]
+        x = res.x
+        xd = res.x_d
     rows = _frame_rows(t, float(t[-1]), fps)
     path_idx = np.linspace(0, len(t) - 1, min(len(t), 400)).astype(int)
     trail = max(1, int(round(1.0 / max(t[1] - t[0], 1e-12)))) if len(t) > 1 else 1
@@ -140,10 +170,10 @@ def render_frames(
         for f, r in enumerate(rows):
             data.qpos[:] = q[r]
             for j in range(m):
-                data.mocap_pos[j, :2] = obs[j][r]
+                data.mocap_pos[j, : obs[j].shape[1]] = obs[j][r]
             mujoco.mj_kinematics(model, data)
             mujoco.mj_camlight(model, data)
-            renderer.update_scene(data, camera="front")
+            renderer.update_scene(data, camera=camera)
             scene = renderer.scene
             scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = shadows
             for a, b in zip(path_idx[:-1], path_idx[1:]):
@@ -204,6 +234,7 @@ def render_mujoco_animation(
         raise ValueError(f"fps: must be in (0, 1000]; got {fps}")
     if not (16 <= width <= 1280 and 16 <= height <= 960):
         raise ValueError(f"width, height: must be within 16..1280 and 16..960; got {width} x {height}")
+    _mujoco_with_egl()  # before the run is loaded: a spatial arm's scenario imports MuJoCo itself
     res = load_run(run_dir)
     if len(res.t) == 0:
         raise ValueError(f"{run_dir}: the run has no logged samples")
