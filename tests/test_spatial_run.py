@@ -21,7 +21,7 @@ from avsc.scenario import ScenarioError, load_scenario  # noqa: E402
 
 CONTROLLER_SIDE = ("avsc.robot.spatial", "avsc.robot.spatial_null", "avsc.robot.spatial_step",
                    "avsc.control.spatial_criterion", "avsc.control.controllers.avs",
-                   "avsc.control.spatial_reference", "avsc.control.spatial_obstacles")
+                   "avsc.control.spatial_reference", "avsc.control.spatial_obstacles", "avsc.control.spatial_osc")
 
 
 def _metrics(name, *sets):
@@ -279,3 +279,24 @@ def test_the_3d_view_of_a_spatial_run(tmp_path):
 
     with Image.open(tmp_path / "a.gif") as im:
         assert im.n_frames >= 2
+
+
+def test_osc_baseline_runs_on_its_own_estimated_model():
+    """OSC tracks with its own model: scaling the estimate changes OSC's run and not the paper's law's."""
+    a, ma = _metrics("panda", 'controller.name="osc"', "simulation.duration=2")
+    b, _ = _metrics("panda", 'controller.name="osc"', "simulation.duration=2", "estimate.mass_scale=1.3")
+    assert a.status == "ok" and ma["rms_model_error_second_half_m"] <= 3e-3
+    assert not np.array_equal(a["q2"], b["q2"])
+    c, _ = _metrics("panda", "simulation.duration=0.5")
+    d, _ = _metrics("panda", "simulation.duration=0.5", "estimate.mass_scale=1.3")
+    np.testing.assert_array_equal(c.data, d.data)
+
+
+def test_compare_on_a_spatial_scene(tmp_path):
+    from avsc.cli import main
+
+    out = tmp_path / "c"
+    assert main(["compare", "panda", "--set", "simulation.duration=0.5", "--out", str(out), "--no-report",
+                 "--no-figures", "-q"]) == 0
+    text = (out / "comparison.csv").read_text()
+    assert "avs" in text and "osc" in text and (out / "osc" / "trajectory.csv").is_file()

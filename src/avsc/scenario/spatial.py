@@ -13,7 +13,7 @@ from __future__ import annotations
 DEFAULT_K3_DIAGONAL = [1500.0, 60.0, 5.0, 80.0, 4.0, 0.5]
 """Hand-chosen stiffness and damping for a 17 kg arm at 1 kHz: position, orientation, h."""
 
-SPATIAL_LAWS = ("avs",)
+SPATIAL_LAWS = ("avs", "osc")
 
 
 def _set(sc, table: str, **update) -> None:

@@ -33,6 +33,7 @@ from numba import njit
 from ..control.controllers.avs import avs_law, avs_param_size
 from ..control.spatial_criterion import criterion_into, new_criterion_work, posture_from_limits
 from ..control.spatial_obstacles import pack_obstacle, sphere_state
+from ..control.spatial_osc import osc_pose_law
 from ..control.spatial_reference import desired_pose_into, pack_path, pose_input_into, pose_reference_step
 from ..robot.spatial_step import new_work, pose_kinematics_into
 from .engines.native import call_void_pp
@@ -74,11 +75,14 @@ def pack_law(ct, n: int) -> np.ndarray:
 @njit(cache=True)
 def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask, path, ref_model, R_ref,
                       tau_max, loopset, step_fn, m_addr, d_addr, qpos, qvel, ctrl, mocap_pos,
-                      xm, kappa, u_prev, acc, sw, cw, rws, log):
+                      xm, kappa, u_prev, acc, sw, cw, rws, log, est):
     """Control periods ``k0 <= k < k1``; logged rows into ``log``.  Returns ``(status, k_end, n_log, bad)``.
 
-    ``loopset = [T, log_every, substeps, max_speed]``; ``xm`` (2n,), ``kappa`` (8,), ``u_prev`` (n,)
-    and ``acc`` (2,) ``[energy, torque variation]`` are the state carried between chunks.
+    ``loopset = [T, log_every, substeps, max_speed, law]`` (law 0: the paper's, 1: OSC); ``xm`` (2n,),
+    ``kappa`` (8,), ``u_prev`` (n,) and ``acc`` (2,) ``[energy, torque variation]`` are the state carried
+    between chunks.  ``est = (fwd_fn, em_addr, ed_addr, e_qpos, e_qvel, e_M, e_bias, rowadr, rownnz,
+    colind, gains)`` is OSC's own *estimated* model (a separate MuJoCo model and data, never the
+    plant's): ``mj_forward`` of it at the measured state gives its mass matrix (CSR) and bias forces.
     """
     n = qpos.shape[0]
     m = obs_rows.shape[0]
@@ -91,6 +95,9 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
     ustar, s, u = np.empty(n), np.empty(n), np.empty(n)
     Je = np.empty((n, n))
     opos, ovel = np.empty((m, 3)), np.empty((m, 3))
+    law = int(loopset[4])
+    Mest = np.zeros((n, n))
+    Jdq = np.zeros(6)
     n_log = 0
     for k in range(k0, k1):
         t = k * T
@@ -117,13 +124,35 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
                 v += cw.dh0_dxo[jo, a] * ovel[jo, a]
         xs[n + 6] = v
         pose_input_into(path, ref_model, t, r, Xd, dXd, ddXd)
-        avs_law(cp, xs, xm, r, kappa, ustar, dkappa, s)
         e2 = 0.0
-        for j in range(n):
-            acc_j = 0.0
-            for a in range(n):
-                acc_j += Je[a, j] * ustar[a]
-            u[j] = min(tau_max[j], max(-tau_max[j], acc_j))
+        if law == 0:
+            avs_law(cp, xs, xm, r, kappa, ustar, dkappa, s)
+            for j in range(n):
+                acc_j = 0.0
+                for a in range(n):
+                    acc_j += Je[a, j] * ustar[a]
+                u[j] = min(tau_max[j], max(-tau_max[j], acc_j))
+        else:
+            for i in range(n):
+                est[3][i], est[4][i] = q[i], dq[i]
+            call_void_pp(est[0], est[1], est[2])
+            eM, rowadr, rownnz, colind = est[5], est[7], est[8], est[9]
+            for i in range(n):
+                for kk in range(rownnz[i]):
+                    ad = rowadr[i] + kk
+                    Mest[i, colind[ad]] = eM[ad]
+                    Mest[colind[ad], i] = eM[ad]
+            for a in range(6):
+                v = 0.0
+                for j in range(n):
+                    v += sw.Jd[a, j] * dq[j]
+                Jdq[a] = v
+            osc_pose_law(est[10], ref_model, sw.J[:6], Jdq, Mest, est[6], cw.grad, xs, xm, r, dq, u)
+            for i in range(n):
+                s[i] = 0.0
+                u[i] = min(tau_max[i], max(-tau_max[i], u[i]))
+            for g in range(8):
+                dkappa[g] = 0.0
         if k % log_every == 0:
             row = log[n_log]
             n_log += 1
@@ -212,11 +241,46 @@ def build_plant(sc, arm):
     return m, mujoco.MjData(m)
 
 
-def _mj_step_address() -> int:
+def _mj_address(name: str = "mj_step") -> int:
     import mujoco
 
     lib = ctypes.CDLL(str(sorted(Path(mujoco.__file__).parent.glob("libmujoco.so*"))[0]))
-    return ctypes.cast(lib.mj_step, ctypes.c_void_p).value
+    return ctypes.cast(getattr(lib, name), ctypes.c_void_p).value
+
+
+LAWS = {"avs": 0, "osc": 1}
+"""The laws the spatial loop runs, by ``controller.name``."""
+
+
+def estimated_model(sc, n: int):
+    """OSC's own model: ``(tuple for the kernel, keep-alive objects)``; a dummy for the paper's law.
+
+    The estimate is the arm's file compiled on its own: the nominal robot, every body's mass and
+    inertia times ``estimate.mass_scale``, without the payload, and without gravity when the arm's
+    firmware compensates it.  It never reads the plant's model.
+    """
+    i64 = np.int64
+    if sc.controller.name != "osc":
+        z, zi = np.zeros(n), np.zeros(n, i64)
+        return (0, 0, 0, z, z, np.zeros(1), z, zi, zi, zi, np.zeros(3)), ()
+    import mujoco
+
+    from ..robot.load import load_arm
+
+    rb = sc.robot
+    arm = load_arm(rb.model, joints=rb.joints, end_effector=rb.end_effector, capsules=rb.capsules,
+                   capsule_radius=rb.capsule_radius, package_paths=rb.package_paths)
+    em = arm.model
+    em.body_mass[:] *= sc.estimate.mass_scale
+    em.body_inertia[:] *= sc.estimate.mass_scale
+    if sc.plant.gravity_compensation:
+        em.opt.gravity[:] = 0.0
+    ed = mujoco.MjData(em)
+    ct = sc.controller
+    est = (_mj_address("mj_forward"), em._address, ed._address, ed.qpos, ed.qvel, ed.M, ed.qfrc_bias,
+           np.asarray(em.M_rowadr, i64), np.asarray(em.M_rownnz, i64), np.asarray(em.M_colind, i64),
+           np.array([ct.osc_Kp, ct.osc_Kv, ct.osc_null_damping]))
+    return est, (em, ed)
 
 
 def simulate_spatial(sc, *, progress=None, on_chunk=None, keep: bool = True, chunk_rows: int = 1000):
@@ -274,11 +338,13 @@ def simulate_spatial(sc, *, progress=None, on_chunk=None, keep: bool = True, chu
     rws = np.zeros((10, 2 * n))
     cp = pack_law(sc.controller, n)
     sim = sc.simulation
-    loopset = np.array([sim.control_period, sim.log_every, sim.plant_substeps, sim.max_joint_speed], float)
+    loopset = np.array([sim.control_period, sim.log_every, sim.plant_substeps, sim.max_joint_speed,
+                        LAWS[sc.controller.name]], float)
+    est, _alive = estimated_model(sc, n)
     cols = spatial_columns(n, mo)
     buf = np.zeros((chunk_rows, len(cols)))
     chunk_steps = min(chunk_rows * sim.log_every, MAX_CHUNK_STEPS)
-    step_fn = _mj_step_address()
+    step_fn = _mj_address()
     kept, status, message, k = [], "ok", "", 0
     total = sim.n_steps * sim.control_period
     with stop_on_sigint() as stop_requested:
@@ -288,7 +354,7 @@ def simulate_spatial(sc, *, progress=None, on_chunk=None, keep: bool = True, chu
             code, k_end, n_log, bad = run_spatial_chunk(
                 k, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask, path, ref_model, R_ref, arm.tau_max,
                 loopset, step_fn, m._address, d._address, d.qpos, d.qvel, d.ctrl, d.mocap_pos,
-                xm, kappa, u_prev, acc, sw, cw, rws, buf)
+                xm, kappa, u_prev, acc, sw, cw, rws, buf, est)
             rows = buf[:n_log].copy()
             if on_chunk is not None and n_log:
                 on_chunk(rows)

@@ -1,0 +1,81 @@
+"""Operational-space control on a spatial arm: the model-based baseline, on its own estimated model.
+
+The law (Khatib 1987) in the pose-task coordinates ``x = [p; r]`` of
+:mod:`avsc.robot.spatial_step`, tracking the same reference model (eq. 8) as the paper's
+law, as the planar baseline does (:mod:`avsc.control.controllers.osc`)::
+
+    a*    = xm'' + Kv (xm' - x') + Kp (xm - x)            (6,), xm'' = a1 xm + a2 xm' + b r
+    Lam   = (J M^-1 J^T)^-1,   Jbar = M^-1 J^T Lam
+    tau   = J^T Lam (a* - Jdot dq) + b(q, dq) + (I - J^T Jbar^T) (-dOmega/dq - D dq)
+
+``M`` and ``b`` (Coriolis and centrifugal terms, plus gravity when the plant has no
+firmware compensation) come from the controller's *estimated* model, computed by the loop;
+never from the plant.  The null-space torque descends the same criterion ``Omega`` (posture and
+capsule-sphere barriers, :mod:`avsc.control.spatial_criterion`) the paper's law puts in ``h``.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .controllers.linalg import spd_inverse_into
+
+
+@njit(cache=True)
+def osc_pose_law(gains, ref_model, J, Jdq, M, bias, grad, xs, xm, r, dq, u):
+    """``u`` (n,) [N m] from the law above.
+
+    Parameters
+    ----------
+    gains : (3,) ``[Kp [1/s^2], Kv [1/s], D [N m s/rad]]``
+    ref_model : (3,) ``[a1, a2, b]`` of eq. (8)
+    J : (6, n) pose-task Jacobian;  Jdq : (6,) ``Jdot dq``
+    M : (n, n) estimated mass matrix;  bias : (n,) estimated bias forces
+    grad : (n,) ``dOmega/dq``;  xs, xm : (2n,) ``[X; Xdot]`` and the reference-model state
+    r : (n,) reference input;  dq : (n,) measured joint rates
+    """
+    n = dq.shape[0]
+    Kp, Kv, D = gains[0], gains[1], gains[2]
+    Minv = np.empty((n, n))
+    spd_inverse_into(M, Minv)
+    JMi = np.zeros((6, n))                     # J M^-1
+    for i in range(6):
+        for j in range(n):
+            v = 0.0
+            for k in range(n):
+                v += J[i, k] * Minv[k, j]
+            JMi[i, j] = v
+    A = np.zeros((6, 6))                       # J M^-1 J^T, SPD where J has full rank
+    for i in range(6):
+        for j in range(6):
+            v = 0.0
+            for k in range(n):
+                v += JMi[i, k] * J[j, k]
+            A[i, j] = v
+    Lam = np.empty((6, 6))
+    spd_inverse_into(A, Lam)
+    a = np.empty(6)
+    for i in range(6):
+        acc_m = ref_model[0] * xm[i] + ref_model[1] * xm[n + i] + ref_model[2] * r[i]
+        a[i] = acc_m + Kv * (xm[n + i] - xs[n + i]) + Kp * (xm[i] - xs[i]) - Jdq[i]
+    F = np.zeros(6)
+    for i in range(6):
+        for j in range(6):
+            F[i] += Lam[i, j] * a[j]
+    # null space: t0 - J^T Jbar^T t0 with Jbar^T t0 = Lam J M^-1 t0
+    t0 = np.empty(n)
+    for i in range(n):
+        t0[i] = -grad[i] - D * dq[i]
+    y = np.zeros(6)
+    for i in range(6):
+        for k in range(n):
+            y[i] += JMi[i, k] * t0[k]
+    z = np.zeros(6)
+    for i in range(6):
+        for j in range(6):
+            z[i] += Lam[i, j] * y[j]
+    for i in range(n):
+        v = bias[i] + t0[i]
+        for a6 in range(6):
+            v += J[a6, i] * (F[a6] - z[a6])
+        u[i] = v
