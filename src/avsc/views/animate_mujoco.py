@@ -234,10 +234,6 @@ def render_mujoco_animation(
         raise ValueError(f"fps: must be in (0, 1000]; got {fps}")
     if not (16 <= width <= 1280 and 16 <= height <= 960):
         raise ValueError(f"width, height: must be within 16..1280 and 16..960; got {width} x {height}")
-    _mujoco_with_egl()  # before the run is loaded: a spatial arm's scenario imports MuJoCo itself
-    res = load_run(run_dir)
-    if len(res.t) == 0:
-        raise ValueError(f"{run_dir}: the run has no logged samples")
     out = Path(out_path) if out_path is not None else default_output(Path(run_dir))
     if out.suffix.lower() not in (".mp4", ".gif"):
         raise ValueError(f"{out}: the output must end in .mp4 or .gif")
@@ -246,6 +242,10 @@ def render_mujoco_animation(
             import imageio_ffmpeg  # noqa: F401
         except ImportError:
             raise ValueError(f"{out}: writing .mp4 needs imageio-ffmpeg (pip install 'avsc[video]'); use .gif") from None
+    _mujoco_with_egl()  # before the run is loaded: a spatial arm's scenario imports MuJoCo itself
+    res = load_run(run_dir)
+    if len(res.t) == 0:
+        raise ValueError(f"{run_dir}: the run has no logged samples")
     frames = render_frames(res, fps=fps, width=width, height=height, shadows=shadows, progress=progress)
     first = next(frames)  # fails here, before any file exists, if EGL is missing
     out.parent.mkdir(parents=True, exist_ok=True)
