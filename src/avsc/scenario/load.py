@@ -236,6 +236,8 @@ _UNION_TAG = re.compile(r"^(float|int|str|bool|list\[.*\])$")
 
 MAX_LISTED_ERRORS = 6
 """Problems named in the one line of an invalid scenario at most; the rest are counted."""
+MAX_LISTED_CHARS = 450
+"""At most this many characters of listed problems in one error line (the rest are counted)."""
 
 
 def _model_at(loc: tuple) -> Any:
@@ -326,7 +328,12 @@ def _format_error(exc: ValidationError, label: str) -> str:
     groups: dict[tuple, list[dict]] = {}
     for e in errors:
         groups.setdefault(field_of(e), []).append(e)
-    parts = [one(g) for g in list(groups.values())[:MAX_LISTED_ERRORS]]
+    parts: list[str] = []
+    for g in list(groups.values())[:MAX_LISTED_ERRORS]:
+        part = one(g)
+        if parts and sum(len(x) + 2 for x in parts) + len(part) > MAX_LISTED_CHARS:
+            break  # the rest is counted: the line stays readable
+        parts.append(part)
     extra = len(groups) - len(parts)
     more = f" [+{extra} more]" if extra > 0 else ""
     return f"{label}: " + "; ".join(parts) + more
