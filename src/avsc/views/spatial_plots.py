@@ -7,11 +7,14 @@ writes them all as ``STEM.png`` and ``STEM.svg`` (the report shows every PNG of 
 """
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
 
 MM = 1e3
+PLOT_ROWS = 4000
+"""Samples drawn per figure at most (every k-th logged sample)."""
 
 
 def _col(res, name):
@@ -104,6 +107,9 @@ def save_spatial_figures(res, folder: Path) -> list[Path]:
 
     from ..robot.load import load_arm
 
+    stride = -(-len(res.data) // PLOT_ROWS)  # ceil: the figures look the same, drawn in a fraction of the time
+    if stride > 1:
+        res = dataclasses.replace(res, data=res.data[::stride])
     rb = res.scenario.robot
     arm = load_arm(rb.model, joints=rb.joints, end_effector=rb.end_effector, capsules=rb.capsules,
                    capsule_radius=rb.capsule_radius, package_paths=rb.package_paths)
