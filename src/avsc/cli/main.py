@@ -232,7 +232,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(
             f"{sc.name}: {met['status']}  rms error (2nd half) {_fmt_mm(met['rms_error_second_half_m'])}"
-            f"  min clearance {_fmt_mm(met['min_clearance_m'])}"
+            + (f", orientation {met['rms_orientation_error_second_half_rad']:.3g} rad"
+               if "rms_orientation_error_second_half_rad" in met else "")
+            + f"  min clearance {_fmt_mm(met['min_clearance_m'])}"
             f"  collision {'yes' if met['collision'] else 'no'}  ({res.wall_time:.2f} s wall)"
         )
         if met["collision"]:
