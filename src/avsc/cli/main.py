@@ -177,11 +177,11 @@ def run_scenario_to_folder(
         decimated) and the metrics of all the rows.
     """
     from ..results.metrics import WINDOW_COLUMNS, MetricsAccumulator, json_safe
-    from ..sim.models import column_names
+    from ..sim.models import scenario_columns
     from ..results.result import RowDecimator, RunWriter, write_json, write_windows
     from ..sim.simulate import simulate
 
-    cols = column_names(sc.robot.n, len(sc.obstacles))
+    cols = scenario_columns(sc)
     expected_rows = sc.simulation.n_steps // sc.simulation.log_every + 1
     with RunWriter(out, cols) as writer:
         (writer.path / "scenario.toml").write_text(sc.to_toml(), encoding="utf-8")
@@ -223,9 +223,14 @@ def run_scenario_to_folder(
                 rec["wall_s"] = wall.get(int(round(rec["t_start"] / window)), 0.0)
             write_windows(writer.path / "windows.csv", windows, WINDOW_COLUMNS + ["wall_s"])
         if figures and len(res.t) > 1:
-            from ..views.plots import save_run_figures
+            if sc.robot.spatial:
+                from ..views.spatial_plots import save_spatial_figures
 
-            save_run_figures(res, writer.path)
+                save_spatial_figures(res, writer.path)
+            else:
+                from ..views.plots import save_run_figures
+
+                save_run_figures(res, writer.path)
             if window is not None:
                 from ..views.plots import save_soak_figure
 
@@ -265,7 +270,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(
             f"{sc.name}: {met['status']}  rms error (2nd half) {_fmt_mm(met['rms_error_second_half_m'])}"
-            f"  min clearance {_fmt_mm(met['min_clearance_m'])}"
+            + (f", orientation {met['rms_orientation_error_second_half_rad']:.3g} rad"
+               if "rms_orientation_error_second_half_rad" in met else "")
+            + f"  min clearance {_fmt_mm(met['min_clearance_m'])}"
             f"  collision {'yes' if met['collision'] else 'no'}  ({res.wall_time:.2f} s wall)"
         )
         if met["collision"]:

@@ -251,7 +251,6 @@ _UNION_TAG = re.compile(r"^(float|int|str|bool|list\[.*\])$")
 
 MAX_LISTED_ERRORS = 6
 """Problems named in the one line of an invalid scenario at most; the rest are counted."""
-
 MAX_LINE = 400
 """Characters of problems in that line at most (a longer first problem is shown whole)."""
 
