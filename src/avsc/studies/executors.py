@@ -249,12 +249,18 @@ def run_on_client(
     try:
         for fut in distributed.as_completed(futures):
             i = index[fut.key]
-            if fut.status == "finished":
-                out = fut.result()
-                out.scenario = scenarios[i]  # the client's own object, not a copy from the worker
+            if fut.status in ("error", "cancelled"):
+                exc = fut.exception() if fut.status == "error" else None
+                out = failed(scenarios[i], f"{type(exc).__name__}: {exc}".splitlines()[0] if exc else "cancelled")
             else:
-                exc = fut.exception()
-                out = failed(scenarios[i], f"{type(exc).__name__}: {exc}".splitlines()[0])
+                # "finished", or "lost"/"pending" again: a worker that held the result died after
+                # as_completed saw it finish, and the scheduler computes it again; wait for that
+                try:
+                    out = fut.result()
+                except Exception as exc:  # noqa: BLE001 - the task or Dask failed: an error row
+                    out = failed(scenarios[i], f"{type(exc).__name__}: {exc}".splitlines()[0])
+                else:
+                    out.scenario = scenarios[i]  # the client's own object, not a copy from the worker
             fut.release()
             on_done(i, out)
     except BaseException:
