@@ -300,3 +300,14 @@ def test_compare_on_a_spatial_scene(tmp_path):
                  "--no-figures", "-q"]) == 0
     text = (out / "comparison.csv").read_text()
     assert "avs" in text and "osc" in text and (out / "osc" / "trajectory.csv").is_file()
+
+
+def test_the_planar_criterion_defaults_resolve_to_the_spatial_one():
+    from avsc import load_scenario
+    from avsc.scenario import ScenarioError
+
+    cr = load_scenario("panda").criterion
+    assert (cr.h_scale, cr.barrier_power, cr.h_normalize) == (1.0, 3.0, 0.0)
+    for bad in ("criterion.h_normalize=0.1", "criterion.barrier_power=4", "criterion.h_scale='auto'"):
+        with pytest.raises(ScenarioError, match="spatial arms use the paper's criterion"):
+            load_scenario("panda", [bad])
