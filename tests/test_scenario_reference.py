@@ -96,6 +96,6 @@ def test_units_and_ranges_are_read_from_the_schema():
     assert keys["simulation.control_period"].unit == "s"
     assert keys["simulation.control_period"].range == "> 0, <= 0.1"
     assert keys["robot.link_inertias"].unit == "kg m^2"
-    assert keys["obstacles.0.position"].range == "exactly 2 entries"
+    assert keys["obstacles.0.position"].range == "2 to 3 entries"  # planar, or spatial arms
     with pytest.raises(ScenarioError, match="control_period"):
         avsc.load_scenario("paper", ["simulation.control_period=0.2"])

@@ -520,9 +520,9 @@ class Plant(_Section):
     """``mujoco`` only: the obstacles collide with the links (default: they pass through)."""
     link_radius: float = Field(default=0.02, gt=0.0, le=10.0)
     """``mujoco`` only: radius of the links' capsules [m], for contact and the 3-D view."""
-    gravity_compensation: Optional[bool] = None
+    gravity_compensation: Union[bool, Literal["auto"]] = "auto"
     """The arm's firmware adds its own links' gravity torque to the commanded one (never a payload's);
-    absent: on for spatial arms, off for planar ones (which refuse it)."""
+    ``"auto"``: on for spatial arms, off for planar ones (which refuse ``true``)."""
 
     @model_validator(mode="after")
     def _check(self) -> "Plant":

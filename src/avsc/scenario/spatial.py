@@ -25,7 +25,7 @@ def _set(sc, table: str, **update) -> None:
 
 def check_planar(sc) -> None:
     """Refuse keys that only a spatial arm reads; resolve ``plant.gravity_compensation``."""
-    if sc.plant.gravity_compensation:
+    if sc.plant.gravity_compensation is True:
         raise ValueError('plant.gravity_compensation: only for spatial arms (robot.model = "panda", '
                          '"iiwa14" or a file); the planar arms have none')
     _set(sc, "plant", gravity_compensation=False)
@@ -130,4 +130,4 @@ def resolve_spatial(sc) -> None:
     if not ct.K3_diagonal:
         _set(sc, "controller", K3_diagonal=list(DEFAULT_K3_DIAGONAL))
     _set(sc, "plant", engine="mujoco",
-         gravity_compensation=True if sc.plant.gravity_compensation is None else sc.plant.gravity_compensation)
+         gravity_compensation=True if sc.plant.gravity_compensation == "auto" else sc.plant.gravity_compensation)

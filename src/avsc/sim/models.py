@@ -260,10 +260,21 @@ def build_models(sc: Scenario) -> Models:
 def scenario_columns(sc: Scenario) -> list[str]:
     """Header of ``trajectory.csv`` for a scenario, planar (:func:`column_names`) or spatial."""
     if sc.robot.spatial:
-        from .spatial_loop import spatial_columns
-
         return spatial_columns(sc.robot.n, len(sc.obstacles))
     return column_names(sc.robot.n, len(sc.obstacles))
+
+
+def spatial_columns(n: int, m: int) -> list[str]:
+    """Header of a spatial arm's ``trajectory.csv`` for ``n`` joints (k = n - 6 = 1) and ``m`` spheres."""
+    cols = ["t"] + [f"q{i + 1}" for i in range(n)] + [f"dq{i + 1}" for i in range(n)]
+    cols += [f"tau{i + 1}" for i in range(n)]
+    cols += ["x", "y", "z", "x_d", "y_d", "z_d", "x_m", "y_m", "z_m", "rx", "ry", "rz", "orientation_error", "h"]
+    cols += [f"s{i + 1}" for i in range(n)] + [f"kappa_hat{g + 1}" for g in range(8)]
+    for j in range(m):
+        cols += [f"obs{j + 1}_x", f"obs{j + 1}_y", f"obs{j + 1}_z"]
+    for j in range(m):
+        cols += [f"clearance{j + 1}_{i + 1}" for i in range(n)]
+    return cols + ["energy", "torque_variation"]
 
 
 def column_names(n: int, m: int) -> list[str]:

@@ -37,21 +37,9 @@ from ..control.spatial_osc import osc_pose_law
 from ..control.spatial_reference import desired_pose_into, pack_path, pose_input_into, pose_reference_step
 from ..robot.spatial_step import new_work, pose_kinematics_into
 from .engines.native import call_void_pp
+from .models import spatial_columns  # noqa: F401 (re-exported: the header lives with the planar one)
 
 STATUS_OK, STATUS_NONFINITE, STATUS_SPEED = 0, 1, 2
-
-
-def spatial_columns(n: int, m: int) -> list[str]:
-    """Header of a spatial arm's ``trajectory.csv`` for ``n`` joints (k = n - 6 = 1) and ``m`` spheres."""
-    cols = ["t"] + [f"q{i + 1}" for i in range(n)] + [f"dq{i + 1}" for i in range(n)]
-    cols += [f"tau{i + 1}" for i in range(n)]
-    cols += ["x", "y", "z", "x_d", "y_d", "z_d", "x_m", "y_m", "z_m", "rx", "ry", "rz", "orientation_error", "h"]
-    cols += [f"s{i + 1}" for i in range(n)] + [f"kappa_hat{g + 1}" for g in range(8)]
-    for j in range(m):
-        cols += [f"obs{j + 1}_x", f"obs{j + 1}_y", f"obs{j + 1}_z"]
-    for j in range(m):
-        cols += [f"clearance{j + 1}_{i + 1}" for i in range(n)]
-    return cols + ["energy", "torque_variation"]
 
 
 def pack_law(ct, n: int) -> np.ndarray:
