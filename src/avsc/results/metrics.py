@@ -11,9 +11,9 @@ key                                meaning
 ``rms_error_second_half_m``        the same over ``t >= duration / 2`` [m]
 ``max_error_second_half_m``        [m]
 ``rms_model_error_second_half_m``  RMS of ``|x - x_m|`` (against the reference model) over ``t >= duration / 2`` [m]
-``rms_orientation_error_second_half_rad``, ``max_orientation_error_second_half_rad``
-                                   spatial arms only: the orientation error ``|log(R_e R_ref^T)|`` over
-                                   ``t >= duration / 2`` [rad]
+``rms_orientation_error_*_rad``    spatial arms only: RMS and max (``max_orientation_error_*``) of
+                                   the orientation error ``|log(R_e R_ref^T)|`` over
+                                   ``t >= duration / 2`` (``*``: ``second_half``) [rad]
 ``min_clearance_m``                smallest clearance of any obstacle from any link [m]
 ``min_clearance_per_link_m``       per link, over all obstacles [m]
 ``collision``                      whether any clearance was negative
