@@ -9,7 +9,20 @@ from __future__ import annotations
 import argparse
 
 def cmd_robot(args: argparse.Namespace) -> int:
-    """Serve the scenario's plant over UDP until its duration ends or the watchdog stops it."""
+    """Serve the scenario's plant over UDP until its duration ends or the watchdog stops it.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed ``avsc robot`` arguments (:func:`add_deploy_parsers`): ``scenario``,
+        ``set``, ``listen``, ``allow_remote``, ``token_file``, ``watchdog``, ``out``,
+        ``no_figures``, ``no_report``, ``quiet``, ``realtime``.
+
+    Returns
+    -------
+    int
+        The exit code: ``EXIT_OK`` if the run ended ``ok``, ``EXIT_DIVERGED`` otherwise.
+    """
     from ..deploy.protocol import parse_address
     from ..deploy.robot import DeployError, run_robot
     from ..scenario import load_scenario
@@ -32,7 +45,21 @@ def cmd_robot(args: argparse.Namespace) -> int:
 
 
 def cmd_drive(args: argparse.Namespace) -> int:
-    """Run the scenario's controller against an ``avsc robot``."""
+    """Run the scenario's controller against an ``avsc robot``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed ``avsc drive`` arguments (:func:`add_deploy_parsers`): ``scenario``,
+        ``set``, ``robot``, ``token_file``, ``out``, ``inject_drop``, ``inject_delay``,
+        ``inject_delay_ms`` [ms], ``inject_seed``, ``no_figures``, ``no_report``, ``quiet``,
+        ``realtime``.
+
+    Returns
+    -------
+    int
+        The exit code: ``EXIT_OK`` if the run ended ``ok``, ``EXIT_DIVERGED`` otherwise.
+    """
     from ..deploy.drive import run_drive
     from ..deploy.protocol import parse_address
     from ..scenario import load_scenario
@@ -64,7 +91,14 @@ def _common(p) -> None:
 
 
 def add_deploy_parsers(sub) -> None:
-    """Register ``avsc robot`` and ``avsc drive`` on the CLI's subparsers."""
+    """Register ``avsc robot`` and ``avsc drive`` on the CLI's subparsers.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The subparsers of the ``avsc`` parser (from ``add_subparsers``); each new parser
+        sets ``func`` to :func:`cmd_robot` or :func:`cmd_drive`.
+    """
     rb = sub.add_parser("robot", help="run the scenario's plant in real time, driven by torques over UDP")
     rb.add_argument("scenario", help="built-in name or path to a TOML file")
     rb.add_argument("--listen", default="127.0.0.1:47017", metavar="HOST:PORT",

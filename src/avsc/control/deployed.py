@@ -66,7 +66,20 @@ def buffer_layout(n: int, m: int, model: dict) -> list[tuple[str, tuple]]:
 
 
 def pack_layout(layout) -> tuple[np.ndarray, np.ndarray]:
-    """Offsets (k + 1,) and shapes (k, 3) (padded with 1) of a layout, as int64 arrays."""
+    """Offsets (k + 1,) and shapes (k, 3) (padded with 1) of a layout, as int64 arrays.
+
+    Parameters
+    ----------
+    layout : list of (str, tuple)
+        ``(name, shape)`` of the ``k`` arrays of the buffer (:func:`buffer_layout`).
+
+    Returns
+    -------
+    offs : (k + 1,) int64 array
+        Start of each array in the buffer (in floats), then the buffer's total size.
+    shp : (k, 3) int64 array
+        Each array's shape, padded with 1 to three entries.
+    """
     sizes = [int(np.prod(shape)) for _, shape in layout]
     offs = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
     shp = np.ones((len(layout), 3), dtype=np.int64)
@@ -123,7 +136,24 @@ def _carve(buf, offs, shp, code):
 
 @njit(cache=True)
 def carve(buf, offs, shp, code):
-    """:func:`_carve` callable from Python (for :func:`check_layout`)."""
+    """:func:`_carve` callable from Python (for :func:`check_layout`).
+
+    Parameters
+    ----------
+    buf : (offs[-1],) float array
+        The controller's buffer (:func:`buffer_layout`).
+    offs, shp : int64 arrays
+        Offsets (k + 1,) and shapes (k, 3) of its arrays (:func:`pack_layout`).
+    code : int
+        Dispatch code of the law.
+
+    Returns
+    -------
+    tuple
+        ``(ctrl, state, ws)``: the :class:`~avsc.control.bundles.ControllerModel`, the
+        state views ``(xm, kappa_hat, dkappa, s, u_last, torque_limit, clock, X, tau)``
+        and the :class:`~avsc.control.step.ControllerWork`, all views of ``buf``.
+    """
     return _carve(buf, offs, shp, code)
 
 
@@ -131,6 +161,23 @@ def check_layout(buf, offs, shp, code, layout) -> None:
     """Raise if a carved view is not where :func:`buffer_layout` put it, with its shape.
 
     Guards :func:`_carve` (written field by field) against a workspace that changed.
+
+    Parameters
+    ----------
+    buf : (offs[-1],) float array
+        The controller's buffer.
+    offs, shp : int64 arrays
+        Offsets (k + 1,) and shapes (k, 3) of its arrays (:func:`pack_layout`).
+    code : int
+        Dispatch code of the law.
+    layout : list of (str, tuple)
+        ``(name, shape)`` of the ``k`` arrays (:func:`buffer_layout`).
+
+    Raises
+    ------
+    RuntimeError
+        If the number of carved views differs from the layout's, or a view has another
+        shape or start than its layout entry.
     """
     ctrl, st, ws = carve(buf, offs, shp, code)
     views = [ctrl.geometry.L, ctrl.geometry.crit, ctrl.law.params, ctrl.law.est_dyn, ctrl.law.est_aux, ctrl.obs_rows,
@@ -249,7 +296,28 @@ def controller_step(buf, offs, shp, code, t, q, dq, opos, ovel):
 
 @njit(cache=True)
 def measured_xm(L, q, dq, opos, ovel, orad, omask, crit):
-    """``[X; Xdot]`` (2n,) from measurements (eqs. 1-3): the reference model's start on the measured state."""
+    """``[X; Xdot]`` (2n,) from measurements (eqs. 1-3): the reference model's start on the measured state.
+
+    Parameters
+    ----------
+    L : (n,) float array
+        Link lengths [m].
+    q, dq : (n,) float arrays
+        Measured joint angles [rad] and rates [rad/s].
+    opos, ovel : (m, 2) float arrays
+        Measured obstacle centres [m] and velocities [m/s].
+    orad : (m,) float array
+        Obstacle radii [m].
+    omask : (m, n) float array
+        1 where a link is checked against an obstacle, 0 where not.
+    crit : (5,) or (3,) float array
+        Packed criterion of eq. (3) (:class:`avsc.control.bundles.Geometry`).
+
+    Returns
+    -------
+    (2n,) float array
+        ``[X; Xdot]`` with ``X = [x; h]`` (eqs. 1-2) and ``Xdot = [J dq; hdot]``.
+    """
     n = q.shape[0]
     X = np.empty(n)
     Xdot = np.empty(n)

@@ -26,7 +26,18 @@ ROW = 19
 
 
 def orbit_frame(axis) -> tuple[np.ndarray, np.ndarray]:
-    """Unit ``e1, e2`` (3,) spanning the plane normal to ``axis``: ``e1`` is x projected (y if x is the axis)."""
+    """Unit ``e1, e2`` (3,) spanning the plane normal to ``axis``: ``e1`` is x projected (y if x is the axis).
+
+    Parameters
+    ----------
+    axis : (3,) array_like
+        The orbit's axis ``a`` (any non-zero length; normalised here).
+
+    Returns
+    -------
+    e1, e2 : (3,) float arrays
+        Orthonormal, with ``e2 = a x e1``.
+    """
     a = np.asarray(axis, float) / np.linalg.norm(axis)
     ref = np.array([1.0, 0.0, 0.0]) if abs(a[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     e1 = ref - (ref @ a) * a
@@ -35,7 +46,19 @@ def orbit_frame(axis) -> tuple[np.ndarray, np.ndarray]:
 
 
 def pack_obstacle(ob) -> np.ndarray:
-    """The row (19,) of one validated :class:`avsc.scenario.Obstacle` with 3-entry position and velocity."""
+    """The row (19,) of one validated :class:`avsc.scenario.Obstacle` with 3-entry position and velocity.
+
+    Parameters
+    ----------
+    ob : avsc.scenario.Obstacle
+        A validated obstacle with 3-entry ``position`` [m], ``velocity`` [m/s],
+        ``direction`` and ``axis``; ``amplitude`` [m], ``frequency`` [Hz], ``phase`` [rad].
+
+    Returns
+    -------
+    (19,) float array
+        ``[kind, p (3), v (3), amp, f, phase, d (3), e1 (3), e2 (3)]`` (module docstring).
+    """
     d = np.asarray(ob.direction, float)
     e1, e2 = orbit_frame(ob.axis)
     return np.array([KINDS[ob.motion], *ob.position, *ob.velocity, ob.amplitude, ob.frequency, ob.phase,
@@ -47,6 +70,17 @@ def sphere_state(row, t, pos, vel):
     """Position (3,) [m] and velocity (3,) [m/s] of one sphere at ``t`` [s] (row of :func:`pack_obstacle`).
 
     At the bounce's kinks the right-hand derivative is used, as in the planar motion.
+
+    Parameters
+    ----------
+    row : (19,) float array
+        The packed motion (:func:`pack_obstacle`).
+    t : float
+        Time [s].
+    pos : (3,) float array, out
+        Centre [m] at ``t``.
+    vel : (3,) float array, out
+        Velocity [m/s] at ``t``.
     """
     kind = int(row[0])
     if kind == 0:

@@ -27,12 +27,31 @@ def osc_pose_law(gains, ref_model, J, Jdq, M, bias, grad, xs, xm, r, dq, u):
 
     Parameters
     ----------
-    gains : (3,) ``[Kp [1/s^2], Kv [1/s], D [N m s/rad]]``
-    ref_model : (3,) ``[a1, a2, b]`` of eq. (8)
-    J : (6, n) pose-task Jacobian;  Jdq : (6,) ``Jdot dq``
-    M : (n, n) estimated mass matrix;  bias : (n,) estimated bias forces
-    grad : (n,) ``dOmega/dq``;  xs, xm : (2n,) ``[X; Xdot]`` and the reference-model state
-    r : (n,) reference input;  dq : (n,) measured joint rates
+    gains : (3,) float array
+        ``[Kp [1/s^2], Kv [1/s], D [N m s/rad]]``.
+    ref_model : (3,) float array
+        ``[a1, a2, b]`` of the reference model (eq. 8).
+    J : (6, n) float array
+        Pose-task Jacobian (rows: position [m/rad], orientation [rad/rad]).
+    Jdq : (6,) float array
+        ``Jdot dq``, the task acceleration at zero joint acceleration [m/s^2, rad/s^2].
+    M : (n, n) float array
+        Estimated joint-space mass matrix [kg m^2].
+    bias : (n,) float array
+        Estimated bias torques ``b(q, dq)`` [N m] (Coriolis and centrifugal, plus gravity
+        when the plant has no firmware compensation).
+    grad : (n,) float array
+        ``dOmega/dq`` of the null-space criterion.
+    xs : (2n,) float array
+        Measured extended state ``[X; Xdot]`` (the pose task in its first 6 entries of each half).
+    xm : (2n,) float array
+        Reference-model state ``[Xm; Xm']`` (eq. 8).
+    r : (n,) float array
+        Reference input of eq. (8).
+    dq : (n,) float array
+        Measured joint rates [rad/s].
+    u : (n,) float array, out
+        Joint torques [N m].
     """
     n = dq.shape[0]
     Kp, Kv, D = gains[0], gains[1], gains[2]

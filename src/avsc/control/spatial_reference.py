@@ -26,13 +26,36 @@ from .reference import PATHS
 
 
 def pack_path(ref) -> np.ndarray:
-    """The row (9,) of a validated :class:`avsc.scenario.Reference` with 3-entry ``center``/``amplitude``."""
+    """The row (9,) of a validated :class:`avsc.scenario.Reference` with 3-entry ``center``/``amplitude``.
+
+    Parameters
+    ----------
+    ref : avsc.scenario.Reference
+        A validated reference: ``path`` (``eight`` or ``circle``), ``center`` (3,) [m],
+        ``amplitude`` (3,) [m], ``frequency`` [Hz], ``phase`` [rad].
+
+    Returns
+    -------
+    (9,) float array
+        ``[kind, cx, cy, cz, ax, ay, az, f, phase]`` (module docstring).
+    """
     return np.array([PATHS[ref.path], *ref.center, *ref.amplitude, ref.frequency, ref.phase])
 
 
 @njit(cache=True)
 def desired_pose_into(path, t, Xd, dXd, ddXd):
-    """Desired extended position, velocity and acceleration (n,) at ``t`` [s]; zero beyond the position."""
+    """Desired extended position, velocity and acceleration (n,) at ``t`` [s]; zero beyond the position.
+
+    Parameters
+    ----------
+    path : (9,) float array
+        The packed desired position (:func:`pack_path`).
+    t : float
+        Time [s].
+    Xd, dXd, ddXd : (n,) float arrays, out
+        ``Xd`` [m, rad], ``Xd'`` and ``Xd''``: the position in entries 0-2, the orientation
+        (``r_d = 0``) and null-space coordinates (``h_d = 0``, eq. 50) zero.
+    """
     for i in range(Xd.shape[0]):
         Xd[i] = 0.0
         dXd[i] = 0.0
@@ -61,7 +84,21 @@ def desired_pose_into(path, t, Xd, dXd, ddXd):
 
 @njit(cache=True)
 def pose_input_into(path, model, t, r, Xd, dXd, ddXd):
-    """``r(t) = (Xd'' - a1 Xd - a2 Xd') / b`` (n,) into ``r``; ``Xd, Xd', Xd''`` left in the scratch arrays."""
+    """``r(t) = (Xd'' - a1 Xd - a2 Xd') / b`` (n,) into ``r``; ``Xd, Xd', Xd''`` left in the scratch arrays.
+
+    Parameters
+    ----------
+    path : (9,) float array
+        The packed desired position (:func:`pack_path`).
+    model : (3,) float array
+        ``[a1, a2, b]`` of the reference model (eq. 8).
+    t : float
+        Time [s].
+    r : (n,) float array, out
+        Reference input of eq. (8).
+    Xd, dXd, ddXd : (n,) float arrays, out
+        The desired ``Xd, Xd', Xd''`` at ``t`` (:func:`desired_pose_into`).
+    """
     desired_pose_into(path, t, Xd, dXd, ddXd)
     for i in range(r.shape[0]):
         r[i] = (ddXd[i] - model[0] * Xd[i] - model[1] * dXd[i]) / model[2]
@@ -80,6 +117,21 @@ def pose_reference_step(path, model, t, dt, xm, r0, ws):
     """Advance ``xm = [Xm; Xm']`` (2n,) in place by one RK4 step of ``dt`` from ``t``, given ``r0 = r(t)``.
 
     ``ws`` is a (10, 2n) scratch array; ``r`` is evaluated exactly at ``t + dt/2`` and ``t + dt``.
+
+    Parameters
+    ----------
+    path : (9,) float array
+        The packed desired position (:func:`pack_path`).
+    model : (3,) float array
+        ``[a1, a2, b]`` of the reference model (eq. 8).
+    t, dt : float
+        Start time and step [s].
+    xm : (2n,) float array, in/out
+        Reference-model state ``[Xm; Xm']``.
+    r0 : (n,) float array
+        Reference input ``r(t)``.
+    ws : (10, 2n) float array
+        Scratch rows.
     """
     n = r0.shape[0]
     n2 = 2 * n

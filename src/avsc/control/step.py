@@ -33,6 +33,33 @@ class ControllerWork(NamedTuple):
     """Scratch arrays of the controller side of one period (see :func:`controller_workspace`).
 
     :func:`avsc.sim.loop.run_chunk` allocates one per call, so the steps allocate nothing.
+
+    Attributes
+    ----------
+    qm, dqm : (n,) float arrays
+        Measured joint angles [rad] and rates [rad/s].
+    Xdot : (n,) float array
+        Extended velocity ``[J dq; hdot]`` (eq. 2).
+    Je : (n, n) float array
+        Extended Jacobian ``[J; dh/dq]``.
+    clear : (m, n) float array
+        Obstacle-link clearances [m].
+    xs : (2n,) float array
+        Measured extended state ``[X; Xdot]``.
+    r : (n,) float array
+        Reference input ``r(t)`` of eq. (8), reused by the reference-model step.
+    Xd, dXd, ddXd : (n,) float arrays
+        Desired ``Xd(t), Xd', Xd''`` (by-products of ``r``, reused by the log).
+    u : (n,) float array
+        Joint torques [N m].
+    ustar : (n,) float array
+        Extended-space control ``u*``.
+    Plog : (n + 1, 2) float array
+        True link points [m], for the log.
+    ext : ExtendedWork
+        Scratch arrays of the extended state (:func:`avsc.control.criterion.extended_workspace`).
+    ref : ReferenceWork
+        Scratch arrays of the reference model (:func:`avsc.control.reference.reference_workspace`).
     """
 
     qm: np.ndarray  # (n,) measured q
@@ -54,7 +81,20 @@ class ControllerWork(NamedTuple):
 
 @njit(cache=True)
 def controller_workspace(n, m):
-    """Allocate the scratch arrays of the controller side for ``n`` joints, ``m`` obstacles."""
+    """Allocate the scratch arrays of the controller side for ``n`` joints, ``m`` obstacles.
+
+    Parameters
+    ----------
+    n : int
+        Number of joints.
+    m : int
+        Number of obstacles.
+
+    Returns
+    -------
+    ControllerWork
+        Uninitialised arrays of the shapes listed there.
+    """
     return ControllerWork(
         np.empty(n),
         np.empty(n),
@@ -112,6 +152,29 @@ def law_ws(ctrl, t, qm, dqm, opos, ovel, xm, kappa, u, dkappa, s, ws):
 
     Writes ``u`` (n,) [N m], ``dkappa`` (8,) and ``s`` (n,) from the measurements,
     ``ws.xs, ws.Je, ws.r``, the reference-model state ``xm`` (2n,) and ``kappa`` (8,).
+
+    Parameters
+    ----------
+    ctrl : ControllerModel
+        What the controller may know (:mod:`avsc.control.bundles`).
+    t : float
+        Sampling time [s].
+    qm, dqm : (n,) float arrays
+        Measured joint positions [rad] and rates [rad/s].
+    opos, ovel : (m, 2) float arrays
+        Obstacle centres [m] and velocities [m/s] at ``t``.
+    xm : (2n,) float array
+        Reference-model state ``[Xm; Xm']`` (eq. 8).
+    kappa : (8,) float array
+        Adaptive gains ``kappa_hat``.
+    u : (n,) float array, out
+        Joint torques [N m].
+    dkappa : (8,) float array, out
+        ``d kappa_hat / dt`` (eq. 16; zero for the laws that do not adapt).
+    s : (n,) float array, out
+        Switching vector ``s = Lambda e`` of the sliding laws.
+    ws : ControllerWork
+        After :func:`sense_ws`; ``ws.ustar`` receives ``u*``.
     """
     control(
         ctrl.law,

@@ -31,7 +31,51 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
               realtime: int | None = None, figures: bool = True, report: bool = True, quiet: bool = False) -> dict:
     """Drive the robot at ``host:port`` with the law of ``sc``; write the controller's run folder ``out``.
 
-    ``realtime``: ask for ``SCHED_FIFO`` at this priority once the step is compiled.
+    Parameters
+    ----------
+    sc : avsc.scenario.Scenario
+        The validated scenario: the controller's side of it (law, kinematics, obstacles'
+        radii, reference); its plant is never used.
+    host : str
+        The robot's address.
+    port : int
+        The robot's UDP port.
+    token_file : str or path
+        The session token written by ``avsc robot`` (:func:`avsc.deploy.protocol.read_token`).
+    out : str or path
+        The run folder to write (:func:`avsc.deploy.runlog.write_run`).
+    drop_rate : float, default 0
+        Fault injection: probability in [0, 1] of withholding a torque packet.
+    delay_rate : float, default 0
+        Fault injection: probability in [0, 1] of sending a torque packet ``delay`` late.
+    delay : float, default 0
+        The injected delay [s].
+    seed : int, default 0
+        Seed of the fault injection's generator.
+    connect_timeout : float, default 120
+        Wait at most this long [s] for the robot's first state.
+    idle_timeout : float, default 2
+        End the run after this long [s] without a packet from the robot.
+    realtime : int, optional
+        Ask for ``SCHED_FIFO`` at this priority (1-99) once the step is compiled
+        (:func:`avsc.deploy.protocol.set_realtime`); None keeps the normal scheduling.
+    figures : bool, default True
+        Write the run's figures.
+    report : bool, default True
+        Write ``report.html``.
+    quiet : bool, default False
+        Print no summary.
+
+    Returns
+    -------
+    dict
+        The figures of ``deploy.json``: ``status`` (``"ok"`` or another run status), steps,
+        step compute-time percentiles [us], packet counters, scheduling obtained.
+
+    Raises
+    ------
+    ValueError
+        On an unreadable token, a rate outside [0, 1] or no state within ``connect_timeout``.
     """
     token = P.read_token(token_file)
     for name, v in (("drop rate", drop_rate), ("delay rate", delay_rate)):

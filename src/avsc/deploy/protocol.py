@@ -49,7 +49,20 @@ assert HEADER.size == 44
 
 
 def body_size(kind: int, n: int, m: int) -> int:
-    """Number of float64 values in the body of a packet of ``kind``."""
+    """Number of float64 values in the body of a packet of ``kind``.
+
+    Parameters
+    ----------
+    kind : int
+        ``STATE``, ``TORQUE``, ``HELLO`` or ``END``.
+    n, m : int
+        Joints and obstacles.
+
+    Returns
+    -------
+    int
+        ``2n + 4m`` for a STATE, ``n`` for a TORQUE, 0 otherwise.
+    """
     if kind == STATE:
         return 2 * n + 4 * m
     if kind == TORQUE:
@@ -58,7 +71,31 @@ def body_size(kind: int, n: int, m: int) -> int:
 
 
 def pack(kind: int, n: int, m: int, seq: int, t: float, token: bytes, body=None, status: int = RUNNING) -> bytes:
-    """One datagram (see the module docstring)."""
+    """One datagram (see the module docstring).
+
+    Parameters
+    ----------
+    kind : int
+        ``STATE``, ``TORQUE``, ``HELLO`` or ``END``.
+    n, m : int
+        Joints and obstacles (0-255).
+    seq : int
+        STATE: the period ``k``; TORQUE: the period it answers.
+    t : float
+        STATE: the state's time ``k T`` [s]; TORQUE: echoed.
+    token : bytes
+        The session token (:data:`TOKEN_BYTES` bytes).
+    body : array_like, optional
+        The :func:`body_size` float values (STATE: ``q`` [rad], ``dq`` [rad/s], obstacle
+        centres (m, 2) [m], velocities (m, 2) [m/s]; TORQUE: ``tau`` (n,) [N m]).
+    status : int, default RUNNING
+        ``RUNNING``, ``SAFE_STOP`` or ``FINISHED``.
+
+    Returns
+    -------
+    bytes
+        The datagram.
+    """
     head = HEADER.pack(MAGIC, VERSION, kind, n, m, status, seq, t, token)
     if body is None:
         return head
@@ -67,6 +104,22 @@ def pack(kind: int, n: int, m: int, seq: int, t: float, token: bytes, body=None,
 
 @dataclass
 class Packet:
+    """A received datagram that passed every check of :func:`parse`.
+
+    Attributes
+    ----------
+    kind : int
+        ``STATE``, ``TORQUE``, ``HELLO`` or ``END``.
+    status : int
+        ``RUNNING``, ``SAFE_STOP`` or ``FINISHED``.
+    seq : int
+        STATE: the period ``k``; TORQUE: the period it answers.
+    t : float
+        Time [s] (STATE: ``k T``; TORQUE: echoed).
+    body : (body_size,) float array
+        The body's values, read-only (a view of the datagram).
+    """
+
     kind: int
     status: int
     seq: int
@@ -76,7 +129,26 @@ class Packet:
 
 @dataclass
 class Counters:
-    """Datagrams received and why the dropped ones were dropped."""
+    """Datagrams received and why the dropped ones were dropped.
+
+    Attributes
+    ----------
+    accepted : int
+        Datagrams accepted.
+    malformed : int
+        Dropped: wrong length, magic, version, kind, ``n``, ``m`` or non-finite values.
+    foreign : int
+        Dropped: a wrong token or a sender other than the session's.
+    duplicate : int
+        Dropped: a ``seq`` already seen.
+    out_of_order : int
+        Dropped: a ``seq`` older than the newest seen.
+    stale : int
+        Dropped: a state superseded by a newer one, or a torque answering a period too
+        far back.
+    extra : dict
+        A side's own counters (e.g. ``lost``, ``late``), merged by :meth:`as_dict`.
+    """
 
     accepted: int = 0
     malformed: int = 0
@@ -93,7 +165,24 @@ class Counters:
 
 
 def parse(data: bytes, n: int, m: int, token: bytes, counters: Counters) -> Packet | None:
-    """The packet in ``data``, or None (counted in ``counters``) if it is malformed or foreign."""
+    """The packet in ``data``, or None (counted in ``counters``) if it is malformed or foreign.
+
+    Parameters
+    ----------
+    data : bytes
+        One datagram.
+    n, m : int
+        The session's joints and obstacles.
+    token : bytes
+        The session token.
+    counters : Counters
+        Incremented (``malformed`` or ``foreign``) when the datagram is dropped.
+
+    Returns
+    -------
+    Packet or None
+        The packet; None if dropped.
+    """
     if len(data) < HEADER.size:
         counters.malformed += 1
         return None
@@ -120,7 +209,27 @@ def parse(data: bytes, n: int, m: int, token: bytes, counters: Counters) -> Pack
 
 
 def parse_address(text: str, *, scheme: str | None = None) -> tuple[str, int]:
-    """``HOST:PORT`` (or ``udp://HOST:PORT`` when ``scheme`` is given) -> ``(host, port)``; ValueError in one line."""
+    """``HOST:PORT`` (or ``udp://HOST:PORT`` when ``scheme`` is given) -> ``(host, port)``; ValueError in one line.
+
+    Parameters
+    ----------
+    text : str
+        The address; an IPv6 host may be bracketed (``[::1]:47017``).
+    scheme : str, optional
+        The required scheme prefix (``"udp"``), or None for none.
+
+    Returns
+    -------
+    host : str
+        The host, brackets removed.
+    port : int
+        The port, in 0-65535.
+
+    Raises
+    ------
+    ValueError
+        With a one-line message naming ``text`` if it is not of that form.
+    """
     what = text
     if scheme is not None:
         prefix = f"{scheme}://"
@@ -140,7 +249,23 @@ def parse_address(text: str, *, scheme: str | None = None) -> tuple[str, int]:
 
 
 def read_token(path) -> bytes:
-    """The session token written by ``avsc robot --token-file`` (hex text); ValueError in one line."""
+    """The session token written by ``avsc robot --token-file`` (hex text); ValueError in one line.
+
+    Parameters
+    ----------
+    path : str or path
+        The token file.
+
+    Returns
+    -------
+    bytes
+        The token (:data:`TOKEN_BYTES` bytes).
+
+    Raises
+    ------
+    ValueError
+        If the file cannot be read or does not hold ``2 * TOKEN_BYTES`` hex digits.
+    """
     try:
         text = open(path, encoding="ascii").read().strip()
         tok = bytes.fromhex(text)
@@ -156,6 +281,16 @@ def set_realtime(priority: int) -> str:
 
     Real-time arms' control loops run so (libfranka requires it by default); without
     the privilege (root or ``CAP_SYS_NICE``) the process stays in the normal class.
+
+    Parameters
+    ----------
+    priority : int
+        The ``SCHED_FIFO`` priority, 1-99.
+
+    Returns
+    -------
+    str
+        ``"SCHED_FIFO priority P"`` if granted, else ``"normal scheduling (...refused...)"``.
     """
     import os
 

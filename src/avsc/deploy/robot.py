@@ -43,7 +43,23 @@ class DeployError(Exception):
 
 
 def is_loopback(host: str) -> bool:
-    """Whether every address ``host`` resolves to is a loopback address."""
+    """Whether every address ``host`` resolves to is a loopback address.
+
+    Parameters
+    ----------
+    host : str
+        A host name or IPv4 address.
+
+    Returns
+    -------
+    bool
+        True if every IPv4 address of ``host`` is a loopback address.
+
+    Raises
+    ------
+    DeployError
+        If ``host`` does not resolve.
+    """
     try:
         infos = socket.getaddrinfo(host, None, family=socket.AF_INET, type=socket.SOCK_DGRAM)
     except socket.gaierror as exc:
@@ -52,7 +68,23 @@ def is_loopback(host: str) -> bool:
 
 
 def write_token(path) -> bytes:
-    """A fresh session token, written to ``path`` as hex with owner-only permissions (0600)."""
+    """A fresh session token, written to ``path`` as hex with owner-only permissions (0600).
+
+    Parameters
+    ----------
+    path : str or path
+        The token file, replaced atomically if it exists.
+
+    Returns
+    -------
+    bytes
+        The token (:data:`avsc.deploy.protocol.TOKEN_BYTES` random bytes).
+
+    Raises
+    ------
+    DeployError
+        If ``path`` is not a file or cannot be written.
+    """
     tok = secrets.token_bytes(P.TOKEN_BYTES)
     path = Path(path)
     if path.exists() and not path.is_file():
@@ -85,9 +117,54 @@ def run_robot(sc, host: str, port: int, *, token_file, out, allow_remote: bool =
               quiet: bool = False) -> dict:
     """Serve the plant of ``sc`` at ``host:port`` and write the robot's run folder ``out``.
 
-    ``realtime``: ask for ``SCHED_FIFO`` at this priority once the kernels are compiled
-    (:func:`avsc.deploy.protocol.set_realtime`).  Returns the figures of ``deploy.json``
-    (with ``status``: ``"ok"``, ``"safe-stop"`` or ``"diverged"``).
+    Parameters
+    ----------
+    sc : avsc.scenario.Scenario
+        The validated scenario: its plant, obstacles and duration.
+    host : str
+        The address to listen on; a loopback address unless ``allow_remote``.
+    port : int
+        The UDP port to listen on.
+    token_file : str or path
+        Where to write the session token (:func:`write_token`).
+    out : str or path
+        The run folder to write (:func:`avsc.deploy.runlog.write_run`).
+    allow_remote : bool, default False
+        Allow a non-loopback ``host`` (the protocol is neither authenticated nor encrypted).
+    watchdog : int, default 20
+        Safe stop after this many consecutive periods without a valid torque (at least 1).
+    window : float, default 0.8
+        Wait at most ``window T`` for the torque answering a period (fraction of the
+        control period ``T``).
+    connect_timeout : float, default 120
+        Wait at most this long [s] for a controller to open the session.
+    stop_time : float, default 0.5
+        Duration [s] of the safe stop.
+    damping : float, default 5
+        Joint damping ``D`` [N m s/rad] of the safe stop, ``tau = -D dq``.
+    stale_after : int, default 5
+        A torque answering a period more than this many periods back is stale (dropped).
+    realtime : int, optional
+        Ask for ``SCHED_FIFO`` at this priority (1-99) once the kernels are compiled
+        (:func:`avsc.deploy.protocol.set_realtime`); None keeps the normal scheduling.
+    figures : bool, default True
+        Write the run's figures.
+    report : bool, default True
+        Write ``report.html``.
+    quiet : bool, default False
+        Print no summary.
+
+    Returns
+    -------
+    dict
+        The figures of ``deploy.json`` (with ``status``: ``"ok"``, ``"safe-stop"`` or
+        ``"diverged"``; periods, deadline misses, period and jitter percentiles [ms]).
+
+    Raises
+    ------
+    DeployError
+        On a non-loopback ``host`` without ``allow_remote``, ``watchdog < 1``, an address
+        that cannot be bound, or no controller within ``connect_timeout``.
     """
     if not allow_remote and not is_loopback(host):
         raise DeployError(f"--listen {host}: not a loopback address; pass --allow-remote to listen on it "

@@ -36,7 +36,37 @@ def _geometry(L, q, opos, orad, xy, clear):
 
 
 def build_rows(sc, t, q, dq, tau, opos, *, xm=None, h=None, s=None, kappa=None) -> tuple[list[str], np.ndarray]:
-    """``trajectory.csv`` rows ``(columns, data)`` from logged arrays (r rows; NaN where not given)."""
+    """``trajectory.csv`` rows ``(columns, data)`` from logged arrays (r rows; NaN where not given).
+
+    Parameters
+    ----------
+    sc : avsc.scenario.Scenario
+        The scenario run (kinematics, obstacles' radii, path, control period).
+    t : (r,) float array
+        Times [s].
+    q, dq : (r, n) float arrays
+        Joint angles [rad] and rates [rad/s].
+    tau : (r, n) float array
+        Torques [N m].
+    opos : (r, 2m) float array
+        Obstacle centres ``[x1, y1, x2, y2, ...]`` [m].
+    xm : (r, 2) float array, optional
+        Reference-model position ``x_m, y_m`` [m] (eq. 8).
+    h : (r, n - 2) float array, optional
+        Null-space coordinates ``h`` (eq. 3).
+    s : (r, n) float array, optional
+        Switching vector.
+    kappa : (r, 8) float array, optional
+        Adaptive gains ``kappa_hat`` (eq. 16).
+
+    Returns
+    -------
+    columns : list of str
+        The columns of ``avsc run`` (:func:`avsc.sim.models.column_names`).
+    data : (r, len(columns)) float array
+        The rows, with ``x, y``, ``x_d, y_d``, clearances [m], energy and torque
+        variation computed here.
+    """
     from ..sim.models import build_models
 
     md = build_models(sc)
@@ -81,7 +111,36 @@ def build_rows(sc, t, q, dq, tau, opos, *, xm=None, h=None, s=None, kappa=None) 
 
 def write_run(out: Path, sc, cols, data, *, status: str, message: str, t_end: float, deploy: dict,
               figures: bool = True, report: bool = True) -> Path:
-    """Write a run folder atomically (``scenario.toml``, ``trajectory.csv``, ``metrics.json``, ``deploy.json``...)."""
+    """Write a run folder atomically (``scenario.toml``, ``trajectory.csv``, ``metrics.json``, ``deploy.json``...).
+
+    Parameters
+    ----------
+    out : Path
+        The run folder; nothing is left there if writing fails.
+    sc : avsc.scenario.Scenario
+        The scenario run (written as ``scenario.toml``).
+    cols : list of str
+        The columns of ``data`` (:func:`build_rows`).
+    data : (r, len(cols)) float array
+        The rows of ``trajectory.csv``.
+    status : str
+        Run status (``"ok"``, ``"safe-stop"``, ``"diverged"``...).
+    message : str
+        One-line explanation of a status other than ``"ok"``.
+    t_end : float
+        Time [s] the run reached.
+    deploy : dict
+        The link's figures, written as ``deploy.json`` and under ``deploy`` in ``metrics.json``.
+    figures : bool, default True
+        Write the run's figures (if there are at least two rows).
+    report : bool, default True
+        Write ``report.html``.
+
+    Returns
+    -------
+    Path
+        The folder written.
+    """
     from ..results.metrics import MetricsAccumulator, json_safe
     from ..results.result import Result, RunWriter, write_json
 
@@ -108,7 +167,20 @@ def write_run(out: Path, sc, cols, data, *, status: str, message: str, t_end: fl
 
 
 def percentiles(values, qs=(50, 99, 99.9)) -> dict:
-    """``{"p50": ..., "p99": ..., "p99.9": ..., "max": ...}`` of ``values`` (NaN when empty)."""
+    """``{"p50": ..., "p99": ..., "p99.9": ..., "max": ...}`` of ``values`` (NaN when empty).
+
+    Parameters
+    ----------
+    values : array_like
+        The samples (any unit; the result has the same).
+    qs : sequence of float, default (50, 99, 99.9)
+        Percentiles in [0, 100].
+
+    Returns
+    -------
+    dict
+        ``"p{q:g}"`` for each ``q`` in ``qs``, and ``"max"``.
+    """
     v = np.asarray(values, dtype=float)
     if v.size == 0:
         return {f"p{q:g}": math.nan for q in qs} | {"max": math.nan}

@@ -24,7 +24,20 @@ def _set(sc, table: str, **update) -> None:
 
 
 def check_planar(sc) -> None:
-    """Refuse keys that only a spatial arm reads; resolve ``plant.gravity_compensation``."""
+    """Refuse keys that only a spatial arm reads; resolve ``plant.gravity_compensation``.
+
+    Parameters
+    ----------
+    sc : Scenario
+        A scenario with ``robot.model = "planar"``, changed in place
+        (``plant.gravity_compensation`` resolved to False).
+
+    Raises
+    ------
+    ValueError
+        With one line naming the field (a spatial-only key, or an obstacle whose
+        ``position`` or ``velocity`` does not have 2 entries).
+    """
     if sc.plant.gravity_compensation:
         raise ValueError('plant.gravity_compensation: only for spatial arms (robot.model = "panda", '
                          '"iiwa14" or a file); the planar arms have none')
@@ -49,7 +62,16 @@ def check_planar(sc) -> None:
 def resolve_spatial(sc) -> None:
     """Load the arm of ``sc.robot.model`` and resolve what depends on it (module docstring).
 
-    Raises ``ValueError`` with one line naming the field.
+    Parameters
+    ----------
+    sc : Scenario
+        A scenario with a spatial ``robot.model`` (``panda``, ``iiwa14`` or an MJCF/URDF
+        path), changed in place.
+
+    Raises
+    ------
+    ValueError
+        With one line naming the field.
     """
     from ..robot.load import RobotModelError, load_arm
 

@@ -258,7 +258,19 @@ def build_models(sc: Scenario) -> Models:
 
 
 def scenario_columns(sc: Scenario) -> list[str]:
-    """Header of ``trajectory.csv`` for a scenario, planar (:func:`column_names`) or spatial."""
+    """Header of ``trajectory.csv`` for a scenario, planar (:func:`column_names`) or spatial.
+
+    Parameters
+    ----------
+    sc : Scenario
+        A validated scenario.
+
+    Returns
+    -------
+    list of str
+        :func:`column_names` for a planar arm, :func:`avsc.sim.spatial_loop.spatial_columns`
+        for a spatial one.
+    """
     if sc.robot.spatial:
         from .spatial_loop import spatial_columns
 

@@ -42,7 +42,23 @@ STATUS_OK, STATUS_NONFINITE, STATUS_SPEED = 0, 1, 2
 
 
 def spatial_columns(n: int, m: int) -> list[str]:
-    """Header of a spatial arm's ``trajectory.csv`` for ``n`` joints (k = n - 6 = 1) and ``m`` spheres."""
+    """Header of a spatial arm's ``trajectory.csv`` for ``n`` joints (k = n - 6 = 1) and ``m`` spheres.
+
+    Parameters
+    ----------
+    n : int
+        Number of joints (7: one null-space coordinate ``h``).
+    m : int
+        Number of obstacles (spheres).
+
+    Returns
+    -------
+    list of str
+        ``t``, ``q, dq, tau`` per joint, the end-effector, desired and reference-model
+        positions ``x..z, x_d..z_d, x_m..z_m`` [m], the orientation error ``rx, ry, rz``
+        and its norm [rad], ``h``, ``s`` per joint, ``kappa_hat1..8``, the spheres' centres,
+        the clearances per sphere and joint [m], ``energy`` and ``torque_variation``.
+    """
     cols = ["t"] + [f"q{i + 1}" for i in range(n)] + [f"dq{i + 1}" for i in range(n)]
     cols += [f"tau{i + 1}" for i in range(n)]
     cols += ["x", "y", "z", "x_d", "y_d", "z_d", "x_m", "y_m", "z_m", "rx", "ry", "rz", "orientation_error", "h"]
@@ -60,6 +76,18 @@ def pack_law(ct, n: int) -> np.ndarray:
     ``Lambda1`` (scalar or n), ``alpha, w, beta`` (1 or 8), ``K3bar = [diag(Kp) | diag(Kd)]``
     from ``controller.K3_diagonal`` over the groups position (3), orientation (3), h (n - 6);
     ``K1bar = K2bar = K4bar = 0``; ``phi = boundary_layer``.
+
+    Parameters
+    ----------
+    ct : avsc.scenario.Controller
+        The validated ``controller`` table of the scenario.
+    n : int
+        Number of joints (``n >= 6``).
+
+    Returns
+    -------
+    float array
+        The packed parameters, :func:`~avsc.control.controllers.avs.avs_param_size` ``(n)`` long.
     """
     lam = np.asarray(ct.Lambda1, float) * np.ones(n)
     g = ct.K3_diagonal
@@ -83,6 +111,75 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
     between chunks.  ``est = (fwd_fn, em_addr, ed_addr, e_qpos, e_qvel, e_M, e_bias, rowadr, rownnz,
     colind, gains)`` is OSC's own *estimated* model (a separate MuJoCo model and data, never the
     plant's): ``mj_forward`` of it at the measured state gives its mass matrix (CSR) and bias forces.
+
+    Parameters
+    ----------
+    k0, k1 : int
+        First period and the period to stop before.
+    kin : SpatialKin
+        The arm's geometry (:class:`avsc.robot.spatial.SpatialKin`), ``c`` capsules.
+    cp : float array
+        Packed parameters of the paper's law (:func:`pack_law`).
+    crit : (5,) float array
+        Packed criterion (:func:`avsc.sim.models.criterion_row`).
+    q_c, q_w : (n,) float arrays
+        Posture centres [rad] and weights [1/rad^2]
+        (:func:`~avsc.control.spatial_criterion.posture_from_limits`).
+    obs_rows : (m, 19) float array
+        The spheres' motions (:func:`~avsc.control.spatial_obstacles.pack_obstacle`).
+    obs_rad : (m,) float array
+        Sphere radii [m].
+    omask : (m, c) float array
+        1 where a sphere constrains a capsule.
+    path : (9,) float array
+        Packed desired position (:func:`~avsc.control.spatial_reference.pack_path`).
+    ref_model : (3,) float array
+        ``[a1, a2, b]`` of the reference model (eq. 8).
+    R_ref : (3, 3) float array
+        The reference orientation (the start one).
+    tau_max : (n,) float array
+        Torque limits [N m]; the torques are clipped to ``[-tau_max, tau_max]``.
+    loopset : (5,) float array
+        ``[T [s], log_every, substeps, max_speed [rad/s], law]``.
+    step_fn : int
+        Address of MuJoCo's ``mj_step``.
+    m_addr, d_addr : int
+        Addresses of the plant's ``mjModel`` and ``mjData``.
+    qpos, qvel : (n,) float arrays
+        The plant's joint state (views of its ``mjData``), read as the measurement.
+    ctrl : (n,) float array
+        The plant's motor inputs (view of ``mjData.ctrl``), written [N m].
+    mocap_pos : (m, 3) float array
+        The spheres' mocap positions (view of ``mjData.mocap_pos``), written [m].
+    xm : (2n,) float array, in/out
+        Reference-model state ``[Xm; Xm']``.
+    kappa : (8,) float array, in/out
+        Adaptive gains ``kappa_hat`` (eq. 16).
+    u_prev : (n,) float array, in/out
+        The previous period's torque [N m].
+    acc : (2,) float array, in/out
+        Running ``[energy [N^2 m^2 s], torque variation [N m]]``.
+    sw : SpatialWork
+        Kinematics scratch (:func:`avsc.robot.spatial_step.new_work`).
+    cw : CriterionWork
+        Criterion scratch (:func:`~avsc.control.spatial_criterion.new_criterion_work`).
+    rws : (10, 2n) float array
+        Reference-model scratch (:func:`~avsc.control.spatial_reference.pose_reference_step`).
+    log : (rows, ncol) float array, out
+        Logged rows (columns of :func:`spatial_columns`), every ``log_every`` periods.
+    est : tuple
+        OSC's estimated model (above; :func:`estimated_model`).
+
+    Returns
+    -------
+    status : int
+        ``STATUS_OK``, ``STATUS_NONFINITE`` or ``STATUS_SPEED``.
+    k_end : int
+        The period after the last one run.
+    n_log : int
+        Rows written to ``log``.
+    bad : int
+        The joint (or ``n + g`` for ``kappa_hat`` ``g``) that diverged; -1 if none.
     """
     n = qpos.shape[0]
     m = obs_rows.shape[0]
@@ -211,7 +308,28 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
 
 def build_plant(sc, arm):
     """The MuJoCo model and data of ``sc``: the arm's torque motors, its firmware's gravity
-    compensation, the unknown payload and the mocap spheres (no contact unless asked)."""
+    compensation, the unknown payload and the mocap spheres (no contact unless asked).
+
+    Parameters
+    ----------
+    sc : avsc.scenario.Scenario
+        A validated spatial scenario (``robot.payload_mass`` [kg], ``plant``, obstacles,
+        ``simulation.control_period`` [s] and ``plant_substeps``).
+    arm : avsc.robot.load.LoadedArm
+        The loaded arm (:func:`avsc.robot.load.load_arm`); its spec is copied, not changed.
+
+    Returns
+    -------
+    model : mujoco.MjModel
+        The plant, with time step ``control_period / plant_substeps``.
+    data : mujoco.MjData
+        Its data.
+
+    Raises
+    ------
+    ValueError
+        If the compiled plant has other joints than the arm's controlled ones, or mocap bodies.
+    """
     import mujoco
 
     sp = arm.spec.copy()
@@ -258,6 +376,22 @@ def estimated_model(sc, n: int):
     The estimate is the arm's file compiled on its own: the nominal robot, every body's mass and
     inertia times ``estimate.mass_scale``, without the payload, and without gravity when the arm's
     firmware compensates it.  It never reads the plant's model.
+
+    Parameters
+    ----------
+    sc : avsc.scenario.Scenario
+        A validated spatial scenario (``controller``, ``estimate.mass_scale``, ``robot``).
+    n : int
+        Number of joints.
+
+    Returns
+    -------
+    est : tuple
+        ``(fwd_fn, em_addr, ed_addr, e_qpos, e_qvel, e_M, e_bias, rowadr, rownnz, colind, gains)``
+        as :func:`run_spatial_chunk` reads it; ``gains = [Kp [1/s^2], Kv [1/s], D [N m s/rad]]``.
+    keep_alive : tuple
+        The estimated ``mjModel`` and ``mjData`` whose addresses ``est`` holds (empty for the
+        paper's law); keep it referenced while ``est`` is used.
     """
     i64 = np.int64
     if sc.controller.name != "osc":
@@ -284,7 +418,27 @@ def estimated_model(sc, n: int):
 
 
 def simulate_spatial(sc, *, progress=None, on_chunk=None, keep: bool = True, chunk_rows: int = 1000):
-    """Simulate a validated spatial scenario; arguments and result as :func:`avsc.sim.simulate.simulate`."""
+    """Simulate a validated spatial scenario; arguments and result as :func:`avsc.sim.simulate.simulate`.
+
+    Parameters
+    ----------
+    sc : avsc.scenario.Scenario
+        A validated scenario with a spatial ``robot.model``.
+    progress : callable, optional
+        ``progress(t_done, t_total)`` [s], called after every chunk.
+    on_chunk : callable, optional
+        ``on_chunk(rows)`` receives each chunk of logged rows ``(r, ncol)`` as it is produced.
+    keep : bool, default True
+        Keep the logged rows in the returned result.
+    chunk_rows : int, default 1000
+        Logged rows per compiled call at most.
+
+    Returns
+    -------
+    Result
+        Logged trajectory (columns of :func:`spatial_columns`), status (``"ok"``,
+        ``"diverged"`` or ``"interrupted"``), message and final loop state.
+    """
     import mujoco
 
     from ..robot.load import load_arm

@@ -22,7 +22,15 @@ def _col(res, name):
 
 
 def plot_projections(res, fig):
-    """The end-effector path against the desired one in the x-y, x-z and y-z planes, and in 3-D [mm]."""
+    """The end-effector path against the desired one in the x-y, x-z and y-z planes, and in 3-D [mm].
+
+    Parameters
+    ----------
+    res : Result
+        A spatial arm's run (columns of :func:`avsc.sim.spatial_loop.spatial_columns`).
+    fig : matplotlib.figure.Figure
+        The figure to draw on: four subplots (2 x 2) are added to it.
+    """
     p = np.column_stack([_col(res, a) for a in "xyz"]) * MM
     pd = np.column_stack([_col(res, f"{a}_d") for a in "xyz"]) * MM
     for k, (i, j) in enumerate(((0, 1), (0, 2), (1, 2))):
@@ -48,7 +56,15 @@ def plot_projections(res, fig):
 
 
 def plot_errors(res, ax):
-    """Position error [mm] and orientation error [mrad] against time."""
+    """Position error [mm] and orientation error [mrad] against time.
+
+    Parameters
+    ----------
+    res : Result
+        A spatial arm's run (columns of :func:`avsc.sim.spatial_loop.spatial_columns`).
+    ax : matplotlib.axes.Axes
+        The axes to draw on.
+    """
     t = _col(res, "t")
     e = np.sqrt(sum((_col(res, a) - _col(res, f"{a}_d")) ** 2 for a in "xyz"))
     ax.plot(t, e * MM, color="C0", lw=1, label="|p - p_d| [mm]")
@@ -59,7 +75,17 @@ def plot_errors(res, ax):
 
 
 def plot_joints(res, ax, q_min=None, q_max=None):
-    """Joint angles [rad] against time, with the limits as dotted lines of the same colour."""
+    """Joint angles [rad] against time, with the limits as dotted lines of the same colour.
+
+    Parameters
+    ----------
+    res : Result
+        A spatial arm's run (columns of :func:`avsc.sim.spatial_loop.spatial_columns`).
+    ax : matplotlib.axes.Axes
+        The axes to draw on.
+    q_min, q_max : (n,) float arrays, optional
+        Joint limits [rad]; a non-finite entry is not drawn.
+    """
     t = _col(res, "t")
     for i in range(res.scenario.robot.n):
         ax.plot(t, _col(res, f"q{i + 1}"), color=f"C{i}", lw=1, label=f"q{i + 1}")
@@ -72,7 +98,15 @@ def plot_joints(res, ax, q_min=None, q_max=None):
 
 
 def plot_clearance(res, ax):
-    """Clearance of every link from every sphere [mm], with 0 and d0 marked."""
+    """Clearance of every link from every sphere [mm], with 0 and d0 marked.
+
+    Parameters
+    ----------
+    res : Result
+        A spatial arm's run (columns of :func:`avsc.sim.spatial_loop.spatial_columns`).
+    ax : matplotlib.axes.Axes
+        The axes to draw on.
+    """
     t = _col(res, "t")
     n, m = res.scenario.robot.n, len(res.scenario.obstacles)
     for j in range(m):
@@ -88,7 +122,15 @@ def plot_clearance(res, ax):
 
 
 def plot_kappa(res, ax):
-    """The adaptive gains kappa_hat (eq. 16) against time."""
+    """The adaptive gains kappa_hat (eq. 16) against time.
+
+    Parameters
+    ----------
+    res : Result
+        A spatial arm's run (columns of :func:`avsc.sim.spatial_loop.spatial_columns`).
+    ax : matplotlib.axes.Axes
+        The axes to draw on.
+    """
     t = _col(res, "t")
     names = ("k10", "k11", "k12", "k20", "k21", "k22", "k3", "k4")
     for g in range(8):
@@ -99,7 +141,23 @@ def plot_kappa(res, ax):
 
 
 def save_spatial_figures(res, folder: Path) -> list[Path]:
-    """Write the spatial figures of ``res`` into ``folder``; returns the PNG paths."""
+    """Write the spatial figures of ``res`` into ``folder``; returns the PNG paths.
+
+    Each figure is written as PNG and SVG: ``spatial_path``, ``spatial_errors``,
+    ``spatial_joints``, ``spatial_clearance`` and ``spatial_kappa_hat``.
+
+    Parameters
+    ----------
+    res : Result
+        A spatial arm's run (columns of :func:`avsc.sim.spatial_loop.spatial_columns`).
+    folder : Path
+        An existing folder (the run folder).
+
+    Returns
+    -------
+    list of Path
+        The PNG files written.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
