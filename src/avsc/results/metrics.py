@@ -1,34 +1,34 @@
 """Metrics: pure functions of the logged samples of a run.
 
-=================================  ===============================================================
-key                                meaning
-=================================  ===============================================================
-``status``, ``message``            ``"ok"``, ``"diverged"`` or ``"interrupted"``, and why
-``t_end``                          simulated time reached [s]
-``samples``                        logged samples (rows of ``trajectory.csv``)
-``rms_error_m``                    RMS of ``|x - x_d|`` over all logged samples [m]
-``max_error_m``                    max of ``|x - x_d|`` [m]
-``rms_error_second_half_m``        the same over ``t >= duration / 2`` [m]
-``max_error_second_half_m``        [m]
-``rms_model_error_second_half_m``  RMS of ``|x - x_m|`` (against the reference model) over ``t >= duration / 2`` [m]
-``rms_orientation_error_second_half_rad``, ``max_orientation_error_second_half_rad``
-                                   spatial arms only: the orientation error ``|log(R_e R_ref^T)|`` over
-                                   ``t >= duration / 2`` [rad]
-``min_clearance_m``                smallest clearance of any obstacle from any link [m]
-``min_clearance_per_link_m``       per link, over all obstacles [m]
-``collision``                      whether any clearance was negative
-``first_collision_time_s``         first logged time with a negative clearance [s] (null: none)
-``collision_time_s``               logged samples in collision times the log period [s]
-``collided_links``                 links (1-based) that had a negative clearance
-``control_energy``                 ``int tau^T tau dt`` [N^2 m^2 s], summed at the control rate
-``torque_variation_per_s``         total variation of tau at the control rate, per second [N m/s]:
-                                   the chattering measure
-``peak_torque``                    max ``|tau_i|`` [N m]
-``final_kappa_hat``                kappa_hat at the last logged sample (8 values)
-``max_kappa_hat``                  the largest value of each kappa_hat over the run (8 values)
-``all_finite``                     whether every logged value is finite
-``faults``                         what the faults of the run did (see :func:`fault_summary`)
-=================================  ===============================================================
+=========================================  ===============================================================
+key                                        meaning
+=========================================  ===============================================================
+``status``, ``message``                    ``"ok"``, ``"diverged"`` or ``"interrupted"``, and why
+``t_end``                                  simulated time reached [s]
+``samples``                                logged samples (rows of ``trajectory.csv``)
+``rms_error_m``                            RMS of ``|x - x_d|`` over all logged samples [m]
+``max_error_m``                            max of ``|x - x_d|`` [m]
+``rms_error_second_half_m``                the same over ``t >= duration / 2`` [m]
+``max_error_second_half_m``                [m]
+``rms_model_error_second_half_m``          RMS of ``|x - x_m|`` (against the reference model) over ``t >= duration / 2`` [m]
+``rms_orientation_error_second_half_rad``  spatial arms only: RMS of the orientation error ``|log(R_e R_ref^T)|``
+                                           over ``t >= duration / 2`` [rad]
+``max_orientation_error_second_half_rad``  its max over ``t >= duration / 2`` [rad]
+``min_clearance_m``                        smallest clearance of any obstacle from any link [m]
+``min_clearance_per_link_m``               per link, over all obstacles [m]
+``collision``                              whether any clearance was negative
+``first_collision_time_s``                 first logged time with a negative clearance [s] (null: none)
+``collision_time_s``                       logged samples in collision times the log period [s]
+``collided_links``                         links (1-based) that had a negative clearance
+``control_energy``                         ``int tau^T tau dt`` [N^2 m^2 s], summed at the control rate
+``torque_variation_per_s``                 total variation of tau at the control rate, per second [N m/s]:
+                                           the chattering measure
+``peak_torque``                            max ``|tau_i|`` [N m]
+``final_kappa_hat``                        kappa_hat at the last logged sample (8 values)
+``max_kappa_hat``                          the largest value of each kappa_hat over the run (8 values)
+``all_finite``                             whether every logged value is finite
+``faults``                                 what the faults of the run did (see :func:`fault_summary`)
+=========================================  ===============================================================
 
 The errors are against the desired path ``x_d``, except ``rms_model_error_second_half_m``,
 which is against the reference model ``x_m`` that the laws actually track: with
