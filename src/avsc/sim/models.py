@@ -258,14 +258,42 @@ def build_models(sc: Scenario) -> Models:
 
 
 def scenario_columns(sc: Scenario) -> list[str]:
-    """Header of ``trajectory.csv`` for a scenario, planar (:func:`column_names`) or spatial."""
+    """Header of ``trajectory.csv`` for a scenario, planar (:func:`column_names`) or spatial.
+
+    Parameters
+    ----------
+    sc : Scenario
+        A validated scenario.
+
+    Returns
+    -------
+    list of str
+        :func:`column_names` for a planar arm, :func:`avsc.sim.spatial_loop.spatial_columns`
+        for a spatial one.
+    """
     if sc.robot.spatial:
         return spatial_columns(sc.robot.n, len(sc.obstacles))
     return column_names(sc.robot.n, len(sc.obstacles))
 
 
 def spatial_columns(n: int, m: int) -> list[str]:
-    """Header of a spatial arm's ``trajectory.csv`` for ``n`` joints (k = n - 6 = 1) and ``m`` spheres."""
+    """Header of a spatial arm's ``trajectory.csv`` for ``n`` joints (k = n - 6 = 1) and ``m`` spheres.
+
+    Parameters
+    ----------
+    n : int
+        Number of joints (7: one null-space coordinate ``h``).
+    m : int
+        Number of obstacles (spheres).
+
+    Returns
+    -------
+    list of str
+        ``t``, ``q, dq, tau`` per joint, the end-effector, desired and reference-model
+        positions ``x..z, x_d..z_d, x_m..z_m`` [m], the orientation error ``rx, ry, rz``
+        and its norm [rad], ``h``, ``s`` per joint, ``kappa_hat1..8``, the spheres' centres,
+        the clearances per sphere and joint [m], ``energy`` and ``torque_variation``.
+    """
     cols = ["t"] + [f"q{i + 1}" for i in range(n)] + [f"dq{i + 1}" for i in range(n)]
     cols += [f"tau{i + 1}" for i in range(n)]
     cols += ["x", "y", "z", "x_d", "y_d", "z_d", "x_m", "y_m", "z_m", "rx", "ry", "rz", "orientation_error", "h"]
