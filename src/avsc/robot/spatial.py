@@ -28,6 +28,8 @@ Conventions
 * The null-space basis ``N`` and its derivative are in :mod:`avsc.robot.spatial_null`;
   :mod:`avsc.robot.spatial_step` computes everything a control step needs in one call.
 """
+# Over 400 lines only with its numpydoc docstrings (every parameter documented, with units and
+# shapes); its code is about 260 lines, which read as one piece.
 from __future__ import annotations
 
 from typing import NamedTuple
