@@ -158,6 +158,62 @@ def compile_pending(scenario: Scenario) -> bool:
     return will_compile(run_chunk)
 
 
+def drive_chunks(advance, n_steps: int, T: float, chunk_steps: int, buf: np.ndarray, *, on_chunk, keep: bool,
+                 progress, diverged: Callable[[int, int, float], str]):
+    """Run a loop chunk by chunk, streaming its rows; shared by the planar and the spatial loops.
+
+    Parameters
+    ----------
+    advance : callable
+        ``advance(k0, k1, buf) -> (status, k_end, n_logged, bad)``, one compiled chunk.
+    n_steps : int
+        Control periods of the run.
+    T : float
+        Control period [s].
+    chunk_steps : int
+        Control periods per chunk at most.
+    buf : (rows, ncol) float array
+        The chunk's logged rows.
+    on_chunk, keep, progress
+        As in :func:`simulate`.
+    diverged : callable
+        ``diverged(code, bad, t) -> message`` of a chunk that stopped with ``code != 0``.
+
+    Returns
+    -------
+    (kept, status, message, k, wall)
+        The kept row blocks, ``"ok"``, ``"diverged"`` or ``"interrupted"``, why, the control
+        period reached and the wall time [s].
+    """
+    kept: list[np.ndarray] = []
+    status, message = "ok", ""
+    k = 0
+    total = n_steps * T
+    with stop_on_sigint() as stop_requested:
+        t0 = time.perf_counter()
+        while k < n_steps:
+            k1 = min(n_steps, k + chunk_steps)
+            code, k_end, n_log, bad = advance(k, k1, buf)
+            rows = buf[:n_log].copy()
+            if on_chunk is not None and n_log:
+                on_chunk(rows)
+            if keep and n_log:
+                kept.append(rows)
+            k = k_end
+            if progress is not None:
+                progress(k * T, total)
+            if code != STATUS_OK:
+                status = "diverged"
+                message = diverged(code, bad, k_end * T)
+                break
+            if stop_requested() and k < n_steps:
+                status = "interrupted"
+                message = f"interrupted at t = {k * T:.4f} s (Ctrl-C)"
+                break
+        wall = time.perf_counter() - t0
+    return kept, status, message, k, wall
+
+
 def simulate(
     scenario: Scenario,
     *,
@@ -206,33 +262,12 @@ def simulate(
     cols = column_names(md.n, md.m)
     buf = np.zeros((chunk_rows, len(cols)))
     chunk_steps = min(chunk_rows * md.log_every, MAX_CHUNK_STEPS)
-    kept: list[np.ndarray] = []
-    status, message = "ok", ""
-    k = 0
     ctrl, plant, loopset, state = loop_tuples(md, st)
-    total = md.n_steps * md.T
-    with plant_chunks(scenario, ctrl, plant, loopset, state) as advance, stop_on_sigint() as stop_requested:
-        t0 = time.perf_counter()
-        while k < md.n_steps:
-            k1 = min(md.n_steps, k + chunk_steps)
-            code, k_end, n_log, bad = advance(k, k1, buf)
-            rows = buf[:n_log].copy()
-            if on_chunk is not None and n_log:
-                on_chunk(rows)
-            if keep and n_log:
-                kept.append(rows)
-            k = k_end
-            if progress is not None:
-                progress(k * md.T, total)
-            if code != STATUS_OK:
-                status = "diverged"
-                message = _divergence_message(code, bad, k_end * md.T, md, st)
-                break
-            if stop_requested() and k < md.n_steps:
-                status = "interrupted"
-                message = f"interrupted at t = {k * md.T:.4f} s (Ctrl-C)"
-                break
-        wall = time.perf_counter() - t0
+    with plant_chunks(scenario, ctrl, plant, loopset, state) as advance:
+        kept, status, message, k, wall = drive_chunks(
+            advance, md.n_steps, md.T, chunk_steps, buf, on_chunk=on_chunk, keep=keep, progress=progress,
+            diverged=lambda code, bad, t: _divergence_message(code, bad, t, md, st),
+        )
     data = np.concatenate(kept) if kept else np.zeros((0, len(cols)))
     return Result(
         scenario=scenario,

@@ -25,9 +25,7 @@ controller side reads only ``kin`` (geometry), the measured state and the refere
 from __future__ import annotations
 
 import ctypes
-import time
 from pathlib import Path
-from typing import Optional
 
 import numpy as np
 from numba import njit
@@ -418,7 +416,7 @@ def simulate_spatial(sc, *, progress=None, on_chunk=None, keep: bool = True, chu
     from ..robot.load import load_arm
     from ..results.result import Result
     from .models import criterion_row
-    from .simulate import MAX_CHUNK_STEPS, stop_on_sigint
+    from .simulate import MAX_CHUNK_STEPS, drive_chunks
 
     rb = sc.robot
     arm = load_arm(rb.model, joints=rb.joints, end_effector=rb.end_effector, capsules=rb.capsules,
@@ -473,32 +471,17 @@ def simulate_spatial(sc, *, progress=None, on_chunk=None, keep: bool = True, chu
     buf = np.zeros((chunk_rows, len(cols)))
     chunk_steps = min(chunk_rows * sim.log_every, MAX_CHUNK_STEPS)
     step_fn = _mj_address()
-    kept, status, message, k = [], "ok", "", 0
-    total = sim.n_steps * sim.control_period
-    with stop_on_sigint() as stop_requested:
-        t0 = time.perf_counter()
-        while k < sim.n_steps:
-            k1 = min(sim.n_steps, k + chunk_steps)
-            code, k_end, n_log, bad = run_spatial_chunk(
-                k, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask, path, ref_model, R_ref, arm.tau_max,
-                loopset, step_fn, m._address, d._address, d.qpos, d.qvel, d.ctrl, d.mocap_pos,
-                xm, kappa, u_prev, acc, sw, cw, rws, buf, est)
-            rows = buf[:n_log].copy()
-            if on_chunk is not None and n_log:
-                on_chunk(rows)
-            if keep and n_log:
-                kept.append(rows)
-            k = k_end
-            if progress is not None:
-                progress(k * sim.control_period, total)
-            if code != STATUS_OK:
-                status = "diverged"
-                message = _divergence(code, bad, k * sim.control_period, d, kappa, n, sim.max_joint_speed)
-                break
-            if stop_requested() and k < sim.n_steps:
-                status, message = "interrupted", f"interrupted at t = {k * sim.control_period:.4f} s (Ctrl-C)"
-                break
-        wall = time.perf_counter() - t0
+
+    def advance(k0: int, k1: int, out: np.ndarray):
+        return run_spatial_chunk(
+            k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask, path, ref_model, R_ref, arm.tau_max,
+            loopset, step_fn, m._address, d._address, d.qpos, d.qvel, d.ctrl, d.mocap_pos,
+            xm, kappa, u_prev, acc, sw, cw, rws, out, est)
+
+    kept, status, message, k, wall = drive_chunks(
+        advance, sim.n_steps, sim.control_period, chunk_steps, buf, on_chunk=on_chunk, keep=keep, progress=progress,
+        diverged=lambda code, bad, t: _divergence(code, bad, t, d, kappa, n, sim.max_joint_speed),
+    )
     data = np.concatenate(kept) if kept else np.zeros((0, len(cols)))
     final = {"q": d.qpos.copy(), "dq": d.qvel.copy(), "xm": xm, "kappa": kappa, "u_hold": u_prev, "acc": acc}
     return Result(scenario=sc, columns=cols, data=data, status=status, message=message,
