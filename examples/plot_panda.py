@@ -27,7 +27,8 @@ scenario = avsc.load_scenario("panda", ["simulation.duration=5"])
 result = avsc.simulate(scenario)
 metrics = avsc.compute_metrics(result)
 
-print(f"{scenario.robot.n} joints, control period {scenario.simulation.control_period * 1e3:g} ms, status: {result.status}")
+T_ms = scenario.simulation.control_period * 1e3
+print(f"{scenario.robot.n} joints, control period {T_ms:g} ms, status: {result.status}")
 print(f"RMS position error over t >= 2.5 s: vs x_d {metrics['rms_error_second_half_m'] * 1e3:.2f} mm,"
       f" vs x_m {metrics['rms_model_error_second_half_m'] * 1e3:.3f} mm")
 print(f"RMS orientation error over t >= 2.5 s: {metrics['rms_orientation_error_second_half_rad'] * 1e3:.3f} mrad")
