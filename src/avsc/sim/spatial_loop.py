@@ -15,6 +15,10 @@ steps per period, stepped by address from compiled code as the planar MuJoCo eng
 4. MuJoCo advances over the period with ``u`` held; the reference model (RK4) and
    ``kappa_hat`` (forward Euler, clamped at 0) advance by ``T``.
 
+Steps 2-3 and the advance of step 4 (everything but the plant) are one compiled function,
+:func:`avsc.control.spatial_step.spatial_control_step` and
+:func:`~avsc.control.spatial_step.spatial_advance`, which :class:`avsc.Controller` calls too.
+
 Gravity compensation (``plant.gravity_compensation``) stands for the arm's firmware:
 MuJoCo's ``gravcomp`` on every body of the arm file, never on the payload body
 (``robot.payload_mass`` at the end effector), which no controller knows.  The
@@ -30,11 +34,11 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from ..control.controllers.avs import avs_law, avs_param_size
+from ..control.controllers.avs import avs_param_size
 from ..control.spatial_criterion import criterion_into, new_criterion_work, posture_from_limits
 from ..control.spatial_obstacles import pack_obstacle, sphere_state
-from ..control.spatial_osc import osc_pose_law
-from ..control.spatial_reference import desired_pose_into, pack_path, pose_input_into, pose_reference_step
+from ..control.spatial_reference import desired_pose_into, pack_path
+from ..control.spatial_step import LAW_AVS, LAW_OSC, SpatialCtlWork, spatial_advance, spatial_control_step
 from ..robot.spatial_step import new_work, pose_kinematics_into
 from .engines.native import call_void_pp
 from .models import spatial_columns  # noqa: F401 (re-exported: the header lives with the planar one)
@@ -158,15 +162,11 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
     c = kin.cap_link.shape[0]
     T, log_every, substeps, vmax = loopset[0], int(loopset[1]), int(loopset[2]), loopset[3]
     q, dq = np.empty(n), np.empty(n)
-    xs = np.zeros(2 * n)
-    r, Xd, dXd, ddXd = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    dkappa = np.zeros(8)
-    ustar, s, u = np.empty(n), np.empty(n), np.empty(n)
-    Je = np.empty((n, n))
+    cs = SpatialCtlWork(np.zeros(2 * n), np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n), np.empty(n),
+                        np.empty(n), np.empty(n), np.empty(n), np.zeros(8), np.zeros((n, n)), np.zeros(6))
+    xs, r, Xd, s, u, dkappa = cs.xs, cs.r, cs.Xd, cs.s, cs.u, cs.dkappa
     opos, ovel = np.empty((m, 3)), np.empty((m, 3))
     law = int(loopset[4])
-    Mest = np.zeros((n, n))
-    Jdq = np.zeros(6)
     n_log = 0
     for k in range(k0, k1):
         t = k * T
@@ -174,54 +174,9 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
             sphere_state(obs_rows[j], t, opos[j], ovel[j])
         for i in range(n):
             q[i], dq[i] = qpos[i], qvel[i]
-        pose_kinematics_into(kin, q, dq, R_ref, sw)
-        criterion_into(kin, sw, q, opos, obs_rad, omask, crit, q_c, q_w, cw)
-        for a in range(6):
-            xs[a] = sw.x[a]
-            v = 0.0
-            for j in range(n):
-                Je[a, j] = sw.J[a, j]
-                v += sw.J[a, j] * dq[j]
-            xs[n + a] = v
-        xs[6] = cw.h0[0]
-        v = 0.0
-        for j in range(n):
-            Je[6, j] = cw.dh0[j]
-            v += cw.dh0[j] * dq[j]
-        for jo in range(m):
-            for a in range(3):
-                v += cw.dh0_dxo[jo, a] * ovel[jo, a]
-        xs[n + 6] = v
-        pose_input_into(path, ref_model, t, r, Xd, dXd, ddXd)
+        spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref_model, R_ref, tau_max, est,
+                             t, q, dq, opos, ovel, xm, kappa, sw, cw, cs)
         e2 = 0.0
-        if law == 0:
-            avs_law(cp, xs, xm, r, kappa, ustar, dkappa, s)
-            for j in range(n):
-                acc_j = 0.0
-                for a in range(n):
-                    acc_j += Je[a, j] * ustar[a]
-                u[j] = min(tau_max[j], max(-tau_max[j], acc_j))
-        else:
-            for i in range(n):
-                est[3][i], est[4][i] = q[i], dq[i]
-            call_void_pp(est[0], est[1], est[2])
-            eM, rowadr, rownnz, colind = est[5], est[7], est[8], est[9]
-            for i in range(n):
-                for kk in range(rownnz[i]):
-                    ad = rowadr[i] + kk
-                    Mest[i, colind[ad]] = eM[ad]
-                    Mest[colind[ad], i] = eM[ad]
-            for a in range(6):
-                v = 0.0
-                for j in range(n):
-                    v += sw.Jd[a, j] * dq[j]
-                Jdq[a] = v
-            osc_pose_law(est[10], ref_model, sw.J[:6], Jdq, Mest, est[6], cw.grad, xs, xm, r, dq, u)
-            for i in range(n):
-                s[i] = 0.0
-                u[i] = min(tau_max[i], max(-tau_max[i], u[i]))
-            for g in range(8):
-                dkappa[g] = 0.0
         if k % log_every == 0:
             row = log[n_log]
             n_log += 1
@@ -263,9 +218,7 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
                 mocap_pos[jo, a] = opos[jo, a]
         for _ in range(substeps):
             call_void_pp(step_fn, m_addr, d_addr)
-        pose_reference_step(path, ref_model, t, T, xm, r, rws)
-        for g in range(8):
-            kappa[g] = max(0.0, kappa[g] + T * dkappa[g])
+        spatial_advance(path, ref_model, t, T, xm, kappa, dkappa, r, rws)
         for i in range(n):
             if not (np.isfinite(qpos[i]) and np.isfinite(qvel[i])):
                 return STATUS_NONFINITE, k + 1, n_log, i
@@ -338,7 +291,7 @@ def _mj_address(name: str = "mj_step") -> int:
     return ctypes.cast(getattr(lib, name), ctypes.c_void_p).value
 
 
-LAWS = {"avs": 0, "osc": 1}
+LAWS = {"avs": LAW_AVS, "osc": LAW_OSC}
 """The laws the spatial loop runs, by ``controller.name``."""
 
 

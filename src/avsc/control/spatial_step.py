@@ -1,0 +1,233 @@
+"""The controller's side of one control period on a spatial arm, shared by the loop and :class:`avsc.Controller`.
+
+Two compiled pieces, called by :func:`avsc.sim.spatial_loop.run_spatial_chunk` and by the
+deployed controller (:mod:`avsc.control.spatial_deployed`), so that the simulator and a
+deployed controller run the same kernels:
+
+* :func:`spatial_control_step`: from the measured ``q, dq`` and the sphere states at ``t``,
+  the kinematics (:func:`~avsc.robot.spatial_step.pose_kinematics_into`), the criterion
+  (:func:`~avsc.control.spatial_criterion.criterion_into`), the extended state (eqs. 1-3)
+  ``X = [p; r; h]``, ``Je = [J; dh/dq]``, ``Xdot = [J dq; dh/dq dq + dh/dxo . dxo]``, the
+  reference input ``r(t)`` (eq. 8) and the registered law: the paper's (13)-(16) with
+  ``u = Je^T u*`` (eq. 2), or OSC on its *estimated* model; the torque clipped to the
+  torque limits;
+* :func:`spatial_advance`: the reference model (RK4, eq. 8) and ``kappa_hat`` (forward
+  Euler, clamped at 0) over ``dt``, with the rates of the period held.
+
+Nothing here knows the plant: the arguments are the arm's geometry
+(:class:`~avsc.robot.spatial.SpatialKin`), the criterion, the obstacles' radii and masks,
+the reference, the law's gains, the torque limits and, for OSC, its own estimated model.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from ..robot.spatial_step import pose_kinematics_into
+from .controllers.avs import avs_law
+from .spatial_criterion import criterion_into
+from .spatial_osc import osc_pose_law
+from .spatial_reference import pose_input_into, pose_reference_step
+from ..sim.engines.native import call_void_pp
+
+LAW_AVS, LAW_OSC = 0, 1
+"""Codes of the laws registered for spatial arms (``controller.name`` ``"avs"``, ``"osc"``)."""
+
+
+class SpatialCtlWork(NamedTuple):
+    """Outputs and scratch of :func:`spatial_control_step`, allocated once by :func:`new_ctl_work`.
+
+    Attributes
+    ----------
+    xs : (2n,) float array
+        Measured extended state ``[X; Xdot]``, ``X = [p; r; h]`` [m, rad, J m^3/rad].
+    Je : (n, n) float array
+        Extended Jacobian ``[J; dh/dq]``.
+    r : (n,) float array
+        Reference input ``r(t)`` of eq. (8), reused by :func:`spatial_advance`.
+    Xd, dXd, ddXd : (n,) float arrays
+        The desired ``Xd(t), Xd', Xd''`` (by-products of ``r``, read by the log).
+    ustar : (n,) float array
+        Extended-space control ``u*`` of the paper's law.
+    s : (n,) float array
+        Switching vector ``s`` (zero for OSC).
+    u : (n,) float array
+        Joint torques [N m], clipped to the torque limits.
+    dkappa : (8,) float array
+        ``d kappa_hat / dt`` (eq. 16; zero for OSC).
+    Mest : (n, n) float array
+        OSC's estimated mass matrix [kg m^2] (dense).
+    Jdq : (6,) float array
+        ``Jdot dq`` [m/s^2, rad/s^2], for OSC.
+    """
+
+    xs: np.ndarray
+    Je: np.ndarray
+    r: np.ndarray
+    Xd: np.ndarray
+    dXd: np.ndarray
+    ddXd: np.ndarray
+    ustar: np.ndarray
+    s: np.ndarray
+    u: np.ndarray
+    dkappa: np.ndarray
+    Mest: np.ndarray
+    Jdq: np.ndarray
+
+
+def new_ctl_work(n: int) -> SpatialCtlWork:
+    """A zero-filled :class:`SpatialCtlWork` for ``n`` joints.
+
+    Parameters
+    ----------
+    n : int
+        Number of joints.
+
+    Returns
+    -------
+    SpatialCtlWork
+        The arrays of the shapes listed there.
+    """
+    e = np.zeros
+    return SpatialCtlWork(e(2 * n), e((n, n)), e(n), e(n), e(n), e(n), e(n), e(n), e(n), e(8), e((n, n)), e(6))
+
+
+@njit(cache=True)
+def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref_model, R_ref, tau_max, est,
+                         t, q, dq, opos, ovel, xm, kappa, sw, cw, cs):
+    """The torque of one period at ``t`` from the measurements; allocates nothing for the paper's law.
+
+    Writes ``cs.u`` (the torque [N m], clipped), ``cs.dkappa``, ``cs.s``, ``cs.xs``, ``cs.Je``,
+    ``cs.r`` and ``cs.Xd, cs.dXd, cs.ddXd``; ``sw`` and ``cw`` hold the kinematics and the
+    criterion at ``q`` (read by the log).  ``xm`` and ``kappa`` are read, not changed.
+
+    Parameters
+    ----------
+    law : int
+        :data:`LAW_AVS` (the paper's law) or :data:`LAW_OSC`.
+    kin : SpatialKin
+        The arm's geometry (:class:`avsc.robot.spatial.SpatialKin`), ``c`` capsules.
+    cp : float array
+        Packed parameters of the paper's law (:func:`avsc.sim.spatial_loop.pack_law`).
+    crit : (5,) float array
+        Packed criterion (:func:`avsc.sim.models.criterion_row`).
+    q_c, q_w : (n,) float arrays
+        Posture centres [rad] and weights [1/rad^2]
+        (:func:`~avsc.control.spatial_criterion.posture_from_limits`).
+    obs_rad : (m,) float array
+        Sphere radii [m].
+    omask : (m, c) float array
+        1 where a sphere constrains a capsule.
+    path : (9,) float array
+        Packed desired position (:func:`~avsc.control.spatial_reference.pack_path`).
+    ref_model : (3,) float array
+        ``[a1, a2, b]`` of the reference model (eq. 8).
+    R_ref : (3, 3) float array
+        The reference orientation.
+    tau_max : (n,) float array
+        Torque limits [N m]; the torque is clipped to ``[-tau_max, tau_max]``.
+    est : tuple
+        OSC's estimated model ``(fwd_fn, em_addr, ed_addr, e_qpos, e_qvel, e_M, e_bias, rowadr,
+        rownnz, colind, gains)`` (:func:`avsc.sim.spatial_loop.estimated_model`): ``mj_forward``
+        of its own MuJoCo model at the measured state gives the mass matrix (CSR) and bias
+        forces; unused by the paper's law.
+    t : float
+        Sampling time [s].
+    q, dq : (n,) float arrays
+        Measured joint angles [rad] and rates [rad/s].
+    opos, ovel : (m, 3) float arrays
+        Sphere centres [m] and velocities [m/s] at ``t``.
+    xm : (2n,) float array
+        Reference-model state ``[Xm; Xm']`` (eq. 8).
+    kappa : (8,) float array
+        Adaptive gains ``kappa_hat`` (eq. 16).
+    sw : SpatialWork
+        Kinematics scratch (:func:`avsc.robot.spatial_step.new_work`).
+    cw : CriterionWork
+        Criterion scratch (:func:`~avsc.control.spatial_criterion.new_criterion_work`).
+    cs : SpatialCtlWork
+        Outputs and scratch (:func:`new_ctl_work`).
+    """
+    n = q.shape[0]
+    m = opos.shape[0]
+    xs, Je, u, s, dkappa = cs.xs, cs.Je, cs.u, cs.s, cs.dkappa
+    pose_kinematics_into(kin, q, dq, R_ref, sw)
+    criterion_into(kin, sw, q, opos, obs_rad, omask, crit, q_c, q_w, cw)
+    for a in range(6):
+        xs[a] = sw.x[a]
+        v = 0.0
+        for j in range(n):
+            Je[a, j] = sw.J[a, j]
+            v += sw.J[a, j] * dq[j]
+        xs[n + a] = v
+    xs[6] = cw.h0[0]
+    v = 0.0
+    for j in range(n):
+        Je[6, j] = cw.dh0[j]
+        v += cw.dh0[j] * dq[j]
+    for jo in range(m):
+        for a in range(3):
+            v += cw.dh0_dxo[jo, a] * ovel[jo, a]
+    xs[n + 6] = v
+    r = cs.r
+    pose_input_into(path, ref_model, t, r, cs.Xd, cs.dXd, cs.ddXd)
+    if law == LAW_AVS:
+        ustar = cs.ustar
+        avs_law(cp, xs, xm, r, kappa, ustar, dkappa, s)
+        for j in range(n):
+            acc_j = 0.0
+            for a in range(n):
+                acc_j += Je[a, j] * ustar[a]
+            u[j] = min(tau_max[j], max(-tau_max[j], acc_j))
+    else:
+        Mest, Jdq = cs.Mest, cs.Jdq
+        for i in range(n):
+            est[3][i], est[4][i] = q[i], dq[i]
+        call_void_pp(est[0], est[1], est[2])
+        eM, rowadr, rownnz, colind = est[5], est[7], est[8], est[9]
+        for i in range(n):
+            for kk in range(rownnz[i]):
+                ad = rowadr[i] + kk
+                Mest[i, colind[ad]] = eM[ad]
+                Mest[colind[ad], i] = eM[ad]
+        for a in range(6):
+            v = 0.0
+            for j in range(n):
+                v += sw.Jd[a, j] * dq[j]
+            Jdq[a] = v
+        osc_pose_law(est[10], ref_model, sw.J[:6], Jdq, Mest, est[6], cw.grad, xs, xm, r, dq, u)
+        for i in range(n):
+            s[i] = 0.0
+            u[i] = min(tau_max[i], max(-tau_max[i], u[i]))
+        for g in range(8):
+            dkappa[g] = 0.0
+
+
+@njit(cache=True)
+def spatial_advance(path, ref_model, t, dt, xm, kappa, dkappa, r0, rws):
+    """Advance the reference model (RK4, eq. 8) and ``kappa_hat`` (Euler, clamped at 0) from ``t`` to ``t + dt``.
+
+    Parameters
+    ----------
+    path : (9,) float array
+        Packed desired position (:func:`~avsc.control.spatial_reference.pack_path`).
+    ref_model : (3,) float array
+        ``[a1, a2, b]`` of the reference model (eq. 8).
+    t, dt : float
+        Start time and step [s].
+    xm : (2n,) float array, in/out
+        Reference-model state ``[Xm; Xm']``.
+    kappa : (8,) float array, in/out
+        Adaptive gains ``kappa_hat``.
+    dkappa : (8,) float array
+        Their rates (eq. 16), held over the step.
+    r0 : (n,) float array
+        ``r(t)``.
+    rws : (10, 2n) float array
+        Scratch of :func:`~avsc.control.spatial_reference.pose_reference_step`.
+    """
+    pose_reference_step(path, ref_model, t, dt, xm, r0, rws)
+    for g in range(8):
+        kappa[g] = max(0.0, kappa[g] + dt * dkappa[g])
