@@ -29,7 +29,7 @@ from ..robot.spatial_step import pose_kinematics_into
 from .controllers.avs import avs_law
 from .spatial_criterion import criterion_into
 from .spatial_osc import osc_pose_law
-from .spatial_reference import pose_input_into, pose_reference_step
+from .spatial_reference import desired_pose_into, pose_input_into, pose_reference_step
 from ..sim.engines.native import call_void_pp
 
 LAW_AVS, LAW_OSC = 0, 1
@@ -149,6 +149,12 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
         Criterion scratch (:func:`~avsc.control.spatial_criterion.new_criterion_work`).
     cs : SpatialCtlWork
         Outputs and scratch (:func:`new_ctl_work`).
+
+    Returns
+    -------
+    bool
+        Whether every torque before the clip and every rate ``dkappa`` is finite (the clip
+        alone could turn a NaN into a limit).
     """
     n = q.shape[0]
     m = opos.shape[0]
@@ -173,6 +179,7 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
     xs[n + 6] = v
     r = cs.r
     pose_input_into(path, ref_model, t, r, cs.Xd, cs.dXd, cs.ddXd)
+    finite = True
     if law == LAW_AVS:
         ustar = cs.ustar
         avs_law(cp, xs, xm, r, kappa, ustar, dkappa, s)
@@ -180,7 +187,10 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
             acc_j = 0.0
             for a in range(n):
                 acc_j += Je[a, j] * ustar[a]
+            finite = finite and np.isfinite(acc_j)
             u[j] = min(tau_max[j], max(-tau_max[j], acc_j))
+        for g in range(8):
+            finite = finite and np.isfinite(dkappa[g])
     else:
         Mest, Jdq = cs.Mest, cs.Jdq
         for i in range(n):
@@ -200,9 +210,11 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
         osc_pose_law(est[10], ref_model, sw.J[:6], Jdq, Mest, est[6], cw.grad, xs, xm, r, dq, u)
         for i in range(n):
             s[i] = 0.0
+            finite = finite and np.isfinite(u[i])
             u[i] = min(tau_max[i], max(-tau_max[i], u[i]))
         for g in range(8):
             dkappa[g] = 0.0
+    return finite
 
 
 @njit(cache=True)
@@ -231,3 +243,23 @@ def spatial_advance(path, ref_model, t, dt, xm, kappa, dkappa, r0, rws):
     pose_reference_step(path, ref_model, t, dt, xm, r0, rws)
     for g in range(8):
         kappa[g] = max(0.0, kappa[g] + dt * dkappa[g])
+
+
+def start_xm(kin, crit, q_c, q_w, obs_rad, omask, path, R_ref, start_desired, t, q, dq, opos, ovel, sw, cw, xm):
+    """The reference model's start ``xm = [Xm; Xm']`` (2n,), in place: on the desired path or on the measured state.
+
+    ``start_desired``: ``[Xd(t); Xd'(t)]`` (``reference.start = "desired"``); otherwise the
+    measured extended state ``[X; Xdot]`` (eqs. 1-3) at ``q, dq`` and the sphere states.
+    Arguments as :func:`spatial_control_step`; ``sw`` and ``cw`` are overwritten.
+    """
+    n = q.shape[0]
+    if start_desired:
+        Xd, dXd, dd = np.zeros(n), np.zeros(n), np.zeros(n)
+        desired_pose_into(path, t, Xd, dXd, dd)
+        xm[:n], xm[n:] = Xd, dXd
+    else:
+        pose_kinematics_into(kin, q, dq, R_ref, sw)
+        criterion_into(kin, sw, q, opos, obs_rad, omask, crit, q_c, q_w, cw)
+        xm[:6], xm[6] = sw.x[:6], cw.h0[0]
+        xm[n:n + 6] = sw.J @ dq
+        xm[n + 6] = cw.dh0 @ dq + float(np.sum(cw.dh0_dxo * ovel))

@@ -164,7 +164,13 @@ class Controller:
         """The scenario's law, with only the controller-side arrays of :func:`avsc.sim.models.build_models`.
 
         Never the plant's parameters (``plant_*``); model-based laws get the estimated model.
+        A spatial scene (``robot.model`` an arm file) gives a
+        :class:`~avsc.deploy.spatial_controller.SpatialController`, whose obstacles are (m, 3).
         """
+        if sc.robot.spatial:
+            from .spatial_controller import SpatialController
+
+            return SpatialController.from_scenario(sc, max_gap=max_gap)
         from ..sim.models import build_models
 
         md = build_models(sc)

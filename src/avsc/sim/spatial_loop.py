@@ -37,8 +37,15 @@ from numba import njit
 from ..control.controllers.avs import avs_param_size
 from ..control.spatial_criterion import criterion_into, new_criterion_work, posture_from_limits
 from ..control.spatial_obstacles import pack_obstacle, sphere_state
-from ..control.spatial_reference import desired_pose_into, pack_path
-from ..control.spatial_step import LAW_AVS, LAW_OSC, SpatialCtlWork, spatial_advance, spatial_control_step
+from ..control.spatial_reference import pack_path
+from ..control.spatial_step import (
+    LAW_AVS,
+    LAW_OSC,
+    SpatialCtlWork,
+    spatial_advance,
+    spatial_control_step,
+    start_xm,
+)
 from ..robot.spatial_step import new_work, pose_kinematics_into
 from .engines.native import call_void_pp
 from .models import spatial_columns  # noqa: F401 (re-exported: the header lives with the planar one)
@@ -342,6 +349,64 @@ def estimated_model(sc, n: int):
     return est, (em, ed)
 
 
+def controller_side(sc, arm) -> dict:
+    """What the controller of a spatial scenario may know, as arrays: shared by the loop and
+    :meth:`avsc.Controller.from_scenario`.
+
+    Geometry, criterion, obstacles' radii, masks and scenario motion, reference, the law's
+    packed gains, ``kappa_hat(0)`` and the rated torque limits; none of the plant's masses,
+    inertias, damping or payload (the estimated model of OSC is :func:`estimated_model`).
+
+    Parameters
+    ----------
+    sc : avsc.scenario.Scenario
+        A validated spatial scenario.
+    arm : avsc.robot.load.LoadedArm
+        Its loaded arm; only ``kin``, ``q_min``, ``q_max`` and ``tau_max`` are read.
+
+    Returns
+    -------
+    dict
+        ``kin`` (SpatialKin); ``R_ref`` (3, 3), the desired orientation (the one at ``robot.q0``);
+        ``q_c, q_w`` (n,) posture centres [rad] and weights [1/rad^2]; ``obs_rows`` (m, 19),
+        ``obs_rad`` (m,) [m], ``omask`` (m, c); ``crit`` (5,); ``path`` (9,); ``ref_model`` (3,);
+        ``cp`` (the paper's law, :func:`pack_law`); ``law`` (code of :data:`LAWS`); ``kappa0`` (8,);
+        ``tau_max`` (n,) [N m]; ``start_desired`` (bool, ``reference.start = "desired"``).
+    """
+    from ..control.controllers import initial_kappa
+    from .models import criterion_row
+
+    rb = sc.robot
+    n, mo = arm.n, len(sc.obstacles)
+    kin = arm.kin
+    q0, dq0 = np.asarray(rb.q0, float), np.asarray(rb.dq0, float)
+    sw = new_work(kin)
+    pose_kinematics_into(kin, q0, dq0, np.eye(3), sw)
+    c = kin.cap_link.shape[0]
+    q_c, q_w = posture_from_limits(arm.q_min, arm.q_max)
+    omask = np.zeros((mo, c))
+    for j, ob in enumerate(sc.obstacles):
+        for l in range(c):
+            omask[j, l] = 1.0 if kin.cap_link[l] + 1 in ob.links else 0.0
+    return {
+        "kin": kin,
+        "R_ref": sw.R[n].copy(),                # the constant desired orientation: the start one
+        "q_c": q_c,
+        "q_w": q_w,
+        "obs_rows": np.array([pack_obstacle(ob) for ob in sc.obstacles]).reshape(mo, 19),
+        "obs_rad": np.array([ob.radius for ob in sc.obstacles], float),
+        "omask": omask,
+        "crit": criterion_row(sc.criterion),
+        "path": pack_path(sc.reference),
+        "ref_model": np.asarray(sc.reference.model, float),
+        "cp": pack_law(sc.controller, n),
+        "law": LAWS[sc.controller.name],
+        "kappa0": initial_kappa(sc.controller).copy(),
+        "tau_max": np.asarray(arm.tau_max, float),
+        "start_desired": sc.reference.start == "desired",
+    }
+
+
 def simulate_spatial(sc, *, progress=None, on_chunk=None, keep: bool = True, chunk_rows: int = 1000):
     """Simulate a validated spatial scenario; arguments and result as :func:`avsc.sim.simulate.simulate`.
 
@@ -368,7 +433,6 @@ def simulate_spatial(sc, *, progress=None, on_chunk=None, keep: bool = True, chu
 
     from ..robot.load import load_arm
     from ..results.result import Result
-    from .models import criterion_row
     from .simulate import MAX_CHUNK_STEPS, drive_chunks
 
     rb = sc.robot
@@ -379,46 +443,24 @@ def simulate_spatial(sc, *, progress=None, on_chunk=None, keep: bool = True, chu
     q0, dq0 = np.asarray(rb.q0, float), np.asarray(rb.dq0, float)
     d.qpos[:], d.qvel[:] = q0, dq0
     mujoco.mj_forward(m, d)
-    kin = arm.kin
+    cs = controller_side(sc, arm)
+    kin, R_ref, obs_rows, obs_rad, omask, crit, path, ref_model = (
+        cs[k] for k in ("kin", "R_ref", "obs_rows", "obs_rad", "omask", "crit", "path", "ref_model"))
+    q_c, q_w, cp = cs["q_c"], cs["q_w"], cs["cp"]
     sw = new_work(kin)
-    pose_kinematics_into(kin, q0, dq0, np.eye(3), sw)
-    R_ref = sw.R[n].copy()                     # the constant desired orientation: the start one
-    c = kin.cap_link.shape[0]
-    cw = new_criterion_work(n, mo, c)
-    q_c, q_w = posture_from_limits(arm.q_min, arm.q_max)
-    obs_rows = np.array([pack_obstacle(ob) for ob in sc.obstacles]).reshape(mo, 19)
-    obs_rad = np.array([ob.radius for ob in sc.obstacles], float)
-    omask = np.zeros((mo, c))
-    for j, ob in enumerate(sc.obstacles):
-        for l in range(c):
-            omask[j, l] = 1.0 if kin.cap_link[l] + 1 in ob.links else 0.0
-    crit = criterion_row(sc.criterion)
-    path = pack_path(sc.reference)
-    ref_model = np.asarray(sc.reference.model, float)
+    cw = new_criterion_work(n, mo, kin.cap_link.shape[0])
     xm = np.zeros(2 * n)
-    if sc.reference.start == "desired":
-        Xd, dXd, dd = np.zeros(n), np.zeros(n), np.zeros(n)
-        desired_pose_into(path, 0.0, Xd, dXd, dd)
-        xm[:n], xm[n:] = Xd, dXd
-    else:                                      # the robot's own extended state at t = 0
-        opos, ovel = np.zeros((mo, 3)), np.zeros((mo, 3))
-        from ..control.spatial_obstacles import sphere_state as _ss
-        for j in range(mo):
-            _ss(obs_rows[j], 0.0, opos[j], ovel[j])
-        pose_kinematics_into(kin, q0, dq0, R_ref, sw)
-        criterion_into(kin, sw, q0, opos, obs_rad, omask, crit, q_c, q_w, cw)
-        xm[:6], xm[6] = sw.x[:6], cw.h0[0]
-        xm[n:n + 6] = sw.J @ dq0
-        xm[n + 6] = cw.dh0 @ dq0 + float(np.sum(cw.dh0_dxo * ovel))
-    from ..control.controllers import initial_kappa
-
-    kappa = initial_kappa(sc.controller).copy()
+    opos, ovel = np.zeros((mo, 3)), np.zeros((mo, 3))
+    for j in range(mo):
+        sphere_state(obs_rows[j], 0.0, opos[j], ovel[j])
+    start_xm(kin, crit, q_c, q_w, obs_rad, omask, path, R_ref, cs["start_desired"], 0.0, q0, dq0, opos, ovel,
+             sw, cw, xm)
+    kappa = cs["kappa0"].copy()
     u_prev, acc = np.zeros(n), np.zeros(2)
     rws = np.zeros((10, 2 * n))
-    cp = pack_law(sc.controller, n)
     sim = sc.simulation
-    loopset = np.array([sim.control_period, sim.log_every, sim.plant_substeps, sim.max_joint_speed,
-                        LAWS[sc.controller.name]], float)
+    loopset = np.array([sim.control_period, sim.log_every, sim.plant_substeps, sim.max_joint_speed, cs["law"]],
+                       float)
     est, _alive = estimated_model(sc, n)
     cols = spatial_columns(n, mo)
     buf = np.zeros((chunk_rows, len(cols)))
@@ -427,7 +469,7 @@ def simulate_spatial(sc, *, progress=None, on_chunk=None, keep: bool = True, chu
 
     def advance(k0: int, k1: int, out: np.ndarray):
         return run_spatial_chunk(
-            k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask, path, ref_model, R_ref, arm.tau_max,
+            k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask, path, ref_model, R_ref, cs["tau_max"],
             loopset, step_fn, m._address, d._address, d.qpos, d.qvel, d.ctrl, d.mocap_pos,
             xm, kappa, u_prev, acc, sw, cw, rws, out, est)
 

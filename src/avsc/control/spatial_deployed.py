@@ -1,0 +1,335 @@
+"""The compiled step of :class:`avsc.Controller` on a spatial arm, and the layout of its two buffers.
+
+:func:`spatial_controller_step` runs the kernels of :mod:`avsc.control.spatial_step` (the same
+as :func:`avsc.simulate` on a spatial scene) on views of one preallocated float buffer and one
+int64 buffer, so that a call from Python passes six arrays and allocates nothing (numba unboxes
+every array argument on every call: the arm's geometry, the kinematics and criterion scratch
+are about 60 arrays, which would cost tens of microseconds a call).
+
+The layout (:func:`spatial_layout`) is derived from the arrays themselves: the workspaces from
+their constructors (:func:`~avsc.robot.spatial_step.new_work`,
+:func:`~avsc.control.spatial_criterion.new_criterion_work`,
+:func:`~avsc.control.spatial_step.new_ctl_work`), so a change of their shapes follows without
+an edit here; a change of their fields fails to compile :func:`_carve`, and
+:func:`check_spatial_layout` checks at construction that every carved view is where the layout
+put it, with its shape.  The int buffer starts with a table: entry ``k`` of the layout is at
+``ib[1 + 4 k: 5 + 4 k] = [start, d0, d1, d2]`` (start in ``fb`` for a float array, in ``ib``
+for an int one).  See :mod:`avsc.deploy.controller` for the semantics.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import carray, njit
+
+from ..robot.spatial import SpatialKin
+from ..robot.spatial_step import SpatialWork, new_work
+from ..sim.engines.native import address_to_voidptr
+from .borrow import borrowed
+from .spatial_criterion import CriterionWork, new_criterion_work
+from .spatial_step import SpatialCtlWork, new_ctl_work, spatial_advance, spatial_control_step
+from .spatial_reference import pose_input_into
+
+STEP_OK, STEP_HELD = 0, 5
+"""Statuses as :mod:`avsc.control.deployed`: 1-4 a non-finite input, 5 the law's output was held."""
+PERIOD_SNAP = 1e-9
+"""A gap within this fraction of the nominal period between two calls is taken as exactly the period."""
+
+HEAD = [("kin." + f, "i" if f == "cap_link" else "f") for f in SpatialKin._fields] + [
+    ("cp", "f"), ("crit", "f"), ("q_c", "f"), ("q_w", "f"), ("obs_rad", "f"), ("omask", "f"), ("path", "f"),
+    ("ref_model", "f"), ("R_ref", "f"), ("tau_max", "f"), ("obs_rows", "f"),
+    ("est.gains", "f"), ("est.rowadr", "i"), ("est.rownnz", "i"), ("est.colind", "i"), ("est.ptr", "i"),
+    ("law", "i"),
+    ("xm", "f"), ("kappa_hat", "f"), ("dkappa", "f"), ("u_last", "f"), ("clock", "f"), ("tau", "f"), ("rws", "f"),
+]
+"""The buffers' fixed entries, in order: the controller's model, then its state (``clock = [t_prev, T, n_held]``)."""
+I_SW = len(HEAD)
+I_CW = I_SW + len(SpatialWork._fields)
+I_CS = I_CW + len(CriterionWork._fields)
+I_END = I_CS + len(SpatialCtlWork._fields)
+
+
+def spatial_layout(model: dict, n: int, m: int) -> list[tuple[str, tuple, str]]:
+    """``(name, shape, kind)`` of every array of a spatial controller's buffers, in order.
+
+    Parameters
+    ----------
+    model : dict
+        The arrays of the names of :data:`HEAD` (their shapes are taken as given), ``kin`` a
+        :class:`~avsc.robot.spatial.SpatialKin`.
+    n, m : int
+        Joints and obstacles.
+
+    Returns
+    -------
+    list of (str, tuple, str)
+        Name, shape and kind (``"f"`` float64, ``"i"`` int64).
+    """
+    kin = model["kin"]
+    out = []
+    for name, kind in HEAD:
+        a = getattr(kin, name[4:]) if name.startswith("kin.") else model[name]
+        out.append((name, tuple(np.shape(a)), kind))
+    c = kin.cap_link.shape[0]
+    for prefix, ws in (("sw.", new_work(kin)), ("cw.", new_criterion_work(n, m, c)), ("cs.", new_ctl_work(n))):
+        for f in ws._fields:
+            a = getattr(ws, f)
+            out.append((prefix + f, tuple(a.shape), "i" if a.dtype.kind == "i" else "f"))
+    return out
+
+
+def pack_spatial_layout(layout) -> tuple[np.ndarray, np.ndarray]:
+    """The zeroed float buffer and the int buffer (table filled) of a layout.
+
+    Parameters
+    ----------
+    layout : list of (str, tuple, str)
+        From :func:`spatial_layout`.
+
+    Returns
+    -------
+    fb : float64 array
+        The float arrays, back to back.
+    ib : int64 array
+        ``[k, table (4 k), int arrays...]``.
+    """
+    k = len(layout)
+    head = 1 + 4 * k
+    table = np.zeros((k, 4), np.int64)
+    fo, io = 0, head
+    for i, (_, shape, kind) in enumerate(layout):
+        size = int(np.prod(shape))
+        table[i, 0] = fo if kind == "f" else io
+        table[i, 1:1 + len(shape)] = shape
+        table[i, 1 + len(shape):] = 1
+        if kind == "f":
+            fo += size
+        else:
+            io += size
+    ib = np.zeros(io, np.int64)
+    ib[0] = k
+    ib[1:head] = table.ravel()
+    return np.zeros(fo), ib
+
+
+def views(fb: np.ndarray, ib: np.ndarray, layout) -> dict:
+    """Numpy views of the buffers, by name (the same memory the compiled step reads and writes)."""
+    out = {}
+    for i, (name, shape, kind) in enumerate(layout):
+        o = int(ib[1 + 4 * i])
+        size = int(np.prod(shape))
+        out[name] = (fb if kind == "f" else ib)[o:o + size].reshape(shape)
+    return out
+
+
+@njit(cache=True, inline="always")
+def _f1(fb, ib, k):
+    o = ib[1 + 4 * k]
+    return fb[o:o + ib[2 + 4 * k]]
+
+
+@njit(cache=True, inline="always")
+def _f2(fb, ib, k):
+    o, d0, d1 = ib[1 + 4 * k], ib[2 + 4 * k], ib[3 + 4 * k]
+    return fb[o:o + d0 * d1].reshape((d0, d1))
+
+
+@njit(cache=True, inline="always")
+def _f3(fb, ib, k):
+    o, d0, d1, d2 = ib[1 + 4 * k], ib[2 + 4 * k], ib[3 + 4 * k], ib[4 + 4 * k]
+    return fb[o:o + d0 * d1 * d2].reshape((d0, d1, d2))
+
+
+@njit(cache=True, inline="always")
+def _i1(ib, k):
+    o = ib[1 + 4 * k]
+    return ib[o:o + ib[2 + 4 * k]]
+
+
+@njit(cache=True, inline="always")
+def _carve(fb, ib):
+    """Views of the buffers in the order of :func:`spatial_layout`: ``(kin, model, state, est, sw, cw, cs)``."""
+    kin = SpatialKin(_f2(fb, ib, 0), _f3(fb, ib, 1), _f2(fb, ib, 2), _f2(fb, ib, 3), _f1(fb, ib, 4), _i1(ib, 5),
+                     _f2(fb, ib, 6), _f2(fb, ib, 7), _f1(fb, ib, 8))
+    model = (_f1(fb, ib, 9), _f1(fb, ib, 10), _f1(fb, ib, 11), _f1(fb, ib, 12), _f1(fb, ib, 13), _f2(fb, ib, 14),
+             _f1(fb, ib, 15), _f1(fb, ib, 16), _f2(fb, ib, 17), _f1(fb, ib, 18), _f2(fb, ib, 19))
+    gains, rowadr, rownnz, colind, ptr = _f1(fb, ib, 20), _i1(ib, 21), _i1(ib, 22), _i1(ib, 23), _i1(ib, 24)
+    law = _i1(ib, 25)
+    state = (_f1(fb, ib, 26), _f1(fb, ib, 27), _f1(fb, ib, 28), _f1(fb, ib, 29), _f1(fb, ib, 30), _f1(fb, ib, 31),
+             _f2(fb, ib, 32))
+    n = rowadr.shape[0]
+    est = (ptr[0], ptr[1], ptr[2], carray(address_to_voidptr(ptr[3]), (n,), np.float64),
+           carray(address_to_voidptr(ptr[4]), (n,), np.float64),
+           carray(address_to_voidptr(ptr[5]), (ptr[7],), np.float64),
+           carray(address_to_voidptr(ptr[6]), (n,), np.float64), rowadr, rownnz, colind, gains)
+    i = I_SW
+    sw = SpatialWork(
+        _f3(fb, ib, i), _f2(fb, ib, i + 1), _f2(fb, ib, i + 2), _f2(fb, ib, i + 3), _f2(fb, ib, i + 4),
+        _f3(fb, ib, i + 5), _f1(fb, ib, i + 6), _f2(fb, ib, i + 7), _f3(fb, ib, i + 8), _f2(fb, ib, i + 9),
+        _f2(fb, ib, i + 10), _f3(fb, ib, i + 11), _f2(fb, ib, i + 12), _f2(fb, ib, i + 13), _f2(fb, ib, i + 14),
+        _f2(fb, ib, i + 15), _f2(fb, ib, i + 16), _f2(fb, ib, i + 17), _f1(fb, ib, i + 18), _f2(fb, ib, i + 19),
+        _f3(fb, ib, i + 20), _f3(fb, ib, i + 21), _f2(fb, ib, i + 22), _f1(fb, ib, i + 23), _i1(ib, i + 24),
+        _f2(fb, ib, i + 25), _f2(fb, ib, i + 26), _f1(fb, ib, i + 27),
+    )
+    i = I_CW
+    cw = CriterionWork(
+        _f1(fb, ib, i), _f1(fb, ib, i + 1), _f2(fb, ib, i + 2), _f3(fb, ib, i + 3), _f2(fb, ib, i + 4),
+        _f1(fb, ib, i + 5), _f1(fb, ib, i + 6), _f2(fb, ib, i + 7), _f2(fb, ib, i + 8), _f2(fb, ib, i + 9),
+        _f1(fb, ib, i + 10), _f2(fb, ib, i + 11), _f2(fb, ib, i + 12), _f1(fb, ib, i + 13),
+    )
+    i = I_CS
+    cs = SpatialCtlWork(
+        _f1(fb, ib, i), _f2(fb, ib, i + 1), _f1(fb, ib, i + 2), _f1(fb, ib, i + 3), _f1(fb, ib, i + 4),
+        _f1(fb, ib, i + 5), _f1(fb, ib, i + 6), _f1(fb, ib, i + 7), _f1(fb, ib, i + 8), _f1(fb, ib, i + 9),
+        _f2(fb, ib, i + 10), _f1(fb, ib, i + 11),
+    )
+    return kin, model, law, state, est, sw, cw, cs
+
+
+@njit(cache=True)
+def carve_spatial(fb, ib):
+    """:func:`_carve` callable from Python (for :func:`check_spatial_layout`).
+
+    Parameters
+    ----------
+    fb : float64 array
+        The float buffer (:func:`pack_spatial_layout`).
+    ib : int64 array
+        The int buffer with its table.
+
+    Returns
+    -------
+    tuple
+        ``(kin, model, law, state, est, sw, cw, cs)``, all views of the buffers (``est``'s
+        MuJoCo arrays are views of the estimated model's data).
+    """
+    return _carve(fb, ib)
+
+
+def _flat(tup):
+    for v in tup:
+        if isinstance(v, tuple):
+            yield from _flat(v)
+        elif isinstance(v, np.ndarray):
+            yield v
+
+
+def check_spatial_layout(fb, ib, layout) -> None:
+    """Raise if a carved view is not where :func:`spatial_layout` put it, with its shape.
+
+    Guards :func:`_carve` (written field by field) against a workspace that changed.
+
+    Parameters
+    ----------
+    fb, ib : arrays
+        The buffers (:func:`pack_spatial_layout`), the estimated model's addresses in ``est.ptr``.
+    layout : list of (str, tuple, str)
+        From :func:`spatial_layout`.
+
+    Raises
+    ------
+    RuntimeError
+        If the number of carved views differs from the layout's, or a view has another shape
+        or start than its layout entry.
+    """
+    kin, model, law, state, est, sw, cw, cs = carve_spatial(fb, ib)
+    carved = [*kin, *model, est[10], est[7], est[8], est[9], None, law, *state, *sw, *cw, *cs]
+    if len(carved) != len(layout) or I_END != len(layout):
+        raise RuntimeError(f"spatial controller buffer: {len(carved)} carved arrays for {len(layout)} in the layout")
+    for i, ((name, shape, kind), a) in enumerate(zip(layout, carved)):
+        if a is None:  # est.ptr, read as scalars
+            continue
+        base = (fb if kind == "f" else ib).__array_interface__["data"][0]
+        o = int(ib[1 + 4 * i])
+        if tuple(a.shape) != tuple(shape) or (a.size and a.__array_interface__["data"][0] != base + 8 * o):
+            raise RuntimeError(f"spatial controller buffer: {name} carved as {a.shape}, laid out as {shape}")
+
+
+@njit(cache=True, inline="always")
+def _all_finite(a):
+    for v in a.ravel():
+        if not np.isfinite(v):
+            return False
+    return True
+
+
+@njit(cache=True)
+def spatial_controller_step(fb, ib, t, q, dq, opos, ovel):
+    """One control period of :class:`avsc.Controller` on a spatial arm; allocates nothing for the paper's law.
+
+    Parameters
+    ----------
+    fb : float64 array
+        The controller's float inputs, state and scratch (:func:`spatial_layout`), updated in
+        place; the state is ``xm, kappa_hat, dkappa, u_last`` and ``clock = [t_prev, T, n_held]``;
+        ``cs.r`` holds ``r(t_prev)`` on entry.
+    ib : int64 array
+        The table of the layout and the int arrays (capsule links, OSC's sparsity pattern and
+        the addresses of its estimated model).
+    t : float
+        Sampling time [s], not before ``clock[0]`` (checked by the caller).
+    q, dq : (n,) float arrays
+        Measured joint angles [rad] and rates [rad/s].
+    opos, ovel : (m, 3) float arrays
+        Measured sphere centres [m] and velocities [m/s].
+
+    Returns
+    -------
+    int
+        0 ok, the torque [N m] to hold until the next call is in ``tau``; 1-4 a non-finite
+        ``q, dq, opos, ovel`` (nothing changed); 5 the law gave a non-finite value: ``tau`` is
+        the last finite torque and the rates are zeroed.
+    """
+    fb = borrowed(fb)
+    ib = borrowed(ib)
+    q = borrowed(q)
+    dq = borrowed(dq)
+    opos = borrowed(opos)
+    ovel = borrowed(ovel)
+    if not _all_finite(q):
+        return 1
+    if not _all_finite(dq):
+        return 2
+    if not _all_finite(opos):
+        return 3
+    if not _all_finite(ovel):
+        return 4
+    kin, model, law, state, est, sw, cw, cs = _carve(fb, ib)
+    cp, crit, q_c, q_w, obs_rad, omask, path, ref_model, R_ref, tau_max, _rows = model
+    xm, kappa, dkappa, u_last, clock, tau, rws = state
+    n = q.shape[0]
+    t_prev = clock[0]
+    T = clock[1]
+    dt = t - t_prev
+    if dt > 0.0:
+        if abs(dt - T) <= PERIOD_SNAP * T:
+            nsub = 1
+            h = T
+        else:
+            nsub = max(1, int(math.ceil(dt / T - PERIOD_SNAP)))
+            h = dt / nsub
+        for i in range(nsub):
+            ti = t_prev + i * h
+            if i > 0:
+                pose_input_into(path, ref_model, ti, cs.r, cs.Xd, cs.dXd, cs.ddXd)
+            spatial_advance(path, ref_model, ti, h, xm, kappa, dkappa, cs.r, rws)
+    finite = spatial_control_step(law[0], kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref_model, R_ref, tau_max,
+                                  est, t, q, dq, opos, ovel, xm, kappa, sw, cw, cs)
+    u = cs.u
+    status = 0
+    if not (finite and _all_finite(u) and _all_finite(cs.dkappa)):
+        status = 5
+        clock[2] += 1.0
+        for g in range(8):
+            dkappa[g] = 0.0
+        for i in range(n):
+            tau[i] = u_last[i]
+    else:
+        for g in range(8):
+            dkappa[g] = cs.dkappa[g]
+        for i in range(n):
+            u_last[i] = u[i]
+            tau[i] = u[i]
+    clock[0] = t
+    return status

@@ -1,0 +1,300 @@
+""":class:`avsc.Controller` on a spatial arm (Panda, iiwa14, any MJCF/URDF arm): :class:`SpatialController`.
+
+The same contract as the planar controller (:mod:`avsc.deploy.controller`): one compiled,
+allocation-free call per control period (:func:`avsc.control.spatial_deployed.spatial_controller_step`),
+which runs the kernels :func:`avsc.simulate` runs on a spatial scene
+(:func:`avsc.control.spatial_step.spatial_control_step` and
+:func:`~avsc.control.spatial_step.spatial_advance`); obstacles are spheres, ``(m, 3)``.
+
+It holds only what a controller may know: the arm's geometry
+(:class:`~avsc.robot.spatial.SpatialKin`: frames, axes, capsules; no mass or inertia), the
+joint ranges (as the posture term's centres and weights), the criterion, the spheres' radii
+and link masks (and their scenario motion, used only when :meth:`SpatialController.reset` is
+given no obstacle states), the desired pose and reference model, the law's gains and the rated
+torque limits; for OSC, its own *estimated* model (the arm's file on its own, masses times
+``estimate.mass_scale``, no payload).  It never gets the plant.
+
+Gravity.  On a spatial scene the gravity compensation (``plant.gravity_compensation``, on by
+default) is the arm's firmware, as on a Franka or KUKA arm: the plant adds it to the torque it
+receives.  The controller does not: **the user's robot (or simulator) must add its own gravity
+compensation to the returned torque**, as ``avsc run`` does inside MuJoCo (``gravcomp``).  With
+``plant.gravity_compensation = false`` OSC's estimated model includes gravity and the paper's
+law has to reject it as a disturbance.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..control.controllers.avs import avs_param_size
+from ..control.spatial_deployed import (
+    STEP_HELD,
+    check_spatial_layout,
+    pack_spatial_layout,
+    spatial_controller_step,
+    spatial_layout,
+    views,
+)
+from ..control.spatial_obstacles import sphere_state
+from ..control.spatial_reference import pose_input_into
+from ..control.spatial_step import LAW_AVS, LAW_OSC, SpatialCtlWork, start_xm
+from ..robot.spatial import SpatialKin
+from ..robot.spatial_step import SpatialWork
+from ..control.spatial_criterion import CriterionWork
+from ..control.deployed import BAD_INPUT as _BAD_INPUT
+from .controller import Controller, _array
+
+
+class SpatialController(Controller):
+    """A registered law for a spatial arm as a callable step; see :class:`avsc.Controller`.
+
+    Build it with :meth:`avsc.Controller.from_scenario` (which returns this class for a spatial
+    scene) or from its parts; call :meth:`reset` once, then :meth:`step` once per period.
+    Only 7-joint arms (one extended coordinate ``h``, ``n - 6 = 1``), as the simulator.
+
+    Parameters
+    ----------
+    kin : SpatialKin
+        The arm's geometry (:class:`avsc.robot.spatial.SpatialKin`), ``n = 7`` joints, ``c`` capsules.
+    crit : (5,) array
+        Packed criterion (:func:`avsc.sim.models.criterion_row`).
+    q_c, q_w : (n,) arrays
+        Posture centres [rad] and weights [1/rad^2]
+        (:func:`~avsc.control.spatial_criterion.posture_from_limits` of the joint ranges).
+    obs_rad : (m,) array
+        Sphere radii [m].
+    obs_mask : (m, c) array
+        1 where sphere ``j`` constrains capsule ``l``.
+    path : (9,) array
+        Packed desired position (:func:`avsc.control.spatial_reference.pack_path`).
+    ref_model : (3,) array
+        Reference model ``[a1, a2, b]`` (eq. 8).
+    R_ref : (3, 3) array
+        Desired (constant) end-effector orientation, a rotation matrix.
+    law : int
+        :data:`~avsc.control.spatial_step.LAW_AVS` (the paper's law) or
+        :data:`~avsc.control.spatial_step.LAW_OSC`.
+    ctrl_params : array
+        The paper's law's packed parameters (:func:`avsc.sim.spatial_loop.pack_law`).
+    kappa0 : (8,) array
+        ``kappa_hat(0)``.
+    T : float
+        Nominal control period [s].
+    torque_limit : (n,) array, optional
+        Rated torque limits [N m] (default: none).
+    estimate : tuple, optional
+        OSC's estimated model, ``(est, keep_alive)`` of :func:`avsc.sim.spatial_loop.estimated_model`;
+        required by OSC, ignored by the paper's law.
+    obs_rows : (m, 19) array, optional
+        The spheres' scenario motion (:func:`~avsc.control.spatial_obstacles.pack_obstacle`),
+        used only by :meth:`reset` without obstacle states.
+    start_desired : bool
+        Start the reference model on the desired pose instead of on the measured state.
+    max_gap : float
+        Longest time between two calls [s] (default 1 s).
+    """
+
+    dim = 3
+    """Obstacle coordinates (3 for spatial arms)."""
+
+    def __init__(self, *, kin, crit, q_c, q_w, obs_rad, obs_mask, path, ref_model, R_ref, law, ctrl_params,
+                 kappa0, T, torque_limit=None, estimate=None, obs_rows=None, start_desired=False, max_gap=1.0):
+        if not isinstance(kin, SpatialKin):
+            raise ValueError(f"kin: expected a SpatialKin, got {type(kin).__name__}")
+        n = kin.j_axis.shape[0]
+        if n != 7:
+            raise ValueError(f"kin: the spatial controller needs 7 joints (one extended coordinate h); got {n}")
+        if not (math.isfinite(T) and T > 0.0):
+            raise ValueError(f"T: must be a positive period [s]; got {T}")
+        law = int(law)
+        if law not in (LAW_AVS, LAW_OSC):
+            raise ValueError(f"law: must be {LAW_AVS} (avs) or {LAW_OSC} (osc); got {law}")
+        if law == LAW_OSC and estimate is None:
+            raise ValueError("estimate: OSC needs its estimated model (avsc.sim.spatial_loop.estimated_model)")
+        obs_rad = np.ascontiguousarray(obs_rad, dtype=float).reshape(-1)
+        m, c = obs_rad.shape[0], kin.cap_link.shape[0]
+        self.n, self.m, self.T, self.max_gap = n, m, float(T), float(max_gap)
+        self.law = law
+        model = {
+            "kin": kin, "cp": ctrl_params, "crit": crit, "q_c": q_c, "q_w": q_w, "obs_rad": obs_rad,
+            "omask": obs_mask, "path": path, "ref_model": ref_model, "R_ref": R_ref, "tau_max": torque_limit,
+            "obs_rows": np.zeros((m, 19)) if obs_rows is None else obs_rows,
+        }
+        expected = {"cp": (avs_param_size(n),), "crit": (5,), "q_c": (n,), "q_w": (n,), "omask": (m, c),
+                    "path": (9,), "ref_model": (3,), "R_ref": (3, 3), "tau_max": (n,), "obs_rows": (m, 19)}
+        for name, shape in expected.items():
+            if model[name] is None:
+                continue
+            a = np.asarray(model[name], dtype=float)
+            if a.shape != shape:
+                raise ValueError(f"{name}: expected shape {shape}, got {a.shape}")
+            model[name] = a
+        if model["tau_max"] is None:
+            model["tau_max"] = np.full(n, np.inf)
+        # OSC's estimated model: its arrays are MuJoCo's own (addresses in est.ptr); the paper's law gets dummies
+        i64 = np.int64
+        if law == LAW_OSC:
+            est, alive = estimate
+            self._est_alive = (est, alive)
+        else:
+            z = np.zeros(n)
+            est = (0, 0, 0, z, z.copy(), np.zeros(1), z.copy(), np.zeros(n, i64), np.zeros(n, i64),
+                   np.zeros(n, i64), np.zeros(3))
+            self._est_alive = (est,)
+        model["est.gains"] = np.asarray(est[10], float)
+        model["est.rowadr"], model["est.rownnz"], model["est.colind"] = (np.asarray(est[i], i64) for i in (7, 8, 9))
+        for a in est[3:7]:
+            if not (isinstance(a, np.ndarray) and a.dtype == np.float64 and a.flags.c_contiguous):
+                raise ValueError("estimate: the estimated model's arrays must be C-contiguous float64")
+        ptr = [est[0], est[1], est[2], *(a.__array_interface__["data"][0] for a in est[3:7]), est[5].size]
+        model["est.ptr"] = np.array(ptr, i64)
+        model["law"] = np.array([law], i64)
+        for name, shape in (("xm", (2 * n,)), ("kappa_hat", (8,)), ("dkappa", (8,)), ("u_last", (n,)),
+                            ("clock", (3,)), ("tau", (n,)), ("rws", (10, 2 * n))):
+            model[name] = np.zeros(shape)
+        self._layout = spatial_layout(model, n, m)
+        self._fb, self._ib = pack_spatial_layout(self._layout)
+        v = views(self._fb, self._ib, self._layout)
+        for name, _shape, _kind in self._layout:
+            if name.startswith("kin."):
+                v[name][...] = getattr(kin, name[4:])
+            elif name in model:
+                v[name][...] = model[name]
+        check_spatial_layout(self._fb, self._ib, self._layout)
+        self._v = v
+        fields = lambda p, nt: nt(*(v[p + f] for f in nt._fields))  # noqa: E731
+        self._kin = fields("kin.", SpatialKin)
+        self._sw = fields("sw.", SpatialWork)
+        self._cw = fields("cw.", CriterionWork)
+        self._cs = fields("cs.", SpatialCtlWork)
+        self._kappa0 = np.array(kappa0, dtype=float).reshape(8)
+        self._start_desired = bool(start_desired)
+        v["clock"][:] = [0.0, self.T, 0.0]
+        self._tau = v["tau"]
+        self._clock = v["clock"]
+        self._shape_q = (n,)
+        self._shape_o = (m, self.dim)
+        self._ready = False
+
+    @classmethod
+    def from_scenario(cls, sc, *, max_gap: float = 1.0) -> "SpatialController":
+        """The scenario's law, with only the controller's side of :func:`avsc.sim.spatial_loop.controller_side`.
+
+        The arm file is loaded for its geometry, joint ranges and rated torque limits only; the
+        plant (:func:`avsc.sim.spatial_loop.build_plant`: gravity compensation, payload) is never
+        built.  OSC gets its estimated model (:func:`avsc.sim.spatial_loop.estimated_model`).
+        """
+        from ..robot.load import load_arm
+        from ..sim.spatial_loop import controller_side, estimated_model
+
+        rb = sc.robot
+        arm = load_arm(rb.model, joints=rb.joints, end_effector=rb.end_effector, capsules=rb.capsules,
+                       capsule_radius=rb.capsule_radius, package_paths=rb.package_paths)
+        cs = controller_side(sc, arm)
+        n = arm.n
+        del arm                                   # only its controller-side arrays are kept
+        estimate = estimated_model(sc, n) if cs["law"] == LAW_OSC else None
+        return cls(kin=cs["kin"], crit=cs["crit"], q_c=cs["q_c"], q_w=cs["q_w"], obs_rad=cs["obs_rad"],
+                   obs_mask=cs["omask"], path=cs["path"], ref_model=cs["ref_model"], R_ref=cs["R_ref"],
+                   law=cs["law"], ctrl_params=cs["cp"], kappa0=cs["kappa0"], T=sc.simulation.control_period,
+                   torque_limit=cs["tau_max"], estimate=estimate, obs_rows=cs["obs_rows"],
+                   start_desired=cs["start_desired"], max_gap=max_gap)
+
+    # ----------------------------------------------------------------- state
+    def reset(self, q, dq, t: float = 0.0, obs_pos=None, obs_vel=None) -> None:
+        """Start at time ``t`` [s] from the measured ``q`` (n,) [rad] and ``dq`` (n,) [rad/s].
+
+        ``kappa_hat`` returns to ``kappa_hat(0)``, the held torque to zero and the reference
+        model starts on the desired pose or on the measured extended state
+        (``reference.start``); the latter needs the sphere states ``obs_pos, obs_vel`` (m, 3)
+        [m, m/s], taken from the scenario's obstacle motion at ``t`` when not given.  The
+        desired orientation stays ``R_ref`` (the scenario's start orientation).
+        """
+        t = self._time(t)
+        q = _array("q", q, self._shape_q)
+        dq = _array("dq", dq, self._shape_q)
+        v = self._v
+        if obs_pos is None or obs_vel is None:
+            obs_pos, obs_vel = np.zeros(self._shape_o), np.zeros(self._shape_o)
+            for j in range(self.m):
+                sphere_state(v["obs_rows"][j].copy(), t, obs_pos[j], obs_vel[j])
+        obs_pos = _array("obs_pos", obs_pos, self._shape_o)
+        obs_vel = _array("obs_vel", obs_vel, self._shape_o)
+        start_xm(self._kin, v["crit"], v["q_c"], v["q_w"], v["obs_rad"], v["omask"], v["path"], v["R_ref"],
+                 self._start_desired, t, q, dq, obs_pos, obs_vel, self._sw, self._cw, v["xm"])
+        v["kappa_hat"][:] = self._kappa0
+        for name in ("dkappa", "u_last", "tau", "cs.s", "cs.xs"):
+            v[name][...] = 0.0
+        self._clock[0], self._clock[2] = t, 0.0
+        self._r_at(t)
+        self._ready = True
+
+    def set_state(self, state: dict) -> None:
+        """Restore a state returned by :meth:`state` (the run goes on as if never stopped)."""
+        n = self.n
+        t = _array("t", state["t"], (1,))
+        new = {k: _array(k, state[k], shp) for k, shp in
+               (("xm", (2 * n,)), ("kappa_hat", (8,)), ("dkappa", (8,)), ("u_last", (n,)))}
+        for k, a in new.items():
+            self._v[k][:] = a
+        self._clock[0] = t[0]
+        self._r_at(float(t[0]))
+        self._ready = True
+
+    @property
+    def s(self) -> np.ndarray:
+        """The switching vector (n,) of the last step (zero for OSC); a view."""
+        return self._v["cs.s"]
+
+    @property
+    def X(self) -> np.ndarray:
+        """The measured extended position ``[p; r; h]`` (n,) of the last step [m, rad, J m^3/rad]; a view."""
+        return self._v["cs.xs"][: self.n]
+
+    # ------------------------------------------------------------------ step
+    def step(self, t: float, q, dq, obs_pos, obs_vel) -> np.ndarray:
+        """The torque to apply from ``t`` until the next call (zero-order hold), without gravity.
+
+        As :meth:`avsc.Controller.step`, with ``obs_pos, obs_vel`` of shape (m, 3) [m, m/s]
+        (``m = 0``: shape (0, 3)).  The returned torque [N m] (n,) is the law's, clipped to the
+        torque limits; the robot adds its own gravity compensation (its firmware), as the
+        scenario's plant does.
+
+        Raises
+        ------
+        ValueError
+            In one line, before anything changes: wrong shape, non-finite value, time before
+            the previous call or more than ``max_gap`` after it, or no :meth:`reset` yet.
+        """
+        if not self._ready:
+            self._require_ready()
+        t = float(t)
+        t_prev = self._clock[0]
+        if not (t >= t_prev):
+            raise ValueError(f"t: {t!r} is before the previous call's time {t_prev!r}")
+        if t - t_prev > self.max_gap:
+            raise ValueError(f"t: {t - t_prev:.6g} s since the previous call exceeds max_gap = {self.max_gap:g} s; "
+                             "call reset()")
+        q, dq, obs_pos, obs_vel = self._checked(q, dq, obs_pos, obs_vel)
+        try:
+            code = spatial_controller_step(self._fb, self._ib, t, q, dq, obs_pos, obs_vel)
+        except ZeroDivisionError:  # a degenerate geometry
+            code = self._hold(t)
+        if 0 < code < STEP_HELD:
+            raise ValueError(f"{_BAD_INPUT[code]}: non-finite value")
+        return self._tau
+
+    # ------------------------------------------------------------- internals
+    def _r_at(self, t: float) -> None:
+        cs = self._cs
+        pose_input_into(self._v["path"], self._v["ref_model"], t, cs.r, cs.Xd, cs.dXd, cs.ddXd)
+
+    def _hold(self, t: float) -> int:
+        v = self._v
+        v["dkappa"][:] = 0.0
+        self._tau[:] = v["u_last"]
+        self._clock[0] = t
+        self._clock[2] += 1.0
+        self._r_at(t)
+        return STEP_HELD
