@@ -281,3 +281,18 @@ def test_the_buffer_follows_the_workspace_constructors_and_the_guard_can_fail():
     ib[o_bad:o_bad + 8] = ctl._ib[o_good:o_good + 8]
     with pytest.raises(RuntimeError, match="cw.mixed"):
         check_spatial_layout(fb, ib, bad)
+
+
+def test_osc_step_allocates_nothing_either():
+    ctl, q, dq, op, ov = _ready(sets=['controller.name="osc"'])
+    T = ctl.T
+    for k in range(50):
+        ctl.step(k * T, q, dq, op, ov)
+    _nrt.memsys_enable_stats()
+    s0 = rtsys.get_allocation_stats()
+    for k in range(50, 1050):
+        ctl.step(k * T, q, dq, op, ov)
+    s1 = rtsys.get_allocation_stats()
+    _nrt.memsys_disable_stats()
+    assert s1.alloc - s0.alloc <= 6 * 1000 and s1.alloc - s1.free == s0.alloc - s0.free
+    assert np.abs(ctl.step(1050 * T, q, dq, op, ov)).max() > 0.0

@@ -28,6 +28,7 @@ from ..robot.spatial_step import SpatialWork, new_work
 from ..sim.engines.native import address_to_voidptr
 from .borrow import borrowed
 from .spatial_criterion import CriterionWork, new_criterion_work
+from .spatial_osc import OscWork
 from .spatial_step import SpatialCtlWork, new_ctl_work, spatial_advance, spatial_control_step
 from .spatial_reference import pose_input_into
 
@@ -47,7 +48,8 @@ HEAD = [("kin." + f, "i" if f == "cap_link" else "f") for f in SpatialKin._field
 I_SW = len(HEAD)
 I_CW = I_SW + len(SpatialWork._fields)
 I_CS = I_CW + len(CriterionWork._fields)
-I_END = I_CS + len(SpatialCtlWork._fields)
+I_OSC = I_CS + len(SpatialCtlWork._fields) - 1
+I_END = I_OSC + len(OscWork._fields)
 
 
 def spatial_layout(model: dict, n: int, m: int) -> list[tuple[str, tuple, str]]:
@@ -73,8 +75,18 @@ def spatial_layout(model: dict, n: int, m: int) -> list[tuple[str, tuple, str]]:
         out.append((name, tuple(np.shape(a)), kind))
     c = kin.cap_link.shape[0]
     for prefix, ws in (("sw.", new_work(kin)), ("cw.", new_criterion_work(n, m, c)), ("cs.", new_ctl_work(n))):
-        for f in ws._fields:
-            a = getattr(ws, f)
+        out += _leaves(prefix, ws)
+    return out
+
+
+def _leaves(prefix: str, tup) -> list[tuple[str, tuple, str]]:
+    """``(name, shape, kind)`` of every array of a (nested) NamedTuple, in field order."""
+    out = []
+    for f in tup._fields:
+        a = getattr(tup, f)
+        if isinstance(a, tuple):
+            out += _leaves(f"{prefix}{f}.", a)
+        else:
             out.append((prefix + f, tuple(a.shape), "i" if a.dtype.kind == "i" else "f"))
     return out
 
@@ -178,11 +190,17 @@ def _carve(fb, ib):
         _f1(fb, ib, i + 5), _f1(fb, ib, i + 6), _f2(fb, ib, i + 7), _f2(fb, ib, i + 8), _f2(fb, ib, i + 9),
         _f1(fb, ib, i + 10), _f2(fb, ib, i + 11), _f2(fb, ib, i + 12), _f1(fb, ib, i + 13),
     )
+    i = I_OSC
+    osc = OscWork(
+        _f2(fb, ib, i), _f2(fb, ib, i + 1), _f2(fb, ib, i + 2), _f2(fb, ib, i + 3), _f1(fb, ib, i + 4),
+        _f1(fb, ib, i + 5), _f1(fb, ib, i + 6), _f1(fb, ib, i + 7), _f1(fb, ib, i + 8), _f2(fb, ib, i + 9),
+        _f1(fb, ib, i + 10), _f2(fb, ib, i + 11), _f1(fb, ib, i + 12),
+    )
     i = I_CS
     cs = SpatialCtlWork(
         _f1(fb, ib, i), _f2(fb, ib, i + 1), _f1(fb, ib, i + 2), _f1(fb, ib, i + 3), _f1(fb, ib, i + 4),
         _f1(fb, ib, i + 5), _f1(fb, ib, i + 6), _f1(fb, ib, i + 7), _f1(fb, ib, i + 8), _f1(fb, ib, i + 9),
-        _f2(fb, ib, i + 10), _f1(fb, ib, i + 11),
+        _f2(fb, ib, i + 10), _f1(fb, ib, i + 11), osc,
     )
     return kin, model, law, state, est, sw, cw, cs
 
@@ -234,7 +252,7 @@ def check_spatial_layout(fb, ib, layout) -> None:
         or start than its layout entry.
     """
     kin, model, law, state, est, sw, cw, cs = carve_spatial(fb, ib)
-    carved = [*kin, *model, est[10], est[7], est[8], est[9], None, law, *state, *sw, *cw, *cs]
+    carved = [*kin, *model, est[10], est[7], est[8], est[9], None, law, *state, *sw, *cw, *cs[:-1], *cs[-1]]
     if len(carved) != len(layout) or I_END != len(layout):
         raise RuntimeError(f"spatial controller buffer: {len(carved)} carved arrays for {len(layout)} in the layout")
     for i, ((name, shape, kind), a) in enumerate(zip(layout, carved)):
@@ -256,7 +274,7 @@ def _all_finite(a):
 
 @njit(cache=True)
 def spatial_controller_step(fb, ib, t, q, dq, opos, ovel):
-    """One control period of :class:`avsc.Controller` on a spatial arm; allocates nothing for the paper's law.
+    """One control period of :class:`avsc.Controller` on a spatial arm; allocates nothing.
 
     Parameters
     ----------

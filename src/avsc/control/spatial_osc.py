@@ -15,15 +15,87 @@ capsule-sphere barriers, :mod:`avsc.control.spatial_criterion`) the paper's law 
 """
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
-from .controllers.linalg import spd_inverse_into
+from .controllers.linalg import spd_inverse_ws
+
+
+class OscWork(NamedTuple):
+    """Scratch of :func:`osc_pose_law_ws` for ``n`` joints (:func:`new_osc_work`).
+
+    Attributes
+    ----------
+    Minv : (n, n) float array
+        ``M^-1`` [1/(kg m^2)].
+    JMi : (6, n) float array
+        ``J M^-1``.
+    A : (6, 6) float array
+        ``J M^-1 J^T``.
+    Lam : (6, 6) float array
+        ``Lam = A^-1``, the task-space inertia.
+    a : (6,) float array
+        ``a* - Jdot dq``.
+    F : (6,) float array
+        ``Lam (a* - Jdot dq)``.
+    t0 : (n,) float array
+        The null-space torque before projection [N m].
+    y, z : (6,) float arrays
+        ``J M^-1 t0`` and ``Lam J M^-1 t0``.
+    Lc, col : (n, n) and (n,) float arrays
+        Cholesky scratch for ``M``.
+    Lc6, col6 : (6, 6) and (6,) float arrays
+        Cholesky scratch for ``A``.
+    """
+
+    Minv: np.ndarray
+    JMi: np.ndarray
+    A: np.ndarray
+    Lam: np.ndarray
+    a: np.ndarray
+    F: np.ndarray
+    t0: np.ndarray
+    y: np.ndarray
+    z: np.ndarray
+    Lc: np.ndarray
+    col: np.ndarray
+    Lc6: np.ndarray
+    col6: np.ndarray
+
+
+@njit(cache=True)
+def new_osc_work(n):
+    """A zero-filled :class:`OscWork` for ``n`` joints.
+
+    Parameters
+    ----------
+    n : int
+        Number of joints.
+
+    Returns
+    -------
+    OscWork
+        The arrays of the shapes listed there.
+    """
+    return OscWork(np.zeros((n, n)), np.zeros((6, n)), np.zeros((6, 6)), np.zeros((6, 6)), np.zeros(6),
+                   np.zeros(6), np.zeros(n), np.zeros(6), np.zeros(6), np.zeros((n, n)), np.zeros(n),
+                   np.zeros((6, 6)), np.zeros(6))
 
 
 @njit(cache=True)
 def osc_pose_law(gains, ref_model, J, Jdq, M, bias, grad, xs, xm, r, dq, u):
-    """``u`` (n,) [N m] from the law above.
+    """``u`` (n,) [N m] from the law above; allocates its scratch (:func:`osc_pose_law_ws` does not).
+
+    Parameters as :func:`osc_pose_law_ws`, without ``ws``.
+    """
+    osc_pose_law_ws(gains, ref_model, J, Jdq, M, bias, grad, xs, xm, r, dq, u, new_osc_work(dq.shape[0]))
+
+
+@njit(cache=True)
+def osc_pose_law_ws(gains, ref_model, J, Jdq, M, bias, grad, xs, xm, r, dq, u, ws):
+    """``u`` (n,) [N m] from the law above; allocates nothing.
 
     Parameters
     ----------
@@ -52,45 +124,42 @@ def osc_pose_law(gains, ref_model, J, Jdq, M, bias, grad, xs, xm, r, dq, u):
         Measured joint rates [rad/s].
     u : (n,) float array, out
         Joint torques [N m].
+    ws : OscWork
+        Scratch (:func:`new_osc_work`).
     """
     n = dq.shape[0]
     Kp, Kv, D = gains[0], gains[1], gains[2]
-    Minv = np.empty((n, n))
-    spd_inverse_into(M, Minv)
-    JMi = np.zeros((6, n))                     # J M^-1
+    Minv, JMi, A, Lam, a, F, t0, y, z = ws.Minv, ws.JMi, ws.A, ws.Lam, ws.a, ws.F, ws.t0, ws.y, ws.z
+    spd_inverse_ws(M, Minv, ws.Lc, ws.col)
     for i in range(6):
         for j in range(n):
             v = 0.0
             for k in range(n):
                 v += J[i, k] * Minv[k, j]
             JMi[i, j] = v
-    A = np.zeros((6, 6))                       # J M^-1 J^T, SPD where J has full rank
-    for i in range(6):
+    for i in range(6):                         # A = J M^-1 J^T, SPD where J has full rank
         for j in range(6):
             v = 0.0
             for k in range(n):
                 v += JMi[i, k] * J[j, k]
             A[i, j] = v
-    Lam = np.empty((6, 6))
-    spd_inverse_into(A, Lam)
-    a = np.empty(6)
+    spd_inverse_ws(A, Lam, ws.Lc6, ws.col6)
     for i in range(6):
         acc_m = ref_model[0] * xm[i] + ref_model[1] * xm[n + i] + ref_model[2] * r[i]
         a[i] = acc_m + Kv * (xm[n + i] - xs[n + i]) + Kp * (xm[i] - xs[i]) - Jdq[i]
-    F = np.zeros(6)
     for i in range(6):
+        F[i] = 0.0
         for j in range(6):
             F[i] += Lam[i, j] * a[j]
     # null space: t0 - J^T Jbar^T t0 with Jbar^T t0 = Lam J M^-1 t0
-    t0 = np.empty(n)
     for i in range(n):
         t0[i] = -grad[i] - D * dq[i]
-    y = np.zeros(6)
     for i in range(6):
+        y[i] = 0.0
         for k in range(n):
             y[i] += JMi[i, k] * t0[k]
-    z = np.zeros(6)
     for i in range(6):
+        z[i] = 0.0
         for j in range(6):
             z[i] += Lam[i, j] * y[j]
     for i in range(n):

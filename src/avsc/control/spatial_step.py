@@ -28,7 +28,7 @@ from numba import njit
 from ..robot.spatial_step import pose_kinematics_into
 from .controllers.avs import avs_law
 from .spatial_criterion import criterion_into
-from .spatial_osc import osc_pose_law
+from .spatial_osc import OscWork, new_osc_work, osc_pose_law_ws
 from .spatial_reference import desired_pose_into, pose_input_into, pose_reference_step
 from ..sim.engines.native import call_void_pp
 
@@ -61,6 +61,8 @@ class SpatialCtlWork(NamedTuple):
         OSC's estimated mass matrix [kg m^2] (dense).
     Jdq : (6,) float array
         ``Jdot dq`` [m/s^2, rad/s^2], for OSC.
+    osc : OscWork
+        OSC's scratch (:func:`avsc.control.spatial_osc.new_osc_work`).
     """
 
     xs: np.ndarray
@@ -75,6 +77,7 @@ class SpatialCtlWork(NamedTuple):
     dkappa: np.ndarray
     Mest: np.ndarray
     Jdq: np.ndarray
+    osc: OscWork
 
 
 def new_ctl_work(n: int) -> SpatialCtlWork:
@@ -91,13 +94,14 @@ def new_ctl_work(n: int) -> SpatialCtlWork:
         The arrays of the shapes listed there.
     """
     e = np.zeros
-    return SpatialCtlWork(e(2 * n), e((n, n)), e(n), e(n), e(n), e(n), e(n), e(n), e(n), e(8), e((n, n)), e(6))
+    return SpatialCtlWork(e(2 * n), e((n, n)), e(n), e(n), e(n), e(n), e(n), e(n), e(n), e(8), e((n, n)), e(6),
+                          new_osc_work(n))
 
 
 @njit(cache=True)
 def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref_model, R_ref, tau_max, est,
                          t, q, dq, opos, ovel, xm, kappa, sw, cw, cs):
-    """The torque of one period at ``t`` from the measurements; allocates nothing for the paper's law.
+    """The torque of one period at ``t`` from the measurements; allocates nothing.
 
     Writes ``cs.u`` (the torque [N m], clipped), ``cs.dkappa``, ``cs.s``, ``cs.xs``, ``cs.Je``,
     ``cs.r`` and ``cs.Xd, cs.dXd, cs.ddXd``; ``sw`` and ``cw`` hold the kinematics and the
@@ -207,7 +211,7 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
             for j in range(n):
                 v += sw.Jd[a, j] * dq[j]
             Jdq[a] = v
-        osc_pose_law(est[10], ref_model, sw.J[:6], Jdq, Mest, est[6], cw.grad, xs, xm, r, dq, u)
+        osc_pose_law_ws(est[10], ref_model, sw.J[:6], Jdq, Mest, est[6], cw.grad, xs, xm, r, dq, u, cs.osc)
         for i in range(n):
             s[i] = 0.0
             finite = finite and np.isfinite(u[i])

@@ -42,6 +42,7 @@ from ..control.spatial_step import LAW_AVS, LAW_OSC, SpatialCtlWork, start_xm
 from ..robot.spatial import SpatialKin
 from ..robot.spatial_step import SpatialWork
 from ..control.spatial_criterion import CriterionWork
+from ..control.spatial_osc import OscWork
 from ..control.deployed import BAD_INPUT as _BAD_INPUT
 from .controller import Controller, _array
 
@@ -167,7 +168,7 @@ class SpatialController(Controller):
         self._kin = fields("kin.", SpatialKin)
         self._sw = fields("sw.", SpatialWork)
         self._cw = fields("cw.", CriterionWork)
-        self._cs = fields("cs.", SpatialCtlWork)
+        self._cs = SpatialCtlWork(*(v["cs." + f] for f in SpatialCtlWork._fields[:-1]), fields("cs.osc.", OscWork))
         self._kappa0 = np.array(kappa0, dtype=float).reshape(8)
         self._start_desired = bool(start_desired)
         v["clock"][:] = [0.0, self.T, 0.0]

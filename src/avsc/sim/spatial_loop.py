@@ -37,6 +37,7 @@ from numba import njit
 from ..control.controllers.avs import avs_param_size
 from ..control.spatial_criterion import criterion_into, new_criterion_work, posture_from_limits
 from ..control.spatial_obstacles import pack_obstacle, sphere_state
+from ..control.spatial_osc import new_osc_work
 from ..control.spatial_reference import pack_path
 from ..control.spatial_step import (
     LAW_AVS,
@@ -170,7 +171,8 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
     T, log_every, substeps, vmax = loopset[0], int(loopset[1]), int(loopset[2]), loopset[3]
     q, dq = np.empty(n), np.empty(n)
     cs = SpatialCtlWork(np.zeros(2 * n), np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n), np.empty(n),
-                        np.empty(n), np.empty(n), np.empty(n), np.zeros(8), np.zeros((n, n)), np.zeros(6))
+                        np.empty(n), np.empty(n), np.empty(n), np.zeros(8), np.zeros((n, n)), np.zeros(6),
+                        new_osc_work(n))
     xs, r, Xd, s, u, dkappa = cs.xs, cs.r, cs.Xd, cs.s, cs.u, cs.dkappa
     opos, ovel = np.empty((m, 3)), np.empty((m, 3))
     law = int(loopset[4])

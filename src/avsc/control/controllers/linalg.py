@@ -134,7 +134,8 @@ def spd_inverse_into(M, Minv):
     """Inverse of a symmetric positive-definite matrix by Cholesky factorisation.
 
     Used for the estimated mass matrix, which is positive definite for any
-    positive masses (so no damping is needed).
+    positive masses (so no damping is needed).  Allocates its scratch; see
+    :func:`spd_inverse_ws` for the allocation-free form.
 
     Parameters
     ----------
@@ -142,7 +143,26 @@ def spd_inverse_into(M, Minv):
     Minv : (n, n) float array, out
     """
     n = M.shape[0]
-    Lc = np.zeros((n, n))
+    spd_inverse_ws(M, Minv, np.zeros((n, n)), np.empty(n))
+
+
+@njit(cache=True)
+def spd_inverse_ws(M, Minv, Lc, col):
+    """:func:`spd_inverse_into` on given scratch arrays; allocates nothing.
+
+    Parameters
+    ----------
+    M : (n, n) float array
+    Minv : (n, n) float array, out
+    Lc : (n, n) float array
+        Scratch: the Cholesky factor (its lower triangle).
+    col : (n,) float array
+        Scratch: one column of the inverse.
+    """
+    n = M.shape[0]
+    for i in range(n):
+        for j in range(n):
+            Lc[i, j] = 0.0
     for j in range(n):
         acc = M[j, j]
         for k in range(j):
@@ -153,7 +173,6 @@ def spd_inverse_into(M, Minv):
             for k in range(j):
                 acc -= Lc[i, k] * Lc[j, k]
             Lc[i, j] = acc / Lc[j, j]
-    col = np.empty(n)
     for c in range(n):
         # forward: Lc y = e_c
         for i in range(n):
