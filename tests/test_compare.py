@@ -137,9 +137,10 @@ def test_the_deployed_controller_never_reaches_the_plant():
     # avsc drive runs Controller in its own process: nothing it can import steps a plant
     # (sim.models packs the scenario, of which Controller.from_scenario keeps the controller's side;
     # the rigid-body dynamics are reached as the model-based baselines' *estimated* model)
-    for mod in ("avsc.deploy.controller", "avsc.deploy.drive", "avsc.control.deployed", "avsc.control.step"):
+    for mod in ("avsc.deploy.controller", "avsc.deploy.drive", "avsc.control.deployed", "avsc.control.step",
+                "avsc.deploy.spatial_controller", "avsc.control.spatial_deployed"):
         reached = _reach(mod)
-        assert "avsc.control.step" in reached
+        assert "avsc.control.step" in reached or "avsc.control.spatial_step" in reached
         bad = {m for m in reached if m.startswith(("avsc.robot.plant", "avsc.sim.loop",
                                                    "avsc.sim.simulate", "avsc.sim.engines", "avsc.sim.spatial_loop"))}
         assert not bad, f"{mod} reaches {sorted(bad)}"

@@ -25,7 +25,7 @@ from numba import carray, njit
 
 from ..robot.spatial import SpatialKin
 from ..robot.spatial_step import SpatialWork, new_work
-from ..sim.engines.native import address_to_voidptr
+from .native import address_to_voidptr
 from .borrow import borrowed
 from .spatial_criterion import CriterionWork, new_criterion_work
 from .spatial_osc import OscWork

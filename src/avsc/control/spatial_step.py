@@ -30,7 +30,7 @@ from .controllers.avs import avs_law
 from .spatial_criterion import criterion_into
 from .spatial_osc import OscWork, new_osc_work, osc_pose_law_ws
 from .spatial_reference import desired_pose_into, pose_input_into, pose_reference_step
-from ..sim.engines.native import call_void_pp
+from .native import call_void_pp
 
 LAW_AVS, LAW_OSC = 0, 1
 """Codes of the laws registered for spatial arms (``controller.name`` ``"avs"``, ``"osc"``)."""
@@ -114,7 +114,7 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
     kin : SpatialKin
         The arm's geometry (:class:`avsc.robot.spatial.SpatialKin`), ``c`` capsules.
     cp : float array
-        Packed parameters of the paper's law (:func:`avsc.sim.spatial_loop.pack_law`).
+        Packed parameters of the paper's law (:func:`avsc.sim.spatial_models.pack_law`).
     crit : (5,) float array
         Packed criterion (:func:`avsc.sim.models.criterion_row`).
     q_c, q_w : (n,) float arrays
@@ -134,7 +134,7 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
         Torque limits [N m]; the torque is clipped to ``[-tau_max, tau_max]``.
     est : tuple
         OSC's estimated model ``(fwd_fn, em_addr, ed_addr, e_qpos, e_qvel, e_M, e_bias, rowadr,
-        rownnz, colind, gains)`` (:func:`avsc.sim.spatial_loop.estimated_model`): ``mj_forward``
+        rownnz, colind, gains)`` (:func:`avsc.sim.spatial_models.estimated_model`): ``mj_forward``
         of its own MuJoCo model at the measured state gives the mass matrix (CSR) and bias
         forces; unused by the paper's law.
     t : float

@@ -77,7 +77,7 @@ class SpatialController(Controller):
         :data:`~avsc.control.spatial_step.LAW_AVS` (the paper's law) or
         :data:`~avsc.control.spatial_step.LAW_OSC`.
     ctrl_params : array
-        The paper's law's packed parameters (:func:`avsc.sim.spatial_loop.pack_law`).
+        The paper's law's packed parameters (:func:`avsc.sim.spatial_models.pack_law`).
     kappa0 : (8,) array
         ``kappa_hat(0)``.
     T : float
@@ -85,7 +85,7 @@ class SpatialController(Controller):
     torque_limit : (n,) array, optional
         Rated torque limits [N m] (default: none).
     estimate : tuple, optional
-        OSC's estimated model, ``(est, keep_alive)`` of :func:`avsc.sim.spatial_loop.estimated_model`;
+        OSC's estimated model, ``(est, keep_alive)`` of :func:`avsc.sim.spatial_models.estimated_model`;
         required by OSC, ignored by the paper's law.
     obs_rows : (m, 19) array, optional
         The spheres' scenario motion (:func:`~avsc.control.spatial_obstacles.pack_obstacle`),
@@ -112,7 +112,7 @@ class SpatialController(Controller):
         if law not in (LAW_AVS, LAW_OSC):
             raise ValueError(f"law: must be {LAW_AVS} (avs) or {LAW_OSC} (osc); got {law}")
         if law == LAW_OSC and estimate is None:
-            raise ValueError("estimate: OSC needs its estimated model (avsc.sim.spatial_loop.estimated_model)")
+            raise ValueError("estimate: OSC needs its estimated model (avsc.sim.spatial_models.estimated_model)")
         obs_rad = np.ascontiguousarray(obs_rad, dtype=float).reshape(-1)
         m, c = obs_rad.shape[0], kin.cap_link.shape[0]
         self.n, self.m, self.T, self.max_gap = n, m, float(T), float(max_gap)
@@ -180,14 +180,14 @@ class SpatialController(Controller):
 
     @classmethod
     def from_scenario(cls, sc, *, max_gap: float = 1.0) -> "SpatialController":
-        """The scenario's law, with only the controller's side of :func:`avsc.sim.spatial_loop.controller_side`.
+        """The scenario's law, with only the controller's side of :func:`avsc.sim.spatial_models.controller_side`.
 
         The arm file is loaded for its geometry, joint ranges and rated torque limits only; the
         plant (:func:`avsc.sim.spatial_loop.build_plant`: gravity compensation, payload) is never
-        built.  OSC gets its estimated model (:func:`avsc.sim.spatial_loop.estimated_model`).
+        built.  OSC gets its estimated model (:func:`avsc.sim.spatial_models.estimated_model`).
         """
         from ..robot.load import load_arm
-        from ..sim.spatial_loop import controller_side, estimated_model
+        from ..sim.spatial_models import controller_side, estimated_model
 
         rb = sc.robot
         arm = load_arm(rb.model, joints=rb.joints, end_effector=rb.end_effector, capsules=rb.capsules,

@@ -1,0 +1,158 @@
+"""What the controller of a spatial scenario may know, packed as arrays: shared by the spatial
+loop (:mod:`avsc.sim.spatial_loop`) and :meth:`avsc.Controller.from_scenario`.
+
+As :mod:`avsc.sim.models` for the planar arm: :func:`controller_side` keeps the arm's geometry,
+the criterion, the obstacles, the reference, the gains and the rated torque limits, never the
+plant's dynamics; :func:`estimated_model` is OSC's own model of the arm.  Nothing here builds or
+steps the plant (:func:`avsc.sim.spatial_loop.build_plant` does).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..control.controllers.avs import avs_param_size
+from ..control.native import mj_function_address
+from ..control.spatial_criterion import posture_from_limits
+from ..control.spatial_obstacles import pack_obstacle
+from ..control.spatial_reference import pack_path
+from ..control.spatial_step import LAW_AVS, LAW_OSC
+from ..robot.spatial_step import new_work, pose_kinematics_into
+
+
+def pack_law(ct, n: int) -> np.ndarray:
+    """Packed parameters of :func:`avsc.control.controllers.avs.avs_law` on a spatial arm.
+
+    ``Lambda1`` (scalar or n), ``alpha, w, beta`` (1 or 8), ``K3bar = [diag(Kp) | diag(Kd)]``
+    from ``controller.K3_diagonal`` over the groups position (3), orientation (3), h (n - 6);
+    ``K1bar = K2bar = K4bar = 0``; ``phi = boundary_layer``.
+
+    Parameters
+    ----------
+    ct : avsc.scenario.Controller
+        The validated ``controller`` table of the scenario.
+    n : int
+        Number of joints (``n >= 6``).
+
+    Returns
+    -------
+    float array
+        The packed parameters, :func:`~avsc.control.controllers.avs.avs_param_size` ``(n)`` long.
+    """
+    lam = np.asarray(ct.Lambda1, float) * np.ones(n)
+    g = ct.K3_diagonal
+    groups = np.array([0] * 3 + [1] * 3 + [2] * (n - 6))
+    K3 = np.hstack([np.diag(np.asarray(g[:3])[groups]), np.diag(np.asarray(g[3:])[groups])])
+    eight = [np.asarray(v, float) * np.ones(8) for v in (ct.alpha, ct.w, ct.beta)]
+    cp = np.concatenate([np.diag(lam).ravel(), *eight, np.zeros(n), np.zeros(2 * n * n), K3.ravel(),
+                         np.zeros(n * n), np.array([ct.boundary_layer, 0.0, 1.0])])
+    assert cp.size == avs_param_size(n)
+    return cp
+
+
+LAWS = {"avs": LAW_AVS, "osc": LAW_OSC}
+"""The laws the spatial loop runs, by ``controller.name``."""
+
+
+def estimated_model(sc, n: int):
+    """OSC's own model: ``(tuple for the kernel, keep-alive objects)``; a dummy for the paper's law.
+
+    The estimate is the arm's file compiled on its own: the nominal robot, every body's mass and
+    inertia times ``estimate.mass_scale``, without the payload, and without gravity when the arm's
+    firmware compensates it.  It never reads the plant's model.
+
+    Parameters
+    ----------
+    sc : avsc.scenario.Scenario
+        A validated spatial scenario (``controller``, ``estimate.mass_scale``, ``robot``).
+    n : int
+        Number of joints.
+
+    Returns
+    -------
+    est : tuple
+        ``(fwd_fn, em_addr, ed_addr, e_qpos, e_qvel, e_M, e_bias, rowadr, rownnz, colind, gains)``
+        as :func:`run_spatial_chunk` reads it; ``gains = [Kp [1/s^2], Kv [1/s], D [N m s/rad]]``.
+    keep_alive : tuple
+        The estimated ``mjModel`` and ``mjData`` whose addresses ``est`` holds (empty for the
+        paper's law); keep it referenced while ``est`` is used.
+    """
+    i64 = np.int64
+    if sc.controller.name != "osc":
+        z, zi = np.zeros(n), np.zeros(n, i64)
+        return (0, 0, 0, z, z, np.zeros(1), z, zi, zi, zi, np.zeros(3)), ()
+    import mujoco
+
+    from ..robot.load import load_arm
+
+    rb = sc.robot
+    arm = load_arm(rb.model, joints=rb.joints, end_effector=rb.end_effector, capsules=rb.capsules,
+                   capsule_radius=rb.capsule_radius, package_paths=rb.package_paths)
+    em = arm.model
+    em.body_mass[:] *= sc.estimate.mass_scale
+    em.body_inertia[:] *= sc.estimate.mass_scale
+    if sc.plant.gravity_compensation:
+        em.opt.gravity[:] = 0.0
+    ed = mujoco.MjData(em)
+    ct = sc.controller
+    est = (mj_function_address("mj_forward"), em._address, ed._address, ed.qpos, ed.qvel, ed.M, ed.qfrc_bias,
+           np.asarray(em.M_rowadr, i64), np.asarray(em.M_rownnz, i64), np.asarray(em.M_colind, i64),
+           np.array([ct.osc_Kp, ct.osc_Kv, ct.osc_null_damping]))
+    return est, (em, ed)
+
+
+def controller_side(sc, arm) -> dict:
+    """What the controller of a spatial scenario may know, as arrays: shared by the loop and
+    :meth:`avsc.Controller.from_scenario`.
+
+    Geometry, criterion, obstacles' radii, masks and scenario motion, reference, the law's
+    packed gains, ``kappa_hat(0)`` and the rated torque limits; none of the plant's masses,
+    inertias, damping or payload (the estimated model of OSC is :func:`estimated_model`).
+
+    Parameters
+    ----------
+    sc : avsc.scenario.Scenario
+        A validated spatial scenario.
+    arm : avsc.robot.load.LoadedArm
+        Its loaded arm; only ``kin``, ``q_min``, ``q_max`` and ``tau_max`` are read.
+
+    Returns
+    -------
+    dict
+        ``kin`` (SpatialKin); ``R_ref`` (3, 3), the desired orientation (the one at ``robot.q0``);
+        ``q_c, q_w`` (n,) posture centres [rad] and weights [1/rad^2]; ``obs_rows`` (m, 19),
+        ``obs_rad`` (m,) [m], ``omask`` (m, c); ``crit`` (5,); ``path`` (9,); ``ref_model`` (3,);
+        ``cp`` (the paper's law, :func:`pack_law`); ``law`` (code of :data:`LAWS`); ``kappa0`` (8,);
+        ``tau_max`` (n,) [N m]; ``start_desired`` (bool, ``reference.start = "desired"``).
+    """
+    from ..control.controllers import initial_kappa
+    from .models import criterion_row
+
+    rb = sc.robot
+    n, mo = arm.n, len(sc.obstacles)
+    kin = arm.kin
+    q0, dq0 = np.asarray(rb.q0, float), np.asarray(rb.dq0, float)
+    sw = new_work(kin)
+    pose_kinematics_into(kin, q0, dq0, np.eye(3), sw)
+    c = kin.cap_link.shape[0]
+    q_c, q_w = posture_from_limits(arm.q_min, arm.q_max)
+    omask = np.zeros((mo, c))
+    for j, ob in enumerate(sc.obstacles):
+        for l in range(c):
+            omask[j, l] = 1.0 if kin.cap_link[l] + 1 in ob.links else 0.0
+    return {
+        "kin": kin,
+        "R_ref": sw.R[n].copy(),                # the constant desired orientation: the start one
+        "q_c": q_c,
+        "q_w": q_w,
+        "obs_rows": np.array([pack_obstacle(ob) for ob in sc.obstacles]).reshape(mo, 19),
+        "obs_rad": np.array([ob.radius for ob in sc.obstacles], float),
+        "omask": omask,
+        "crit": criterion_row(sc.criterion),
+        "path": pack_path(sc.reference),
+        "ref_model": np.asarray(sc.reference.model, float),
+        "cp": pack_law(sc.controller, n),
+        "law": LAWS[sc.controller.name],
+        "kappa0": initial_kappa(sc.controller).copy(),
+        "tau_max": np.asarray(arm.tau_max, float),
+        "start_desired": sc.reference.start == "desired",
+    }
