@@ -1,4 +1,4 @@
-"""``avsc.Controller``: the control law outside the simulator, one call per control period.
+"""``avsc.Controller``: the control law outside the simulator, one call per control period (planar and spatial arms).
 
 A :class:`Controller` holds only what a controller may know: the arm's
 kinematics (link lengths), the criterion, the obstacles' radii and link masks
@@ -25,11 +25,15 @@ This module sits beside the simulator, not inside ``avsc.control``, only because
 :meth:`Controller.from_scenario` packs the scenario with :func:`avsc.sim.models.build_models`
 (of whose arrays it keeps the controller's side); it imports no plant.
 
-Spatial arms.  The kinematics enter only through :func:`avsc.control.step.sense_ws`
-(``X, Xdot, Je``) and the obstacle dimension ``dim`` (2 here).  A spatial arm plugs
-in as another kinematics with its own ``sense`` kernel and ``dim = 3``;
-:meth:`Controller.step`, the state and the hold are unchanged.  Spatial arms are not
-scenarios yet (:mod:`avsc.sim.spatial_loop`), so this class is planar for now.
+Spatial arms.  :meth:`Controller.from_scenario` on a spatial scene (``panda``, ``iiwa14``,
+any MJCF/URDF arm) returns a :class:`~avsc.deploy.spatial_controller.SpatialController`:
+the same contract (``reset``, ``step``, ``state``/``set_state``, the hold, the refusals),
+with obstacles of shape (m, 3), one compiled call of
+:func:`avsc.control.spatial_deployed.spatial_controller_step` running the spatial loop's
+own :func:`avsc.control.spatial_step.spatial_control_step` (the paper's law or OSC on its
+estimated model).  There the arm's gravity compensation is the robot's firmware
+(``plant.gravity_compensation``), not the controller's: the robot adds it to the torque
+returned.  Tested against ``avsc run`` in ``tests/test_controller_spatial.py``.
 """
 from __future__ import annotations
 
