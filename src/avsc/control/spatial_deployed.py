@@ -126,7 +126,20 @@ def pack_spatial_layout(layout) -> tuple[np.ndarray, np.ndarray]:
 
 
 def views(fb: np.ndarray, ib: np.ndarray, layout) -> dict:
-    """Numpy views of the buffers, by name (the same memory the compiled step reads and writes)."""
+    """Numpy views of the buffers, by name (the same memory the compiled step reads and writes).
+
+    Parameters
+    ----------
+    fb, ib : arrays
+        The float64 and int64 buffers (:func:`pack_spatial_layout`).
+    layout : list of (str, tuple, str)
+        From :func:`spatial_layout`.
+
+    Returns
+    -------
+    dict
+        Name -> view of its shape.
+    """
     out = {}
     for i, (name, shape, kind) in enumerate(layout):
         o = int(ib[1 + 4 * i])

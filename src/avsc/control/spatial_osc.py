@@ -88,7 +88,12 @@ def new_osc_work(n):
 def osc_pose_law(gains, ref_model, J, Jdq, M, bias, grad, xs, xm, r, dq, u):
     """``u`` (n,) [N m] from the law above; allocates its scratch (:func:`osc_pose_law_ws` does not).
 
-    Parameters as :func:`osc_pose_law_ws`, without ``ws``.
+    Parameters
+    ----------
+    gains, ref_model, J, Jdq, M, bias, grad, xs, xm, r, dq : arrays
+        As :func:`osc_pose_law_ws`.
+    u : (n,) float array, out
+        Joint torques [N m].
     """
     osc_pose_law_ws(gains, ref_model, J, Jdq, M, bias, grad, xs, xm, r, dq, u, new_osc_work(dq.shape[0]))
 

@@ -254,7 +254,38 @@ def start_xm(kin, crit, q_c, q_w, obs_rad, omask, path, R_ref, start_desired, t,
 
     ``start_desired``: ``[Xd(t); Xd'(t)]`` (``reference.start = "desired"``); otherwise the
     measured extended state ``[X; Xdot]`` (eqs. 1-3) at ``q, dq`` and the sphere states.
-    Arguments as :func:`spatial_control_step`; ``sw`` and ``cw`` are overwritten.
+    Called once, from Python (it allocates).
+
+    Parameters
+    ----------
+    kin : SpatialKin
+        The arm's geometry.
+    crit : (5,) float array
+        Packed criterion.
+    q_c, q_w : (n,) float arrays
+        Posture centres [rad] and weights [1/rad^2].
+    obs_rad : (m,) float array
+        Sphere radii [m].
+    omask : (m, c) float array
+        1 where a sphere constrains a capsule.
+    path : (9,) float array
+        Packed desired position.
+    R_ref : (3, 3) float array
+        The reference orientation.
+    start_desired : bool
+        Start on the desired pose instead of on the measured state.
+    t : float
+        Start time [s].
+    q, dq : (n,) float arrays
+        Measured joint angles [rad] and rates [rad/s].
+    opos, ovel : (m, 3) float arrays
+        Sphere centres [m] and velocities [m/s] at ``t``.
+    sw : SpatialWork
+        Kinematics scratch, overwritten.
+    cw : CriterionWork
+        Criterion scratch, overwritten.
+    xm : (2n,) float array, out
+        The reference model's start ``[Xm; Xm']``.
     """
     n = q.shape[0]
     if start_desired:

@@ -94,6 +94,13 @@ class SpatialController(Controller):
         Start the reference model on the desired pose instead of on the measured state.
     max_gap : float
         Longest time between two calls [s] (default 1 s).
+
+    Notes
+    -----
+    The hold is the planar one: a non-finite torque or rate from the law (or a division by
+    zero) returns the last finite torque, zeroes the rates for that period and counts in
+    :attr:`held_count`.  ``state()["u_last"]`` is that torque after the clip (the spatial step
+    clips inside the compiled kernel, as the loop does).
     """
 
     dim = 3
