@@ -21,6 +21,7 @@ from avsc.control.spatial_obstacles import pack_obstacle, sphere_state
 from avsc.control.spatial_step import spatial_advance
 from avsc.deploy.spatial_controller import SpatialController
 from avsc.robot.load import load_arm
+from avsc.scenario.spatial import SPATIAL_LAWS
 from avsc.sim.spatial_loop import build_plant
 
 _nrt = nrt._nrt
@@ -81,6 +82,32 @@ def test_python_loop_of_controller_step_reproduces_avsc_run(name, sets):
     assert np.abs(mine - ref).max() <= 1e-12
     tau = ref[:, 14:21]
     assert np.abs(tau).max() > 0.1 and np.abs(np.diff(ref[:, :7], axis=0)).max() > 0.0  # not trivially at rest
+
+
+@pytest.mark.parametrize("law", SPATIAL_LAWS)
+def test_every_law_registered_for_spatial_arms_reproduces_avsc_run(law):
+    from avsc.control.spatial_step import LAW_CODES
+
+    assert law in LAW_CODES  # every law a spatial scenario accepts has a code in the compiled step
+    sc = load_scenario("panda", ["simulation.duration=0.2", f'controller.name="{law}"'])
+    res = simulate(sc)
+    mine, _ = _python_loop(sc)
+    assert np.abs(mine - res.block(*_ref_columns(7))).max() <= 1e-12
+
+
+def test_the_spatial_constructor_refuses_an_unknown_law_and_a_missing_estimate():
+    ctl, *_ = _ready()
+    base = {"kin": ctl._kin, "crit": ctl._v["crit"], "q_c": ctl._v["q_c"], "q_w": ctl._v["q_w"],
+            "obs_rad": ctl._v["obs_rad"], "obs_mask": ctl._v["omask"], "path": ctl._v["path"],
+            "ref_model": ctl._v["ref_model"], "R_ref": ctl._v["R_ref"], "ctrl_params": ctl._v["cp"],
+            "kappa0": np.zeros(8), "T": 1e-3}
+    assert SpatialController(law=0, **base).n == 7
+    with pytest.raises(ValueError, match=r"law: must be one of 0 \(avs\), 1 \(osc\); got 7"):
+        SpatialController(law=7, **base)
+    with pytest.raises(ValueError, match="estimate: this law needs its estimated model"):
+        SpatialController(law=1, **base)
+    with pytest.raises(ValueError, match=r"path: expected shape \(9,\)"):
+        SpatialController(law=0, **{**base, "path": np.zeros(8)})
 
 
 def _ready(name="panda", sets=()):

@@ -34,6 +34,11 @@ from .native import call_void_pp
 
 LAW_AVS, LAW_OSC = 0, 1
 """Codes of the laws registered for spatial arms (``controller.name`` ``"avs"``, ``"osc"``)."""
+LAW_CODES = {"avs": LAW_AVS, "osc": LAW_OSC}
+"""The spatial laws by ``controller.name``: a new one adds its code here and its branch in
+:func:`spatial_control_step`."""
+USES_ESTIMATE = frozenset({LAW_OSC})
+"""The codes of the laws that read the estimated model ``est`` (model-based baselines)."""
 
 
 class SpatialCtlWork(NamedTuple):
@@ -195,7 +200,7 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
             u[j] = min(tau_max[j], max(-tau_max[j], acc_j))
         for g in range(8):
             finite = finite and np.isfinite(dkappa[g])
-    else:
+    elif law == LAW_OSC:
         Mest, Jdq = cs.Mest, cs.Jdq
         for i in range(n):
             est[3][i], est[4][i] = q[i], dq[i]
@@ -216,6 +221,13 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
             s[i] = 0.0
             finite = finite and np.isfinite(u[i])
             u[i] = min(tau_max[i], max(-tau_max[i], u[i]))
+        for g in range(8):
+            dkappa[g] = 0.0
+    else:                                      # no such law: no torque, reported as not finite
+        finite = False
+        for i in range(n):
+            s[i] = 0.0
+            u[i] = 0.0
         for g in range(8):
             dkappa[g] = 0.0
     return finite

@@ -38,7 +38,7 @@ from ..control.spatial_deployed import (
 )
 from ..control.spatial_obstacles import sphere_state
 from ..control.spatial_reference import pose_input_into
-from ..control.spatial_step import LAW_AVS, LAW_OSC, SpatialCtlWork, start_xm
+from ..control.spatial_step import LAW_CODES, USES_ESTIMATE, SpatialCtlWork, start_xm
 from ..robot.spatial import SpatialKin
 from ..robot.spatial_step import SpatialWork
 from ..control.spatial_criterion import CriterionWork
@@ -74,8 +74,7 @@ class SpatialController(Controller):
     R_ref : (3, 3) array
         Desired (constant) end-effector orientation, a rotation matrix.
     law : int
-        :data:`~avsc.control.spatial_step.LAW_AVS` (the paper's law) or
-        :data:`~avsc.control.spatial_step.LAW_OSC`.
+        A code of :data:`~avsc.control.spatial_step.LAW_CODES` (0: the paper's law, 1: OSC).
     ctrl_params : array
         The paper's law's packed parameters (:func:`avsc.sim.spatial_models.pack_law`).
     kappa0 : (8,) array
@@ -116,10 +115,11 @@ class SpatialController(Controller):
         if not (math.isfinite(T) and T > 0.0):
             raise ValueError(f"T: must be a positive period [s]; got {T}")
         law = int(law)
-        if law not in (LAW_AVS, LAW_OSC):
-            raise ValueError(f"law: must be {LAW_AVS} (avs) or {LAW_OSC} (osc); got {law}")
-        if law == LAW_OSC and estimate is None:
-            raise ValueError("estimate: OSC needs its estimated model (avsc.sim.spatial_models.estimated_model)")
+        if law not in LAW_CODES.values():
+            allowed = ", ".join(f"{c} ({nm})" for nm, c in LAW_CODES.items())
+            raise ValueError(f"law: must be one of {allowed}; got {law}")
+        if law in USES_ESTIMATE and estimate is None:
+            raise ValueError("estimate: this law needs its estimated model (avsc.sim.spatial_models.estimated_model)")
         obs_rad = np.ascontiguousarray(obs_rad, dtype=float).reshape(-1)
         m, c = obs_rad.shape[0], kin.cap_link.shape[0]
         self.n, self.m, self.T, self.max_gap = n, m, float(T), float(max_gap)
@@ -142,7 +142,7 @@ class SpatialController(Controller):
             model["tau_max"] = np.full(n, np.inf)
         # OSC's estimated model: its arrays are MuJoCo's own (addresses in est.ptr); the paper's law gets dummies
         i64 = np.int64
-        if law == LAW_OSC:
+        if law in USES_ESTIMATE:
             est, alive = estimate
             self._est_alive = (est, alive)
         else:
@@ -202,7 +202,7 @@ class SpatialController(Controller):
         cs = controller_side(sc, arm)
         n = arm.n
         del arm                                   # only its controller-side arrays are kept
-        estimate = estimated_model(sc, n) if cs["law"] == LAW_OSC else None
+        estimate = estimated_model(sc, n) if cs["law"] in USES_ESTIMATE else None
         return cls(kin=cs["kin"], crit=cs["crit"], q_c=cs["q_c"], q_w=cs["q_w"], obs_rad=cs["obs_rad"],
                    obs_mask=cs["omask"], path=cs["path"], ref_model=cs["ref_model"], R_ref=cs["R_ref"],
                    law=cs["law"], ctrl_params=cs["cp"], kappa0=cs["kappa0"], T=sc.simulation.control_period,

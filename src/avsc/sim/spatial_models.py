@@ -15,7 +15,7 @@ from ..control.native import mj_function_address
 from ..control.spatial_criterion import posture_from_limits
 from ..control.spatial_obstacles import pack_obstacle
 from ..control.spatial_reference import pack_path
-from ..control.spatial_step import LAW_AVS, LAW_OSC
+from ..control.spatial_step import LAW_CODES
 from ..robot.spatial_step import new_work, pose_kinematics_into
 
 
@@ -49,7 +49,7 @@ def pack_law(ct, n: int) -> np.ndarray:
     return cp
 
 
-LAWS = {"avs": LAW_AVS, "osc": LAW_OSC}
+LAWS = LAW_CODES
 """The laws the spatial loop runs, by ``controller.name``."""
 
 
