@@ -15,6 +15,10 @@ steps per period, stepped by address from compiled code as the planar MuJoCo eng
 4. MuJoCo advances over the period with ``u`` held; the reference model (RK4) and
    ``kappa_hat`` (forward Euler, clamped at 0) advance by ``T``.
 
+Steps 2-3 and the advance of step 4 (everything but the plant) are one compiled function,
+:func:`avsc.control.spatial_step.spatial_control_step` and
+:func:`~avsc.control.spatial_step.spatial_advance`, which :class:`avsc.Controller` calls too.
+
 Gravity compensation (``plant.gravity_compensation``) stands for the arm's firmware:
 MuJoCo's ``gravcomp`` on every body of the arm file, never on the payload body
 (``robot.payload_mass`` at the end effector), which no controller knows.  The
@@ -24,52 +28,19 @@ controller side reads only ``kin`` (geometry), the measured state and the refere
 # shapes); its code is about 300 lines, which read as one piece.
 from __future__ import annotations
 
-import ctypes
-from pathlib import Path
-
 import numpy as np
 from numba import njit
 
-from ..control.controllers.avs import avs_law, avs_param_size
-from ..control.spatial_criterion import criterion_into, new_criterion_work, posture_from_limits
-from ..control.spatial_obstacles import pack_obstacle, sphere_state
-from ..control.spatial_osc import osc_pose_law
-from ..control.spatial_reference import desired_pose_into, pack_path, pose_input_into, pose_reference_step
-from ..robot.spatial_step import new_work, pose_kinematics_into
-from .engines.native import call_void_pp
+from ..control.native import call_void_pp, mj_function_address
+from ..control.spatial_criterion import new_criterion_work
+from ..control.spatial_obstacles import sphere_state
+from ..control.spatial_osc import new_osc_work
+from ..control.spatial_step import SpatialCtlWork, spatial_advance, spatial_control_step, start_xm
+from ..robot.spatial_step import new_work
+from .spatial_models import LAWS, controller_side, estimated_model, pack_law  # noqa: F401 (re-exported)
 from .models import spatial_columns  # noqa: F401 (re-exported: the header lives with the planar one)
 
 STATUS_OK, STATUS_NONFINITE, STATUS_SPEED = 0, 1, 2
-
-
-def pack_law(ct, n: int) -> np.ndarray:
-    """Packed parameters of :func:`avsc.control.controllers.avs.avs_law` on a spatial arm.
-
-    ``Lambda1`` (scalar or n), ``alpha, w, beta`` (1 or 8), ``K3bar = [diag(Kp) | diag(Kd)]``
-    from ``controller.K3_diagonal`` over the groups position (3), orientation (3), h (n - 6);
-    ``K1bar = K2bar = K4bar = 0``; ``phi = boundary_layer``.
-
-    Parameters
-    ----------
-    ct : avsc.scenario.Controller
-        The validated ``controller`` table of the scenario.
-    n : int
-        Number of joints (``n >= 6``).
-
-    Returns
-    -------
-    float array
-        The packed parameters, :func:`~avsc.control.controllers.avs.avs_param_size` ``(n)`` long.
-    """
-    lam = np.asarray(ct.Lambda1, float) * np.ones(n)
-    g = ct.K3_diagonal
-    groups = np.array([0] * 3 + [1] * 3 + [2] * (n - 6))
-    K3 = np.hstack([np.diag(np.asarray(g[:3])[groups]), np.diag(np.asarray(g[3:])[groups])])
-    eight = [np.asarray(v, float) * np.ones(8) for v in (ct.alpha, ct.w, ct.beta)]
-    cp = np.concatenate([np.diag(lam).ravel(), *eight, np.zeros(n), np.zeros(2 * n * n), K3.ravel(),
-                         np.zeros(n * n), np.array([ct.boundary_layer, 0.0, 1.0])])
-    assert cp.size == avs_param_size(n)
-    return cp
 
 
 @njit(cache=True)
@@ -158,15 +129,12 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
     c = kin.cap_link.shape[0]
     T, log_every, substeps, vmax = loopset[0], int(loopset[1]), int(loopset[2]), loopset[3]
     q, dq = np.empty(n), np.empty(n)
-    xs = np.zeros(2 * n)
-    r, Xd, dXd, ddXd = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    dkappa = np.zeros(8)
-    ustar, s, u = np.empty(n), np.empty(n), np.empty(n)
-    Je = np.empty((n, n))
+    cs = SpatialCtlWork(np.zeros(2 * n), np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n), np.empty(n),
+                        np.empty(n), np.empty(n), np.empty(n), np.zeros(8), np.zeros((n, n)), np.zeros(6),
+                        new_osc_work(n))
+    xs, r, Xd, s, u, dkappa = cs.xs, cs.r, cs.Xd, cs.s, cs.u, cs.dkappa
     opos, ovel = np.empty((m, 3)), np.empty((m, 3))
     law = int(loopset[4])
-    Mest = np.zeros((n, n))
-    Jdq = np.zeros(6)
     n_log = 0
     for k in range(k0, k1):
         t = k * T
@@ -174,54 +142,9 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
             sphere_state(obs_rows[j], t, opos[j], ovel[j])
         for i in range(n):
             q[i], dq[i] = qpos[i], qvel[i]
-        pose_kinematics_into(kin, q, dq, R_ref, sw)
-        criterion_into(kin, sw, q, opos, obs_rad, omask, crit, q_c, q_w, cw)
-        for a in range(6):
-            xs[a] = sw.x[a]
-            v = 0.0
-            for j in range(n):
-                Je[a, j] = sw.J[a, j]
-                v += sw.J[a, j] * dq[j]
-            xs[n + a] = v
-        xs[6] = cw.h0[0]
-        v = 0.0
-        for j in range(n):
-            Je[6, j] = cw.dh0[j]
-            v += cw.dh0[j] * dq[j]
-        for jo in range(m):
-            for a in range(3):
-                v += cw.dh0_dxo[jo, a] * ovel[jo, a]
-        xs[n + 6] = v
-        pose_input_into(path, ref_model, t, r, Xd, dXd, ddXd)
+        spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref_model, R_ref, tau_max, est,
+                             t, q, dq, opos, ovel, xm, kappa, sw, cw, cs)
         e2 = 0.0
-        if law == 0:
-            avs_law(cp, xs, xm, r, kappa, ustar, dkappa, s)
-            for j in range(n):
-                acc_j = 0.0
-                for a in range(n):
-                    acc_j += Je[a, j] * ustar[a]
-                u[j] = min(tau_max[j], max(-tau_max[j], acc_j))
-        else:
-            for i in range(n):
-                est[3][i], est[4][i] = q[i], dq[i]
-            call_void_pp(est[0], est[1], est[2])
-            eM, rowadr, rownnz, colind = est[5], est[7], est[8], est[9]
-            for i in range(n):
-                for kk in range(rownnz[i]):
-                    ad = rowadr[i] + kk
-                    Mest[i, colind[ad]] = eM[ad]
-                    Mest[colind[ad], i] = eM[ad]
-            for a in range(6):
-                v = 0.0
-                for j in range(n):
-                    v += sw.Jd[a, j] * dq[j]
-                Jdq[a] = v
-            osc_pose_law(est[10], ref_model, sw.J[:6], Jdq, Mest, est[6], cw.grad, xs, xm, r, dq, u)
-            for i in range(n):
-                s[i] = 0.0
-                u[i] = min(tau_max[i], max(-tau_max[i], u[i]))
-            for g in range(8):
-                dkappa[g] = 0.0
         if k % log_every == 0:
             row = log[n_log]
             n_log += 1
@@ -263,9 +186,7 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
                 mocap_pos[jo, a] = opos[jo, a]
         for _ in range(substeps):
             call_void_pp(step_fn, m_addr, d_addr)
-        pose_reference_step(path, ref_model, t, T, xm, r, rws)
-        for g in range(8):
-            kappa[g] = max(0.0, kappa[g] + T * dkappa[g])
+        spatial_advance(path, ref_model, t, T, xm, kappa, dkappa, r, rws)
         for i in range(n):
             if not (np.isfinite(qpos[i]) and np.isfinite(qvel[i])):
                 return STATUS_NONFINITE, k + 1, n_log, i
@@ -331,64 +252,6 @@ def build_plant(sc, arm):
     return m, mujoco.MjData(m)
 
 
-def _mj_address(name: str = "mj_step") -> int:
-    import mujoco
-
-    lib = ctypes.CDLL(str(sorted(Path(mujoco.__file__).parent.glob("libmujoco.so*"))[0]))
-    return ctypes.cast(getattr(lib, name), ctypes.c_void_p).value
-
-
-LAWS = {"avs": 0, "osc": 1}
-"""The laws the spatial loop runs, by ``controller.name``."""
-
-
-def estimated_model(sc, n: int):
-    """OSC's own model: ``(tuple for the kernel, keep-alive objects)``; a dummy for the paper's law.
-
-    The estimate is the arm's file compiled on its own: the nominal robot, every body's mass and
-    inertia times ``estimate.mass_scale``, without the payload, and without gravity when the arm's
-    firmware compensates it.  It never reads the plant's model.
-
-    Parameters
-    ----------
-    sc : avsc.scenario.Scenario
-        A validated spatial scenario (``controller``, ``estimate.mass_scale``, ``robot``).
-    n : int
-        Number of joints.
-
-    Returns
-    -------
-    est : tuple
-        ``(fwd_fn, em_addr, ed_addr, e_qpos, e_qvel, e_M, e_bias, rowadr, rownnz, colind, gains)``
-        as :func:`run_spatial_chunk` reads it; ``gains = [Kp [1/s^2], Kv [1/s], D [N m s/rad]]``.
-    keep_alive : tuple
-        The estimated ``mjModel`` and ``mjData`` whose addresses ``est`` holds (empty for the
-        paper's law); keep it referenced while ``est`` is used.
-    """
-    i64 = np.int64
-    if sc.controller.name != "osc":
-        z, zi = np.zeros(n), np.zeros(n, i64)
-        return (0, 0, 0, z, z, np.zeros(1), z, zi, zi, zi, np.zeros(3)), ()
-    import mujoco
-
-    from ..robot.load import load_arm
-
-    rb = sc.robot
-    arm = load_arm(rb.model, joints=rb.joints, end_effector=rb.end_effector, capsules=rb.capsules,
-                   capsule_radius=rb.capsule_radius, package_paths=rb.package_paths)
-    em = arm.model
-    em.body_mass[:] *= sc.estimate.mass_scale
-    em.body_inertia[:] *= sc.estimate.mass_scale
-    if sc.plant.gravity_compensation:
-        em.opt.gravity[:] = 0.0
-    ed = mujoco.MjData(em)
-    ct = sc.controller
-    est = (_mj_address("mj_forward"), em._address, ed._address, ed.qpos, ed.qvel, ed.M, ed.qfrc_bias,
-           np.asarray(em.M_rowadr, i64), np.asarray(em.M_rownnz, i64), np.asarray(em.M_colind, i64),
-           np.array([ct.osc_Kp, ct.osc_Kv, ct.osc_null_damping]))
-    return est, (em, ed)
-
-
 def simulate_spatial(sc, *, progress=None, on_chunk=None, keep: bool = True, chunk_rows: int = 1000):
     """Simulate a validated spatial scenario; arguments and result as :func:`avsc.sim.simulate.simulate`.
 
@@ -415,7 +278,6 @@ def simulate_spatial(sc, *, progress=None, on_chunk=None, keep: bool = True, chu
 
     from ..robot.load import load_arm
     from ..results.result import Result
-    from .models import criterion_row
     from .simulate import MAX_CHUNK_STEPS, drive_chunks
 
     rb = sc.robot
@@ -426,55 +288,33 @@ def simulate_spatial(sc, *, progress=None, on_chunk=None, keep: bool = True, chu
     q0, dq0 = np.asarray(rb.q0, float), np.asarray(rb.dq0, float)
     d.qpos[:], d.qvel[:] = q0, dq0
     mujoco.mj_forward(m, d)
-    kin = arm.kin
+    cs = controller_side(sc, arm)
+    kin, R_ref, obs_rows, obs_rad, omask, crit, path, ref_model = (
+        cs[k] for k in ("kin", "R_ref", "obs_rows", "obs_rad", "omask", "crit", "path", "ref_model"))
+    q_c, q_w, cp = cs["q_c"], cs["q_w"], cs["cp"]
     sw = new_work(kin)
-    pose_kinematics_into(kin, q0, dq0, np.eye(3), sw)
-    R_ref = sw.R[n].copy()                     # the constant desired orientation: the start one
-    c = kin.cap_link.shape[0]
-    cw = new_criterion_work(n, mo, c)
-    q_c, q_w = posture_from_limits(arm.q_min, arm.q_max)
-    obs_rows = np.array([pack_obstacle(ob) for ob in sc.obstacles]).reshape(mo, 19)
-    obs_rad = np.array([ob.radius for ob in sc.obstacles], float)
-    omask = np.zeros((mo, c))
-    for j, ob in enumerate(sc.obstacles):
-        for l in range(c):
-            omask[j, l] = 1.0 if kin.cap_link[l] + 1 in ob.links else 0.0
-    crit = criterion_row(sc.criterion)
-    path = pack_path(sc.reference)
-    ref_model = np.asarray(sc.reference.model, float)
+    cw = new_criterion_work(n, mo, kin.cap_link.shape[0])
     xm = np.zeros(2 * n)
-    if sc.reference.start == "desired":
-        Xd, dXd, dd = np.zeros(n), np.zeros(n), np.zeros(n)
-        desired_pose_into(path, 0.0, Xd, dXd, dd)
-        xm[:n], xm[n:] = Xd, dXd
-    else:                                      # the robot's own extended state at t = 0
-        opos, ovel = np.zeros((mo, 3)), np.zeros((mo, 3))
-        from ..control.spatial_obstacles import sphere_state as _ss
-        for j in range(mo):
-            _ss(obs_rows[j], 0.0, opos[j], ovel[j])
-        pose_kinematics_into(kin, q0, dq0, R_ref, sw)
-        criterion_into(kin, sw, q0, opos, obs_rad, omask, crit, q_c, q_w, cw)
-        xm[:6], xm[6] = sw.x[:6], cw.h0[0]
-        xm[n:n + 6] = sw.J @ dq0
-        xm[n + 6] = cw.dh0 @ dq0 + float(np.sum(cw.dh0_dxo * ovel))
-    from ..control.controllers import initial_kappa
-
-    kappa = initial_kappa(sc.controller).copy()
+    opos, ovel = np.zeros((mo, 3)), np.zeros((mo, 3))
+    for j in range(mo):
+        sphere_state(obs_rows[j], 0.0, opos[j], ovel[j])
+    start_xm(kin, crit, q_c, q_w, obs_rad, omask, path, R_ref, cs["start_desired"], 0.0, q0, dq0, opos, ovel,
+             sw, cw, xm)
+    kappa = cs["kappa0"].copy()
     u_prev, acc = np.zeros(n), np.zeros(2)
     rws = np.zeros((10, 2 * n))
-    cp = pack_law(sc.controller, n)
     sim = sc.simulation
-    loopset = np.array([sim.control_period, sim.log_every, sim.plant_substeps, sim.max_joint_speed,
-                        LAWS[sc.controller.name]], float)
+    loopset = np.array([sim.control_period, sim.log_every, sim.plant_substeps, sim.max_joint_speed, cs["law"]],
+                       float)
     est, _alive = estimated_model(sc, n)
     cols = spatial_columns(n, mo)
     buf = np.zeros((chunk_rows, len(cols)))
     chunk_steps = min(chunk_rows * sim.log_every, MAX_CHUNK_STEPS)
-    step_fn = _mj_address()
+    step_fn = mj_function_address()
 
     def advance(k0: int, k1: int, out: np.ndarray):
         return run_spatial_chunk(
-            k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask, path, ref_model, R_ref, arm.tau_max,
+            k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask, path, ref_model, R_ref, cs["tau_max"],
             loopset, step_fn, m._address, d._address, d.qpos, d.qvel, d.ctrl, d.mocap_pos,
             xm, kappa, u_prev, acc, sw, cw, rws, out, est)
 
