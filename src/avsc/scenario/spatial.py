@@ -13,7 +13,8 @@ from __future__ import annotations
 DEFAULT_K3_DIAGONAL = [1500.0, 60.0, 5.0, 80.0, 4.0, 0.5]
 """Hand-chosen stiffness and damping for a 17 kg arm at 1 kHz: position, orientation, h."""
 
-SPATIAL_LAWS = ("avs", "osc")
+SPATIAL_LAWS = ("avs", "computed-torque", "osc")
+"""The laws the spatial loop runs (:data:`avsc.sim.spatial_loop.LAWS`)."""
 
 
 def _set(sc, table: str, **update) -> None:
@@ -100,10 +101,24 @@ def resolve_spatial(sc) -> None:
         for i, x in enumerate(v):
             if abs(x) > 1e3:
                 problems.append(f"robot.{key}[{i}]: must be within [-1000, 1000]; got {x}")
-    for key in ("viscous_friction", "coulomb_friction", "torque_limits"):
+    for key in ("viscous_friction", "coulomb_friction"):
         if getattr(rb, key):
             problems.append(f"robot.{key}: not for spatial arms (the model file holds damping and "
-                            f"torque limits)")
+                            f"friction)")
+    # robot.torque_limits (the saturation fault): one number or one per joint, within the motors'
+    # own limits, which the plant applies anyway; resolved to n entries
+    lim = list(rb.torque_limits)
+    if len(lim) == 1:
+        lim = lim * n
+    if lim and len(lim) != n:
+        problems.append(f"robot.torque_limits: needs {n} entries, one per joint of {arm.name}, or one number; "
+                        f"got {len(lim)}")
+    elif lim:
+        for i, (x, top) in enumerate(zip(lim, arm.tau_max)):
+            if not 0.0 < x <= top:
+                problems.append(f"robot.torque_limits[{i}]: must be > 0 and <= {top:g} N m (the motor's own "
+                                f"limit in {arm.name}); got {x}")
+                break
     for j, ob in enumerate(sc.obstacles):
         if len(ob.position) != 3:
             problems.append(f"obstacles.{j}.position: needs 3 entries [m] on a spatial arm; got {len(ob.position)}")
@@ -138,16 +153,13 @@ def resolve_spatial(sc) -> None:
     for i, x in enumerate(ct.K3_diagonal):
         if not 0.0 <= x <= 1e8:
             problems.append(f"controller.K3_diagonal[{i}]: must be >= 0 and <= 1e8; got {x}")
-    f = sc.faults
-    if f.q_noise_std or f.dq_noise_std or f.drop_probability or f.delay_samples or f.failed_joint:
-        problems.append("faults: not yet supported on spatial arms (leave the [faults] table at its defaults)")
     if "engine" in sc.plant.model_fields_set and sc.plant.engine != "mujoco":
         problems.append(f'plant.engine: spatial arms run on "mujoco"; got "{sc.plant.engine}"')
     if problems:
         raise ValueError("; ".join(problems))
     object.__setattr__(sc, "obstacles", [ob if len(ob.velocity) == 3 else ob.model_copy(update={"velocity": [0.0] * 3})
                                          for ob in sc.obstacles])
-    _set(sc, "robot", joints=list(arm.joints), end_effector=arm.end_effector,
+    _set(sc, "robot", joints=list(arm.joints), end_effector=arm.end_effector, torque_limits=[float(x) for x in lim],
          q0=list(rb.q0) or [float(v) for v in arm.q_home], dq0=list(rb.dq0) or [0.0] * n)
     if not ct.K3_diagonal:
         _set(sc, "controller", K3_diagonal=list(DEFAULT_K3_DIAGONAL))

@@ -3,16 +3,20 @@
 Per control period ``T`` (time ``t = kT``; zero-order hold, ``plant_substeps`` MuJoCo
 steps per period, stepped by address from compiled code as the planar MuJoCo engine is):
 
-1. sphere states at ``t`` (:mod:`avsc.control.spatial_obstacles`); measure ``q, dq``;
+1. sphere states at ``t`` (:mod:`avsc.control.spatial_obstacles`); measure ``q, dq`` (with
+   the noise of ``[faults]``; a dropped sample skips step 3 and holds the last torque);
 2. kinematics (:func:`~avsc.robot.spatial_step.pose_kinematics_into`) and the criterion
    (:func:`~avsc.control.spatial_criterion.criterion_into`, ``Omega`` scaled by
    ``criterion.h_scale``); the extended state (eqs. 1-3) ``X = [p; r; h]``,
    ``Je = [J; dh/dq]``, ``Xdot = [J dq; dh/dq dq + dh/dxo . dxo]``;
 3. the reference input ``r(t)`` of the reference model (eq. 8,
    :mod:`avsc.control.spatial_reference`), the law (13)-(16)
-   (:func:`avsc.control.controllers.avs.avs_law`) and ``u = Je^T u*`` (eq. 2), clipped
-   to the model's torque limits;
-4. MuJoCo advances over the period with ``u`` held; the reference model (RK4) and
+   (:func:`avsc.control.controllers.avs.avs_law`) and ``u = Je^T u*`` (eq. 2); or a baseline
+   on its own estimated model (:mod:`avsc.control.spatial_osc`, :mod:`avsc.control.spatial_ct`);
+   a commanded torque above ``simulation.max_torque`` stops the run before it is applied;
+   the torque is delayed, clipped to the motors' (or ``robot.torque_limits``') limits and cut
+   on a failed actuator as ``[faults]`` says (:mod:`avsc.sim.faults`);
+4. MuJoCo advances over the period with the torque held; the reference model (RK4) and
    ``kappa_hat`` (forward Euler, clamped at 0) advance by ``T``.
 
 Gravity compensation (``plant.gravity_compensation``) stands for the arm's firmware:
@@ -32,14 +36,17 @@ from numba import njit
 
 from ..control.controllers.avs import avs_law, avs_param_size
 from ..control.spatial_criterion import criterion_into, new_criterion_work, posture_from_limits
+from ..control.spatial_ct import DRIFT_STEP as CT_DRIFT_STEP
+from ..control.spatial_ct import extended_drift_into, spatial_ct_law
 from ..control.spatial_obstacles import pack_obstacle, sphere_state
 from ..control.spatial_osc import osc_pose_law
 from ..control.spatial_reference import desired_pose_into, pack_path, pose_input_into, pose_reference_step
 from ..robot.spatial_step import new_work, pose_kinematics_into
 from .engines.native import call_void_pp
+from .faults import hash_normal, sample_dropped
 from .models import spatial_columns  # noqa: F401 (re-exported: the header lives with the planar one)
 
-STATUS_OK, STATUS_NONFINITE, STATUS_SPEED = 0, 1, 2
+STATUS_OK, STATUS_NONFINITE, STATUS_SPEED, STATUS_TORQUE = 0, 1, 2, 3
 
 
 def pack_law(ct, n: int) -> np.ndarray:
@@ -75,14 +82,21 @@ def pack_law(ct, n: int) -> np.ndarray:
 @njit(cache=True)
 def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask, path, ref_model, R_ref,
                       tau_max, loopset, step_fn, m_addr, d_addr, qpos, qvel, ctrl, mocap_pos,
-                      xm, kappa, u_prev, acc, sw, cw, rws, log, est):
+                      xm, kappa, u_prev, uh, acc, sw, cw, sw2, cw2, rws, log, est):
     """Control periods ``k0 <= k < k1``; logged rows into ``log``.  Returns ``(status, k_end, n_log, bad)``.
 
-    ``loopset = [T, log_every, substeps, max_speed, law]`` (law 0: the paper's, 1: OSC); ``xm`` (2n,),
-    ``kappa`` (8,), ``u_prev`` (n,) and ``acc`` (2,) ``[energy, torque variation]`` are the state carried
-    between chunks.  ``est = (fwd_fn, em_addr, ed_addr, e_qpos, e_qvel, e_M, e_bias, rowadr, rownnz,
-    colind, gains)`` is OSC's own *estimated* model (a separate MuJoCo model and data, never the
-    plant's): ``mj_forward`` of it at the measured state gives its mass matrix (CSR) and bias forces.
+    ``loopset`` packs the settings (:func:`pack_loopset`; law 0: the paper's, 1: OSC, 2: computed
+    torque); ``xm`` (2n,), ``kappa`` (8,), ``u_prev`` (n,), ``uh`` (2, n) and ``acc`` (2,)
+    ``[energy, torque variation]`` are the state carried between chunks.  ``est = (fwd_fn, em_addr,
+    ed_addr, e_qpos, e_qvel, e_M, e_bias, rowadr, rownnz, colind, gains)`` is the model-based laws'
+    own *estimated* model (a separate MuJoCo model and data, never the plant's): ``mj_forward`` of it
+    at the measured state gives its mass matrix (CSR) and bias forces.
+
+    The faults of :mod:`avsc.sim.faults` act as on the planar loop: noise on the measured
+    ``q, dq`` (the log keeps the true state), dropped samples (the last commanded torque held,
+    ``kappa_hat`` frozen), a one-sample delay, the motors' torque limits and a failed actuator.
+    A commanded torque above ``max_torque`` (or not finite) stops the run before it is applied
+    (``STATUS_TORQUE``), as :func:`avsc.sim.loop.check_torque` does.
 
     Parameters
     ----------
@@ -110,9 +124,11 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
     R_ref : (3, 3) float array
         The reference orientation (the start one).
     tau_max : (n,) float array
-        Torque limits [N m]; the torques are clipped to ``[-tau_max, tau_max]``.
-    loopset : (5,) float array
-        ``[T [s], log_every, substeps, max_speed [rad/s], law]``.
+        Torque limits [N m]; the applied torques are clipped to ``[-tau_max, tau_max]``.
+    loopset : (13,) float array
+        ``[T [s], log_every, substeps, max_speed [rad/s], law, max_torque [N m], q_std [rad],
+        dq_std [rad/s], p_drop, delay (0/1), failed joint (0-based, -1 none), t_fail [s], seed]``
+        (:func:`pack_loopset`).
     step_fn : int
         Address of MuJoCo's ``mj_step``.
     m_addr, d_addr : int
@@ -128,26 +144,32 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
     kappa : (8,) float array, in/out
         Adaptive gains ``kappa_hat`` (eq. 16).
     u_prev : (n,) float array, in/out
-        The previous period's torque [N m].
+        The previous period's applied torque [N m].
+    uh : (2, n) float array, in/out
+        The last commanded torque (held over a dropped sample) and the one pending under a
+        one-sample delay [N m].
     acc : (2,) float array, in/out
         Running ``[energy [N^2 m^2 s], torque variation [N m]]``.
     sw : SpatialWork
         Kinematics scratch (:func:`avsc.robot.spatial_step.new_work`).
     cw : CriterionWork
         Criterion scratch (:func:`~avsc.control.spatial_criterion.new_criterion_work`).
+    sw2, cw2 : SpatialWork, CriterionWork
+        Second scratch pair: computed torque's drift, and the true state logged under noise.
     rws : (10, 2n) float array
         Reference-model scratch (:func:`~avsc.control.spatial_reference.pose_reference_step`).
     log : (rows, ncol) float array, out
         Logged rows (columns of :func:`spatial_columns`), every ``log_every`` periods.
     est : tuple
-        OSC's estimated model (above; :func:`estimated_model`).
+        The model-based laws' estimated model (above; :func:`estimated_model`).
 
     Returns
     -------
     status : int
-        ``STATUS_OK``, ``STATUS_NONFINITE`` or ``STATUS_SPEED``.
+        ``STATUS_OK``, ``STATUS_NONFINITE``, ``STATUS_SPEED`` or ``STATUS_TORQUE``.
     k_end : int
-        The period after the last one run.
+        The period after the last one run (for ``STATUS_TORQUE``: the period whose torque was
+        not applied).
     n_log : int
         Rows written to ``log``.
     bad : int
@@ -157,16 +179,21 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
     m = obs_rows.shape[0]
     c = kin.cap_link.shape[0]
     T, log_every, substeps, vmax = loopset[0], int(loopset[1]), int(loopset[2]), loopset[3]
+    law, max_torque = int(loopset[4]), loopset[5]
+    q_std, dq_std, p_drop, delay = loopset[6], loopset[7], loopset[8], loopset[9] != 0.0
+    failed, t_fail, seed = int(loopset[10]), loopset[11], int(loopset[12])
+    noisy = q_std > 0.0 or dq_std > 0.0
+    u_hold, u_pending = uh[0], uh[1]
     q, dq = np.empty(n), np.empty(n)
     xs = np.zeros(2 * n)
     r, Xd, dXd, ddXd = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     dkappa = np.zeros(8)
-    ustar, s, u = np.empty(n), np.empty(n), np.empty(n)
+    ustar, s, u, tau = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     Je = np.empty((n, n))
     opos, ovel = np.empty((m, 3)), np.empty((m, 3))
-    law = int(loopset[4])
     Mest = np.zeros((n, n))
     Jdq = np.zeros(6)
+    drift, qs, os_ = np.zeros(n), np.empty(n), np.empty((m, 3))
     n_log = 0
     for k in range(k0, k1):
         t = k * T
@@ -174,6 +201,11 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
             sphere_state(obs_rows[j], t, opos[j], ovel[j])
         for i in range(n):
             q[i], dq[i] = qpos[i], qvel[i]
+        if noisy:                              # the controller sees q + q_std z, dq + dq_std z (sim.faults)
+            for i in range(n):
+                q[i] += q_std * hash_normal(seed, k, i)
+                dq[i] += dq_std * hash_normal(seed, k, n + i)
+        dropped = sample_dropped(seed, k, n, p_drop)
         pose_kinematics_into(kin, q, dq, R_ref, sw)
         criterion_into(kin, sw, q, opos, obs_rad, omask, crit, q_c, q_w, cw)
         for a in range(6):
@@ -194,14 +226,19 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
         xs[n + 6] = v
         pose_input_into(path, ref_model, t, r, Xd, dXd, ddXd)
         e2 = 0.0
-        if law == 0:
+        if dropped:                            # no sample: the last torque is held, kappa_hat frozen
+            for j in range(n):
+                u[j] = u_hold[j]
+            for g in range(8):
+                dkappa[g] = 0.0
+        elif law == 0:
             avs_law(cp, xs, xm, r, kappa, ustar, dkappa, s)
             for j in range(n):
                 acc_j = 0.0
                 for a in range(n):
                     acc_j += Je[a, j] * ustar[a]
-                u[j] = min(tau_max[j], max(-tau_max[j], acc_j))
-        else:
+                u[j] = acc_j
+        else:                                  # the model-based laws, on the estimated model
             for i in range(n):
                 est[3][i], est[4][i] = q[i], dq[i]
             call_void_pp(est[0], est[1], est[2])
@@ -211,28 +248,52 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
                     ad = rowadr[i] + kk
                     Mest[i, colind[ad]] = eM[ad]
                     Mest[colind[ad], i] = eM[ad]
-            for a in range(6):
-                v = 0.0
-                for j in range(n):
-                    v += sw.Jd[a, j] * dq[j]
-                Jdq[a] = v
-            osc_pose_law(est[10], ref_model, sw.J[:6], Jdq, Mest, est[6], cw.grad, xs, xm, r, dq, u)
+            if law == 1:
+                for a in range(6):
+                    v = 0.0
+                    for j in range(n):
+                        v += sw.Jd[a, j] * dq[j]
+                    Jdq[a] = v
+                osc_pose_law(est[10], ref_model, sw.J[:6], Jdq, Mest, est[6], cw.grad, xs, xm, r, dq, u)
+            else:
+                extended_drift_into(kin, R_ref, sw.Jd, q, dq, opos, ovel, obs_rad, omask, crit, q_c, q_w,
+                                    CT_DRIFT_STEP, sw2, cw2, qs, os_, drift)
+                spatial_ct_law(est[10], ref_model, Je, drift, Mest, est[6], xs, xm, r, u)
             for i in range(n):
                 s[i] = 0.0
-                u[i] = min(tau_max[i], max(-tau_max[i], u[i]))
             for g in range(8):
                 dkappa[g] = 0.0
+        if not dropped:
+            for j in range(n):
+                u_hold[j] = u[j]
+        # actuation (sim.faults): one-sample delay, the motors' limits, a failed actuator; then held
+        for j in range(n):
+            if delay:
+                tj = u_pending[j]
+                u_pending[j] = u[j]
+            else:
+                tj = u[j]
+            tau[j] = min(tau_max[j], max(-tau_max[j], tj))
+            if j == failed and t >= t_fail:
+                tau[j] = 0.0
         if k % log_every == 0:
+            lw, lc = sw, cw                    # the logged state is the true one
+            if noisy:
+                for i in range(n):
+                    qs[i], drift[i] = qpos[i], qvel[i]
+                pose_kinematics_into(kin, qs, drift, R_ref, sw2)
+                criterion_into(kin, sw2, qs, opos, obs_rad, omask, crit, q_c, q_w, cw2)
+                lw, lc = sw2, cw2
             row = log[n_log]
             n_log += 1
             row[0] = t
             for i in range(n):
-                row[1 + i], row[1 + n + i], row[1 + 2 * n + i] = q[i], dq[i], u[i]
+                row[1 + i], row[1 + n + i], row[1 + 2 * n + i] = qpos[i], qvel[i], tau[i]
             o = 1 + 3 * n
             for a in range(3):
-                row[o + a], row[o + 3 + a], row[o + 6 + a], row[o + 9 + a] = sw.x[a], Xd[a], xm[a], sw.x[3 + a]
-                e2 += sw.x[3 + a] * sw.x[3 + a]
-            row[o + 12], row[o + 13] = np.sqrt(e2), xs[6]
+                row[o + a], row[o + 3 + a], row[o + 6 + a], row[o + 9 + a] = lw.x[a], Xd[a], xm[a], lw.x[3 + a]
+                e2 += lw.x[3 + a] * lw.x[3 + a]
+            row[o + 12], row[o + 13] = np.sqrt(e2), lc.h0[0]
             o += 14
             for i in range(n):
                 row[o + i] = s[i]
@@ -250,14 +311,17 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
                 for l in range(c):
                     li = kin.cap_link[l]
                     if li >= 0:
-                        row[o + jo * n + li] = min(row[o + jo * n + li], cw.clear[jo, l])
+                        row[o + jo * n + li] = min(row[o + jo * n + li], lc.clear[jo, l])
             o += m * n
             row[o], row[o + 1] = acc[0], acc[1]
+        for j in range(n):                     # the torque guard: stop before an exploding torque is applied
+            if not abs(u[j]) <= max_torque:    # (also catches NaN)
+                return STATUS_TORQUE, k, n_log, j
         for j in range(n):
-            acc[0] += T * u[j] * u[j]
-            acc[1] += abs(u[j] - u_prev[j])
-            u_prev[j] = u[j]
-            ctrl[j] = u[j]
+            acc[0] += T * tau[j] * tau[j]
+            acc[1] += abs(tau[j] - u_prev[j])
+            u_prev[j] = tau[j]
+            ctrl[j] = tau[j]
         for jo in range(m):
             for a in range(3):
                 mocap_pos[jo, a] = opos[jo, a]
@@ -276,6 +340,27 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
             if abs(qvel[i]) > vmax:
                 return STATUS_SPEED, k + 1, n_log, i
     return STATUS_OK, k1, n_log, -1
+
+
+def pack_loopset(sc) -> np.ndarray:
+    """The settings array of :func:`run_spatial_chunk`: period, logging, limits, law and faults.
+
+    Parameters
+    ----------
+    sc : avsc.scenario.Scenario
+        A validated spatial scenario (``simulation``, ``controller.name``, ``faults``).
+
+    Returns
+    -------
+    (13,) float array
+        ``[T [s], log_every, substeps, max_speed [rad/s], law, max_torque [N m], q_noise_std [rad],
+        dq_noise_std [rad/s], drop_probability, delay_samples, failed joint (0-based, -1 none),
+        failure_time [s], seed]``.
+    """
+    sim, f = sc.simulation, sc.faults
+    return np.array([sim.control_period, sim.log_every, sim.plant_substeps, sim.max_joint_speed,
+                     LAWS[sc.controller.name], sim.max_torque, f.q_noise_std, f.dq_noise_std,
+                     f.drop_probability, f.delay_samples, f.failed_joint - 1, f.failure_time, f.seed], float)
 
 
 def build_plant(sc, arm):
@@ -338,12 +423,13 @@ def _mj_address(name: str = "mj_step") -> int:
     return ctypes.cast(getattr(lib, name), ctypes.c_void_p).value
 
 
-LAWS = {"avs": 0, "osc": 1}
+LAWS = {"avs": 0, "osc": 1, "computed-torque": 2}
 """The laws the spatial loop runs, by ``controller.name``."""
 
 
 def estimated_model(sc, n: int):
-    """OSC's own model: ``(tuple for the kernel, keep-alive objects)``; a dummy for the paper's law.
+    """The model-based laws' own model: ``(tuple for the kernel, keep-alive objects)``; a dummy for the
+    paper's law.
 
     The estimate is the arm's file compiled on its own: the nominal robot, every body's mass and
     inertia times ``estimate.mass_scale``, without the payload, and without gravity when the arm's
@@ -360,13 +446,14 @@ def estimated_model(sc, n: int):
     -------
     est : tuple
         ``(fwd_fn, em_addr, ed_addr, e_qpos, e_qvel, e_M, e_bias, rowadr, rownnz, colind, gains)``
-        as :func:`run_spatial_chunk` reads it; ``gains = [Kp [1/s^2], Kv [1/s], D [N m s/rad]]``.
+        as :func:`run_spatial_chunk` reads it; ``gains`` are OSC's ``[Kp [1/s^2], Kv [1/s],
+        D [N m s/rad]]`` or computed torque's ``[ct_Kp [1/s^2], ct_Kv [1/s], dls_sigma, dls_damping]``.
     keep_alive : tuple
         The estimated ``mjModel`` and ``mjData`` whose addresses ``est`` holds (empty for the
         paper's law); keep it referenced while ``est`` is used.
     """
     i64 = np.int64
-    if sc.controller.name != "osc":
+    if sc.controller.name not in ("osc", "computed-torque"):
         z, zi = np.zeros(n), np.zeros(n, i64)
         return (0, 0, 0, z, z, np.zeros(1), z, zi, zi, zi, np.zeros(3)), ()
     import mujoco
@@ -383,9 +470,11 @@ def estimated_model(sc, n: int):
         em.opt.gravity[:] = 0.0
     ed = mujoco.MjData(em)
     ct = sc.controller
+    gains = ([ct.osc_Kp, ct.osc_Kv, ct.osc_null_damping] if ct.name == "osc" else
+             [ct.ct_Kp, ct.ct_Kv, ct.dls_sigma, ct.dls_damping])
     est = (_mj_address("mj_forward"), em._address, ed._address, ed.qpos, ed.qvel, ed.M, ed.qfrc_bias,
            np.asarray(em.M_rowadr, i64), np.asarray(em.M_rownnz, i64), np.asarray(em.M_colind, i64),
-           np.array([ct.osc_Kp, ct.osc_Kv, ct.osc_null_damping]))
+           np.array(gains, float))
     return est, (em, ed)
 
 
@@ -460,12 +549,14 @@ def simulate_spatial(sc, *, progress=None, on_chunk=None, keep: bool = True, chu
     from ..control.controllers import initial_kappa
 
     kappa = initial_kappa(sc.controller).copy()
-    u_prev, acc = np.zeros(n), np.zeros(2)
+    u_prev, uh, acc = np.zeros(n), np.zeros((2, n)), np.zeros(2)
     rws = np.zeros((10, 2 * n))
     cp = pack_law(sc.controller, n)
     sim = sc.simulation
-    loopset = np.array([sim.control_period, sim.log_every, sim.plant_substeps, sim.max_joint_speed,
-                        LAWS[sc.controller.name]], float)
+    loopset = pack_loopset(sc)
+    # the motors' limits, or the lower ones of robot.torque_limits (the saturation fault)
+    tau_lim = np.minimum(arm.tau_max, rb.torque_limits) if rb.torque_limits else arm.tau_max
+    sw2, cw2 = new_work(kin), new_criterion_work(n, mo, c)
     est, _alive = estimated_model(sc, n)
     cols = spatial_columns(n, mo)
     buf = np.zeros((chunk_rows, len(cols)))
@@ -474,24 +565,37 @@ def simulate_spatial(sc, *, progress=None, on_chunk=None, keep: bool = True, chu
 
     def advance(k0: int, k1: int, out: np.ndarray):
         return run_spatial_chunk(
-            k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask, path, ref_model, R_ref, arm.tau_max,
+            k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask, path, ref_model, R_ref, tau_lim,
             loopset, step_fn, m._address, d._address, d.qpos, d.qvel, d.ctrl, d.mocap_pos,
-            xm, kappa, u_prev, acc, sw, cw, rws, out, est)
+            xm, kappa, u_prev, uh, acc, sw, cw, sw2, cw2, rws, out, est)
 
     kept, status, message, k, wall = drive_chunks(
         advance, sim.n_steps, sim.control_period, chunk_steps, buf, on_chunk=on_chunk, keep=keep, progress=progress,
-        diverged=lambda code, bad, t: _divergence(code, bad, t, d, kappa, n, sim.max_joint_speed),
+        diverged=lambda code, bad, t: _divergence(code, bad, t, d, uh[0], n, sim),
     )
     data = np.concatenate(kept) if kept else np.zeros((0, len(cols)))
-    final = {"q": d.qpos.copy(), "dq": d.qvel.copy(), "xm": xm, "kappa": kappa, "u_hold": u_prev, "acc": acc}
+    final = {"q": d.qpos.copy(), "dq": d.qvel.copy(), "xm": xm, "kappa": kappa, "u_hold": u_prev,
+             "u_commanded": uh[0], "u_pending": uh[1], "acc": acc}
     return Result(scenario=sc, columns=cols, data=data, status=status, message=message,
                   t_end=k * sim.control_period, wall_time=wall, final_state=final)
 
 
-def _divergence(code: int, bad: int, t: float, d, kappa, n: int, vmax: float) -> str:
+SPATIAL_DIVERGENCE_HINT = (
+    "the sampled loop is unstable at these gains and this rate: try a shorter simulation.control_period, "
+    "lower gains (controller.K3_diagonal and Lambda1; ct_Kp, ct_Kv or osc_Kp, osc_Kv for the baselines) "
+    "or controller.boundary_layer > 0"
+)
+"""What a spatial run's divergence message suggests (the planar hint's ``h_scale = "auto"`` is
+not for spatial arms)."""
+
+
+def _divergence(code: int, bad: int, t: float, d, u_cmd, n: int, sim) -> str:
     if code == STATUS_NONFINITE:
         what = (f"joint {bad + 1} state is not finite" if bad < n else f"kappa_hat{bad - n + 1} is not finite")
+    elif code == STATUS_TORQUE:
+        what = (f"the torque of joint {bad + 1} (commanded {abs(u_cmd[bad]):.4g} N m) exceeds "
+                f"simulation.max_torque = {sim.max_torque:g} N m; it was not applied")
     else:
         what = (f"joint {bad + 1} rate |dq{bad + 1}| = {abs(d.qvel[bad]):.4g} rad/s exceeds "
-                f"simulation.max_joint_speed = {vmax:g}")
-    return f"diverged at t = {t:.4f} s: {what}"
+                f"simulation.max_joint_speed = {sim.max_joint_speed:g}")
+    return f"diverged at t = {t:.4f} s: {what}; {SPATIAL_DIVERGENCE_HINT}"

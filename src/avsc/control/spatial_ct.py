@@ -1,0 +1,192 @@
+"""Computed torque on a spatial arm: the model-based ideal, on the controller's own estimated model.
+
+The planar baseline (:mod:`avsc.control.controllers.computed_torque`) lifted to the pose task:
+inverse dynamics in the paper's extended task space ``X = [x; h]`` (eqs. 1-3), with
+``x = [p; r]`` the end-effector position and rotation vector of
+:mod:`avsc.robot.spatial_step` and ``h = N^T dOmega/dq`` the null-space coordinate of the
+criterion (posture and capsule-sphere barriers, :mod:`avsc.control.spatial_criterion`), towards
+the same reference model (eq. 8) as the paper's law::
+
+    a    = Xm'' + Kv (Xm' - X') + Kp (Xm - X),   Xm'' = a1 Xm + a2 Xm' + b r   (eq. 8)
+    ddq* = Je^+ (a - c),                        c = Je' q' (+ (dh/dxo)' xo')
+    u    = M^(q) ddq* + b^(q, q')
+
+With an exact model and ``Je`` invertible the closed loop is ``E'' + Kv E' + Kp E = 0`` for
+``E = Xm - X`` on every row, the pose and ``h`` alike (the obstacle's acceleration is not
+measured and is taken as zero, as in the planar law).
+
+How the redundancy is resolved.  No pseudo-inverse of the 6 x 7 pose Jacobian ``J`` is used:
+as in the planar baseline and in the paper's law, the seventh row ``dh/dq`` of the square
+extended Jacobian ``Je = [J; dh/dq]`` (7 x 7) fixes the self-motion, so the null-space motion
+is the one that drives the criterion's ``h`` along its reference model.  ``Je^+`` is the
+singularity-robust damped inverse ``Je^T (Je Je^T + lambda^2 I)^-1``
+(:func:`avsc.control.controllers.linalg.damped_inverse_into`; ``controller.dls_sigma``,
+``controller.dls_damping``), equal to ``Je^-1`` wherever the smallest singular value of ``Je``
+is above ``dls_sigma``.
+
+The drift ``c``.  Its pose rows are exact, ``Jdot dq`` from the kinematics (as OSC uses it,
+:mod:`avsc.control.spatial_osc`).  Its ``h`` row, ``d/dt (dh/dq q' + dh/dxo xo')`` at zero
+joint and obstacle acceleration, would need third derivatives of ``Omega``; it is the central
+difference in time of the measured ``h'`` along the motion, ``(h'(q + d q', xo + d xo') -
+h'(q - d q', xo - d xo')) / 2d`` with ``d`` = :data:`DRIFT_STEP`, as the planar baseline does
+(error ``O(d^2)``).
+
+``M^`` and ``b^`` (Coriolis and centrifugal terms, plus gravity when the plant has no
+firmware compensation) are the controller's *estimated* model (``[estimate]``: a MuJoCo model
+compiled from the arm's file on its own, without the payload, masses times
+``estimate.mass_scale``), computed by the loop; never the plant's.  The gains are the planar
+baseline's ``controller.ct_Kp`` and ``controller.ct_Kv``, the same on every row.
+
+Packed parameters: ``[ct_Kp, ct_Kv, dls_sigma, dls_damping]``.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ..robot.spatial_step import pose_kinematics_into
+from .controllers.linalg import damped_inverse_into
+from .spatial_criterion import criterion_into
+
+DRIFT_STEP = 1e-5
+"""Time step [s] of the central difference giving the ``h`` row of the drift."""
+
+
+@njit(cache=True)
+def h_rate(cw, dq, ovel):
+    """``h' = dh/dq q' + dh/dxo xo'`` from a filled criterion work.
+
+    Parameters
+    ----------
+    cw : CriterionWork
+        Filled by :func:`avsc.control.spatial_criterion.criterion_into` (``dh0``, ``dh0_dxo``).
+    dq : (n,) float array
+        Joint rates [rad/s].
+    ovel : (m, 3) float array
+        Sphere velocities [m/s].
+
+    Returns
+    -------
+    float
+        The rate of the extended coordinate ``h`` [unit of h / s].
+    """
+    v = 0.0
+    for j in range(dq.shape[0]):
+        v += cw.dh0[j] * dq[j]
+    for jo in range(ovel.shape[0]):
+        for a in range(3):
+            v += cw.dh0_dxo[jo, a] * ovel[jo, a]
+    return v
+
+
+@njit(cache=True)
+def extended_drift_into(kin, R_ref, Jd, q, dq, opos, ovel, orad, omask, crit, q_c, q_w, delta, sw2, cw2, qs, os_, c):
+    """The drift ``c = Je' q' + (dh/dxo)' xo'`` (n,) at zero joint and obstacle acceleration.
+
+    Parameters
+    ----------
+    kin : SpatialKin
+        The arm's geometry.
+    R_ref : (3, 3) float array
+        The reference orientation of the pose task.
+    Jd : (6, n) float array
+        ``dJ/dt`` of the pose task at the measured state (:class:`avsc.robot.spatial_step.SpatialWork`).
+    q, dq : (n,) float arrays
+        Measured joint angles [rad] and rates [rad/s].
+    opos, ovel : (m, 3) float arrays
+        Sphere centres [m] and velocities [m/s].
+    orad, omask, crit, q_c, q_w : float arrays
+        As in :func:`avsc.control.spatial_criterion.criterion_into`.
+    delta : float
+        Time step of the difference [s].
+    sw2 : SpatialWork
+        Scratch kinematics (not the loop's own: its contents are overwritten).
+    cw2 : CriterionWork
+        Scratch criterion work.
+    qs : (n,) float array
+        Scratch.
+    os_ : (m, 3) float array
+        Scratch.
+    c : (n,) float array, out
+        Rows 0-5: ``Jdot q'`` [m/s^2, rad/s^2]; row 6: the ``h`` drift.
+    """
+    n = q.shape[0]
+    m = opos.shape[0]
+    for a in range(6):
+        v = 0.0
+        for j in range(n):
+            v += Jd[a, j] * dq[j]
+        c[a] = v
+    hd = 0.0
+    for sgn in (1.0, -1.0):
+        for i in range(n):
+            qs[i] = q[i] + sgn * delta * dq[i]
+        for jo in range(m):
+            for a in range(3):
+                os_[jo, a] = opos[jo, a] + sgn * delta * ovel[jo, a]
+        pose_kinematics_into(kin, qs, dq, R_ref, sw2)
+        criterion_into(kin, sw2, qs, os_, orad, omask, crit, q_c, q_w, cw2)
+        hd += sgn * h_rate(cw2, dq, ovel)
+    c[6] = hd / (2.0 * delta)
+
+
+@njit(cache=True)
+def spatial_ct_law(cp, ref_model, Je, c, M, bias, xs, xm, r, u):
+    """Computed torque on the pose task and ``h`` (module docstring); ``u`` (n,) [N m].
+
+    Parameters
+    ----------
+    cp : (4,) float array
+        ``[ct_Kp [1/s^2], ct_Kv [1/s], dls_sigma, dls_damping]``.
+    ref_model : (3,) float array
+        ``[a1, a2, b]`` of the reference model (eq. 8).
+    Je : (n, n) float array
+        Extended Jacobian ``[J; dh/dq]`` at the measured state.
+    c : (n,) float array
+        The drift (:func:`extended_drift_into`).
+    M : (n, n) float array
+        Estimated joint-space mass matrix [kg m^2].
+    bias : (n,) float array
+        Estimated bias torques [N m] (Coriolis and centrifugal, plus gravity when the plant
+        has no firmware compensation).
+    xs : (2n,) float array
+        Measured extended state ``[X; X']``.
+    xm : (2n,) float array
+        Reference-model state ``[Xm; Xm']`` (eq. 8).
+    r : (n,) float array
+        Reference input of eq. (8).
+    u : (n,) float array, out
+        Joint torques [N m].
+    """
+    n = Je.shape[0]
+    Kp, Kv = cp[0], cp[1]
+    y = np.empty(n)
+    for i in range(n):
+        acc_m = ref_model[0] * xm[i] + ref_model[1] * xm[n + i] + ref_model[2] * r[i]  # eq. (8)
+        y[i] = acc_m + Kv * (xm[n + i] - xs[n + i]) + Kp * (xm[i] - xs[i]) - c[i]
+    A = np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            v = 0.0
+            for k in range(n):
+                v += Je[i, k] * Je[j, k]
+            A[i, j] = v
+    Ainv = np.empty((n, n))
+    damped_inverse_into(A, cp[2], cp[3], Ainv)
+    z = np.empty(n)
+    for i in range(n):
+        v = 0.0
+        for j in range(n):
+            v += Ainv[i, j] * y[j]
+        z[i] = v
+    ddq = np.empty(n)
+    for k in range(n):
+        v = 0.0
+        for i in range(n):
+            v += Je[i, k] * z[i]
+        ddq[k] = v
+    for i in range(n):
+        v = bias[i]
+        for j in range(n):
+            v += M[i, j] * ddq[j]
+        u[i] = v
