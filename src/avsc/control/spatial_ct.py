@@ -9,7 +9,7 @@ the same reference model (eq. 8) as the paper's law::
 
     a    = Xm'' + Kv (Xm' - X') + Kp (Xm - X),   Xm'' = a1 Xm + a2 Xm' + b r   (eq. 8)
     ddq* = Je^+ (a - c),                        c = Je' q' (+ (dh/dxo)' xo')
-    u    = M^(q) ddq* + b^(q, q')
+    u    = M^(q) ddq* + b^(q, q') - f^(q, q')
 
 With an exact model and ``Je`` invertible the closed loop is ``E'' + Kv E' + Kp E = 0`` for
 ``E = Xm - X`` on every row, the pose and ``h`` alike (the obstacle's acceleration is not
@@ -19,10 +19,16 @@ How the redundancy is resolved.  No pseudo-inverse of the 6 x 7 pose Jacobian ``
 as in the planar baseline and in the paper's law, the seventh row ``dh/dq`` of the square
 extended Jacobian ``Je = [J; dh/dq]`` (7 x 7) fixes the self-motion, so the null-space motion
 is the one that drives the criterion's ``h`` along its reference model.  ``Je^+`` is the
-singularity-robust damped inverse ``Je^T (Je Je^T + lambda^2 I)^-1``
+singularity-robust damped inverse of the planar baseline
 (:func:`avsc.control.controllers.linalg.damped_inverse_into`; ``controller.dls_sigma``,
-``controller.dls_damping``), equal to ``Je^-1`` wherever the smallest singular value of ``Je``
-is above ``dls_sigma``.
+``controller.dls_damping``) applied to ``Je`` with its rows scaled to unit length (and the
+task error scaled alike): ``B = D Je``, ``ddq* = B^T (B B^T + lambda^2 I)^-1 D (a - c)``.
+This equals ``Je^-1 (a - c)`` wherever the smallest singular value of ``B`` is above
+``dls_sigma``.  The scaling is what the spatial arm needs and the planar arm did not: ``h`` is
+in J m^3/rad, and on the Panda its row ``dh/dq`` is about 2e-3 long against 0.1-1.8 for the
+pose rows, so the unscaled ``Je`` has a smallest singular value near 7e-4 everywhere and the
+damped inverse would ignore the ``h`` row (the self-motion then drifts into a joint limit) and
+damp the pose rows too.  Scaling rows does not change ``Je^-1 (a - c)``, only where damping starts.
 
 The drift ``c``.  Its pose rows are exact, ``Jdot dq`` from the kinematics (as OSC uses it,
 :mod:`avsc.control.spatial_osc`).  Its ``h`` row, ``d/dt (dh/dq q' + dh/dxo xo')`` at zero
@@ -31,8 +37,9 @@ difference in time of the measured ``h'`` along the motion, ``(h'(q + d q', xo +
 h'(q - d q', xo - d xo')) / 2d`` with ``d`` = :data:`DRIFT_STEP`, as the planar baseline does
 (error ``O(d^2)``).
 
-``M^`` and ``b^`` (Coriolis and centrifugal terms, plus gravity when the plant has no
-firmware compensation) are the controller's *estimated* model (``[estimate]``: a MuJoCo model
+``M^``, ``b^`` (Coriolis and centrifugal terms, plus gravity when the plant has no
+firmware compensation) and the passive joint torque ``f^`` (the file's joint damping, which the
+planar baseline's estimated friction ``F^v q'`` stands for) are the controller's *estimated* model (``[estimate]``: a MuJoCo model
 compiled from the arm's file on its own, without the payload, masses times
 ``estimate.mass_scale``), computed by the loop; never the plant's.  The gains are the planar
 baseline's ``controller.ct_Kp`` and ``controller.ct_Kv``, the same on every row.
@@ -147,8 +154,8 @@ def spatial_ct_law(cp, ref_model, Je, c, M, bias, xs, xm, r, u):
     M : (n, n) float array
         Estimated joint-space mass matrix [kg m^2].
     bias : (n,) float array
-        Estimated bias torques [N m] (Coriolis and centrifugal, plus gravity when the plant
-        has no firmware compensation).
+        Estimated ``b^ - f^`` [N m]: bias torques (Coriolis and centrifugal, plus gravity when
+        the plant has no firmware compensation) minus the passive joint torques.
     xs : (2n,) float array
         Measured extended state ``[X; X']``.
     xm : (2n,) float array
@@ -160,16 +167,23 @@ def spatial_ct_law(cp, ref_model, Je, c, M, bias, xs, xm, r, u):
     """
     n = Je.shape[0]
     Kp, Kv = cp[0], cp[1]
+    B = np.empty((n, n))                       # Je with unit rows, and the task error scaled alike
     y = np.empty(n)
     for i in range(n):
+        nrm = 0.0
+        for k in range(n):
+            nrm += Je[i, k] * Je[i, k]
+        wi = 1.0 / np.sqrt(nrm) if nrm > 0.0 else 1.0
+        for k in range(n):
+            B[i, k] = wi * Je[i, k]
         acc_m = ref_model[0] * xm[i] + ref_model[1] * xm[n + i] + ref_model[2] * r[i]  # eq. (8)
-        y[i] = acc_m + Kv * (xm[n + i] - xs[n + i]) + Kp * (xm[i] - xs[i]) - c[i]
+        y[i] = wi * (acc_m + Kv * (xm[n + i] - xs[n + i]) + Kp * (xm[i] - xs[i]) - c[i])
     A = np.empty((n, n))
     for i in range(n):
         for j in range(n):
             v = 0.0
             for k in range(n):
-                v += Je[i, k] * Je[j, k]
+                v += B[i, k] * B[j, k]
             A[i, j] = v
     Ainv = np.empty((n, n))
     damped_inverse_into(A, cp[2], cp[3], Ainv)
@@ -183,7 +197,7 @@ def spatial_ct_law(cp, ref_model, Je, c, M, bias, xs, xm, r, u):
     for k in range(n):
         v = 0.0
         for i in range(n):
-            v += Je[i, k] * z[i]
+            v += B[i, k] * z[i]
         ddq[k] = v
     for i in range(n):
         v = bias[i]

@@ -88,9 +88,11 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
     ``loopset`` packs the settings (:func:`pack_loopset`; law 0: the paper's, 1: OSC, 2: computed
     torque); ``xm`` (2n,), ``kappa`` (8,), ``u_prev`` (n,), ``uh`` (2, n) and ``acc`` (2,)
     ``[energy, torque variation]`` are the state carried between chunks.  ``est = (fwd_fn, em_addr,
-    ed_addr, e_qpos, e_qvel, e_M, e_bias, rowadr, rownnz, colind, gains)`` is the model-based laws'
-    own *estimated* model (a separate MuJoCo model and data, never the plant's): ``mj_forward`` of it
-    at the measured state gives its mass matrix (CSR) and bias forces.
+    ed_addr, e_qpos, e_qvel, e_M, e_bias, rowadr, rownnz, colind, gains, e_passive)`` is the
+    model-based laws' own *estimated* model (a separate MuJoCo model and data, never the plant's):
+    ``mj_forward`` of it at the measured state gives its mass matrix (CSR), bias forces and
+    passive forces (the file's joint damping; computed torque cancels them as the planar one
+    cancels its estimated friction, OSC does not use them).
 
     The faults of :mod:`avsc.sim.faults` act as on the planar loop: noise on the measured
     ``q, dq`` (the log keeps the true state), dropped samples (the last commanded torque held,
@@ -193,7 +195,7 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
     opos, ovel = np.empty((m, 3)), np.empty((m, 3))
     Mest = np.zeros((n, n))
     Jdq = np.zeros(6)
-    drift, qs, os_ = np.zeros(n), np.empty(n), np.empty((m, 3))
+    drift, qs, os_, ctb = np.zeros(n), np.empty(n), np.empty((m, 3)), np.empty(n)
     n_log = 0
     for k in range(k0, k1):
         t = k * T
@@ -258,7 +260,9 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
             else:
                 extended_drift_into(kin, R_ref, sw.Jd, q, dq, opos, ovel, obs_rad, omask, crit, q_c, q_w,
                                     CT_DRIFT_STEP, sw2, cw2, qs, os_, drift)
-                spatial_ct_law(est[10], ref_model, Je, drift, Mest, est[6], xs, xm, r, u)
+                for i in range(n):
+                    ctb[i] = est[6][i] - est[11][i]    # bias minus the estimated passive (damping) torque
+                spatial_ct_law(est[10], ref_model, Je, drift, Mest, ctb, xs, xm, r, u)
             for i in range(n):
                 s[i] = 0.0
             for g in range(8):
@@ -445,7 +449,8 @@ def estimated_model(sc, n: int):
     Returns
     -------
     est : tuple
-        ``(fwd_fn, em_addr, ed_addr, e_qpos, e_qvel, e_M, e_bias, rowadr, rownnz, colind, gains)``
+        ``(fwd_fn, em_addr, ed_addr, e_qpos, e_qvel, e_M, e_bias, rowadr, rownnz, colind, gains,
+        e_passive)``
         as :func:`run_spatial_chunk` reads it; ``gains`` are OSC's ``[Kp [1/s^2], Kv [1/s],
         D [N m s/rad]]`` or computed torque's ``[ct_Kp [1/s^2], ct_Kv [1/s], dls_sigma, dls_damping]``.
     keep_alive : tuple
@@ -455,7 +460,7 @@ def estimated_model(sc, n: int):
     i64 = np.int64
     if sc.controller.name not in ("osc", "computed-torque"):
         z, zi = np.zeros(n), np.zeros(n, i64)
-        return (0, 0, 0, z, z, np.zeros(1), z, zi, zi, zi, np.zeros(3)), ()
+        return (0, 0, 0, z, z, np.zeros(1), z, zi, zi, zi, np.zeros(3), z), ()
     import mujoco
 
     from ..robot.load import load_arm
@@ -474,7 +479,7 @@ def estimated_model(sc, n: int):
              [ct.ct_Kp, ct.ct_Kv, ct.dls_sigma, ct.dls_damping])
     est = (_mj_address("mj_forward"), em._address, ed._address, ed.qpos, ed.qvel, ed.M, ed.qfrc_bias,
            np.asarray(em.M_rowadr, i64), np.asarray(em.M_rownnz, i64), np.asarray(em.M_colind, i64),
-           np.array(gains, float))
+           np.array(gains, float), ed.qfrc_passive)
     return est, (em, ed)
 
 
