@@ -87,8 +87,13 @@ def h_rate(cw, dq, ovel):
 
 
 @njit(cache=True)
-def extended_drift_into(kin, R_ref, Jd, q, dq, opos, ovel, orad, omask, crit, q_c, q_w, delta, sw2, cw2, qs, os_, c):
+def extended_drift_into(kin, R_ref, q, dq, opos, ovel, orad, omask, crit, q_c, q_w, delta, sw, cw, qs, os_, c):
     """The drift ``c = Je' q' + (dh/dxo)' xo'`` (n,) at zero joint and obstacle acceleration.
+
+    ``sw`` and ``cw`` hold the kinematics and the criterion at the measured ``(q, dq)`` on entry
+    (``sw.Jd`` gives the pose rows) and again on return; in between they are the scratch of the
+    two displaced evaluations of the ``h`` row (their values on return are recomputed, not saved,
+    and are bit-identical to those on entry).
 
     Parameters
     ----------
@@ -96,8 +101,6 @@ def extended_drift_into(kin, R_ref, Jd, q, dq, opos, ovel, orad, omask, crit, q_
         The arm's geometry.
     R_ref : (3, 3) float array
         The reference orientation of the pose task.
-    Jd : (6, n) float array
-        ``dJ/dt`` of the pose task at the measured state (:class:`avsc.robot.spatial_step.SpatialWork`).
     q, dq : (n,) float arrays
         Measured joint angles [rad] and rates [rad/s].
     opos, ovel : (m, 3) float arrays
@@ -106,23 +109,23 @@ def extended_drift_into(kin, R_ref, Jd, q, dq, opos, ovel, orad, omask, crit, q_
         As in :func:`avsc.control.spatial_criterion.criterion_into`.
     delta : float
         Time step of the difference [s].
-    sw2 : SpatialWork
-        Scratch kinematics (not the loop's own: its contents are overwritten).
-    cw2 : CriterionWork
-        Scratch criterion work.
+    sw : SpatialWork
+        Kinematics at ``(q, dq)`` (:func:`avsc.robot.spatial_step.pose_kinematics_into`).
+    cw : CriterionWork
+        Criterion at ``(q, opos)``.
     qs : (n,) float array
         Scratch.
     os_ : (m, 3) float array
         Scratch.
     c : (n,) float array, out
-        Rows 0-5: ``Jdot q'`` [m/s^2, rad/s^2]; row 6: the ``h`` drift.
+        Rows 0-5: ``Jdot q'`` [m/s^2, rad/s^2]; row 6: the ``h`` drift [unit of h / s^2].
     """
     n = q.shape[0]
     m = opos.shape[0]
     for a in range(6):
         v = 0.0
         for j in range(n):
-            v += Jd[a, j] * dq[j]
+            v += sw.Jd[a, j] * dq[j]
         c[a] = v
     hd = 0.0
     for sgn in (1.0, -1.0):
@@ -131,10 +134,12 @@ def extended_drift_into(kin, R_ref, Jd, q, dq, opos, ovel, orad, omask, crit, q_
         for jo in range(m):
             for a in range(3):
                 os_[jo, a] = opos[jo, a] + sgn * delta * ovel[jo, a]
-        pose_kinematics_into(kin, qs, dq, R_ref, sw2)
-        criterion_into(kin, sw2, qs, os_, orad, omask, crit, q_c, q_w, cw2)
-        hd += sgn * h_rate(cw2, dq, ovel)
+        pose_kinematics_into(kin, qs, dq, R_ref, sw)
+        criterion_into(kin, sw, qs, os_, orad, omask, crit, q_c, q_w, cw)
+        hd += sgn * h_rate(cw, dq, ovel)
     c[6] = hd / (2.0 * delta)
+    pose_kinematics_into(kin, q, dq, R_ref, sw)
+    criterion_into(kin, sw, q, opos, orad, omask, crit, q_c, q_w, cw)
 
 
 @njit(cache=True)

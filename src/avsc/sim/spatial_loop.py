@@ -4,7 +4,7 @@ Per control period ``T`` (time ``t = kT``; zero-order hold, ``plant_substeps`` M
 steps per period, stepped by address from compiled code as the planar MuJoCo engine is):
 
 1. sphere states at ``t`` (:mod:`avsc.control.spatial_obstacles`); measure ``q, dq`` (with
-   the noise of ``[faults]``; a dropped sample skips step 3 and holds the last torque);
+   the noise of ``[faults]``; a dropped sample holds the last torque and freezes ``kappa_hat``);
 2. kinematics (:func:`~avsc.robot.spatial_step.pose_kinematics_into`) and the criterion
    (:func:`~avsc.control.spatial_criterion.criterion_into`, ``Omega`` scaled by
    ``criterion.h_scale``); the extended state (eqs. 1-3) ``X = [p; r; h]``,
@@ -13,11 +13,15 @@ steps per period, stepped by address from compiled code as the planar MuJoCo eng
    :mod:`avsc.control.spatial_reference`), the law (13)-(16)
    (:func:`avsc.control.controllers.avs.avs_law`) and ``u = Je^T u*`` (eq. 2); or a baseline
    on its own estimated model (:mod:`avsc.control.spatial_osc`, :mod:`avsc.control.spatial_ct`);
-   a commanded torque above ``simulation.max_torque`` stops the run before it is applied;
-   the torque is delayed, clipped to the motors' (or ``robot.torque_limits``') limits and cut
-   on a failed actuator as ``[faults]`` says (:mod:`avsc.sim.faults`);
+   clipped to the model's torque limits.  A commanded torque above ``simulation.max_torque``
+   stops the run before it is applied; the torque is delayed, clipped to ``robot.torque_limits``
+   and cut on a failed actuator as ``[faults]`` says (:mod:`avsc.sim.faults`);
 4. MuJoCo advances over the period with the torque held; the reference model (RK4) and
    ``kappa_hat`` (forward Euler, clamped at 0) advance by ``T``.
+
+Steps 2-3 and the advance of step 4 (everything but the plant) are one compiled function,
+:func:`avsc.control.spatial_step.spatial_control_step` and
+:func:`~avsc.control.spatial_step.spatial_advance`, which :class:`avsc.Controller` calls too.
 
 Gravity compensation (``plant.gravity_compensation``) stands for the arm's firmware:
 MuJoCo's ``gravcomp`` on every body of the arm file, never on the payload body
@@ -34,13 +38,19 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from ..control.controllers.avs import avs_law, avs_param_size
+from ..control.controllers.avs import avs_param_size
 from ..control.spatial_criterion import criterion_into, new_criterion_work, posture_from_limits
-from ..control.spatial_ct import DRIFT_STEP as CT_DRIFT_STEP
-from ..control.spatial_ct import extended_drift_into, spatial_ct_law
 from ..control.spatial_obstacles import pack_obstacle, sphere_state
-from ..control.spatial_osc import osc_pose_law
-from ..control.spatial_reference import desired_pose_into, pack_path, pose_input_into, pose_reference_step
+from ..control.spatial_reference import pack_path
+from ..control.spatial_step import (
+    LAW_AVS,
+    LAW_CT,
+    LAW_OSC,
+    new_ctl_work,
+    spatial_advance,
+    spatial_control_step,
+    start_xm,
+)
 from ..robot.spatial_step import new_work, pose_kinematics_into
 from .engines.native import call_void_pp
 from .faults import hash_normal, sample_dropped
@@ -81,24 +91,24 @@ def pack_law(ct, n: int) -> np.ndarray:
 
 @njit(cache=True)
 def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask, path, ref_model, R_ref,
-                      tau_max, loopset, step_fn, m_addr, d_addr, qpos, qvel, ctrl, mocap_pos,
-                      xm, kappa, u_prev, uh, acc, sw, cw, sw2, cw2, rws, log, est):
+                      tau_max, tau_lim, loopset, step_fn, m_addr, d_addr, qpos, qvel, ctrl, mocap_pos,
+                      xm, kappa, u_prev, uh, acc, sw, cw, cs, rws, log, est):
     """Control periods ``k0 <= k < k1``; logged rows into ``log``.  Returns ``(status, k_end, n_log, bad)``.
 
     ``loopset`` packs the settings (:func:`pack_loopset`; law 0: the paper's, 1: OSC, 2: computed
     torque); ``xm`` (2n,), ``kappa`` (8,), ``u_prev`` (n,), ``uh`` (2, n) and ``acc`` (2,)
     ``[energy, torque variation]`` are the state carried between chunks.  ``est = (fwd_fn, em_addr,
     ed_addr, e_qpos, e_qvel, e_M, e_bias, rowadr, rownnz, colind, gains, e_passive)`` is the
-    model-based laws' own *estimated* model (a separate MuJoCo model and data, never the plant's):
-    ``mj_forward`` of it at the measured state gives its mass matrix (CSR), bias forces and
-    passive forces (the file's joint damping; computed torque cancels them as the planar one
-    cancels its estimated friction, OSC does not use them).
+    baselines' own *estimated* model (a separate MuJoCo model and data, never the plant's):
+    ``mj_forward`` of it at the measured state gives its mass matrix (CSR), bias forces and passive
+    forces (the file's joint damping, which computed torque cancels as the planar one cancels
+    its estimated friction; OSC does not use them).
 
     The faults of :mod:`avsc.sim.faults` act as on the planar loop: noise on the measured
     ``q, dq`` (the log keeps the true state), dropped samples (the last commanded torque held,
-    ``kappa_hat`` frozen), a one-sample delay, the motors' torque limits and a failed actuator.
+    ``kappa_hat`` frozen), a one-sample delay, ``robot.torque_limits`` and a failed actuator.
     A commanded torque above ``max_torque`` (or not finite) stops the run before it is applied
-    (``STATUS_TORQUE``), as :func:`avsc.sim.loop.check_torque` does.
+    (``STATUS_TORQUE``), as :func:`avsc.sim.loop.check_torque` does on the planar loop.
 
     Parameters
     ----------
@@ -126,7 +136,10 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
     R_ref : (3, 3) float array
         The reference orientation (the start one).
     tau_max : (n,) float array
-        Torque limits [N m]; the applied torques are clipped to ``[-tau_max, tau_max]``.
+        The motors' rated torque limits [N m]; the controller clips its torque to them.
+    tau_lim : (n,) float array
+        The actuators' limits [N m] (``robot.torque_limits``, else ``tau_max``), applied after
+        the delay.
     loopset : (13,) float array
         ``[T [s], log_every, substeps, max_speed [rad/s], law, max_torque [N m], q_std [rad],
         dq_std [rad/s], p_drop, delay (0/1), failed joint (0-based, -1 none), t_fail [s], seed]``
@@ -148,7 +161,7 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
     u_prev : (n,) float array, in/out
         The previous period's applied torque [N m].
     uh : (2, n) float array, in/out
-        The last commanded torque (held over a dropped sample) and the one pending under a
+        The last computed torque (held over a dropped sample) and the one pending under a
         one-sample delay [N m].
     acc : (2,) float array, in/out
         Running ``[energy [N^2 m^2 s], torque variation [N m]]``.
@@ -156,14 +169,14 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
         Kinematics scratch (:func:`avsc.robot.spatial_step.new_work`).
     cw : CriterionWork
         Criterion scratch (:func:`~avsc.control.spatial_criterion.new_criterion_work`).
-    sw2, cw2 : SpatialWork, CriterionWork
-        Second scratch pair: computed torque's drift, and the true state logged under noise.
+    cs : SpatialCtlWork
+        The controller step's outputs and scratch (:func:`~avsc.control.spatial_step.new_ctl_work`).
     rws : (10, 2n) float array
         Reference-model scratch (:func:`~avsc.control.spatial_reference.pose_reference_step`).
     log : (rows, ncol) float array, out
         Logged rows (columns of :func:`spatial_columns`), every ``log_every`` periods.
     est : tuple
-        The model-based laws' estimated model (above; :func:`estimated_model`).
+        The baselines' estimated model (above; :func:`estimated_model`).
 
     Returns
     -------
@@ -186,16 +199,9 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
     failed, t_fail, seed = int(loopset[10]), loopset[11], int(loopset[12])
     noisy = q_std > 0.0 or dq_std > 0.0
     u_hold, u_pending = uh[0], uh[1]
-    q, dq = np.empty(n), np.empty(n)
-    xs = np.zeros(2 * n)
-    r, Xd, dXd, ddXd = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    dkappa = np.zeros(8)
-    ustar, s, u, tau = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    Je = np.empty((n, n))
+    q, dq, tau, qt, dqt = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    xs, r, Xd, s, u, dkappa, ucmd = cs.xs, cs.r, cs.Xd, cs.s, cs.u, cs.dkappa, cs.ucmd
     opos, ovel = np.empty((m, 3)), np.empty((m, 3))
-    Mest = np.zeros((n, n))
-    Jdq = np.zeros(6)
-    drift, qs, os_, ctb = np.zeros(n), np.empty(n), np.empty((m, 3)), np.empty(n)
     n_log = 0
     for k in range(k0, k1):
         t = k * T
@@ -207,87 +213,33 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
             for i in range(n):
                 q[i] += q_std * hash_normal(seed, k, i)
                 dq[i] += dq_std * hash_normal(seed, k, n + i)
+        spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref_model, R_ref, tau_max, est,
+                             t, q, dq, opos, ovel, xm, kappa, sw, cw, cs)
         dropped = sample_dropped(seed, k, n, p_drop)
-        pose_kinematics_into(kin, q, dq, R_ref, sw)
-        criterion_into(kin, sw, q, opos, obs_rad, omask, crit, q_c, q_w, cw)
-        for a in range(6):
-            xs[a] = sw.x[a]
-            v = 0.0
-            for j in range(n):
-                Je[a, j] = sw.J[a, j]
-                v += sw.J[a, j] * dq[j]
-            xs[n + a] = v
-        xs[6] = cw.h0[0]
-        v = 0.0
-        for j in range(n):
-            Je[6, j] = cw.dh0[j]
-            v += cw.dh0[j] * dq[j]
-        for jo in range(m):
-            for a in range(3):
-                v += cw.dh0_dxo[jo, a] * ovel[jo, a]
-        xs[n + 6] = v
-        pose_input_into(path, ref_model, t, r, Xd, dXd, ddXd)
-        e2 = 0.0
-        if dropped:                            # no sample: the last torque is held, kappa_hat frozen
+        if dropped:                            # the sample is lost: the last torque held, kappa_hat frozen
             for j in range(n):
                 u[j] = u_hold[j]
             for g in range(8):
                 dkappa[g] = 0.0
-        elif law == 0:
-            avs_law(cp, xs, xm, r, kappa, ustar, dkappa, s)
-            for j in range(n):
-                acc_j = 0.0
-                for a in range(n):
-                    acc_j += Je[a, j] * ustar[a]
-                u[j] = acc_j
-        else:                                  # the model-based laws, on the estimated model
-            for i in range(n):
-                est[3][i], est[4][i] = q[i], dq[i]
-            call_void_pp(est[0], est[1], est[2])
-            eM, rowadr, rownnz, colind = est[5], est[7], est[8], est[9]
-            for i in range(n):
-                for kk in range(rownnz[i]):
-                    ad = rowadr[i] + kk
-                    Mest[i, colind[ad]] = eM[ad]
-                    Mest[colind[ad], i] = eM[ad]
-            if law == 1:
-                for a in range(6):
-                    v = 0.0
-                    for j in range(n):
-                        v += sw.Jd[a, j] * dq[j]
-                    Jdq[a] = v
-                osc_pose_law(est[10], ref_model, sw.J[:6], Jdq, Mest, est[6], cw.grad, xs, xm, r, dq, u)
-            else:
-                extended_drift_into(kin, R_ref, sw.Jd, q, dq, opos, ovel, obs_rad, omask, crit, q_c, q_w,
-                                    CT_DRIFT_STEP, sw2, cw2, qs, os_, drift)
-                for i in range(n):
-                    ctb[i] = est[6][i] - est[11][i]    # bias minus the estimated passive (damping) torque
-                spatial_ct_law(est[10], ref_model, Je, drift, Mest, ctb, xs, xm, r, u)
-            for i in range(n):
-                s[i] = 0.0
-            for g in range(8):
-                dkappa[g] = 0.0
-        if not dropped:
+        else:
             for j in range(n):
                 u_hold[j] = u[j]
-        # actuation (sim.faults): one-sample delay, the motors' limits, a failed actuator; then held
-        for j in range(n):
+        for j in range(n):                     # actuation: one-sample delay, the actuators' limits, a failure
             if delay:
                 tj = u_pending[j]
                 u_pending[j] = u[j]
             else:
                 tj = u[j]
-            tau[j] = min(tau_max[j], max(-tau_max[j], tj))
+            tau[j] = min(tau_lim[j], max(-tau_lim[j], tj))
             if j == failed and t >= t_fail:
                 tau[j] = 0.0
+        e2 = 0.0
         if k % log_every == 0:
-            lw, lc = sw, cw                    # the logged state is the true one
-            if noisy:
+            if noisy:                          # the log holds the true state, not the measured one
                 for i in range(n):
-                    qs[i], drift[i] = qpos[i], qvel[i]
-                pose_kinematics_into(kin, qs, drift, R_ref, sw2)
-                criterion_into(kin, sw2, qs, opos, obs_rad, omask, crit, q_c, q_w, cw2)
-                lw, lc = sw2, cw2
+                    qt[i], dqt[i] = qpos[i], qvel[i]
+                pose_kinematics_into(kin, qt, dqt, R_ref, sw)
+                criterion_into(kin, sw, qt, opos, obs_rad, omask, crit, q_c, q_w, cw)
             row = log[n_log]
             n_log += 1
             row[0] = t
@@ -295,9 +247,9 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
                 row[1 + i], row[1 + n + i], row[1 + 2 * n + i] = qpos[i], qvel[i], tau[i]
             o = 1 + 3 * n
             for a in range(3):
-                row[o + a], row[o + 3 + a], row[o + 6 + a], row[o + 9 + a] = lw.x[a], Xd[a], xm[a], lw.x[3 + a]
-                e2 += lw.x[3 + a] * lw.x[3 + a]
-            row[o + 12], row[o + 13] = np.sqrt(e2), lc.h0[0]
+                row[o + a], row[o + 3 + a], row[o + 6 + a], row[o + 9 + a] = sw.x[a], Xd[a], xm[a], sw.x[3 + a]
+                e2 += sw.x[3 + a] * sw.x[3 + a]
+            row[o + 12], row[o + 13] = np.sqrt(e2), cw.h0[0]
             o += 14
             for i in range(n):
                 row[o + i] = s[i]
@@ -315,12 +267,13 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
                 for l in range(c):
                     li = kin.cap_link[l]
                     if li >= 0:
-                        row[o + jo * n + li] = min(row[o + jo * n + li], lc.clear[jo, l])
+                        row[o + jo * n + li] = min(row[o + jo * n + li], cw.clear[jo, l])
             o += m * n
             row[o], row[o + 1] = acc[0], acc[1]
-        for j in range(n):                     # the torque guard: stop before an exploding torque is applied
-            if not abs(u[j]) <= max_torque:    # (also catches NaN)
-                return STATUS_TORQUE, k, n_log, j
+        if not dropped:                        # the torque guard: an exploding torque is never applied
+            for j in range(n):
+                if not abs(ucmd[j]) <= max_torque:     # (also catches NaN)
+                    return STATUS_TORQUE, k, n_log, j
         for j in range(n):
             acc[0] += T * tau[j] * tau[j]
             acc[1] += abs(tau[j] - u_prev[j])
@@ -331,9 +284,7 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
                 mocap_pos[jo, a] = opos[jo, a]
         for _ in range(substeps):
             call_void_pp(step_fn, m_addr, d_addr)
-        pose_reference_step(path, ref_model, t, T, xm, r, rws)
-        for g in range(8):
-            kappa[g] = max(0.0, kappa[g] + T * dkappa[g])
+        spatial_advance(path, ref_model, t, T, xm, kappa, dkappa, r, rws)
         for i in range(n):
             if not (np.isfinite(qpos[i]) and np.isfinite(qvel[i])):
                 return STATUS_NONFINITE, k + 1, n_log, i
@@ -427,12 +378,12 @@ def _mj_address(name: str = "mj_step") -> int:
     return ctypes.cast(getattr(lib, name), ctypes.c_void_p).value
 
 
-LAWS = {"avs": 0, "osc": 1, "computed-torque": 2}
+LAWS = {"avs": LAW_AVS, "osc": LAW_OSC, "computed-torque": LAW_CT}
 """The laws the spatial loop runs, by ``controller.name``."""
 
 
 def estimated_model(sc, n: int):
-    """The model-based laws' own model: ``(tuple for the kernel, keep-alive objects)``; a dummy for the
+    """The baselines' own model: ``(tuple for the kernel, keep-alive objects)``; a dummy for the
     paper's law.
 
     The estimate is the arm's file compiled on its own: the nominal robot, every body's mass and
@@ -450,9 +401,9 @@ def estimated_model(sc, n: int):
     -------
     est : tuple
         ``(fwd_fn, em_addr, ed_addr, e_qpos, e_qvel, e_M, e_bias, rowadr, rownnz, colind, gains,
-        e_passive)``
-        as :func:`run_spatial_chunk` reads it; ``gains`` are OSC's ``[Kp [1/s^2], Kv [1/s],
-        D [N m s/rad]]`` or computed torque's ``[ct_Kp [1/s^2], ct_Kv [1/s], dls_sigma, dls_damping]``.
+        e_passive)`` as :func:`run_spatial_chunk` reads it; ``gains`` are OSC's ``[Kp [1/s^2],
+        Kv [1/s], D [N m s/rad]]`` or computed torque's ``[ct_Kp [1/s^2], ct_Kv [1/s], dls_sigma,
+        dls_damping]``.
     keep_alive : tuple
         The estimated ``mjModel`` and ``mjData`` whose addresses ``est`` holds (empty for the
         paper's law); keep it referenced while ``est`` is used.
@@ -483,6 +434,64 @@ def estimated_model(sc, n: int):
     return est, (em, ed)
 
 
+def controller_side(sc, arm) -> dict:
+    """What the controller of a spatial scenario may know, as arrays: shared by the loop and
+    :meth:`avsc.Controller.from_scenario`.
+
+    Geometry, criterion, obstacles' radii, masks and scenario motion, reference, the law's
+    packed gains, ``kappa_hat(0)`` and the rated torque limits; none of the plant's masses,
+    inertias, damping or payload (the estimated model of OSC is :func:`estimated_model`).
+
+    Parameters
+    ----------
+    sc : avsc.scenario.Scenario
+        A validated spatial scenario.
+    arm : avsc.robot.load.LoadedArm
+        Its loaded arm; only ``kin``, ``q_min``, ``q_max`` and ``tau_max`` are read.
+
+    Returns
+    -------
+    dict
+        ``kin`` (SpatialKin); ``R_ref`` (3, 3), the desired orientation (the one at ``robot.q0``);
+        ``q_c, q_w`` (n,) posture centres [rad] and weights [1/rad^2]; ``obs_rows`` (m, 19),
+        ``obs_rad`` (m,) [m], ``omask`` (m, c); ``crit`` (5,); ``path`` (9,); ``ref_model`` (3,);
+        ``cp`` (the paper's law, :func:`pack_law`); ``law`` (code of :data:`LAWS`); ``kappa0`` (8,);
+        ``tau_max`` (n,) [N m]; ``start_desired`` (bool, ``reference.start = "desired"``).
+    """
+    from ..control.controllers import initial_kappa
+    from .models import criterion_row
+
+    rb = sc.robot
+    n, mo = arm.n, len(sc.obstacles)
+    kin = arm.kin
+    q0, dq0 = np.asarray(rb.q0, float), np.asarray(rb.dq0, float)
+    sw = new_work(kin)
+    pose_kinematics_into(kin, q0, dq0, np.eye(3), sw)
+    c = kin.cap_link.shape[0]
+    q_c, q_w = posture_from_limits(arm.q_min, arm.q_max)
+    omask = np.zeros((mo, c))
+    for j, ob in enumerate(sc.obstacles):
+        for l in range(c):
+            omask[j, l] = 1.0 if kin.cap_link[l] + 1 in ob.links else 0.0
+    return {
+        "kin": kin,
+        "R_ref": sw.R[n].copy(),                # the constant desired orientation: the start one
+        "q_c": q_c,
+        "q_w": q_w,
+        "obs_rows": np.array([pack_obstacle(ob) for ob in sc.obstacles]).reshape(mo, 19),
+        "obs_rad": np.array([ob.radius for ob in sc.obstacles], float),
+        "omask": omask,
+        "crit": criterion_row(sc.criterion),
+        "path": pack_path(sc.reference),
+        "ref_model": np.asarray(sc.reference.model, float),
+        "cp": pack_law(sc.controller, n),
+        "law": LAWS[sc.controller.name],
+        "kappa0": initial_kappa(sc.controller).copy(),
+        "tau_max": np.asarray(arm.tau_max, float),
+        "start_desired": sc.reference.start == "desired",
+    }
+
+
 def simulate_spatial(sc, *, progress=None, on_chunk=None, keep: bool = True, chunk_rows: int = 1000):
     """Simulate a validated spatial scenario; arguments and result as :func:`avsc.sim.simulate.simulate`.
 
@@ -509,7 +518,6 @@ def simulate_spatial(sc, *, progress=None, on_chunk=None, keep: bool = True, chu
 
     from ..robot.load import load_arm
     from ..results.result import Result
-    from .models import criterion_row
     from .simulate import MAX_CHUNK_STEPS, drive_chunks
 
     rb = sc.robot
@@ -520,48 +528,26 @@ def simulate_spatial(sc, *, progress=None, on_chunk=None, keep: bool = True, chu
     q0, dq0 = np.asarray(rb.q0, float), np.asarray(rb.dq0, float)
     d.qpos[:], d.qvel[:] = q0, dq0
     mujoco.mj_forward(m, d)
-    kin = arm.kin
+    cs = controller_side(sc, arm)
+    kin, R_ref, obs_rows, obs_rad, omask, crit, path, ref_model = (
+        cs[k] for k in ("kin", "R_ref", "obs_rows", "obs_rad", "omask", "crit", "path", "ref_model"))
+    q_c, q_w, cp = cs["q_c"], cs["q_w"], cs["cp"]
     sw = new_work(kin)
-    pose_kinematics_into(kin, q0, dq0, np.eye(3), sw)
-    R_ref = sw.R[n].copy()                     # the constant desired orientation: the start one
-    c = kin.cap_link.shape[0]
-    cw = new_criterion_work(n, mo, c)
-    q_c, q_w = posture_from_limits(arm.q_min, arm.q_max)
-    obs_rows = np.array([pack_obstacle(ob) for ob in sc.obstacles]).reshape(mo, 19)
-    obs_rad = np.array([ob.radius for ob in sc.obstacles], float)
-    omask = np.zeros((mo, c))
-    for j, ob in enumerate(sc.obstacles):
-        for l in range(c):
-            omask[j, l] = 1.0 if kin.cap_link[l] + 1 in ob.links else 0.0
-    crit = criterion_row(sc.criterion)
-    path = pack_path(sc.reference)
-    ref_model = np.asarray(sc.reference.model, float)
+    cw = new_criterion_work(n, mo, kin.cap_link.shape[0])
     xm = np.zeros(2 * n)
-    if sc.reference.start == "desired":
-        Xd, dXd, dd = np.zeros(n), np.zeros(n), np.zeros(n)
-        desired_pose_into(path, 0.0, Xd, dXd, dd)
-        xm[:n], xm[n:] = Xd, dXd
-    else:                                      # the robot's own extended state at t = 0
-        opos, ovel = np.zeros((mo, 3)), np.zeros((mo, 3))
-        from ..control.spatial_obstacles import sphere_state as _ss
-        for j in range(mo):
-            _ss(obs_rows[j], 0.0, opos[j], ovel[j])
-        pose_kinematics_into(kin, q0, dq0, R_ref, sw)
-        criterion_into(kin, sw, q0, opos, obs_rad, omask, crit, q_c, q_w, cw)
-        xm[:6], xm[6] = sw.x[:6], cw.h0[0]
-        xm[n:n + 6] = sw.J @ dq0
-        xm[n + 6] = cw.dh0 @ dq0 + float(np.sum(cw.dh0_dxo * ovel))
-    from ..control.controllers import initial_kappa
-
-    kappa = initial_kappa(sc.controller).copy()
+    opos, ovel = np.zeros((mo, 3)), np.zeros((mo, 3))
+    for j in range(mo):
+        sphere_state(obs_rows[j], 0.0, opos[j], ovel[j])
+    start_xm(kin, crit, q_c, q_w, obs_rad, omask, path, R_ref, cs["start_desired"], 0.0, q0, dq0, opos, ovel,
+             sw, cw, xm)
+    kappa = cs["kappa0"].copy()
     u_prev, uh, acc = np.zeros(n), np.zeros((2, n)), np.zeros(2)
     rws = np.zeros((10, 2 * n))
-    cp = pack_law(sc.controller, n)
     sim = sc.simulation
     loopset = pack_loopset(sc)
-    # the motors' limits, or the lower ones of robot.torque_limits (the saturation fault)
-    tau_lim = np.minimum(arm.tau_max, rb.torque_limits) if rb.torque_limits else arm.tau_max
-    sw2, cw2 = new_work(kin), new_criterion_work(n, mo, c)
+    ctw = new_ctl_work(n, mo)
+    # the actuators: the motors' limits, or the lower ones of robot.torque_limits (the saturation fault)
+    tau_lim = np.minimum(cs["tau_max"], rb.torque_limits) if rb.torque_limits else cs["tau_max"]
     est, _alive = estimated_model(sc, n)
     cols = spatial_columns(n, mo)
     buf = np.zeros((chunk_rows, len(cols)))
@@ -570,13 +556,13 @@ def simulate_spatial(sc, *, progress=None, on_chunk=None, keep: bool = True, chu
 
     def advance(k0: int, k1: int, out: np.ndarray):
         return run_spatial_chunk(
-            k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask, path, ref_model, R_ref, tau_lim,
-            loopset, step_fn, m._address, d._address, d.qpos, d.qvel, d.ctrl, d.mocap_pos,
-            xm, kappa, u_prev, uh, acc, sw, cw, sw2, cw2, rws, out, est)
+            k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask, path, ref_model, R_ref, cs["tau_max"],
+            tau_lim, loopset, step_fn, m._address, d._address, d.qpos, d.qvel, d.ctrl, d.mocap_pos,
+            xm, kappa, u_prev, uh, acc, sw, cw, ctw, rws, out, est)
 
     kept, status, message, k, wall = drive_chunks(
         advance, sim.n_steps, sim.control_period, chunk_steps, buf, on_chunk=on_chunk, keep=keep, progress=progress,
-        diverged=lambda code, bad, t: _divergence(code, bad, t, d, uh[0], n, sim),
+        diverged=lambda code, bad, t: _divergence(code, bad, t, d, ctw.ucmd, n, sim),
     )
     data = np.concatenate(kept) if kept else np.zeros((0, len(cols)))
     final = {"q": d.qpos.copy(), "dq": d.qvel.copy(), "xm": xm, "kappa": kappa, "u_hold": u_prev,
@@ -590,8 +576,8 @@ SPATIAL_DIVERGENCE_HINT = (
     "lower gains (controller.K3_diagonal and Lambda1; ct_Kp, ct_Kv or osc_Kp, osc_Kv for the baselines) "
     "or controller.boundary_layer > 0"
 )
-"""What a spatial run's divergence message suggests (the planar hint's ``h_scale = "auto"`` is
-not for spatial arms)."""
+"""What a spatial run's divergence message suggests (the planar hint's ``h_scale = "auto"`` is not
+for spatial arms)."""
 
 
 def _divergence(code: int, bad: int, t: float, d, u_cmd, n: int, sim) -> str:
