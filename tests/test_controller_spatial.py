@@ -67,6 +67,7 @@ def _ref_columns(n):
 @pytest.mark.parametrize("name, sets", [
     ("panda", ["simulation.duration=1.0"]),
     ("panda", ["simulation.duration=0.5", 'controller.name="osc"']),
+    ("panda", ["simulation.duration=0.5", 'controller.name="computed-torque"']),
     ("panda", ["simulation.duration=0.3", 'reference.start="desired"', "simulation.plant_substeps=2"]),
     ("panda-payload", ["simulation.duration=0.5"]),
     ("iiwa14", ["simulation.duration=0.3"]),
@@ -144,7 +145,7 @@ def test_bad_measurements_are_refused_in_one_line_and_change_nothing():
         ctl.reset(q, dq, 0.0, obs_pos=np.zeros((1, 2)), obs_vel=np.zeros((1, 2)))
 
 
-@pytest.mark.parametrize("law", ["avs", "osc"])
+@pytest.mark.parametrize("law", ["avs", "osc", "computed-torque"])
 def test_a_non_finite_law_output_holds_the_last_finite_torque(law):
     ctl, q, dq, op, ov = _ready(sets=[f'controller.name="{law}"'])
     good = ctl.step(0.0, q, dq, op, ov).copy()
@@ -248,9 +249,10 @@ def test_the_controller_never_sees_the_plant():
     assert not np.isin(dyn, held).any()
 
 
-def test_osc_holds_only_its_estimated_model():
-    """OSC's MuJoCo model is the arm's file with masses times estimate.mass_scale, never the plant's."""
-    sc = load_scenario("panda", ['controller.name="osc"', "estimate.mass_scale=0.8", "robot.payload_mass=2.0"])
+@pytest.mark.parametrize("law", ["osc", "computed-torque"])
+def test_osc_holds_only_its_estimated_model(law):
+    """The baselines' MuJoCo model is the arm's file with masses times estimate.mass_scale, never the plant's."""
+    sc = load_scenario("panda", [f'controller.name="{law}"', "estimate.mass_scale=0.8", "robot.payload_mass=2.0"])
     ctl = Controller.from_scenario(sc)
     found = _mujoco_objects(ctl)
     models = [o for o in found if isinstance(o, mujoco.MjModel)]
