@@ -240,3 +240,94 @@ def test_fast_obstacle_without_torque_limits_stops_cleanly_as_diverged(tmp_path)
     assert met["collision"] is False and met["min_clearance_m"] > 0.0  # it diverged before contact
     lines = (tmp_path / "run" / "trajectory.csv").read_text().splitlines()
     assert len(lines) - 1 == met["samples"] and all(len(ln.split(",")) == 35 for ln in lines)
+
+
+# --- spatial arms: the same faults in the MuJoCo loop ------------------------------------------------
+
+
+def _spatial_reference(sc):
+    """The faults written out in Python around ``avsc.Controller`` (which reproduces the fault-free
+    spatial loop to 1e-12, tests/test_controller_spatial.py) and the scene's MuJoCo plant."""
+    mujoco = pytest.importorskip("mujoco")
+    from avsc import Controller
+    from avsc.control.spatial_obstacles import pack_obstacle, sphere_state
+    from avsc.robot.load import load_arm
+    from avsc.sim.spatial_loop import build_plant
+
+    rb, f, n = sc.robot, sc.faults, 7
+    ctl = Controller.from_scenario(sc)
+    m, d = build_plant(sc, load_arm(rb.model, joints=rb.joints, end_effector=rb.end_effector))
+    d.qpos[:], d.qvel[:] = rb.q0, rb.dq0
+    mujoco.mj_forward(m, d)
+    rows = np.array([pack_obstacle(ob) for ob in sc.obstacles]).reshape(-1, 19)
+    op, ov = np.zeros((len(rows), 3)), np.zeros((len(rows), 3))
+    ctl.reset(d.qpos.copy(), d.qvel.copy(), 0.0)
+    lim = np.asarray(rb.torque_limits) if rb.torque_limits else np.full(n, np.inf)
+    T, pending, out = sc.simulation.control_period, np.zeros(n), []
+    for k in range(sc.simulation.n_steps):
+        t = k * T
+        for j in range(len(rows)):
+            sphere_state(rows[j], t, op[j], ov[j])
+        z = np.array([hash_normal(f.seed, k, i) for i in range(2 * n)])
+        u = ctl.step(t, d.qpos + f.q_noise_std * z[:n], d.qvel + f.dq_noise_std * z[n:], op, ov).copy()
+        tau = pending.copy() if f.delay_samples else u
+        pending = u
+        tau = np.clip(tau, -lim, lim)
+        if f.failed_joint and t >= f.failure_time:
+            tau[f.failed_joint - 1] = 0.0
+        out.append(np.concatenate([d.qpos, d.qvel, tau]))
+        d.ctrl[:], d.mocap_pos[:] = tau, op
+        for _ in range(sc.simulation.plant_substeps):
+            mujoco.mj_step(m, d)
+    return np.array(out)
+
+
+@pytest.mark.parametrize("sets, active", [
+    (["faults.q_noise_std=2e-4", "faults.dq_noise_std=2e-3", "faults.seed=7"], ["measurement_noise"]),
+    (["faults.delay_samples=1"], ["delay"]),
+    (["robot.torque_limits=0.2", "faults.failed_joint=2", "faults.failure_time=0.1"],
+     ["torque_saturation", "actuator_failure"]),
+])
+def test_spatial_faults_do_what_they_say(sets, active):
+    pytest.importorskip("mujoco")
+    sc = load_scenario("panda", ["simulation.duration=0.3"] + sets)
+    res = simulate(sc)
+    cols = [f"{p}{i + 1}" for p in ("q", "dq", "tau") for i in range(7)]
+    ref = _spatial_reference(sc)
+    assert res.status == "ok" and np.abs(res.block(*cols) - ref).max() <= 1e-12
+    clean = simulate(load_scenario("panda", ["simulation.duration=0.3"]))
+    assert not np.array_equal(res.tau, clean.tau)                       # the fault did something
+    assert compute_metrics(res)["faults"]["active"] == active
+    if "delay" in active:
+        np.testing.assert_array_equal(res.tau[0], 0.0)
+        np.testing.assert_array_equal(res.tau[1], clean.tau[0])
+    if "torque_saturation" in active:
+        assert np.abs(res.tau).max() == 0.2 and np.any(np.abs(clean.tau) > 0.2)
+        np.testing.assert_array_equal(res.tau[res.t >= 0.1, 1], 0.0)
+    if "measurement_noise" in active:                                   # the log is the true state
+        from avsc.robot.load import load_arm
+        from avsc.robot.spatial_step import new_work, pose_kinematics_into
+
+        kin = load_arm("panda").kin
+        sw = new_work(kin)
+        for i in (0, 150, 299):
+            pose_kinematics_into(kin, res.q[i], res.dq[i], np.eye(3), sw)
+            np.testing.assert_allclose([res["x"][i], res["y"][i], res["z"][i]], sw.x[:3], rtol=0, atol=1e-15)
+
+
+def test_spatial_dropped_samples_hold_the_torque_and_freeze_kappa():
+    pytest.importorskip("mujoco")
+    p, seed, n = 0.3, 5, 7
+    res = simulate(load_scenario("panda", ["simulation.duration=0.3", f"faults.drop_probability={p}",
+                                           f"faults.seed={seed}"]))
+    N = len(res.t)
+    dropped = np.array([hash_uniform(seed, k, 4 * n + 7) < p for k in range(N)])
+    tau, kap = res.tau, res.kappa_hat
+    same_tau = np.all(tau[1:] == tau[:-1], axis=1)
+    np.testing.assert_array_equal(same_tau[dropped[1:]], True)
+    assert np.mean(same_tau[~dropped[1:]]) < 0.01
+    np.testing.assert_array_equal(kap[1:][dropped[:-1]], kap[:-1][dropped[:-1]])
+    adapting = ~dropped[1:-1]                 # from k = 1 on (at k = 0 the error, and so the rate, is zero)
+    assert np.all(np.any(kap[2:][adapting] != kap[1:-1][adapting], axis=1))
+    f = compute_metrics(res)["faults"]
+    assert f["active"] == ["dropped_samples"] and f["dropped_samples"] == int(dropped.sum())

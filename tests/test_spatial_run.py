@@ -21,7 +21,8 @@ from avsc.scenario import ScenarioError, load_scenario  # noqa: E402
 
 CONTROLLER_SIDE = ("avsc.robot.spatial", "avsc.robot.spatial_null", "avsc.robot.spatial_step",
                    "avsc.control.spatial_criterion", "avsc.control.controllers.avs",
-                   "avsc.control.spatial_reference", "avsc.control.spatial_obstacles", "avsc.control.spatial_osc")
+                   "avsc.control.spatial_reference", "avsc.control.spatial_obstacles", "avsc.control.spatial_osc",
+                   "avsc.control.spatial_ct")
 
 
 def _metrics(name, *sets):
@@ -119,7 +120,9 @@ def test_sphere_motions_match_the_planar_ones_and_their_velocities():
     (["reference.center=[0.3, 0.0]"], "reference.center"),
     (["robot.q0=[0.0, 0.1]"], "robot.q0"),
     (["controller.name=\"pd-sign\""], "controller.name"),
-    (["faults.q_noise_std=0.001"], "faults"),
+    (["robot.torque_limits=[10.0, 10.0]"], "robot.torque_limits"),
+    (["robot.torque_limits=100.0"], "robot.torque_limits[0]"),
+    (["faults.failed_joint=8"], "faults.failed_joint"),
     (["robot.model=\"/no/such/arm.xml\""], "robot.model"),
 ])
 def test_spatial_keys_refused_in_one_line(sets, field):
@@ -300,6 +303,8 @@ def test_compare_on_a_spatial_scene(tmp_path):
                  "--no-figures", "-q"]) == 0
     text = (out / "comparison.csv").read_text()
     assert "avs" in text and "osc" in text and (out / "osc" / "trajectory.csv").is_file()
+    assert "computed-torque" in text and (out / "computed-torque" / "trajectory.csv").is_file()
+    assert "rms_orientation_error_second_half_rad" in text.splitlines()[0]
 
 
 def test_the_planar_criterion_defaults_resolve_to_the_spatial_one():
@@ -311,3 +316,89 @@ def test_the_planar_criterion_defaults_resolve_to_the_spatial_one():
     for bad in ("criterion.h_normalize=0.1", "criterion.barrier_power=4", "criterion.h_scale='auto'"):
         with pytest.raises(ScenarioError, match="spatial arms use the paper's criterion"):
             load_scenario("panda", [bad])
+
+
+# --- computed torque, the torque guard ------------------------------------------------------------
+
+
+def test_computed_torque_gives_the_commanded_extended_acceleration_on_an_exact_model():
+    """With the estimate equal to the plant (no payload, mass_scale 1, gravity in both), MuJoCo's
+    forward dynamics under the computed torque gives ``X'' = a`` on every row of ``X = [p; r; h]``
+    (eq. 8's ``a``), ``X''`` by a central difference of the measured ``X'`` along the motion, with
+    the barrier of a sphere active on a capsule and the sphere moving."""
+    from avsc.control.spatial_criterion import criterion_into, new_criterion_work
+    from avsc.control.spatial_step import LAW_CT, new_ctl_work, spatial_control_step
+    from avsc.robot.spatial_step import new_work, pose_kinematics_into
+    from avsc.sim.spatial_loop import build_plant, controller_side, estimated_model
+
+    sc = load_scenario("panda", ['controller.name="computed-torque"', "plant.gravity_compensation=false"])
+    rb = sc.robot
+    arm = load_arm(rb.model, joints=rb.joints, end_effector=rb.end_effector)
+    cs = controller_side(sc, arm)
+    est, _alive = estimated_model(sc, 7)
+    pm, pd = build_plant(sc, arm)
+    kin, n = cs["kin"], 7
+    sw, cw, ctw = new_work(kin), new_criterion_work(n, 1, kin.cap_link.shape[0]), new_ctl_work(n, 1)
+
+    def xdot(q, dq, op, ov):
+        pose_kinematics_into(kin, q, dq, cs["R_ref"], sw)
+        criterion_into(kin, sw, q, op, cs["obs_rad"], cs["omask"], cs["crit"], cs["q_c"], cs["q_w"], cw)
+        return np.concatenate([sw.J @ dq, [cw.dh0 @ dq + np.sum(cw.dh0_dxo * ov)]])
+
+    rng = np.random.default_rng(1)
+    a1, a2, b = cs["ref_model"]
+    Kp, Kv = sc.controller.ct_Kp, sc.controller.ct_Kv
+    for _ in range(4):
+        q = np.asarray(rb.q0) + 0.1 * rng.standard_normal(n)
+        dq = 0.3 * rng.standard_normal(n)
+        pose_kinematics_into(kin, q, dq, cs["R_ref"], sw)
+        A, B = sw.cap_A[3], sw.cap_B[3]           # a sphere 6 cm from capsule 3, inside d0 = 12 cm
+        nrm = np.cross(B - A, [0.3, 0.5, 0.8])
+        op = ((A + B) / 2 + (kin.cap_r[3] + cs["obs_rad"][0] + 0.06) * nrm / np.linalg.norm(nrm))[None]
+        ov = np.array([[0.05, -0.1, 0.02]])
+        X1 = xdot(q, dq, op, ov)
+        X0 = np.concatenate([sw.x, cw.h0])
+        assert cw.clear[0, 3] == pytest.approx(0.06) and np.any(cw.dh0_dxo != 0.0)
+        scale = np.r_[np.ones(6), 1e-3]           # h is about 1e-3 in its units
+        xm = np.concatenate([X0 + 1e-3 * scale * rng.standard_normal(n), X1 + 1e-2 * scale * rng.standard_normal(n)])
+        spatial_control_step(LAW_CT, kin, cs["cp"], cs["crit"], cs["q_c"], cs["q_w"], cs["obs_rad"], cs["omask"],
+                             cs["path"], cs["ref_model"], cs["R_ref"], np.full(n, np.inf), est, 0.3, q, dq, op, ov,
+                             xm, cs["kappa0"].copy(), sw, cw, ctw)
+        u, Je = ctw.ucmd.copy(), ctw.Je.copy()
+        rows = np.linalg.norm(Je, axis=1)
+        assert np.linalg.svd(Je / rows[:, None], compute_uv=False)[-1] > sc.controller.dls_sigma  # no damping
+        assert np.all(np.abs(u) < pm.actuator_ctrlrange[:, 1])                                   # no clip
+        pd.qpos[:], pd.qvel[:], pd.ctrl[:] = q, dq, u
+        mujoco.mj_forward(pm, pd)
+        qa, dl = pd.qacc.copy(), 1e-6
+        Xdd = (xdot(q + dl * dq + 0.5 * dl ** 2 * qa, dq + dl * qa, op + dl * ov, ov)
+               - xdot(q - dl * dq + 0.5 * dl ** 2 * qa, dq - dl * qa, op - dl * ov, ov)) / (2 * dl)
+        a = a1 * xm[:n] + a2 * xm[n:] + b * ctw.r + Kv * (xm[n:] - ctw.xs[n:]) + Kp * (xm[:n] - ctw.xs[:n])
+        assert np.abs(a / rows).max() > 0.1                                   # a real demand ...
+        np.testing.assert_allclose((Xdd - a) / rows, 0.0, atol=5e-9)          # ... met on every row
+
+
+def test_computed_torque_runs_on_its_own_estimated_model():
+    a, ma = _metrics("panda", 'controller.name="computed-torque"', "simulation.duration=2")
+    assert a.status == "ok" and ma["rms_model_error_second_half_m"] <= 1e-4
+    assert ma["rms_orientation_error_second_half_rad"] <= 1e-3 and not ma["collision"]
+    b, mb = _metrics("panda", 'controller.name="computed-torque"', "simulation.duration=2", "estimate.mass_scale=1.3")
+    assert not np.array_equal(a["q2"], b["q2"]) and mb["rms_model_error_second_half_m"] > ma["rms_model_error_second_half_m"]
+
+
+def test_the_torque_guard_stops_before_the_torque_is_applied():
+    """``simulation.max_torque`` below the run's torques: the guarded run is the free one up to the
+    first period whose commanded torque exceeds it, logged, and the plant never receives it."""
+    free = avsc.simulate(load_scenario("panda", ["simulation.duration=1.5"]))
+    lim = 1.0                                 # below the motors' limits: |tau| > lim iff commanded > lim
+    k = int(np.argmax(np.abs(free.tau).max(axis=1) > lim))
+    assert k > 0 and np.abs(free.tau[k]).max() > lim
+    res = avsc.simulate(load_scenario("panda", ["simulation.duration=1.5", f"simulation.max_torque={lim}"]))
+    assert res.status == "diverged" and res.t_end == pytest.approx(k * 1e-3)
+    joint = int(np.argmax(np.abs(free.tau[k]) > lim))
+    assert f"the torque of joint {joint + 1} (commanded {abs(free.tau[k, joint]):.4g} N m) exceeds " \
+           f"simulation.max_torque = 1 N m; it was not applied" in res.message
+    assert "\n" not in res.message and "control_period" in res.message      # one line, with a hint
+    np.testing.assert_array_equal(res.data, free.data[:k + 1])
+    q_at_k = np.array([free[f"q{i + 1}"][k] for i in range(7)])
+    np.testing.assert_array_equal(res.final_state["q"], q_at_k)           # the plant was not stepped

@@ -116,7 +116,8 @@ class Robot(_Section):
     coulomb_velocity: float = Field(default=0.01, gt=0.0, le=10.0)
     """Velocity scale of the smooth Coulomb model [rad/s]."""
     torque_limits: list[float] = Field(default_factory=list)
-    """Actuator torque limits per joint [N m], > 0 (empty: unlimited)."""
+    """Actuator torque limits per joint [N m], > 0 (empty: unlimited); one number is used for every
+    joint.  Spatial arms: at most the motors' own limits of the model file, which apply anyway."""
     payload_mass: float = Field(default=0.0, ge=0.0, le=1000.0)
     """A point mass at the end effector [kg]: plant only, never in any controller's model."""
     q0: list[float] = Field(default_factory=list)
@@ -137,8 +138,13 @@ class Robot(_Section):
     @model_validator(mode="before")
     @classmethod
     def _broadcast(cls, data: Any) -> Any:
-        if not isinstance(data, dict) or data.get("model", "planar") != "planar":
+        if isinstance(data, dict) and data.get("model", "planar") != "planar":
+            v = data.get("torque_limits")  # one number: every joint (broadcast by scenario.spatial)
+            if isinstance(v, (int, float)) and not isinstance(v, bool):
+                data = {**data, "torque_limits": [float(v)]}
             return data  # a spatial arm's lists are checked against its model (scenario.spatial)
+        if not isinstance(data, dict):
+            return data
         data = dict(data)
         lengths = data.get("link_lengths", [0.5, 0.5, 0.5])
         if not isinstance(lengths, list):
