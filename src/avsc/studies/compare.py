@@ -86,19 +86,26 @@ SCALAR_KEYS = (
 )
 """Scalar metrics, in the column order of ``comparison.csv``."""
 
+ORIENTATION_KEYS = ("rms_orientation_error_second_half_rad", "max_orientation_error_second_half_rad")
+"""Spatial arms only: the orientation error, after :data:`SCALAR_KEYS`."""
+
 
 def comparison_rows(metrics: dict[str, dict]) -> list[dict]:
     """One flat row per law: ``controller``, the scalar metrics, then the lists by index, then ``message``.
+
+    On a spatial arm (any law's metrics with an orientation error) the orientation keys
+    (:data:`ORIENTATION_KEYS`) follow the scalar metrics.
 
     Parameters
     ----------
     metrics : dict
         ``{law name: compute_metrics(result)}`` in the order wanted.
     """
+    spatial = any(ORIENTATION_KEYS[0] in met for met in metrics.values())
     rows = []
     for name, met in metrics.items():
         row: dict = {"controller": name}
-        for key in SCALAR_KEYS:
+        for key in SCALAR_KEYS + (ORIENTATION_KEYS if spatial else ()):
             row[key] = met.get(key)
         for i, v in enumerate(met.get("min_clearance_per_link_m", [])):
             row[f"min_clearance_link{i + 1}_m"] = v
@@ -161,21 +168,25 @@ def comparison_markdown(rows: list[dict], sc: Scenario, command: str = "") -> st
         lines += [sc.description, ""]
     if command:
         lines += [f"Produced by `{command}`.", ""]
+    spatial = bool(rows) and ORIENTATION_KEYS[0] in rows[0]
+    ori_head, ori_rule = ("| RMS orientation, 2nd half [mrad] ", "---|") if spatial else ("", "")
     lines += [
         f"Duration {sc.simulation.duration:g} s, control period {sc.simulation.control_period * 1e3:g} ms; "
         "errors are `|x - x_d|` against the desired path, the 2nd half is t >= duration/2; "
         "'vs Xm' is against the reference model.",
         "",
         "| controller | status | RMS error [mm] | RMS, 2nd half [mm] | max, 2nd half [mm] | RMS vs Xm, 2nd half [mm] "
-        "| min clearance [mm] | collision | control energy [N²m²s] | torque variation [N·m/s] | peak torque [N·m] |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        f"{ori_head}| min clearance [mm] | collision | control energy [N²m²s] | torque variation [N·m/s] "
+        "| peak torque [N·m] |",
+        "|---|---|---|---|---|---|" + ori_rule + "---|---|---|---|---|",
     ]
     for r in rows:
         status = r["status"] if r["status"] == "ok" else f"{r['status']} at t = {r['t_end']:.3g} s"
+        ori = f"| {_mm(r[ORIENTATION_KEYS[0]])} " if spatial else ""
         lines.append(
             f"| `{r['controller']}` | {status} | {_mm(r['rms_error_m'])} | {_mm(r['rms_error_second_half_m'])} "
             f"| {_mm(r['max_error_second_half_m'])} | {_mm(r['rms_model_error_second_half_m'])} "
-            f"| {_mm(r['min_clearance_m'])} | {'yes' if r['collision'] else 'no'} | {_g(r['control_energy'])} "
+            f"{ori}| {_mm(r['min_clearance_m'])} | {'yes' if r['collision'] else 'no'} | {_g(r['control_energy'])} "
             f"| {_g(r['torque_variation_per_s'])} | {_g(r['peak_torque'])} |"
         )
     return "\n".join(lines) + "\n"
