@@ -52,7 +52,7 @@ import numpy as np
 from numba import njit
 
 from ..robot.spatial_step import pose_kinematics_into
-from .controllers.linalg import damped_inverse_into
+from .controllers.linalg import damped_inverse_ws
 from .spatial_criterion import criterion_into
 
 DRIFT_STEP = 1e-5
@@ -143,8 +143,8 @@ def extended_drift_into(kin, R_ref, q, dq, opos, ovel, orad, omask, crit, q_c, q
 
 
 @njit(cache=True)
-def spatial_ct_law(cp, ref_model, Je, c, M, bias, xs, xm, r, u):
-    """Computed torque on the pose task and ``h`` (module docstring); ``u`` (n,) [N m].
+def spatial_ct_law_ws(cp, ref_model, Je, c, M, bias, xs, xm, r, u, B, y, A, Ainv, z, ddq, w, V, S):
+    """Computed torque on the pose task and ``h`` (module docstring); ``u`` (n,) [N m]; allocates nothing.
 
     Parameters
     ----------
@@ -169,11 +169,15 @@ def spatial_ct_law(cp, ref_model, Je, c, M, bias, xs, xm, r, u):
         Reference input of eq. (8).
     u : (n,) float array, out
         Joint torques [N m].
+    B, A, Ainv, V, S : (n, n) float arrays
+        Scratch: ``D Je``, ``B B^T``, its damped inverse, eigenvectors and a copy.
+    y, z, ddq, w : (n,) float arrays
+        Scratch: ``D (a - c)``, ``(B B^T + lambda^2 I)^-1 D (a - c)``, ``ddq*`` [rad/s^2] and the
+        eigenvalues.
     """
     n = Je.shape[0]
     Kp, Kv = cp[0], cp[1]
-    B = np.empty((n, n))                       # Je with unit rows, and the task error scaled alike
-    y = np.empty(n)
+    # B: Je with unit rows, and the task error y scaled alike
     for i in range(n):
         nrm = 0.0
         for k in range(n):
@@ -183,22 +187,18 @@ def spatial_ct_law(cp, ref_model, Je, c, M, bias, xs, xm, r, u):
             B[i, k] = wi * Je[i, k]
         acc_m = ref_model[0] * xm[i] + ref_model[1] * xm[n + i] + ref_model[2] * r[i]  # eq. (8)
         y[i] = wi * (acc_m + Kv * (xm[n + i] - xs[n + i]) + Kp * (xm[i] - xs[i]) - c[i])
-    A = np.empty((n, n))
     for i in range(n):
         for j in range(n):
             v = 0.0
             for k in range(n):
                 v += B[i, k] * B[j, k]
             A[i, j] = v
-    Ainv = np.empty((n, n))
-    damped_inverse_into(A, cp[2], cp[3], Ainv)
-    z = np.empty(n)
+    damped_inverse_ws(A, cp[2], cp[3], Ainv, w, V, S)
     for i in range(n):
         v = 0.0
         for j in range(n):
             v += Ainv[i, j] * y[j]
         z[i] = v
-    ddq = np.empty(n)
     for k in range(n):
         v = 0.0
         for i in range(n):
@@ -209,3 +209,20 @@ def spatial_ct_law(cp, ref_model, Je, c, M, bias, xs, xm, r, u):
         for j in range(n):
             v += M[i, j] * ddq[j]
         u[i] = v
+
+
+@njit(cache=True)
+def spatial_ct_law(cp, ref_model, Je, c, M, bias, xs, xm, r, u):
+    """:func:`spatial_ct_law_ws` with its scratch allocated; ``u`` (n,) [N m].
+
+    Parameters
+    ----------
+    cp, ref_model, Je, c, M, bias, xs, xm, r : float arrays
+        As in :func:`spatial_ct_law_ws`.
+    u : (n,) float array, out
+        Joint torques [N m].
+    """
+    n = Je.shape[0]
+    e = np.empty
+    spatial_ct_law_ws(cp, ref_model, Je, c, M, bias, xs, xm, r, u, e((n, n)), e(n), e((n, n)), e((n, n)), e(n),
+                      e(n), e(n), e((n, n)), e((n, n)))

@@ -31,8 +31,8 @@ from ..robot.spatial_step import pose_kinematics_into
 from .controllers.avs import avs_law
 from .spatial_criterion import criterion_into
 from .spatial_ct import DRIFT_STEP as CT_DRIFT_STEP
-from .spatial_ct import extended_drift_into, spatial_ct_law
-from .spatial_osc import osc_pose_law
+from .spatial_ct import extended_drift_into, spatial_ct_law_ws
+from .spatial_osc import OscWork, new_osc_work, osc_pose_law_ws
 from .spatial_reference import desired_pose_into, pose_input_into, pose_reference_step
 from ..sim.engines.native import call_void_pp
 
@@ -76,6 +76,12 @@ class SpatialCtlWork(NamedTuple):
         Scratch of the drift (a displaced ``q``).
     os_ : (m, 3) float array
         Scratch of the drift (displaced sphere centres).
+    ct_B, ct_A, ct_Ainv, ct_V, ct_S : (n, n) float arrays
+        Computed torque's scratch (:func:`~avsc.control.spatial_ct.spatial_ct_law_ws`).
+    ct_y, ct_z, ct_ddq, ct_w : (n,) float arrays
+        Computed torque's scratch.
+    osc : OscWork
+        OSC's scratch (:func:`avsc.control.spatial_osc.new_osc_work`).
     """
 
     xs: np.ndarray
@@ -95,6 +101,16 @@ class SpatialCtlWork(NamedTuple):
     ctb: np.ndarray
     qs: np.ndarray
     os_: np.ndarray
+    ct_B: np.ndarray
+    ct_A: np.ndarray
+    ct_Ainv: np.ndarray
+    ct_V: np.ndarray
+    ct_S: np.ndarray
+    ct_y: np.ndarray
+    ct_z: np.ndarray
+    ct_ddq: np.ndarray
+    ct_w: np.ndarray
+    osc: OscWork
 
 
 def new_ctl_work(n: int, m: int = 0) -> SpatialCtlWork:
@@ -114,13 +130,14 @@ def new_ctl_work(n: int, m: int = 0) -> SpatialCtlWork:
     """
     e = np.zeros
     return SpatialCtlWork(e(2 * n), e((n, n)), e(n), e(n), e(n), e(n), e(n), e(n), e(n), e(8), e((n, n)), e(6),
-                          e(n), e(n), e(n), e(n), e((m, 3)))
+                          e(n), e(n), e(n), e(n), e((m, 3)), e((n, n)), e((n, n)), e((n, n)), e((n, n)),
+                          e((n, n)), e(n), e(n), e(n), e(n), new_osc_work(n))
 
 
 @njit(cache=True)
 def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref_model, R_ref, tau_max, est,
                          t, q, dq, opos, ovel, xm, kappa, sw, cw, cs):
-    """The torque of one period at ``t`` from the measurements; allocates nothing for the paper's law.
+    """The torque of one period at ``t`` from the measurements; allocates nothing.
 
     Writes ``cs.u`` (the torque [N m], clipped), ``cs.ucmd`` (before the clip), ``cs.dkappa``, ``cs.s``, ``cs.xs``, ``cs.Je``,
     ``cs.r`` and ``cs.Xd, cs.dXd, cs.ddXd``; ``sw`` and ``cw`` hold the kinematics and the
@@ -231,13 +248,15 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
                 for j in range(n):
                     v += sw.Jd[a, j] * dq[j]
                 Jdq[a] = v
-            osc_pose_law(est[10], ref_model, sw.J[:6], Jdq, Mest, est[6], cw.grad, xs, xm, r, dq, ucmd)
+            osc_pose_law_ws(est[10], ref_model, sw.J[:6], Jdq, Mest, est[6], cw.grad, xs, xm, r, dq, ucmd,
+                            cs.osc)
         else:
             extended_drift_into(kin, R_ref, q, dq, opos, ovel, obs_rad, omask, crit, q_c, q_w, CT_DRIFT_STEP,
                                 sw, cw, cs.qs, cs.os_, cs.drift)
             for i in range(n):
                 cs.ctb[i] = est[6][i] - est[11][i]     # bias minus the estimated passive (damping) torque
-            spatial_ct_law(est[10], ref_model, Je, cs.drift, Mest, cs.ctb, xs, xm, r, ucmd)
+            spatial_ct_law_ws(est[10], ref_model, Je, cs.drift, Mest, cs.ctb, xs, xm, r, ucmd, cs.ct_B, cs.ct_y,
+                              cs.ct_A, cs.ct_Ainv, cs.ct_z, cs.ct_ddq, cs.ct_w, cs.ct_V, cs.ct_S)
         for i in range(n):
             s[i] = 0.0
         for g in range(8):

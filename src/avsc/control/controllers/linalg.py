@@ -42,8 +42,23 @@ def sym_eig_into(A, w, V):
     V : (n, n) float array, out
         Orthonormal eigenvectors in the columns.
     """
-    n = A.shape[0]
-    B = A.copy()
+    sym_eig_ws(A.copy(), w, V)
+
+
+@njit(cache=True)
+def sym_eig_ws(B, w, V):
+    """:func:`sym_eig_into` in place: ``B`` is overwritten (its diagonal ends as ``w``); allocates nothing.
+
+    Parameters
+    ----------
+    B : (n, n) float array, in/out
+        Symmetric; destroyed.
+    w : (n,) float array, out
+        Eigenvalues (unsorted).
+    V : (n, n) float array, out
+        Orthonormal eigenvectors in the columns.
+    """
+    n = B.shape[0]
     for i in range(n):
         for j in range(n):
             V[i, j] = 1.0 if i == j else 0.0
@@ -106,11 +121,43 @@ def damped_inverse_into(A, eps, lam_max, Ainv):
     -------
     float
         The damping ``lambda^2`` used.
+
+    Allocates its scratch; see :func:`damped_inverse_ws` for the allocation-free form.
     """
     k = A.shape[0]
-    w = np.empty(k)
-    V = np.empty((k, k))
-    sym_eig_into(A, w, V)
+    return damped_inverse_ws(A, eps, lam_max, Ainv, np.empty(k), np.empty((k, k)), np.empty((k, k)))
+
+
+@njit(cache=True)
+def damped_inverse_ws(A, eps, lam_max, Ainv, w, V, S):
+    """:func:`damped_inverse_into` on given scratch arrays; allocates nothing.
+
+    Parameters
+    ----------
+    A : (k, k) float array
+        Symmetric positive semi-definite.
+    eps : float
+        Singular-value threshold below which damping starts (> 0).
+    lam_max : float
+        Damping at an exact singularity (> 0).
+    Ainv : (k, k) float array, out
+    w : (k,) float array
+        Scratch: the eigenvalues of ``A``.
+    V : (k, k) float array
+        Scratch: its eigenvectors.
+    S : (k, k) float array
+        Scratch: a copy of ``A`` for :func:`sym_eig_ws`.
+
+    Returns
+    -------
+    float
+        The damping ``lambda^2`` used.
+    """
+    k = A.shape[0]
+    for i in range(k):
+        for j in range(k):
+            S[i, j] = A[i, j]
+    sym_eig_ws(S, w, V)
     wmin = w[0]
     for i in range(1, k):
         if w[i] < wmin:
@@ -134,7 +181,8 @@ def spd_inverse_into(M, Minv):
     """Inverse of a symmetric positive-definite matrix by Cholesky factorisation.
 
     Used for the estimated mass matrix, which is positive definite for any
-    positive masses (so no damping is needed).
+    positive masses (so no damping is needed).  Allocates its scratch; see
+    :func:`spd_inverse_ws` for the allocation-free form.
 
     Parameters
     ----------
@@ -142,7 +190,26 @@ def spd_inverse_into(M, Minv):
     Minv : (n, n) float array, out
     """
     n = M.shape[0]
-    Lc = np.zeros((n, n))
+    spd_inverse_ws(M, Minv, np.zeros((n, n)), np.empty(n))
+
+
+@njit(cache=True)
+def spd_inverse_ws(M, Minv, Lc, col):
+    """:func:`spd_inverse_into` on given scratch arrays; allocates nothing.
+
+    Parameters
+    ----------
+    M : (n, n) float array
+    Minv : (n, n) float array, out
+    Lc : (n, n) float array
+        Scratch: the Cholesky factor (its lower triangle).
+    col : (n,) float array
+        Scratch: one column of the inverse.
+    """
+    n = M.shape[0]
+    for i in range(n):
+        for j in range(n):
+            Lc[i, j] = 0.0
     for j in range(n):
         acc = M[j, j]
         for k in range(j):
@@ -153,7 +220,6 @@ def spd_inverse_into(M, Minv):
             for k in range(j):
                 acc -= Lc[i, k] * Lc[j, k]
             Lc[i, j] = acc / Lc[j, j]
-    col = np.empty(n)
     for c in range(n):
         # forward: Lc y = e_c
         for i in range(n):
