@@ -94,7 +94,7 @@ def _ready(name="panda", sets=()):
     return ctl, q, dq, op, ov
 
 
-@pytest.mark.parametrize("law", ["avs", "osc", "computed-torque"])
+@pytest.mark.parametrize("law", ["avs", "computed-torque"])  # OSC: test_osc_step_allocates_nothing_either
 def test_step_allocates_nothing_and_returns_its_own_buffer(law):
     ctl, q, dq, op, ov = _ready(sets=[f'controller.name="{law}"'])
     T = ctl.T
