@@ -34,11 +34,16 @@ from .spatial_ct import DRIFT_STEP as CT_DRIFT_STEP
 from .spatial_ct import extended_drift_into, spatial_ct_law_ws
 from .spatial_osc import OscWork, new_osc_work, osc_pose_law_ws
 from .spatial_reference import desired_pose_into, pose_input_into, pose_reference_step
-from ..sim.engines.native import call_void_pp
+from .native import call_void_pp
 
 LAW_AVS, LAW_OSC, LAW_CT = 0, 1, 2
 """Codes of the laws registered for spatial arms (``controller.name`` ``"avs"``, ``"osc"``,
 ``"computed-torque"``)."""
+LAW_CODES = {"avs": LAW_AVS, "osc": LAW_OSC, "computed-torque": LAW_CT}
+"""The spatial laws by ``controller.name``: a new one adds its code here and its branch in
+:func:`spatial_control_step`."""
+USES_ESTIMATE = frozenset({LAW_OSC, LAW_CT})
+"""The codes of the laws that read the estimated model ``est`` (model-based baselines)."""
 
 
 class SpatialCtlWork(NamedTuple):
@@ -150,7 +155,7 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
     kin : SpatialKin
         The arm's geometry (:class:`avsc.robot.spatial.SpatialKin`), ``c`` capsules.
     cp : float array
-        Packed parameters of the paper's law (:func:`avsc.sim.spatial_loop.pack_law`).
+        Packed parameters of the paper's law (:func:`avsc.sim.spatial_models.pack_law`).
     crit : (5,) float array
         Packed criterion (:func:`avsc.sim.models.criterion_row`).
     q_c, q_w : (n,) float arrays
@@ -170,7 +175,7 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
         Torque limits [N m]; the torque is clipped to ``[-tau_max, tau_max]``.
     est : tuple
         The baselines' estimated model ``(fwd_fn, em_addr, ed_addr, e_qpos, e_qvel, e_M, e_bias,
-        rowadr, rownnz, colind, gains, e_passive)`` (:func:`avsc.sim.spatial_loop.estimated_model`):
+        rowadr, rownnz, colind, gains, e_passive)`` (:func:`avsc.sim.spatial_models.estimated_model`):
         ``mj_forward`` of its own MuJoCo model at the measured state gives the mass matrix (CSR),
         bias and passive forces; unused by the paper's law.
     t : float
@@ -231,7 +236,7 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
             ucmd[j] = acc_j
         for g in range(8):
             finite = finite and np.isfinite(dkappa[g])
-    else:                                      # the baselines, on their estimated model
+    elif law == LAW_OSC or law == LAW_CT:      # the baselines, on their estimated model
         Mest, Jdq = cs.Mest, cs.Jdq
         for i in range(n):
             est[3][i], est[4][i] = q[i], dq[i]
@@ -259,6 +264,13 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
                               cs.ct_A, cs.ct_Ainv, cs.ct_z, cs.ct_ddq, cs.ct_w, cs.ct_V, cs.ct_S)
         for i in range(n):
             s[i] = 0.0
+        for g in range(8):
+            dkappa[g] = 0.0
+    else:                                      # no such law: no torque, reported as not finite
+        finite = False
+        for i in range(n):
+            s[i] = 0.0
+            ucmd[i] = 0.0
         for g in range(8):
             dkappa[g] = 0.0
     for j in range(n):
@@ -300,7 +312,38 @@ def start_xm(kin, crit, q_c, q_w, obs_rad, omask, path, R_ref, start_desired, t,
 
     ``start_desired``: ``[Xd(t); Xd'(t)]`` (``reference.start = "desired"``); otherwise the
     measured extended state ``[X; Xdot]`` (eqs. 1-3) at ``q, dq`` and the sphere states.
-    Arguments as :func:`spatial_control_step`; ``sw`` and ``cw`` are overwritten.
+    Called once, from Python (it allocates).
+
+    Parameters
+    ----------
+    kin : SpatialKin
+        The arm's geometry.
+    crit : (5,) float array
+        Packed criterion.
+    q_c, q_w : (n,) float arrays
+        Posture centres [rad] and weights [1/rad^2].
+    obs_rad : (m,) float array
+        Sphere radii [m].
+    omask : (m, c) float array
+        1 where a sphere constrains a capsule.
+    path : (9,) float array
+        Packed desired position.
+    R_ref : (3, 3) float array
+        The reference orientation.
+    start_desired : bool
+        Start on the desired pose instead of on the measured state.
+    t : float
+        Start time [s].
+    q, dq : (n,) float arrays
+        Measured joint angles [rad] and rates [rad/s].
+    opos, ovel : (m, 3) float arrays
+        Sphere centres [m] and velocities [m/s] at ``t``.
+    sw : SpatialWork
+        Kinematics scratch, overwritten.
+    cw : CriterionWork
+        Criterion scratch, overwritten.
+    xm : (2n,) float array, out
+        The reference model's start ``[Xm; Xm']``.
     """
     n = q.shape[0]
     if start_desired:
