@@ -68,6 +68,7 @@ def _ref_columns(n):
 @pytest.mark.parametrize("name, sets", [
     ("panda", ["simulation.duration=1.0"]),
     ("panda", ["simulation.duration=0.5", 'controller.name="osc"']),
+    ("panda", ["simulation.duration=0.5", 'controller.name="computed-torque"']),
     ("panda", ["simulation.duration=0.3", 'reference.start="desired"', "simulation.plant_substeps=2"]),
     ("panda-payload", ["simulation.duration=0.5"]),
     ("iiwa14", ["simulation.duration=0.3"]),
@@ -102,10 +103,11 @@ def test_the_spatial_constructor_refuses_an_unknown_law_and_a_missing_estimate()
             "ref_model": ctl._v["ref_model"], "R_ref": ctl._v["R_ref"], "ctrl_params": ctl._v["cp"],
             "kappa0": np.zeros(8), "T": 1e-3}
     assert SpatialController(law=0, **base).n == 7
-    with pytest.raises(ValueError, match=r"law: must be one of 0 \(avs\), 1 \(osc\); got 7"):
+    with pytest.raises(ValueError, match=r"law: must be one of 0 \(avs\), 1 \(osc\), 2 \(computed-torque\); got 7"):
         SpatialController(law=7, **base)
-    with pytest.raises(ValueError, match="estimate: this law needs its estimated model"):
-        SpatialController(law=1, **base)
+    for law in (1, 2):                        # OSC and computed torque
+        with pytest.raises(ValueError, match="estimate: this law needs its estimated model"):
+            SpatialController(law=law, **base)
     with pytest.raises(ValueError, match=r"path: expected shape \(9,\)"):
         SpatialController(law=0, **{**base, "path": np.zeros(8)})
 
@@ -120,8 +122,9 @@ def _ready(name="panda", sets=()):
     return ctl, q, dq, op, ov
 
 
-def test_step_allocates_nothing_and_returns_its_own_buffer():
-    ctl, q, dq, op, ov = _ready()
+@pytest.mark.parametrize("law", ["avs", "computed-torque"])  # OSC: test_osc_step_allocates_nothing_either
+def test_step_allocates_nothing_and_returns_its_own_buffer(law):
+    ctl, q, dq, op, ov = _ready(sets=[f'controller.name="{law}"'])
     T = ctl.T
     first = ctl.step(0.0, q, dq, op, ov)
     for k in range(1, 50):
@@ -171,7 +174,7 @@ def test_bad_measurements_are_refused_in_one_line_and_change_nothing():
         ctl.reset(q, dq, 0.0, obs_pos=np.zeros((1, 2)), obs_vel=np.zeros((1, 2)))
 
 
-@pytest.mark.parametrize("law", ["avs", "osc"])
+@pytest.mark.parametrize("law", ["avs", "osc", "computed-torque"])
 def test_a_non_finite_law_output_holds_the_last_finite_torque(law):
     ctl, q, dq, op, ov = _ready(sets=[f'controller.name="{law}"'])
     good = ctl.step(0.0, q, dq, op, ov).copy()
@@ -275,9 +278,10 @@ def test_the_controller_never_sees_the_plant():
     assert not np.isin(dyn, held).any()
 
 
-def test_osc_holds_only_its_estimated_model():
-    """OSC's MuJoCo model is the arm's file with masses times estimate.mass_scale, never the plant's."""
-    sc = load_scenario("panda", ['controller.name="osc"', "estimate.mass_scale=0.8", "robot.payload_mass=2.0"])
+@pytest.mark.parametrize("law", ["osc", "computed-torque"])
+def test_osc_holds_only_its_estimated_model(law):
+    """The baselines' MuJoCo model is the arm's file with masses times estimate.mass_scale, never the plant's."""
+    sc = load_scenario("panda", [f'controller.name="{law}"', "estimate.mass_scale=0.8", "robot.payload_mass=2.0"])
     ctl = Controller.from_scenario(sc)
     found = _mujoco_objects(ctl)
     models = [o for o in found if isinstance(o, mujoco.MjModel)]

@@ -74,7 +74,7 @@ def spatial_layout(model: dict, n: int, m: int) -> list[tuple[str, tuple, str]]:
         a = getattr(kin, name[4:]) if name.startswith("kin.") else model[name]
         out.append((name, tuple(np.shape(a)), kind))
     c = kin.cap_link.shape[0]
-    for prefix, ws in (("sw.", new_work(kin)), ("cw.", new_criterion_work(n, m, c)), ("cs.", new_ctl_work(n))):
+    for prefix, ws in (("sw.", new_work(kin)), ("cw.", new_criterion_work(n, m, c)), ("cs.", new_ctl_work(n, m))):
         out += _leaves(prefix, ws)
     return out
 
@@ -187,7 +187,8 @@ def _carve(fb, ib):
     est = (ptr[0], ptr[1], ptr[2], carray(address_to_voidptr(ptr[3]), (n,), np.float64),
            carray(address_to_voidptr(ptr[4]), (n,), np.float64),
            carray(address_to_voidptr(ptr[5]), (ptr[7],), np.float64),
-           carray(address_to_voidptr(ptr[6]), (n,), np.float64), rowadr, rownnz, colind, gains)
+           carray(address_to_voidptr(ptr[6]), (n,), np.float64), rowadr, rownnz, colind, gains,
+           carray(address_to_voidptr(ptr[8]), (n,), np.float64))
     i = I_SW
     sw = SpatialWork(
         _f3(fb, ib, i), _f2(fb, ib, i + 1), _f2(fb, ib, i + 2), _f2(fb, ib, i + 3), _f2(fb, ib, i + 4),
@@ -213,7 +214,10 @@ def _carve(fb, ib):
     cs = SpatialCtlWork(
         _f1(fb, ib, i), _f2(fb, ib, i + 1), _f1(fb, ib, i + 2), _f1(fb, ib, i + 3), _f1(fb, ib, i + 4),
         _f1(fb, ib, i + 5), _f1(fb, ib, i + 6), _f1(fb, ib, i + 7), _f1(fb, ib, i + 8), _f1(fb, ib, i + 9),
-        _f2(fb, ib, i + 10), _f1(fb, ib, i + 11), osc,
+        _f2(fb, ib, i + 10), _f1(fb, ib, i + 11), _f1(fb, ib, i + 12), _f1(fb, ib, i + 13), _f1(fb, ib, i + 14),
+        _f1(fb, ib, i + 15), _f2(fb, ib, i + 16), _f2(fb, ib, i + 17), _f2(fb, ib, i + 18), _f2(fb, ib, i + 19),
+        _f2(fb, ib, i + 20), _f2(fb, ib, i + 21), _f1(fb, ib, i + 22), _f1(fb, ib, i + 23), _f1(fb, ib, i + 24),
+        _f1(fb, ib, i + 25), osc,
     )
     return kin, model, law, state, est, sw, cw, cs
 

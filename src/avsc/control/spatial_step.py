@@ -9,14 +9,16 @@ deployed controller run the same kernels:
   (:func:`~avsc.control.spatial_criterion.criterion_into`), the extended state (eqs. 1-3)
   ``X = [p; r; h]``, ``Je = [J; dh/dq]``, ``Xdot = [J dq; dh/dq dq + dh/dxo . dxo]``, the
   reference input ``r(t)`` (eq. 8) and the registered law: the paper's (13)-(16) with
-  ``u = Je^T u*`` (eq. 2), or OSC on its *estimated* model; the torque clipped to the
-  torque limits;
+  ``u = Je^T u*`` (eq. 2), or a baseline on its *estimated* model, OSC
+  (:mod:`~avsc.control.spatial_osc`) or computed torque (:mod:`~avsc.control.spatial_ct`);
+  the torque clipped to the torque limits (the commanded one, before the clip, kept too);
 * :func:`spatial_advance`: the reference model (RK4, eq. 8) and ``kappa_hat`` (forward
   Euler, clamped at 0) over ``dt``, with the rates of the period held.
 
 Nothing here knows the plant: the arguments are the arm's geometry
 (:class:`~avsc.robot.spatial.SpatialKin`), the criterion, the obstacles' radii and masks,
-the reference, the law's gains, the torque limits and, for OSC, its own estimated model.
+the reference, the law's gains, the torque limits and, for OSC and computed torque, their own
+estimated model.
 """
 from __future__ import annotations
 
@@ -28,16 +30,19 @@ from numba import njit
 from ..robot.spatial_step import pose_kinematics_into
 from .controllers.avs import avs_law
 from .spatial_criterion import criterion_into
+from .spatial_ct import DRIFT_STEP as CT_DRIFT_STEP
+from .spatial_ct import extended_drift_into, spatial_ct_law_ws
 from .spatial_osc import OscWork, new_osc_work, osc_pose_law_ws
 from .spatial_reference import desired_pose_into, pose_input_into, pose_reference_step
 from .native import call_void_pp
 
-LAW_AVS, LAW_OSC = 0, 1
-"""Codes of the laws registered for spatial arms (``controller.name`` ``"avs"``, ``"osc"``)."""
-LAW_CODES = {"avs": LAW_AVS, "osc": LAW_OSC}
+LAW_AVS, LAW_OSC, LAW_CT = 0, 1, 2
+"""Codes of the laws registered for spatial arms (``controller.name`` ``"avs"``, ``"osc"``,
+``"computed-torque"``)."""
+LAW_CODES = {"avs": LAW_AVS, "osc": LAW_OSC, "computed-torque": LAW_CT}
 """The spatial laws by ``controller.name``: a new one adds its code here and its branch in
 :func:`spatial_control_step`."""
-USES_ESTIMATE = frozenset({LAW_OSC})
+USES_ESTIMATE = frozenset({LAW_OSC, LAW_CT})
 """The codes of the laws that read the estimated model ``est`` (model-based baselines)."""
 
 
@@ -66,6 +71,20 @@ class SpatialCtlWork(NamedTuple):
         OSC's estimated mass matrix [kg m^2] (dense).
     Jdq : (6,) float array
         ``Jdot dq`` [m/s^2, rad/s^2], for OSC.
+    ucmd : (n,) float array
+        The commanded torque [N m] before the clip (what ``simulation.max_torque`` guards).
+    drift : (n,) float array
+        Computed torque's drift ``Je' q'`` (:func:`~avsc.control.spatial_ct.extended_drift_into`).
+    ctb : (n,) float array
+        Computed torque's estimated bias minus passive torques [N m].
+    qs : (n,) float array
+        Scratch of the drift (a displaced ``q``).
+    os_ : (m, 3) float array
+        Scratch of the drift (displaced sphere centres).
+    ct_B, ct_A, ct_Ainv, ct_V, ct_S : (n, n) float arrays
+        Computed torque's scratch (:func:`~avsc.control.spatial_ct.spatial_ct_law_ws`).
+    ct_y, ct_z, ct_ddq, ct_w : (n,) float arrays
+        Computed torque's scratch.
     osc : OscWork
         OSC's scratch (:func:`avsc.control.spatial_osc.new_osc_work`).
     """
@@ -82,16 +101,32 @@ class SpatialCtlWork(NamedTuple):
     dkappa: np.ndarray
     Mest: np.ndarray
     Jdq: np.ndarray
+    ucmd: np.ndarray
+    drift: np.ndarray
+    ctb: np.ndarray
+    qs: np.ndarray
+    os_: np.ndarray
+    ct_B: np.ndarray
+    ct_A: np.ndarray
+    ct_Ainv: np.ndarray
+    ct_V: np.ndarray
+    ct_S: np.ndarray
+    ct_y: np.ndarray
+    ct_z: np.ndarray
+    ct_ddq: np.ndarray
+    ct_w: np.ndarray
     osc: OscWork
 
 
-def new_ctl_work(n: int) -> SpatialCtlWork:
-    """A zero-filled :class:`SpatialCtlWork` for ``n`` joints.
+def new_ctl_work(n: int, m: int = 0) -> SpatialCtlWork:
+    """A zero-filled :class:`SpatialCtlWork` for ``n`` joints and ``m`` spheres.
 
     Parameters
     ----------
     n : int
         Number of joints.
+    m : int, default 0
+        Number of obstacles (spheres).
 
     Returns
     -------
@@ -100,7 +135,8 @@ def new_ctl_work(n: int) -> SpatialCtlWork:
     """
     e = np.zeros
     return SpatialCtlWork(e(2 * n), e((n, n)), e(n), e(n), e(n), e(n), e(n), e(n), e(n), e(8), e((n, n)), e(6),
-                          new_osc_work(n))
+                          e(n), e(n), e(n), e(n), e((m, 3)), e((n, n)), e((n, n)), e((n, n)), e((n, n)),
+                          e((n, n)), e(n), e(n), e(n), e(n), new_osc_work(n))
 
 
 @njit(cache=True)
@@ -108,14 +144,14 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
                          t, q, dq, opos, ovel, xm, kappa, sw, cw, cs):
     """The torque of one period at ``t`` from the measurements; allocates nothing.
 
-    Writes ``cs.u`` (the torque [N m], clipped), ``cs.dkappa``, ``cs.s``, ``cs.xs``, ``cs.Je``,
+    Writes ``cs.u`` (the torque [N m], clipped), ``cs.ucmd`` (before the clip), ``cs.dkappa``, ``cs.s``, ``cs.xs``, ``cs.Je``,
     ``cs.r`` and ``cs.Xd, cs.dXd, cs.ddXd``; ``sw`` and ``cw`` hold the kinematics and the
     criterion at ``q`` (read by the log).  ``xm`` and ``kappa`` are read, not changed.
 
     Parameters
     ----------
     law : int
-        :data:`LAW_AVS` (the paper's law) or :data:`LAW_OSC`.
+        :data:`LAW_AVS` (the paper's law), :data:`LAW_OSC` or :data:`LAW_CT` (computed torque).
     kin : SpatialKin
         The arm's geometry (:class:`avsc.robot.spatial.SpatialKin`), ``c`` capsules.
     cp : float array
@@ -138,10 +174,10 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
     tau_max : (n,) float array
         Torque limits [N m]; the torque is clipped to ``[-tau_max, tau_max]``.
     est : tuple
-        OSC's estimated model ``(fwd_fn, em_addr, ed_addr, e_qpos, e_qvel, e_M, e_bias, rowadr,
-        rownnz, colind, gains)`` (:func:`avsc.sim.spatial_models.estimated_model`): ``mj_forward``
-        of its own MuJoCo model at the measured state gives the mass matrix (CSR) and bias
-        forces; unused by the paper's law.
+        The baselines' estimated model ``(fwd_fn, em_addr, ed_addr, e_qpos, e_qvel, e_M, e_bias,
+        rowadr, rownnz, colind, gains, e_passive)`` (:func:`avsc.sim.spatial_models.estimated_model`):
+        ``mj_forward`` of its own MuJoCo model at the measured state gives the mass matrix (CSR),
+        bias and passive forces; unused by the paper's law.
     t : float
         Sampling time [s].
     q, dq : (n,) float arrays
@@ -189,6 +225,7 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
     r = cs.r
     pose_input_into(path, ref_model, t, r, cs.Xd, cs.dXd, cs.ddXd)
     finite = True
+    ucmd = cs.ucmd
     if law == LAW_AVS:
         ustar = cs.ustar
         avs_law(cp, xs, xm, r, kappa, ustar, dkappa, s)
@@ -196,11 +233,10 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
             acc_j = 0.0
             for a in range(n):
                 acc_j += Je[a, j] * ustar[a]
-            finite = finite and np.isfinite(acc_j)
-            u[j] = min(tau_max[j], max(-tau_max[j], acc_j))
+            ucmd[j] = acc_j
         for g in range(8):
             finite = finite and np.isfinite(dkappa[g])
-    elif law == LAW_OSC:
+    elif law == LAW_OSC or law == LAW_CT:      # the baselines, on their estimated model
         Mest, Jdq = cs.Mest, cs.Jdq
         for i in range(n):
             est[3][i], est[4][i] = q[i], dq[i]
@@ -211,25 +247,35 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
                 ad = rowadr[i] + kk
                 Mest[i, colind[ad]] = eM[ad]
                 Mest[colind[ad], i] = eM[ad]
-        for a in range(6):
-            v = 0.0
-            for j in range(n):
-                v += sw.Jd[a, j] * dq[j]
-            Jdq[a] = v
-        osc_pose_law_ws(est[10], ref_model, sw.J[:6], Jdq, Mest, est[6], cw.grad, xs, xm, r, dq, u, cs.osc)
+        if law == LAW_OSC:
+            for a in range(6):
+                v = 0.0
+                for j in range(n):
+                    v += sw.Jd[a, j] * dq[j]
+                Jdq[a] = v
+            osc_pose_law_ws(est[10], ref_model, sw.J[:6], Jdq, Mest, est[6], cw.grad, xs, xm, r, dq, ucmd,
+                            cs.osc)
+        else:
+            extended_drift_into(kin, R_ref, q, dq, opos, ovel, obs_rad, omask, crit, q_c, q_w, CT_DRIFT_STEP,
+                                sw, cw, cs.qs, cs.os_, cs.drift)
+            for i in range(n):
+                cs.ctb[i] = est[6][i] - est[11][i]     # bias minus the estimated passive (damping) torque
+            spatial_ct_law_ws(est[10], ref_model, Je, cs.drift, Mest, cs.ctb, xs, xm, r, ucmd, cs.ct_B, cs.ct_y,
+                              cs.ct_A, cs.ct_Ainv, cs.ct_z, cs.ct_ddq, cs.ct_w, cs.ct_V, cs.ct_S)
         for i in range(n):
             s[i] = 0.0
-            finite = finite and np.isfinite(u[i])
-            u[i] = min(tau_max[i], max(-tau_max[i], u[i]))
         for g in range(8):
             dkappa[g] = 0.0
     else:                                      # no such law: no torque, reported as not finite
         finite = False
         for i in range(n):
             s[i] = 0.0
-            u[i] = 0.0
+            ucmd[i] = 0.0
         for g in range(8):
             dkappa[g] = 0.0
+    for j in range(n):
+        finite = finite and np.isfinite(ucmd[j])
+        u[j] = min(tau_max[j], max(-tau_max[j], ucmd[j]))
     return finite
 
 

@@ -11,15 +11,15 @@ It holds only what a controller may know: the arm's geometry
 joint ranges (as the posture term's centres and weights), the criterion, the spheres' radii
 and link masks (and their scenario motion, used only when :meth:`SpatialController.reset` is
 given no obstacle states), the desired pose and reference model, the law's gains and the rated
-torque limits; for OSC, its own *estimated* model (the arm's file on its own, masses times
-``estimate.mass_scale``, no payload).  It never gets the plant.
+torque limits; for OSC and computed torque, their own *estimated* model (the arm's file on its
+own, masses times ``estimate.mass_scale``, no payload).  It never gets the plant.
 
 Gravity.  On a spatial scene the gravity compensation (``plant.gravity_compensation``, on by
 default) is the arm's firmware, as on a Franka or KUKA arm: the plant adds it to the torque it
 receives.  The controller does not: **the user's robot (or simulator) must add its own gravity
 compensation to the returned torque**, as ``avsc run`` does inside MuJoCo (``gravcomp``).  With
-``plant.gravity_compensation = false`` OSC's estimated model includes gravity and the paper's
-law has to reject it as a disturbance.
+``plant.gravity_compensation = false`` the baselines' estimated model includes gravity and the
+paper's law has to reject it as a disturbance.
 """
 from __future__ import annotations
 
@@ -74,7 +74,8 @@ class SpatialController(Controller):
     R_ref : (3, 3) array
         Desired (constant) end-effector orientation, a rotation matrix.
     law : int
-        A code of :data:`~avsc.control.spatial_step.LAW_CODES` (0: the paper's law, 1: OSC).
+        A code of :data:`~avsc.control.spatial_step.LAW_CODES` (0: the paper's law, 1: OSC,
+        2: computed torque).
     ctrl_params : array
         The paper's law's packed parameters (:func:`avsc.sim.spatial_models.pack_law`).
     kappa0 : (8,) array
@@ -84,8 +85,9 @@ class SpatialController(Controller):
     torque_limit : (n,) array, optional
         Rated torque limits [N m] (default: none).
     estimate : tuple, optional
-        OSC's estimated model, ``(est, keep_alive)`` of :func:`avsc.sim.spatial_models.estimated_model`;
-        required by OSC, ignored by the paper's law.
+        The baselines' estimated model, ``(est, keep_alive)`` of
+        :func:`avsc.sim.spatial_models.estimated_model`; required by OSC and computed torque, ignored
+        by the paper's law.
     obs_rows : (m, 19) array, optional
         The spheres' scenario motion (:func:`~avsc.control.spatial_obstacles.pack_obstacle`),
         used only by :meth:`reset` without obstacle states.
@@ -140,7 +142,8 @@ class SpatialController(Controller):
             model[name] = a
         if model["tau_max"] is None:
             model["tau_max"] = np.full(n, np.inf)
-        # OSC's estimated model: its arrays are MuJoCo's own (addresses in est.ptr); the paper's law gets dummies
+        # the baselines' estimated model: its arrays are MuJoCo's own (addresses in est.ptr); the paper's law
+        # gets dummies
         i64 = np.int64
         if law in USES_ESTIMATE:
             est, alive = estimate
@@ -148,14 +151,15 @@ class SpatialController(Controller):
         else:
             z = np.zeros(n)
             est = (0, 0, 0, z, z.copy(), np.zeros(1), z.copy(), np.zeros(n, i64), np.zeros(n, i64),
-                   np.zeros(n, i64), np.zeros(3))
+                   np.zeros(n, i64), np.zeros(3), z.copy())
             self._est_alive = (est,)
         model["est.gains"] = np.asarray(est[10], float)
         model["est.rowadr"], model["est.rownnz"], model["est.colind"] = (np.asarray(est[i], i64) for i in (7, 8, 9))
-        for a in est[3:7]:
+        for a in (*est[3:7], est[11]):
             if not (isinstance(a, np.ndarray) and a.dtype == np.float64 and a.flags.c_contiguous):
                 raise ValueError("estimate: the estimated model's arrays must be C-contiguous float64")
-        ptr = [est[0], est[1], est[2], *(a.__array_interface__["data"][0] for a in est[3:7]), est[5].size]
+        ptr = [est[0], est[1], est[2], *(a.__array_interface__["data"][0] for a in est[3:7]), est[5].size,
+               est[11].__array_interface__["data"][0]]
         model["est.ptr"] = np.array(ptr, i64)
         model["law"] = np.array([law], i64)
         for name, shape in (("xm", (2 * n,)), ("kappa_hat", (8,)), ("dkappa", (8,)), ("u_last", (n,)),
@@ -191,7 +195,8 @@ class SpatialController(Controller):
 
         The arm file is loaded for its geometry, joint ranges and rated torque limits only; the
         plant (:func:`avsc.sim.spatial_loop.build_plant`: gravity compensation, payload) is never
-        built.  OSC gets its estimated model (:func:`avsc.sim.spatial_models.estimated_model`).
+        built.  OSC and computed torque get their estimated model
+        (:func:`avsc.sim.spatial_models.estimated_model`).
         """
         from ..robot.load import load_arm
         from ..sim.spatial_models import controller_side, estimated_model

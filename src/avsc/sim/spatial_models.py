@@ -3,8 +3,8 @@ loop (:mod:`avsc.sim.spatial_loop`) and :meth:`avsc.Controller.from_scenario`.
 
 As :mod:`avsc.sim.models` for the planar arm: :func:`controller_side` keeps the arm's geometry,
 the criterion, the obstacles, the reference, the gains and the rated torque limits, never the
-plant's dynamics; :func:`estimated_model` is OSC's own model of the arm.  Nothing here builds or
-steps the plant (:func:`avsc.sim.spatial_loop.build_plant` does).
+plant's dynamics; :func:`estimated_model` is the baselines' (OSC, computed torque) own model of
+the arm.  Nothing here builds or steps the plant (:func:`avsc.sim.spatial_loop.build_plant` does).
 """
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from ..control.native import mj_function_address
 from ..control.spatial_criterion import posture_from_limits
 from ..control.spatial_obstacles import pack_obstacle
 from ..control.spatial_reference import pack_path
-from ..control.spatial_step import LAW_CODES
+from ..control.spatial_step import LAW_CODES, USES_ESTIMATE
 from ..robot.spatial_step import new_work, pose_kinematics_into
 
 
@@ -54,7 +54,8 @@ LAWS = LAW_CODES
 
 
 def estimated_model(sc, n: int):
-    """OSC's own model: ``(tuple for the kernel, keep-alive objects)``; a dummy for the paper's law.
+    """The baselines' own model (OSC, computed torque): ``(tuple for the kernel, keep-alive objects)``;
+    a dummy for the paper's law.
 
     The estimate is the arm's file compiled on its own: the nominal robot, every body's mass and
     inertia times ``estimate.mass_scale``, without the payload, and without gravity when the arm's
@@ -70,16 +71,18 @@ def estimated_model(sc, n: int):
     Returns
     -------
     est : tuple
-        ``(fwd_fn, em_addr, ed_addr, e_qpos, e_qvel, e_M, e_bias, rowadr, rownnz, colind, gains)``
-        as :func:`run_spatial_chunk` reads it; ``gains = [Kp [1/s^2], Kv [1/s], D [N m s/rad]]``.
+        ``(fwd_fn, em_addr, ed_addr, e_qpos, e_qvel, e_M, e_bias, rowadr, rownnz, colind, gains,
+        e_passive)`` as :func:`avsc.sim.spatial_loop.run_spatial_chunk` reads it; ``gains`` are
+        OSC's ``[Kp [1/s^2], Kv [1/s], D [N m s/rad]]`` or computed torque's ``[ct_Kp [1/s^2],
+        ct_Kv [1/s], dls_sigma, dls_damping]``; ``e_passive`` the passive (joint damping) forces.
     keep_alive : tuple
         The estimated ``mjModel`` and ``mjData`` whose addresses ``est`` holds (empty for the
         paper's law); keep it referenced while ``est`` is used.
     """
     i64 = np.int64
-    if sc.controller.name != "osc":
+    if LAW_CODES.get(sc.controller.name) not in USES_ESTIMATE:
         z, zi = np.zeros(n), np.zeros(n, i64)
-        return (0, 0, 0, z, z, np.zeros(1), z, zi, zi, zi, np.zeros(3)), ()
+        return (0, 0, 0, z, z, np.zeros(1), z, zi, zi, zi, np.zeros(3), z), ()
     import mujoco
 
     from ..robot.load import load_arm
@@ -94,9 +97,11 @@ def estimated_model(sc, n: int):
         em.opt.gravity[:] = 0.0
     ed = mujoco.MjData(em)
     ct = sc.controller
+    gains = ([ct.osc_Kp, ct.osc_Kv, ct.osc_null_damping] if ct.name == "osc" else
+             [ct.ct_Kp, ct.ct_Kv, ct.dls_sigma, ct.dls_damping])
     est = (mj_function_address("mj_forward"), em._address, ed._address, ed.qpos, ed.qvel, ed.M, ed.qfrc_bias,
            np.asarray(em.M_rowadr, i64), np.asarray(em.M_rownnz, i64), np.asarray(em.M_colind, i64),
-           np.array([ct.osc_Kp, ct.osc_Kv, ct.osc_null_damping]))
+           np.array(gains, float), ed.qfrc_passive)
     return est, (em, ed)
 
 
@@ -106,7 +111,7 @@ def controller_side(sc, arm) -> dict:
 
     Geometry, criterion, obstacles' radii, masks and scenario motion, reference, the law's
     packed gains, ``kappa_hat(0)`` and the rated torque limits; none of the plant's masses,
-    inertias, damping or payload (the estimated model of OSC is :func:`estimated_model`).
+    inertias, damping or payload (the baselines' estimated model is :func:`estimated_model`).
 
     Parameters
     ----------
