@@ -72,11 +72,24 @@ def cmd_drive(args: argparse.Namespace) -> int:
         out = output_folder(args.out, args.scenario, "-drive", quiet=args.quiet)
         rep = run_drive(sc, host, port, token_file=args.token_file, out=out, drop_rate=args.inject_drop,
                         delay_rate=args.inject_delay, delay=args.inject_delay_ms * 1e-3, seed=args.inject_seed,
+                        stalls=[_stall(v) for v in args.inject_stall],
                         realtime=args.realtime, figures=not (args.no_figures or args.no_report),
                         report=not args.no_report, quiet=args.quiet)
     except ValueError as exc:
         raise CliError(str(exc)) from None
     return EXIT_OK if rep["status"] == "ok" else EXIT_DIVERGED
+
+
+def _stall(text: str) -> tuple[float, float]:
+    """``AT:MS`` -> ``(at [s], duration [s])``; ValueError in one line."""
+    at, sep, ms = text.partition(":")
+    try:
+        a, d = float(at), float(ms)
+    except ValueError:
+        a = d = float("nan")
+    if not sep or not (a >= 0.0 and 0.0 < d <= 1e4):
+        raise ValueError(f"--inject-stall {text!r}: expected AT:MS with AT >= 0 [s] and MS in (0, 10000] [ms]")
+    return a, d * 1e-3
 
 
 def _common(p) -> None:
@@ -122,5 +135,8 @@ def add_deploy_parsers(sub) -> None:
                     help="fault injection: delay a torque packet with probability P")
     dr.add_argument("--inject-delay-ms", type=float, default=5.0, metavar="MS", help="the injected delay [ms] (default 5)")
     dr.add_argument("--inject-seed", type=int, default=0, help="seed of the fault injection (default 0)")
+    dr.add_argument("--inject-stall", action="append", default=[], metavar="AT:MS",
+                    help="fault injection: at the first state of time >= AT [s], stop reading for MS ms "
+                         "(repeatable)")
     _common(dr)
     dr.set_defaults(func=cmd_drive)

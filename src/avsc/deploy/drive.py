@@ -27,7 +27,7 @@ from .runlog import build_rows, percentiles, write_run
 
 
 def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0.0, delay_rate: float = 0.0,
-              delay: float = 0.0, seed: int = 0, connect_timeout: float = 120.0, idle_timeout: float = 2.0,
+              delay: float = 0.0, seed: int = 0, stalls=(), connect_timeout: float = 120.0, idle_timeout: float = 2.0,
               realtime: int | None = None, figures: bool = True, report: bool = True, quiet: bool = False) -> dict:
     """Drive the robot at ``host:port`` with the law of ``sc``; write the controller's run folder ``out``.
 
@@ -52,6 +52,10 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
         The injected delay [s].
     seed : int, default 0
         Seed of the fault injection's generator.
+    stalls : sequence of (float, float), default ()
+        Fault injection: ``(at, duration)`` [s] pairs; on the first state of time ``>= at``
+        the controller sleeps ``duration`` before it reads anything more (a process taken
+        off the core, deterministically).
     connect_timeout : float, default 120
         Wait at most this long [s] for the robot's first state.
     idle_timeout : float, default 2
@@ -91,7 +95,9 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
     sock.bind(("127.0.0.1" if host.startswith("127.") or host == "localhost" else "", 0))
     robot = (host, port)
     rng = np.random.default_rng(seed)
-    cnt = P.Counters(extra={"lost": 0, "injected_drop": 0, "injected_delay": 0, "step_refused": 0})
+    cnt = P.Counters(extra={"lost": 0, "injected_drop": 0, "injected_delay": 0, "step_refused": 0, "injected_stall": 0})
+    stalls = sorted((float(a), float(d)) for a, d in stalls)
+    stall_i = 0
     rows_max = sc.simulation.n_steps + int(round(5.0 / T)) + 1
     log_t, log_q, log_dq = np.empty(rows_max), np.empty((rows_max, n)), np.empty((rows_max, n))
     log_tau, log_o = np.empty((rows_max, n)), np.empty((rows_max, 2 * m))
@@ -163,6 +169,14 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
                 break
             if pk.kind != P.STATE:
                 cnt.malformed += 1
+                pk = None
+                continue
+            if stall_i < len(stalls) and pk.t >= stalls[stall_i][0]:
+                time.sleep(stalls[stall_i][1])  # the newest waiting state is read after the stall
+                cnt.extra["injected_stall"] += 1
+                cnt.stale += 1  # superseded by the states that arrived meanwhile
+                superseded += 1
+                stall_i += 1
                 pk = None
                 continue
             if pk.seq == last_seq:

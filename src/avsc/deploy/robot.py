@@ -38,6 +38,10 @@ from . import protocol as P
 from .runlog import build_rows, percentiles, write_run
 
 
+GAPS_KEPT = 1000
+"""Runs of periods without an on-time torque listed in ``deploy.json`` (the first ones)."""
+
+
 class DeployError(Exception):
     """A user error (address, token file, no controller): one line."""
 
@@ -236,6 +240,7 @@ def _serve(sc, md, sock, token, *, out, watchdog, window, connect_timeout, stop_
     last_seq = -1
     last_valid = 0
     late = 0
+    gaps = []  # [first period, length] of each run of periods without an on-time torque
     misses = 0
     status, message = "ok", ""
     k_stop = None
@@ -300,6 +305,10 @@ def _serve(sc, md, sock, token, *, out, watchdog, window, connect_timeout, stop_
             last_valid = k
         elif not stopping:
             late += 1
+            if gaps and gaps[-1][0] + gaps[-1][1] == k:
+                gaps[-1][1] += 1
+            elif len(gaps) < GAPS_KEPT:
+                gaps.append([k, 1])
         if not stopping and k - last_valid >= watchdog:
             k_stop = k
             stopping = True
@@ -338,6 +347,8 @@ def _serve(sc, md, sock, token, *, out, watchdog, window, connect_timeout, stop_
         "jitter_ms": percentiles(np.abs(periods - T * 1e3)),
         "torque_round_trip_ms": percentiles(np.array(rtt) * 1e3),
         "periods_without_torque": late,
+        "longest_run_without_torque": max((g[1] for g in gaps), default=0),
+        "runs_without_torque": gaps,
         "watchdog_periods": watchdog,
         "safe_stop_at_s": None if k_stop is None else k_stop * T,
         "packets": cnt.as_dict(),
