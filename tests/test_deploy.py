@@ -169,7 +169,7 @@ def test_parse_drops_and_counts_bad_datagrams():
     good = P.pack(P.STATE, 3, 1, 7, 0.007, tok, np.arange(10.0))
     pk = P.parse(good, 3, 1, tok, c)
     assert pk.seq == 7 and pk.t == 0.007 and np.array_equal(pk.body, np.arange(10.0)) and c.accepted == 0
-    bad = [good[:-1], good + b"x", b"", b"AVSD" + good[4:], good[:4] + b"\x02" + good[5:],
+    bad = [good[:-1], good + b"x", b"", b"AVSD" + good[4:], good[:4] + b"\x01" + good[5:],
            P.pack(P.STATE, 3, 2, 7, 0.0, tok, np.zeros(14)), P.pack(P.STATE, 3, 1, 7, 0.0, tok, np.full(10, np.nan)),
            P.pack(P.STATE, 3, 1, 7, float("inf"), tok, np.zeros(10))]
     for d in bad:

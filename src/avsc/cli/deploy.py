@@ -15,7 +15,8 @@ def cmd_robot(args: argparse.Namespace) -> int:
     ----------
     args : argparse.Namespace
         The parsed ``avsc robot`` arguments (:func:`add_deploy_parsers`): ``scenario``,
-        ``set``, ``listen``, ``allow_remote``, ``token_file``, ``watchdog``, ``out``,
+        ``set``, ``listen``, ``allow_remote``, ``token_file``, ``watchdog``, ``hold``,
+        ``hold_filter_ms`` [ms], ``out``,
         ``no_figures``, ``no_report``, ``quiet``, ``realtime``.
 
     Returns
@@ -37,7 +38,8 @@ def cmd_robot(args: argparse.Namespace) -> int:
     out = output_folder(args.out, args.scenario, "-robot", quiet=args.quiet)
     try:
         rep = run_robot(sc, host, port, token_file=args.token_file, out=out, allow_remote=args.allow_remote,
-                        watchdog=args.watchdog, realtime=args.realtime, figures=not (args.no_figures or args.no_report),
+                        watchdog=args.watchdog, hold=args.hold, hold_filter=args.hold_filter_ms * 1e-3,
+                        realtime=args.realtime, figures=not (args.no_figures or args.no_report),
                         report=not args.no_report, quiet=args.quiet)
     except DeployError as exc:
         raise CliError(str(exc)) from None
@@ -52,7 +54,8 @@ def cmd_drive(args: argparse.Namespace) -> int:
     args : argparse.Namespace
         The parsed ``avsc drive`` arguments (:func:`add_deploy_parsers`): ``scenario``,
         ``set``, ``robot``, ``token_file``, ``out``, ``inject_drop``, ``inject_delay``,
-        ``inject_delay_ms`` [ms], ``inject_seed``, ``no_figures``, ``no_report``, ``quiet``,
+        ``inject_delay_ms`` [ms], ``inject_seed``, ``inject_stall`` (``AT:MS`` strings), ``no_figures``,
+        ``no_report``, ``quiet``,
         ``realtime``.
 
     Returns
@@ -121,6 +124,11 @@ def add_deploy_parsers(sub) -> None:
     rb.add_argument("--token-file", required=True, metavar="PATH", help="write the session token here (mode 0600)")
     rb.add_argument("--watchdog", type=int, default=20, metavar="N",
                     help="safe stop after N periods without a valid torque (default 20)")
+    rb.add_argument("--hold", choices=("filtered", "last"), default="filtered",
+                    help="what a period without its torque gets: the low-pass filtered on-time torque (default) "
+                         "or the newest torque received")
+    rb.add_argument("--hold-filter-ms", type=float, default=10.0, metavar="MS",
+                    help="time constant of the --hold filtered low-pass filter [ms] (default 10)")
     rb.add_argument("--out", help="run folder to write (default: runs/NAME-robot, numbered if taken)")
     _common(rb)
     rb.set_defaults(func=cmd_robot)

@@ -86,10 +86,10 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
         if not 0.0 <= v <= 1.0:
             raise ValueError(f"{name}: must be in [0, 1]; got {v}")
     ctl = Controller.from_scenario(sc)
-    n, m, T = ctl.n, ctl.m, ctl.T
+    n, m, T, dim = ctl.n, ctl.m, ctl.T, ctl.dim
     q0 = np.array(sc.robot.q0, dtype=float)
     ctl.reset(q0, np.zeros(n), 0.0)  # compile (or load) the step before the session opens
-    ctl.step(0.0, q0, np.zeros(n), np.full((m, 2), 1e3), np.zeros((m, 2)))
+    ctl.step(0.0, q0, np.zeros(n), np.full((m, dim), 1e3), np.zeros((m, dim)))
     sched = "normal scheduling" if realtime is None else P.set_realtime(realtime)
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sock.bind(("127.0.0.1" if host.startswith("127.") or host == "localhost" else "", 0))
@@ -100,12 +100,12 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
     stall_i = 0
     rows_max = sc.simulation.n_steps + int(round(5.0 / T)) + 1
     log_t, log_q, log_dq = np.empty(rows_max), np.empty((rows_max, n)), np.empty((rows_max, n))
-    log_tau, log_o = np.empty((rows_max, n)), np.empty((rows_max, 2 * m))
+    log_tau, log_o = np.empty((rows_max, n)), np.empty((rows_max, dim * m))
     log_xm, log_h = np.empty((rows_max, 2)), np.empty((rows_max, n - 2))
     log_s, log_k = np.empty((rows_max, n)), np.empty((rows_max, 8))
     compute = []
     q, dq = np.empty(n), np.empty(n)  # writable float64 copies of the packet's values
-    opos, ovel = np.empty((m, 2)), np.empty((m, 2))
+    opos, ovel = np.empty((m, dim)), np.empty((m, dim))
     pending: deque = deque()  # (due time, datagram) of delayed torques
     r = 0
     last_seq = -1
@@ -120,7 +120,7 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
         while first is None:
             if time.perf_counter() > t_give_up:
                 raise ValueError(f"--robot {host}:{port}: no state received within {connect_timeout:g} s")
-            sock.sendto(P.pack(P.HELLO, n, m, 0, 0.0, token), robot)
+            sock.sendto(P.pack(P.HELLO, n, m, 0, 0.0, token, dim=dim), robot)
             try:
                 data, addr = sock.recvfrom(65536)
             except (socket.timeout, ConnectionRefusedError):
@@ -128,7 +128,7 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
             if addr[1] != port:
                 cnt.foreign += 1
                 continue
-            pk = P.parse(data, n, m, token, cnt)
+            pk = P.parse(data, n, m, token, cnt, dim)
             if pk is not None and pk.kind == P.STATE:
                 first = pk
         sock.settimeout(idle_timeout)
@@ -145,7 +145,7 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
                     cnt.foreign += 1
                     pk = None
                     continue
-                pk = P.parse(data, n, m, token, cnt)
+                pk = P.parse(data, n, m, token, cnt, dim)
                 if pk is None:
                     continue
                 # the newest waiting state only
@@ -153,7 +153,7 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
                 try:
                     while True:
                         data2, addr2 = sock.recvfrom(65536)
-                        pk2 = P.parse(data2, n, m, token, cnt) if addr2[1] == port else None
+                        pk2 = P.parse(data2, n, m, token, cnt, dim) if addr2[1] == port else None
                         if pk2 is not None:
                             if pk.kind == P.STATE:
                                 cnt.stale += 1
@@ -194,8 +194,8 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
             cnt.accepted += 1
             b = pk.body
             q[:], dq[:] = b[:n], b[n:2 * n]
-            opos.ravel()[:] = b[2 * n:2 * n + 2 * m]
-            ovel.ravel()[:] = b[2 * n + 2 * m:]
+            opos.ravel()[:] = b[2 * n:2 * n + dim * m]
+            ovel.ravel()[:] = b[2 * n + dim * m:]
             c0 = time.perf_counter()
             try:
                 if not reset:
@@ -207,7 +207,7 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
                 ctl.reset(q, dq, pk.t, opos, ovel)
                 tau = ctl.step(pk.t, q, dq, opos, ovel)
             compute.append(time.perf_counter() - c0)
-            dgram = P.pack(P.TORQUE, n, m, pk.seq, pk.t, token, tau)
+            dgram = P.pack(P.TORQUE, n, m, pk.seq, pk.t, token, tau, dim=dim)
             u = rng.random()
             if u < drop_rate:
                 cnt.extra["injected_drop"] += 1
@@ -217,7 +217,7 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
             else:
                 sock.sendto(dgram, robot)
             if r < rows_max:
-                log_t[r], log_q[r], log_dq[r], log_tau[r], log_o[r] = pk.t, q, dq, tau, b[2 * n:2 * n + 2 * m]
+                log_t[r], log_q[r], log_dq[r], log_tau[r], log_o[r] = pk.t, q, dq, tau, b[2 * n:2 * n + dim * m]
                 log_xm[r], log_h[r], log_s[r], log_k[r] = ctl.xm[:2], ctl.X[2:], ctl.s, ctl.kappa_hat
                 r += 1
             pk = None

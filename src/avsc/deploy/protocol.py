@@ -1,4 +1,4 @@
-"""The UDP packet format between ``avsc robot`` and ``avsc drive`` (version 1).
+"""The UDP packet format between ``avsc robot`` and ``avsc drive`` (version 2).
 
 Every packet is one UDP datagram, little-endian, a 44-byte header then a body
 of float64 values::
@@ -11,23 +11,27 @@ of float64 values::
     6      1    n       joints
     7      1    m       obstacles
     8      1    status  STATE/END: 0 running, 1 safe stop (watchdog), 2 finished
-    9      3    (zero)
+    9      1    dim     obstacle coordinates: 2 (planar arms) or 3 (spatial arms)
+    10     2    (zero)
     12     8    seq     uint64: STATE: the period k; TORQUE: the period k it answers
     20     8    t       float64 [s]: STATE: the time k T of the state; TORQUE: echoed
     28     16   token   the session token (``--token-file``)
 
-    STATE  body: q (n) [rad], dq (n) [rad/s], obs_pos (m x 2) [m], obs_vel (m x 2) [m/s]
+    STATE  body: q (n) [rad], dq (n) [rad/s], obs_pos (m x dim) [m], obs_vel (m x dim) [m/s]
     TORQUE body: tau (n) [N m]
     HELLO, END: no body
 
 A receiver drops, and counts, every datagram that is not exactly one of these:
-wrong length, magic, version, kind, ``n`` or ``m`` (*malformed*), a wrong
+wrong length, magic, version, kind, ``n``, ``m`` or ``dim`` (*malformed*), a wrong
 token or, at the robot, a sender other than the one that opened the session
 (*foreign*), non-finite values (*malformed*), a ``seq`` already seen
 (*duplicate*) or older than the newest seen (*out of order*), and at the
 robot a torque answering a period more than a few periods back (*stale*; one
 answering a recent earlier period is *late*: counted, and held if newer than
 the torque held).
+
+Version 2 added ``dim`` (version 1 had a zero there and planar obstacles
+only); a receiver refuses any other version as malformed.
 
 This is not an authenticated or encrypted protocol (see README, "Deploying
 the controller"): the token travels in clear text.
@@ -40,15 +44,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 MAGIC = b"AVSC"
-VERSION = 1
+VERSION = 2
 STATE, TORQUE, HELLO, END = 1, 2, 3, 4
 RUNNING, SAFE_STOP, FINISHED = 0, 1, 2
 TOKEN_BYTES = 16
-HEADER = struct.Struct("<4sBBBBB3xQd16s")
+HEADER = struct.Struct("<4sBBBBBB2xQd16s")
 assert HEADER.size == 44
 
 
-def body_size(kind: int, n: int, m: int) -> int:
+def body_size(kind: int, n: int, m: int, dim: int = 2) -> int:
     """Number of float64 values in the body of a packet of ``kind``.
 
     Parameters
@@ -57,20 +61,23 @@ def body_size(kind: int, n: int, m: int) -> int:
         ``STATE``, ``TORQUE``, ``HELLO`` or ``END``.
     n, m : int
         Joints and obstacles.
+    dim : int, default 2
+        Obstacle coordinates (2 planar, 3 spatial).
 
     Returns
     -------
     int
-        ``2n + 4m`` for a STATE, ``n`` for a TORQUE, 0 otherwise.
+        ``2n + 2 dim m`` for a STATE, ``n`` for a TORQUE, 0 otherwise.
     """
     if kind == STATE:
-        return 2 * n + 4 * m
+        return 2 * n + 2 * dim * m
     if kind == TORQUE:
         return n
     return 0
 
 
-def pack(kind: int, n: int, m: int, seq: int, t: float, token: bytes, body=None, status: int = RUNNING) -> bytes:
+def pack(kind: int, n: int, m: int, seq: int, t: float, token: bytes, body=None, status: int = RUNNING,
+         dim: int = 2) -> bytes:
     """One datagram (see the module docstring).
 
     Parameters
@@ -87,16 +94,18 @@ def pack(kind: int, n: int, m: int, seq: int, t: float, token: bytes, body=None,
         The session token (:data:`TOKEN_BYTES` bytes).
     body : array_like, optional
         The :func:`body_size` float values (STATE: ``q`` [rad], ``dq`` [rad/s], obstacle
-        centres (m, 2) [m], velocities (m, 2) [m/s]; TORQUE: ``tau`` (n,) [N m]).
+        centres (m, dim) [m], velocities (m, dim) [m/s]; TORQUE: ``tau`` (n,) [N m]).
     status : int, default RUNNING
         ``RUNNING``, ``SAFE_STOP`` or ``FINISHED``.
+    dim : int, default 2
+        Obstacle coordinates (2 planar, 3 spatial).
 
     Returns
     -------
     bytes
         The datagram.
     """
-    head = HEADER.pack(MAGIC, VERSION, kind, n, m, status, seq, t, token)
+    head = HEADER.pack(MAGIC, VERSION, kind, n, m, status, dim, seq, t, token)
     if body is None:
         return head
     return head + np.ascontiguousarray(body, dtype="<f8").tobytes()
@@ -164,7 +173,7 @@ class Counters:
         return d
 
 
-def parse(data: bytes, n: int, m: int, token: bytes, counters: Counters) -> Packet | None:
+def parse(data: bytes, n: int, m: int, token: bytes, counters: Counters, dim: int = 2) -> Packet | None:
     """The packet in ``data``, or None (counted in ``counters``) if it is malformed or foreign.
 
     Parameters
@@ -177,6 +186,8 @@ def parse(data: bytes, n: int, m: int, token: bytes, counters: Counters) -> Pack
         The session token.
     counters : Counters
         Incremented (``malformed`` or ``foreign``) when the datagram is dropped.
+    dim : int, default 2
+        The session's obstacle coordinates (2 planar, 3 spatial).
 
     Returns
     -------
@@ -187,14 +198,15 @@ def parse(data: bytes, n: int, m: int, token: bytes, counters: Counters) -> Pack
         counters.malformed += 1
         return None
     try:
-        magic, version, kind, pn, pm, status, seq, t, tok = HEADER.unpack_from(data)
+        magic, version, kind, pn, pm, status, pdim, seq, t, tok = HEADER.unpack_from(data)
     except struct.error:  # pragma: no cover (length checked above)
         counters.malformed += 1
         return None
-    if magic != MAGIC or version != VERSION or kind not in (STATE, TORQUE, HELLO, END) or pn != n or pm != m:
+    if (magic != MAGIC or version != VERSION or kind not in (STATE, TORQUE, HELLO, END) or pn != n or pm != m
+            or pdim != dim):
         counters.malformed += 1
         return None
-    size = body_size(kind, n, m)
+    size = body_size(kind, n, m, dim)
     if len(data) != HEADER.size + 8 * size:
         counters.malformed += 1
         return None

@@ -1,19 +1,40 @@
 """``avsc robot``: the scenario's plant in real time, driven by torques over UDP.
 
-Per control period ``k`` (wall clock ``start + k T``):
+The plant is the scenario's: the planar arm of ``avsc run`` (RK4, ``plant_substeps``
+per period) or, for a spatial arm (``robot.model = "panda"``...), its MuJoCo model
+(``mj_step``, ``plant_substeps`` per period) with the arm firmware's gravity
+compensation (``plant.gravity_compensation``, MuJoCo's ``gravcomp`` on the arm's own
+bodies, never on an unknown payload), as :mod:`avsc.sim.spatial_loop` runs it.
 
-1. the true state ``q, dq`` at ``k T`` and the obstacles' states are sent in a
-   STATE packet (:mod:`avsc.deploy.protocol`);
+Per control period ``k`` (wall clock ``start + k T``; the plant's time is ``k T``):
+
+1. the true state ``q, dq`` at ``k T`` and the obstacles' states (2-D circles or
+   3-D spheres) are sent in a STATE packet (:mod:`avsc.deploy.protocol`);
 2. the robot waits at most ``window T`` for the session controller's TORQUE
-   answering period ``k``; without it the torque held is the newest one received:
-   an answer to an earlier period arriving now (*late*, counted) replaces an older
-   one, an answer more than ``stale_after`` periods old is *stale* (counted, dropped);
-3. the torque held (clipped to the torque limits) is applied over
-   ``[k T, (k + 1) T)``: the plant is integrated with RK4 as in ``avsc run``;
+   answering period ``k`` (datagrams that arrived while this process itself was
+   off the core are read first: they are on time for the plant, whose time did
+   not move meanwhile);
+3. the torque applied over ``[k T, (k + 1) T)`` is that answer, clipped to the
+   torque limits; without it (``hold = "filtered"``, the default) the low-pass
+   filtered torque of the on-time answers (first order, time constant
+   ``hold_filter``), the torque the arm needs on average without the feedback of
+   one sample; an answer arriving after its period is *late* (counted, dropped).
+   ``hold = "last"`` holds the newest torque received instead, a late one too;
 4. the watchdog: after ``watchdog`` consecutive periods without a valid torque
    the robot makes a *safe stop*: zero torque plus joint damping
    ``tau = -D dq`` for ``stop_time`` seconds, then the run ends, reported as
    ``"safe-stop"``.
+
+Why the filtered torque (``docs/studies/deploy.md``): the last torque of a
+1 kHz law is a high-gain correction computed for a state the arm has left;
+held for several periods it is the feedback of a loop sampled several times
+slower than designed, and bursts of a few late periods made ``paper-1khz``
+diverge (replayed offline with the same late periods: it diverges with the
+last torque held, not with the filtered one).
+
+The plant's time is the period count, not the wall clock: when this process
+itself is late by more than a period it re-anchors its clock (counted as a
+deadline miss) instead of racing to catch up; the simulated arm waits for it.
 
 Only the controller that opened the session (the first HELLO carrying the
 token, its source address) may send torques; every other datagram is counted
@@ -22,6 +43,7 @@ and dropped.
 from __future__ import annotations
 
 import ipaddress
+import math
 import os
 import secrets
 import socket
@@ -31,15 +53,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ..sim.models import build_models
-from ..control.obstacles import obstacle_state
-from ..robot.plant import rk4_step
 from . import protocol as P
-from .runlog import build_rows, percentiles, write_run
-
+from .runlog import percentiles, write_run
 
 GAPS_KEPT = 1000
 """Runs of periods without an on-time torque listed in ``deploy.json`` (the first ones)."""
+HOLDS = ("filtered", "last")
+"""What the robot applies in a period whose torque is late (module docstring)."""
 
 
 class DeployError(Exception):
@@ -116,15 +136,15 @@ def _wait_until(t_target: float) -> None:
 
 
 def run_robot(sc, host: str, port: int, *, token_file, out, allow_remote: bool = False, watchdog: int = 20,
-              window: float = 0.8, connect_timeout: float = 120.0, stop_time: float = 0.5, damping: float = 5.0,
-              stale_after: int = 5, realtime: int | None = None, figures: bool = True, report: bool = True,
-              quiet: bool = False) -> dict:
+              window: float = 0.8, hold: str = "filtered", hold_filter: float = 0.01, connect_timeout: float = 120.0,
+              stop_time: float = 0.5, damping: float = 5.0, stale_after: int = 5, realtime: int | None = None,
+              figures: bool = True, report: bool = True, quiet: bool = False) -> dict:
     """Serve the plant of ``sc`` at ``host:port`` and write the robot's run folder ``out``.
 
     Parameters
     ----------
     sc : avsc.scenario.Scenario
-        The validated scenario: its plant, obstacles and duration.
+        The validated scenario: its plant (planar, or a spatial arm in MuJoCo), obstacles and duration.
     host : str
         The address to listen on; a loopback address unless ``allow_remote``.
     port : int
@@ -140,6 +160,11 @@ def run_robot(sc, host: str, port: int, *, token_file, out, allow_remote: bool =
     window : float, default 0.8
         Wait at most ``window T`` for the torque answering a period (fraction of the
         control period ``T``).
+    hold : {"filtered", "last"}, default "filtered"
+        What is applied in a period without its torque: the low-pass filtered on-time
+        torque, or the newest torque received (module docstring).
+    hold_filter : float, default 0.01
+        Time constant [s] of the first-order filter of ``hold = "filtered"``.
     connect_timeout : float, default 120
         Wait at most this long [s] for a controller to open the session.
     stop_time : float, default 0.5
@@ -167,16 +192,22 @@ def run_robot(sc, host: str, port: int, *, token_file, out, allow_remote: bool =
     Raises
     ------
     DeployError
-        On a non-loopback ``host`` without ``allow_remote``, ``watchdog < 1``, an address
-        that cannot be bound, or no controller within ``connect_timeout``.
+        On a non-loopback ``host`` without ``allow_remote``, ``watchdog < 1``, an unknown
+        ``hold``, ``hold_filter <= 0``, an address that cannot be bound, or no controller
+        within ``connect_timeout``.
     """
     if not allow_remote and not is_loopback(host):
         raise DeployError(f"--listen {host}: not a loopback address; pass --allow-remote to listen on it "
                           "(the protocol is neither authenticated nor encrypted)")
     if watchdog < 1:
         raise DeployError(f"--watchdog: must be at least 1 period; got {watchdog}")
-    md = build_models(sc)
-    n, m, T = md.n, md.m, md.T
+    if hold not in HOLDS:
+        raise DeployError(f"--hold: must be one of {', '.join(HOLDS)}; got {hold!r}")
+    if not (hold_filter > 0.0 and math.isfinite(hold_filter)):
+        raise DeployError(f"--hold-filter-ms: must be a positive number of milliseconds; got {hold_filter * 1e3:g}")
+    from .plants import plant_for
+
+    plant = plant_for(sc)
     token = write_token(token_file)
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     try:
@@ -185,22 +216,17 @@ def run_robot(sc, host: str, port: int, *, token_file, out, allow_remote: bool =
         sock.close()
         raise DeployError(f"--listen {host}:{port}: {exc.strerror}") from None
     try:
-        return _serve(sc, md, sock, token, out=out, watchdog=watchdog, window=window,
-                      connect_timeout=connect_timeout, stop_time=stop_time, damping=damping, stale_after=stale_after,
-                      realtime=realtime,
-                      figures=figures,
-                      report=report, quiet=quiet, n=n, m=m, T=T)
+        return _serve(sc, plant, sock, token, out=out, watchdog=watchdog, window=window, hold=hold,
+                      hold_filter=hold_filter, connect_timeout=connect_timeout, stop_time=stop_time, damping=damping,
+                      stale_after=stale_after, realtime=realtime, figures=figures, report=report, quiet=quiet)
     finally:
         sock.close()
 
 
-def _serve(sc, md, sock, token, *, out, watchdog, window, connect_timeout, stop_time, damping, stale_after, realtime,
-           figures, report, quiet, n, m, T) -> dict:
-    # compile (or load) every kernel of the loop before serving
-    qw, dqw = md.q0.copy(), md.dq0.copy()
-    rk4_step(md.plant_dyn, md.plant_g, md.plant_visc, md.plant_coul, md.plant_vc, qw, dqw, np.zeros(n), T, md.substeps)
-    for j in range(m):
-        obstacle_state(md.obs_rows[j], 0.0, np.empty(2), np.empty(2))
+def _serve(sc, plant, sock, token, *, out, watchdog, window, hold, hold_filter, connect_timeout, stop_time, damping,
+           stale_after, realtime, figures, report, quiet) -> dict:
+    n, m, dim, T = plant.n, plant.m, plant.dim, plant.T
+    plant.warm()  # compile (or load) every kernel of the loop before serving
     sched_class = "normal scheduling" if realtime is None else P.set_realtime(realtime)
     host, port = sock.getsockname()[:2]
     print(f"avsc robot: listening on {host}:{port}", flush=True)
@@ -217,31 +243,35 @@ def _serve(sc, md, sock, token, *, out, watchdog, window, connect_timeout, stop_
             data, addr = sock.recvfrom(65536)
         except socket.timeout:
             continue
-        pk = P.parse(data, n, m, token, cnt)
+        pk = P.parse(data, n, m, token, cnt, dim)
         if pk is not None and pk.kind == P.HELLO:
             session = addr
             cnt.extra["hello"] += 1
     if not quiet:
         print(f"avsc robot: session opened by {session[0]}:{session[1]}", flush=True)
     # 2. the real-time loop
-    q, dq = md.q0.copy(), md.dq0.copy()
-    K = md.n_steps
+    q, dq = plant.q, plant.dq
+    K = plant.n_steps
     K_stop = int(round(stop_time / T))
     rows_max = K + K_stop + 1
     log_q, log_dq = np.empty((rows_max, n)), np.empty((rows_max, n))
-    log_tau, log_o = np.empty((rows_max, n)), np.empty((rows_max, 2 * m))
+    log_tau, log_o = np.empty((rows_max, n)), np.empty((rows_max, dim * m))
     starts = np.empty(rows_max)
     rtt = []
-    opos, ovel = np.empty((m, 2)), np.empty((m, 2))
-    body = np.empty(2 * n + 4 * m)
-    tau_cmd = np.zeros(n)
+    opos, ovel = np.empty((m, dim)), np.empty((m, dim))
+    body = np.empty(2 * n + 2 * dim * m)
+    tau_cmd = np.zeros(n)  # the newest torque received (hold = "last")
+    tau_lp = np.zeros(n)   # the low-pass filtered on-time torque (hold = "filtered")
+    a_lp = 1.0 - math.exp(-T / hold_filter)
+    filtered = hold == "filtered"
     tau = np.zeros(n)
-    lim = md.torque_limit
+    lim = plant.torque_limit
     last_seq = -1
     last_valid = 0
     late = 0
     gaps = []  # [first period, length] of each run of periods without an on-time torque
     misses = 0
+    reanchored = 0
     status, message = "ok", ""
     k_stop = None
     start = time.perf_counter() + 0.01
@@ -253,29 +283,30 @@ def _serve(sc, md, sock, token, *, out, watchdog, window, connect_timeout, stop_
         if t0 > sched + T:  # more than a period late: re-anchor the clock rather than race to catch up
             start += t0 - sched
             sched = t0
+            reanchored += 1
         starts[k] = t0
         t = k * T
-        for j in range(m):
-            obstacle_state(md.obs_rows[j], t, opos[j], ovel[j])
+        plant.obstacles(t, opos, ovel)
         stopping = k_stop is not None
         body[:n], body[n:2 * n] = q, dq
-        body[2 * n:2 * n + 2 * m], body[2 * n + 2 * m:] = opos.ravel(), ovel.ravel()
-        sock.sendto(P.pack(P.STATE, n, m, k, t, token, body, P.SAFE_STOP if stopping else P.RUNNING), session)
+        body[2 * n:2 * n + dim * m], body[2 * n + dim * m:] = opos.ravel(), ovel.ravel()
+        sock.sendto(P.pack(P.STATE, n, m, k, t, token, body, P.SAFE_STOP if stopping else P.RUNNING, dim), session)
         # wait for the answer to period k (or anything until the window closes)
         got = False
         deadline = sched + window * T
         while not got:
             left = deadline - time.perf_counter()
-            if left <= 0.0:
-                break
-            sock.settimeout(left)
             try:
+                if left > 0.0:
+                    sock.settimeout(left)
+                else:  # the window has closed: only what has already arrived
+                    sock.setblocking(False)
                 data, addr = sock.recvfrom(65536)
             except (socket.timeout, BlockingIOError):
                 break
             except OSError:  # e.g. ICMP port unreachable after the controller died
                 continue
-            pk = P.parse(data, n, m, token, cnt)
+            pk = P.parse(data, n, m, token, cnt, dim)
             if pk is None:
                 continue
             if addr != session:
@@ -291,10 +322,11 @@ def _serve(sc, md, sock, token, *, out, watchdog, window, connect_timeout, stop_
             elif pk.seq < k - stale_after:
                 cnt.stale += 1
                 last_seq = pk.seq
-            elif pk.seq < k:  # late but newer than the torque held: held from now on
+            elif pk.seq < k:  # late: held from now on if hold = "last", else dropped
                 cnt.extra["late"] += 1
                 last_seq = pk.seq
-                tau_cmd[:] = pk.body
+                if not filtered:
+                    tau_cmd[:] = pk.body
             else:
                 cnt.accepted += 1
                 last_seq = pk.seq
@@ -318,14 +350,18 @@ def _serve(sc, md, sock, token, *, out, watchdog, window, connect_timeout, stop_
             print(f"avsc robot: {message}", file=sys.stderr, flush=True)
         if stopping:
             tau[:] = -damping * dq
-        else:
+        elif got or not filtered:
             np.clip(tau_cmd, -lim, lim, out=tau)
+            if got:
+                tau_lp += a_lp * (tau - tau_lp)
+        else:
+            tau[:] = tau_lp
         log_q[k], log_dq[k], log_tau[k], log_o[k] = q, dq, tau, opos.ravel()
-        rk4_step(md.plant_dyn, md.plant_g, md.plant_visc, md.plant_coul, md.plant_vc, q, dq, tau, T, md.substeps)
+        plant.advance(tau, opos)
         k += 1
         if time.perf_counter() > sched + T:
             misses += 1
-        if not (np.isfinite(q).all() and np.isfinite(dq).all()) or np.abs(dq).max() > md.max_speed:
+        if not (np.isfinite(q).all() and np.isfinite(dq).all()) or np.abs(dq).max() > plant.max_speed:
             status, message = "diverged", f"diverged at t = {k * T:.4f} s"
             break
         if k_stop is None and k >= K:
@@ -334,8 +370,9 @@ def _serve(sc, md, sock, token, *, out, watchdog, window, connect_timeout, stop_
             break
     P.collector_on()
     end_status = P.SAFE_STOP if status == "safe-stop" else P.FINISHED
+    sock.setblocking(True)
     for _ in range(3):
-        sock.sendto(P.pack(P.END, n, m, k, k * T, token, None, end_status), session)
+        sock.sendto(P.pack(P.END, n, m, k, k * T, token, None, end_status, dim), session)
     periods = np.diff(starts[:k]) * 1e3
     deploy = {
         "side": "robot",
@@ -343,19 +380,21 @@ def _serve(sc, md, sock, token, *, out, watchdog, window, connect_timeout, stop_
         "periods": k,
         "control_period_ms": T * 1e3,
         "deadline_misses": misses,
+        "clock_reanchored": reanchored,
         "period_ms": percentiles(periods),
         "jitter_ms": percentiles(np.abs(periods - T * 1e3)),
         "torque_round_trip_ms": percentiles(np.array(rtt) * 1e3),
         "periods_without_torque": late,
         "longest_run_without_torque": max((g[1] for g in gaps), default=0),
         "runs_without_torque": gaps,
+        "hold": hold if not filtered else f"filtered ({hold_filter * 1e3:g} ms)",
         "watchdog_periods": watchdog,
         "safe_stop_at_s": None if k_stop is None else k_stop * T,
         "packets": cnt.as_dict(),
         "session": f"{session[0]}:{session[1]}",
         "scheduling": sched_class,
     }
-    cols, data = build_rows(sc, np.arange(k) * T, log_q[:k], log_dq[:k], log_tau[:k], log_o[:k])
+    cols, data = plant.rows(np.arange(k) * T, log_q[:k], log_dq[:k], log_tau[:k], log_o[:k])
     folder = write_run(Path(out), sc, cols, data, status=status, message=message, t_end=k * T, deploy=deploy,
                        figures=figures, report=report)
     if not quiet:

@@ -1,0 +1,203 @@
+"""The plants ``avsc robot`` serves: the planar arm of ``avsc run`` and a spatial arm in MuJoCo.
+
+Robot side only (the controller side, :mod:`avsc.deploy.drive`, never imports this
+module).  Both plants have the same small interface, read by
+:func:`avsc.deploy.robot.run_robot`:
+
+``n, m, dim, T, n_steps``
+    joints, obstacles, obstacle coordinates (2 or 3), control period [s], periods
+    of the scenario's duration;
+``q, dq``
+    the true joint state (n,) [rad, rad/s], updated in place by ``advance``;
+``torque_limit`` (n,) [N m], ``max_speed`` [rad/s]
+    the rated torques (the applied torque is clipped to them) and the speed over
+    which the run is reported ``"diverged"``;
+``warm()``
+    compile (or load) every kernel used per period;
+``obstacles(t, opos, ovel)``
+    the obstacles' true centres and velocities (m, dim) at ``t`` [s];
+``advance(tau, opos)``
+    integrate one control period with ``tau`` (n,) [N m] held (the obstacles at
+    ``opos`` for the whole period, as in ``avsc run``);
+``rows(t, q, dq, tau, o)``
+    ``(columns, data)`` of ``trajectory.csv`` from the logged arrays, in the format
+    of ``avsc run`` for that arm (NaN where the robot cannot know a column).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+class PlanarPlant:
+    """The planar arm of the scenario, integrated as :func:`avsc.simulate` integrates it (RK4).
+
+    Parameters
+    ----------
+    sc : avsc.scenario.Scenario
+        A validated planar scenario.
+    """
+
+    dim = 2
+
+    def __init__(self, sc):
+        from ..sim.models import build_models
+
+        self.sc = sc
+        self.md = md = build_models(sc)
+        self.n, self.m, self.T, self.n_steps = md.n, md.m, md.T, md.n_steps
+        self.q, self.dq = md.q0.copy(), md.dq0.copy()
+        self.torque_limit = md.torque_limit
+        self.max_speed = md.max_speed
+
+    def warm(self) -> None:
+        from ..control.obstacles import obstacle_state
+        from ..robot.plant import rk4_step
+
+        md = self.md
+        qw, dqw = md.q0.copy(), md.dq0.copy()
+        rk4_step(md.plant_dyn, md.plant_g, md.plant_visc, md.plant_coul, md.plant_vc, qw, dqw, np.zeros(self.n),
+                 self.T, md.substeps)
+        self.obstacles(0.0, np.empty((self.m, 2)), np.empty((self.m, 2)))
+
+    def obstacles(self, t: float, opos: np.ndarray, ovel: np.ndarray) -> None:
+        from ..control.obstacles import obstacle_state
+
+        for j in range(self.m):
+            obstacle_state(self.md.obs_rows[j], t, opos[j], ovel[j])
+
+    def advance(self, tau: np.ndarray, opos: np.ndarray) -> None:
+        from ..robot.plant import rk4_step
+
+        md = self.md
+        rk4_step(md.plant_dyn, md.plant_g, md.plant_visc, md.plant_coul, md.plant_vc, self.q, self.dq, tau, self.T,
+                 md.substeps)
+
+    def rows(self, t, q, dq, tau, o):
+        from .runlog import build_rows
+
+        return build_rows(self.sc, t, q, dq, tau, o)
+
+
+class SpatialPlant:
+    """A spatial arm in MuJoCo, built and stepped as :func:`avsc.sim.spatial_loop.simulate_spatial` does.
+
+    The model is :func:`avsc.sim.spatial_loop.build_plant`'s: torque motors, the
+    firmware's gravity compensation on the arm's own bodies (``plant.gravity_compensation``),
+    the unknown payload, the obstacles as mocap spheres.  ``mj_step`` runs
+    ``plant_substeps`` times per period with the torque in ``ctrl`` and the spheres at
+    their period-start positions.
+
+    Parameters
+    ----------
+    sc : avsc.scenario.Scenario
+        A validated spatial scenario.
+    """
+
+    dim = 3
+
+    def __init__(self, sc):
+        import mujoco
+
+        from ..control.spatial_obstacles import pack_obstacle
+        from ..robot.load import load_arm
+        from ..robot.spatial_step import new_work, pose_kinematics_into
+        from ..sim.spatial_loop import build_plant
+
+        self.sc, self._mj = sc, mujoco
+        rb = sc.robot
+        self.arm = arm = load_arm(rb.model, joints=rb.joints, end_effector=rb.end_effector, capsules=rb.capsules,
+                                  capsule_radius=rb.capsule_radius, package_paths=rb.package_paths)
+        self.n, self.m = arm.n, len(sc.obstacles)
+        sim = sc.simulation
+        self.T, self.n_steps, self.substeps = sim.control_period, sim.n_steps, int(sim.plant_substeps)
+        self.model, self.data = build_plant(sc, arm)
+        d = self.data
+        d.qpos[:], d.qvel[:] = np.asarray(rb.q0, float), np.asarray(rb.dq0, float)
+        mujoco.mj_forward(self.model, d)
+        self.q, self.dq = d.qpos, d.qvel  # views: advance() updates them
+        self.torque_limit = np.asarray(arm.tau_max, float)
+        self.max_speed = sim.max_joint_speed
+        self.obs_rows = np.array([pack_obstacle(ob) for ob in sc.obstacles]).reshape(self.m, 19)
+        sw = new_work(arm.kin)
+        pose_kinematics_into(arm.kin, d.qpos.copy(), d.qvel.copy(), np.eye(3), sw)
+        self.R_ref = sw.R[self.n].copy()  # the start orientation, as the spatial loop takes it
+
+    def warm(self) -> None:
+        self.obstacles(0.0, np.empty((self.m, 3)), np.empty((self.m, 3)))
+
+    def obstacles(self, t: float, opos: np.ndarray, ovel: np.ndarray) -> None:
+        from ..control.spatial_obstacles import sphere_state
+
+        for j in range(self.m):
+            sphere_state(self.obs_rows[j], t, opos[j], ovel[j])
+
+    def advance(self, tau: np.ndarray, opos: np.ndarray) -> None:
+        d = self.data
+        d.ctrl[:] = tau
+        if self.m:
+            d.mocap_pos[:] = opos
+        for _ in range(self.substeps):
+            self._mj.mj_step(self.model, d)
+
+    def rows(self, t, q, dq, tau, o):
+        """``trajectory.csv`` of a spatial run (:func:`avsc.sim.models.spatial_columns`), robot side.
+
+        Position, orientation error and clearances from the arm's geometry; the desired
+        position from the scenario's path; ``x_m..z_m``, ``h``, ``s`` and ``kappa_hat`` NaN
+        (the controller's, unknown here).
+        """
+        from ..control.spatial_criterion import criterion_into, new_criterion_work, posture_from_limits
+        from ..control.spatial_reference import desired_pose_into, pack_path
+        from ..robot.spatial_step import new_work, pose_kinematics_into
+        from ..sim.models import criterion_row, spatial_columns
+
+        sc, arm, n, m = self.sc, self.arm, self.n, self.m
+        kin = arm.kin
+        cols = spatial_columns(n, m)
+        ix = {c: i for i, c in enumerate(cols)}
+        r = len(t)
+        data = np.full((r, len(cols)), np.nan)
+        data[:, 0], data[:, 1:1 + n], data[:, 1 + n:1 + 2 * n], data[:, 1 + 2 * n:1 + 3 * n] = t, q, dq, tau
+        sw = new_work(kin)
+        c = kin.cap_link.shape[0]
+        cw = new_criterion_work(n, m, c)
+        q_c, q_w = posture_from_limits(arm.q_min, arm.q_max)
+        orad = np.array([ob.radius for ob in sc.obstacles], float)
+        omask = np.array([[1.0 if kin.cap_link[li] + 1 in ob.links else 0.0 for li in range(c)]
+                          for ob in sc.obstacles]).reshape(m, c)
+        crit = criterion_row(sc.criterion)
+        path = pack_path(sc.reference)
+        Xd, dXd, ddXd = np.zeros(n), np.zeros(n), np.zeros(n)
+        opos = np.ascontiguousarray(o.reshape(r, m, 3))
+        c0 = ix["clearance1_1"] if m else None
+        for k in range(r):
+            qk, dqk = np.ascontiguousarray(q[k]), np.ascontiguousarray(dq[k])
+            pose_kinematics_into(kin, qk, dqk, self.R_ref, sw)
+            desired_pose_into(path, float(t[k]), Xd, dXd, ddXd)
+            row = data[k]
+            row[ix["x"]:ix["x"] + 3] = sw.x[:3]
+            row[ix["x_d"]:ix["x_d"] + 3] = Xd[:3]
+            row[ix["rx"]:ix["rx"] + 3] = sw.x[3:6]
+            row[ix["orientation_error"]] = float(np.sqrt(np.sum(sw.x[3:6] ** 2)))
+            if m:
+                criterion_into(kin, sw, qk, opos[k], orad, omask, crit, q_c, q_w, cw)
+                for jo in range(m):
+                    row[ix[f"obs{jo + 1}_x"]:ix[f"obs{jo + 1}_x"] + 3] = opos[k, jo]
+                    for i in range(n):
+                        row[c0 + jo * n + i] = np.inf
+                    for li in range(c):
+                        link = kin.cap_link[li]
+                        if link >= 0:
+                            row[c0 + jo * n + link] = min(row[c0 + jo * n + link], cw.clear[jo, li])
+        T = self.T
+        data[:, ix["energy"]] = np.cumsum(np.sum(tau * tau, axis=1)) * T
+        tv = np.zeros(r)
+        if r > 1:
+            tv[1:] = np.sum(np.abs(np.diff(tau, axis=0)), axis=1)
+        data[:, ix["torque_variation"]] = np.cumsum(tv)
+        return cols, data
+
+
+def plant_for(sc):
+    """The plant :func:`avsc.deploy.robot.run_robot` serves for ``sc``: :class:`SpatialPlant` or :class:`PlanarPlant`."""
+    return SpatialPlant(sc) if sc.robot.spatial else PlanarPlant(sc)
