@@ -23,7 +23,7 @@ import numpy as np
 
 from .controller import Controller
 from . import protocol as P
-from .runlog import build_rows, percentiles, write_run
+from .runlog import build_rows, build_spatial_rows, percentiles, spatial_geometry, write_run
 
 
 def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0.0, delay_rate: float = 0.0,
@@ -101,7 +101,9 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
     rows_max = sc.simulation.n_steps + int(round(5.0 / T)) + 1
     log_t, log_q, log_dq = np.empty(rows_max), np.empty((rows_max, n)), np.empty((rows_max, n))
     log_tau, log_o = np.empty((rows_max, n)), np.empty((rows_max, dim * m))
-    log_xm, log_h = np.empty((rows_max, 2)), np.empty((rows_max, n - 2))
+    task = 3 if dim == 3 else 2  # the position's coordinates; X = [x; h] (planar) or [p; r; h] (spatial)
+    x_h = 6 if dim == 3 else 2
+    log_xm, log_h = np.empty((rows_max, task)), np.empty((rows_max, n - x_h))
     log_s, log_k = np.empty((rows_max, n)), np.empty((rows_max, 8))
     compute = []
     q, dq = np.empty(n), np.empty(n)  # writable float64 copies of the packet's values
@@ -218,7 +220,7 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
                 sock.sendto(dgram, robot)
             if r < rows_max:
                 log_t[r], log_q[r], log_dq[r], log_tau[r], log_o[r] = pk.t, q, dq, tau, b[2 * n:2 * n + dim * m]
-                log_xm[r], log_h[r], log_s[r], log_k[r] = ctl.xm[:2], ctl.X[2:], ctl.s, ctl.kappa_hat
+                log_xm[r], log_h[r], log_s[r], log_k[r] = ctl.xm[:task], ctl.X[x_h:], ctl.s, ctl.kappa_hat
                 r += 1
             pk = None
     finally:
@@ -235,8 +237,13 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
         "robot": f"{host}:{port}",
         "scheduling": sched,
     }
-    cols, data = build_rows(sc, log_t[:r], log_q[:r], log_dq[:r], log_tau[:r], log_o[:r], xm=log_xm[:r],
-                            h=log_h[:r], s=log_s[:r], kappa=log_k[:r])
+    if dim == 3:
+        kin, R_ref = spatial_geometry(sc)
+        cols, data = build_spatial_rows(sc, kin, R_ref, log_t[:r], log_q[:r], log_dq[:r], log_tau[:r], log_o[:r],
+                                        xm=log_xm[:r], h=log_h[:r, 0], s=log_s[:r], kappa=log_k[:r])
+    else:
+        cols, data = build_rows(sc, log_t[:r], log_q[:r], log_dq[:r], log_tau[:r], log_o[:r], xm=log_xm[:r],
+                                h=log_h[:r], s=log_s[:r], kappa=log_k[:r])
     t_end = (log_t[r - 1] + T) if r else 0.0
     folder = write_run(Path(out), sc, cols, data, status=status, message=message, t_end=t_end, deploy=deploy,
                        figures=figures, report=report)

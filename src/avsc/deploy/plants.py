@@ -119,7 +119,7 @@ class SpatialPlant:
         self.max_speed = sim.max_joint_speed
         self.obs_rows = np.array([pack_obstacle(ob) for ob in sc.obstacles]).reshape(self.m, 19)
         sw = new_work(arm.kin)
-        pose_kinematics_into(arm.kin, d.qpos.copy(), d.qvel.copy(), np.eye(3), sw)
+        pose_kinematics_into(arm.kin, np.asarray(rb.q0, float), np.zeros(self.n), np.eye(3), sw)
         self.R_ref = sw.R[self.n].copy()  # the start orientation, as the spatial loop takes it
 
     def warm(self) -> None:
@@ -140,62 +140,9 @@ class SpatialPlant:
             self._mj.mj_step(self.model, d)
 
     def rows(self, t, q, dq, tau, o):
-        """``trajectory.csv`` of a spatial run (:func:`avsc.sim.models.spatial_columns`), robot side.
+        from .runlog import build_spatial_rows
 
-        Position, orientation error and clearances from the arm's geometry; the desired
-        position from the scenario's path; ``x_m..z_m``, ``h``, ``s`` and ``kappa_hat`` NaN
-        (the controller's, unknown here).
-        """
-        from ..control.spatial_criterion import criterion_into, new_criterion_work, posture_from_limits
-        from ..control.spatial_reference import desired_pose_into, pack_path
-        from ..robot.spatial_step import new_work, pose_kinematics_into
-        from ..sim.models import criterion_row, spatial_columns
-
-        sc, arm, n, m = self.sc, self.arm, self.n, self.m
-        kin = arm.kin
-        cols = spatial_columns(n, m)
-        ix = {c: i for i, c in enumerate(cols)}
-        r = len(t)
-        data = np.full((r, len(cols)), np.nan)
-        data[:, 0], data[:, 1:1 + n], data[:, 1 + n:1 + 2 * n], data[:, 1 + 2 * n:1 + 3 * n] = t, q, dq, tau
-        sw = new_work(kin)
-        c = kin.cap_link.shape[0]
-        cw = new_criterion_work(n, m, c)
-        q_c, q_w = posture_from_limits(arm.q_min, arm.q_max)
-        orad = np.array([ob.radius for ob in sc.obstacles], float)
-        omask = np.array([[1.0 if kin.cap_link[li] + 1 in ob.links else 0.0 for li in range(c)]
-                          for ob in sc.obstacles]).reshape(m, c)
-        crit = criterion_row(sc.criterion)
-        path = pack_path(sc.reference)
-        Xd, dXd, ddXd = np.zeros(n), np.zeros(n), np.zeros(n)
-        opos = np.ascontiguousarray(o.reshape(r, m, 3))
-        c0 = ix["clearance1_1"] if m else None
-        for k in range(r):
-            qk, dqk = np.ascontiguousarray(q[k]), np.ascontiguousarray(dq[k])
-            pose_kinematics_into(kin, qk, dqk, self.R_ref, sw)
-            desired_pose_into(path, float(t[k]), Xd, dXd, ddXd)
-            row = data[k]
-            row[ix["x"]:ix["x"] + 3] = sw.x[:3]
-            row[ix["x_d"]:ix["x_d"] + 3] = Xd[:3]
-            row[ix["rx"]:ix["rx"] + 3] = sw.x[3:6]
-            row[ix["orientation_error"]] = float(np.sqrt(np.sum(sw.x[3:6] ** 2)))
-            if m:
-                criterion_into(kin, sw, qk, opos[k], orad, omask, crit, q_c, q_w, cw)
-                for jo in range(m):
-                    row[ix[f"obs{jo + 1}_x"]:ix[f"obs{jo + 1}_x"] + 3] = opos[k, jo]
-                    for i in range(n):
-                        row[c0 + jo * n + i] = np.inf
-                    for li in range(c):
-                        link = kin.cap_link[li]
-                        if link >= 0:
-                            row[c0 + jo * n + link] = min(row[c0 + jo * n + link], cw.clear[jo, li])
-        T = self.T
-        data[:, ix["energy"]] = np.cumsum(np.sum(tau * tau, axis=1)) * T
-        tv = np.zeros(r)
-        if r > 1:
-            tv[1:] = np.sum(np.abs(np.diff(tau, axis=0)), axis=1)
-        data[:, ix["torque_variation"]] = np.cumsum(tv)
-        return cols, data
+        return build_spatial_rows(self.sc, self.arm.kin, self.R_ref, t, q, dq, tau, o)
 
 
 def plant_for(sc):

@@ -109,6 +109,127 @@ def build_rows(sc, t, q, dq, tau, opos, *, xm=None, h=None, s=None, kappa=None) 
     return cols, data
 
 
+def spatial_geometry(sc):
+    """The arm's geometry and the reference orientation of a spatial scenario: ``(kin, R_ref)``.
+
+    Parameters
+    ----------
+    sc : avsc.scenario.Scenario
+        A validated spatial scenario.
+
+    Returns
+    -------
+    kin : avsc.robot.spatial.SpatialKin
+        The arm's geometry (no masses).
+    R_ref : (3, 3) float array
+        The end effector's orientation at ``robot.q0`` (the constant desired one, as in ``avsc run``).
+    """
+    from ..robot.load import load_arm
+    from ..robot.spatial_step import new_work, pose_kinematics_into
+
+    rb = sc.robot
+    arm = load_arm(rb.model, joints=rb.joints, end_effector=rb.end_effector, capsules=rb.capsules,
+                   capsule_radius=rb.capsule_radius, package_paths=rb.package_paths)
+    sw = new_work(arm.kin)
+    pose_kinematics_into(arm.kin, np.asarray(rb.q0, float), np.zeros(arm.n), np.eye(3), sw)
+    return arm.kin, sw.R[arm.n].copy()
+
+
+def build_spatial_rows(sc, kin, R_ref, t, q, dq, tau, opos, *, xm=None, h=None, s=None,
+                       kappa=None) -> tuple[list[str], np.ndarray]:
+    """``trajectory.csv`` rows of a spatial arm (:func:`avsc.sim.models.spatial_columns`; NaN where not given).
+
+    Position, orientation error and clearances come from the arm's geometry, the
+    desired position from the scenario's path.
+
+    Parameters
+    ----------
+    sc : avsc.scenario.Scenario
+        The spatial scenario run (obstacles' radii and links, criterion, path, period).
+    kin : avsc.robot.spatial.SpatialKin
+        The arm's geometry (frames, axes, capsules).
+    R_ref : (3, 3) float array
+        The reference orientation (the start one) of the orientation error.
+    t : (r,) float array
+        Times [s].
+    q, dq : (r, n) float arrays
+        Joint angles [rad] and rates [rad/s].
+    tau : (r, n) float array
+        Torques [N m].
+    opos : (r, 3m) float array
+        Sphere centres ``[x1, y1, z1, x2, ...]`` [m].
+    xm : (r, 3) float array, optional
+        Reference-model position ``x_m, y_m, z_m`` [m] (eq. 8).
+    h : (r,) float array, optional
+        The null-space coordinate ``h`` (eq. 3).
+    s : (r, n) float array, optional
+        Switching vector.
+    kappa : (r, 8) float array, optional
+        Adaptive gains ``kappa_hat`` (eq. 16).
+
+    Returns
+    -------
+    columns : list of str
+        The columns of ``avsc run`` on a spatial arm.
+    data : (r, len(columns)) float array
+        The rows.
+    """
+    from ..control.spatial_criterion import criterion_into, new_criterion_work
+    from ..control.spatial_reference import desired_pose_into, pack_path
+    from ..robot.spatial_step import new_work, pose_kinematics_into
+    from ..sim.models import criterion_row, spatial_columns
+
+    n, m, r = np.asarray(q).shape[1], len(sc.obstacles), len(t)
+    cols = spatial_columns(n, m)
+    ix = {c: i for i, c in enumerate(cols)}
+    data = np.full((r, len(cols)), np.nan)
+    data[:, 0], data[:, 1:1 + n], data[:, 1 + n:1 + 2 * n], data[:, 1 + 2 * n:1 + 3 * n] = t, q, dq, tau
+    sw = new_work(kin)
+    c = kin.cap_link.shape[0]
+    cw = new_criterion_work(n, m, c)
+    q_c, q_w = np.zeros(n), np.zeros(n)  # the clearances do not depend on the posture term
+    orad = np.array([ob.radius for ob in sc.obstacles], float)
+    omask = np.array([[1.0 if kin.cap_link[li] + 1 in ob.links else 0.0 for li in range(c)]
+                      for ob in sc.obstacles]).reshape(m, c)
+    crit = criterion_row(sc.criterion)
+    path = pack_path(sc.reference)
+    Xd, dXd, ddXd = np.zeros(n), np.zeros(n), np.zeros(n)
+    o3 = np.ascontiguousarray(np.asarray(opos, float).reshape(r, m, 3))
+    c0 = ix["clearance1_1"] if m else 0
+    for k in range(r):
+        qk, dqk = np.ascontiguousarray(q[k], dtype=float), np.ascontiguousarray(dq[k], dtype=float)
+        pose_kinematics_into(kin, qk, dqk, R_ref, sw)
+        desired_pose_into(path, float(t[k]), Xd, dXd, ddXd)
+        row = data[k]
+        row[ix["x"]:ix["x"] + 3] = sw.x[:3]
+        row[ix["x_d"]:ix["x_d"] + 3] = Xd[:3]
+        row[ix["rx"]:ix["rx"] + 3] = sw.x[3:6]
+        row[ix["orientation_error"]] = math.sqrt(float(np.sum(sw.x[3:6] ** 2)))
+        if m:
+            criterion_into(kin, sw, qk, o3[k], orad, omask, crit, q_c, q_w, cw)
+            for jo in range(m):
+                row[ix[f"obs{jo + 1}_x"]:ix[f"obs{jo + 1}_x"] + 3] = o3[k, jo]
+                row[c0 + jo * n:c0 + (jo + 1) * n] = np.inf
+                for li in range(c):
+                    link = kin.cap_link[li]
+                    if link >= 0:
+                        row[c0 + jo * n + link] = min(row[c0 + jo * n + link], cw.clear[jo, li])
+    if xm is not None:
+        data[:, ix["x_m"]:ix["x_m"] + 3] = xm
+    if h is not None:
+        data[:, ix["h"]] = np.asarray(h).reshape(r)
+    if s is not None:
+        data[:, [ix[f"s{i + 1}"] for i in range(n)]] = s
+    if kappa is not None:
+        data[:, [ix[f"kappa_hat{g + 1}"] for g in range(8)]] = kappa
+    data[:, ix["energy"]] = np.cumsum(np.sum(tau * tau, axis=1)) * sc.simulation.control_period
+    tv = np.zeros(r)
+    if r > 1:
+        tv[1:] = np.sum(np.abs(np.diff(tau, axis=0)), axis=1)
+    data[:, ix["torque_variation"]] = np.cumsum(tv)
+    return cols, data
+
+
 def write_run(out: Path, sc, cols, data, *, status: str, message: str, t_end: float, deploy: dict,
               figures: bool = True, report: bool = True) -> Path:
     """Write a run folder atomically (``scenario.toml``, ``trajectory.csv``, ``metrics.json``, ``deploy.json``...).
