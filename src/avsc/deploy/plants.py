@@ -50,7 +50,6 @@ class PlanarPlant:
         self.max_speed = md.max_speed
 
     def warm(self) -> None:
-        from ..control.obstacles import obstacle_state
         from ..robot.plant import rk4_step
 
         md = self.md
