@@ -94,9 +94,10 @@ def test_a_killed_controller_makes_the_robot_stop_safely(tmp_path):
     np.testing.assert_allclose(tau, -5.0 * dq, rtol=1e-12, atol=1e-12)  # zero torque plus damping
 
 
-def test_dropped_and_delayed_torques_are_counted_and_the_run_goes_on(tmp_path):
+def test_dropped_delayed_and_stalled_torques_are_counted_and_the_run_goes_on(tmp_path):
     robot, port, tok = _start_robot(tmp_path, "--watchdog", "500")
-    drive = _drive(tmp_path, port, tok, "--inject-drop", "0.02", "--inject-delay", "0.02", "--inject-delay-ms", "3")
+    drive = _drive(tmp_path, port, tok, "--inject-drop", "0.02", "--inject-delay", "0.02", "--inject-delay-ms", "3",
+                   "--inject-stall", "0.5:30")
     dcode, _, derr = _finish(drive)
     rcode, _, rerr = _finish(robot)
     r, d = _deploy(tmp_path / "robot"), _deploy(tmp_path / "drive")
@@ -112,6 +113,23 @@ def test_dropped_and_delayed_torques_are_counted_and_the_run_goes_on(tmp_path):
     assert pk["out_of_order"] <= d["packets"]["injected_delay"]
     assert pk["late"] + pk["out_of_order"] + pk["stale"] >= d["packets"]["injected_delay"] - 3
     assert r["packets"]["accepted"] + r["periods_without_torque"] == 1000
+    # the stall: one run of at least 25 periods without a torque from period 500 on
+    runs = r["runs_without_torque"]
+    assert sum(length for _, length in runs) == r["periods_without_torque"]
+    assert any(500 <= k0 <= 510 and length >= 25 for k0, length in runs), runs
+    # a period without its torque gets the first-order low-pass filter (10 ms) of the on-time torques
+    data = np.loadtxt(tmp_path / "robot" / "trajectory.csv", delimiter=",", skiprows=1)
+    tau = data[:, 7:10]
+    missing = np.zeros(len(tau), bool)
+    for k0, length in runs:
+        missing[k0:k0 + length] = True
+    a, lp = 1.0 - np.exp(-1e-3 / 10e-3), np.zeros(3)
+    for k in range(len(tau)):
+        if missing[k]:
+            np.testing.assert_allclose(tau[k], lp, rtol=0, atol=1e-12)
+        else:
+            lp += a * (tau[k] - lp)
+    assert np.abs(lp).max() > 1.0  # the filter held torques, not zeros
 
 
 def test_a_garbage_flood_at_the_port_crashes_nothing(tmp_path):
@@ -153,6 +171,60 @@ def test_a_garbage_flood_at_the_port_crashes_nothing(tmp_path):
     assert pk["malformed"] > 0 and pk["foreign"] > 0
     data = np.loadtxt(tmp_path / "robot" / "trajectory.csv", delimiter=",", skiprows=1)
     assert np.abs(data[:, 7:10]).max() < 1e3  # no flooded torque was ever applied
+
+
+def test_the_panda_robot_serves_its_mujoco_plant_with_the_firmware_gravity_compensation(tmp_path):
+    """Zero torque from the controller: the firmware's gravity compensation holds the arm still."""
+    tok = tmp_path / "token"
+    proc = subprocess.Popen(
+        _cli("robot", "panda", "--listen", "127.0.0.1:0", "--token-file", str(tok), "--out", str(tmp_path / "robot"),
+             "--set", "simulation.duration=0.3", "--no-report"),
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    line, t_end = "", time.time() + LIMIT
+    while "listening on" not in line and time.time() < t_end and proc.poll() is None:
+        line = proc.stdout.readline()
+    assert "listening on" in line, proc.stderr.read()
+    port = int(line.strip().rsplit(":", 1)[1])
+    token = bytes.fromhex(tok.read_text().strip())
+    n, m = 7, 1
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    s.settimeout(0.2)
+    c, states, planar = P.Counters(), [], 0
+    try:
+        while True:  # open the session
+            assert time.time() < t_end and proc.poll() is None
+            s.sendto(P.pack(P.HELLO, n, m, 0, 0.0, token, dim=3), ("127.0.0.1", port))
+            try:
+                data, addr = s.recvfrom(65536)
+                break
+            except socket.timeout:
+                pass
+        s.settimeout(10.0)
+        while True:
+            if P.parse(data, n, m, token, P.Counters(), dim=2) is None:
+                planar += 1  # a 3-D packet is not a planar one
+            pk = P.parse(data, n, m, token, c, dim=3)
+            assert pk is not None
+            if pk.kind == P.END:
+                break
+            states.append(np.array(pk.body))
+            s.sendto(P.pack(P.TORQUE, n, m, pk.seq, pk.t, token, np.zeros(n), dim=3), addr)
+            data, addr = s.recvfrom(65536)
+    finally:
+        s.close()
+    code, out, err = _finish(proc)
+    assert code == 0, err
+    S = np.array(states)
+    assert len(S) == 300 and planar == len(S) + 1
+    q0 = np.array([0.0, -0.785398, 0.0, -2.356194, 0.0, 1.570796, 0.785398])  # Franka's "ready" pose
+    np.testing.assert_allclose(S[:, :n], np.tile(q0, (len(S), 1)), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(S[:, n:2 * n], 0.0, atol=1e-9)
+    obs = S[:, 2 * n:2 * n + 3]  # the sphere bounces along y in [0.1, 0.3] m at x = -0.1651, z = 0.6148
+    assert np.allclose(obs[:, 0], -0.1651) and np.allclose(obs[:, 2], 0.6148)
+    assert obs[0, 1] == pytest.approx(0.3) and 0.1 <= obs[:, 1].min() < obs[-1, 1] < 0.3
+    data = np.loadtxt(tmp_path / "robot" / "trajectory.csv", delimiter=",", skiprows=1)
+    np.testing.assert_allclose(data[:, 22:25], np.tile([0.3069, 0.0, 0.5903], (len(data), 1)), atol=2e-4)  # flange
 
 
 def test_a_non_loopback_address_is_refused_without_the_flag(tmp_path):
