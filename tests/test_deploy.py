@@ -227,6 +227,39 @@ def test_the_panda_robot_serves_its_mujoco_plant_with_the_firmware_gravity_compe
     np.testing.assert_allclose(data[:, 22:25], np.tile([0.3069, 0.0, 0.5903], (len(data), 1)), atol=2e-4)  # flange
 
 
+def test_avsc_drive_drives_the_panda_with_the_spatial_controller(tmp_path):
+    tok = tmp_path / "token"
+    robot = subprocess.Popen(
+        _cli("robot", "panda", "--listen", "127.0.0.1:0", "--token-file", str(tok), "--out", str(tmp_path / "robot"),
+             "--set", "simulation.duration=0.5", "--watchdog", "500", "--no-report"),
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    line, t_end = "", time.time() + LIMIT
+    while "listening on" not in line and time.time() < t_end and robot.poll() is None:
+        line = robot.stdout.readline()
+    assert "listening on" in line, robot.stderr.read()
+    port = int(line.strip().rsplit(":", 1)[1])
+    drive = subprocess.Popen(
+        _cli("drive", "panda", "--robot", f"udp://127.0.0.1:{port}", "--token-file", str(tok), "--out",
+             str(tmp_path / "drive"), "--no-report"), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    dcode, _, derr = _finish(drive)
+    rcode, _, rerr = _finish(robot)
+    assert rcode == 0 and dcode == 0, (rerr, derr)
+    r, d = _deploy(tmp_path / "robot"), _deploy(tmp_path / "drive")
+    assert r["status"] == "ok" and r["periods"] == 500 and d["packets"]["lost"] == 0
+    rob = np.loadtxt(tmp_path / "robot" / "trajectory.csv", delimiter=",", skiprows=1)
+    drv = np.loadtxt(tmp_path / "drive" / "trajectory.csv", delimiter=",", skiprows=1)
+    assert rob.shape[1] == drv.shape[1] == 1 + 3 * 7 + 14 + 7 + 8 + 3 + 7 + 2  # the spatial columns
+    k = np.rint(drv[:, 0] / 1e-3).astype(int)
+    np.testing.assert_array_equal(drv[:, 1:15], rob[k, 1:15])  # the controller measured the robot's state
+    missing = np.zeros(500, bool)
+    for k0, length in r["runs_without_torque"]:
+        missing[k0:k0 + length] = True
+    on_time = ~missing[k]  # there the robot applied the controller's torque for that period
+    assert on_time.sum() > 250
+    np.testing.assert_array_equal(rob[k[on_time], 15:22], drv[on_time, 15:22])
+    assert np.abs(drv[:, 15:22]).max() > 0.1  # the law acted
+
+
 def test_a_non_loopback_address_is_refused_without_the_flag(tmp_path):
     res = subprocess.run(_cli("robot", "paper", "--listen", "0.0.0.0:0", "--token-file", str(tmp_path / "t")),
                          capture_output=True, text=True, timeout=LIMIT)

@@ -27,8 +27,8 @@ token or, at the robot, a sender other than the one that opened the session
 (*foreign*), non-finite values (*malformed*), a ``seq`` already seen
 (*duplicate*) or older than the newest seen (*out of order*), and at the
 robot a torque answering a period more than a few periods back (*stale*; one
-answering a recent earlier period is *late*: counted, and held if newer than
-the torque held).
+answering a recent earlier period is *late*: counted, and dropped, or held if
+newer than the torque held under ``avsc robot --hold last``).
 
 Version 2 added ``dim`` (version 1 had a zero there and planar obstacles
 only); a receiver refuses any other version as malformed.
