@@ -34,7 +34,8 @@ def _start_robot(tmp_path, *extra, duration=1.0):
     tok = tmp_path / "token"
     proc = subprocess.Popen(
         _cli("robot", "paper-1khz", "--listen", "127.0.0.1:0", "--token-file", str(tok), "--out",
-             str(tmp_path / "robot"), "--set", f"simulation.duration={duration}", "--no-report", *extra),
+             str(tmp_path / "robot"), "--set", f"simulation.duration={duration}", "--no-report",
+             "--connect-timeout", str(LIMIT), *extra),
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     t_end = time.time() + LIMIT
     port = None
@@ -178,7 +179,7 @@ def test_the_panda_robot_serves_its_mujoco_plant_with_the_firmware_gravity_compe
     tok = tmp_path / "token"
     proc = subprocess.Popen(
         _cli("robot", "panda", "--listen", "127.0.0.1:0", "--token-file", str(tok), "--out", str(tmp_path / "robot"),
-             "--set", "simulation.duration=0.3", "--no-report"),
+             "--set", "simulation.duration=0.3", "--no-report", "--connect-timeout", str(LIMIT)),
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     line, t_end = "", time.time() + LIMIT
     while "listening on" not in line and time.time() < t_end and proc.poll() is None:
@@ -231,7 +232,8 @@ def test_avsc_drive_drives_the_panda_with_the_spatial_controller(tmp_path):
     tok = tmp_path / "token"
     robot = subprocess.Popen(
         _cli("robot", "panda", "--listen", "127.0.0.1:0", "--token-file", str(tok), "--out", str(tmp_path / "robot"),
-             "--set", "simulation.duration=0.5", "--watchdog", "500", "--no-report"),
+             "--set", "simulation.duration=0.5", "--watchdog", "500", "--no-report",
+             "--connect-timeout", str(LIMIT)),
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     line, t_end = "", time.time() + LIMIT
     while "listening on" not in line and time.time() < t_end and robot.poll() is None:

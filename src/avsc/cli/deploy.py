@@ -16,7 +16,7 @@ def cmd_robot(args: argparse.Namespace) -> int:
     args : argparse.Namespace
         The parsed ``avsc robot`` arguments (:func:`add_deploy_parsers`): ``scenario``,
         ``set``, ``listen``, ``allow_remote``, ``token_file``, ``watchdog``, ``hold``,
-        ``hold_filter_ms`` [ms], ``out``,
+        ``hold_filter_ms`` [ms], ``connect_timeout`` [s], ``out``,
         ``no_figures``, ``no_report``, ``quiet``, ``realtime``.
 
     Returns
@@ -39,6 +39,7 @@ def cmd_robot(args: argparse.Namespace) -> int:
     try:
         rep = run_robot(sc, host, port, token_file=args.token_file, out=out, allow_remote=args.allow_remote,
                         watchdog=args.watchdog, hold=args.hold, hold_filter=args.hold_filter_ms * 1e-3,
+                        connect_timeout=args.connect_timeout,
                         realtime=args.realtime, figures=not (args.no_figures or args.no_report),
                         report=not args.no_report, quiet=args.quiet)
     except DeployError as exc:
@@ -129,6 +130,8 @@ def add_deploy_parsers(sub) -> None:
                          "or the newest torque received")
     rb.add_argument("--hold-filter-ms", type=float, default=10.0, metavar="MS",
                     help="time constant of the --hold filtered low-pass filter [ms] (default 10)")
+    rb.add_argument("--connect-timeout", type=float, default=120.0, metavar="S",
+                    help="wait at most S seconds for a controller to open the session (default 120)")
     rb.add_argument("--out", help="run folder to write (default: runs/NAME-robot, numbered if taken)")
     _common(rb)
     rb.set_defaults(func=cmd_robot)
