@@ -28,12 +28,17 @@ from numba import njit
 from ..robot.spatial_step import pose_kinematics_into
 from .controllers.avs import avs_law
 from .spatial_criterion import criterion_into
-from .spatial_osc import osc_pose_law
+from .spatial_osc import OscWork, new_osc_work, osc_pose_law_ws
 from .spatial_reference import desired_pose_into, pose_input_into, pose_reference_step
-from ..sim.engines.native import call_void_pp
+from .native import call_void_pp
 
 LAW_AVS, LAW_OSC = 0, 1
 """Codes of the laws registered for spatial arms (``controller.name`` ``"avs"``, ``"osc"``)."""
+LAW_CODES = {"avs": LAW_AVS, "osc": LAW_OSC}
+"""The spatial laws by ``controller.name``: a new one adds its code here and its branch in
+:func:`spatial_control_step`."""
+USES_ESTIMATE = frozenset({LAW_OSC})
+"""The codes of the laws that read the estimated model ``est`` (model-based baselines)."""
 
 
 class SpatialCtlWork(NamedTuple):
@@ -61,6 +66,8 @@ class SpatialCtlWork(NamedTuple):
         OSC's estimated mass matrix [kg m^2] (dense).
     Jdq : (6,) float array
         ``Jdot dq`` [m/s^2, rad/s^2], for OSC.
+    osc : OscWork
+        OSC's scratch (:func:`avsc.control.spatial_osc.new_osc_work`).
     """
 
     xs: np.ndarray
@@ -75,6 +82,7 @@ class SpatialCtlWork(NamedTuple):
     dkappa: np.ndarray
     Mest: np.ndarray
     Jdq: np.ndarray
+    osc: OscWork
 
 
 def new_ctl_work(n: int) -> SpatialCtlWork:
@@ -91,13 +99,14 @@ def new_ctl_work(n: int) -> SpatialCtlWork:
         The arrays of the shapes listed there.
     """
     e = np.zeros
-    return SpatialCtlWork(e(2 * n), e((n, n)), e(n), e(n), e(n), e(n), e(n), e(n), e(n), e(8), e((n, n)), e(6))
+    return SpatialCtlWork(e(2 * n), e((n, n)), e(n), e(n), e(n), e(n), e(n), e(n), e(n), e(8), e((n, n)), e(6),
+                          new_osc_work(n))
 
 
 @njit(cache=True)
 def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref_model, R_ref, tau_max, est,
                          t, q, dq, opos, ovel, xm, kappa, sw, cw, cs):
-    """The torque of one period at ``t`` from the measurements; allocates nothing for the paper's law.
+    """The torque of one period at ``t`` from the measurements; allocates nothing.
 
     Writes ``cs.u`` (the torque [N m], clipped), ``cs.dkappa``, ``cs.s``, ``cs.xs``, ``cs.Je``,
     ``cs.r`` and ``cs.Xd, cs.dXd, cs.ddXd``; ``sw`` and ``cw`` hold the kinematics and the
@@ -110,7 +119,7 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
     kin : SpatialKin
         The arm's geometry (:class:`avsc.robot.spatial.SpatialKin`), ``c`` capsules.
     cp : float array
-        Packed parameters of the paper's law (:func:`avsc.sim.spatial_loop.pack_law`).
+        Packed parameters of the paper's law (:func:`avsc.sim.spatial_models.pack_law`).
     crit : (5,) float array
         Packed criterion (:func:`avsc.sim.models.criterion_row`).
     q_c, q_w : (n,) float arrays
@@ -130,7 +139,7 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
         Torque limits [N m]; the torque is clipped to ``[-tau_max, tau_max]``.
     est : tuple
         OSC's estimated model ``(fwd_fn, em_addr, ed_addr, e_qpos, e_qvel, e_M, e_bias, rowadr,
-        rownnz, colind, gains)`` (:func:`avsc.sim.spatial_loop.estimated_model`): ``mj_forward``
+        rownnz, colind, gains)`` (:func:`avsc.sim.spatial_models.estimated_model`): ``mj_forward``
         of its own MuJoCo model at the measured state gives the mass matrix (CSR) and bias
         forces; unused by the paper's law.
     t : float
@@ -191,7 +200,7 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
             u[j] = min(tau_max[j], max(-tau_max[j], acc_j))
         for g in range(8):
             finite = finite and np.isfinite(dkappa[g])
-    else:
+    elif law == LAW_OSC:
         Mest, Jdq = cs.Mest, cs.Jdq
         for i in range(n):
             est[3][i], est[4][i] = q[i], dq[i]
@@ -207,11 +216,18 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
             for j in range(n):
                 v += sw.Jd[a, j] * dq[j]
             Jdq[a] = v
-        osc_pose_law(est[10], ref_model, sw.J[:6], Jdq, Mest, est[6], cw.grad, xs, xm, r, dq, u)
+        osc_pose_law_ws(est[10], ref_model, sw.J[:6], Jdq, Mest, est[6], cw.grad, xs, xm, r, dq, u, cs.osc)
         for i in range(n):
             s[i] = 0.0
             finite = finite and np.isfinite(u[i])
             u[i] = min(tau_max[i], max(-tau_max[i], u[i]))
+        for g in range(8):
+            dkappa[g] = 0.0
+    else:                                      # no such law: no torque, reported as not finite
+        finite = False
+        for i in range(n):
+            s[i] = 0.0
+            u[i] = 0.0
         for g in range(8):
             dkappa[g] = 0.0
     return finite
@@ -250,7 +266,38 @@ def start_xm(kin, crit, q_c, q_w, obs_rad, omask, path, R_ref, start_desired, t,
 
     ``start_desired``: ``[Xd(t); Xd'(t)]`` (``reference.start = "desired"``); otherwise the
     measured extended state ``[X; Xdot]`` (eqs. 1-3) at ``q, dq`` and the sphere states.
-    Arguments as :func:`spatial_control_step`; ``sw`` and ``cw`` are overwritten.
+    Called once, from Python (it allocates).
+
+    Parameters
+    ----------
+    kin : SpatialKin
+        The arm's geometry.
+    crit : (5,) float array
+        Packed criterion.
+    q_c, q_w : (n,) float arrays
+        Posture centres [rad] and weights [1/rad^2].
+    obs_rad : (m,) float array
+        Sphere radii [m].
+    omask : (m, c) float array
+        1 where a sphere constrains a capsule.
+    path : (9,) float array
+        Packed desired position.
+    R_ref : (3, 3) float array
+        The reference orientation.
+    start_desired : bool
+        Start on the desired pose instead of on the measured state.
+    t : float
+        Start time [s].
+    q, dq : (n,) float arrays
+        Measured joint angles [rad] and rates [rad/s].
+    opos, ovel : (m, 3) float arrays
+        Sphere centres [m] and velocities [m/s] at ``t``.
+    sw : SpatialWork
+        Kinematics scratch, overwritten.
+    cw : CriterionWork
+        Criterion scratch, overwritten.
+    xm : (2n,) float array, out
+        The reference model's start ``[Xm; Xm']``.
     """
     n = q.shape[0]
     if start_desired:

@@ -38,10 +38,11 @@ from ..control.spatial_deployed import (
 )
 from ..control.spatial_obstacles import sphere_state
 from ..control.spatial_reference import pose_input_into
-from ..control.spatial_step import LAW_AVS, LAW_OSC, SpatialCtlWork, start_xm
+from ..control.spatial_step import LAW_CODES, USES_ESTIMATE, SpatialCtlWork, start_xm
 from ..robot.spatial import SpatialKin
 from ..robot.spatial_step import SpatialWork
 from ..control.spatial_criterion import CriterionWork
+from ..control.spatial_osc import OscWork
 from ..control.deployed import BAD_INPUT as _BAD_INPUT
 from .controller import Controller, _array
 
@@ -73,10 +74,9 @@ class SpatialController(Controller):
     R_ref : (3, 3) array
         Desired (constant) end-effector orientation, a rotation matrix.
     law : int
-        :data:`~avsc.control.spatial_step.LAW_AVS` (the paper's law) or
-        :data:`~avsc.control.spatial_step.LAW_OSC`.
+        A code of :data:`~avsc.control.spatial_step.LAW_CODES` (0: the paper's law, 1: OSC).
     ctrl_params : array
-        The paper's law's packed parameters (:func:`avsc.sim.spatial_loop.pack_law`).
+        The paper's law's packed parameters (:func:`avsc.sim.spatial_models.pack_law`).
     kappa0 : (8,) array
         ``kappa_hat(0)``.
     T : float
@@ -84,7 +84,7 @@ class SpatialController(Controller):
     torque_limit : (n,) array, optional
         Rated torque limits [N m] (default: none).
     estimate : tuple, optional
-        OSC's estimated model, ``(est, keep_alive)`` of :func:`avsc.sim.spatial_loop.estimated_model`;
+        OSC's estimated model, ``(est, keep_alive)`` of :func:`avsc.sim.spatial_models.estimated_model`;
         required by OSC, ignored by the paper's law.
     obs_rows : (m, 19) array, optional
         The spheres' scenario motion (:func:`~avsc.control.spatial_obstacles.pack_obstacle`),
@@ -93,6 +93,13 @@ class SpatialController(Controller):
         Start the reference model on the desired pose instead of on the measured state.
     max_gap : float
         Longest time between two calls [s] (default 1 s).
+
+    Notes
+    -----
+    The hold is the planar one: a non-finite torque or rate from the law (or a division by
+    zero) returns the last finite torque, zeroes the rates for that period and counts in
+    :attr:`held_count`.  ``state()["u_last"]`` is that torque after the clip (the spatial step
+    clips inside the compiled kernel, as the loop does).
     """
 
     dim = 3
@@ -108,10 +115,11 @@ class SpatialController(Controller):
         if not (math.isfinite(T) and T > 0.0):
             raise ValueError(f"T: must be a positive period [s]; got {T}")
         law = int(law)
-        if law not in (LAW_AVS, LAW_OSC):
-            raise ValueError(f"law: must be {LAW_AVS} (avs) or {LAW_OSC} (osc); got {law}")
-        if law == LAW_OSC and estimate is None:
-            raise ValueError("estimate: OSC needs its estimated model (avsc.sim.spatial_loop.estimated_model)")
+        if law not in LAW_CODES.values():
+            allowed = ", ".join(f"{c} ({nm})" for nm, c in LAW_CODES.items())
+            raise ValueError(f"law: must be one of {allowed}; got {law}")
+        if law in USES_ESTIMATE and estimate is None:
+            raise ValueError("estimate: this law needs its estimated model (avsc.sim.spatial_models.estimated_model)")
         obs_rad = np.ascontiguousarray(obs_rad, dtype=float).reshape(-1)
         m, c = obs_rad.shape[0], kin.cap_link.shape[0]
         self.n, self.m, self.T, self.max_gap = n, m, float(T), float(max_gap)
@@ -134,7 +142,7 @@ class SpatialController(Controller):
             model["tau_max"] = np.full(n, np.inf)
         # OSC's estimated model: its arrays are MuJoCo's own (addresses in est.ptr); the paper's law gets dummies
         i64 = np.int64
-        if law == LAW_OSC:
+        if law in USES_ESTIMATE:
             est, alive = estimate
             self._est_alive = (est, alive)
         else:
@@ -167,7 +175,7 @@ class SpatialController(Controller):
         self._kin = fields("kin.", SpatialKin)
         self._sw = fields("sw.", SpatialWork)
         self._cw = fields("cw.", CriterionWork)
-        self._cs = fields("cs.", SpatialCtlWork)
+        self._cs = SpatialCtlWork(*(v["cs." + f] for f in SpatialCtlWork._fields[:-1]), fields("cs.osc.", OscWork))
         self._kappa0 = np.array(kappa0, dtype=float).reshape(8)
         self._start_desired = bool(start_desired)
         v["clock"][:] = [0.0, self.T, 0.0]
@@ -179,14 +187,14 @@ class SpatialController(Controller):
 
     @classmethod
     def from_scenario(cls, sc, *, max_gap: float = 1.0) -> "SpatialController":
-        """The scenario's law, with only the controller's side of :func:`avsc.sim.spatial_loop.controller_side`.
+        """The scenario's law, with only the controller's side of :func:`avsc.sim.spatial_models.controller_side`.
 
         The arm file is loaded for its geometry, joint ranges and rated torque limits only; the
         plant (:func:`avsc.sim.spatial_loop.build_plant`: gravity compensation, payload) is never
-        built.  OSC gets its estimated model (:func:`avsc.sim.spatial_loop.estimated_model`).
+        built.  OSC gets its estimated model (:func:`avsc.sim.spatial_models.estimated_model`).
         """
         from ..robot.load import load_arm
-        from ..sim.spatial_loop import controller_side, estimated_model
+        from ..sim.spatial_models import controller_side, estimated_model
 
         rb = sc.robot
         arm = load_arm(rb.model, joints=rb.joints, end_effector=rb.end_effector, capsules=rb.capsules,
@@ -194,7 +202,7 @@ class SpatialController(Controller):
         cs = controller_side(sc, arm)
         n = arm.n
         del arm                                   # only its controller-side arrays are kept
-        estimate = estimated_model(sc, n) if cs["law"] == LAW_OSC else None
+        estimate = estimated_model(sc, n) if cs["law"] in USES_ESTIMATE else None
         return cls(kin=cs["kin"], crit=cs["crit"], q_c=cs["q_c"], q_w=cs["q_w"], obs_rad=cs["obs_rad"],
                    obs_mask=cs["omask"], path=cs["path"], ref_model=cs["ref_model"], R_ref=cs["R_ref"],
                    law=cs["law"], ctrl_params=cs["cp"], kappa0=cs["kappa0"], T=sc.simulation.control_period,
