@@ -23,11 +23,11 @@ import numpy as np
 
 from .controller import Controller
 from . import protocol as P
-from .runlog import build_rows, percentiles, write_run
+from .runlog import build_rows, build_spatial_rows, percentiles, spatial_geometry, write_run
 
 
 def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0.0, delay_rate: float = 0.0,
-              delay: float = 0.0, seed: int = 0, connect_timeout: float = 120.0, idle_timeout: float = 2.0,
+              delay: float = 0.0, seed: int = 0, stalls=(), connect_timeout: float = 120.0, idle_timeout: float = 2.0,
               realtime: int | None = None, figures: bool = True, report: bool = True, quiet: bool = False) -> dict:
     """Drive the robot at ``host:port`` with the law of ``sc``; write the controller's run folder ``out``.
 
@@ -52,6 +52,10 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
         The injected delay [s].
     seed : int, default 0
         Seed of the fault injection's generator.
+    stalls : sequence of (float, float), default ()
+        Fault injection: ``(at, duration)`` [s] pairs; on the first state of time ``>= at``
+        the controller sleeps ``duration`` before it reads anything more (a process taken
+        off the core, deterministically).
     connect_timeout : float, default 120
         Wait at most this long [s] for the robot's first state.
     idle_timeout : float, default 2
@@ -82,24 +86,28 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
         if not 0.0 <= v <= 1.0:
             raise ValueError(f"{name}: must be in [0, 1]; got {v}")
     ctl = Controller.from_scenario(sc)
-    n, m, T = ctl.n, ctl.m, ctl.T
+    n, m, T, dim = ctl.n, ctl.m, ctl.T, ctl.dim
     q0 = np.array(sc.robot.q0, dtype=float)
     ctl.reset(q0, np.zeros(n), 0.0)  # compile (or load) the step before the session opens
-    ctl.step(0.0, q0, np.zeros(n), np.full((m, 2), 1e3), np.zeros((m, 2)))
+    ctl.step(0.0, q0, np.zeros(n), np.full((m, dim), 1e3), np.zeros((m, dim)))
     sched = "normal scheduling" if realtime is None else P.set_realtime(realtime)
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sock.bind(("127.0.0.1" if host.startswith("127.") or host == "localhost" else "", 0))
     robot = (host, port)
     rng = np.random.default_rng(seed)
-    cnt = P.Counters(extra={"lost": 0, "injected_drop": 0, "injected_delay": 0, "step_refused": 0})
+    cnt = P.Counters(extra={"lost": 0, "injected_drop": 0, "injected_delay": 0, "step_refused": 0, "injected_stall": 0})
+    stalls = sorted((float(a), float(d)) for a, d in stalls)
+    stall_i = 0
     rows_max = sc.simulation.n_steps + int(round(5.0 / T)) + 1
     log_t, log_q, log_dq = np.empty(rows_max), np.empty((rows_max, n)), np.empty((rows_max, n))
-    log_tau, log_o = np.empty((rows_max, n)), np.empty((rows_max, 2 * m))
-    log_xm, log_h = np.empty((rows_max, 2)), np.empty((rows_max, n - 2))
+    log_tau, log_o = np.empty((rows_max, n)), np.empty((rows_max, dim * m))
+    task = 3 if dim == 3 else 2  # the position's coordinates; X = [x; h] (planar) or [p; r; h] (spatial)
+    x_h = 6 if dim == 3 else 2
+    log_xm, log_h = np.empty((rows_max, task)), np.empty((rows_max, n - x_h))
     log_s, log_k = np.empty((rows_max, n)), np.empty((rows_max, 8))
     compute = []
     q, dq = np.empty(n), np.empty(n)  # writable float64 copies of the packet's values
-    opos, ovel = np.empty((m, 2)), np.empty((m, 2))
+    opos, ovel = np.empty((m, dim)), np.empty((m, dim))
     pending: deque = deque()  # (due time, datagram) of delayed torques
     r = 0
     last_seq = -1
@@ -114,7 +122,7 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
         while first is None:
             if time.perf_counter() > t_give_up:
                 raise ValueError(f"--robot {host}:{port}: no state received within {connect_timeout:g} s")
-            sock.sendto(P.pack(P.HELLO, n, m, 0, 0.0, token), robot)
+            sock.sendto(P.pack(P.HELLO, n, m, 0, 0.0, token, dim=dim), robot)
             try:
                 data, addr = sock.recvfrom(65536)
             except (socket.timeout, ConnectionRefusedError):
@@ -122,7 +130,7 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
             if addr[1] != port:
                 cnt.foreign += 1
                 continue
-            pk = P.parse(data, n, m, token, cnt)
+            pk = P.parse(data, n, m, token, cnt, dim)
             if pk is not None and pk.kind == P.STATE:
                 first = pk
         sock.settimeout(idle_timeout)
@@ -139,7 +147,7 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
                     cnt.foreign += 1
                     pk = None
                     continue
-                pk = P.parse(data, n, m, token, cnt)
+                pk = P.parse(data, n, m, token, cnt, dim)
                 if pk is None:
                     continue
                 # the newest waiting state only
@@ -147,7 +155,7 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
                 try:
                     while True:
                         data2, addr2 = sock.recvfrom(65536)
-                        pk2 = P.parse(data2, n, m, token, cnt) if addr2[1] == port else None
+                        pk2 = P.parse(data2, n, m, token, cnt, dim) if addr2[1] == port else None
                         if pk2 is not None:
                             if pk.kind == P.STATE:
                                 cnt.stale += 1
@@ -165,6 +173,14 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
                 cnt.malformed += 1
                 pk = None
                 continue
+            if stall_i < len(stalls) and pk.t >= stalls[stall_i][0]:
+                time.sleep(stalls[stall_i][1])  # the newest waiting state is read after the stall
+                cnt.extra["injected_stall"] += 1
+                cnt.stale += 1  # superseded by the states that arrived meanwhile
+                superseded += 1
+                stall_i += 1
+                pk = None
+                continue
             if pk.seq == last_seq:
                 cnt.duplicate += 1
                 pk = None
@@ -180,8 +196,8 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
             cnt.accepted += 1
             b = pk.body
             q[:], dq[:] = b[:n], b[n:2 * n]
-            opos.ravel()[:] = b[2 * n:2 * n + 2 * m]
-            ovel.ravel()[:] = b[2 * n + 2 * m:]
+            opos.ravel()[:] = b[2 * n:2 * n + dim * m]
+            ovel.ravel()[:] = b[2 * n + dim * m:]
             c0 = time.perf_counter()
             try:
                 if not reset:
@@ -193,7 +209,7 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
                 ctl.reset(q, dq, pk.t, opos, ovel)
                 tau = ctl.step(pk.t, q, dq, opos, ovel)
             compute.append(time.perf_counter() - c0)
-            dgram = P.pack(P.TORQUE, n, m, pk.seq, pk.t, token, tau)
+            dgram = P.pack(P.TORQUE, n, m, pk.seq, pk.t, token, tau, dim=dim)
             u = rng.random()
             if u < drop_rate:
                 cnt.extra["injected_drop"] += 1
@@ -203,8 +219,8 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
             else:
                 sock.sendto(dgram, robot)
             if r < rows_max:
-                log_t[r], log_q[r], log_dq[r], log_tau[r], log_o[r] = pk.t, q, dq, tau, b[2 * n:2 * n + 2 * m]
-                log_xm[r], log_h[r], log_s[r], log_k[r] = ctl.xm[:2], ctl.X[2:], ctl.s, ctl.kappa_hat
+                log_t[r], log_q[r], log_dq[r], log_tau[r], log_o[r] = pk.t, q, dq, tau, b[2 * n:2 * n + dim * m]
+                log_xm[r], log_h[r], log_s[r], log_k[r] = ctl.xm[:task], ctl.X[x_h:], ctl.s, ctl.kappa_hat
                 r += 1
             pk = None
     finally:
@@ -221,8 +237,13 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
         "robot": f"{host}:{port}",
         "scheduling": sched,
     }
-    cols, data = build_rows(sc, log_t[:r], log_q[:r], log_dq[:r], log_tau[:r], log_o[:r], xm=log_xm[:r],
-                            h=log_h[:r], s=log_s[:r], kappa=log_k[:r])
+    if dim == 3:
+        kin, R_ref = spatial_geometry(sc)
+        cols, data = build_spatial_rows(sc, kin, R_ref, log_t[:r], log_q[:r], log_dq[:r], log_tau[:r], log_o[:r],
+                                        xm=log_xm[:r], h=log_h[:r, 0], s=log_s[:r], kappa=log_k[:r])
+    else:
+        cols, data = build_rows(sc, log_t[:r], log_q[:r], log_dq[:r], log_tau[:r], log_o[:r], xm=log_xm[:r],
+                                h=log_h[:r], s=log_s[:r], kappa=log_k[:r])
     t_end = (log_t[r - 1] + T) if r else 0.0
     folder = write_run(Path(out), sc, cols, data, status=status, message=message, t_end=t_end, deploy=deploy,
                        figures=figures, report=report)
