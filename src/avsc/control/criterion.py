@@ -37,7 +37,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .hnorm import barrier_in, normalize_h_ws
+from .hnorm import barrier_in, limit_feed_ws, normalize_h_ws
 from ..robot.kinematics import (
     jacobian_dq_into,
     jacobian_into,
@@ -416,9 +416,14 @@ def extended_state_ws(L, q, dq, opos, ovel, orad, omask, crit, X, Xdot, Je, clea
                 acc += N[ra, a] * G[j, ra, c]
                 hd += acc * ovel[j, c]
         Xdot[2 + a] = hd
+    cn = 1.0
     if crit.shape[0] > 4 and crit[4] > 0.0:
         # h -> c(q, xo) h (avsc.control.hnorm), criterion.h_normalize > 0
-        normalize_h_ws(P, dq, opos, ovel, orad, omask, crit, X, Xdot, Je, touched, ws.gq, ws.go, ws.hqq, ws.hqo, ws.sq, ws.so)
+        cn = normalize_h_ws(P, dq, opos, ovel, orad, omask, crit, X, Xdot, Je, touched, ws.gq, ws.go, ws.hqq, ws.hqo, ws.sq, ws.so)
+    if crit.shape[0] > 5 and crit[5] > 0.0:
+        # the obstacle's part of the h-rate bounded (avsc.control.hnorm.limit_feed_ws), criterion.h_feed_limit > 0;
+        # ddet is free once the rows of Je are built
+        limit_feed_ws(N, G, touched, ovel, crit, cn, X, Xdot, Je, ddet, ws.so)
 
 
 def extended_state(L, q, dq, opos, ovel, orad, omask, crit):

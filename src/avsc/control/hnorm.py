@@ -36,10 +36,14 @@ with ``dc/dS = -c^2 nu / k_q`` and::
     dS/dxo = sum B''' dd/dxo |dd/dq|^2 + 2 B'' d2d/dq dxo^T dd/dq
 
 Inside an obstacle (``d < 0``, a collision) a pair contributes
-``B''(0) (w |dd/dq|^2 + (1 - w) l2)`` with ``w = (r / R)^2``, ``r = d + R`` the
-distance from the obstacle's centre and ``l2`` the sum of the squared reaches
-from each joint to the link's end (an upper bound of ``|dd/dq|^2``): near a
-link's end ``d2d/dq2`` grows as ``1/r``, and the weight ``w`` keeps it out of
+``beta(d) (w |dd/dq|^2 + (1 - w) l2)`` with ``beta = B''(0) + B'''(0) d``,
+``w = x^2 (3 - 2 x)``, ``x = r / R``, ``r = d + R`` the distance from the
+obstacle's centre and ``l2`` the sum of the squared reaches from each joint to
+the link's end (a constant upper bound of ``|dd/dq|^2``).  At contact ``w = 1``,
+``dw/dd = 0`` and ``beta' = B'''(0)``, so ``S`` and its first derivatives, hence
+the h-row and the h-rate, are continuous when a link enters the obstacle (a jump
+there is a jump of ``s``, which the law's gains turn into a torque spike).  Near
+a link's end ``d2d/dq2`` grows as ``1/r``, and ``w ~ 3 x^2`` keeps it out of
 ``dc/dq`` as the centre reaches the link.  The criterion itself is continued
 inside by :func:`barrier_in`.
 """
@@ -47,6 +51,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from ..robot.kinematics import segment_clearance, segment_distance
@@ -163,6 +168,7 @@ def normalize_h_ws(P, dq, opos, ovel, orad, omask, crit, X, Xdot, Je, touched, g
     d0 = crit[2]
     p = crit[3]
     nu = crit[4]
+    exact = crit.shape[0] > 6 and crit[6] != 0.0
     S = 0.0
     for i in range(n):
         sq[i] = 0.0
@@ -183,28 +189,34 @@ def normalize_h_ws(P, dq, opos, ovel, orad, omask, crit, X, Xdot, Je, touched, g
             for i in range(link + 1):
                 g2 += gq[i] * gq[i]
             if d < 0.0:
-                # inside the obstacle: B''(0) [w |dd/dq|^2 + (1 - w) l2], w = (r / R)^2, r = d + R the
-                # distance from the centre, l2 >= |dd/dq|^2 (the reaches from each joint to the
-                # link's end); d2d/dq2 grows as 1/r near a link's end, w r^-1 -> 0
+                # inside the obstacle (module docstring): beta(d) [w |dd/dq|^2 + (1 - w) l2] with
+                # beta = B''(0) + B'''(0) d and w = x^2 (3 - 2 x), x = r / R, r = d + R the distance
+                # from the centre; l2 >= |dd/dq|^2 is constant (the reaches from each joint to the
+                # link's end).  S and its derivatives are continuous at contact (w = 1, w' = 0,
+                # beta' = B'''); d2d/dq2 grows as 1/r near a link's end, and w / r -> 0.
                 l2 = 0.0
                 reach = 0.0
                 for i in range(link, -1, -1):
                     reach += math.hypot(P[i + 1, 0] - P[i, 0], P[i + 1, 1] - P[i, 1])
                     l2 += reach * reach
                 R = orad[j]
-                w = (d + R) / R
-                dw = 2.0 * w / R  # d(w^2)/dd
-                w *= w
-                S += b2 * (w * g2 + (1.0 - w) * l2)
+                x = (d + R) / R
+                if x < 0.0:
+                    x = 0.0
+                w = x * x * (3.0 - 2.0 * x)
+                dw = 6.0 * x * (1.0 - x) / R  # dw/dd
+                beta = b2 + b3 * d
+                G2 = w * g2 + (1.0 - w) * l2
+                S += beta * G2
                 for i in range(link + 1):
-                    acc = b2 * dw * (g2 - l2) * gq[i]
+                    acc = (b3 * G2 + beta * dw * (g2 - l2)) * gq[i]
                     for k in range(link + 1):
-                        acc += 2.0 * b2 * w * gq[k] * hqq[k, i]
+                        acc += 2.0 * beta * w * gq[k] * hqq[k, i]
                     sq[i] += acc
                 for c in range(2):
-                    acc = b2 * dw * (g2 - l2) * go[c]
+                    acc = (b3 * G2 + beta * dw * (g2 - l2)) * go[c]
                     for k in range(link + 1):
-                        acc += 2.0 * b2 * w * gq[k] * hqo[k, c]
+                        acc += 2.0 * beta * w * gq[k] * hqo[k, c]
                     so[j, c] += acc
                 continue
             S += b2 * g2
@@ -228,6 +240,14 @@ def normalize_h_ws(P, dq, opos, ovel, orad, omask, crit, X, Xdot, Je, touched, g
         rate += sq[i] * dq[i]
     for j in range(m):
         rate += so[j, 0] * ovel[j, 0] + so[j, 1] * ovel[j, 1]
+    if not exact:
+        # c as a gain of the h-axis: X_h = c h, Je_h = c dh/dq, Xdot_h = c hdot (module docstring)
+        for r in range(2, n):
+            for i in range(n):
+                Je[r, i] = cn * Je[r, i]
+            Xdot[r] = cn * Xdot[r]
+            X[r] = cn * X[r]
+        return cn
     for r in range(2, n):
         h = X[r]
         for i in range(n):
@@ -235,3 +255,79 @@ def normalize_h_ws(P, dq, opos, ovel, orad, omask, crit, X, Xdot, Je, touched, g
         Xdot[r] = cn * Xdot[r] + h * f * rate
         X[r] = cn * h
     return cn
+
+
+@njit(cache=True, inline="always")
+def limit_feed_ws(N, G, touched, ovel, crit, cn, X, Xdot, Je, feed, so):
+    """Bound the obstacle's part of the h-rate by ``omega_f |Je_h|`` (``criterion.h_feed_limit``).
+
+    The rate of the regulated coordinate ``X_h`` (``h`` or ``c h``) has the arm's part
+    ``Je_h dq`` and the obstacle's part ``F = dX_h/dxo . dxo`` (eq. 2).  ``F`` is the
+    h-rate the obstacle imposes whatever the arm does; for an obstacle faster than the
+    links (``|dxo|`` above the speed ``|dd/dq| |dq|`` of the nearest link point) it
+    dominates, and where the obstacle's velocity jumps (the kinks of eq. 49) it jumps
+    with it: ``s_h`` jumps, and the law's gains, which grow with ``|e|_2^2 |xs|_1``
+    (eqs. 13-15), turn the jump into torques of ``1e4``-``1e5`` N m.  This replaces
+    ``F`` by ``clip(F, -F_max, F_max)``, ``F_max = omega_f |Je_h|_2``: the obstacle may
+    move ``X_h`` no faster than the arm itself does at a joint speed ``omega_f``
+    [rad/s] along its h-row.  Below the bound the rate is unchanged; above it the law
+    sees a rate that is no longer ``dX_h/dt`` (beyond the paper).  It uses kinematics
+    and the criterion only.  Allocates nothing.
+
+    Parameters
+    ----------
+    N : (n, k) float array
+        Null-space basis (eq. 3).
+    G : (m, n, 2) float array
+        ``d2 Omega / dq dxo_j``.
+    touched : (m,) float array
+        1 where obstacle ``j`` has a constrained pair within ``d0``.
+    ovel : (m, 2) float array
+        Obstacle velocities [m/s].
+    crit : (6,) float array
+        ``[c0 k_q, c0 k_obs, d0, p, nu, omega_f]``; ``omega_f`` [rad/s] > 0.
+    cn : float
+        The scale ``c`` of :func:`normalize_h_ws` (1 when ``nu = 0`` or no pair in range).
+    X, Xdot : (n,) float arrays
+        ``X`` after the scale; ``Xdot`` in/out (its rows ``2..n-1`` bounded).
+    Je : (n, n) float array
+        After the scale.
+    feed : (>= k,) float array
+        Scratch.
+    so : (m, 2) float array
+        ``dS/dxo_j`` of :func:`normalize_h_ws` (read only when ``nu > 0``).
+    """
+    n = X.shape[0]
+    k = n - 2
+    m = ovel.shape[0]
+    wf = crit[5]
+    nu = crit[4] if crit.shape[0] > 4 else 0.0
+    sov = 0.0  # sum_j dS/dxo_j . dxo_j
+    if nu > 0.0 and cn != 1.0 and crit.shape[0] > 6 and crit[6] != 0.0:
+        for j in range(m):
+            sov += so[j, 0] * ovel[j, 0] + so[j, 1] * ovel[j, 1]
+    for a in range(k):
+        ra = 2 + a
+        raw = 0.0  # dh_a/dxo . dxo
+        for j in range(m):
+            if touched[j] == 0.0:
+                continue
+            for c in range(2):
+                acc = N[0, a] * G[j, 0, c] + N[1, a] * G[j, 1, c] + N[ra, a] * G[j, ra, c]
+                raw += acc * ovel[j, c]
+        f = cn * raw
+        if sov != 0.0:
+            # d(c h)/dxo . dxo = c dh/dxo . dxo + h dc/dS dS/dxo . dxo, dc/dS = -c^2 nu / k_q, h = X_h / c
+            f -= X[ra] * cn * nu / crit[0] * sov
+        feed[a] = f
+    for a in range(k):
+        ra = 2 + a
+        row = 0.0
+        for i in range(n):
+            row += Je[ra, i] * Je[ra, i]
+        fmax = wf * np.sqrt(row)
+        f = feed[a]
+        if f > fmax:
+            Xdot[ra] += fmax - f
+        elif f < -fmax:
+            Xdot[ra] += -fmax - f

@@ -369,6 +369,17 @@ class Criterion(_Section):
     > 0 needs ``barrier_power >= 4`` and ``k_q > 0``: on a scene that keeps the paper's cubic
     barrier (``barrier_power = 3``, the ``paper`` scenes), set ``barrier_power`` with it."""
 
+    h_normalize_exact: bool = False
+    """With ``h_normalize > 0``: regulate the coordinate ``c h`` exactly (its row ``c dh/dq + h dc/dq``
+    and rate), instead of using ``c`` as a gain of the h-axis (row ``c dh/dq``, rate ``c hdot``,
+    the default).  The exact form's ``h dc/dq`` is large where ``c`` changes fast, within a few mm
+    of the barrier's range (:mod:`avsc.control.hnorm`)."""
+    h_feed_limit: float = Field(default=2.0, ge=0.0, le=1e6)
+    """``omega_f`` [rad/s]: the obstacle's part of the h-rate, ``d(c h)/dxo . dxo``, is clipped to
+    ``omega_f |Je_h|``, the h-rate the arm makes at a joint speed ``omega_f`` along the h-row
+    (:func:`avsc.control.hnorm.limit_feed_ws`; beyond the paper).  It keeps an obstacle faster
+    than the links, or one whose velocity jumps, from jumping ``s``.  0 is the paper's law."""
+
     @model_validator(mode="after")
     def _normalize_needs(self) -> "Criterion":
         if self.h_normalize > 0.0:

@@ -51,14 +51,15 @@ def link_table(robot: Robot, *, payload: float = 0.0, mass_scale: float = 1.0) -
 
 
 def criterion_row(cr: Criterion) -> np.ndarray:
-    """The packed criterion ``[c k_q, c k_obstacle, d0, p, nu]`` (5,) with ``c = h_scale``.
+    """The packed criterion ``[c k_q, c k_obstacle, d0, p, nu, omega_f]`` (6,) with ``c = h_scale``.
 
     Scaling both weights by ``c`` scales ``Omega`` and hence ``h = N^T dOmega/dq``,
     its Jacobian row and its rate by ``c`` (:mod:`avsc.control.hscale`); ``d0`` is a length
     and stays.  ``h_scale`` must be resolved (a number) by now.  ``p`` is
     ``barrier_power`` and ``nu`` is ``h_normalize`` (:mod:`avsc.control.hnorm`; the ratio
-    ``S / k_q`` it uses does not depend on ``c``).  The kernels read a (3,) row as
-    ``p = 3, nu = 0``.
+    ``S / k_q`` it uses does not depend on ``c``); ``omega_f`` is ``h_feed_limit``
+    (:func:`avsc.control.hnorm.limit_feed_ws`, 0: off).  The kernels read a (3,) row as
+    ``p = 3, nu = 0`` and a (5,) row as ``omega_f = 0``.
 
     Parameters
     ----------
@@ -66,7 +67,10 @@ def criterion_row(cr: Criterion) -> np.ndarray:
         The ``[criterion]`` table, ``h_scale`` resolved.
     """
     c = float(cr.h_scale)
-    return np.array([c * cr.k_q, c * cr.k_obstacle, cr.d0, float(cr.barrier_power), float(cr.h_normalize)])
+    return np.array(
+        [c * cr.k_q, c * cr.k_obstacle, cr.d0, float(cr.barrier_power), float(cr.h_normalize), float(cr.h_feed_limit),
+         float(cr.h_normalize_exact)]
+    )
 
 
 @dataclass(frozen=True)
