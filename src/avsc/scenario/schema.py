@@ -374,7 +374,7 @@ class Criterion(_Section):
     and rate), instead of using ``c`` as a gain of the h-axis (row ``c dh/dq``, rate ``c hdot``,
     the default).  The exact form's ``h dc/dq`` is large where ``c`` changes fast, within a few mm
     of the barrier's range (:mod:`avsc.control.hnorm`)."""
-    h_feed_limit: float = Field(default=2.0, ge=0.0, le=1e6)
+    h_feed_limit: float = Field(default=0.5, ge=0.0, le=1e6)
     """``omega_f`` [rad/s]: the obstacle's part of the h-rate, ``d(c h)/dxo . dxo``, is clipped to
     ``omega_f |Je_h|``, the h-rate the arm makes at a joint speed ``omega_f`` along the h-row
     (:func:`avsc.control.hnorm.limit_feed_ws`; beyond the paper).  It keeps an obstacle faster
