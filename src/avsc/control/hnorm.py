@@ -188,6 +188,16 @@ def normalize_h_ws(P, dq, opos, ovel, orad, omask, crit, X, Xdot, Je, touched, g
             g2 = 0.0
             for i in range(link + 1):
                 g2 += gq[i] * gq[i]
+            if not exact:
+                # gain form: S bounds the whole stiffness the pair adds to the Hessian of Omega,
+                # B'' dd/dq dd/dq^T + B' d2d/dq2, along any unit joint direction (module docstring)
+                bb, bb1, bb2 = barrier_in(d, kobs, d0, p, orad[j])
+                hf = 0.0
+                for i in range(link + 1):
+                    for k in range(link + 1):
+                        hf += hqq[i, k] * hqq[i, k]
+                S += abs(bb2) * g2 + abs(bb1) * math.sqrt(hf)
+                continue
             if d < 0.0:
                 # inside the obstacle (module docstring): beta(d) [w |dd/dq|^2 + (1 - w) l2] with
                 # beta = B''(0) + B'''(0) d and w = x^2 (3 - 2 x), x = r / R, r = d + R the distance
