@@ -191,12 +191,25 @@ def normalize_h_ws(P, dq, opos, ovel, orad, omask, crit, X, Xdot, Je, touched, g
             if not exact:
                 # gain form: S bounds the whole stiffness the pair adds to the Hessian of Omega,
                 # B'' dd/dq dd/dq^T + B' d2d/dq2, along any unit joint direction (module docstring)
-                bb, bb1, bb2 = barrier_in(d, kobs, d0, p, orad[j])
+                _, bb1, _ = barrier_in(d, kobs, d0, p, orad[j])
                 hf = 0.0
                 for i in range(link + 1):
                     for k in range(link + 1):
                         hf += hqq[i, k] * hqq[i, k]
-                S += abs(bb2) * g2 + abs(bb1) * math.sqrt(hf)
+                S += abs(bb1) * math.sqrt(hf)
+                if d >= 0.0:
+                    S += b2 * g2
+                else:
+                    # inside: B''(0) [w |dd/dq|^2 + (1 - w) l2], w = x^2 (3 - 2 x), x = (d + R) / R, with
+                    # l2 >= |dd/dq|^2 the squared reaches from each joint to the link's end
+                    l2 = 0.0
+                    reach = 0.0
+                    for i in range(link, -1, -1):
+                        reach += math.hypot(P[i + 1, 0] - P[i, 0], P[i + 1, 1] - P[i, 1])
+                        l2 += reach * reach
+                    x = max((d + orad[j]) / orad[j], 0.0)
+                    w = x * x * (3.0 - 2.0 * x)
+                    S += b2 * (w * g2 + (1.0 - w) * l2)
                 continue
             if d < 0.0:
                 # inside the obstacle (module docstring): beta(d) [w |dd/dq|^2 + (1 - w) l2] with

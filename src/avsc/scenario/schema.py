@@ -17,6 +17,8 @@ Loading never executes code: TOML only.  Errors are raised as
 # live beside it (load.py, geometry.py, resolved.py).
 from __future__ import annotations
 
+import math
+
 import re
 from typing import Any, Literal, Optional, Union
 
@@ -362,12 +364,26 @@ class Criterion(_Section):
     barrier_power: float = Field(default=4.0, ge=3.0, le=12.0)
     """``p`` in the barrier ``B(d) = k_obstacle ((d0 - d)_+ / d0)^p``; 3 is the paper scenes' cubic.
     ``h_normalize > 0`` needs ``p >= 4`` (the barrier's third derivative continuous, so ``Je`` is)."""
-    h_normalize: float = Field(default=0.1, ge=0.0, le=1e6)
-    """``nu`` in the state-dependent scale ``c(q, xo) = 1 / (1 + nu S / k_q)`` of h,
-    ``S = sum B''(d) |dd/dq|^2`` over the constrained pairs within ``d0`` (:mod:`avsc.control.hnorm`):
-    it keeps the h-axis from speeding up when the barrier turns on.  0 is the paper's law.  A value
-    > 0 needs ``barrier_power >= 4`` and ``k_q > 0``: on a scene that keeps the paper's cubic
-    barrier (``barrier_power = 3``, the ``paper`` scenes), set ``barrier_power`` with it."""
+    h_normalize: Union[float, Literal["auto"]] = "auto"
+    """``nu`` in the state-dependent scale ``c(q, xo) = 1 / (1 + nu S / k_q)`` of h, ``S`` a bound
+    of the stiffness the constrained pairs within ``d0`` add to the Hessian of Omega
+    (:mod:`avsc.control.hnorm`): it keeps the h-axis from speeding up when the barrier turns on; the
+    h-row can grow about ``1/nu`` times.  0 is the paper's law; >= 0, <= 1e6.  ``"auto"`` is
+    ``0.1 sqrt(T / 0.1 ms)`` with ``T = simulation.control_period`` (0.1 at 10 kHz, 0.316 at 1 kHz:
+    the sampled h-loop's gain grows with the square of the row times ``T``), resolved when the
+    scenario is validated.  A value > 0 needs ``barrier_power >= 4`` and ``k_q > 0``: on a scene that
+    keeps the paper's cubic barrier (``barrier_power = 3``, the ``paper`` scenes), set
+    ``barrier_power`` with it."""
+
+    @field_validator("h_normalize", mode="before")
+    @classmethod
+    def _h_normalize(cls, v: Any) -> Any:
+        if v == "auto":
+            return v
+        ok = isinstance(v, (int, float)) and not isinstance(v, bool) and 0.0 <= v <= 1e6
+        if not ok:
+            raise ValueError(f'must be a number >= 0 and <= 1e6, or "auto"; got {v!r}')
+        return float(v)
 
     h_normalize_exact: bool = False
     """With ``h_normalize > 0``: regulate the coordinate ``c h`` exactly (its row ``c dh/dq + h dc/dq``
@@ -382,7 +398,7 @@ class Criterion(_Section):
 
     @model_validator(mode="after")
     def _normalize_needs(self) -> "Criterion":
-        if self.h_normalize > 0.0:
+        if self.h_normalize == "auto" or self.h_normalize > 0.0:
             if not self.k_q > 0.0:
                 raise ValueError(f"h_normalize > 0 needs k_q > 0 (c = 1 / (1 + nu S / k_q)); got k_q = {self.k_q}")
             if self.barrier_power < 4.0:
@@ -608,6 +624,10 @@ class Scenario(_Section):
         _check_obstacles_clear(self.robot, self.obstacles)
         if self.criterion.h_scale == "auto":
             self._resolve_auto_h_scale()
+        if self.criterion.h_normalize == "auto":
+            # 0.1 at T = 0.1 ms, scaled with sqrt(T) (Criterion.h_normalize)
+            nu = 0.1 * math.sqrt(self.simulation.control_period / 1e-4)
+            object.__setattr__(self, "criterion", self.criterion.model_copy(update={"h_normalize": nu}))
         return self
 
     def _resolve_auto_h_scale(self) -> None:
