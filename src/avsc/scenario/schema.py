@@ -336,6 +336,22 @@ class Reference(_Section):
         return self
 
 
+def auto_h_normalize(control_period: float = 1e-4) -> float:
+    """The number ``criterion.h_normalize = "auto"`` stands for: ``0.1 sqrt(T / 0.1 ms)``.
+
+    Parameters
+    ----------
+    control_period : float
+        ``T`` [s], > 0.
+
+    Returns
+    -------
+    float
+        ``nu`` (0.1 at 10 kHz, 0.316 at 1 kHz).
+    """
+    return 0.1 * math.sqrt(control_period / 1e-4)
+
+
 class Criterion(_Section):
     """The null-space criterion Omega behind h = N^T dOmega/dq (our choice; see :mod:`avsc.control.criterion`)."""
 
@@ -625,8 +641,7 @@ class Scenario(_Section):
         if self.criterion.h_scale == "auto":
             self._resolve_auto_h_scale()
         if self.criterion.h_normalize == "auto":
-            # 0.1 at T = 0.1 ms, scaled with sqrt(T) (Criterion.h_normalize)
-            nu = 0.1 * math.sqrt(self.simulation.control_period / 1e-4)
+            nu = auto_h_normalize(self.simulation.control_period)
             object.__setattr__(self, "criterion", self.criterion.model_copy(update={"h_normalize": nu}))
         return self
 

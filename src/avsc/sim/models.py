@@ -16,6 +16,7 @@ from ..control.controllers import CONTROLLERS, initial_kappa
 from ..control.obstacles import KINDS as OBSTACLE_KINDS
 from ..control.reference import PATHS
 from ..scenario import Criterion, Robot, Scenario
+from ..scenario.schema import auto_h_normalize
 
 
 def link_table(robot: Robot, *, payload: float = 0.0, mass_scale: float = 1.0) -> np.ndarray:
@@ -51,15 +52,18 @@ def link_table(robot: Robot, *, payload: float = 0.0, mass_scale: float = 1.0) -
 
 
 def criterion_row(cr: Criterion) -> np.ndarray:
-    """The packed criterion ``[c k_q, c k_obstacle, d0, p, nu, omega_f]`` (6,) with ``c = h_scale``.
+    """The packed criterion ``[c k_q, c k_obstacle, d0, p, nu, omega_f, exact]`` (7,) with ``c = h_scale``.
 
     Scaling both weights by ``c`` scales ``Omega`` and hence ``h = N^T dOmega/dq``,
     its Jacobian row and its rate by ``c`` (:mod:`avsc.control.hscale`); ``d0`` is a length
-    and stays.  ``h_scale`` must be resolved (a number) by now.  ``p`` is
+    and stays.  ``h_scale`` must be resolved (a number) by now; an unresolved
+    ``h_normalize = "auto"`` (a bare :class:`Criterion`, no control period) reads as its value at
+    0.1 ms (:func:`avsc.scenario.schema.auto_h_normalize`).  ``p`` is
     ``barrier_power`` and ``nu`` is ``h_normalize`` (:mod:`avsc.control.hnorm`; the ratio
     ``S / k_q`` it uses does not depend on ``c``); ``omega_f`` is ``h_feed_limit``
-    (:func:`avsc.control.hnorm.limit_feed_ws`, 0: off).  The kernels read a (3,) row as
-    ``p = 3, nu = 0`` and a (5,) row as ``omega_f = 0``.
+    (:func:`avsc.control.hnorm.limit_feed_ws`, 0: off) and ``exact`` is ``h_normalize_exact``
+    (1 or 0).  The kernels read a (3,) row as
+    ``p = 3, nu = 0`` and a (5,) row as ``omega_f = 0`` and the gain form.
 
     Parameters
     ----------
@@ -67,8 +71,9 @@ def criterion_row(cr: Criterion) -> np.ndarray:
         The ``[criterion]`` table, ``h_scale`` resolved.
     """
     c = float(cr.h_scale)
+    nu = auto_h_normalize() if cr.h_normalize == "auto" else cr.h_normalize
     return np.array(
-        [c * cr.k_q, c * cr.k_obstacle, cr.d0, float(cr.barrier_power), float(cr.h_normalize), float(cr.h_feed_limit),
+        [c * cr.k_q, c * cr.k_obstacle, cr.d0, float(cr.barrier_power), float(nu), float(cr.h_feed_limit),
          float(cr.h_normalize_exact)]
     )
 
