@@ -13,8 +13,10 @@ with its first two derivatives at ``d = d0``, and its curvature
 scenes' choice (``criterion.barrier_power = 3``).  The default is ``p = 4``,
 ``B = k_obs ((d0 - d)_+ / d0)^4``, continued inside the obstacle by
 :func:`avsc.control.hnorm.barrier_in`, with ``h`` scaled by the state-dependent
-``c(q, xo)`` of :mod:`avsc.control.hnorm` (``criterion.h_normalize``); the packed
-``crit`` is ``[k_q, k_obs, d0]`` or ``[k_q, k_obs, d0, p, nu]``.  The joint-energy term
+``c(q, xo)`` of :mod:`avsc.control.hnorm` (``criterion.h_normalize``) and the obstacle's
+part of the h-rate bounded (``criterion.h_feed_limit``, :func:`avsc.control.hnorm.limit_feed_ws`);
+the packed ``crit`` is ``[k_q, k_obs, d0]``, ``[k_q, k_obs, d0, p, nu]`` or
+``[k_q, k_obs, d0, p, nu, omega_f, exact]``.  The joint-energy term
 keeps ``dOmega/dq`` from vanishing when no obstacle is in range: without it
 the self-motion is undamped.
 

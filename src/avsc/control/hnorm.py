@@ -1,30 +1,41 @@
-"""A state-dependent scale of h that keeps the h-axis as fast near an obstacle as away from it.
+"""A state-dependent gain of the h-axis that keeps it as fast near an obstacle as away from it.
 
-Why (README, "Avoidance where it matters").  The h-row of ``Je`` is
+Why (docs, "Avoidance where it matters").  The h-row of ``Je`` is
 ``dh/dq = sum_r dN_r/dq g_r + N^T H`` with ``H`` the Hessian of ``Omega``.  A
-constrained obstacle-link pair within ``d0`` adds ``B''(d) dd/dq dd/dq^T`` to
-``H``: as soon as the barrier turns on, the h-row grows with ``B'' |dd/dq|^2``,
-which for the cubic barrier and the paper's arm is 30 times ``k_q`` within
-10 mm of the barrier's range.  The law (13)-(16) applies the same gains to
-every axis, so the h-axis loop, whose mobility grows with the square of the
-row, leaves the sampled loop's stable region: the run diverges while the
-obstacle is still far.
+constrained obstacle-link pair within ``d0`` adds ``B''(d) dd/dq dd/dq^T + B'(d) d2d/dq2``
+to ``H``: as soon as the barrier turns on, the h-row grows with it, which for the
+cubic barrier and the paper's arm is 30 times ``k_q`` within 10 mm of the
+barrier's range.  The law (13)-(16) applies the same gains to every axis, so the
+h-axis loop, whose mobility grows with the square of the row, leaves the sampled
+loop's stable region: the run diverges while the obstacle is still far.
 
 The scale.  The paper leaves ``Omega`` free; any positive ``c(q, xo)`` keeps
-the zero set of ``h`` (``c h = 0`` iff ``h = 0``).  We regulate ``c h`` with::
+the zero set of ``h`` (``c h = 0`` iff ``h = 0``).  We use::
 
-    c(q, xo) = 1 / (1 + nu S / k_q),     S = sum_{constrained pairs, d < d0} B''(d) |dd/dq|^2
+    c(q, xo) = 1 / (1 + nu S / k_q)
 
-``nu = criterion.h_normalize`` (0: the paper's law, ``c = 1``).  ``S`` is an
-upper bound of the stiffness the barrier adds to ``H`` along any unit joint
-direction, so ``c H`` stays of the size of ``k_q`` and the h-row of the scaled
-``Je`` no larger than without obstacles (the ``dN g`` part is bounded too:
-``B'/B''`` is at most ``d0/(p-1)``).  ``c`` uses kinematics and the criterion
-only.  Its derivatives need ``B'''``, which is continuous at ``d = d0`` for a
-barrier power ``p >= 4`` (for the paper's cubic it jumps there, and so would
-``Je``): :class:`avsc.scenario.Criterion` asks for ``p >= 4`` when ``nu > 0``.
+``nu = criterion.h_normalize`` (0: the paper's law, ``c = 1``).  Two forms.
 
-With ``ch = c h`` the extended coordinates become (eqs. 1-3 with ``c h``)::
+*Gain form* (the default, ``criterion.h_normalize_exact = false``): ``c`` is a gain
+of the h-axis, ``X_h = c h``, ``Je_h = c dh/dq``, ``Xdot_h = c hdot``, with::
+
+    S = sum_{constrained pairs, d < d0} |B''(d)| |dd/dq|^2 + |B'(d)| |d2d/dq2|_F
+
+an upper bound of the stiffness a pair adds to ``H`` along any unit joint
+direction, so ``c H`` stays of the size of ``k_q``.  Inside an obstacle
+(``d < 0``, a collision) the first term is ``B''(0) (w |dd/dq|^2 + (1 - w) l2)``,
+``w = x^2 (3 - 2 x)``, ``x = (d + R) / R``, ``l2`` the sum of the squared reaches
+from each joint to the link's end (a constant bound of ``|dd/dq|^2``), and ``B'``
+is that of :func:`barrier_in`, which vanishes where the centre is on the link (as
+``r``, while ``d2d/dq2`` grows as ``1/r``).  ``S`` is continuous when a link enters
+the obstacle.  The terms ``h dc/dq`` and ``h dc/dxo`` of the exact form are left
+out: within a few mm of ``d0``, ``c`` falls from 1 to about 1/2 and
+``|d ln c / dq|`` reaches 100 /rad, so they make the row many times larger than
+the one the scale is meant to bound, and make the h-rate jump with the obstacle's
+velocity.
+
+*Exact form* (``h_normalize_exact = true``): regulate the coordinate ``c h`` with
+``S = sum B''(d) |dd/dq|^2`` and (eqs. 1-3 with ``c h``)::
 
     X_h    = c h
     Je_h   = c dh/dq + h dc/dq
@@ -35,17 +46,19 @@ with ``dc/dS = -c^2 nu / k_q`` and::
     dS/dq  = sum B''' dd/dq |dd/dq|^2 + 2 B'' d2d/dq2 dd/dq
     dS/dxo = sum B''' dd/dxo |dd/dq|^2 + 2 B'' d2d/dq dxo^T dd/dq
 
-Inside an obstacle (``d < 0``, a collision) a pair contributes
-``beta(d) (w |dd/dq|^2 + (1 - w) l2)`` with ``beta = B''(0) + B'''(0) d``,
-``w = x^2 (3 - 2 x)``, ``x = r / R``, ``r = d + R`` the distance from the
-obstacle's centre and ``l2`` the sum of the squared reaches from each joint to
-the link's end (a constant upper bound of ``|dd/dq|^2``).  At contact ``w = 1``,
-``dw/dd = 0`` and ``beta' = B'''(0)``, so ``S`` and its first derivatives, hence
-the h-row and the h-rate, are continuous when a link enters the obstacle (a jump
-there is a jump of ``s``, which the law's gains turn into a torque spike).  Near
-a link's end ``d2d/dq2`` grows as ``1/r``, and ``w ~ 3 x^2`` keeps it out of
-``dc/dq`` as the centre reaches the link.  The criterion itself is continued
-inside by :func:`barrier_in`.
+Its derivatives need ``B'''``, which is continuous at ``d = d0`` for a barrier
+power ``p >= 4`` (:class:`avsc.scenario.Criterion` asks for ``p >= 4`` when
+``nu > 0``).  Inside an obstacle a pair contributes
+``beta(d) (w |dd/dq|^2 + (1 - w) l2)`` with ``beta = B''(0) + B'''(0) d`` and ``w``,
+``l2`` as above.  At contact ``w = 1``, ``dw/dd = 0`` and ``beta' = B'''(0)``, so
+``S`` and its first derivatives, hence the h-row and the h-rate, are continuous
+when a link enters the obstacle (a jump there is a jump of ``s``, which the law's
+gains turn into a torque spike).  Near a link's end ``d2d/dq2`` grows as ``1/r``,
+and ``w ~ 3 x^2`` keeps it out of ``dc/dq`` as the centre reaches the link.
+
+Both forms use kinematics and the criterion only.  :func:`limit_feed_ws` bounds
+the obstacle's part of the h-rate (``criterion.h_feed_limit``).  The criterion
+itself is continued inside an obstacle by :func:`barrier_in`.
 """
 from __future__ import annotations
 
@@ -131,7 +144,7 @@ def barrier_in(d, k_obs, d0, p, R):
 
 @njit(cache=True, inline="always")
 def normalize_h_ws(P, dq, opos, ovel, orad, omask, crit, X, Xdot, Je, touched, gq, go, hqq, hqo, sq, so):
-    """Replace ``h``, its row of ``Je`` and its rate by those of ``c h`` (module docstring).
+    """Scale ``h``, its row of ``Je`` and its rate by the gain ``c``, or replace them by those of ``c h`` (module docstring).
 
     Called by :func:`avsc.criterion.extended_state_ws` after ``X``, ``Xdot``, ``Je``
     hold ``h``'s; allocates nothing.
@@ -144,17 +157,18 @@ def normalize_h_ws(P, dq, opos, ovel, orad, omask, crit, X, Xdot, Je, touched, g
     opos, ovel : (m, 2) float arrays
     orad : (m,) float array
     omask : (m, n) float array
-    crit : (5,) float array
-        ``[c0 k_q, c0 k_obs, d0, p, nu]`` (:func:`avsc.models.criterion_row`).
+    crit : (5,) or (7,) float array
+        ``[c0 k_q, c0 k_obs, d0, p, nu, omega_f, exact]`` (:func:`avsc.sim.models.criterion_row`);
+        ``exact != 0`` selects the exact form (a (5,) row: the gain form).
     X, Xdot : (n,) float arrays, in/out
     Je : (n, n) float array, in/out
     touched : (m,) float array
         From :func:`avsc.criterion.criterion_ws`: 1 where obstacle ``j`` has a pair within ``d0``.
     gq, go, hqq, hqo : scratch of shapes (n,), (2,), (n, n), (n, 2)
     sq : (n,) float array, out
-        ``dS/dq``.
+        ``dS/dq`` (exact form only).
     so : (m, 2) float array, out
-        ``dS/dxo_j``.
+        ``dS/dxo_j`` (exact form only).
 
     Returns
     -------

@@ -69,9 +69,10 @@ class Controller:
     ----------
     L : (n,) array
         Link lengths [m] (planar kinematics).
-    crit : (5,) array
-        Packed criterion ``[c k_q, c k_obstacle, d0, barrier_power, h_normalize]``
-        (:func:`avsc.sim.models.criterion_row`; a (3,) row reads as power 3, no normalisation).
+    crit : (7,) array
+        Packed criterion ``[c k_q, c k_obstacle, d0, barrier_power, h_normalize, h_feed_limit,
+        h_normalize_exact]`` (:func:`avsc.sim.models.criterion_row`; a (3,) row reads as power 3,
+        no normalisation, a (5,) row as no feed limit).
     obs_rad : (m,) array
         Obstacle radii [m].
     obs_mask : (m, n) array
@@ -114,8 +115,8 @@ class Controller:
             raise ValueError(f"T: must be a positive period [s]; got {T}")
         self.n, self.m, self.T, self.max_gap = n, m, float(T), float(max_gap)
         crit = np.ascontiguousarray(crit, dtype=float).reshape(-1)
-        if crit.size not in (3, 5):
-            raise ValueError(f"crit: expected shape (5,) (or (3,)), got {np.shape(crit)}")
+        if crit.size not in (3, 5, 7):
+            raise ValueError(f"crit: expected shape (7,) (or (5,), (3,)), got {np.shape(crit)}")
         model = {
             "L": L,
             "crit": crit,
