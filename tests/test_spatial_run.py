@@ -307,7 +307,8 @@ def test_the_planar_criterion_defaults_resolve_to_the_spatial_one():
     from avsc.scenario import ScenarioError
 
     cr = load_scenario("panda").criterion
-    assert (cr.h_scale, cr.barrier_power, cr.h_normalize) == (1.0, 3.0, 0.0)
-    for bad in ("criterion.h_normalize=0.1", "criterion.barrier_power=4", "criterion.h_scale='auto'"):
+    assert (cr.h_scale, cr.barrier_power, cr.h_normalize, cr.h_feed_limit) == (1.0, 3.0, 0.0, 0.0)
+    for bad in ("criterion.h_normalize=0.1", "criterion.barrier_power=4", "criterion.h_scale='auto'",
+                "criterion.h_feed_limit=0.5"):
         with pytest.raises(ScenarioError, match="spatial arms use the paper's criterion"):
             load_scenario("panda", [bad])

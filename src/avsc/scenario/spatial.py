@@ -122,13 +122,14 @@ def resolve_spatial(sc) -> None:
     # set explicitly, they are refused rather than silently ignored.
     cr = sc.criterion
     given = cr.model_fields_set
-    for key, spatial_value in (("h_scale", 1.0), ("barrier_power", 3.0), ("h_normalize", 0.0)):
+    for key, spatial_value in (("h_scale", 1.0), ("barrier_power", 3.0), ("h_normalize", 0.0), ("h_feed_limit", 0.0)):
         if getattr(cr, key) != spatial_value and key in given:
             problems.append(f"criterion.{key}: spatial arms use the paper's criterion so far "
-                            f"(h_scale a number, barrier_power 3, h_normalize 0); got {getattr(cr, key)!r}")
-    if not problems and (cr.h_scale == "auto" or cr.barrier_power != 3.0 or cr.h_normalize != 0.0):
+                            f"(h_scale a number, barrier_power 3, h_normalize 0, h_feed_limit 0); got {getattr(cr, key)!r}")
+    if not problems and (cr.h_scale == "auto" or cr.barrier_power != 3.0 or cr.h_normalize != 0.0
+                         or cr.h_feed_limit != 0.0):
         h = cr.h_scale if "h_scale" in given else 1.0
-        _set(sc, "criterion", h_scale=h, barrier_power=3.0, h_normalize=0.0)
+        _set(sc, "criterion", h_scale=h, barrier_power=3.0, h_normalize=0.0, h_feed_limit=0.0)
     ct = sc.controller
     if ct.name not in SPATIAL_LAWS:
         problems.append(f"controller.name: spatial arms run {', '.join(SPATIAL_LAWS)} so far; got {ct.name!r}")
