@@ -156,7 +156,7 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
         The arm's geometry (:class:`avsc.robot.spatial.SpatialKin`), ``c`` capsules.
     cp : float array
         Packed parameters of the paper's law (:func:`avsc.sim.spatial_models.pack_law`).
-    crit : (5,) float array
+    crit : (7,) float array
         Packed criterion (:func:`avsc.sim.models.criterion_row`).
     q_c, q_w : (n,) float arrays
         Posture centres [rad] and weights [1/rad^2]
@@ -318,7 +318,7 @@ def start_xm(kin, crit, q_c, q_w, obs_rad, omask, path, R_ref, start_desired, t,
     ----------
     kin : SpatialKin
         The arm's geometry.
-    crit : (5,) float array
+    crit : (7,) float array
         Packed criterion.
     q_c, q_w : (n,) float arrays
         Posture centres [rad] and weights [1/rad^2].

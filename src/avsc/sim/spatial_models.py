@@ -125,7 +125,7 @@ def controller_side(sc, arm) -> dict:
     dict
         ``kin`` (SpatialKin); ``R_ref`` (3, 3), the desired orientation (the one at ``robot.q0``);
         ``q_c, q_w`` (n,) posture centres [rad] and weights [1/rad^2]; ``obs_rows`` (m, 19),
-        ``obs_rad`` (m,) [m], ``omask`` (m, c); ``crit`` (5,); ``path`` (9,); ``ref_model`` (3,);
+        ``obs_rad`` (m,) [m], ``omask`` (m, c); ``crit`` (7,); ``path`` (9,); ``ref_model`` (3,);
         ``cp`` (the paper's law, :func:`pack_law`); ``law`` (code of :data:`LAWS`); ``kappa0`` (8,);
         ``tau_max`` (n,) [N m]; ``start_desired`` (bool, ``reference.start = "desired"``).
     """
