@@ -318,6 +318,22 @@ def test_a_directory_is_not_a_scenario(tmp_path):
     assert "is a directory" in _error(tmp_path)
 
 
+def test_a_run_folder_named_like_a_built_in_does_not_shadow_it(tmp_path, monkeypatch):
+    # `avsc run paper --out paper` leaves a folder `paper` in the working directory; the
+    # built-in names (and an `extends` of one) must still mean the built-in scenario
+    expected = load_scenario("paper")
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "paper").mkdir()
+    (tmp_path / "panda").mkdir()
+    assert load_scenario("paper") == expected
+    assert load_scenario("paper-1khz").simulation.control_period == 1e-3
+    assert load_scenario("iiwa14").robot.model == "iiwa14"
+    mine = tmp_path / "mine.toml"
+    mine.write_text('name = "mine"\nextends = "paper"\n', "utf-8")
+    assert load_scenario(mine).controller == load_scenario("paper").controller
+    assert "is a directory" in _error("./paper")
+
+
 @pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs FIFOs")
 def test_devices_and_pipes_are_refused_without_blocking(tmp_path):
     fifo = tmp_path / "pipe.toml"

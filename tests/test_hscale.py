@@ -240,3 +240,13 @@ def test_bad_h_scale_names_the_field(overrides, fragment):
         load_scenario("paper", overrides)
     msg = str(info.value)
     assert "\n" not in msg and "criterion.h_scale" in msg and fragment in msg, msg
+
+
+def test_auto_on_a_non_redundant_arm_is_one():
+    # two links and a 2-D task: no h coordinate, so nothing to scale; this used to fail
+    # inside numpy ("zero-size array to reduction operation maximum")
+    import avsc
+
+    sc = avsc.load_scenario("four-link", ["robot.link_lengths=[0.8, 0.8]", "simulation.duration=0.05"])
+    assert sc.criterion.h_scale == 1.0
+    assert avsc.simulate(sc).status == "ok"

@@ -195,8 +195,11 @@ def auto_h_scale(L, center, k_q: float) -> float:
     -------
     float
         ``c > 0`` such that ``c^2`` times the largest h-axis mobility equals the
-        smallest task-axis mobility at ``q_ref``.
+        smallest task-axis mobility at ``q_ref``; 1 for a non-redundant arm (``n = 2``: no h, so
+        nothing to scale).
     """
+    if len(L) <= 2:
+        return 1.0
     if not k_q > 0.0:
         raise ValueError(f"'auto' needs criterion.k_q > 0 (it defines h away from obstacles); got k_q = {k_q}")
     q_ref = reference_configuration(L, center, k_q)

@@ -116,7 +116,8 @@ def _raw_scenario(spec: str | Path, _depth: int = 0) -> dict:
     label = _label(spec_s)
     path = Path(spec_s)
     kind = _kind(path)
-    if spec_s in builtin_names() and kind is None:
+    # a folder never shadows a built-in name: `avsc run paper --out paper` leaves a folder `paper`
+    if spec_s in builtin_names() and kind in (None, "dir"):
         text = resources.files(_BUILTIN_PACKAGE).joinpath(spec_s + ".toml").read_text("utf-8")
         data = tomllib.loads(text)
         base_dir = None
@@ -132,7 +133,8 @@ def _raw_scenario(spec: str | Path, _depth: int = 0) -> dict:
         if not isinstance(ext, str):
             raise ScenarioError(f"{label}: extends: must be a scenario name or path; got {_short(ext)}")
         target = ext
-        if base_dir is not None and _kind(base_dir / ext) is not None:
+        beside = None if base_dir is None else _kind(base_dir / ext)
+        if beside is not None and not (beside == "dir" and ext in builtin_names()):
             target = str(base_dir / ext)
         try:
             base = _raw_scenario(target, _depth + 1)
