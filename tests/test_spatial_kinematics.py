@@ -50,6 +50,8 @@ def test_frames_jacobian_and_jdot_match_mujoco(arm):
         S.geometric_jacobian_into(p[n], w, o, Jg)
         S.geometric_jacobian_dq_into(p[n], w, o, dJg)
         S.jacobian_dot_into(dJg, dq, Jd)
+        Jgd = np.empty((6, n))           # the same from the joint rates alone, without dJg
+        S.geometric_jacobian_dot_into(Jg, dq, Jgd)
         jp, jr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
         mujoco.mj_jacSite(m, d, jp, jr, sid)
         jdp, jdr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
@@ -60,7 +62,8 @@ def test_frames_jacobian_and_jdot_match_mujoco(arm):
             np.abs(p[n] - d.site_xpos[sid]).max(),
             np.abs(R[n] - d.site_xmat[sid].reshape(3, 3)).max(),
             np.abs(Jg - np.vstack([jp, jr])[:, arm.dof_adr]).max(),
-            np.abs(Jd - np.vstack([jdp, jdr])[:, arm.dof_adr]).max(),
+            max(np.abs(Jd - np.vstack([jdp, jdr])[:, arm.dof_adr]).max(),
+                np.abs(Jgd - np.vstack([jdp, jdr])[:, arm.dof_adr]).max()),
             max(np.abs(A - (d.geom_xpos[geoms] - half)).max(), np.abs(B - (d.geom_xpos[geoms] + half)).max()),
         ])
         for i in range(n):   # body frames and joint axes too
@@ -125,6 +128,36 @@ def test_null_space_identities(arm):
         assert abs(abs(v @ N[:, 0]) / np.linalg.norm(N) - 1.0) < 1e-9
 
 
+def test_chain_null_space_derivative_against_the_general_one_and_finite_differences(arm):
+    rng = np.random.default_rng(6)
+    n = arm.n
+
+    def jg_of(z):
+        R, p, w, o = S.frames(arm.kin, z)
+        Jg = np.empty((6, n))
+        S.geometric_jacobian_into(p[n], w, o, Jg)
+        return Jg
+
+    for _ in range(POSES):
+        q = _random_q(arm, rng)
+        R, p, w, o = S.frames(arm.kin, q)
+        Jg, dJg = jg_of(q), np.empty((n, 6, n))
+        S.geometric_jacobian_dq_into(p[n], w, o, dJg)
+        N0, dN0 = SN.null_space(Jg, dJg)
+        N, G, dN = np.empty((n, 1)), np.empty((n, 6)), np.empty((n, n, 1))
+        SN.null_space_rinv_ws(Jg, N, G, np.empty((6, n)), np.empty((6, 6)), np.empty(n),
+                              np.empty(n, dtype=np.int64))
+        SN.null_space_dq_chain_ws(Jg, N, G, dN, np.empty((n, 3)))
+        np.testing.assert_array_equal(N, N0)                     # the same elimination
+        np.testing.assert_allclose(Jg @ G, np.eye(6), atol=1e-12)
+        scale = np.abs(dN0).max()
+        np.testing.assert_allclose(dN, dN0, rtol=0, atol=1e-10 * scale)
+        dNfd = _fd(lambda z: SN.null_space(jg_of(z)), q)
+        np.testing.assert_allclose(dN, dNfd, rtol=0, atol=1e-7 * max(1.0, scale))
+        # the first joint turns the whole arm rigidly: Jg -> diag(R, R) Jg keeps N (det = 1)
+        assert np.abs(dN[0]).max() < 1e-10 * scale
+
+
 def test_null_space_is_a_polynomial_cofactor_vector():
     rng = np.random.default_rng(5)
     for trial in range(60):   # random pivot orders, badly scaled and zero columns
@@ -164,6 +197,9 @@ def test_inverse_left_jacobian_and_its_derivative(theta):
         return out
 
     np.testing.assert_allclose(dA, _fd(a_of, r, 1e-6), atol=1e-9)
+    rd, Ad = rng.normal(size=3), np.empty((3, 3))      # dA/dt along dr/dt = rd
+    S.jl_inv_dot_into(r, rd, Ad)
+    np.testing.assert_allclose(Ad, (a_of(r + 1e-6 * rd) - a_of(r - 1e-6 * rd)) / 2e-6, atol=1e-9)
 
 
 @pytest.mark.parametrize("theta", [1e-12, 0.3, 3.0, 3.13, np.pi - 1e-7, np.pi])
@@ -196,9 +232,12 @@ def test_one_call_step_kernel_matches_the_pieces_and_time_derivatives(arm):
         th = np.linalg.norm(x[3:])
         np.testing.assert_allclose(NJ, th ** 2 / (2 * (1 - np.cos(th))) * N, rtol=1e-9, atol=1e-14)
         A, B = S.capsule_points(arm.kin, q)
-        for got, want in [(ws.x, x), (ws.J, J), (ws.dJ, dJ), (ws.N, N), (ws.dN, dN),
-                          (ws.cap_A, A), (ws.cap_B, B)]:
+        for got, want in [(ws.x, x), (ws.J, J), (ws.N, N), (ws.cap_A, A), (ws.cap_B, B)]:
             np.testing.assert_array_equal(got, want)
+        # dN/dq from the chain structure, J_dot from the rates: the general kernels to rounding
+        np.testing.assert_allclose(ws.dN, dN, rtol=0, atol=1e-10 * np.abs(dN).max())
+        np.testing.assert_allclose(ws.Jd, np.einsum("iaj,i->aj", dJ, dq), rtol=0,
+                                   atol=1e-12 * max(1.0, np.abs(ws.Jd).max()))
         h = 1e-6      # J_dot and N_dot against a finite difference along dq
         Jp, Jm = S.pose_task(arm.kin, q + h * dq, R_ref)[1], S.pose_task(arm.kin, q - h * dq, R_ref)[1]
         np.testing.assert_allclose(ws.Jd, (Jp - Jm) / (2 * h), atol=1e-7)

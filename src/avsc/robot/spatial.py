@@ -526,6 +526,124 @@ def jacobian_dot_into(dJ, dq, Jd):
             Jd[a, j] = s
 
 
+
+@njit(cache=True)
+def geometric_jacobian_dot_into(Jg, dq, Jgd):
+    """``Jgd = dJg/dt = sum_i dJg[i] dq_i`` straight from ``Jg``, without ``dJg``; allocates nothing.
+
+    With the columns ``Jg_j = [v_j; w_j]``, the angular velocity ``om_j = sum_{i < j} w_i dq_i``
+    of the body before joint ``j`` and ``V_j = sum_{i >= j} v_i dq_i``, the terms of
+    :func:`geometric_jacobian_dq_into` add up to
+    ``Jgd_j = [om_j x v_j + w_j x V_j;  om_j x w_j]``: ``O(n)``, not ``O(n^2)``.
+
+    Parameters
+    ----------
+    Jg : (6, n) float64 array
+        Geometric Jacobian of a point on the last body (:func:`geometric_jacobian_into`).
+    dq : (n,) float64 array
+        Joint rates [rad/s].
+    Jgd : (6, n) float64 array
+        Output: rows 0-2 [m/(rad s)], rows 3-5 [1/s].
+    """
+    n = Jg.shape[1]
+    V0 = V1 = V2 = 0.0
+    for j in range(n):
+        V0 += Jg[0, j] * dq[j]
+        V1 += Jg[1, j] * dq[j]
+        V2 += Jg[2, j] * dq[j]
+    o0 = o1 = o2 = 0.0
+    for j in range(n):
+        vx, vy, vz = Jg[0, j], Jg[1, j], Jg[2, j]
+        wx, wy, wz = Jg[3, j], Jg[4, j], Jg[5, j]
+        a0, a1, a2 = _cross(o0, o1, o2, vx, vy, vz)
+        b0, b1, b2 = _cross(wx, wy, wz, V0, V1, V2)
+        Jgd[0, j], Jgd[1, j], Jgd[2, j] = a0 + b0, a1 + b1, a2 + b2
+        Jgd[3, j], Jgd[4, j], Jgd[5, j] = _cross(o0, o1, o2, wx, wy, wz)
+        V0 -= vx * dq[j]
+        V1 -= vy * dq[j]
+        V2 -= vz * dq[j]
+        o0 += wx * dq[j]
+        o1 += wy * dq[j]
+        o2 += wz * dq[j]
+
+
+@njit(cache=True)
+def jl_inv_dot_into(r, rd, Ad):
+    """Time derivative of :func:`jl_inv_into` along ``rd = dr/dt``: ``Ad = sum_k dA/dr_k rd_k``.
+
+    ``Ad = -[rd]x / 2 + g (r . rd) [r]x^2 + f (rd r^T + r rd^T - 2 (r . rd) I)`` with ``f, g``
+    of :func:`jl_inv_dr_into`; the contraction of its ``dA`` with ``rd``, without forming it.
+
+    Parameters
+    ----------
+    r : (3,) float64 array
+        Rotation vector [rad].
+    rd : (3,) float64 array
+        Its rate [rad/s].
+    Ad : (3, 3) float64 array
+        Output: ``dA/dt`` [1/s].
+    """
+    th = np.sqrt(r[0] ** 2 + r[1] ** 2 + r[2] ** 2)
+    f, g = _jl_inv_coeffs(th)
+    rr = th * th
+    rrd = r[0] * rd[0] + r[1] * rd[1] + r[2] * rd[2]
+    for a in range(3):
+        for b in range(3):
+            sq = r[a] * r[b] - (rr if a == b else 0.0)
+            dsq = rd[a] * r[b] + r[a] * rd[b] - (2.0 * rrd if a == b else 0.0)
+            Ad[a, b] = g * rrd * sq + f * dsq
+    Ad[0, 1] += 0.5 * rd[2]
+    Ad[1, 0] -= 0.5 * rd[2]
+    Ad[0, 2] -= 0.5 * rd[1]
+    Ad[2, 0] += 0.5 * rd[1]
+    Ad[1, 2] += 0.5 * rd[0]
+    Ad[2, 1] -= 0.5 * rd[0]
+
+
+@njit(cache=True)
+def pose_task_dot_ws(x, J, Jg, Jgd, dq, A, Jd, rd, Ad):
+    """``Jd = dJ/dt`` of the pose task from ``Jgd = dJg/dt``, without ``dJ/dq``; allocates nothing.
+
+    ``Jd = [Jgd_v; A(r) Jgd_w + (dA/dt) J_w]`` with ``dA/dt`` along ``dr/dt = J[3:] dq``
+    (:func:`jl_inv_dot_into`): the same as ``sum_i dJ[i] dq_i`` of :func:`pose_task_dq_ws`.
+
+    Parameters
+    ----------
+    x : (6,) float64 array
+        Pose task (uses the rotation vector ``x[3:]`` [rad]).
+    J : (6, n) float64 array
+        Task Jacobian from :func:`pose_task_ws`.
+    Jg : (6, n) float64 array
+        Geometric Jacobian of the end effector.
+    Jgd : (6, n) float64 array
+        Its time derivative (:func:`geometric_jacobian_dot_into`).
+    dq : (n,) float64 array
+        Joint rates [rad/s].
+    A : (3, 3) float64 array
+        ``A(r)`` as left by :func:`pose_task_ws`.
+    Jd : (6, n) float64 array
+        Output: ``dJ/dt`` (so ``d2x/dt2 = J ddq + Jd dq``).
+    rd : (3,) float64 array
+        Scratch: ``dr/dt`` [rad/s].
+    Ad : (3, 3) float64 array
+        Scratch: ``dA/dt`` [1/s].
+    """
+    n = J.shape[1]
+    for a in range(3):
+        v = 0.0
+        for j in range(n):
+            v += J[3 + a, j] * dq[j]
+        rd[a] = v
+    jl_inv_dot_into(x[3:6], rd, Ad)
+    for j in range(n):
+        Jd[0, j], Jd[1, j], Jd[2, j] = Jgd[0, j], Jgd[1, j], Jgd[2, j]
+        w0, w1, w2 = Jg[3, j], Jg[4, j], Jg[5, j]
+        d0, d1, d2 = Jgd[3, j], Jgd[4, j], Jgd[5, j]
+        for a in range(3):
+            Jd[3 + a, j] = (A[a, 0] * d0 + A[a, 1] * d1 + A[a, 2] * d2
+                            + Ad[a, 0] * w0 + Ad[a, 1] * w1 + Ad[a, 2] * w2)
+
+
 @njit(cache=True)
 def capsule_points_into(kin, R, p, A, B):
     """World end points of the capsules' axis segments, from the body frames.

@@ -2,10 +2,22 @@
 
 :func:`pose_kinematics_into` fills a :class:`SpatialWork` (allocated once by
 :func:`new_work`, nothing allocated per call) with the frames, the pose task
-``x`` and its Jacobian ``J``, ``dJ/dq``, ``J_dot``, the null-space vector ``N``,
-``dN/dq``, ``N_dot`` and the world end points of the link capsules.  See
+``x``, its Jacobian ``J`` and ``J_dot``, the null-space vector ``N``, ``dN/dq``,
+``N_dot`` and the world end points of the link capsules.  See
 :mod:`avsc.robot.spatial` and :mod:`avsc.robot.spatial_null` for the
 conventions and the formulas.
+
+What the loop does not use is not computed: the law needs ``J`` and ``J dq``
+(eqs. 1-3), the criterion ``N`` and ``dN/dq`` (for ``dh/dq``), OSC ``J_dot dq``.
+``J_dot`` comes straight from the joint rates
+(:func:`~avsc.robot.spatial.geometric_jacobian_dot_into`,
+:func:`~avsc.robot.spatial.pose_task_dot_ws`) rather than from the full
+``dJ/dq`` (n, 6, n), and ``dN/dq`` from the hinge-chain structure of ``Jg``
+with a right inverse left by the elimination that gives ``N``
+(:func:`~avsc.robot.spatial_null.null_space_dq_chain_ws`); the general
+kernels (:func:`~avsc.robot.spatial.pose_task_dq_into`,
+:func:`~avsc.robot.spatial_null.null_space_dq_into`) give the same
+derivatives and check them in the tests.
 
 ``N`` is the generalized cross product of the rows of the *geometric* Jacobian
 ``Jg``.  The task Jacobian ``J = diag(I, A(r)) Jg`` has the same null space
@@ -44,16 +56,14 @@ class SpatialWork(NamedTuple):
         Joint anchors [m].
     Jg : (6, n) float64 array
         Geometric Jacobian ``[J_v; J_w]`` of the end effector ([m/rad]; [rad/rad]).
-    dJg : (n, 6, n) float64 array
-        ``dJg[i, :, j] = d Jg[:, j] / d q_i``.
+    Jgd : (6, n) float64 array
+        ``dJg/dt`` ([m/(rad s)]; [1/s]).
     x : (6,) float64 array
         Pose task: end-effector position [m] and rotation vector ``log(R_e R_ref^T)`` [rad].
     J : (6, n) float64 array
         Task Jacobian ``dx/dq = [J_v; A(r) J_w]``.
-    dJ : (n, 6, n) float64 array
-        ``dJ[i, :, j] = d J[:, j] / d q_i``.
     Jd : (6, n) float64 array
-        ``dJ/dt = sum_i dJ[i] dq_i`` (so ``d2x/dt2 = J ddq + Jd dq``).
+        ``dJ/dt`` (so ``d2x/dt2 = J ddq + Jd dq``).
     N : (n, 1) float64 array
         Null-space vector of ``Jg`` (generalized cross product, [m^3]); ``J N = 0`` too.
     dN : (n, n, 1) float64 array
@@ -74,22 +84,23 @@ class SpatialWork(NamedTuple):
         Scratch of :func:`avsc.robot.spatial.pose_task_ws` (rotation vector [rad]).
     s_A : (3, 3) float64 array
         ``A(r) = J_l(r)^{-1}``, left by :func:`avsc.robot.spatial.pose_task_ws`.
-    s_dA : (3, 3, 3) float64 array
-        Scratch of :func:`avsc.robot.spatial.pose_task_dq_ws` (``dA/dr_k``).
-    s_dAq : (n, 3, 3) float64 array
-        Scratch of :func:`avsc.robot.spatial.pose_task_dq_ws` (``dA/dq_i``).
+    s_rd : (3,) float64 array
+        Scratch of :func:`avsc.robot.spatial.pose_task_dot_ws` (``dr/dt`` [rad/s]).
+    s_Ad : (3, 3) float64 array
+        Scratch of :func:`avsc.robot.spatial.pose_task_dot_ws` (``dA/dt`` [1/s]).
     s_M : (6, n) float64 array
-        Scratch of :func:`avsc.robot.spatial_null.null_space_ws` (eliminated ``Jg``).
+        Scratch of :func:`avsc.robot.spatial_null.null_space_rinv_ws` (eliminated ``Jg``).
+    s_L : (6, 6) float64 array
+        Scratch of :func:`avsc.robot.spatial_null.null_space_rinv_ws` (row operations).
     s_y : (n,) float64 array
-        Scratch of :func:`avsc.robot.spatial_null.null_space_ws` (null vector of ``U``).
+        Scratch of :func:`avsc.robot.spatial_null.null_space_rinv_ws` (null vector of ``U``).
     s_perm : (n,) int64 array
-        Scratch of :func:`avsc.robot.spatial_null.null_space_ws` (column permutation).
-    s_G : (6, 12) float64 array
-        Scratch of :func:`avsc.robot.spatial_null.null_space_dq_ws` (``[Jg Jg^T | I]``).
-    s_Jp : (n, 6) float64 array
-        Scratch of :func:`avsc.robot.spatial_null.null_space_dq_ws` (``Jg^+``).
-    s_u : (6,) float64 array
-        Scratch of :func:`avsc.robot.spatial_null.null_space_dq_ws` (``dJg[k] N``).
+        Scratch of :func:`avsc.robot.spatial_null.null_space_rinv_ws` (column permutation).
+    s_G : (n, 6) float64 array
+        A right inverse of ``Jg`` (``Jg G = I``), left by
+        :func:`avsc.robot.spatial_null.null_space_rinv_ws`.
+    s_ts : (n, 3) float64 array
+        Scratch of :func:`avsc.robot.spatial_null.null_space_dq_chain_ws`.
     """
 
     R: np.ndarray
@@ -97,10 +108,9 @@ class SpatialWork(NamedTuple):
     w: np.ndarray
     o: np.ndarray
     Jg: np.ndarray
-    dJg: np.ndarray
+    Jgd: np.ndarray
     x: np.ndarray
     J: np.ndarray
-    dJ: np.ndarray
     Jd: np.ndarray
     N: np.ndarray
     dN: np.ndarray
@@ -112,14 +122,14 @@ class SpatialWork(NamedTuple):
     s_E: np.ndarray
     s_r: np.ndarray
     s_A: np.ndarray
-    s_dA: np.ndarray
-    s_dAq: np.ndarray
+    s_rd: np.ndarray
+    s_Ad: np.ndarray
     s_M: np.ndarray
+    s_L: np.ndarray
     s_y: np.ndarray
     s_perm: np.ndarray
     s_G: np.ndarray
-    s_Jp: np.ndarray
-    s_u: np.ndarray
+    s_ts: np.ndarray
 
 
 def new_work(kin: S.SpatialKin) -> SpatialWork:
@@ -138,11 +148,11 @@ def new_work(kin: S.SpatialKin) -> SpatialWork:
     n, c, m = kin.j_axis.shape[0], kin.cap_link.shape[0], 6
     e = np.zeros
     return SpatialWork(
-        e((n + 1, 3, 3)), e((n + 1, 3)), e((n, 3)), e((n, 3)), e((m, n)), e((n, m, n)),
-        e(m), e((m, n)), e((n, m, n)), e((m, n)), e((n, 1)), e((n, n, 1)), e((n, 1)),
+        e((n + 1, 3, 3)), e((n + 1, 3)), e((n, 3)), e((n, 3)), e((m, n)), e((m, n)),
+        e(m), e((m, n)), e((m, n)), e((n, 1)), e((n, n, 1)), e((n, 1)),
         e((c, 3)), e((c, 3)),
-        e((3, 3)), e((3, 3)), e((3, 3)), e(3), e((3, 3)), e((3, 3, 3)), e((n, 3, 3)),
-        e((m, n)), e(n), np.zeros(n, dtype=np.int64), e((m, 2 * m)), e((n, m)), e(m),
+        e((3, 3)), e((3, 3)), e((3, 3)), e(3), e((3, 3)), e(3), e((3, 3)),
+        e((m, n)), e((m, m)), e(n), np.zeros(n, dtype=np.int64), e((n, m)), e((n, 3)),
     )
 
 
@@ -150,9 +160,9 @@ def new_work(kin: S.SpatialKin) -> SpatialWork:
 def pose_kinematics_into(kin, q, dq, R_ref, ws):
     """Fill ``ws`` with everything a control step needs at ``(q, dq)``; allocates nothing.
 
-    In order: frames, ``Jg`` and ``dJg``, the pose task ``x``, ``J``, ``dJ`` and
-    ``Jd``, the null-space vector ``N`` of ``Jg`` with ``dN`` and ``Nd``, and the
-    world capsule end points (see :class:`SpatialWork`).
+    In order: frames, ``Jg`` and ``Jgd``, the pose task ``x``, ``J`` and ``Jd``,
+    the null-space vector ``N`` of ``Jg`` with ``dN`` and ``Nd``, and the world
+    capsule end points (see :class:`SpatialWork`).
 
     Parameters
     ----------
@@ -161,7 +171,7 @@ def pose_kinematics_into(kin, q, dq, R_ref, ws):
     q : (n,) float64 array
         Joint angles [rad].
     dq : (n,) float64 array
-        Joint rates [rad/s] (for ``Jd`` and ``Nd`` only).
+        Joint rates [rad/s] (for ``Jgd``, ``Jd`` and ``Nd`` only).
     R_ref : (3, 3) float64 array
         Fixed reference orientation of the pose task's orientation error.
     ws : SpatialWork
@@ -170,11 +180,10 @@ def pose_kinematics_into(kin, q, dq, R_ref, ws):
     n = q.shape[0]
     S.frames_ws(kin, q, ws.R, ws.p, ws.w, ws.o, ws.s_Rb, ws.s_Rq)
     S.geometric_jacobian_into(ws.p[n], ws.w, ws.o, ws.Jg)
-    S.geometric_jacobian_dq_into(ws.p[n], ws.w, ws.o, ws.dJg)
+    S.geometric_jacobian_dot_into(ws.Jg, dq, ws.Jgd)
     S.pose_task_ws(ws.R, ws.p, R_ref, ws.Jg, ws.x, ws.J, ws.s_E, ws.s_r, ws.s_A)
-    S.pose_task_dq_ws(ws.x, ws.J, ws.Jg, ws.dJg, ws.dJ, ws.s_A, ws.s_dA, ws.s_dAq)
-    S.jacobian_dot_into(ws.dJ, dq, ws.Jd)
-    SN.null_space_ws(ws.Jg, ws.N, ws.s_M, ws.s_y, ws.s_perm)
-    SN.null_space_dq_ws(ws.Jg, ws.dJg, ws.N, ws.dN, ws.s_G, ws.s_Jp, ws.s_u)
+    S.pose_task_dot_ws(ws.x, ws.J, ws.Jg, ws.Jgd, dq, ws.s_A, ws.Jd, ws.s_rd, ws.s_Ad)
+    SN.null_space_rinv_ws(ws.Jg, ws.N, ws.s_G, ws.s_M, ws.s_L, ws.s_y, ws.s_perm)
+    SN.null_space_dq_chain_ws(ws.Jg, ws.N, ws.s_G, ws.dN, ws.s_ts)
     S.jacobian_dot_into(ws.dN, dq, ws.Nd)
     S.capsule_points_into(kin, ws.R, ws.p, ws.cap_A, ws.cap_B)
