@@ -31,7 +31,7 @@ KERNELS = ("frames", "jacobian", "jacobian_dq", "pose_task", "pose_task_dq", "nu
            "null_space_dq", "capsules", "all (separate calls)")
 
 
-@njit(cache=True)
+@njit(cache=False)   # compiled afresh: a cached copy would keep stale package kernels inlined
 def run_step(calls, kin, q0, dq, R_ref, ws):
     n = q0.shape[0]
     q = q0.copy()
@@ -43,7 +43,7 @@ def run_step(calls, kin, q0, dq, R_ref, ws):
     return acc
 
 
-@njit(cache=True)
+@njit(cache=False)   # compiled afresh: a cached copy would keep stale package kernels inlined
 def run(which, calls, kin, q0, dq, R_ref, R, p, w, o, Jg, dJg, x, J, dJ, Jd, N, dN, A, B):
     n = q0.shape[0]
     q = q0.copy()

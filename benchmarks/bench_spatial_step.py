@@ -49,7 +49,7 @@ PIECES = ("sphere_state", "frames", "jacobian", "jacobian_dot", "pose_task", "po
           "general: jacobian_dq", "general: pose_task_dq + J_dot", "general: null_space", "general: null_space_dq")
 
 
-@njit(cache=True)
+@njit(cache=False)   # compiled afresh: a cached copy would keep stale package kernels inlined
 def _extended(n, m, sw, cw, dq, ovel, xs, Je):
     for a in range(6):
         xs[a] = sw.x[a]
@@ -69,7 +69,7 @@ def _extended(n, m, sw, cw, dq, ovel, xs, Je):
     xs[n + 6] = v
 
 
-@njit(cache=True)
+@njit(cache=False)   # compiled afresh: a cached copy would keep stale package kernels inlined
 def _torques(n, cp, xs, xm, r, kappa, ustar, dkappa, s, Je, tau_max, u):
     avs_law(cp, xs, xm, r, kappa, ustar, dkappa, s)
     for j in range(n):
@@ -79,7 +79,7 @@ def _torques(n, cp, xs, xm, r, kappa, ustar, dkappa, s, Je, tau_max, u):
         u[j] = min(tau_max[j], max(-tau_max[j], acc_j))
 
 
-@njit(cache=True)
+@njit(cache=False)   # compiled afresh: a cached copy would keep stale package kernels inlined
 def run(which, calls, t, kin, q0, dq0, R_ref, sw, cw, obs_rows, obs_rad, omask, crit, q_c, q_w,
         cp, path, ref_model, xm0, kappa, tau_max):
     n, m = q0.shape[0], obs_rows.shape[0]

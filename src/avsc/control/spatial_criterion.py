@@ -155,11 +155,15 @@ def _cross(a0, a1, a2, b0, b1, b2):
     return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
 
 
-@njit(cache=True)
-def _pair(L, A, B, rad, xo, rho, w, o, cw, want):
-    """Clearance of a sphere from a capsule; with ``want`` its derivatives into cw.gd/dqq/dqo.
+@njit(cache=True, _nrt=False)
+def _pair(L, A, B, rad, xo, rho, w, o, Js, Ju, gd, dqq, dqo, pqt, want, d0):
+    """Clearance of a sphere from a capsule; with ``want`` and ``d < d0`` its derivatives.
 
-    Returns ``(d, n0, n1, n2)``: the clearance [m] and the unit normal ``n`` (= dd/dxo).
+    The derivatives go into ``gd``, ``dqq``, ``dqo`` (scratch of :class:`CriterionWork`,
+    as ``Js``, ``Ju`` and ``pqt``) over the joints ``0..L`` only (entries ``[:L + 1]``, ``[:L + 1, :L + 1]``): the joints after the capsule's body
+    ``L`` do not move it, and their entries would be exact zeros.  Returns
+    ``(d, n0, n1, n2, nl)``: the clearance [m], the unit normal ``n`` (= dd/dxo) and the
+    number ``nl`` of joints with derivatives written (0 when none were computed).
     """
     n = w.shape[0]
     u0, u1, u2 = B[0] - A[0], B[1] - A[1], B[2] - A[2]
@@ -173,62 +177,58 @@ def _pair(L, A, B, rad, xo, rho, w, o, cw, want):
     dist = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
     d = dist - rad - rho
     if dist < 1e-12:
-        return d, 0.0, 0.0, 0.0
+        return d, 0.0, 0.0, 0.0, 0
     n0, n1, n2 = e0 / dist, e1 / dist, e2 / dist
-    if not want:
-        return d, n0, n1, n2
-    Js, Ju, gd, dqq, dqo = cw.Js, cw.Ju, cw.gd, cw.dqq, cw.dqo
-    for j in range(n):
-        if j <= L:
-            Js[0, j], Js[1, j], Js[2, j] = _cross(w[j, 0], w[j, 1], w[j, 2],
-                                                  s0 - o[j, 0], s1 - o[j, 1], s2 - o[j, 2])
-            Ju[0, j], Ju[1, j], Ju[2, j] = _cross(w[j, 0], w[j, 1], w[j, 2], u0, u1, u2)
-        else:
-            for a in range(3):
-                Js[a, j] = 0.0
-                Ju[a, j] = 0.0
+    if not want or d >= d0:
+        return d, n0, n1, n2, 0
+    nl = min(n, L + 1)
+    for j in range(nl):
+        Js[0, j], Js[1, j], Js[2, j] = _cross(w[j, 0], w[j, 1], w[j, 2],
+                                              s0 - o[j, 0], s1 - o[j, 1], s2 - o[j, 2])
+        Ju[0, j], Ju[1, j], Ju[2, j] = _cross(w[j, 0], w[j, 1], w[j, 2], u0, u1, u2)
         gd[j] = -(Js[0, j] * n0 + Js[1, j] * n1 + Js[2, j] * n2)
     # P = I - n n^T ; phi_qq = Js^T P Js / dist - sum_a n_a d2 s_a / dq dq
-    for i in range(n):
+    for i in range(nl):
         pi0 = Js[0, i] - n0 * (-gd[i])
         pi1 = Js[1, i] - n1 * (-gd[i])
         pi2 = Js[2, i] - n2 * (-gd[i])           # P Js[:, i]
-        for j in range(i, n):
+        for j in range(i, nl):
             v = (Js[0, j] * pi0 + Js[1, j] * pi1 + Js[2, j] * pi2) / dist
-            if j <= L:
-                # d2 s / dq_i dq_j = w_i x (w_j x (s - o_j)) = w_i x Js[:, j]   (i <= j)
-                c0, c1, c2 = _cross(w[i, 0], w[i, 1], w[i, 2], Js[0, j], Js[1, j], Js[2, j])
-                v -= n0 * c0 + n1 * c1 + n2 * c2
+            # d2 s / dq_i dq_j = w_i x (w_j x (s - o_j)) = w_i x Js[:, j]   (i <= j <= L)
+            c0, c1, c2 = _cross(w[i, 0], w[i, 1], w[i, 2], Js[0, j], Js[1, j], Js[2, j])
+            v -= n0 * c0 + n1 * c1 + n2 * c2
             dqq[i, j] = v
             dqq[j, i] = v
-        for a in range(3):   # phi_qo = -Js^T P / dist
-            dqo[i, a] = -(pi0 if a == 0 else (pi1 if a == 1 else pi2)) / dist
+        # phi_qo = -Js^T P / dist
+        dqo[i, 0] = -pi0 / dist
+        dqo[i, 1] = -pi1 / dist
+        dqo[i, 2] = -pi2 / dist
     if uu > 1e-24 and 0.0 < t < 1.0:
         nu = n0 * u0 + n1 * u1 + n2 * u2
         pu0, pu1, pu2 = u0 - n0 * nu, u1 - n1 * nu, u2 - n2 * nu          # P u
         ptt = (u0 * pu0 + u1 * pu1 + u2 * pu2) / dist
         if ptt > 1e-18:
-            pqt = cw.phi_qt
-            for i in range(n):
+            for i in range(nl):
                 pqt[i] = (-(Ju[0, i] * n0 + Ju[1, i] * n1 + Ju[2, i] * n2)
                           + (Js[0, i] * pu0 + Js[1, i] * pu1 + Js[2, i] * pu2) / dist)
-            for i in range(n):
-                for j in range(n):
+            for i in range(nl):
+                for j in range(nl):
                     dqq[i, j] -= pqt[i] * pqt[j] / ptt
                 # phi_to = -(P u)^T / dist
                 dqo[i, 0] += pqt[i] * pu0 / (dist * ptt)
                 dqo[i, 1] += pqt[i] * pu1 / (dist * ptt)
                 dqo[i, 2] += pqt[i] * pu2 / (dist * ptt)
-    return d, n0, n1, n2
+    return d, n0, n1, n2, nl
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def criterion_into(kin, sw, q, opos, orad, omask, params, q_c, q_w, cw):
     """Omega, the clearances and ``h0 = N^T dOmega/dq`` (eq. 3), each with its derivatives.
 
     The posture term plus a barrier ``B(d) = k_obs ((d0 - d)_+ / d0)^3`` for every
     masked sphere-capsule pair (module docstring).  Clearances are computed for
-    every pair; the derivatives of a pair only when it is masked and ``d < d0``.
+    every pair; the derivatives of a pair only when it is masked and ``d < d0``,
+    and only over the joints up to the capsule's body (the others do not move it).
     Allocates nothing.
 
     Parameters
@@ -256,57 +256,61 @@ def criterion_into(kin, sw, q, opos, orad, omask, params, q_c, q_w, cw):
         Output (:func:`new_criterion_work` for ``n``, ``m``, ``c``): ``omega``,
         ``grad``, ``hess``, ``mixed``, ``clear``, ``h0``, ``dh0``, ``dh0_dxo``.
     """
-    n, m, c = q.shape[0], opos.shape[0], kin.cap_link.shape[0]
+    # the tuples' arrays once, outside the loops
+    omega, grad, hess, mixed, clear = cw.omega, cw.grad, cw.hess, cw.mixed, cw.clear
+    h0, dh0, dh0_dxo = cw.h0, cw.dh0, cw.dh0_dxo
+    Js, Ju, gd, dqq, dqo, pqt = cw.Js, cw.Ju, cw.gd, cw.dqq, cw.dqo, cw.phi_qt
+    N, dN, w, o, cap_A, cap_B = sw.N, sw.dN, sw.w, sw.o, sw.cap_A, sw.cap_B
+    cap_link, cap_r = kin.cap_link, kin.cap_r
+    n, m, c = q.shape[0], opos.shape[0], cap_link.shape[0]
     k_q, k_obs, d0 = params[0], params[1], params[2]
     om = 0.0
     for i in range(n):
         dq = q[i] - q_c[i]
         om += 0.5 * k_q * q_w[i] * dq * dq
-        cw.grad[i] = k_q * q_w[i] * dq
+        grad[i] = k_q * q_w[i] * dq
         for j in range(n):
-            cw.hess[i, j] = k_q * q_w[i] if i == j else 0.0
+            hess[i, j] = k_q * q_w[i] if i == j else 0.0
     for jo in range(m):
         for i in range(n):
             for a in range(3):
-                cw.mixed[jo, i, a] = 0.0
+                mixed[jo, i, a] = 0.0
         for l in range(c):
             want = omask[jo, l] != 0.0
-            d, n0, n1, n2 = _pair(kin.cap_link[l], sw.cap_A[l], sw.cap_B[l], kin.cap_r[l],
-                                  opos[jo], orad[jo], sw.w, sw.o, cw, False)
-            cw.clear[jo, l] = d
-            if not want or d >= d0:
+            d, n0, n1, n2, nl = _pair(cap_link[l], cap_A[l], cap_B[l], cap_r[l], opos[jo], orad[jo],
+                                      w, o, Js, Ju, gd, dqq, dqo, pqt, want, d0)
+            clear[jo, l] = d
+            if not (want and d < d0):
                 continue
-            d, n0, n1, n2 = _pair(kin.cap_link[l], sw.cap_A[l], sw.cap_B[l], kin.cap_r[l],
-                                  opos[jo], orad[jo], sw.w, sw.o, cw, True)
             b0, b1, b2 = _barrier(d, k_obs, d0)
             om += b0
-            for i in range(n):
-                gi = cw.gd[i]
-                cw.grad[i] += b1 * gi
-                for j in range(n):
-                    cw.hess[i, j] += b2 * gi * cw.gd[j] + b1 * cw.dqq[i, j]
-                cw.mixed[jo, i, 0] += b2 * gi * n0 + b1 * cw.dqo[i, 0]
-                cw.mixed[jo, i, 1] += b2 * gi * n1 + b1 * cw.dqo[i, 1]
-                cw.mixed[jo, i, 2] += b2 * gi * n2 + b1 * cw.dqo[i, 2]
-    cw.omega[0] = om
+            for i in range(nl):     # the joints after the capsule's body add exact zeros
+                gi = gd[i]
+                grad[i] += b1 * gi
+                for j in range(nl):
+                    hess[i, j] += b2 * gi * gd[j] + b1 * dqq[i, j]
+                mixed[jo, i, 0] += b2 * gi * n0 + b1 * dqo[i, 0]
+                mixed[jo, i, 1] += b2 * gi * n1 + b1 * dqo[i, 1]
+                mixed[jo, i, 2] += b2 * gi * n2 + b1 * dqo[i, 2]
+    omega[0] = om
     h = 0.0
     for i in range(n):
-        h += sw.N[i, 0] * cw.grad[i]
-    cw.h0[0] = h
+        h += N[i, 0] * grad[i]
+    h0[0] = h
     for k in range(n):
         s = 0.0
         for i in range(n):
-            s += sw.dN[k, i, 0] * cw.grad[i] + sw.N[i, 0] * cw.hess[i, k]
-        cw.dh0[k] = s
+            s += dN[k, i, 0] * grad[i] + N[i, 0] * hess[i, k]
+        dh0[k] = s
     for jo in range(m):
         for a in range(3):
             s = 0.0
             for i in range(n):
-                s += sw.N[i, 0] * cw.mixed[jo, i, a]
-            cw.dh0_dxo[jo, a] = s
+                s += N[i, 0] * mixed[jo, i, a]
+            dh0_dxo[jo, a] = s
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def scale_h(h0, dh0, dh0_dxo, s, ds_dq, ds_dxo, dh, dh_dxo):
     """Scaled coordinate ``h = s h0`` and its derivatives by the product rule.
 

@@ -42,7 +42,7 @@ def pack_path(ref) -> np.ndarray:
     return np.array([PATHS[ref.path], *ref.center, *ref.amplitude, ref.frequency, ref.phase])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def desired_pose_into(path, t, Xd, dXd, ddXd):
     """Desired extended position, velocity and acceleration (n,) at ``t`` [s]; zero beyond the position.
 
@@ -82,7 +82,7 @@ def desired_pose_into(path, t, Xd, dXd, ddXd):
         ddXd[1] = -path[5] * w * w * np.sin(a)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def pose_input_into(path, model, t, r, Xd, dXd, ddXd):
     """``r(t) = (Xd'' - a1 Xd - a2 Xd') / b`` (n,) into ``r``; ``Xd, Xd', Xd''`` left in the scratch arrays.
 
@@ -104,7 +104,7 @@ def pose_input_into(path, model, t, r, Xd, dXd, ddXd):
         r[i] = (ddXd[i] - model[0] * Xd[i] - model[1] * dXd[i]) / model[2]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _rhs(model, xm, r, out):
     n = r.shape[0]
     for i in range(n):
@@ -112,7 +112,7 @@ def _rhs(model, xm, r, out):
         out[n + i] = model[0] * xm[i] + model[1] * xm[n + i] + model[2] * r[i]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def pose_reference_step(path, model, t, dt, xm, r0, ws):
     """Advance ``xm = [Xm; Xm']`` (2n,) in place by one RK4 step of ``dt`` from ``t``, given ``r0 = r(t)``.
 

@@ -111,7 +111,7 @@ def frames_into(kin, q, R, p, w, o):
     frames_ws(kin, q, R, p, w, o, np.empty((3, 3)), np.empty((3, 3)))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def frames_ws(kin, q, R, p, w, o, Rb, Rq):
     """:func:`frames_into` with caller-provided scratch, allocating nothing.
 
@@ -153,7 +153,9 @@ def frames_ws(kin, q, R, p, w, o, Rb, Rq):
                     s = kin.T_rot[i, a, b]
                 Rb[a, b] = s
         if i == n:
-            R[n] = Rb
+            for a in range(3):
+                for b in range(3):
+                    R[n, a, b] = Rb[a, b]
             break
         ux, uy, uz = kin.j_axis[i, 0], kin.j_axis[i, 1], kin.j_axis[i, 2]
         th = q[i] - kin.q_ref[i]
@@ -188,7 +190,7 @@ def frames_ws(kin, q, R, p, w, o, Rb, Rq):
             p[i, a] = s
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def rotation_log(E, r):
     """Rotation vector ``r`` (3,) [rad] of the rotation matrix ``E`` (``norm(r) <= pi``).
 
@@ -214,13 +216,14 @@ def rotation_log(E, r):
     for a in range(3):
         if E[a, a] > best:
             best, col = E[a, a], a
-    ax = np.empty(3)
-    for a in range(3):
-        ax[a] = 0.5 * (E[a, col] + E[col, a]) - (c if a == col else 0.0)
-    nrm = np.sqrt(ax[0] ** 2 + ax[1] ** 2 + ax[2] ** 2)
-    sg = 1.0 if ax[0] * vx + ax[1] * vy + ax[2] * vz >= 0.0 else -1.0
-    for a in range(3):
-        r[a] = sg * th * ax[a] / nrm
+    ax0 = 0.5 * (E[0, col] + E[col, 0]) - (c if col == 0 else 0.0)
+    ax1 = 0.5 * (E[1, col] + E[col, 1]) - (c if col == 1 else 0.0)
+    ax2 = 0.5 * (E[2, col] + E[col, 2]) - (c if col == 2 else 0.0)
+    nrm = np.sqrt(ax0 ** 2 + ax1 ** 2 + ax2 ** 2)
+    sg = 1.0 if ax0 * vx + ax1 * vy + ax2 * vz >= 0.0 else -1.0
+    r[0] = sg * th * ax0 / nrm
+    r[1] = sg * th * ax1 / nrm
+    r[2] = sg * th * ax2 / nrm
 
 
 @njit(cache=True, inline="always")
@@ -237,7 +240,7 @@ def _jl_inv_coeffs(th):
     return f, g
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def jl_inv_into(r, A):
     """Inverse left Jacobian of SO(3), ``A = J_l(r)^{-1} = I - [r]x / 2 + f(|r|) [r]x^2``.
 
@@ -266,7 +269,7 @@ def jl_inv_into(r, A):
     A[2, 1] -= 0.5 * r[0]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def jl_inv_dr_into(r, dA):
     """Derivative of :func:`jl_inv_into` in the rotation vector: ``dA[k] = dA / dr_k``.
 
@@ -294,7 +297,7 @@ def jl_inv_dr_into(r, dA):
         dA[k, k2, k1] -= 0.5
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def geometric_jacobian_into(pe, w, o, Jg):
     """Geometric Jacobian ``Jg = [J_v; J_w]`` of a point carried by the last body.
 
@@ -319,7 +322,7 @@ def geometric_jacobian_into(pe, w, o, Jg):
         Jg[3, j], Jg[4, j], Jg[5, j] = w[j, 0], w[j, 1], w[j, 2]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def geometric_jacobian_dq_into(pe, w, o, dJg):
     """``dJg[i, :, j] = d Jg[:, j] / d q_i``, the q-derivative of :func:`geometric_jacobian_into`.
 
@@ -387,7 +390,7 @@ def pose_task_into(R, p, R_ref, Jg, x, J):
     pose_task_ws(R, p, R_ref, Jg, x, J, np.empty((3, 3)), np.empty(3), np.empty((3, 3)))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def pose_task_ws(R, p, R_ref, Jg, x, J, E, r, A):
     """:func:`pose_task_into` with caller-provided scratch, allocating nothing.
 
@@ -455,7 +458,7 @@ def pose_task_dq_into(x, J, Jg, dJg, dJ):
     pose_task_dq_ws(x, J, Jg, dJg, dJ, A, np.empty((3, 3, 3)), np.empty((n, 3, 3)))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def pose_task_dq_ws(x, J, Jg, dJg, dJ, A, dA, dAq):
     """:func:`pose_task_dq_into` given ``A = A(r)``, with caller-provided scratch.
 
@@ -501,7 +504,7 @@ def pose_task_dq_ws(x, J, Jg, dJg, dJ, A, dA, dAq):
                     dJ[i, 3 + a, j] = dAq[i, a, 0] * w0 + dAq[i, a, 1] * w1 + dAq[i, a, 2] * w2
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def jacobian_dot_into(dJ, dq, Jd):
     """Time derivative of a matrix from its ``q``-derivative: ``Jd = sum_i dJ[i] dq_i``.
 
@@ -527,7 +530,7 @@ def jacobian_dot_into(dJ, dq, Jd):
 
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def geometric_jacobian_dot_into(Jg, dq, Jgd):
     """``Jgd = dJg/dt = sum_i dJg[i] dq_i`` straight from ``Jg``, without ``dJg``; allocates nothing.
 
@@ -567,7 +570,7 @@ def geometric_jacobian_dot_into(Jg, dq, Jgd):
         o2 += wz * dq[j]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def jl_inv_dot_into(r, rd, Ad):
     """Time derivative of :func:`jl_inv_into` along ``rd = dr/dt``: ``Ad = sum_k dA/dr_k rd_k``.
 
@@ -600,7 +603,7 @@ def jl_inv_dot_into(r, rd, Ad):
     Ad[2, 1] -= 0.5 * rd[0]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def pose_task_dot_ws(x, J, Jg, Jgd, dq, A, Jd, rd, Ad):
     """``Jd = dJ/dt`` of the pose task from ``Jgd = dJg/dt``, without ``dJ/dq``; allocates nothing.
 
@@ -644,7 +647,7 @@ def pose_task_dot_ws(x, J, Jg, Jgd, dq, A, Jd, rd, Ad):
                             + Ad[a, 0] * w0 + Ad[a, 1] * w1 + Ad[a, 2] * w2)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def capsule_points_into(kin, R, p, A, B):
     """World end points of the capsules' axis segments, from the body frames.
 

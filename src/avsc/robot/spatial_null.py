@@ -54,7 +54,7 @@ def null_space_into(J, N):
     null_space_ws(J, N, np.empty((m, n)), np.empty(n), np.empty(n, dtype=np.int64))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def null_space_ws(J, N, M, y, perm):
     """:func:`null_space_into` with caller-provided scratch, allocating nothing.
 
@@ -152,7 +152,7 @@ def null_space_dq_into(J, dJ, N, dN):
     null_space_dq_ws(J, dJ, N, dN, np.empty((m, 2 * m)), np.empty((n, m)), np.empty(m))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def null_space_dq_ws(J, dJ, N, dN, G, Jp, u):
     """:func:`null_space_dq_into` with caller-provided scratch, allocating nothing.
 
@@ -222,7 +222,7 @@ def null_space_dq_ws(J, dJ, N, dN, G, Jp, u):
 
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def null_space_rinv_ws(J, N, G, M, E, y, perm):
     """:func:`null_space_ws` (the same ``N``, bit for bit) and a right inverse ``G`` of ``J``.
 
@@ -324,7 +324,7 @@ def null_space_rinv_ws(J, N, G, M, E, y, perm):
         G[perm[m], c] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def null_space_dq_chain_ws(Jg, N, G, dN, ts):
     """``dN[k] = d N / d q_k`` of a chain of hinges from its geometric Jacobian alone; allocates nothing.
 

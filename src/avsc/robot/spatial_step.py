@@ -156,7 +156,7 @@ def new_work(kin: S.SpatialKin) -> SpatialWork:
     )
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def pose_kinematics_into(kin, q, dq, R_ref, ws):
     """Fill ``ws`` with everything a control step needs at ``(q, dq)``; allocates nothing.
 
