@@ -7,14 +7,26 @@
   from a compiled loop, per step.
 
 Their ratio is the cost of the whole loop relative to the plant; the
-difference is the controller (kinematics, criterion, law) per step.
+difference is the controller (kinematics, criterion, law, and the loop's own
+bookkeeping and logging) per step.  In the same run:
 
-    python benchmarks/bench_spatial_loop.py [--runs 5] [--json out.json]
+* *controller step alone*: the controller side of one period on its own, from a
+  compiled loop (``controller_steps`` of ``bench_spatial_step.py``, the scene's
+  state at t = 2.5 s, the barrier active);
+* *process*: the whole warm ``avsc run panda --no-report`` process (it writes the
+  figures; ``--no-report`` skips only ``report.html``) and the same with
+  ``--no-figures``, ``--runs`` times each, after one run that fills the cache.
+
+    python benchmarks/bench_spatial_loop.py [--runs 5] [--no-process] [--json out.json]
 """
 from __future__ import annotations
 
 import argparse
 import ctypes
+import os
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -45,6 +57,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=5)
     ap.add_argument("--json")
+    ap.add_argument("--no-process", action="store_true", help="skip the whole-process timings")
     args = ap.parse_args()
     import mujoco
 
@@ -75,15 +88,42 @@ def main() -> None:
         step_only(steps, fn, m._address, d._address, d.qvel)
         plant.append((time.perf_counter() - t0) / steps * 1e6)
         plant_cpu.append((time.process_time() - c0) / steps * 1e6)
+    import bench_spatial_step as bs
+
+    kw = bs.setup()
+    bs.controller_steps(1, **kw)
+    ctl, ctl_cpu = [], []
+    calls = 100000
+    for _ in range(args.runs):
+        t0, c0 = time.perf_counter(), time.process_time()
+        bs.controller_steps(calls, **kw)
+        ctl.append((time.perf_counter() - t0) / calls * 1e6)
+        ctl_cpu.append((time.process_time() - c0) / calls * 1e6)
     res = {"loop_us_per_step": summary(loop_us), "loop_cpu_us_per_step": summary(loop_cpu),
-           "mj_step_us": summary(plant), "mj_step_cpu_us": summary(plant_cpu)}
+           "mj_step_us": summary(plant), "mj_step_cpu_us": summary(plant_cpu),
+           "controller_step_alone_us": summary(ctl), "controller_step_alone_cpu_us": summary(ctl_cpu)}
     lm, pm = res["loop_us_per_step"]["median"], res["mj_step_us"]["median"]
     lc, pc = res["loop_cpu_us_per_step"]["median"], res["mj_step_cpu_us"]["median"]
     print(f"whole loop: {lm:.2f} µs wall, {lc:.2f} µs cpu per step; mj_step alone: {pm:.2f} µs wall, "
           f"{pc:.2f} µs cpu; ratio {lm / pm:.2f} (wall), {lc / pc:.2f} (cpu); "
           f"controller {lc - pc:.2f} µs cpu per step")
-    print("load average after:", load_average())
+    print(f"controller step alone: {summary(ctl)['median']:.2f} µs wall, {summary(ctl_cpu)['median']:.2f} µs cpu")
     res["ratio_wall"], res["ratio_cpu"] = lm / pm, lc / pc
+    if not args.no_process:
+        with tempfile.TemporaryDirectory() as tmp:
+            for label, extra in (("no_report", []), ("no_report_no_figures", ["--no-figures"])):
+                cmd = [sys.executable, "-m", "avsc.cli", "run", "panda", "--out", str(Path(tmp) / label),
+                       "--no-report", "-q", *extra]
+                subprocess.run(cmd, check=True, env=os.environ.copy())      # fills the cache
+                times = []
+                for _ in range(args.runs):
+                    t0 = time.perf_counter()
+                    subprocess.run(cmd, check=True, env=os.environ.copy())
+                    times.append(time.perf_counter() - t0)
+                res[f"process_{label}_s"] = summary(times)
+                print(f"warm `avsc run panda --no-report{' --no-figures' if extra else ''}`: "
+                      f"{summary(times)['median']:.2f} s (median of {args.runs})")
+    print("load average after:", load_average())
     save(args.json, {"machine": machine(), **res})
 
 

@@ -161,6 +161,36 @@ def run(which, calls, t, kin, q0, dq0, R_ref, sw, cw, obs_rows, obs_rad, omask, 
     return acc
 
 
+@njit(cache=False)   # compiled afresh: a cached copy would keep stale package kernels inlined
+def controller_steps(calls, t, kin, q0, dq0, R_ref, sw, cw, obs_rows, obs_rad, omask, crit, q_c, q_w,
+                     cp, path, ref_model, xm0, kappa, tau_max):
+    """``calls`` controller steps (the ``controller step`` piece) through the stable entry points only."""
+    n, m = q0.shape[0], obs_rows.shape[0]
+    T = 1e-3
+    q, dq = q0.copy(), dq0.copy()
+    xm = xm0.copy()
+    opos, ovel = np.empty((m, 3)), np.empty((m, 3))
+    xs, Je = np.zeros(2 * n), np.zeros((n, n))
+    r, Xd, dXd, ddXd = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    ustar, s, u, dkappa = np.empty(n), np.empty(n), np.empty(n), np.zeros(8)
+    rws = np.zeros((10, 2 * n))
+    acc = 0.0
+    for k in range(calls):
+        q[k % n] += 1e-9 if k % (2 * n) < n else -1e-9
+        for j in range(m):
+            sphere_state(obs_rows[j], t, opos[j], ovel[j])
+        pose_kinematics_into(kin, q, dq, R_ref, sw)
+        criterion_into(kin, sw, q, opos, obs_rad, omask, crit, q_c, q_w, cw)
+        _extended(n, m, sw, cw, dq, ovel, xs, Je)
+        pose_input_into(path, ref_model, t, r, Xd, dXd, ddXd)
+        _torques(n, cp, xs, xm, r, kappa, ustar, dkappa, s, Je, tau_max, u)
+        pose_reference_step(path, ref_model, t, T, xm, r, rws)
+        for i in range(2 * n):
+            xm[i] = xm0[i]
+        acc += u[0] + cw.dh0[0]
+    return acc
+
+
 def setup(t: float = 2.5) -> dict:
     """The kernels' arguments at the ``panda`` scene's state at ``t`` [s]."""
     sc = avsc.load_scenario("panda")

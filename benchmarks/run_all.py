@@ -12,7 +12,8 @@ import sys
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-SCRIPTS = ["bench_closed_loop", "bench_controller", "bench_step", "bench_scaling", "bench_batch", "bench_cluster", "bench_startup"]
+SCRIPTS = ["bench_closed_loop", "bench_controller", "bench_step", "bench_scaling", "bench_batch", "bench_cluster",
+           "bench_spatial_kinematics", "bench_spatial_step", "bench_spatial_loop", "bench_startup"]
 
 
 def main() -> None:

@@ -28,6 +28,9 @@ Jacobian ``Js[:, i] = w_i x (s* - o_i)`` (joints up to the capsule's body):
 derivatives are those of ``phi`` at ``t*``, minus ``phi_qt phi_tt^-1 phi_tq``
 when ``t*`` is inside (0, 1).  ``d2 s / dq_i dq_j = w_a x (w_b x (s - o_b))``,
 ``a = min(i, j)``, ``b = max(i, j)``.
+
+The kernels allocate nothing and are compiled without numba's runtime (``_nrt=False``,
+no reference counting; :mod:`avsc.robot.spatial_step`).
 """
 from __future__ import annotations
 

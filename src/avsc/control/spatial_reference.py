@@ -16,6 +16,9 @@ the first one's formula):
 The reference model ``Xm'' = a1 Xm + a2 Xm' + b r`` with ``r = (Xd'' - a1 Xd - a2 Xd') / b``
 (so that ``Xm = Xd`` solves it) is advanced by RK4 over each control period, exactly as
 on the planar arms.
+
+The kernels allocate nothing and are compiled without numba's runtime (``_nrt=False``,
+no reference counting; :mod:`avsc.robot.spatial_step`).
 """
 from __future__ import annotations
 

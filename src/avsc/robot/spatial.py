@@ -27,6 +27,9 @@ Conventions
   ``dJ[i, :, j] = d J[:, j] / d q_i`` and ``dN[i] = d N / d q_i``.
 * The null-space basis ``N`` and its derivative are in :mod:`avsc.robot.spatial_null`;
   :mod:`avsc.robot.spatial_step` computes everything a control step needs in one call.
+* The kernels that allocate nothing are compiled without numba's runtime
+  (``_nrt=False``: no reference counting, see :mod:`avsc.robot.spatial_step`); the
+  ``*_into`` wrappers that allocate their scratch keep it.
 """
 # Over 400 lines only with its numpydoc docstrings (every parameter documented, with units and
 # shapes); its code is about 260 lines, which read as one piece.

@@ -20,7 +20,11 @@ near rank 5 (where ``c`` tends to 0 anyway).
 Derivative: with ``J^+ = J^T (J J^T)^{-1}``,
 ``dc = -J^+ dJ c + tr(J^+ dJ) c``, from ``J dc = -dJ c`` (the row-space part)
 and ``c^T dc = |c|^2 tr(J^+ dJ)`` (from ``|c|^2 = det(J J^T)``).  It needs ``J``
-of full rank, i.e. ``c != 0``.
+of full rank, i.e. ``c != 0``.  Any right inverse ``G`` of ``J`` may replace
+``J^+`` (the difference has its columns along ``c`` and cancels); the control
+step takes the one the elimination above leaves (:func:`null_space_rinv_ws`)
+and, for a chain of hinges, the structure of ``dJ/dq`` that turns the sums
+into prefix sums (:func:`null_space_dq_chain_ws`), without ``dJ/dq`` itself.
 """
 from __future__ import annotations
 

@@ -19,6 +19,15 @@ kernels (:func:`~avsc.robot.spatial.pose_task_dq_into`,
 :func:`~avsc.robot.spatial_null.null_space_dq_into`) give the same
 derivatives and check them in the tests.
 
+The kernels of the step (here, in :mod:`avsc.robot.spatial`,
+:mod:`avsc.robot.spatial_null`, :mod:`avsc.control.spatial_criterion` and
+:mod:`avsc.control.spatial_reference`) are compiled with numba's
+``_nrt=False``: they allocate nothing, so they need no runtime, and without it
+numba no longer wraps every tuple-field read, slice and array argument in an
+atomic reference-count increment and decrement.  Those atomics were most of the
+controller's time per period (``benchmarks/bench_spatial_step.py``).  A kernel
+compiled so cannot allocate: numba refuses to compile one that tries.
+
 ``N`` is the generalized cross product of the rows of the *geometric* Jacobian
 ``Jg``.  The task Jacobian ``J = diag(I, A(r)) Jg`` has the same null space
 (``A(r)`` is invertible for ``|r| < 2 pi``) and its cross product is
