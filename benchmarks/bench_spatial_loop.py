@@ -15,7 +15,8 @@ bookkeeping and logging) per step.  In the same run:
   state at t = 2.5 s, the barrier active);
 * *process*: the whole warm ``avsc run panda --no-report`` process (it writes the
   figures; ``--no-report`` skips only ``report.html``) and the same with
-  ``--no-figures``, ``--runs`` times each, after one run that fills the cache.
+  ``--no-figures``, ``--runs`` times each, after one run that fills the cache; wall
+  time and the CPU time (user + system) of the child process, less sensitive to load.
 
     python benchmarks/bench_spatial_loop.py [--runs 5] [--no-process] [--json out.json]
 """
@@ -24,6 +25,7 @@ from __future__ import annotations
 import argparse
 import ctypes
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -115,14 +117,18 @@ def main() -> None:
                 cmd = [sys.executable, "-m", "avsc.cli", "run", "panda", "--out", str(Path(tmp) / label),
                        "--no-report", "-q", *extra]
                 subprocess.run(cmd, check=True, env=os.environ.copy())      # fills the cache
-                times = []
+                times, cpu = [], []
                 for _ in range(args.runs):
-                    t0 = time.perf_counter()
+                    r0, t0 = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter()
                     subprocess.run(cmd, check=True, env=os.environ.copy())
                     times.append(time.perf_counter() - t0)
+                    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+                    cpu.append(r1.ru_utime - r0.ru_utime + r1.ru_stime - r0.ru_stime)
                 res[f"process_{label}_s"] = summary(times)
+                res[f"process_{label}_cpu_s"] = summary(cpu)
                 print(f"warm `avsc run panda --no-report{' --no-figures' if extra else ''}`: "
-                      f"{summary(times)['median']:.2f} s (median of {args.runs})")
+                      f"{summary(times)['median']:.2f} s wall, {summary(cpu)['median']:.2f} s cpu "
+                      f"(medians of {args.runs})")
     print("load average after:", load_average())
     save(args.json, {"machine": machine(), **res})
 
