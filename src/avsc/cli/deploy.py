@@ -15,7 +15,8 @@ def cmd_robot(args: argparse.Namespace) -> int:
     ----------
     args : argparse.Namespace
         The parsed ``avsc robot`` arguments (:func:`add_deploy_parsers`): ``scenario``,
-        ``set``, ``listen``, ``allow_remote``, ``token_file``, ``watchdog``, ``out``,
+        ``set``, ``listen``, ``allow_remote``, ``token_file``, ``watchdog``, ``hold``,
+        ``hold_filter_ms`` [ms], ``connect_timeout`` [s], ``out``,
         ``no_figures``, ``no_report``, ``quiet``, ``realtime``.
 
     Returns
@@ -37,7 +38,9 @@ def cmd_robot(args: argparse.Namespace) -> int:
     out = output_folder(args.out, args.scenario, "-robot", quiet=args.quiet)
     try:
         rep = run_robot(sc, host, port, token_file=args.token_file, out=out, allow_remote=args.allow_remote,
-                        watchdog=args.watchdog, realtime=args.realtime, figures=not (args.no_figures or args.no_report),
+                        watchdog=args.watchdog, hold=args.hold, hold_filter=args.hold_filter_ms * 1e-3,
+                        connect_timeout=args.connect_timeout,
+                        realtime=args.realtime, figures=not (args.no_figures or args.no_report),
                         report=not args.no_report, quiet=args.quiet)
     except DeployError as exc:
         raise CliError(str(exc)) from None
@@ -52,7 +55,8 @@ def cmd_drive(args: argparse.Namespace) -> int:
     args : argparse.Namespace
         The parsed ``avsc drive`` arguments (:func:`add_deploy_parsers`): ``scenario``,
         ``set``, ``robot``, ``token_file``, ``out``, ``inject_drop``, ``inject_delay``,
-        ``inject_delay_ms`` [ms], ``inject_seed``, ``no_figures``, ``no_report``, ``quiet``,
+        ``inject_delay_ms`` [ms], ``inject_seed``, ``inject_stall`` (``AT:MS`` strings), ``no_figures``,
+        ``no_report``, ``quiet``,
         ``realtime``.
 
     Returns
@@ -72,11 +76,24 @@ def cmd_drive(args: argparse.Namespace) -> int:
         out = output_folder(args.out, args.scenario, "-drive", quiet=args.quiet)
         rep = run_drive(sc, host, port, token_file=args.token_file, out=out, drop_rate=args.inject_drop,
                         delay_rate=args.inject_delay, delay=args.inject_delay_ms * 1e-3, seed=args.inject_seed,
+                        stalls=[_stall(v) for v in args.inject_stall],
                         realtime=args.realtime, figures=not (args.no_figures or args.no_report),
                         report=not args.no_report, quiet=args.quiet)
     except ValueError as exc:
         raise CliError(str(exc)) from None
     return EXIT_OK if rep["status"] == "ok" else EXIT_DIVERGED
+
+
+def _stall(text: str) -> tuple[float, float]:
+    """``AT:MS`` -> ``(at [s], duration [s])``; ValueError in one line."""
+    at, sep, ms = text.partition(":")
+    try:
+        a, d = float(at), float(ms)
+    except ValueError:
+        a = d = float("nan")
+    if not sep or not (a >= 0.0 and 0.0 < d <= 1e4):
+        raise ValueError(f"--inject-stall {text!r}: expected AT:MS with AT >= 0 [s] and MS in (0, 10000] [ms]")
+    return a, d * 1e-3
 
 
 def _common(p) -> None:
@@ -108,6 +125,13 @@ def add_deploy_parsers(sub) -> None:
     rb.add_argument("--token-file", required=True, metavar="PATH", help="write the session token here (mode 0600)")
     rb.add_argument("--watchdog", type=int, default=20, metavar="N",
                     help="safe stop after N periods without a valid torque (default 20)")
+    rb.add_argument("--hold", choices=("filtered", "last"), default="filtered",
+                    help="what a period without its torque gets: the low-pass filtered on-time torque (default) "
+                         "or the newest torque received")
+    rb.add_argument("--hold-filter-ms", type=float, default=10.0, metavar="MS",
+                    help="time constant of the --hold filtered low-pass filter [ms] (default 10)")
+    rb.add_argument("--connect-timeout", type=float, default=120.0, metavar="S",
+                    help="wait at most S seconds for a controller to open the session (default 120)")
     rb.add_argument("--out", help="run folder to write (default: runs/NAME-robot, numbered if taken)")
     _common(rb)
     rb.set_defaults(func=cmd_robot)
@@ -122,5 +146,8 @@ def add_deploy_parsers(sub) -> None:
                     help="fault injection: delay a torque packet with probability P")
     dr.add_argument("--inject-delay-ms", type=float, default=5.0, metavar="MS", help="the injected delay [ms] (default 5)")
     dr.add_argument("--inject-seed", type=int, default=0, help="seed of the fault injection (default 0)")
+    dr.add_argument("--inject-stall", action="append", default=[], metavar="AT:MS",
+                    help="fault injection: at the first state of time >= AT [s], stop reading for MS ms "
+                         "(repeatable)")
     _common(dr)
     dr.set_defaults(func=cmd_drive)
