@@ -13,8 +13,10 @@ with its first two derivatives at ``d = d0``, and its curvature
 scenes' choice (``criterion.barrier_power = 3``).  The default is ``p = 4``,
 ``B = k_obs ((d0 - d)_+ / d0)^4``, continued inside the obstacle by
 :func:`avsc.control.hnorm.barrier_in`, with ``h`` scaled by the state-dependent
-``c(q, xo)`` of :mod:`avsc.control.hnorm` (``criterion.h_normalize``); the packed
-``crit`` is ``[k_q, k_obs, d0]`` or ``[k_q, k_obs, d0, p, nu]``.  The joint-energy term
+``c(q, xo)`` of :mod:`avsc.control.hnorm` (``criterion.h_normalize``) and the obstacle's
+part of the h-rate bounded (``criterion.h_feed_limit``, :func:`avsc.control.hnorm.limit_feed_ws`);
+the packed ``crit`` is ``[k_q, k_obs, d0]``, ``[k_q, k_obs, d0, p, nu]`` or
+``[k_q, k_obs, d0, p, nu, omega_f, exact]``.  The joint-energy term
 keeps ``dOmega/dq`` from vanishing when no obstacle is in range: without it
 the self-motion is undamped.
 
@@ -37,7 +39,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .hnorm import barrier_in, normalize_h_ws
+from .hnorm import barrier_in, limit_feed_ws, normalize_h_ws
 from ..robot.kinematics import (
     jacobian_dq_into,
     jacobian_into,
@@ -416,9 +418,14 @@ def extended_state_ws(L, q, dq, opos, ovel, orad, omask, crit, X, Xdot, Je, clea
                 acc += N[ra, a] * G[j, ra, c]
                 hd += acc * ovel[j, c]
         Xdot[2 + a] = hd
+    cn = 1.0
     if crit.shape[0] > 4 and crit[4] > 0.0:
         # h -> c(q, xo) h (avsc.control.hnorm), criterion.h_normalize > 0
-        normalize_h_ws(P, dq, opos, ovel, orad, omask, crit, X, Xdot, Je, touched, ws.gq, ws.go, ws.hqq, ws.hqo, ws.sq, ws.so)
+        cn = normalize_h_ws(P, dq, opos, ovel, orad, omask, crit, X, Xdot, Je, touched, ws.gq, ws.go, ws.hqq, ws.hqo, ws.sq, ws.so)
+    if crit.shape[0] > 5 and crit[5] > 0.0:
+        # the obstacle's part of the h-rate bounded (avsc.control.hnorm.limit_feed_ws), criterion.h_feed_limit > 0;
+        # ddet is free once the rows of Je are built
+        limit_feed_ws(N, G, touched, ovel, crit, cn, X, Xdot, Je, ddet, ws.so)
 
 
 def extended_state(L, q, dq, opos, ovel, orad, omask, crit):
