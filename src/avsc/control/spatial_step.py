@@ -139,7 +139,7 @@ def new_ctl_work(n: int, m: int = 0) -> SpatialCtlWork:
                           e((n, n)), e(n), e(n), e(n), e(n), new_osc_work(n))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)   # allocates nothing: no reference counts (robot.spatial_step)
 def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref_model, R_ref, tau_max, est,
                          t, q, dq, opos, ovel, xm, kappa, sw, cw, cs):
     """The torque of one period at ``t`` from the measurements; allocates nothing.
@@ -279,7 +279,7 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
     return finite
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)   # allocates nothing: no reference counts (robot.spatial_step)
 def spatial_advance(path, ref_model, t, dt, xm, kappa, dkappa, r0, rws):
     """Advance the reference model (RK4, eq. 8) and ``kappa_hat`` (Euler, clamped at 0) from ``t`` to ``t + dt``.
 
