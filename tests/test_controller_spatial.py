@@ -300,7 +300,7 @@ def test_the_buffer_follows_the_workspace_constructors_and_the_guard_can_fail():
     ctl, *_ = _ready()
     layout = list(ctl._layout)
     names = [nm for nm, _, _ in layout]
-    assert dict((nm, sh) for nm, sh, _ in layout)["sw.dJg"] == (7, 6, 7)
+    assert dict((nm, sh) for nm, sh, _ in layout)["sw.dN"] == (7, 7, 1)
     assert dict((nm, k) for nm, _, k in layout)["sw.s_perm"] == "i"
     i = names.index("cw.mixed")
     bad = list(layout)

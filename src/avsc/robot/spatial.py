@@ -27,6 +27,9 @@ Conventions
   ``dJ[i, :, j] = d J[:, j] / d q_i`` and ``dN[i] = d N / d q_i``.
 * The null-space basis ``N`` and its derivative are in :mod:`avsc.robot.spatial_null`;
   :mod:`avsc.robot.spatial_step` computes everything a control step needs in one call.
+* The kernels that allocate nothing are compiled without numba's runtime
+  (``_nrt=False``: no reference counting, see :mod:`avsc.robot.spatial_step`); the
+  ``*_into`` wrappers that allocate their scratch keep it.
 """
 # Over 400 lines only with its numpydoc docstrings (every parameter documented, with units and
 # shapes); its code is about 260 lines, which read as one piece.
@@ -111,7 +114,7 @@ def frames_into(kin, q, R, p, w, o):
     frames_ws(kin, q, R, p, w, o, np.empty((3, 3)), np.empty((3, 3)))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def frames_ws(kin, q, R, p, w, o, Rb, Rq):
     """:func:`frames_into` with caller-provided scratch, allocating nothing.
 
@@ -153,7 +156,9 @@ def frames_ws(kin, q, R, p, w, o, Rb, Rq):
                     s = kin.T_rot[i, a, b]
                 Rb[a, b] = s
         if i == n:
-            R[n] = Rb
+            for a in range(3):
+                for b in range(3):
+                    R[n, a, b] = Rb[a, b]
             break
         ux, uy, uz = kin.j_axis[i, 0], kin.j_axis[i, 1], kin.j_axis[i, 2]
         th = q[i] - kin.q_ref[i]
@@ -188,7 +193,7 @@ def frames_ws(kin, q, R, p, w, o, Rb, Rq):
             p[i, a] = s
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def rotation_log(E, r):
     """Rotation vector ``r`` (3,) [rad] of the rotation matrix ``E`` (``norm(r) <= pi``).
 
@@ -214,13 +219,14 @@ def rotation_log(E, r):
     for a in range(3):
         if E[a, a] > best:
             best, col = E[a, a], a
-    ax = np.empty(3)
-    for a in range(3):
-        ax[a] = 0.5 * (E[a, col] + E[col, a]) - (c if a == col else 0.0)
-    nrm = np.sqrt(ax[0] ** 2 + ax[1] ** 2 + ax[2] ** 2)
-    sg = 1.0 if ax[0] * vx + ax[1] * vy + ax[2] * vz >= 0.0 else -1.0
-    for a in range(3):
-        r[a] = sg * th * ax[a] / nrm
+    ax0 = 0.5 * (E[0, col] + E[col, 0]) - (c if col == 0 else 0.0)
+    ax1 = 0.5 * (E[1, col] + E[col, 1]) - (c if col == 1 else 0.0)
+    ax2 = 0.5 * (E[2, col] + E[col, 2]) - (c if col == 2 else 0.0)
+    nrm = np.sqrt(ax0 ** 2 + ax1 ** 2 + ax2 ** 2)
+    sg = 1.0 if ax0 * vx + ax1 * vy + ax2 * vz >= 0.0 else -1.0
+    r[0] = sg * th * ax0 / nrm
+    r[1] = sg * th * ax1 / nrm
+    r[2] = sg * th * ax2 / nrm
 
 
 @njit(cache=True, inline="always")
@@ -237,7 +243,7 @@ def _jl_inv_coeffs(th):
     return f, g
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def jl_inv_into(r, A):
     """Inverse left Jacobian of SO(3), ``A = J_l(r)^{-1} = I - [r]x / 2 + f(|r|) [r]x^2``.
 
@@ -266,7 +272,7 @@ def jl_inv_into(r, A):
     A[2, 1] -= 0.5 * r[0]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def jl_inv_dr_into(r, dA):
     """Derivative of :func:`jl_inv_into` in the rotation vector: ``dA[k] = dA / dr_k``.
 
@@ -294,7 +300,7 @@ def jl_inv_dr_into(r, dA):
         dA[k, k2, k1] -= 0.5
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def geometric_jacobian_into(pe, w, o, Jg):
     """Geometric Jacobian ``Jg = [J_v; J_w]`` of a point carried by the last body.
 
@@ -319,7 +325,7 @@ def geometric_jacobian_into(pe, w, o, Jg):
         Jg[3, j], Jg[4, j], Jg[5, j] = w[j, 0], w[j, 1], w[j, 2]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def geometric_jacobian_dq_into(pe, w, o, dJg):
     """``dJg[i, :, j] = d Jg[:, j] / d q_i``, the q-derivative of :func:`geometric_jacobian_into`.
 
@@ -387,7 +393,7 @@ def pose_task_into(R, p, R_ref, Jg, x, J):
     pose_task_ws(R, p, R_ref, Jg, x, J, np.empty((3, 3)), np.empty(3), np.empty((3, 3)))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def pose_task_ws(R, p, R_ref, Jg, x, J, E, r, A):
     """:func:`pose_task_into` with caller-provided scratch, allocating nothing.
 
@@ -455,7 +461,7 @@ def pose_task_dq_into(x, J, Jg, dJg, dJ):
     pose_task_dq_ws(x, J, Jg, dJg, dJ, A, np.empty((3, 3, 3)), np.empty((n, 3, 3)))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def pose_task_dq_ws(x, J, Jg, dJg, dJ, A, dA, dAq):
     """:func:`pose_task_dq_into` given ``A = A(r)``, with caller-provided scratch.
 
@@ -501,7 +507,7 @@ def pose_task_dq_ws(x, J, Jg, dJg, dJ, A, dA, dAq):
                     dJ[i, 3 + a, j] = dAq[i, a, 0] * w0 + dAq[i, a, 1] * w1 + dAq[i, a, 2] * w2
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def jacobian_dot_into(dJ, dq, Jd):
     """Time derivative of a matrix from its ``q``-derivative: ``Jd = sum_i dJ[i] dq_i``.
 
@@ -526,7 +532,125 @@ def jacobian_dot_into(dJ, dq, Jd):
             Jd[a, j] = s
 
 
-@njit(cache=True)
+
+@njit(cache=True, _nrt=False)
+def geometric_jacobian_dot_into(Jg, dq, Jgd):
+    """``Jgd = dJg/dt = sum_i dJg[i] dq_i`` straight from ``Jg``, without ``dJg``; allocates nothing.
+
+    With the columns ``Jg_j = [v_j; w_j]``, the angular velocity ``om_j = sum_{i < j} w_i dq_i``
+    of the body before joint ``j`` and ``V_j = sum_{i >= j} v_i dq_i``, the terms of
+    :func:`geometric_jacobian_dq_into` add up to
+    ``Jgd_j = [om_j x v_j + w_j x V_j;  om_j x w_j]``: ``O(n)``, not ``O(n^2)``.
+
+    Parameters
+    ----------
+    Jg : (6, n) float64 array
+        Geometric Jacobian of a point on the last body (:func:`geometric_jacobian_into`).
+    dq : (n,) float64 array
+        Joint rates [rad/s].
+    Jgd : (6, n) float64 array
+        Output: rows 0-2 [m/(rad s)], rows 3-5 [1/s].
+    """
+    n = Jg.shape[1]
+    V0 = V1 = V2 = 0.0
+    for j in range(n):
+        V0 += Jg[0, j] * dq[j]
+        V1 += Jg[1, j] * dq[j]
+        V2 += Jg[2, j] * dq[j]
+    o0 = o1 = o2 = 0.0
+    for j in range(n):
+        vx, vy, vz = Jg[0, j], Jg[1, j], Jg[2, j]
+        wx, wy, wz = Jg[3, j], Jg[4, j], Jg[5, j]
+        a0, a1, a2 = _cross(o0, o1, o2, vx, vy, vz)
+        b0, b1, b2 = _cross(wx, wy, wz, V0, V1, V2)
+        Jgd[0, j], Jgd[1, j], Jgd[2, j] = a0 + b0, a1 + b1, a2 + b2
+        Jgd[3, j], Jgd[4, j], Jgd[5, j] = _cross(o0, o1, o2, wx, wy, wz)
+        V0 -= vx * dq[j]
+        V1 -= vy * dq[j]
+        V2 -= vz * dq[j]
+        o0 += wx * dq[j]
+        o1 += wy * dq[j]
+        o2 += wz * dq[j]
+
+
+@njit(cache=True, _nrt=False)
+def jl_inv_dot_into(r, rd, Ad):
+    """Time derivative of :func:`jl_inv_into` along ``rd = dr/dt``: ``Ad = sum_k dA/dr_k rd_k``.
+
+    ``Ad = -[rd]x / 2 + g (r . rd) [r]x^2 + f (rd r^T + r rd^T - 2 (r . rd) I)`` with ``f, g``
+    of :func:`jl_inv_dr_into`; the contraction of its ``dA`` with ``rd``, without forming it.
+
+    Parameters
+    ----------
+    r : (3,) float64 array
+        Rotation vector [rad].
+    rd : (3,) float64 array
+        Its rate [rad/s].
+    Ad : (3, 3) float64 array
+        Output: ``dA/dt`` [1/s].
+    """
+    th = np.sqrt(r[0] ** 2 + r[1] ** 2 + r[2] ** 2)
+    f, g = _jl_inv_coeffs(th)
+    rr = th * th
+    rrd = r[0] * rd[0] + r[1] * rd[1] + r[2] * rd[2]
+    for a in range(3):
+        for b in range(3):
+            sq = r[a] * r[b] - (rr if a == b else 0.0)
+            dsq = rd[a] * r[b] + r[a] * rd[b] - (2.0 * rrd if a == b else 0.0)
+            Ad[a, b] = g * rrd * sq + f * dsq
+    Ad[0, 1] += 0.5 * rd[2]
+    Ad[1, 0] -= 0.5 * rd[2]
+    Ad[0, 2] -= 0.5 * rd[1]
+    Ad[2, 0] += 0.5 * rd[1]
+    Ad[1, 2] += 0.5 * rd[0]
+    Ad[2, 1] -= 0.5 * rd[0]
+
+
+@njit(cache=True, _nrt=False)
+def pose_task_dot_ws(x, J, Jg, Jgd, dq, A, Jd, rd, Ad):
+    """``Jd = dJ/dt`` of the pose task from ``Jgd = dJg/dt``, without ``dJ/dq``; allocates nothing.
+
+    ``Jd = [Jgd_v; A(r) Jgd_w + (dA/dt) J_w]`` with ``dA/dt`` along ``dr/dt = J[3:] dq``
+    (:func:`jl_inv_dot_into`): the same as ``sum_i dJ[i] dq_i`` of :func:`pose_task_dq_ws`.
+
+    Parameters
+    ----------
+    x : (6,) float64 array
+        Pose task (uses the rotation vector ``x[3:]`` [rad]).
+    J : (6, n) float64 array
+        Task Jacobian from :func:`pose_task_ws`.
+    Jg : (6, n) float64 array
+        Geometric Jacobian of the end effector.
+    Jgd : (6, n) float64 array
+        Its time derivative (:func:`geometric_jacobian_dot_into`).
+    dq : (n,) float64 array
+        Joint rates [rad/s].
+    A : (3, 3) float64 array
+        ``A(r)`` as left by :func:`pose_task_ws`.
+    Jd : (6, n) float64 array
+        Output: ``dJ/dt`` (so ``d2x/dt2 = J ddq + Jd dq``).
+    rd : (3,) float64 array
+        Scratch: ``dr/dt`` [rad/s].
+    Ad : (3, 3) float64 array
+        Scratch: ``dA/dt`` [1/s].
+    """
+    n = J.shape[1]
+    for a in range(3):
+        v = 0.0
+        for j in range(n):
+            v += J[3 + a, j] * dq[j]
+        rd[a] = v
+    jl_inv_dot_into(x[3:6], rd, Ad)
+    for j in range(n):
+        Jd[0, j], Jd[1, j], Jd[2, j] = Jgd[0, j], Jgd[1, j], Jgd[2, j]
+        w0, w1, w2 = Jg[3, j], Jg[4, j], Jg[5, j]
+        d0, d1, d2 = Jgd[3, j], Jgd[4, j], Jgd[5, j]
+        for a in range(3):
+            Jd[3 + a, j] = (A[a, 0] * d0 + A[a, 1] * d1 + A[a, 2] * d2
+                            + Ad[a, 0] * w0 + Ad[a, 1] * w1 + Ad[a, 2] * w2)
+
+
+@njit(cache=True, _nrt=False)
 def capsule_points_into(kin, R, p, A, B):
     """World end points of the capsules' axis segments, from the body frames.
 
