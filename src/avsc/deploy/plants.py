@@ -145,5 +145,11 @@ class SpatialPlant:
 
 
 def plant_for(sc):
-    """The plant :func:`avsc.deploy.robot.run_robot` serves for ``sc``: :class:`SpatialPlant` or :class:`PlanarPlant`."""
+    """The plant :func:`avsc.deploy.robot.run_robot` serves for ``sc``: :class:`SpatialPlant` or :class:`PlanarPlant`.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The resolved scenario; a spatial ``robot.model`` gives the MuJoCo plant.
+    """
     return SpatialPlant(sc) if sc.robot.spatial else PlanarPlant(sc)
