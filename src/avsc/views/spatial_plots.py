@@ -2,7 +2,7 @@
 the joints against their limits, the clearance per link and kappa_hat.
 
 Every plot function takes the :class:`~avsc.results.result.Result` and ``ax=`` (or
-``fig=`` for the projections) and never calls ``show()``; :func:`save_spatial_figures`
+``fig=`` for the projections; a new figure when omitted), returns it, and never calls ``show()``; :func:`save_spatial_figures`
 writes them all as ``STEM.png`` and ``STEM.svg`` (the report shows every PNG of a run).
 """
 from __future__ import annotations
@@ -11,6 +11,8 @@ import dataclasses
 from pathlib import Path
 
 import numpy as np
+
+from .plots import _ax
 
 MM = 1e3
 PLOT_ROWS = 4000
@@ -21,16 +23,26 @@ def _col(res, name):
     return res.data[:, res.columns.index(name)]
 
 
-def plot_projections(res, fig):
+def plot_projections(res, fig=None):
     """The end-effector path against the desired one in the x-y, x-z and y-z planes, and in 3-D [mm].
 
     Parameters
     ----------
     res : Result
         A spatial arm's run (columns of :func:`avsc.sim.spatial_loop.spatial_columns`).
-    fig : matplotlib.figure.Figure
-        The figure to draw on: four subplots (2 x 2) are added to it.
+    fig : matplotlib.figure.Figure, optional
+        The figure to draw on: four subplots (2 x 2) are added to it.  A new 8 x 7 in figure
+        when omitted.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure drawn on.
     """
+    if fig is None:
+        import matplotlib.pyplot as plt
+
+        fig = plt.figure(figsize=(8, 7))
     p = np.column_stack([_col(res, a) for a in "xyz"]) * MM
     pd = np.column_stack([_col(res, f"{a}_d") for a in "xyz"]) * MM
     for k, (i, j) in enumerate(((0, 1), (0, 2), (1, 2))):
@@ -53,18 +65,25 @@ def plot_projections(res, fig):
     ax.set_ylabel("y [mm]")
     ax.set_zlabel("z [mm]")
     fig.tight_layout()
+    return fig
 
 
-def plot_errors(res, ax):
+def plot_errors(res, ax=None):
     """Position error [mm] and orientation error [mrad] against time.
 
     Parameters
     ----------
     res : Result
         A spatial arm's run (columns of :func:`avsc.sim.spatial_loop.spatial_columns`).
-    ax : matplotlib.axes.Axes
-        The axes to draw on.
+    ax : matplotlib.axes.Axes, optional
+        The axes to draw on; new axes in a new figure when omitted.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The axes drawn on.
     """
+    ax = _ax(ax)
     t = _col(res, "t")
     e = np.sqrt(sum((_col(res, a) - _col(res, f"{a}_d")) ** 2 for a in "xyz"))
     ax.plot(t, e * MM, color="C0", lw=1, label="|p - p_d| [mm]")
@@ -72,20 +91,27 @@ def plot_errors(res, ax):
     ax.set_xlabel("t [s]")
     ax.set_yscale("log")
     ax.legend(fontsize=7)
+    return ax
 
 
-def plot_joints(res, ax, q_min=None, q_max=None):
+def plot_joints(res, ax=None, q_min=None, q_max=None):
     """Joint angles [rad] against time, with the limits as dotted lines of the same colour.
 
     Parameters
     ----------
     res : Result
         A spatial arm's run (columns of :func:`avsc.sim.spatial_loop.spatial_columns`).
-    ax : matplotlib.axes.Axes
-        The axes to draw on.
+    ax : matplotlib.axes.Axes, optional
+        The axes to draw on; new axes in a new figure when omitted.
     q_min, q_max : (n,) float arrays, optional
         Joint limits [rad]; a non-finite entry is not drawn.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The axes drawn on.
     """
+    ax = _ax(ax)
     t = _col(res, "t")
     for i in range(res.scenario.robot.n):
         ax.plot(t, _col(res, f"q{i + 1}"), color=f"C{i}", lw=1, label=f"q{i + 1}")
@@ -95,18 +121,25 @@ def plot_joints(res, ax, q_min=None, q_max=None):
     ax.set_xlabel("t [s]")
     ax.set_ylabel("q [rad]")
     ax.legend(fontsize=6, ncol=4, loc="upper right")
+    return ax
 
 
-def plot_clearance(res, ax):
+def plot_clearance(res, ax=None):
     """Clearance of every link from every sphere [mm], with 0 and d0 marked.
 
     Parameters
     ----------
     res : Result
         A spatial arm's run (columns of :func:`avsc.sim.spatial_loop.spatial_columns`).
-    ax : matplotlib.axes.Axes
-        The axes to draw on.
+    ax : matplotlib.axes.Axes, optional
+        The axes to draw on; new axes in a new figure when omitted.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The axes drawn on.
     """
+    ax = _ax(ax)
     t = _col(res, "t")
     n, m = res.scenario.robot.n, len(res.scenario.obstacles)
     for j in range(m):
@@ -119,18 +152,25 @@ def plot_clearance(res, ax):
     ax.set_xlabel("t [s]")
     ax.set_ylabel("clearance [mm]")
     ax.legend(fontsize=6, ncol=2)
+    return ax
 
 
-def plot_kappa(res, ax):
+def plot_kappa(res, ax=None):
     """The adaptive gains kappa_hat (eq. 16) against time.
 
     Parameters
     ----------
     res : Result
         A spatial arm's run (columns of :func:`avsc.sim.spatial_loop.spatial_columns`).
-    ax : matplotlib.axes.Axes
-        The axes to draw on.
+    ax : matplotlib.axes.Axes, optional
+        The axes to draw on; new axes in a new figure when omitted.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The axes drawn on.
     """
+    ax = _ax(ax)
     t = _col(res, "t")
     names = ("k10", "k11", "k12", "k20", "k21", "k22", "k3", "k4")
     for g in range(8):
@@ -138,6 +178,7 @@ def plot_kappa(res, ax):
     ax.set_xlabel("t [s]")
     ax.set_ylabel("kappa_hat")
     ax.legend(fontsize=6, ncol=4)
+    return ax
 
 
 def save_spatial_figures(res, folder: Path) -> list[Path]:
