@@ -200,7 +200,7 @@ class Controller:
         q = _array("q", q, self._shape_q)
         dq = _array("dq", dq, self._shape_q)
         v = self._v
-        xm, path, ref_model = v["xm"], v["path"], v["ref_model"]
+        xm, path = v["xm"], v["path"]
         if self._start_desired:
             Xd, dXd, _ = desired(path, t, self.n)
             xm[: self.n], xm[self.n:] = Xd[0], dXd[0]
@@ -217,7 +217,7 @@ class Controller:
         for name in ("dkappa", "s", "u_last", "tau"):
             v[name][:] = 0.0
         self._clock[0], self._clock[2] = t, 0.0
-        reference_input_into(path.copy(), ref_model.copy(), t, v["ws.r"])
+        self._r_at(t)
         self._ready = True
 
     def state(self) -> dict:
@@ -240,7 +240,7 @@ class Controller:
         for k, a in new.items():
             self._v[k][:] = a
         self._clock[0] = t[0]
-        reference_input_into(self._v["path"].copy(), self._v["ref_model"].copy(), float(t[0]), self._v["ws.r"])
+        self._r_at(float(t[0]))
         self._ready = True
 
     @property
@@ -313,7 +313,7 @@ class Controller:
                              "call reset()")
         q, dq, obs_pos, obs_vel = self._checked(q, dq, obs_pos, obs_vel)
         try:
-            code = controller_step(self._buf, self._offs, self._shp, self._code, t, q, dq, obs_pos, obs_vel)
+            code = self._law(t, q, dq, obs_pos, obs_vel)
         except ZeroDivisionError:  # a degenerate geometry (e.g. an obstacle centre on a link's axis end)
             code = self._hold(t)
         if 0 < code < STEP_HELD:
@@ -321,6 +321,15 @@ class Controller:
         return self._tau
 
     # ------------------------------------------------------------- internals
+    def _law(self, t, q, dq, obs_pos, obs_vel) -> int:
+        """One compiled controller period on the buffer; its status code (0 ok, ``STEP_HELD``, bad input)."""
+        return controller_step(self._buf, self._offs, self._shp, self._code, t, q, dq, obs_pos, obs_vel)
+
+    def _r_at(self, t: float) -> None:
+        """The reference input ``r`` (eq. 8) at ``t``, read by the next step."""
+        v = self._v
+        reference_input_into(v["path"].copy(), v["ref_model"].copy(), t, v["ws.r"])
+
     def _hold(self, t: float) -> int:
         """The step's fallback when the law raised: the last finite torque, rates zeroed."""
         v = self._v

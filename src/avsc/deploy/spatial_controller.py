@@ -43,7 +43,6 @@ from ..robot.spatial import SpatialKin
 from ..robot.spatial_step import SpatialWork
 from ..control.spatial_criterion import CriterionWork
 from ..control.spatial_osc import OscWork
-from ..control.deployed import BAD_INPUT as _BAD_INPUT
 from .controller import Controller, _array
 
 
@@ -102,6 +101,10 @@ class SpatialController(Controller):
     zero) returns the last finite torque, zeroes the rates for that period and counts in
     :attr:`held_count`.  ``state()["u_last"]`` is that torque after the clip (the spatial step
     clips inside the compiled kernel, as the loop does).
+
+    :meth:`step` is :meth:`avsc.Controller.step` with ``obs_pos, obs_vel`` of shape (m, 3)
+    [m, m/s] (``m = 0``: shape (0, 3)).  Its torque [N m] (n,) is the law's, without gravity:
+    the robot adds its own gravity compensation (its firmware), as the scenario's plant does.
     """
 
     dim = 3
@@ -243,18 +246,6 @@ class SpatialController(Controller):
         self._r_at(t)
         self._ready = True
 
-    def set_state(self, state: dict) -> None:
-        """Restore a state returned by :meth:`state` (the run goes on as if never stopped)."""
-        n = self.n
-        t = _array("t", state["t"], (1,))
-        new = {k: _array(k, state[k], shp) for k, shp in
-               (("xm", (2 * n,)), ("kappa_hat", (8,)), ("dkappa", (8,)), ("u_last", (n,)))}
-        for k, a in new.items():
-            self._v[k][:] = a
-        self._clock[0] = t[0]
-        self._r_at(float(t[0]))
-        self._ready = True
-
     @property
     def s(self) -> np.ndarray:
         """The switching vector (n,) of the last step (zero for OSC); a view."""
@@ -265,40 +256,11 @@ class SpatialController(Controller):
         """The measured extended position ``[p; r; h]`` (n,) of the last step [m, rad, J m^3/rad]; a view."""
         return self._v["cs.xs"][: self.n]
 
-    # ------------------------------------------------------------------ step
-    def step(self, t: float, q, dq, obs_pos, obs_vel) -> np.ndarray:
-        """The torque to apply from ``t`` until the next call (zero-order hold), without gravity.
-
-        As :meth:`avsc.Controller.step`, with ``obs_pos, obs_vel`` of shape (m, 3) [m, m/s]
-        (``m = 0``: shape (0, 3)).  The returned torque [N m] (n,) is the law's, clipped to the
-        torque limits; the robot adds its own gravity compensation (its firmware), as the
-        scenario's plant does.
-
-        Raises
-        ------
-        ValueError
-            In one line, before anything changes: wrong shape, non-finite value, time before
-            the previous call or more than ``max_gap`` after it, or no :meth:`reset` yet.
-        """
-        if not self._ready:
-            self._require_ready()
-        t = float(t)
-        t_prev = self._clock[0]
-        if not (t >= t_prev):
-            raise ValueError(f"t: {t!r} is before the previous call's time {t_prev!r}")
-        if t - t_prev > self.max_gap:
-            raise ValueError(f"t: {t - t_prev:.6g} s since the previous call exceeds max_gap = {self.max_gap:g} s; "
-                             "call reset()")
-        q, dq, obs_pos, obs_vel = self._checked(q, dq, obs_pos, obs_vel)
-        try:
-            code = spatial_controller_step(self._fb, self._ib, t, q, dq, obs_pos, obs_vel)
-        except ZeroDivisionError:  # a degenerate geometry
-            code = self._hold(t)
-        if 0 < code < STEP_HELD:
-            raise ValueError(f"{_BAD_INPUT[code]}: non-finite value")
-        return self._tau
-
     # ------------------------------------------------------------- internals
+    def _law(self, t, q, dq, obs_pos, obs_vel) -> int:
+        """One compiled spatial controller period on the two buffers; its status code."""
+        return spatial_controller_step(self._fb, self._ib, t, q, dq, obs_pos, obs_vel)
+
     def _r_at(self, t: float) -> None:
         cs = self._cs
         pose_input_into(self._v["path"], self._v["ref_model"], t, cs.r, cs.Xd, cs.dXd, cs.ddXd)
