@@ -79,15 +79,9 @@ def cmd_envelope(args: argparse.Namespace) -> int:
         write_csv(folder / "envelope.csv", rows)
         (folder / "envelope.md").write_text(report_section(base.name, spec, rows, period), encoding="utf-8")
         if not args.no_figures:
-            import matplotlib.pyplot as plt
+            from ..views.envelope_plot import save_envelope_figure
 
-            from ..views.envelope_plot import plot_envelope
-            from ..views.plots import STYLE, save_figure
-
-            with plt.rc_context(STYLE):
-                fig, ax = plt.subplots(figsize=(2.5 + 0.6 * len(spec.offsets), 1.4 + 0.4 * len(spec.speeds)))
-                plot_envelope(rows, ax=ax, title=f"{base.name}, T = {period * 1e3:g} ms: outcome (min clearance [mm])")
-                save_figure(fig, folder, "envelope_map")
+            save_envelope_figure(rows, folder, f"{base.name}, T = {period * 1e3:g} ms\noutcome (min clearance [mm])")
     if not args.quiet:
         counts = {oc: sum(r["outcome"] == oc for r in rows) for oc in ("avoided", "collided", "lost tracking", "diverged")}
         print(", ".join(f"{k} {v}" for k, v in counts.items()) + f" of {n} cells")

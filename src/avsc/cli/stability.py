@@ -119,13 +119,6 @@ def cmd_stability(args: argparse.Namespace) -> int:
 
 
 def _save_stability_figure(g: dict, folder: Path, key: str) -> None:
-    import matplotlib.pyplot as plt
+    from ..views.stability_plot import save_stability_figure
 
-    from ..views.plots import STYLE, save_figure
-    from ..views.stability_plot import plot_stability_map
-
-    with plt.rc_context(STYLE):
-        fig, ax = plt.subplots(figsize=(1.2 + 0.75 * len(g["periods"]), 1.4 + 0.42 * len(g["values"])))
-        plot_stability_map(g["periods"], g["values"], g["rms"], g["stable"], t_end=g["t_end"],
-                           collision=g["collision"], requested=g["requested"], key=key, ax=ax)
-        save_figure(fig, folder, "stability_map")
+    save_stability_figure(g, folder, key)

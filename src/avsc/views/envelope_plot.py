@@ -1,6 +1,7 @@
 """The envelope map: outcome of every (speed, offset) cell (:mod:`avsc.studies.envelope`)."""
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Sequence
 
 import numpy as np
@@ -39,11 +40,60 @@ def plot_envelope(rows: Sequence[dict], *, ax, title: str = "") -> None:
     ax.imshow(grid, cmap=ListedColormap(COLORS), vmin=-0.5, vmax=len(OUTCOMES) - 0.5, origin="lower", aspect="auto")
     ax.set_xticks(range(len(offsets)), [f"{o:g}" for o in offsets])
     ax.set_yticks(range(len(speeds)), [f"{s:g}" for s in speeds])
-    ax.set_xlabel("approach offset [m] (crossing point (offset, 0))")
+    ax.set_xlabel("approach offset [m]\n(the obstacle crosses (offset, 0))")
     ax.set_ylabel("obstacle speed [m/s]")
+    ax.grid(False)
     for k, (oc, c) in enumerate(zip(OUTCOMES, COLORS)):
         ax.plot([], [], "s", color=c, label=oc)
     ax.plot([], [], "x", color="k", label="no-term run collides")
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     if title:
         ax.set_title(title, fontsize=9)
+
+
+def envelope_figsize(n_speeds: int, n_offsets: int) -> tuple[float, float]:
+    """Size [in] of the envelope map of ``n_speeds`` x ``n_offsets`` cells.
+
+    Cells about 0.6 x 0.4 in, the legend beside them; never smaller than what the title, the
+    axis labels and the legend need (a 2 x 2 grid reads as well as an 8 x 6 one).
+
+    Parameters
+    ----------
+    n_speeds, n_offsets : int
+        Rows and columns of the map.
+
+    Returns
+    -------
+    (float, float)
+        Width and height [in].
+    """
+    return max(6.0, 3.4 + 0.6 * n_offsets), max(3.4, 1.9 + 0.4 * n_speeds)
+
+
+def save_envelope_figure(rows: Sequence[dict], folder: Path, title: str = "") -> list[Path]:
+    """Draw :func:`plot_envelope` at :func:`envelope_figsize` into ``folder/envelope_map.png`` and ``.svg``.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        The rows of :func:`avsc.studies.envelope.run_envelope`.
+    folder : Path
+        The envelope folder.
+    title : str
+        The title (a line break keeps it within a narrow map).
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    import matplotlib.pyplot as plt
+
+    from .plots import STYLE, save_figure
+
+    n_s = len({r["speed_m_s"] for r in rows})
+    n_o = len({r["offset_m"] for r in rows})
+    with plt.rc_context(STYLE):
+        fig, ax = plt.subplots(figsize=envelope_figsize(n_s, n_o), layout="constrained")
+        plot_envelope(rows, ax=ax, title=title)
+        return save_figure(fig, folder, "envelope_map")
