@@ -41,14 +41,14 @@ print(f"{len(study.rows)} trials in {study.wall_time:.1f} s; best: trial {study.
 # above 1 m.
 
 fig, ax = plt.subplots(figsize=(6, 3.5))
-plot_history(study.header, study.rows, ax=ax)
+plot_history(study, ax=ax)
 fig.tight_layout()
 
 # %%
 # Each gain against the score, the best trial ringed. With 30 trials in nine dimensions this
 # shows where the good trials are, not the shape of the objective.
 
-plot_param_scores(study.header, study.rows, study.space)
+plot_param_scores(study)
 plt.gcf().tight_layout()
 
 # %%

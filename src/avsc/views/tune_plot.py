@@ -1,12 +1,18 @@
 """Figures of a tuning study: the best score against trials, each gain against the score, default vs tuned.
 
-Every function takes ``ax=`` (or ``axes=``), returns the artists and never calls ``show()``.
-Scores are in metres (:mod:`avsc.studies.tune_space`) and drawn in millimetres on a log scale.
+Every function takes the study's result (what :func:`avsc.tune` returns, or what
+:func:`read_tune_folder` reads back from the folder of ``avsc tune``) and ``ax=`` (or
+``axes=``), returns the artists and never calls ``show()``.  Scores are in metres
+(:mod:`avsc.studies.tune_space`) and drawn in millimetres on a log scale.
 """
 from __future__ import annotations
 
+import csv
+import json
 import math
-from typing import Optional, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import NamedTuple, Optional, Sequence
 
 import matplotlib
 
@@ -14,7 +20,91 @@ matplotlib.use("Agg", force=False)
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
+from matplotlib.ticker import FuncFormatter, LogLocator, MaxNLocator, NullFormatter  # noqa: E402
 
+
+class SearchedKey(NamedTuple):
+    """One searched key of a tune folder (the fields of :class:`avsc.studies.tune_space.Param`).
+
+    Attributes
+    ----------
+    key : str
+        Dotted scenario key, e.g. ``"controller.alpha"``.
+    lo, hi : float
+        Bounds of the search, in the key's own units.
+    log : bool
+        Searched on a log scale.
+    integer : bool
+        An integer key.
+    """
+
+    key: str
+    lo: float
+    hi: float
+    log: bool = False
+    integer: bool = False
+
+
+@dataclass(frozen=True)
+class TuneTrials:
+    """The part of a tuning study that its figures draw, as read back from its folder.
+
+    Attributes
+    ----------
+    header : list of str
+        The columns of ``trials.csv`` (:func:`avsc.studies.tune.trials_table`).
+    rows : list of list
+        One row per trial: numbers as floats (the trial number as int), the rest as strings.
+    space : list of SearchedKey
+        The searched keys, from ``tune.json``.
+    """
+
+    header: list
+    rows: list
+    space: list
+
+
+def _cell(v: str):
+    try:
+        return float(v)
+    except ValueError:
+        return v
+
+
+def read_tune_folder(folder: str | Path) -> TuneTrials:
+    """The trials table and the search space of a folder written by ``avsc tune``.
+
+    Parameters
+    ----------
+    folder : str or Path
+        The tuning folder (its ``trials.csv`` and ``tune.json``).
+
+    Returns
+    -------
+    TuneTrials
+        What the plot functions of this module take, like the :class:`~avsc.studies.tune.TuneResult`
+        of :func:`avsc.tune`.
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``trials.csv`` or ``tune.json`` is missing.
+    """
+    folder = Path(folder)
+    for name in ("trials.csv", "tune.json"):
+        if not (folder / name).is_file():
+            raise FileNotFoundError(f"{folder}: no {name} (not a folder written by avsc tune)")
+    with open(folder / "trials.csv", encoding="utf-8", newline="") as fh:
+        table = list(csv.reader(fh))
+    header = table[0] if table else []
+    rows = [[_cell(c) for c in r] for r in table[1:]]
+    it = header.index("trial") if "trial" in header else None
+    for r in rows:
+        if it is not None:
+            r[it] = int(r[it])
+    space = [SearchedKey(k, float(lo), float(hi), bool(lg), bool(i))
+             for k, lo, hi, lg, i in json.loads((folder / "tune.json").read_text(encoding="utf-8"))["space"]]
+    return TuneTrials(header, rows, space)
 
 
 def _ax(ax: Optional[Axes]) -> Axes:
@@ -23,28 +113,44 @@ def _ax(ax: Optional[Axes]) -> Axes:
     return ax
 
 
-def _columns(header: Sequence[str], rows: Sequence[Sequence]) -> dict[str, np.ndarray]:
-    return {h: np.array([r[i] for r in rows], dtype=object) for i, h in enumerate(header)}
+def _columns(result) -> dict[str, np.ndarray]:
+    return {h: np.array([r[i] for r in result.rows], dtype=object) for i, h in enumerate(result.header)}
 
 
-def _finished(header, rows):
-    """(trial numbers, scores [m], failed mask) of the trials that have a score."""
-    c = _columns(header, rows)
+def _finished(result):
+    """(trial numbers, scores [m], failed mask, kept mask) of the trials that have a score."""
+    c = _columns(result)
+    if not len(result.rows):
+        e = np.zeros(0)
+        return e, e, e.astype(bool), e.astype(bool)
     keep = np.array([s == "complete" for s in c["state"]], bool)
     num = c["trial"][keep].astype(float)
     score = c["score"][keep].astype(float)
-    failed = np.array([bool(f) for f in c["failure"][keep]], bool)
+    failed = np.array([bool(f) and f == f for f in c["failure"][keep]], bool)  # NaN: no failure
     return num, score, failed, keep
 
 
-def plot_history(header: Sequence[str], rows: Sequence[Sequence], ax: Optional[Axes] = None) -> list:
+def _few_ticks(axis, log: bool) -> None:
+    """At most about four labelled ticks, plainly formatted, so that a narrow panel's labels
+    never overlap (a log axis spanning less than a decade gets evenly spaced ones)."""
+    lo, hi = sorted(axis.get_view_interval())
+    if log and lo > 0 and hi / lo >= 10:
+        axis.set_major_locator(LogLocator(numticks=5))
+    else:
+        axis.set_major_locator(MaxNLocator(nbins=4))
+    if log:
+        axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:.3g}"))
+        axis.set_minor_formatter(NullFormatter())
+
+
+def plot_history(result, ax: Optional[Axes] = None) -> list:
     """Each trial's score and the best so far, against the trial number.
 
     Parameters
     ----------
-    header, rows
-        The trials table (:func:`avsc.studies.tune.trials_table`); scores in metres, drawn
-        in millimetres.
+    result : TuneResult or TuneTrials
+        The study: what :func:`avsc.tune` returns or :func:`read_tune_folder` reads (its
+        ``header`` and ``rows``, the trials table; scores in metres, drawn in millimetres).
     ax : matplotlib Axes, optional
         Where to draw (None: a new figure).
 
@@ -54,7 +160,7 @@ def plot_history(header: Sequence[str], rows: Sequence[Sequence], ax: Optional[A
         The artists drawn.
     """
     ax = _ax(ax)
-    num, score, failed, _ = _finished(header, rows)
+    num, score, failed, _ = _finished(result)
     arts = []
     mm = score * 1e3
     arts += ax.semilogy(num[~failed], mm[~failed], ".", color="C0", ms=4, alpha=0.6, label="trial")
@@ -71,17 +177,16 @@ def plot_history(header: Sequence[str], rows: Sequence[Sequence], ax: Optional[A
     return arts
 
 
-def plot_param_scores(header: Sequence[str], rows: Sequence[Sequence], space: Sequence, axes=None) -> list:
+def plot_param_scores(result, axes=None) -> list:
     """Each searched gain against the score (one panel per gain; the best trial ringed).
 
     Parameters
     ----------
-    header, rows
-        The trials table (:func:`avsc.studies.tune.trials_table`); scores in metres, drawn in
-        millimetres. Only complete trials are drawn; failed ones as crosses.
-    space : sequence of Param
-        The searched keys (:class:`avsc.studies.tune_space.Param`), one panel each; a ``log``
-        key gets a log x axis.
+    result : TuneResult or TuneTrials
+        The study: what :func:`avsc.tune` returns or :func:`read_tune_folder` reads. Its trials
+        table (``header``, ``rows``; scores in metres, drawn in millimetres): only complete
+        trials are drawn, failed ones as crosses. Its ``space``: the searched keys, one panel
+        each; a ``log`` key gets a log x axis.
     axes : array of matplotlib Axes, optional
         At least ``len(space)`` axes (the extra ones are hidden); None: a new figure of up to
         three columns.
@@ -91,13 +196,14 @@ def plot_param_scores(header: Sequence[str], rows: Sequence[Sequence], space: Se
     list
         The artists drawn.
     """
+    space = list(result.space)
     k = len(space)
     if axes is None:
         cols = min(3, k)
         _, axes = plt.subplots(math.ceil(k / cols), cols, figsize=(4 * cols, 3 * math.ceil(k / cols)), squeeze=False)
     axes = np.ravel(axes)
-    c = _columns(header, rows)
-    _, score, failed, keep = _finished(header, rows)
+    c = _columns(result)
+    _, score, failed, keep = _finished(result)
     mm = score * 1e3
     ib = int(np.argmin(mm)) if len(mm) else -1
     arts = []
@@ -111,6 +217,7 @@ def plot_param_scores(header: Sequence[str], rows: Sequence[Sequence], space: Se
         ax.set_yscale("log")
         if p.log:
             ax.set_xscale("log")
+        _few_ticks(ax.xaxis, p.log)
         ax.set_xlabel(p.key.split(".", 1)[-1])
         ax.set_ylabel("score [mm]")
     for ax in axes[k:]:

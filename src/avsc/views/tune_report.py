@@ -35,12 +35,12 @@ def write_figures(folder: Path, result, ev: dict) -> dict[str, Path]:
     figs = {}
     with plt.rc_context(STYLE):
         fig, ax = plt.subplots(figsize=(6.4, 4))
-        plot_history(result.header, result.rows, ax=ax)
+        plot_history(result, ax=ax)
         figs["history"] = save_figure(fig, folder, "history", ("png",))[0]
 
         fig = plt.figure(figsize=(12, 3 * -(-len(result.space) // 3)))
         axes = fig.subplots(-(-len(result.space) // 3), min(3, len(result.space)), squeeze=False)
-        plot_param_scores(result.header, result.rows, result.space, axes=axes)
+        plot_param_scores(result, axes=axes)
         figs["params"] = save_figure(fig, folder, "params", ("png",))[0]
 
         fig, ax = plt.subplots(figsize=(8, 4))
