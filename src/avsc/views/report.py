@@ -292,10 +292,18 @@ def _headline_section(folder: Path, met: dict) -> list[str]:
     rows = [("status", _status_text(met))]
     rows += [(_metric_label(k), _metric_value(k, met[k])) for k in HEADLINE if k in met]
     out = ['<div class="headline">' + _table(rows, ("headline", "value")) + "</div>"]
-    f7 = folder / "fig07_path.png"
-    if f7.is_file():
-        out.append(_figure(f7, "Fig. 7: the end-effector path against the desired one", width=560))
+    for stem, cap, w in _HEADLINE_FIGURES:
+        if (folder / f"{stem}.png").is_file():
+            out.append(_figure(folder / f"{stem}.png", cap, width=w))
     return out
+
+
+_HEADLINE_FIGURES = (
+    ("fig07_path", "Fig. 7: the end-effector path against the desired one", 560),
+    ("spatial_headline", "The end-effector path in the plane of the desired one, and the arm's clearance", 760),
+    ("spatial_arm", "The arm at the start, at its closest approach to a sphere and at the end", 520),
+)
+"""Figures shown with the headline (planar runs: Fig. 7; spatial runs: the headline and the arm)."""
 
 
 def _run_figures(folder: Path, sc: dict) -> list[str]:
@@ -303,7 +311,7 @@ def _run_figures(folder: Path, sc: dict) -> list[str]:
 
     circle = sc.get("reference", {}).get("path") == "circle"
     out = ["<h2>Figures</h2>"]
-    shown = {"fig07_path"} if (folder / "fig07_path.png").is_file() else set()  # in the headline
+    shown = {stem for stem, _, _ in _HEADLINE_FIGURES if (folder / f"{stem}.png").is_file()}  # in the headline
     for stem, spec in RUN_FIGURES.items():
         if stem in shown:
             continue
@@ -392,12 +400,13 @@ def _ensure_run_figures(folder: Path) -> None:
     from ..results.result import load_run
 
     if _read_scenario(folder).get("robot", {}).get("model", "planar") != "planar":
-        if not (folder / "spatial_path.png").is_file():  # a spatial arm's run has its own figures
-            from .spatial_plots import save_spatial_figures
+        from .spatial_plots import SPATIAL_FIGURES, save_spatial_figures  # a spatial arm's run has its own
 
+        lack = [s for s in SPATIAL_FIGURES if not (folder / f"{s}.png").is_file()]
+        if lack:
             res = load_run(folder)
             if res.scenario.robot.spatial and len(res.t) > 1:
-                save_spatial_figures(res, folder)
+                save_spatial_figures(res, folder, stems=lack)
         return
     missing = [s for s in RUN_FIGURES if not (folder / f"{s}.png").is_file()]
     if missing:

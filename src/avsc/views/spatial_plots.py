@@ -1,9 +1,11 @@
-"""Figures of a spatial arm's run: the path in three projections and in 3-D, the errors,
-the joints against their limits, the clearance per link and kappa_hat.
+"""Figures of a spatial arm's run: the headline (path and clearance), the path in the plane of
+the desired one and in 3-D, a picture of the arm, the errors, the joints against their limits,
+the clearance per link and kappa_hat.
 
-Every plot function takes the :class:`~avsc.results.result.Result` and ``ax=`` (or
-``fig=`` for the projections; a new figure when omitted), returns it, and never calls ``show()``; :func:`save_spatial_figures`
-writes them all as ``STEM.png`` and ``STEM.svg`` (the report shows every PNG of a run).
+Every plot function takes the :class:`~avsc.results.result.Result` and ``ax=`` (or ``fig=``
+for the figures of several panels; a new figure when omitted), returns it, and never calls
+``show()``; :func:`save_spatial_figures` writes them all as ``STEM.png`` and ``STEM.svg``
+(the report shows every PNG of a run, the headline and the arm first).
 """
 from __future__ import annotations
 
@@ -11,6 +13,7 @@ import dataclasses
 from pathlib import Path
 
 import numpy as np
+from matplotlib.ticker import MaxNLocator
 
 from .plots import _ax
 
@@ -23,16 +26,79 @@ def _col(res, name):
     return res.data[:, res.columns.index(name)]
 
 
+def _legend_outside(ax, **kw) -> None:
+    """The legend to the right of the axes, where it covers no curve."""
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False, **kw)
+
+
+def path_plane(points: np.ndarray) -> np.ndarray:
+    """An orthonormal basis whose first two rows span the plane of ``points`` (the third: its normal).
+
+    The plane is the least-squares one (principal directions of the centred points), so any
+    orientation of the path works.  Each direction points along its largest world component,
+    and the basis is right-handed.
+
+    Parameters
+    ----------
+    points : (N, 3) array
+        Points of a path [any length unit].
+
+    Returns
+    -------
+    (3, 3) ndarray
+        Rows ``u``, ``v`` (in the plane, ``u`` the direction of greatest spread) and ``u x v``.
+    """
+    pts = np.asarray(points, float)
+    pts = pts[np.all(np.isfinite(pts), axis=1)]
+    if len(pts) < 3:
+        return np.eye(3)
+    _, _, vt = np.linalg.svd(pts - pts.mean(axis=0), full_matrices=False)
+    u, v = (e * (1.0 if e[np.argmax(np.abs(e))] > 0 else -1.0) for e in vt[:2])
+    return np.array([u, v, np.cross(u, v)])
+
+
+def _axis_name(e: np.ndarray) -> str:
+    """``"y"`` for a world axis, else the direction's components."""
+    k = int(np.argmax(np.abs(e)))
+    if abs(e[k]) > 0.999:
+        return "xyz"[k] if e[k] > 0 else f"-{'xyz'[k]}"
+    return "(" + ", ".join(f"{c:.2f}" for c in e) + ")"
+
+
+def _plane_axes(ax, res, basis=None):
+    """The end-effector path against the desired one in the plane of the desired path [mm]."""
+    p = np.column_stack([_col(res, a) for a in "xyz"]) * MM
+    pd = np.column_stack([_col(res, f"{a}_d") for a in "xyz"]) * MM
+    basis = path_plane(pd) if basis is None else basis
+    u, v = basis[0], basis[1]
+    ax.plot(pd @ u, pd @ v, "--", color="0.4", lw=1, label="desired")
+    ax.plot(p @ u, p @ v, color="C0", lw=1, label="end effector")
+    ax.plot((p @ u)[:1], (p @ v)[:1], "o", color="C0", ms=4, label="start")
+    nu, nv = _axis_name(u), _axis_name(v)
+    ax.set_xlabel(f"{nu} [mm]" if len(nu) <= 2 else f"along {nu} [mm]")
+    ax.set_ylabel(f"{nv} [mm]" if len(nv) <= 2 else f"along {nv} [mm]")
+    ax.set_aspect("equal", adjustable="datalim")
+    return basis
+
+
+def _plane_title(basis) -> str:
+    n = _axis_name(basis[2])
+    return f"In the plane of the desired path (normal {n})"
+
+
 def plot_projections(res, fig=None):
-    """The end-effector path against the desired one in the x-y, x-z and y-z planes, and in 3-D [mm].
+    """The end-effector path: in the plane of the desired path, its distance from that plane, and in 3-D [mm].
+
+    The plane is found from the desired path (:func:`path_plane`), so the drawing never
+    collapses to a line whatever the path's orientation.
 
     Parameters
     ----------
     res : Result
         A spatial arm's run (columns of :func:`avsc.sim.spatial_loop.spatial_columns`).
     fig : matplotlib.figure.Figure, optional
-        The figure to draw on: four subplots (2 x 2) are added to it.  A new 8 x 7 in figure
-        when omitted.
+        The figure to draw on: three panels are added to it.  A new 9 x 7 in figure (constrained
+        layout) when omitted.
 
     Returns
     -------
@@ -42,29 +108,161 @@ def plot_projections(res, fig=None):
     if fig is None:
         import matplotlib.pyplot as plt
 
-        fig = plt.figure(figsize=(8, 7))
+        fig = plt.figure(figsize=(9, 7), layout="constrained")
+    gs = fig.add_gridspec(2, 2, height_ratios=(3, 1.3))
+    ax = fig.add_subplot(gs[0, 0])
+    basis = _plane_axes(ax, res)
+    ax.set_title(_plane_title(basis), fontsize=9)
     p = np.column_stack([_col(res, a) for a in "xyz"]) * MM
     pd = np.column_stack([_col(res, f"{a}_d") for a in "xyz"]) * MM
-    for k, (i, j) in enumerate(((0, 1), (0, 2), (1, 2))):
-        ax = fig.add_subplot(2, 2, k + 1)
-        ax.plot(pd[:, i], pd[:, j], "--", color="0.4", lw=1, label="desired")
-        ax.plot(p[:, i], p[:, j], color="C0", lw=1, label="end effector")
-        ax.set_xlabel(f"{'xyz'[i]} [mm]")
-        ax.set_ylabel(f"{'xyz'[j]} [mm]")
-        ax.set_aspect("equal", adjustable="datalim")
-        if k == 0:
-            ax.legend(fontsize=7)
-    ax = fig.add_subplot(2, 2, 4, projection="3d")
-    ax.plot(pd[:, 0], pd[:, 1], pd[:, 2], "--", color="0.4", lw=1)
-    ax.plot(p[:, 0], p[:, 1], p[:, 2], color="C0", lw=1)
-    m = len(res.scenario.obstacles)
-    for j in range(m):
+    ax3 = fig.add_subplot(gs[0, 1], projection="3d")
+    ax3.plot(pd[:, 0], pd[:, 1], pd[:, 2], "--", color="0.4", lw=1)
+    ax3.plot(p[:, 0], p[:, 1], p[:, 2], color="C0", lw=1)
+    extra = []
+    for j in range(len(res.scenario.obstacles)):
         o = np.column_stack([_col(res, f"obs{j + 1}_{a}") for a in "xyz"]) * MM
-        ax.plot(o[:, 0], o[:, 1], o[:, 2], color="C3", lw=1, label=f"sphere {j + 1} centre")
+        extra += ax3.plot(o[:, 0], o[:, 1], o[:, 2], color=f"C{3 + j}", lw=1, label=f"centre of sphere {j + 1}")
+    _axes3d(ax3)
+    ax3.set_title("In 3-D, with the spheres' paths", fontsize=9)
+    h, lab = ax.get_legend_handles_labels()
+    fig.legend(h + extra, lab + [e.get_label() for e in extra], loc="outside upper center", ncol=3 + len(extra),
+               fontsize=8, frameon=False)
+    axn = fig.add_subplot(gs[1, :])
+    t = _col(res, "t")
+    c0 = float(np.nanmean(pd @ basis[2]))
+    axn.plot(t, pd @ basis[2] - c0, "--", color="0.4", lw=1, label="desired")
+    axn.plot(t, p @ basis[2] - c0, color="C0", lw=1, label="end effector")
+    axn.set_xlabel("t [s]")
+    axn.set_ylabel("off the plane [mm]")
+    axn.set_title("Distance from the plane of the desired path", fontsize=9)
+    _legend_outside(axn, fontsize=7)
+    return fig
+
+
+def _axes3d(ax) -> None:
+    """Labels in mm, equal scales, and room for the labels inside the axes' box."""
     ax.set_xlabel("x [mm]")
     ax.set_ylabel("y [mm]")
     ax.set_zlabel("z [mm]")
-    fig.tight_layout()
+    ax.set_aspect("equal")
+    ax.set_box_aspect(None, zoom=0.8)
+    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+        axis.set_major_locator(MaxNLocator(4))
+
+
+def plot_arm(res, kin, ax=None, times=None):
+    """A picture of the arm: its capsules' axes at a few instants, with the spheres and the path [mm].
+
+    Drawn with the arm's kinematics (:func:`avsc.robot.spatial.capsule_points`) at the logged
+    joint angles, so it needs no renderer.
+
+    Parameters
+    ----------
+    res : Result
+        A spatial arm's run (columns of :func:`avsc.sim.spatial_loop.spatial_columns`).
+    kin : SpatialKin
+        The arm's geometry (``load_arm(...).kin``).
+    ax : mpl_toolkits.mplot3d.Axes3D, optional
+        3-D axes to draw on; new ones in a new 7 x 6 in figure when omitted.
+    times : sequence of float, optional
+        The instants [s] (the nearest logged sample is drawn); default the start, the closest
+        approach of any sphere to any link, and the end.
+
+    Returns
+    -------
+    mpl_toolkits.mplot3d.Axes3D
+        The axes drawn on.
+    """
+    from ..robot.spatial import capsule_points, frames
+
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        ax = plt.figure(figsize=(7, 6), layout="constrained").add_subplot(projection="3d")
+    t = _col(res, "t")
+    n, m = res.scenario.robot.n, len(res.scenario.obstacles)
+    near = _closest(res)
+    if times is None:
+        times = [t[0]] + ([t[near[1]]] if near is not None else []) + [t[-1]]
+    rows = sorted({int(np.argmin(np.abs(t - ti))) for ti in times})
+    q = np.column_stack([_col(res, f"q{i + 1}") for i in range(n)])
+    for c, r in enumerate(rows):
+        col = f"C{c % 10}"
+        A, B = capsule_points(kin, q[r])
+        for a, b in zip(A * MM, B * MM):
+            ax.plot(*np.column_stack([a, b]), color=col, lw=3, alpha=0.85, solid_capstyle="round")
+        _, pj, _, _ = frames(kin, q[r])
+        note = " (closest approach)" if near is not None and r == near[1] else ""
+        ax.plot(*(pj * MM).T, "o", color=col, ms=3, label=f"t = {t[r]:.2f} s{note}")
+        for j in range(m):
+            o = np.array([_col(res, f"obs{j + 1}_{a}")[r] for a in "xyz"]) * MM
+            _sphere(ax, o, res.scenario.obstacles[j].radius * MM, col)
+    pd = np.column_stack([_col(res, f"{a}_d") for a in "xyz"]) * MM
+    ax.plot(*pd.T, "--", color="0.3", lw=0.8, label="desired path")
+    _axes3d(ax)
+    ax.set_title("The arm (its capsules' axes)" + (" and the spheres" if m else "") + ", at a few instants", fontsize=9)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0.0, 1.0), frameon=False)
+    return ax
+
+
+def _sphere(ax, centre, radius, color) -> None:
+    u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 13), np.linspace(0, np.pi, 7))
+    ax.plot_wireframe(centre[0] + radius * np.cos(u) * np.sin(v), centre[1] + radius * np.sin(u) * np.sin(v),
+                      centre[2] + radius * np.cos(v), color=color, lw=0.4, alpha=0.6)
+
+
+def _closest(res):
+    """(clearance [m], row) of the smallest finite clearance of any sphere from any link, or None."""
+    n, m = res.scenario.robot.n, len(res.scenario.obstacles)
+    cols = [_col(res, f"clearance{j + 1}_{i + 1}") for j in range(m) for i in range(n)]
+    if not cols:
+        return None
+    c = np.nanmin(np.column_stack(cols), axis=1) if len(cols) > 1 else cols[0]
+    if not np.isfinite(c).any():
+        return None
+    r = int(np.nanargmin(c))
+    return float(c[r]), r
+
+
+def plot_headline(res, fig=None):
+    """The run at a glance: the path in the plane of the desired one, and the smallest clearance against time.
+
+    Parameters
+    ----------
+    res : Result
+        A spatial arm's run (columns of :func:`avsc.sim.spatial_loop.spatial_columns`).
+    fig : matplotlib.figure.Figure, optional
+        The figure to draw on (two panels are added); a new 10 x 4.2 in one when omitted.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure drawn on.
+    """
+    if fig is None:
+        import matplotlib.pyplot as plt
+
+        fig = plt.figure(figsize=(10, 4.2), layout="constrained")
+    a, b = fig.subplots(1, 2, width_ratios=(1, 1.25))
+    basis = _plane_axes(a, res)
+    a.set_title(_plane_title(basis), fontsize=9)
+    a.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
+    t = _col(res, "t")
+    n, m = res.scenario.robot.n, len(res.scenario.obstacles)
+    near = _closest(res)
+    if near is not None:
+        cols = [_col(res, f"clearance{j + 1}_{i + 1}") for j in range(m) for i in range(n)]
+        c = np.nanmin(np.column_stack(cols), axis=1) * MM
+        b.plot(t, c, color="C0", lw=1, label="smallest, any link")
+        b.plot([t[near[1]]], [near[0] * MM], "v", color="k", ms=6, label=f"min {near[0] * MM:.1f} mm at {t[near[1]]:.2f} s")
+        b.axhline(res.scenario.criterion.d0 * MM, color="0.5", ls="--", lw=0.8, label="$d_0$")
+        b.axhline(0.0, color="r", ls=":", lw=1.0, label="contact")
+    else:
+        b.text(0.5, 0.5, "no obstacle", transform=b.transAxes, ha="center")
+    b.set_xlabel("t [s]")
+    b.set_ylabel("clearance [mm]")
+    b.set_title("Clearance of the arm from the spheres", fontsize=9)
+    _legend_outside(b, fontsize=7)
     return fig
 
 
@@ -89,8 +287,10 @@ def plot_errors(res, ax=None):
     ax.plot(t, e * MM, color="C0", lw=1, label="|p - p_d| [mm]")
     ax.plot(t, _col(res, "orientation_error") * MM, color="C1", lw=1, label="|r| [mrad]")
     ax.set_xlabel("t [s]")
+    ax.set_ylabel("error [mm] or [mrad]")
     ax.set_yscale("log")
-    ax.legend(fontsize=7)
+    ax.set_title("Position and orientation errors against the desired pose")
+    _legend_outside(ax, fontsize=7)
     return ax
 
 
@@ -120,7 +320,8 @@ def plot_joints(res, ax=None, q_min=None, q_max=None):
             ax.axhline(q_max[i], color=f"C{i}", ls=":", lw=0.8)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("q [rad]")
-    ax.legend(fontsize=6, ncol=4, loc="upper right")
+    ax.set_title("Joint angles (dotted: their limits)")
+    _legend_outside(ax, fontsize=7)
     return ax
 
 
@@ -151,7 +352,8 @@ def plot_clearance(res, ax=None):
     ax.axhline(res.scenario.criterion.d0 * MM, color="0.5", ls="--", lw=0.8, label="d0")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("clearance [mm]")
-    ax.legend(fontsize=6, ncol=2)
+    ax.set_title("Clearance of every link from every sphere")
+    _legend_outside(ax, fontsize=6, ncol=2 if n * m > 12 else 1)
     return ax
 
 
@@ -176,16 +378,23 @@ def plot_kappa(res, ax=None):
     for g in range(8):
         ax.plot(t, _col(res, f"kappa_hat{g + 1}"), lw=1, label=names[g])
     ax.set_xlabel("t [s]")
-    ax.set_ylabel("kappa_hat")
-    ax.legend(fontsize=6, ncol=4)
+    ax.set_ylabel("kappa_hat [-]")
+    ax.set_title("Adaptive gains kappa_hat (eq. 16)")
+    _legend_outside(ax, fontsize=7)
     return ax
 
 
-def save_spatial_figures(res, folder: Path) -> list[Path]:
+SPATIAL_FIGURES = ("spatial_headline", "spatial_arm", "spatial_path", "spatial_errors", "spatial_joints",
+                   "spatial_clearance", "spatial_kappa_hat")
+"""The stems of a spatial run's figures, in the report's order."""
+
+
+def save_spatial_figures(res, folder: Path, stems=None) -> list[Path]:
     """Write the spatial figures of ``res`` into ``folder``; returns the PNG paths.
 
-    Each figure is written as PNG and SVG: ``spatial_path``, ``spatial_errors``,
-    ``spatial_joints``, ``spatial_clearance`` and ``spatial_kappa_hat``.
+    Each figure of :data:`SPATIAL_FIGURES` is written as PNG and SVG (:func:`plot_headline`,
+    :func:`plot_arm`, :func:`plot_projections`, then the time series), each file complete or
+    absent (:func:`avsc.views.plots.save_figure`).
 
     Parameters
     ----------
@@ -193,6 +402,8 @@ def save_spatial_figures(res, folder: Path) -> list[Path]:
         A spatial arm's run (columns of :func:`avsc.sim.spatial_loop.spatial_columns`).
     folder : Path
         An existing folder (the run folder).
+    stems : sequence of str, optional
+        Only these figures (default: all).
 
     Returns
     -------
@@ -205,6 +416,7 @@ def save_spatial_figures(res, folder: Path) -> list[Path]:
     import matplotlib.pyplot as plt
 
     from ..robot.load import load_arm
+    from .plots import STYLE, save_figure
 
     stride = -(-len(res.data) // PLOT_ROWS)  # ceil: the figures look the same, drawn in a fraction of the time
     if stride > 1:
@@ -212,20 +424,24 @@ def save_spatial_figures(res, folder: Path) -> list[Path]:
     rb = res.scenario.robot
     arm = load_arm(rb.model, joints=rb.joints, end_effector=rb.end_effector, capsules=rb.capsules,
                    capsule_radius=rb.capsule_radius, package_paths=rb.package_paths)
+    series = {"spatial_errors": (plot_errors, {}),
+              "spatial_joints": (plot_joints, {"q_min": arm.q_min, "q_max": arm.q_max}),
+              "spatial_clearance": (plot_clearance, {}), "spatial_kappa_hat": (plot_kappa, {})}
     out = []
-    fig = plt.figure(figsize=(8, 7))
-    plot_projections(res, fig)
-    figs = [("spatial_path", fig)]
-    for stem, fn, kw in (("spatial_errors", plot_errors, {}),
-                         ("spatial_joints", plot_joints, {"q_min": arm.q_min, "q_max": arm.q_max}),
-                         ("spatial_clearance", plot_clearance, {}), ("spatial_kappa_hat", plot_kappa, {})):
-        f, ax = plt.subplots(figsize=(7, 3.5))
-        fn(res, ax=ax, **kw)
-        f.tight_layout()
-        figs.append((stem, f))
-    for stem, f in figs:
-        for ext in ("png", "svg"):
-            f.savefig(Path(folder) / f"{stem}.{ext}", dpi=110)
-        plt.close(f)
-        out.append(Path(folder) / f"{stem}.png")
+    with plt.rc_context({**STYLE, "savefig.dpi": 110}):
+        for stem in SPATIAL_FIGURES:
+            if stems is not None and stem not in stems:
+                continue
+            if stem == "spatial_headline":
+                f = plot_headline(res, plt.figure(figsize=(10, 4.2), layout="constrained"))
+            elif stem == "spatial_arm":
+                f = plot_arm(res, arm.kin, plt.figure(figsize=(7, 6), layout="constrained").add_subplot(
+                    projection="3d")).figure
+            elif stem == "spatial_path":
+                f = plot_projections(res, plt.figure(figsize=(9, 7), layout="constrained"))
+            else:
+                fn, kw = series[stem]
+                f, ax = plt.subplots(figsize=(8, 3.5), layout="constrained")
+                fn(res, ax=ax, **kw)
+            out.append(save_figure(f, folder, stem)[0])
     return out
