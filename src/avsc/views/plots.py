@@ -243,13 +243,13 @@ def plot_clearance(res: Result, ax: Optional[Axes] = None) -> list:
         ax.set_title("Obstacle clearance")
         return arts
     clear = {j: 1e3 * res.clearance(j) for j in range(m)}
-    grey_label = "unconstrained pairs"
+    grey = []
     for j in range(m):
         for i in range(res.n):
             if (j, i) in pairs:
                 continue
-            arts += ax.plot(res.t[k], clear[j][k, i], lw=0.6, color="0.7", label=grey_label, zorder=1)
-            grey_label = None
+            grey += ax.plot(res.t[k], clear[j][k, i], lw=0.6, color="0.7", zorder=1)
+    arts += grey
     best = (np.inf, 0.0, "")
     for c, (j, i) in enumerate(pairs):
         lbl = f"link {i + 1}" + (f", obstacle {j + 1}" if m > 1 else "")
@@ -269,6 +269,10 @@ def plot_clearance(res: Result, ax: Optional[Axes] = None) -> list:
         top = max(3.0 * d0_mm, 1.5 * best[0])
         bottom = min(-0.25 * d0_mm, best[0] - 0.15 * (top - best[0]))
         ax.set_ylim(bottom, top)
+    lo, hi = ax.get_ylim()
+    shown = [ln for ln in grey if np.any((ln.get_ydata() >= lo) & (ln.get_ydata() <= hi))]
+    if shown:  # a legend entry only for what can be seen
+        shown[0].set_label("unconstrained pairs")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("clearance [mm]")
     ax.legend(loc="upper right", ncol=3, fontsize=8)

@@ -115,9 +115,9 @@ def plot_y_time(runs: Runs, ax: Optional[Axes] = None) -> list:
 
 
 def plot_clearance_link(runs: Runs, ax: Optional[Axes] = None, *, link: int = 1) -> list:
-    """Clearance between the obstacles and link ``link`` (1-based) for every law (the paper's Fig. 13).
+    """Clearance [mm] between the obstacles and link ``link`` (1-based) for every law (the paper's Fig. 13).
 
-    With several obstacles the nearest one is shown at every sample.  Negative
+    Drawn in millimetres, as every other clearance figure.  With several obstacles the nearest one is shown at every sample.  Negative
     values are collisions; the red dotted line is contact.
 
     Parameters
@@ -136,14 +136,14 @@ def plot_clearance_link(runs: Runs, ax: Optional[Axes] = None, *, link: int = 1)
         m = len(res.scenario.obstacles)
         if m == 0 or len(res.t) == 0:
             continue
-        c = np.min(np.stack([res.clearance(j)[:, link - 1] for j in range(m)]), axis=0)
+        c = 1e3 * np.min(np.stack([res.clearance(j)[:, link - 1] for j in range(m)]), axis=0)
         arts += ax.plot(res.t, c, lw=1.0, label=_label(label, res), **_style(k))
         shown.append((label, res))
         curves.append(c)
     _focus(ax, shown, curves, floor=0.0)
     arts.append(ax.axhline(0.0, color="r", lw=0.8, ls=":"))
     ax.set_xlabel("t [s]")
-    ax.set_ylabel(f"clearance of link {link} [m]")
+    ax.set_ylabel(f"clearance of link {link} [mm]")
     ax.set_title(f"Distance between the obstacle and link {link}")
     _legend(ax)
     return arts
