@@ -29,7 +29,7 @@ def test_each_plot_draws_on_new_axes_when_none_is_given(res):
         assert isinstance(ax, matplotlib.axes.Axes) and ax.lines
         plt.close(ax.figure)
     fig = sp.plot_projections(res)
-    assert len(fig.axes) == 4
+    assert len(fig.axes) == 3  # in the plane, in 3-D, off the plane
     plt.close(fig)
 
 
@@ -45,3 +45,23 @@ def test_the_curves_are_the_run_s_columns_in_mm(res):
     for g in range(8):
         np.testing.assert_array_equal(ax.lines[g].get_ydata(), _col(res, f"kappa_hat{g + 1}"))
     plt.close(fig)
+
+
+def test_the_path_plane_is_found_whatever_its_orientation():
+    """A circle in a plane tilted about two axes: the basis spans that plane, its normal is the plane's."""
+    th = np.linspace(0, 2 * np.pi, 200)
+    c, s_ = np.cos(0.4), np.sin(0.4)
+    rot = np.array([[1, 0, 0], [0, c, -s_], [0, s_, c]]) @ np.array([[c, 0, s_], [0, 1, 0], [-s_, 0, c]])
+    ellipse = np.column_stack([0.05 * np.cos(th), 0.02 * np.sin(th), np.zeros_like(th)])
+    pts = ellipse @ rot.T + [0.3, -0.1, 0.6]
+    b = sp.path_plane(pts)
+    np.testing.assert_allclose(b @ b.T, np.eye(3), atol=1e-12)
+    np.testing.assert_allclose(abs(b[2] @ rot[:, 2]), 1.0, atol=1e-9)  # the normal
+    np.testing.assert_allclose(abs(b[0] @ rot[:, 0]), 1.0, atol=1e-9)  # the long axis first
+    assert np.linalg.det(b) > 0
+    # the y-z eight of the panda: in its own plane the drawing has both widths, not a line
+    eight = np.column_stack([np.full_like(th, 0.3), 0.05 * np.sin(th), 0.025 * np.sin(2 * th)])
+    b = sp.path_plane(eight)
+    np.testing.assert_allclose(b[:2] @ [1.0, 0, 0], 0.0, atol=1e-12)
+    uv = eight @ b[:2].T
+    np.testing.assert_allclose(np.ptp(uv, axis=0), [0.1, 0.05], rtol=1e-3)
