@@ -21,7 +21,8 @@ not yet (0.32 mm over the second half of the 20 s run).
 import matplotlib.pyplot as plt
 
 import avsc
-from avsc.views.spatial_plots import plot_clearance, plot_errors, plot_projections
+from avsc.robot.load import load_arm
+from avsc.views.spatial_plots import plot_arm, plot_clearance, plot_errors, plot_projections
 
 scenario = avsc.load_scenario("panda", ["simulation.duration=5"])
 result = avsc.simulate(scenario)
@@ -39,11 +40,21 @@ print(f"peak torque: {metrics['peak_torque']:.2f} N m")
 # %%
 # The path
 # --------
-# The flange against the desired eight in the three projections and in 3-D (red: the
-# sphere's centre). The eight lies in the y-z plane, so the x-y and x-z views are edge-on.
+# The flange against the desired eight, drawn in the plane of the eight (found from the
+# desired path: here the y-z plane, seen upright), its distance from that plane, and in 3-D
+# with the path of the sphere's centre.
 
-fig = plt.figure(figsize=(8, 7))
+fig = plt.figure(figsize=(9, 7), layout="constrained")
 plot_projections(result, fig)
+
+# %%
+# The arm
+# -------
+# The arm from the side, the front and the top at the start, at its closest approach to the
+# sphere and at the end, drawn from its kinematics at the logged joint angles.
+
+fig = plt.figure(figsize=(12, 4.6), layout="constrained")
+plot_arm(result, load_arm("panda").kin, fig)
 
 # %%
 # Clearance and errors
@@ -51,8 +62,7 @@ plot_projections(result, fig)
 # The clearance of every link from the sphere (the dashed line is d0, where the barrier
 # starts to push) and the position and orientation errors against the desired pose.
 
-fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True, layout="constrained")
 plot_clearance(result, ax=ax1)
 plot_errors(result, ax=ax2)
 ax2.set_ylim(1e-3, None)  # the orientation error starts at exactly 0
-fig.tight_layout()

@@ -22,6 +22,16 @@ TOLERANCE_PX = 0.5
 """A text may reach this far past the figure's edge [px] (antialiasing)."""
 
 
+OVERLAP_PX2 = 4.0
+"""Two texts may share this much area [px^2] (touching extents)."""
+
+
+def _overlap_area(a, b) -> float:
+    w = min(a.x1, b.x1) - max(a.x0, b.x0)
+    h = min(a.y1, b.y1) - max(a.y0, b.y0)
+    return w * h if w > 0 and h > 0 else 0.0
+
+
 def _parents(fig: Figure) -> dict[int, object]:
     """``id(child): parent`` of every artist below ``fig``."""
     out: dict[int, object] = {}
@@ -73,6 +83,7 @@ def layout_problems(fig: Figure, *, legends: bool = True) -> list[str]:
 
     * a visible, non-empty text (titles, labels, tick labels, legend entries, annotations, cell
       values) whose window extent leaves the figure's bbox;
+    * two such texts, tick labels aside, that overlap (a legend over a title);
     * two drawn tick labels of one axis (major and minor together) that overlap;
     * with ``legends``, a legend drawn inside its axes over a point of one of its curves.
 
@@ -103,12 +114,18 @@ def layout_problems(fig: Figure, *, legends: bool = True) -> list[str]:
     problems = []
     drawn = {id(t) for labs in ticks_drawn.values() for t in labs}
     parents = _parents(fig)
+    placed = []  # (text, extent) of the texts that are not tick labels
     for t in fig.findobj(Text):
         if not t.get_text().strip() or not _shown(t, parents):
             continue
         if id(t) in all_tick_labels and id(t) not in drawn:
             continue
         e = t.get_window_extent(renderer)
+        if id(t) not in all_tick_labels:
+            for u, f in placed:
+                if _overlap_area(e, f) > OVERLAP_PX2:
+                    problems.append(f"texts {_name(t)} and {_name(u)} overlap")
+            placed.append((t, e))
         if (e.x0 < box.x0 - TOLERANCE_PX or e.y0 < box.y0 - TOLERANCE_PX
                 or e.x1 > box.x1 + TOLERANCE_PX or e.y1 > box.y1 + TOLERANCE_PX):
             problems.append(f"text {_name(t)} is clipped: its extent {np.round(e.extents, 1).tolist()} "

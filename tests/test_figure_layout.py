@@ -58,6 +58,15 @@ def test_the_checker_finds_overlapping_tick_labels():
     plt.close(fig)
 
 
+def test_the_checker_finds_a_legend_over_a_title():
+    fig, ax = plt.subplots(figsize=(5, 3), layout="constrained")
+    ax.plot([0, 1], [0, 1], label="a curve")
+    fig.suptitle("The title of the figure")
+    fig.legend(loc="outside upper center")
+    assert any("overlap" in p and "The title of the figure" in p for p in layout_problems(fig))
+    plt.close(fig)
+
+
 def test_the_checker_finds_a_legend_over_a_curve_and_an_entry_for_nothing():
     fig, ax = plt.subplots(figsize=(4, 3))
     t = np.linspace(0, 1, 200)

@@ -57,11 +57,12 @@ def test_the_path_plane_is_found_whatever_its_orientation():
     b = sp.path_plane(pts)
     np.testing.assert_allclose(b @ b.T, np.eye(3), atol=1e-12)
     np.testing.assert_allclose(abs(b[2] @ rot[:, 2]), 1.0, atol=1e-9)  # the normal
-    np.testing.assert_allclose(abs(b[0] @ rot[:, 0]), 1.0, atol=1e-9)  # the long axis first
+    np.testing.assert_allclose(b[:2] @ rot[:, 2], 0.0, atol=1e-9)  # u and v in the plane
+    z_in_plane = np.array([0, 0, 1.0]) - rot[2, 2] * rot[:, 2]
+    np.testing.assert_allclose(b[1], z_in_plane / np.linalg.norm(z_in_plane), atol=1e-9)  # upright
     assert np.linalg.det(b) > 0
     # the y-z eight of the panda: in its own plane the drawing has both widths, not a line
     eight = np.column_stack([np.full_like(th, 0.3), 0.05 * np.sin(th), 0.025 * np.sin(2 * th)])
-    b = sp.path_plane(eight)
-    np.testing.assert_allclose(b[:2] @ [1.0, 0, 0], 0.0, atol=1e-12)
-    uv = eight @ b[:2].T
-    np.testing.assert_allclose(np.ptp(uv, axis=0), [0.1, 0.05], rtol=1e-3)
+    np.testing.assert_allclose(sp.path_plane(eight), [[0, 1, 0], [0, 0, 1], [1, 0, 0]], atol=1e-12)
+    # half of it (an unfinished run) lies in the same plane, drawn the same way
+    np.testing.assert_allclose(sp.path_plane(eight[:100]), [[0, 1, 0], [0, 0, 1], [1, 0, 0]], atol=1e-12)

@@ -34,9 +34,11 @@ def _legend_outside(ax, **kw) -> None:
 def path_plane(points: np.ndarray) -> np.ndarray:
     """An orthonormal basis whose first two rows span the plane of ``points`` (the third: its normal).
 
-    The plane is the least-squares one (principal directions of the centred points), so any
-    orientation of the path works.  Each direction points along its largest world component,
-    and the basis is right-handed.
+    The plane is the least-squares one (the normal is the direction of least spread of the
+    centred points), so any orientation of the path works.  In the plane, ``v`` is the world's
+    z projected onto it (its y for a horizontal plane) and ``u = v x normal``, pointing along
+    its largest world component: a vertical plane is seen upright, and a path in the y-z plane
+    is drawn with y to the right and z up.
 
     Parameters
     ----------
@@ -46,14 +48,21 @@ def path_plane(points: np.ndarray) -> np.ndarray:
     Returns
     -------
     (3, 3) ndarray
-        Rows ``u``, ``v`` (in the plane, ``u`` the direction of greatest spread) and ``u x v``.
+        Rows ``u``, ``v`` and ``u x v`` (the normal), right-handed.
     """
     pts = np.asarray(points, float)
     pts = pts[np.all(np.isfinite(pts), axis=1)]
     if len(pts) < 3:
         return np.eye(3)
-    _, _, vt = np.linalg.svd(pts - pts.mean(axis=0), full_matrices=False)
-    u, v = (e * (1.0 if e[np.argmax(np.abs(e))] > 0 else -1.0) for e in vt[:2])
+    normal = np.linalg.svd(pts - pts.mean(axis=0), full_matrices=False)[2][-1]
+    up = np.array([0.0, 0.0, 1.0]) - normal[2] * normal
+    if np.linalg.norm(up) < 0.5:  # a nearly horizontal plane: y is "up" in the drawing
+        up = np.array([0.0, 1.0, 0.0]) - normal[1] * normal
+    v = up / np.linalg.norm(up)
+    u = np.cross(v, normal)
+    u /= np.linalg.norm(u)
+    if u[np.argmax(np.abs(u))] < 0:
+        u = -u
     return np.array([u, v, np.cross(u, v)])
 
 
@@ -150,11 +159,16 @@ def _axes3d(ax) -> None:
         axis.set_major_locator(MaxNLocator(4))
 
 
-def plot_arm(res, kin, ax=None, times=None):
-    """A picture of the arm: its capsules' axes at a few instants, with the spheres and the path [mm].
+VIEWS = (("side (x-z)", 0, 2), ("front (y-z)", 1, 2), ("top (x-y)", 0, 1))
+"""The three orthographic views of :func:`plot_arm`: title and the world axes drawn across and up."""
 
-    Drawn with the arm's kinematics (:func:`avsc.robot.spatial.capsule_points`) at the logged
-    joint angles, so it needs no renderer.
+
+def plot_arm(res, kin, fig=None, times=None):
+    """A picture of the arm from the side, the front and the top, at a few instants [mm].
+
+    The capsules' axes (thick lines) and joints (dots) are placed with the arm's kinematics
+    (:func:`avsc.robot.spatial.capsule_points`) at the logged joint angles, so no renderer is
+    needed; each sphere is drawn at its true radius, in the colour of its instant.
 
     Parameters
     ----------
@@ -162,23 +176,25 @@ def plot_arm(res, kin, ax=None, times=None):
         A spatial arm's run (columns of :func:`avsc.sim.spatial_loop.spatial_columns`).
     kin : SpatialKin
         The arm's geometry (``load_arm(...).kin``).
-    ax : mpl_toolkits.mplot3d.Axes3D, optional
-        3-D axes to draw on; new ones in a new 7 x 6 in figure when omitted.
+    fig : matplotlib.figure.Figure, optional
+        The figure to draw on (three panels are added); a new 12 x 4.6 in one when omitted.
     times : sequence of float, optional
         The instants [s] (the nearest logged sample is drawn); default the start, the closest
         approach of any sphere to any link, and the end.
 
     Returns
     -------
-    mpl_toolkits.mplot3d.Axes3D
-        The axes drawn on.
+    matplotlib.figure.Figure
+        The figure drawn on.
     """
+    from matplotlib.patches import Circle
+
     from ..robot.spatial import capsule_points, frames
 
-    if ax is None:
+    if fig is None:
         import matplotlib.pyplot as plt
 
-        ax = plt.figure(figsize=(7, 6), layout="constrained").add_subplot(projection="3d")
+        fig = plt.figure(figsize=(12, 4.6), layout="constrained")
     t = _col(res, "t")
     n, m = res.scenario.robot.n, len(res.scenario.obstacles)
     near = _closest(res)
@@ -186,29 +202,29 @@ def plot_arm(res, kin, ax=None, times=None):
         times = [t[0]] + ([t[near[1]]] if near is not None else []) + [t[-1]]
     rows = sorted({int(np.argmin(np.abs(t - ti))) for ti in times})
     q = np.column_stack([_col(res, f"q{i + 1}") for i in range(n)])
-    for c, r in enumerate(rows):
-        col = f"C{c % 10}"
-        A, B = capsule_points(kin, q[r])
-        for a, b in zip(A * MM, B * MM):
-            ax.plot(*np.column_stack([a, b]), color=col, lw=3, alpha=0.85, solid_capstyle="round")
-        _, pj, _, _ = frames(kin, q[r])
-        note = " (closest approach)" if near is not None and r == near[1] else ""
-        ax.plot(*(pj * MM).T, "o", color=col, ms=3, label=f"t = {t[r]:.2f} s{note}")
-        for j in range(m):
-            o = np.array([_col(res, f"obs{j + 1}_{a}")[r] for a in "xyz"]) * MM
-            _sphere(ax, o, res.scenario.obstacles[j].radius * MM, col)
     pd = np.column_stack([_col(res, f"{a}_d") for a in "xyz"]) * MM
-    ax.plot(*pd.T, "--", color="0.3", lw=0.8, label="desired path")
-    _axes3d(ax)
-    ax.set_title("The arm (its capsules' axes)" + (" and the spheres" if m else "") + ", at a few instants", fontsize=9)
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0.0, 1.0), frameon=False)
-    return ax
-
-
-def _sphere(ax, centre, radius, color) -> None:
-    u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 13), np.linspace(0, np.pi, 7))
-    ax.plot_wireframe(centre[0] + radius * np.cos(u) * np.sin(v), centre[1] + radius * np.sin(u) * np.sin(v),
-                      centre[2] + radius * np.cos(v), color=color, lw=0.4, alpha=0.6)
+    axes = fig.subplots(1, len(VIEWS))
+    for ax, (title, a, b) in zip(axes, VIEWS):
+        for c, r in enumerate(rows):
+            col = f"C{c % 10}"
+            A, B = capsule_points(kin, q[r])
+            for pa, pb in zip(A * MM, B * MM):
+                ax.plot([pa[a], pb[a]], [pa[b], pb[b]], color=col, lw=3.5, alpha=0.8, solid_capstyle="round")
+            pj = frames(kin, q[r])[1] * MM
+            note = " (closest approach)" if near is not None and r == near[1] else ""
+            ax.plot(pj[:, a], pj[:, b], "o", color=col, ms=3, label=f"t = {t[r]:.2f} s{note}")
+            for j in range(m):
+                o = np.array([_col(res, f"obs{j + 1}_{k}")[r] for k in "xyz"]) * MM
+                ax.add_patch(Circle((o[a], o[b]), res.scenario.obstacles[j].radius * MM, fill=False, color=col, lw=1))
+        ax.plot(pd[:, a], pd[:, b], "--", color="0.3", lw=0.8, label="desired path")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel(f"{'xyz'[a]} [mm]")
+        ax.set_ylabel(f"{'xyz'[b]} [mm]")
+        ax.set_title(title, fontsize=9)
+    h, lab = axes[0].get_legend_handles_labels()
+    fig.legend(h, lab, loc="outside lower center", ncol=len(lab), fontsize=8, frameon=False)
+    fig.suptitle("The arm (its capsules' axes)" + (" and the spheres (circles)" if m else ""), fontsize=10)
+    return fig
 
 
 def _closest(res):
@@ -347,7 +363,7 @@ def plot_clearance(res, ax=None):
         for i in range(n):
             c = _col(res, f"clearance{j + 1}_{i + 1}")
             if np.all(np.isfinite(c)):
-                ax.plot(t, c * MM, lw=1, label=f"sphere {j + 1}, link {i + 1}")
+                ax.plot(t, c * MM, lw=1, label=f"sphere {j + 1}, link {i + 1}" if m > 1 else f"link {i + 1}")
     ax.axhline(0.0, color="k", lw=0.8)
     ax.axhline(res.scenario.criterion.d0 * MM, color="0.5", ls="--", lw=0.8, label="d0")
     ax.set_xlabel("t [s]")
@@ -435,8 +451,7 @@ def save_spatial_figures(res, folder: Path, stems=None) -> list[Path]:
             if stem == "spatial_headline":
                 f = plot_headline(res, plt.figure(figsize=(10, 4.2), layout="constrained"))
             elif stem == "spatial_arm":
-                f = plot_arm(res, arm.kin, plt.figure(figsize=(7, 6), layout="constrained").add_subplot(
-                    projection="3d")).figure
+                f = plot_arm(res, arm.kin, plt.figure(figsize=(12, 4.6), layout="constrained"))
             elif stem == "spatial_path":
                 f = plot_projections(res, plt.figure(figsize=(9, 7), layout="constrained"))
             else:
