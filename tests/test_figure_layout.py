@@ -167,6 +167,17 @@ def test_tune_figures_take_the_result_and_their_labels_fit(tmp_path, monkeypatch
         plt.close(fig)
 
 
+def test_robust_plants_figure_fits():
+    from avsc.views.plots import STYLE
+
+    with plt.rc_context(STYLE):
+        fig, ax = plt.subplots(figsize=(6.4, 4))  # as tune_report.write_figures saves it
+        tune_plot.plot_plants([3.0, 5.0, 40.0, 2.0, 8.0, 3.0, 4.0, 6.0], [1.0, 1.5, 2.0, 1.2, 1.1, 0.9, 1.4, 1.3], ax=ax)
+        fig.tight_layout()
+        assert layout_problems(fig, legends=False) == []
+        plt.close(fig)
+
+
 def test_a_tune_folder_reads_back_into_what_the_plots_take(tmp_path):
     res = _synthetic_tune(SPACE)
     with open(tmp_path / "trials.csv", "w", newline="", encoding="utf-8") as fh:
@@ -269,7 +280,7 @@ def test_a_planar_run_folder_and_its_soak_figure(tmp_path, monkeypatch):
 
 
 @pytest.mark.slow
-def test_planar_clearance_lists_only_what_it_draws(tmp_path):
+def test_planar_clearance_lists_only_what_it_draws_and_compare_draws_mm(tmp_path):
     from avsc import load_scenario, simulate
     from avsc.views.plots import STYLE, plot_clearance
 
@@ -279,6 +290,14 @@ def test_planar_clearance_lists_only_what_it_draws(tmp_path):
         plot_clearance(res, ax=ax)
         fig.tight_layout()
         assert legend_entries_without_artist(fig) == []
+        plt.close(fig)
+        # the comparison's Fig. 13 in mm too, as every other clearance figure
+        from avsc.views.plots_compare import plot_clearance_link
+
+        fig, ax = plt.subplots()
+        plot_clearance_link([("avs", res)], ax=ax)
+        assert ax.get_ylabel().endswith("[mm]")
+        np.testing.assert_array_equal(ax.lines[0].get_ydata(), 1e3 * res.clearance(0)[:, 0])
         plt.close(fig)
 
 
