@@ -1,5 +1,6 @@
 """Checks that a matplotlib figure reads as saved: no text cut by the figure's edge, no tick
-labels on top of each other, no legend over the curves.
+labels (or other texts) on top of each other, no legend over the curves, no legend entry for
+nothing.
 
 :func:`layout_problems` lists what is wrong with one figure (empty: nothing);
 :func:`checking_saved_figures` applies it to every figure saved while it is active, so that
