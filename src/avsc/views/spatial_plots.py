@@ -283,7 +283,8 @@ def plot_headline(res, fig=None):
 
 
 def plot_errors(res, ax=None):
-    """Position error [mm] and orientation error [mrad] against time.
+    """Position error [mm] and orientation error [mrad] against time, on a log scale of at most
+    four decades below the largest value.
 
     Parameters
     ----------
@@ -305,6 +306,10 @@ def plot_errors(res, ax=None):
     ax.set_xlabel("t [s]")
     ax.set_ylabel("error [mm] or [mrad]")
     ax.set_yscale("log")
+    v = np.concatenate([ln.get_ydata() for ln in ax.lines])
+    v = v[np.isfinite(v) & (v > 0)]
+    if v.size and v.min() < 1e-4 * v.max():  # the orientation error starts at exactly 0: four decades are enough
+        ax.set_ylim(1e-4 * v.max(), None)
     ax.set_title("Position and orientation errors against the desired pose")
     _legend_outside(ax, fontsize=7)
     return ax
