@@ -29,7 +29,7 @@ def test_each_plot_draws_on_new_axes_when_none_is_given(res):
         assert isinstance(ax, matplotlib.axes.Axes) and ax.lines
         plt.close(ax.figure)
     fig = sp.plot_projections(res)
-    assert len(fig.axes) == 4
+    assert len(fig.axes) == 3  # in the plane, in 3-D, off the plane
     plt.close(fig)
 
 
@@ -45,3 +45,24 @@ def test_the_curves_are_the_run_s_columns_in_mm(res):
     for g in range(8):
         np.testing.assert_array_equal(ax.lines[g].get_ydata(), _col(res, f"kappa_hat{g + 1}"))
     plt.close(fig)
+
+
+def test_the_path_plane_is_found_whatever_its_orientation():
+    """A circle in a plane tilted about two axes: the basis spans that plane, its normal is the plane's."""
+    th = np.linspace(0, 2 * np.pi, 200)
+    c, s_ = np.cos(0.4), np.sin(0.4)
+    rot = np.array([[1, 0, 0], [0, c, -s_], [0, s_, c]]) @ np.array([[c, 0, s_], [0, 1, 0], [-s_, 0, c]])
+    ellipse = np.column_stack([0.05 * np.cos(th), 0.02 * np.sin(th), np.zeros_like(th)])
+    pts = ellipse @ rot.T + [0.3, -0.1, 0.6]
+    b = sp.path_plane(pts)
+    np.testing.assert_allclose(b @ b.T, np.eye(3), atol=1e-12)
+    np.testing.assert_allclose(abs(b[2] @ rot[:, 2]), 1.0, atol=1e-9)  # the normal
+    np.testing.assert_allclose(b[:2] @ rot[:, 2], 0.0, atol=1e-9)  # u and v in the plane
+    z_in_plane = np.array([0, 0, 1.0]) - rot[2, 2] * rot[:, 2]
+    np.testing.assert_allclose(b[1], z_in_plane / np.linalg.norm(z_in_plane), atol=1e-9)  # upright
+    assert np.linalg.det(b) > 0
+    # the y-z eight of the panda: in its own plane the drawing has both widths, not a line
+    eight = np.column_stack([np.full_like(th, 0.3), 0.05 * np.sin(th), 0.025 * np.sin(2 * th)])
+    np.testing.assert_allclose(sp.path_plane(eight), [[0, 1, 0], [0, 0, 1], [1, 0, 0]], atol=1e-12)
+    # half of it (an unfinished run) lies in the same plane, drawn the same way
+    np.testing.assert_allclose(sp.path_plane(eight[:100]), [[0, 1, 0], [0, 0, 1], [1, 0, 0]], atol=1e-12)
