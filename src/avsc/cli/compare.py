@@ -7,6 +7,7 @@ from pathlib import Path
 from ..scenario import load_scenario
 from .folders import output_folder
 from .main import EXIT_OK, _fmt_mm, compile_notice, executor_for, run_scenario_to_folder
+from .options import check_workers, overrides
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
@@ -27,17 +28,20 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from ..results.result import atomic_folder, check_replaceable
 
     names = check_controller_names(args.controllers.split(",")) if args.controllers else list(CONTROLLERS)
-    sc = load_scenario(args.scenario, args.set)
+    check_workers(args.workers)
+    fixed = overrides(args)
+    sc = load_scenario(args.scenario, fixed)
     if sc.robot.spatial and not args.controllers:  # the laws the spatial loop runs so far
         from ..scenario.spatial import SPATIAL_LAWS
 
         names = [nm for nm in names if nm in SPATIAL_LAWS]
     variants = controller_variants(sc, names)
-    out = output_folder(args.out, args.scenario, "-compare", quiet=args.quiet)
+    out = output_folder(args.out, args.scenario, "-compare", name=sc.name, quiet=args.quiet)
     check_replaceable(out)  # before any simulation
     command = "avsc compare " + " ".join(
         [args.scenario]
         + ([f"--controllers {args.controllers}"] if args.controllers else [])
+        + ([f"--duration {args.duration:g}"] if args.duration is not None else [])
         + [f"--set {x}" for x in args.set]
     )
     from ..studies.batch import default_workers, simulate_many
@@ -60,7 +64,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
         compile_notice(variants[0], args.quiet)
         # the laws run as one batch (the pool or --cluster); their run folders are written here
-        outcomes = simulate_many(variants, keep=True, workers=min(default_workers(), len(variants)),
+        outcomes = simulate_many(variants, keep=True, workers=min(args.workers or default_workers(), len(variants)),
                                  on_outcome=finished, executor=ex)
         metrics: dict[str, dict] = {}
         runs = []

@@ -29,18 +29,19 @@ def cmd_robot(args: argparse.Namespace) -> int:
     from ..scenario import load_scenario
     from .folders import output_folder
     from .main import EXIT_DIVERGED, EXIT_OK, CliError
+    from .options import overrides
 
     try:
         host, port = parse_address(args.listen)
     except ValueError as exc:
         raise CliError(f"--listen {exc}") from None
-    sc = load_scenario(args.scenario, args.set)
-    out = output_folder(args.out, args.scenario, "-robot", quiet=args.quiet)
+    sc = load_scenario(args.scenario, overrides(args))
+    out = output_folder(args.out, args.scenario, "-robot", name=sc.name, quiet=args.quiet)
     try:
         rep = run_robot(sc, host, port, token_file=args.token_file, out=out, allow_remote=args.allow_remote,
                         watchdog=args.watchdog, hold=args.hold, hold_filter=args.hold_filter_ms * 1e-3,
                         connect_timeout=args.connect_timeout,
-                        realtime=args.realtime, figures=not (args.no_figures or args.no_report),
+                        realtime=args.realtime, figures=not args.no_figures,
                         report=not args.no_report, quiet=args.quiet)
     except DeployError as exc:
         raise CliError(str(exc)) from None
@@ -69,15 +70,16 @@ def cmd_drive(args: argparse.Namespace) -> int:
     from ..scenario import load_scenario
     from .folders import output_folder
     from .main import EXIT_DIVERGED, EXIT_OK, CliError
+    from .options import overrides
 
     try:
         host, port = parse_address(args.robot, scheme="udp")
-        sc = load_scenario(args.scenario, args.set)
-        out = output_folder(args.out, args.scenario, "-drive", quiet=args.quiet)
+        sc = load_scenario(args.scenario, overrides(args))
+        out = output_folder(args.out, args.scenario, "-drive", name=sc.name, quiet=args.quiet)
         rep = run_drive(sc, host, port, token_file=args.token_file, out=out, drop_rate=args.inject_drop,
                         delay_rate=args.inject_delay, delay=args.inject_delay_ms * 1e-3, seed=args.inject_seed,
                         stalls=[_stall(v) for v in args.inject_stall],
-                        realtime=args.realtime, figures=not (args.no_figures or args.no_report),
+                        realtime=args.realtime, figures=not args.no_figures,
                         report=not args.no_report, quiet=args.quiet)
     except ValueError as exc:
         raise CliError(str(exc)) from None
@@ -97,12 +99,12 @@ def _stall(text: str) -> tuple[float, float]:
 
 
 def _common(p) -> None:
-    from .main import SET_HELP
+    from .options import add_duration, add_outputs, add_quiet, add_set
 
-    p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help=SET_HELP)
-    p.add_argument("--no-figures", action="store_true", help="skip the figures")
-    p.add_argument("--no-report", action="store_true", help="skip report.html and the figures")
-    p.add_argument("-q", "--quiet", action="store_true", help="no summary")
+    add_set(p)
+    add_duration(p)
+    add_outputs(p)
+    add_quiet(p)
     p.add_argument("--realtime", type=int, nargs="?", const=50, metavar="PRIORITY",
                    help="run under SCHED_FIFO at PRIORITY (default 50) if permitted (root or CAP_SYS_NICE)")
 
@@ -117,7 +119,9 @@ def add_deploy_parsers(sub) -> None:
         sets ``func`` to :func:`cmd_robot` or :func:`cmd_drive`.
     """
     rb = sub.add_parser("robot", help="run the scenario's plant in real time, driven by torques over UDP")
-    rb.add_argument("scenario", help="built-in name or path to a TOML file")
+    from .options import add_out, add_scenario
+
+    add_scenario(rb)
     rb.add_argument("--listen", default="127.0.0.1:47017", metavar="HOST:PORT",
                     help="UDP address to serve (default 127.0.0.1:47017; loopback only unless --allow-remote)")
     rb.add_argument("--allow-remote", action="store_true",
@@ -132,14 +136,14 @@ def add_deploy_parsers(sub) -> None:
                     help="time constant of the --hold filtered low-pass filter [ms] (default 10)")
     rb.add_argument("--connect-timeout", type=float, default=120.0, metavar="S",
                     help="wait at most S seconds for a controller to open the session (default 120)")
-    rb.add_argument("--out", help="run folder to write (default: runs/NAME-robot, numbered if taken)")
+    add_out(rb, "-robot")
     _common(rb)
     rb.set_defaults(func=cmd_robot)
     dr = sub.add_parser("drive", help="run avsc.Controller against an `avsc robot`, over UDP")
-    dr.add_argument("scenario", help="built-in name or path to a TOML file (the controller's side of it)")
+    add_scenario(dr, "the controller's side of it")
     dr.add_argument("--robot", required=True, metavar="udp://HOST:PORT", help="the robot's address")
     dr.add_argument("--token-file", required=True, metavar="PATH", help="the session token written by `avsc robot`")
-    dr.add_argument("--out", help="run folder to write (default: runs/NAME-drive, numbered if taken)")
+    add_out(dr, "-drive")
     dr.add_argument("--inject-drop", type=float, default=0.0, metavar="P",
                     help="fault injection: withhold a torque packet with probability P")
     dr.add_argument("--inject-delay", type=float, default=0.0, metavar="P",

@@ -2,7 +2,7 @@
 
 Writes ``envelope.csv``, ``envelope_map.png``/``.svg``, ``envelope.md`` (a report
 section) and the base ``scenario.toml`` into one folder (default
-``runs/envelope-NAME``), atomically.
+``runs/NAME-envelope``, numbered if taken, as :mod:`avsc.cli.folders` says), atomically.
 """
 from __future__ import annotations
 
@@ -40,6 +40,7 @@ def cmd_envelope(args: argparse.Namespace) -> int:
     """
     from .folders import output_folder
     from .main import EXIT_OK, CliError, executor_for
+    from .options import check_duration, check_workers
     from ..studies.envelope import EnvelopeSpec, report_section, run_envelope, write_csv
     from ..results.result import atomic_folder, check_replaceable
     from ..scenario import load_scenario
@@ -52,6 +53,7 @@ def cmd_envelope(args: argparse.Namespace) -> int:
             kw["offsets"] = _numbers(args.offsets, "--offsets")
         if args.links:
             kw["links"] = tuple(int(v) for v in _numbers(args.links, "--links"))
+        check_duration(args.duration)
         for key in ("depth", "amplitude", "duration", "radius"):
             if getattr(args, key) is not None:
                 kw[key] = getattr(args, key)
@@ -60,10 +62,9 @@ def cmd_envelope(args: argparse.Namespace) -> int:
         spec = EnvelopeSpec(**kw)
     except ValueError as exc:
         raise CliError(str(exc)) from None
-    if args.workers is not None and args.workers < 1:
-        raise CliError(f"--workers: must be >= 1; got {args.workers}")
+    check_workers(args.workers)
     base = load_scenario(args.scenario, args.set)
-    out = output_folder(args.out, args.scenario, "-envelope", quiet=args.quiet)
+    out = output_folder(args.out, args.scenario, "-envelope", name=base.name, quiet=args.quiet)
     check_replaceable(out)
     n = len(spec.speeds) * len(spec.offsets)
 
@@ -104,21 +105,22 @@ def add_envelope_parser(sub) -> None:
         What ``ArgumentParser.add_subparsers`` returned.
     """
     e = sub.add_parser("envelope", help="map obstacle speed against approach offset: avoided / collided / lost tracking / diverged")
-    e.add_argument("scenario", help="built-in name or path to a TOML file (its obstacles are replaced)")
+    from .main import add_cluster_option
+    from .options import add_duration, add_out, add_outputs, add_quiet, add_scenario, add_set, add_workers
+
+    add_scenario(e, "its obstacles are replaced")
     e.add_argument("--speeds", help="comma-separated peak obstacle speeds [m/s] (default 0.1,0.2,0.5,1,2,5)")
     e.add_argument("--offsets", help="comma-separated approach abscissae [m] (default 0.2,0.3,...,0.9)")
     e.add_argument("--links", help="comma-separated constrained links (default 1,2)")
     e.add_argument("--depth", type=float, help="how far below links 1-2 of the working posture the obstacle reaches [m] (default 0.1)")
     e.add_argument("--amplitude", type=float, help="bounce amplitude [m] (default 0.2)")
     e.add_argument("--radius", type=float, help="obstacle radius [m] (default 0.05)")
-    e.add_argument("--duration", type=float, help="simulated time per cell [s] (default 12)")
+    add_duration(e, default=12.0, each="per cell")  # EnvelopeSpec.duration
     e.add_argument("--lost-mm", type=float, help="lost tracking: max |x - x_m| after 3 s above this [mm] (default 20)")
-    e.add_argument("--out", help="folder to write (default: runs/envelope-NAME)")
-    e.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="override a key in every cell")
-    e.add_argument("--workers", "--jobs", dest="workers", type=int, metavar="N", help="processes (default: all cores)")
-    e.add_argument("--no-figures", action="store_true", help="no heat map")
-    e.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")
-    from .main import add_cluster_option
-
+    add_out(e, "-envelope")
+    add_set(e, "every cell")
+    add_workers(e, old="--jobs")
+    add_outputs(e, report=False)
+    add_quiet(e)
     add_cluster_option(e)
     e.set_defaults(func=cmd_envelope)

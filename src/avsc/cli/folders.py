@@ -4,17 +4,24 @@ The rule, the same for every command:
 
 * ``--out DIR`` names the folder: an earlier avsc output there is replaced (anything else
   is refused, see :func:`avsc.results.result.check_replaceable`).
-* Without ``--out`` the folder is named after the scenario, plus the command's suffix
-  (``runs/NAME``, ``runs/NAME-soak``, ``runs/NAME-compare``, ``runs/NAME-sweep``,
-  ``runs/NAME-stability``, ...):
+* Without ``--out`` the folder is named after the run: NAME is the scenario's ``name`` (after
+  ``--set``), plus the command's suffix (``runs/NAME``, ``runs/NAME-soak``,
+  ``runs/NAME-compare``, ``runs/NAME-sweep``, ``runs/NAME-stability``, ``runs/NAME-envelope``,
+  ``runs/NAME-tune``, ``runs/NAME-robot``, ``runs/NAME-drive``):
 
-  - a built-in scenario gives ``runs/NAME``;
-  - a scenario file gives its own file name, ``runs/my_arm`` for ``my_arm.toml``;
-  - the ``scenario.toml`` of a run folder gives a folder beside that run, named after it
-    (re-running ``runs/p/scenario.toml`` writes ``runs/p-2``).
+  - a built-in scenario is named after itself: ``runs/paper``;
+  - a scenario file is named by its ``name`` key, or after the file when it has none
+    (``runs/my_arm`` for ``my_arm.toml``; ``runs/x-tuned`` for the ``tuned.toml`` that
+    ``avsc tune`` wrote for scene ``x``);
+  - the one exception: the ``scenario.toml`` of a run folder re-runs beside that run, named
+    after its folder (re-running ``runs/p/scenario.toml`` writes ``runs/p-2``), since that
+    folder already is the run's name.
 
   If that folder already exists, the first free ``NAME-2``, ``NAME-3``, ... is written
   instead and a line says so: an earlier result is never replaced unless named with ``--out``.
+
+Every path a command prints is shown as :func:`shown` gives it: relative to the working
+folder when below it, else as given.
 """
 from __future__ import annotations
 
@@ -27,7 +34,31 @@ from ..scenario import builtin_names
 RESOLVED_NAME = "scenario.toml"
 
 
-def base_folder(spec: str, suffix: str = "") -> Path:
+def shown(path) -> Path:
+    """``path`` as commands print it: relative to the working folder when below it, else as given.
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    Path
+        The same folder or file (the working folder does not change while a command runs).
+    """
+    p = Path(path)
+    if not p.is_absolute():
+        return p
+    for cwd in {Path.cwd(), Path.cwd().resolve()}:
+        try:
+            rel = p.relative_to(cwd)
+        except ValueError:
+            continue
+        return rel
+    return p
+
+
+def base_folder(spec: str, suffix: str = "", name: Optional[str] = None) -> Path:
     """The default folder of scenario ``spec`` (a built-in name or a path), before numbering.
 
     Parameters
@@ -37,19 +68,24 @@ def base_folder(spec: str, suffix: str = "") -> Path:
         ``scenario.toml`` of a run folder (whose folder name is then reused).
     suffix : str
         Appended to the folder's name (``"-tune"``, ...).
+    name : str, optional
+        The loaded scenario's ``name`` (after ``--set``): the folder is named after it.  None:
+        the built-in name, or the file's name without ``.toml``.
 
     Returns
     -------
     Path
-        ``runs/<name><suffix>``, or ``<run folder><suffix>`` beside a run folder.
+        ``runs/<name><suffix>``, or ``<run folder><suffix>`` beside a run folder, as
+        :func:`shown` prints it.
     """
     path = Path(spec)
-    if spec in builtin_names() and not path.exists():
-        return Path("runs") / f"{spec}{suffix}"
-    if path.name == RESOLVED_NAME and path.parent.name not in ("", ".", ".."):
-        run = path.resolve().parent
-        return run.parent / f"{run.name}{suffix}"
-    return Path("runs") / f"{path.stem}{suffix}"
+    builtin = spec in builtin_names() and not path.exists()
+    if not builtin and path.name == RESOLVED_NAME and path.parent.name not in ("", ".", ".."):
+        run = path.parent
+        return shown(run.parent / f"{run.name}{suffix}")
+    if name is None:
+        name = spec if builtin else path.stem
+    return Path("runs") / f"{name}{suffix}"
 
 
 def _taken(folder: Path) -> bool:
@@ -59,7 +95,8 @@ def _taken(folder: Path) -> bool:
         return True
 
 
-def output_folder(out: Optional[str], spec: str, suffix: str = "", *, quiet: bool = False) -> Path:
+def output_folder(out: Optional[str], spec: str, suffix: str = "", *, name: Optional[str] = None,
+                  quiet: bool = False) -> Path:
     """The folder a command writes: ``out`` if given, else a free default (see the module docstring).
 
     Parameters
@@ -70,12 +107,19 @@ def output_folder(out: Optional[str], spec: str, suffix: str = "", *, quiet: boo
         The scenario argument (built-in name or path).
     suffix : str
         The command's suffix (``"-soak"``, ``"-compare"``, ...; ``""`` for ``run``).
+    name : str, optional
+        The loaded scenario's ``name`` (see :func:`base_folder`).
     quiet : bool
         Do not print the line that names a numbered folder.
+
+    Returns
+    -------
+    Path
+        The folder, as :func:`shown` prints it.
     """
     if out:
-        return Path(out)
-    base = base_folder(spec, suffix)
+        return shown(out)
+    base = base_folder(spec, suffix, name)
     if not _taken(base):
         return base
     k = 2

@@ -59,7 +59,8 @@ from pathlib import Path
 from typing import Callable, Optional, Sequence
 
 from ..scenario import ScenarioError, builtin_names, load_scenario
-from .folders import output_folder
+from .folders import output_folder, shown
+from .options import add_duration, add_out, add_outputs, add_quiet, add_scenario, add_set, add_workers, overrides
 
 EXIT_OK = 0
 EXIT_DIVERGED = 1
@@ -74,12 +75,6 @@ class CliError(Exception):
     """A user error: printed as one line, exit status 2."""
 
 
-SET_HELP = (
-    "override a key; VALUE is a TOML value: 1e-3, [0.5, 0.5, 0.5], true, 'text' (bare words are text); "
-    "list entries by index: obstacles.0.radius=0.06, robot.q0.1=0.2 (repeatable)"
-)
-NO_FIGURES_HELP = "skip the figures (PNG and SVG); a report then shows none"
-NO_REPORT_HELP = "skip report.html (`avsc report DIR` writes it later from the saved folder)"
 
 
 def _progress(quiet: bool, label: str, unit: str = "{task.fields[t]:.2f}/{task.total:.2f} s sim"):
@@ -262,8 +257,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     int
         The exit status.
     """
-    sc = load_scenario(args.scenario, args.set)
-    out = output_folder(args.out, args.scenario, quiet=args.quiet)
+    sc = load_scenario(args.scenario, overrides(args))
+    out = output_folder(args.out, args.scenario, name=sc.name, quiet=args.quiet)
     res, met = run_scenario_to_folder(
         sc, out, figures=not args.no_figures, report=not args.no_report, quiet=args.quiet
     )
@@ -329,9 +324,8 @@ def cmd_soak(args: argparse.Namespace) -> int:
     """
     if not args.window > 0:
         raise CliError(f"--window: must be > 0 s; got {args.window:g}")
-    overrides = [f"simulation.duration={args.duration!r}"] + args.set
-    sc = load_scenario(args.scenario, overrides)
-    out = output_folder(args.out, args.scenario, "-soak", quiet=args.quiet)
+    sc = load_scenario(args.scenario, overrides(args))
+    out = output_folder(args.out, args.scenario, "-soak", name=sc.name, quiet=args.quiet)
     res, met = run_scenario_to_folder(
         sc, out, figures=not args.no_figures, report=not args.no_report, quiet=args.quiet, window=args.window
     )
@@ -346,7 +340,7 @@ def cmd_soak(args: argparse.Namespace) -> int:
 
 
 def _run_dir(path: str) -> Path:
-    folder = Path(path)
+    folder = shown(path)
     if not folder.is_dir():
         raise CliError(f"RUN_DIR {path}: no such folder")
     if not ((folder / "trajectory.csv").is_file() and (folder / "scenario.toml").is_file()):
@@ -466,23 +460,22 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
     r = sub.add_parser("run", help="simulate a scenario and write a run folder")
-    r.add_argument("scenario", help="built-in name (see `avsc scenarios`) or path to a TOML file")
-    r.add_argument("--out", help="run folder to write; an earlier avsc output there is replaced (default: runs/NAME, numbered -2, -3, ... if taken)")
-    r.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help=SET_HELP)
-    r.add_argument("--no-figures", action="store_true", help=NO_FIGURES_HELP)
-    r.add_argument("--no-report", action="store_true", help=NO_REPORT_HELP)
-    r.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
+    add_scenario(r)
+    add_out(r)
+    add_set(r)
+    add_duration(r)
+    add_outputs(r)
+    add_quiet(r)
     r.set_defaults(func=cmd_run)
 
     k = sub.add_parser("soak", help="a long run with windowed metrics (windows.csv, soak.png)")
-    k.add_argument("scenario", help="built-in name or path to a TOML file")
-    k.add_argument("--duration", type=float, default=600.0, help="simulated time [s] (default 600)")
+    add_scenario(k)
+    add_duration(k, default=600.0)
     k.add_argument("--window", type=float, default=20.0, help="window of windows.csv [s] (default 20)")
-    k.add_argument("--out", help="run folder to write (default: runs/NAME-soak, numbered if taken)")
-    k.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help=SET_HELP)
-    k.add_argument("--no-figures", action="store_true", help=NO_FIGURES_HELP)
-    k.add_argument("--no-report", action="store_true", help=NO_REPORT_HELP)
-    k.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
+    add_out(k, "-soak")
+    add_set(k)
+    add_outputs(k)
+    add_quiet(k)
     k.set_defaults(func=cmd_soak)
 
     a = sub.add_parser("animate", help="write animation.gif (and .mp4) of a saved run, or a 3-D MuJoCo view")
@@ -496,12 +489,12 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument(
         "--still", type=float, metavar="T", help="write only the frame at time T [s] as animation_frame.png"
     )
-    a.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
+    add_quiet(a)
     a.set_defaults(func=cmd_animate)
 
     rp = sub.add_parser("report", help="write report.html for a run or compare folder")
     rp.add_argument("dir", metavar="DIR", help="a run folder (`avsc run`) or a compare folder (`avsc compare`)")
-    rp.add_argument("-q", "--quiet", action="store_true", help="no summary")
+    add_quiet(rp)
     rp.set_defaults(func=cmd_report)
     cp = sub.add_parser(
         "compare",
@@ -510,15 +503,16 @@ def build_parser() -> argparse.ArgumentParser:
         "Writes one run folder per law, comparison.csv, comparison.md and overlay figures. "
         "A law that diverges is a result (its row says so), not an error.",
     )
-    cp.add_argument("scenario", help="built-in name (see `avsc scenarios`) or path to a TOML file")
+    add_scenario(cp)
     cp.add_argument(
         "--controllers", metavar="A,B,...", help="comma-separated names from `avsc controllers` (default: all)"
     )
-    cp.add_argument("--out", help="compare folder to write (default: runs/NAME-compare, numbered if taken)")
-    cp.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help=SET_HELP)
-    cp.add_argument("--no-figures", action="store_true", help=NO_FIGURES_HELP)
-    cp.add_argument("--no-report", action="store_true", help=NO_REPORT_HELP)
-    cp.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")
+    add_out(cp, "-compare")
+    add_set(cp, "every law")
+    add_duration(cp)
+    add_workers(cp)
+    add_outputs(cp)
+    add_quiet(cp)
     add_cluster_option(cp)
     cp.set_defaults(func=cmd_compare)
     w = sub.add_parser(
@@ -530,8 +524,9 @@ def build_parser() -> argparse.ArgumentParser:
         "(commas inside [...] or quotes do not split).  --grid and --sample combine: every grid point "
         "is crossed with the same sampled points.",
     )
-    w.add_argument("scenario", help="built-in name or path to a TOML file")
-    w.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help=SET_HELP + " (every run)")
+    add_scenario(w)
+    add_set(w, "every run")
+    add_duration(w, each="per run")
     w.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2,...", help="grid values of KEY (repeatable; Cartesian product)")
     w.add_argument("--sample", type=int, metavar="N", help="number of random points over the --range keys")
     w.add_argument(
@@ -542,9 +537,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="sample KEY uniformly in [LO, HI] (log-uniformly with :log; integer keys draw integers)",
     )
     w.add_argument("--seed", type=int, default=0, help="seed of the random sample (default 0)")
-    w.add_argument("--workers", type=int, metavar="N", help="processes (default: all cores)")
-    w.add_argument("--out", help="folder to write (default: runs/NAME-sweep, numbered if taken)")
-    w.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
+    add_workers(w)
+    add_out(w, "-sweep")
+    add_outputs(w, report=False)
+    add_quiet(w)
     add_cluster_option(w)
     w.set_defaults(func=cmd_sweep)
 
@@ -561,24 +557,24 @@ def build_parser() -> argparse.ArgumentParser:
         description="Print the scenario with every default written out, exactly as a run folder's "
         "scenario.toml holds it: save it, edit it, and run it with `avsc run FILE`.",
     )
-    sh.add_argument("scenario", help="built-in name or path to a TOML file")
-    sh.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help=SET_HELP)
+    add_scenario(sh)
+    add_set(sh)
     sh.set_defaults(func=cmd_show)
 
     c = sub.add_parser("controllers", help="list the control laws")
     c.set_defaults(func=cmd_controllers)
 
     m = sub.add_parser("stability", help="map stable/diverged over the control period against a scenario key")
-    m.add_argument("scenario", help="built-in name or path to a TOML file (the base of every cell)")
-    m.add_argument("--out", help="folder to write (default: runs/NAME-stability, numbered if taken)")
-    m.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help=SET_HELP + " (every cell)")
+    add_scenario(m, "the base of every cell")
+    add_out(m, "-stability")
+    add_set(m, "every cell")
     m.add_argument("--periods-ms", help="comma-separated control periods [ms] (default: 0.05,0.1,0.2,0.35,0.5,0.75,1,1.5,2)")
     m.add_argument("--key", default="criterion.h_scale", help="the scenario key of the rows (default: criterion.h_scale)")
     m.add_argument("--values", help="comma-separated values of --key (default for h_scale: 0.05,0.1,0.2,auto,0.5,0.7,1)")
-    m.add_argument("--duration", type=float, help="simulated time per cell [s] (default: the scenario's)")
-    m.add_argument("--workers", "--jobs", dest="workers", type=int, metavar="N", help="processes (default: all cores)")
-    m.add_argument("--no-figures", action="store_true", help="write the CSV only")
-    m.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")
+    add_duration(m, each="per cell")
+    add_workers(m, old="--jobs")
+    add_outputs(m, report=False)
+    add_quiet(m)
     add_cluster_option(m)
     m.set_defaults(func=cmd_stability)
     from .envelope import add_envelope_parser

@@ -22,7 +22,9 @@ def cmd_report(args: argparse.Namespace) -> int:
     """
     from ..views.report import write_report
 
-    folder = Path(args.dir)
+    from .folders import shown
+
+    folder = shown(args.dir)
     if not folder.is_dir():
         raise CliError(f"DIR {args.dir}: no such folder")
     path = write_report(folder)

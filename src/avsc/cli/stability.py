@@ -10,6 +10,7 @@ from typing import Callable
 from ..scenario import load_scenario
 from .folders import output_folder
 from .main import EXIT_OK, CliError, executor_for
+from .options import check_duration, check_workers
 
 
 def _split(text: str, what: str) -> list[str]:
@@ -78,11 +79,11 @@ def cmd_stability(args: argparse.Namespace) -> int:
     values = _split(args.values, "--values") if args.values else list(st.DEFAULT_VALUES)
     if args.values is None and args.key != st.DEFAULT_KEY:
         raise CliError(f"--values: needed with --key {args.key} (the defaults are for {st.DEFAULT_KEY})")
-    if args.workers is not None and args.workers < 1:
-        raise CliError(f"--workers: must be >= 1; got {args.workers}")
+    check_workers(args.workers)
+    check_duration(args.duration)
     base = load_scenario(args.scenario, args.set)
     cells = st.build_cells(args.scenario, args.set, periods, args.key, values, args.duration)
-    out = output_folder(args.out, args.scenario, "-stability", quiet=args.quiet)
+    out = output_folder(args.out, args.scenario, "-stability", name=base.name, quiet=args.quiet)
     from ..results.result import check_replaceable
 
     check_replaceable(out)  # before the map is computed

@@ -8,6 +8,7 @@ from pathlib import Path
 from ..scenario import load_scenario
 from .folders import output_folder
 from .main import EXIT_OK, CliError, compile_notice, executor_for
+from .options import check_workers, overrides
 
 
 def _batch_progress(quiet: bool, total: int):
@@ -57,15 +58,15 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from ..studies.batch import default_workers, simulate_many
     from ..studies.sweep import SweepError, TableWriter, build_points, check_points, to_markdown
 
-    if args.workers is not None and args.workers < 1:
-        raise CliError(f"--workers: must be >= 1; got {args.workers}")
-    base = load_scenario(args.scenario, args.set)
+    check_workers(args.workers)
+    fixed = overrides(args)
+    base = load_scenario(args.scenario, fixed)
     try:
         keys, points = build_points(args.grid, args.range, args.sample, args.seed, base.model_dump())
     except SweepError as exc:
         raise CliError(str(exc)) from None
-    scenarios = check_points(args.scenario, args.set, points)
-    out = output_folder(args.out, args.scenario, "-sweep", quiet=args.quiet)
+    scenarios = check_points(args.scenario, fixed, points)
+    out = output_folder(args.out, args.scenario, "-sweep", name=base.name, quiet=args.quiet)
     check_replaceable(out)  # before any cluster starts or run begins
     workers = min(args.workers or default_workers(), len(scenarios))
     interrupted = False
@@ -98,6 +99,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         spec = {
             "scenario": args.scenario,
             "set": list(args.set),
+            "duration_s": args.duration,
             "grid": list(args.grid),
             "range": list(args.range),
             "sample": args.sample,
@@ -113,6 +115,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         (tmp / "sweep.md").write_text(to_markdown(table.header, rows), encoding="utf-8")
         (tmp / "sweep.json").write_text(json.dumps(spec, indent=2) + "\n", encoding="utf-8")
         (tmp / "scenario.toml").write_text(base.to_toml(), encoding="utf-8")
+        if not args.no_figures and rows and not interrupted:
+            _save_robustness_figure(tmp)
     if interrupted:
         raise KeyboardInterrupt(f"the {len(rows)} of {len(scenarios)} runs finished are kept in {out}/")
     if not args.quiet:
@@ -122,3 +126,17 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         print(f"{len(rows)} runs ({len(rows) - bad} ok, {bad} not) in {wall:.2f} s {where}")
         print(f"wrote {out}/")
     return EXIT_OK
+
+
+def _save_robustness_figure(folder: Path) -> None:
+    """``robustness.png`` / ``.svg``: the table against the paper's bar (:mod:`avsc.views.sweep_plot`)."""
+    import matplotlib.pyplot as plt
+
+    from ..views.plots import STYLE, save_figure
+    from ..views.sweep_plot import meets_bar, read_table, robustness_figure
+
+    table = read_table(folder / "sweep.csv")
+    ok = meets_bar(table)
+    with plt.rc_context(STYLE):
+        fig = robustness_figure(table, title=f"{ok.sum()} of {ok.size} runs ({100 * ok.mean():.1f} %) meet the bar")
+        save_figure(fig, folder, "robustness")

@@ -15,7 +15,9 @@ from contextlib import nullcontext
 from pathlib import Path
 
 from ..studies.tune_space import DEFAULT_PERTURB, DEFAULT_SPACE, Weights
-from .folders import base_folder
+from .folders import base_folder, shown
+from .options import (add_duration, add_out, add_outputs, add_quiet, add_scenario, add_set, add_workers,
+                      check_workers, overrides)
 
 
 def _space_help() -> str:
@@ -37,16 +39,18 @@ def register(sub) -> None:
         "half + a weight on chattering and on peak torque; collisions, divergence and torque-limit hits are "
         f"penalised.  Default space (controller.*): {_space_help()}.",
     )
-    t.add_argument("scenario", help="built-in name or path to a TOML file")
+    add_scenario(t)
     t.add_argument("--trials", type=int, default=200, help="finished trials the study should hold (default 200)")
     t.add_argument("--seed", type=int, default=0, help="seed of the sampler (default 0)")
     t.add_argument("--sampler", choices=["cmaes", "tpe"], default="cmaes", help="CMA-ES (default) or TPE")
-    t.add_argument("--workers", type=int, metavar="N", help="processes (default: all cores)")
+    add_workers(t)
     t.add_argument("--batch", type=int, metavar="N", help="candidates run together (default: --workers)")
     t.add_argument("--timeout", type=float, metavar="S", help="start no new batch after S seconds")
     t.add_argument("--range", action="append", default=[], metavar="KEY=LO:HI[:log]",
-                   help="search KEY (controller.* or criterion.*) in [LO, HI], replacing its default range")
-    t.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="fixed override (not searched)")
+                   help="search KEY (controller.* or criterion.*) in [LO, HI], replacing its default range "
+                   "(the keys: `avsc show SCENARIO`, or the docs page 'Scenario reference')")
+    add_set(t, "every run, fixed (not searched)")
+    add_duration(t, each="per run")
     t.add_argument("--robust", type=int, default=0, metavar="K", help="score every candidate on K perturbed plants")
     t.add_argument("--robust-seed", type=int, default=0, help="seed of the perturbed plants (default 0)")
     t.add_argument("--robust-score", choices=["worst", "mean-std"], default="worst",
@@ -59,13 +63,12 @@ def register(sub) -> None:
                    help=f"score weight on torque_variation_per_s [m s/(N m)] (default {Weights.chatter:g})")
     t.add_argument("--peak-weight", type=float, default=Weights.peak,
                    help=f"score weight on peak_torque [m/(N m)] (default {Weights.peak:g})")
-    t.add_argument("--out", help="folder to write (default: runs/NAME-tune; a re-run resumes the study "
-                   "from its journal and rewrites the folder with every trial)")
+    add_out(t, "-tune", note="not numbered: a re-run resumes the study from its journal and rewrites the folder "
+            "with every trial")
     t.add_argument("--study", help="study name in the journal (default: tune-NAME)")
     t.add_argument("--journal", help="Optuna journal file (default: OUT.journal beside the folder)")
-    t.add_argument("--no-figures", action="store_true", help="skip the figures (PNG); a report then shows the tables only")
-    t.add_argument("--no-report", action="store_true", help="skip report.html")
-    t.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
+    add_outputs(t)
+    add_quiet(t)
     from .main import add_cluster_option
 
     add_cluster_option(t)
@@ -130,12 +133,14 @@ def cmd_tune(args: argparse.Namespace) -> int:
         if args.robust_c < 0.0:
             raise TuneError(f"--robust-c: must be >= 0; got {args.robust_c}")
         ranges = parse_perturb(args.perturb)
+        check_workers(args.workers)
+        args.set = overrides(args)  # --duration is one more fixed override, kept in tuned.toml
         base = load_scenario(args.scenario, args.set)
         # not numbered like the other commands' folders: the same command resumes its study
         # from the journal beside the folder, and the folder it rewrites holds every trial
-        out = Path(args.out) if args.out else base_folder(args.scenario, "-tune")
+        out = shown(args.out) if args.out else base_folder(args.scenario, "-tune", base.name)
         check_replaceable(out)
-        journal = Path(args.journal) if args.journal else out.with_name(out.name + ".journal")
+        journal = shown(args.journal) if args.journal else out.with_name(out.name + ".journal")
         robust = Robust(k=args.robust, seed=args.robust_seed, mode=args.robust_score, c=args.robust_c, ranges=ranges)
         weights = Weights(chatter=args.chatter_weight, peak=args.peak_weight)
         return _run(args, base, out, journal, robust, weights, EXIT_OK)

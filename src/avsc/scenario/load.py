@@ -125,8 +125,10 @@ def _raw_scenario(spec: str | Path, _depth: int = 0) -> dict:
         data = _read_toml(path, label)
         base_dir = path.parent
     else:
+        close = difflib.get_close_matches(spec_s, builtin_names(), n=1, cutoff=0.6)
         raise ScenarioError(
             f"scenario {_short(spec_s)}: not a built-in name ({', '.join(builtin_names())}) nor a file"
+            + (f"; did you mean {close[0]}?" if close else "")
         )
     ext = data.pop("extends", None)
     if ext is not None:

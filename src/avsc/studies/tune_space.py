@@ -197,7 +197,7 @@ def build_space(base: dict, ranges: Sequence[str] = (), fixed: Sequence[str] = (
             )
         v = _value_at(base, a.key)
         if _base_number(v) is None:
-            raise TuneError(f"--range {a.key}: not a numeric key of the scenario (see `avsc run` README, 'Scenario keys')")
+            raise TuneError(f"--range {a.key}: not a numeric key of the scenario (every key: `avsc show SCENARIO`, or the docs page 'Scenario reference')")
         integer = isinstance(v, int) and not isinstance(v, bool)
         if integer and a.log:
             raise TuneError(f"--range {a.key}: an integer key takes LO:HI, not a log range")
