@@ -34,7 +34,7 @@ def _start_robot(tmp_path, *extra, duration=1.0):
     tok = tmp_path / "token"
     proc = subprocess.Popen(
         _cli("robot", "paper-1khz", "--listen", "127.0.0.1:0", "--token-file", str(tok), "--out",
-             str(tmp_path / "robot"), "--set", f"simulation.duration={duration}", "--no-report",
+             str(tmp_path / "robot"), "--set", f"simulation.duration={duration}", "--no-report", "--no-figures",
              "--connect-timeout", str(LIMIT), *extra),
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     t_end = time.time() + LIMIT
@@ -55,7 +55,7 @@ def _start_robot(tmp_path, *extra, duration=1.0):
 def _drive(tmp_path, port, tok, *extra, duration=1.0):
     return subprocess.Popen(
         _cli("drive", "paper-1khz", "--robot", f"udp://127.0.0.1:{port}", "--token-file", str(tok), "--out",
-             str(tmp_path / "drive"), "--set", f"simulation.duration={duration}", "--no-report", *extra),
+             str(tmp_path / "drive"), "--set", f"simulation.duration={duration}", "--no-report", "--no-figures", *extra),
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
@@ -181,7 +181,7 @@ def test_the_panda_robot_serves_its_mujoco_plant_with_the_firmware_gravity_compe
     tok = tmp_path / "token"
     proc = subprocess.Popen(
         _cli("robot", "panda", "--listen", "127.0.0.1:0", "--token-file", str(tok), "--out", str(tmp_path / "robot"),
-             "--set", "simulation.duration=0.3", "--no-report", "--connect-timeout", str(LIMIT)),
+             "--set", "simulation.duration=0.3", "--no-report", "--no-figures", "--connect-timeout", str(LIMIT)),
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     line, t_end = "", time.time() + LIMIT
     while "listening on" not in line and time.time() < t_end and proc.poll() is None:
@@ -237,7 +237,7 @@ def test_avsc_drive_drives_the_panda_with_the_spatial_controller(tmp_path):
     tok = tmp_path / "token"
     robot = subprocess.Popen(
         _cli("robot", "panda", "--listen", "127.0.0.1:0", "--token-file", str(tok), "--out", str(tmp_path / "robot"),
-             "--set", "simulation.duration=0.5", "--watchdog", "500", "--no-report",
+             "--set", "simulation.duration=0.5", "--watchdog", "500", "--no-report", "--no-figures",
              "--connect-timeout", str(LIMIT)),
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     line, t_end = "", time.time() + LIMIT
@@ -247,7 +247,7 @@ def test_avsc_drive_drives_the_panda_with_the_spatial_controller(tmp_path):
     port = int(line.strip().rsplit(":", 1)[1])
     drive = subprocess.Popen(
         _cli("drive", "panda", "--robot", f"udp://127.0.0.1:{port}", "--token-file", str(tok), "--out",
-             str(tmp_path / "drive"), "--no-report"), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             str(tmp_path / "drive"), "--no-report", "--no-figures"), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     dcode, _, derr = _finish(drive)
     rcode, _, rerr = _finish(robot)
     assert rcode == 0 and dcode == 0, (rerr, derr)

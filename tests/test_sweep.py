@@ -89,7 +89,7 @@ def test_outcomes_do_not_depend_on_the_number_of_workers():
 def test_sweep_cli_writes_one_row_per_run(tmp_path, capsys):
     out = tmp_path / "sw"
     rc = main(["sweep", "paper", "--set", "simulation.duration=0.2", "--grid", "controller.Lambda1=5,20",
-               "--sample", "2", "--range", "controller.alpha=5:40", "--seed", "1", "--workers", "2", "--out", str(out), "-q"])
+               "--sample", "2", "--range", "controller.alpha=5:40", "--seed", "1", "--workers", "2", "--out", str(out), "-q", "--no-figures"])
     assert rc == 0
     assert sorted(p.name for p in out.iterdir()) == ["scenario.toml", "sweep.csv", "sweep.json", "sweep.md"]
     rows = list(csv.DictReader(open(out / "sweep.csv", encoding="utf-8")))
