@@ -1,23 +1,24 @@
 """The ``avsc`` command line.
 
-``avsc run SCENARIO [--out DIR] [--set section.key=value ...] [--no-figures] [--no-report]``
+``avsc run SCENARIO [--out DIR] [--set section.key=value ...] [--duration S] [--no-figures] [--no-report]``
     Simulate a scenario and write a run folder (figures and ``report.html`` included;
-    ``--no-report`` writes only the trajectory, metrics and resolved scenario).
+    ``--no-figures`` skips the figures, ``--no-report`` the report).
 ``avsc animate RUN_DIR [--fps 25] [--no-mp4] [--still T] [--engine {2d,mujoco}] [--out FILE]``
     Write ``animation.gif`` (and ``animation.mp4`` where ffmpeg exists) from a saved run;
     ``--engine mujoco`` renders a 3-D view off-screen (EGL) instead, falling back to the
     2-D animation in one line where EGL is missing.
 ``avsc report DIR``
     Write ``report.html`` for a run folder or a compare folder, from the saved files.
-``avsc compare SCENARIO [--controllers a,b,...] [--out DIR] [--set ...] [--no-report]``
+``avsc compare SCENARIO [--controllers a,b,...] [--out DIR] [--set ...] [--duration S] [--workers N]``
     Run several control laws on one scenario; write one run folder per law,
     ``comparison.csv``, ``comparison.md``, overlay figures (Figs. 11-13) and ``report.html``.
 ``avsc soak SCENARIO [--duration 600] [--window 20] [--out DIR] [--set ...]``
     A long run, with the metrics of every window (``windows.csv``) and ``soak.png``.
-``avsc sweep SCENARIO (--grid KEY=V1,V2,... | --sample N --range KEY=LO:HI ...) [--out DIR] [--cluster C]``
+``avsc sweep SCENARIO (--grid KEY=V1,V2,... | --sample N --range KEY=LO:HI ...) [--workers N] [--out DIR] [--cluster C]``
     Run a grid or a random sample of scenarios over all cores (or a Dask
-    cluster, :mod:`avsc.studies.executors`); write one table row per run (see :mod:`avsc.studies.sweep`).
-``avsc tune SCENARIO [--trials 200] [--range KEY=LO:HI[:log] ...] [--robust K] [--out DIR]``
+    cluster, :mod:`avsc.studies.executors`); write one table row per run (see :mod:`avsc.studies.sweep`)
+    and ``robustness.png`` (:mod:`avsc.views.sweep_plot`).
+``avsc tune SCENARIO [--trials 200] [--range KEY=LO:HI[:log] ...] [--robust K] [--workers N] [--out DIR]``
     Tune the law's gains with Optuna (see :mod:`avsc.cli.tune`).
 ``avsc scenarios``
     List the built-in scenarios.
@@ -30,7 +31,7 @@
     The scenario's plant in real time at the control rate, driven over UDP (:mod:`avsc.deploy`).
 ``avsc drive SCENARIO --robot udp://127.0.0.1:PORT --token-file PATH [--out DIR]``
     :class:`avsc.Controller` against such a robot, with nothing but its packets (:mod:`avsc.cli.deploy`).
-``avsc stability SCENARIO [--out DIR] [--periods-ms ...] [--key KEY] [--values ...]``
+``avsc stability SCENARIO [--out DIR] [--periods-ms ...] [--key KEY] [--values ...] [--workers N]``
     Map stability over the control period against a scenario key (default
     ``criterion.h_scale``): a CSV and a heat-map figure.
 
@@ -42,6 +43,11 @@ samples so far in a run folder marked ``"status": "interrupted"``; a Ctrl-C
 whatever the runs' status (the table says which diverged); stopped by Ctrl-C, it keeps the rows
 finished so far and exits with 130.  ``sweep``, ``compare``, ``stability``, ``tune`` and
 ``envelope`` take ``--cluster ADDRESS`` (a Dask scheduler) or ``--cluster local:N``.
+
+The options several commands share (``--out``, ``--set``, ``--duration``, ``--workers``,
+``--no-figures``, ``--no-report``, ``-q``) mean the same on each: :mod:`avsc.cli.options`.
+Without ``--out`` a command writes ``runs/NAME`` plus its suffix, NAME being the run's name
+(:mod:`avsc.cli.folders`).
 """
 # One piece on purpose (about 360 lines of code, 630 with docstrings): the dispatcher holds every subcommand's arguments in one
 # parser, so that `avsc --help` and the options of all commands read in one place, beside the
@@ -73,8 +79,6 @@ FIGURE_ROWS = 50_000
 
 class CliError(Exception):
     """A user error: printed as one line, exit status 2."""
-
-
 
 
 def _progress(quiet: bool, label: str, unit: str = "{task.fields[t]:.2f}/{task.total:.2f} s sim"):
