@@ -185,7 +185,7 @@ def check_duration(duration: Optional[float]) -> None:
     from .main import CliError
 
     if duration is not None and not (math.isfinite(duration) and duration > 0.0):
-        raise CliError(f"--duration: must be > 0 s and finite; got {duration:g}")
+        raise CliError(f"--duration: must be > 0 s and finite (it sets simulation.duration); got {duration:g}")
 
 
 def overrides(args: argparse.Namespace) -> list[str]:
