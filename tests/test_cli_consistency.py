@@ -79,6 +79,26 @@ def test_set_duration_and_no_figures_differ_only_in_what_they_apply_to():
     assert next(iter(with_report)).startswith(next(iter(plain))) and "report.html" in next(iter(with_report))
 
 
+OWN_MEANING = {("--range", "sweep"), ("--range", "tune"), ("--seed", "sweep"), ("--seed", "tune"),
+               ("--token-file", "robot"), ("--token-file", "drive"), ("--out", "animate")}
+"""Flags whose meaning is the command's own: sweep samples a range, tune searches one; the robot
+writes the token, the controller reads it; animate's --out is a file."""
+
+
+def test_no_shared_flag_drifts():
+    # what may differ: what the flag applies to ("per cell", "; applies to every run"), the default,
+    # and, with a report, what becomes of it
+    own = re.compile(r"; applies to .*$| per \w+|\(default: .*\)|; report\.html is then written without them")
+    seen: dict[str, dict[str, str]] = {}
+    for c, p in _subparsers().items():
+        for a in p._actions:
+            for flag in a.option_strings:
+                if a.help != argparse.SUPPRESS and (flag, c) not in OWN_MEANING:
+                    seen.setdefault(flag, {})[c] = own.sub("", a.help)
+    drift = {flag: helps for flag, helps in seen.items() if len(set(helps.values())) > 1}
+    assert drift == {}
+
+
 def test_the_old_spelling_of_workers_still_works_hidden():
     subs = _subparsers()
     for c in ("stability", "envelope"):
