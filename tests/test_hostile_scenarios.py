@@ -411,7 +411,7 @@ def test_obstacle_starting_inside_a_link_is_refused():
     # the stretched arm lies on the x axis: a static obstacle at (0.75, 0.03), radius 0.05, covers link 2
     msg = _error("paper", ["obstacles.0.motion='static'", "obstacles.0.position=[0.75, 0.03]"])
     assert msg == (
-        "paper: obstacles.0: starts inside link 2 (clearance -0.02 m at t = 0); "
+        "paper: obstacles.0: starts inside link 2 (clearance -0.02 m at t = 0; must be > 0); "
         "change obstacles.0.position/radius or robot.q0/link_lengths"
     )
     # 1 cm above the link it loads, with the clearance the loop logs at t = 0

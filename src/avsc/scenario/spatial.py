@@ -10,6 +10,8 @@ and ``dq0``, the gains ``controller.K3_diagonal`` and the plant's gravity compen
 """
 from __future__ import annotations
 
+from .geometry import _check_spatial_obstacles_clear
+
 DEFAULT_K3_DIAGONAL = [1500.0, 60.0, 5.0, 80.0, 4.0, 0.5]
 """Hand-chosen stiffness and damping for a 17 kg arm at 1 kHz: position, orientation, h."""
 
@@ -162,6 +164,7 @@ def resolve_spatial(sc) -> None:
                                          for ob in sc.obstacles])
     _set(sc, "robot", joints=list(arm.joints), end_effector=arm.end_effector, torque_limits=[float(x) for x in lim],
          q0=list(rb.q0) or [float(v) for v in arm.q_home], dq0=list(rb.dq0) or [0.0] * n)
+    _check_spatial_obstacles_clear(arm.kin, sc.robot.q0, sc.obstacles)
     if not ct.K3_diagonal:
         _set(sc, "controller", K3_diagonal=list(DEFAULT_K3_DIAGONAL))
     _set(sc, "plant", engine="mujoco",
