@@ -39,7 +39,7 @@ def test_envelope_command_writes_the_map(tmp_path):
     assert by["0.3"]["no_term_outcome"] == "collided"
     for r in rows:
         assert r["outcome"] in ("avoided", "collided", "lost tracking", "diverged")
-        assert (r["outcome"] == "collided") == (float(r["min_clearance_mm"]) < 0 and r["status"] == "ok")
+        assert (r["outcome"] == "collided") == (float(r["min_clearance_mm"]) < 0 and r["status"] == "collided")
 
 
 def test_envelope_bad_input_is_one_line(capsys, tmp_path):

@@ -208,10 +208,10 @@ def test_metrics_list_noise_and_delay():
 
 
 def test_fast_obstacle_collision_is_reported():
-    """5 m/s through link 1 with 50 N m actuators: the arm cannot get away; the run finishes."""
+    """5 m/s through link 1 with 50 N m actuators: the arm cannot get away; the run finishes, collided."""
     sc = load_scenario("fast-obstacle", ["simulation.duration=1"])
     res = simulate(sc)
-    assert res.status == "ok" and res.t_end == pytest.approx(1.0)
+    assert res.status == "collided" and res.t_end == pytest.approx(1.0)
     met = compute_metrics(res)
     assert met["collision"] is True and met["collided_links"] == [1]
     t1 = met["first_collision_time_s"]

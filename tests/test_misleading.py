@@ -1,11 +1,102 @@
-"""Results that say what happened: an obstacle touching a link at t = 0 refused."""
+"""Results that say what happened: a collided run, kept tuning figures, a drive that waits in
+words, a cluster checked before a folder is announced, a second Ctrl-C that keeps the data, and
+an obstacle touching a link at t = 0 refused."""
 from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from avsc import load_scenario
+from avsc.cli import main
+from avsc.results import result as result_mod
 from avsc.scenario import ScenarioError
+
+FAST = ["--set", "simulation.duration=1.5"]  # fast-obstacle: the disc reaches the arm within 1.5 s
+
+
+def _clearances(folder: Path) -> np.ndarray:
+    """The ``clearance*`` columns of a run folder's trajectory.csv, read directly."""
+    with open(folder / "trajectory.csv", encoding="utf-8") as fh:
+        head = fh.readline().strip().split(",")
+    data = np.loadtxt(folder / "trajectory.csv", delimiter=",", skiprows=1, ndmin=2)
+    return data[:, [i for i, c in enumerate(head) if c.startswith("clearance")]]
+
+
+# --- 1. a colliding run is "collided", everywhere ------------------------------------------------
+
+
+def test_run_status_words():
+    from avsc.results.outcomes import FINISHED, run_status
+
+    assert run_status("ok", True) == "collided" and run_status("ok", False) == "ok"
+    assert run_status("diverged", True) == "diverged" and run_status("interrupted", True) == "interrupted"
+    assert set(FINISHED) == {"ok", "collided"}
+
+
+def test_a_colliding_run_says_collided_and_exits_3(tmp_path, capsys):
+    out = tmp_path / "fo"
+    rc = main(["run", "fast-obstacle", "--out", str(out), "--no-figures", "--no-report", *FAST])
+    std = capsys.readouterr()
+    clear = _clearances(out)
+    assert clear.min() < 0.0  # the CSV itself shows a link inside the obstacle
+    met = json.loads((out / "metrics.json").read_text())
+    assert met["status"] == "collided" and met["collision"] is True
+    assert met["message"].startswith("a link entered an obstacle: first at t = ")
+    assert std.out.startswith("fast-obstacle: collided ")
+    assert rc == 3
+    assert std.err.count("\n") == 1 and std.err.startswith("avsc: collided: a link entered an obstacle")
+    # the folder reloads with the same word
+    assert result_mod.load_run(out).status == "collided"
+
+
+def test_a_clear_run_stays_ok_and_exits_0(tmp_path):
+    out = tmp_path / "fo"
+    assert main(["run", "fast-obstacle", "--out", str(out), "-q", "--no-figures", "--no-report",
+                 "--set", "simulation.duration=0.2"]) == 0
+    assert _clearances(out).min() > 0.0
+    assert json.loads((out / "metrics.json").read_text())["status"] == "ok"
+
+
+def test_compare_tables_say_collided(tmp_path, capsys):
+    out = tmp_path / "cmp"
+    assert main(["compare", "fast-obstacle", "--controllers", "avs,computed-torque", "--out", str(out),
+                 "--no-figures", "--no-report", *FAST]) == 0
+    printed = capsys.readouterr().out
+    rows = {r["controller"]: r for r in csv.DictReader(open(out / "comparison.csv", encoding="utf-8"))}
+    md = (out / "comparison.md").read_text()
+    for law, row in rows.items():
+        hit = _clearances(out / law).min() < 0.0
+        word = "collided" if hit else "ok"
+        assert row["status"] == word and row["collision"].lower() == str(hit).lower()
+        assert json.loads((out / law / "metrics.json").read_text())["status"] == word
+        assert f"| `{law}` | {word} |" in md
+        assert any(line.split()[1] == law and line.split()[2] == word for line in printed.splitlines()
+                   if line.startswith("[")), printed
+    assert "collided" in {r["status"] for r in rows.values()}
+
+
+def test_study_consumers_read_collided_as_finished():
+    from avsc.studies.batch import simulate_many
+    from avsc.studies.stability import grid_arrays
+    from avsc.studies.tune_space import Weights, run_score
+
+    sc = load_scenario("fast-obstacle", ["simulation.duration=1.5"])
+    (o,) = simulate_many([sc], workers=1)
+    assert o.status == o.metrics["status"] == "collided"  # a sweep's row and a stability cell see this word
+    assert run_score(o.metrics, Weights())[1] == "collision"  # tune: a collision, not another failure
+    row = {"control_period_s": 1e-4, "value": 1.0, "requested": "1", "status": "collided",
+           "rms_error_second_half_m": 1e-3, "collision": True, "t_end_s": 1.5}
+    assert grid_arrays([row])["stable"][0, 0]  # stable: the simulation finished
 
 
 # --- 6. an obstacle touching a link at t = 0 is refused -----------------------------------------------

@@ -61,8 +61,8 @@ def test_using_it_runs_in_order_and_loses_nothing(tmp_path):
         proc = subprocess.run(
             f"{avsc} {full}", shell=True, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600,
         )
-        # a diverged run (exit 1) is a result; usage errors (2) and crashes are not
-        assert proc.returncode in (0, 1), f"avsc {full}: {proc.stderr}"
+        # a collided run (exit 3) is a result; a diverged run (1), usage errors (2) and crashes are not
+        assert proc.returncode in (0, 3), f"avsc {full}: {proc.stderr}"
         assert "Traceback" not in proc.stderr, proc.stderr
         now = _digests(tmp_path)
         for path, digest in seen.items():

@@ -35,7 +35,8 @@
     ``criterion.h_scale``): a CSV and a heat-map figure.
 
 Errors in the input are reported in one line naming the field, with exit
-status 2 and nothing written.  A diverged run exits with status 1, an
+status 2 and nothing written.  A diverged run exits with status 1, a run that
+finished with a link inside an obstacle (``"status": "collided"``) with 3, an
 interrupted one with 130: the first Ctrl-C during the simulation keeps the
 samples so far in a run folder marked ``"status": "interrupted"``; a Ctrl-C
 (or SIGTERM) at any other moment leaves no folder.  A sweep exits with 0 once its table is written,
@@ -64,6 +65,8 @@ from .folders import output_folder
 EXIT_OK = 0
 EXIT_DIVERGED = 1
 EXIT_USAGE = 2
+EXIT_COLLIDED = 3
+"""``avsc run`` / ``avsc soak``: the run finished, but a link entered an obstacle (``"collided"``)."""
 EXIT_INTERRUPTED = 130
 
 FIGURE_ROWS = 50_000
@@ -294,6 +297,9 @@ def _exit_status(res, out: Path) -> int:
     if res.status == "interrupted":
         print(f"avsc: {res.message}; partial run kept in {out}", file=sys.stderr)
         return EXIT_INTERRUPTED
+    if res.status == "collided":
+        print(f"avsc: collided: {res.message}", file=sys.stderr)
+        return EXIT_COLLIDED
     return EXIT_OK
 
 
@@ -608,7 +614,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     -------
     int
         The exit status: 0 ok, 1 a run diverged, 2 bad input (one line on stderr, nothing
-        written), 130 interrupted.
+        written), 3 a run collided (``avsc run``, ``avsc soak``), 130 interrupted.
     """
     from ..results.result import OutputError
     from ..studies.executors import ClusterError

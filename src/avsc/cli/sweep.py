@@ -5,6 +5,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from ..results.outcomes import STATUSES
 from ..scenario import load_scenario
 from .folders import output_folder
 from .main import EXIT_OK, CliError, compile_notice, executor_for
@@ -116,9 +117,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if interrupted:
         raise KeyboardInterrupt(f"the {len(rows)} of {len(scenarios)} runs finished are kept in {out}/")
     if not args.quiet:
-        status = table.header.index("status")
-        bad = sum(r[status] != "ok" for r in rows)
+        from collections import Counter
+
+        counts = Counter(r[table.header.index("status")] for r in rows)
+        tally = ", ".join(f"{counts[st]} {st}" for st in STATUSES if counts[st]) or "none"
         where = f"on {workers} workers" + (f" of {args.cluster}" if args.cluster else "")
-        print(f"{len(rows)} runs ({len(rows) - bad} ok, {bad} not) in {wall:.2f} s {where}")
+        print(f"{len(rows)} runs ({tally}) in {wall:.2f} s {where}")
         print(f"wrote {out}/")
     return EXIT_OK

@@ -3,7 +3,9 @@
 =========================================  ===============================================================
 key                                        meaning
 =========================================  ===============================================================
-``status``, ``message``                    ``"ok"``, ``"diverged"`` or ``"interrupted"``, and why
+``status``, ``message``                    ``"ok"``, ``"collided"`` (finished, some clearance negative),
+                                           ``"diverged"`` or ``"interrupted"``, and why
+                                           (:data:`avsc.results.outcomes.STATUSES`)
 ``t_end``                                  simulated time reached [s]
 ``samples``                                logged samples (rows of ``trajectory.csv``)
 ``rms_error_m``                            RMS of ``|x - x_d|`` over all logged samples [m]
@@ -52,6 +54,7 @@ from typing import Optional
 import numpy as np
 
 from ..sim.faults import active_faults, count_dropped
+from .outcomes import collision_message, run_status
 from .result import Result
 
 WINDOW_COLUMNS = (
@@ -236,6 +239,11 @@ class MetricsAccumulator:
         tv = float(last[self._tv]) if have else 0.0
         min_clear = float(np.min(self.min_clear)) if self.m and have else math.inf
         per_link = self.min_clear if self.m and have else np.full(self.n, math.inf)
+        collided = bool(min_clear < 0.0)
+        if run_status(status, collided) != status:  # finished, but a link entered an obstacle
+            links = [i + 1 for i in range(self.n) if self.collided[i]]
+            status, message = "collided", message or collision_message(
+                self.first_collision if self.first_collision is not None else math.nan, links)
         out = {
             "status": status,
             "message": message,
@@ -248,7 +256,7 @@ class MetricsAccumulator:
             "rms_model_error_second_half_m": math.sqrt(self.sq_model2 / self.count2) if self.count2 else math.nan,
             "min_clearance_m": min_clear,
             "min_clearance_per_link_m": [float(v) for v in per_link],
-            "collision": bool(min_clear < 0.0),
+            "collision": collided,
             "first_collision_time_s": self.first_collision,
             "collision_time_s": self.collision_rows * self.log_period,
             "collided_links": [i + 1 for i in range(self.n) if self.collided[i]],

@@ -48,9 +48,10 @@ class Result:
         Column names of ``data``.
     data : (rows, ncol) float array
     status : str
-        ``"ok"``, ``"diverged"`` or ``"interrupted"``.
+        ``"ok"``, ``"collided"`` (finished, but a link entered an obstacle), ``"diverged"`` or
+        ``"interrupted"`` (:data:`avsc.results.outcomes.STATUSES`).
     message : str
-        Why the run stopped early, if it did.
+        Why the run stopped early or collided, if it did.
     t_end : float
         Simulated time reached [s].
     wall_time : float

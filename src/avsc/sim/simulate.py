@@ -1,19 +1,21 @@
 """``simulate()``: run one scenario through the compiled loop and return a :class:`Result`."""
 from __future__ import annotations
 
+import dataclasses
 import signal
 import threading
 import time
 from contextlib import contextmanager
-from typing import Callable, Iterator, Optional
+from typing import Callable, Iterator, Optional, Sequence
 
 import numpy as np
 
 from ..control.bundles import Geometry, Law
 from .bundles import ControllerModel, LoopSettings, LoopState, PlantModel
 from .loop import STATUS_NONFINITE, STATUS_OK, STATUS_TORQUE, initial_extended_state, run_chunk
-from .models import Models, build_models, column_names
+from .models import Models, build_models, column_names, scenario_columns
 from ..control.reference import desired
+from ..results.outcomes import collision_message, run_status
 from ..results.result import Result
 from ..scenario import Scenario
 
@@ -214,6 +216,42 @@ def drive_chunks(advance, n_steps: int, T: float, chunk_steps: int, buf: np.ndar
     return kept, status, message, k, wall
 
 
+class _CollisionWatch:
+    """Watches the logged rows for a negative clearance: the first time [s] and the links.
+
+    Parameters
+    ----------
+    columns : sequence of str
+        The logged columns; the ``clearance{j}_{i}`` ones [m] are watched.
+    on_chunk : callable or None
+        Passed every chunk after the watch has seen it (:func:`simulate`'s ``on_chunk``).
+    """
+
+    def __init__(self, columns: Sequence[str], on_chunk: Optional[ChunkCallback]):
+        self.cols = [i for i, c in enumerate(columns) if c.startswith("clearance")]
+        self.link = np.array([int(columns[i].rsplit("_", 1)[1]) for i in self.cols], int)
+        self.hit = np.zeros(len(self.cols), bool)
+        self.first: Optional[float] = None
+        self.then = on_chunk
+
+    def __call__(self, rows: np.ndarray) -> None:
+        if self.cols and len(rows):
+            neg = rows[:, self.cols] < 0.0
+            if neg.any():
+                self.hit |= neg.any(axis=0)
+                if self.first is None:
+                    self.first = float(rows[np.argmax(neg.any(axis=1)), 0])
+        if self.then is not None:
+            self.then(rows)
+
+    def result(self, res: Result) -> Result:
+        """``res`` with the status ``"collided"`` if it finished ``"ok"`` with a negative clearance."""
+        if run_status(res.status, self.first is not None) == res.status:
+            return res
+        links = sorted(set(self.link[self.hit].tolist()))
+        return dataclasses.replace(res, status="collided", message=collision_message(self.first, links))
+
+
 def simulate(
     scenario: Scenario,
     *,
@@ -247,16 +285,18 @@ def simulate(
     Returns
     -------
     Result
-        Logged trajectory, status (``"ok"``, ``"diverged"`` or
-        ``"interrupted"``), message and final loop state.  The first Ctrl-C
+        Logged trajectory, status (``"ok"``, ``"collided"``: finished with a negative
+        clearance, ``"diverged"`` or ``"interrupted"``), message and final loop state.  The first Ctrl-C
         stops the run at the end of the current chunk and returns what was
         simulated so far with status ``"interrupted"`` (see
         :func:`stop_on_sigint`); a second one raises ``KeyboardInterrupt``.
     """
+    watch = _CollisionWatch(scenario_columns(scenario), on_chunk)
     if scenario.robot.spatial:  # a spatial arm: its own loop (MuJoCo plant, pose task)
         from .spatial_loop import simulate_spatial
 
-        return simulate_spatial(scenario, progress=progress, on_chunk=on_chunk, keep=keep, chunk_rows=chunk_rows)
+        return watch.result(simulate_spatial(scenario, progress=progress, on_chunk=watch, keep=keep,
+                                             chunk_rows=chunk_rows))
     md = build_models(scenario)
     st = _initial_state(md)
     cols = column_names(md.n, md.m)
@@ -265,11 +305,11 @@ def simulate(
     ctrl, plant, loopset, state = loop_tuples(md, st)
     with plant_chunks(scenario, ctrl, plant, loopset, state) as advance:
         kept, status, message, k, wall = drive_chunks(
-            advance, md.n_steps, md.T, chunk_steps, buf, on_chunk=on_chunk, keep=keep, progress=progress,
+            advance, md.n_steps, md.T, chunk_steps, buf, on_chunk=watch, keep=keep, progress=progress,
             diverged=lambda code, bad, t: _divergence_message(code, bad, t, md, st),
         )
     data = np.concatenate(kept) if kept else np.zeros((0, len(cols)))
-    return Result(
+    return watch.result(Result(
         scenario=scenario,
         columns=cols,
         data=data,
@@ -278,7 +318,7 @@ def simulate(
         t_end=k * md.T,
         wall_time=wall,
         final_state={key: v.copy() for key, v in st.items()},
-    )
+    ))
 
 
 def _divergence_message(code: int, bad: int, t: float, md: Models, st: dict) -> str:

@@ -41,7 +41,8 @@ class RunOutcome:
     metrics : dict
         :func:`avsc.results.metrics.compute_metrics` of the run.
     status : str
-        ``"ok"``, ``"diverged"``, ``"interrupted"`` or ``"error"`` (the run raised).
+        ``"ok"``, ``"collided"``, ``"diverged"``, ``"interrupted"`` or ``"error"`` (the run raised);
+        the same word as ``metrics["status"]``.
     message : str
     wall_time : float
         Simulation wall time in the worker [s].

@@ -19,6 +19,7 @@ import math
 from typing import Sequence
 
 from ..control.controllers import CONTROLLERS
+from ..results.outcomes import FINISHED
 from ..scenario import Scenario, ScenarioError, validate
 
 
@@ -181,7 +182,7 @@ def comparison_markdown(rows: list[dict], sc: Scenario, command: str = "") -> st
         "|---|---|---|---|---|---|" + ori_rule + "---|---|---|---|---|",
     ]
     for r in rows:
-        status = r["status"] if r["status"] == "ok" else f"{r['status']} at t = {r['t_end']:.3g} s"
+        status = r["status"] if r["status"] in FINISHED else f"{r['status']} at t = {r['t_end']:.3g} s"
         ori = f"| {_mm(r[ORIENTATION_KEYS[0]])} " if spatial else ""
         lines.append(
             f"| `{r['controller']}` | {status} | {_mm(r['rms_error_m'])} | {_mm(r['rms_error_second_half_m'])} "

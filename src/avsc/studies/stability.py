@@ -21,6 +21,7 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 
 from .batch import RunOutcome, simulate_many
+from ..results.outcomes import FINISHED
 from ..scenario import Scenario, ScenarioError, load_scenario
 
 DEFAULT_PERIODS = (5e-5, 1e-4, 2e-4, 3.5e-4, 5e-4, 7.5e-4, 1e-3, 1.5e-3, 2e-3)
@@ -308,7 +309,7 @@ def grid_arrays(rows: Sequence[dict]) -> dict:
         i = values.index(r["value"])
         j = periods.index(r["control_period_s"])
         rms[i, j] = r["rms_error_second_half_m"]
-        stable[i, j] = r["status"] == "ok"
+        stable[i, j] = r["status"] in FINISHED  # a collided run is stable
         coll[i, j] = r["collision"]
         t_end[i, j] = r["t_end_s"]
         req[i] = r["requested"]

@@ -47,6 +47,7 @@ from typing import Any, Optional, Sequence
 
 import numpy as np
 
+from ..results.outcomes import FINISHED
 from .sweep import SweepError, _value_at, parse_range
 
 
@@ -270,7 +271,7 @@ def run_failure(met: dict, torque_limited: bool) -> str:
         ``""``, the run's status (``"diverged"``, ...), ``"non-finite"``, ``"collision"`` or
         ``"torque limit"``.
     """
-    if met["status"] != "ok":
+    if met["status"] not in FINISHED:  # "collided" is the collision below
         return met["status"]
     if not met["all_finite"]:
         return "non-finite"

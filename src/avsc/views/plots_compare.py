@@ -19,6 +19,7 @@ import numpy as np  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 
 from ..results.metrics import tracking_error  # noqa: E402
+from ..results.outcomes import FINISHED  # noqa: E402
 from ..results.result import Result  # noqa: E402
 
 Runs = Sequence[tuple[str, Result]]
@@ -46,9 +47,9 @@ def _label(label: str, res: Result) -> str:
 
 
 def _focus(ax: Axes, runs: Runs, values: Sequence[np.ndarray], floor: Optional[float] = None) -> None:
-    """Fit the vertical range to the runs that finished ``ok``, so that a diverging law does
+    """Fit the vertical range to the runs that finished (``ok`` or ``collided``), so that a diverging law does
     not set the scale and flatten the others; its curve is clipped, and the axes say so."""
-    ok = [np.asarray(v)[np.isfinite(v)] for (_, res), v in zip(runs, values) if res.status == "ok"]
+    ok = [np.asarray(v)[np.isfinite(v)] for (_, res), v in zip(runs, values) if res.status in FINISHED]
     ok = [v for v in ok if v.size]
     if not ok or len(ok) == len(runs):
         return
@@ -58,7 +59,7 @@ def _focus(ax: Axes, runs: Runs, values: Sequence[np.ndarray], floor: Optional[f
         lo = min(lo, floor)
     pad = 0.1 * (hi - lo) if hi > lo else max(abs(hi), 1e-3) * 0.1
     ax.set_ylim(lo - pad, hi + pad)
-    ax.text(0.01, 0.99, "runs that did not finish ok are clipped", transform=ax.transAxes,
+    ax.text(0.01, 0.99, "runs that did not finish are clipped", transform=ax.transAxes,
             ha="left", va="top", fontsize=7, color="0.35")
 
 
