@@ -99,6 +99,63 @@ def test_study_consumers_read_collided_as_finished():
     assert grid_arrays([row])["stable"][0, 0]  # stable: the simulation finished
 
 
+# --- 2. a re-run of `avsc tune` keeps the earlier folder -------------------------------------------
+
+
+@pytest.mark.slow
+def test_tune_rerun_resumes_into_a_new_folder(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    argv = ["tune", "paper", "--trials", "2", "--workers", "1", "-q", "--no-report",
+            "--set", "simulation.duration=0.3", "--range", "controller.Lambda1=2:40:log"]
+    assert main(argv) == 0
+    first = tmp_path / "runs/paper-tune"
+    before = {p.name: p.read_bytes() for p in first.iterdir()}
+    assert {"history.png", "params.png", "default_vs_tuned.png"} <= set(before)
+    assert main(argv) == 0
+    assert {p.name: p.read_bytes() for p in first.iterdir()} == before  # nothing replaced
+    again = tmp_path / "runs/paper-tune-2"
+    info = json.loads((again / "tune.json").read_text())
+    assert info["new_trials"] == 0  # the study resumed from the one journal
+    assert len(list(csv.DictReader(open(again / "trials.csv")))) == 2
+    assert (again / "history.png").is_file()
+    assert sorted(p.name for p in (tmp_path / "runs").iterdir()) == ["paper-tune", "paper-tune-2", "paper-tune.journal"]
+
+
+# --- 4. an unreachable --cluster fails before any folder is announced --------------------------------
+
+
+def _free_tcp_port() -> int:
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()  # nothing listens there now
+    return port
+
+
+@pytest.mark.parametrize("cmd", [
+    ["sweep", "paper", "--grid", "controller.Lambda1=5,10"],
+    ["compare", "paper", "--controllers", "avs"],
+    ["stability", "paper", "--periods-ms", "0.1", "--values", "1"],
+    ["envelope", "paper-intrude", "--speeds", "0.1", "--offsets", "0.3"],
+    ["tune", "paper", "--trials", "1"],
+], ids=lambda c: c[0])
+def test_unreachable_cluster_announces_nothing(tmp_path, monkeypatch, capsys, cmd):
+    from avsc.studies import executors
+
+    monkeypatch.setattr(executors, "CONNECT_TIMEOUT_S", 0.5)
+    monkeypatch.chdir(tmp_path)
+    suffix = {"sweep": "-sweep", "compare": "-compare", "stability": "-stability", "envelope": "-envelope",
+              "tune": "-tune"}[cmd[0]]
+    earlier = tmp_path / "runs" / f"{cmd[1]}{suffix}"
+    earlier.mkdir(parents=True)
+    (earlier / "metrics.json").write_text("{}")  # an earlier result: a numbered folder would be chosen
+    address = f"tcp://127.0.0.1:{_free_tcp_port()}"
+    rc = main([*cmd, "--set", "simulation.duration=0.05", "--cluster", address])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1 and address in err and "writing" not in err, err
+    assert sorted(p.name for p in (tmp_path / "runs").iterdir()) == [earlier.name]
+
+
 # --- 6. an obstacle touching a link at t = 0 is refused -----------------------------------------------
 
 

@@ -5,7 +5,7 @@ import argparse
 from pathlib import Path
 
 from ..scenario import load_scenario
-from .folders import output_folder
+from .folders import announce_folder, output_folder
 from .main import EXIT_OK, _fmt_mm, compile_notice, executor_for, run_scenario_to_folder
 
 
@@ -33,7 +33,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
         names = [nm for nm in names if nm in SPATIAL_LAWS]
     variants = controller_variants(sc, names)
-    out = output_folder(args.out, args.scenario, "-compare", quiet=args.quiet)
+    out = output_folder(args.out, args.scenario, "-compare", quiet=True)  # said once the cluster answers
     check_replaceable(out)  # before any simulation
     command = "avsc compare " + " ".join(
         [args.scenario]
@@ -43,6 +43,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from ..studies.batch import default_workers, simulate_many
 
     with executor_for(args.cluster) as ex, atomic_folder(out) as tmp:
+        announce_folder(args.out, out, args.scenario, "-compare", quiet=args.quiet)
         labels = [f"[{i + 1}/{len(variants)}] {var.controller.name}" for i, var in enumerate(variants)]
 
         def finished(i: int, o) -> None:  # one line per law as it finishes

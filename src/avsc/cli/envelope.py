@@ -38,7 +38,7 @@ def cmd_envelope(args: argparse.Namespace) -> int:
     int
         The exit status.
     """
-    from .folders import output_folder
+    from .folders import announce_folder, output_folder
     from .main import EXIT_OK, CliError, executor_for
     from ..studies.envelope import EnvelopeSpec, report_section, run_envelope, write_csv
     from ..results.result import atomic_folder, check_replaceable
@@ -63,7 +63,7 @@ def cmd_envelope(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise CliError(f"--workers: must be >= 1; got {args.workers}")
     base = load_scenario(args.scenario, args.set)
-    out = output_folder(args.out, args.scenario, "-envelope", quiet=args.quiet)
+    out = output_folder(args.out, args.scenario, "-envelope", quiet=True)  # said once the cluster answers
     check_replaceable(out)
     n = len(spec.speeds) * len(spec.offsets)
 
@@ -72,6 +72,7 @@ def cmd_envelope(args: argparse.Namespace) -> int:
             print(f"[{done}/{total}] runs", file=sys.stderr, flush=True)
 
     with executor_for(args.cluster) as ex:
+        announce_folder(args.out, out, args.scenario, "-envelope", quiet=args.quiet)
         rows = run_envelope(args.scenario, args.set, spec, workers=args.workers, progress=progress, executor=ex)
     period = base.simulation.control_period
     with atomic_folder(out) as folder:

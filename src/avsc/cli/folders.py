@@ -82,10 +82,33 @@ def output_folder(out: Optional[str], spec: str, suffix: str = "", *, quiet: boo
     while _taken(base.with_name(f"{base.name}-{k}")):
         k += 1
     chosen = base.with_name(f"{base.name}-{k}")
-    if not quiet:
-        print(
-            f"avsc: {base} holds an earlier result, kept; writing {chosen} "
-            f"(name a folder with --out to replace it)",
-            file=sys.stderr,
-        )
+    announce_folder(out, chosen, spec, suffix, quiet=quiet)
     return chosen
+
+
+def announce_folder(out: Optional[str], chosen: Path, spec: str, suffix: str = "", *, quiet: bool = False) -> None:
+    """Say on stderr that ``chosen`` is a numbered folder beside an earlier result (if it is).
+
+    The commands that may fail before writing anything (``--cluster``: no scheduler answers)
+    pick their folder with ``output_folder(..., quiet=True)`` and call this once the
+    cluster is there, so that a command that writes nothing never says it is writing.
+
+    Parameters
+    ----------
+    out : str or None
+        The ``--out`` argument (given: nothing to say).
+    chosen : Path
+        What :func:`output_folder` returned.
+    spec, suffix : str
+        As given to :func:`output_folder`.
+    quiet : bool
+        Say nothing.
+    """
+    base = base_folder(spec, suffix)
+    if out or quiet or chosen == base:
+        return
+    print(
+        f"avsc: {base} holds an earlier result, kept; writing {chosen} "
+        f"(name a folder with --out to replace it)",
+        file=sys.stderr,
+    )

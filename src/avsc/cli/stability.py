@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Callable
 
 from ..scenario import load_scenario
-from .folders import output_folder
+from .folders import announce_folder, output_folder
 from .main import EXIT_OK, CliError, executor_for
 
 
@@ -82,7 +82,7 @@ def cmd_stability(args: argparse.Namespace) -> int:
         raise CliError(f"--workers: must be >= 1; got {args.workers}")
     base = load_scenario(args.scenario, args.set)
     cells = st.build_cells(args.scenario, args.set, periods, args.key, values, args.duration)
-    out = output_folder(args.out, args.scenario, "-stability", quiet=args.quiet)
+    out = output_folder(args.out, args.scenario, "-stability", quiet=True)  # said once the cluster answers
     from ..results.result import check_replaceable
 
     check_replaceable(out)  # before the map is computed
@@ -93,8 +93,10 @@ def cmd_stability(args: argparse.Namespace) -> int:
     def describe(i: int) -> str:
         return f"T = {cells[i].period * 1e3:g} ms, {args.key} = {cells[i].requested}"
 
-    with executor_for(args.cluster) as ex, _cell_progress(args.quiet, len(cells), describe) as prog:
-        metrics = st.simulate_cells([c.scenario for c in cells], jobs=jobs, progress=prog, executor=ex)
+    with executor_for(args.cluster) as ex:
+        announce_folder(args.out, out, args.scenario, "-stability", quiet=args.quiet)
+        with _cell_progress(args.quiet, len(cells), describe) as prog:
+            metrics = st.simulate_cells([c.scenario for c in cells], jobs=jobs, progress=prog, executor=ex)
     rows = st.stability_rows(cells, metrics, args.key)
 
     def write(folder: Path) -> None:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from ..results.outcomes import STATUSES
 from ..scenario import load_scenario
-from .folders import output_folder
+from .folders import announce_folder, output_folder
 from .main import EXIT_OK, CliError, compile_notice, executor_for
 
 
@@ -66,11 +66,12 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     except SweepError as exc:
         raise CliError(str(exc)) from None
     scenarios = check_points(args.scenario, args.set, points)
-    out = output_folder(args.out, args.scenario, "-sweep", quiet=args.quiet)
+    out = output_folder(args.out, args.scenario, "-sweep", quiet=True)  # said once the cluster answers
     check_replaceable(out)  # before any cluster starts or run begins
     workers = min(args.workers or default_workers(), len(scenarios))
     interrupted = False
     with executor_for(args.cluster) as ex, atomic_folder(out) as tmp:
+        announce_folder(args.out, out, args.scenario, "-sweep", quiet=args.quiet)
         if ex is not None:
             workers = len(ex.nthreads())
         else:

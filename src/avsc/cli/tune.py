@@ -1,11 +1,13 @@
 """``avsc tune SCENARIO``: the command line of :mod:`avsc.studies.tune` (registered by :mod:`avsc.cli.main`).
 
 Every input is checked before anything runs (one line naming the key, exit
-status 2).  The study's journal is ``OUT.journal`` beside the output folder
-unless ``--journal`` says otherwise: running the same command again resumes the
-study, and several processes given the same ``--journal`` and ``--study``
-share it.  Ctrl-C keeps every finished trial in the journal (exit status 130)
-and writes no folder; the folder is written once, at the end.
+status 2).  The study's journal is ``runs/NAME-tune.journal`` (``OUT.journal`` beside
+``--out OUT``) unless ``--journal`` says otherwise: running the same command again
+resumes the study, and several processes given the same ``--journal`` and ``--study``
+share it.  As every command's, the folder of a re-run without ``--out`` is a new
+numbered one (``runs/NAME-tune-2``, with every trial of the resumed study): the
+earlier folder and its figures are kept.  Ctrl-C keeps every finished trial in the
+journal (exit status 130) and writes no folder; the folder is written once, at the end.
 """
 from __future__ import annotations
 
@@ -15,7 +17,7 @@ from contextlib import nullcontext
 from pathlib import Path
 
 from ..studies.tune_space import DEFAULT_PERTURB, DEFAULT_SPACE, Weights
-from .folders import base_folder
+from .folders import announce_folder, base_folder, output_folder
 
 
 def _space_help() -> str:
@@ -59,10 +61,12 @@ def register(sub) -> None:
                    help=f"score weight on torque_variation_per_s [m s/(N m)] (default {Weights.chatter:g})")
     t.add_argument("--peak-weight", type=float, default=Weights.peak,
                    help=f"score weight on peak_torque [m/(N m)] (default {Weights.peak:g})")
-    t.add_argument("--out", help="folder to write (default: runs/NAME-tune; a re-run resumes the study "
-                   "from its journal and rewrites the folder with every trial)")
+    t.add_argument("--out", help="folder to write; an earlier avsc output there is replaced (default: runs/NAME-tune, "
+                   "numbered -2, -3, ... if taken; a re-run resumes the study from its journal and writes every "
+                   "trial into the next numbered folder)")
     t.add_argument("--study", help="study name in the journal (default: tune-NAME)")
-    t.add_argument("--journal", help="Optuna journal file (default: OUT.journal beside the folder)")
+    t.add_argument("--journal", help="Optuna journal file (default: runs/NAME-tune.journal, or OUT.journal "
+                   "beside --out OUT)")
     t.add_argument("--no-figures", action="store_true", help="skip the figures (PNG); a report then shows the tables only")
     t.add_argument("--no-report", action="store_true", help="skip report.html")
     t.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
@@ -131,11 +135,12 @@ def cmd_tune(args: argparse.Namespace) -> int:
             raise TuneError(f"--robust-c: must be >= 0; got {args.robust_c}")
         ranges = parse_perturb(args.perturb)
         base = load_scenario(args.scenario, args.set)
-        # not numbered like the other commands' folders: the same command resumes its study
-        # from the journal beside the folder, and the folder it rewrites holds every trial
-        out = Path(args.out) if args.out else base_folder(args.scenario, "-tune")
+        # numbered like the other commands' folders (said once the cluster answers), with one
+        # journal for them all: the same command resumes its study into a new folder
+        out = output_folder(args.out, args.scenario, "-tune", quiet=True)
         check_replaceable(out)
-        journal = Path(args.journal) if args.journal else out.with_name(out.name + ".journal")
+        named = Path(args.out) if args.out else base_folder(args.scenario, "-tune")
+        journal = Path(args.journal) if args.journal else named.with_name(named.name + ".journal")
         robust = Robust(k=args.robust, seed=args.robust_seed, mode=args.robust_score, c=args.robust_c, ranges=ranges)
         weights = Weights(chatter=args.chatter_weight, peak=args.peak_weight)
         return _run(args, base, out, journal, robust, weights, EXIT_OK)
@@ -149,20 +154,22 @@ def _run(args, base, out, journal, robust, weights, exit_ok) -> int:
     from .main import executor_for
 
     # the study and its journal stay here; with --cluster the trials' runs go to the workers
-    with executor_for(args.cluster) as ex, _bar(args.quiet) as bar:
-        task = bar.add_task("tune", total=args.trials, best="-") if bar else None
+    with executor_for(args.cluster) as ex:
+        announce_folder(args.out, out, args.scenario, "-tune", quiet=args.quiet)
+        with _bar(args.quiet) as bar:
+            task = bar.add_task("tune", total=args.trials, best="-") if bar else None
 
-        def progress(done: float, total: int, best: float) -> None:
-            if bar is not None:
-                bar.update(task, completed=min(done, total), best=_mm(best), refresh=True)
+            def progress(done: float, total: int, best: float) -> None:
+                if bar is not None:
+                    bar.update(task, completed=min(done, total), best=_mm(best), refresh=True)
 
-        result = tune(args.scenario, trials=args.trials, space=args.range, fixed=args.set, robust=robust,
-                      weights=weights, sampler=args.sampler, seed=args.seed, workers=args.workers,
-                      batch=args.batch, timeout=args.timeout, journal=journal, study=args.study, progress=progress,
-                      executor=ex)
-        request = {k: v for k, v in vars(args).items() if k != "func"}
-        info = write_tune_folder(out, result, extends=args.scenario, fixed=args.set, figures=not args.no_figures,
-                                 report=not args.no_report, workers=args.workers, request=request, executor=ex)
+            result = tune(args.scenario, trials=args.trials, space=args.range, fixed=args.set, robust=robust,
+                          weights=weights, sampler=args.sampler, seed=args.seed, workers=args.workers,
+                          batch=args.batch, timeout=args.timeout, journal=journal, study=args.study, progress=progress,
+                          executor=ex)
+            request = {k: v for k, v in vars(args).items() if k != "func"}
+            info = write_tune_folder(out, result, extends=args.scenario, fixed=args.set, figures=not args.no_figures,
+                                     report=not args.no_report, workers=args.workers, request=request, executor=ex)
     if not args.quiet:
         d, t = info["default_nominal"], info["tuned_nominal"]
         print(f"{result.study_name}: {len(result.rows)} trials ({result.new_trials} new, {result.wall_time:.1f} s wall); "
