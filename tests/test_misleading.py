@@ -121,6 +121,52 @@ def test_tune_rerun_resumes_into_a_new_folder(tmp_path, monkeypatch, capsys):
     assert sorted(p.name for p in (tmp_path / "runs").iterdir()) == ["paper-tune", "paper-tune-2", "paper-tune.journal"]
 
 
+# --- 3. `avsc drive` says what it waits for, and gives up in one line ------------------------------
+
+
+def _token(tmp_path: Path) -> Path:
+    tok = tmp_path / "t.token"
+    tok.write_text("00" * 16)
+    return tok
+
+
+def test_drive_waits_in_words_and_fails_in_one_line(tmp_path, monkeypatch):
+    import io
+
+    class Clocked(io.StringIO):  # stderr, with the time each line was written
+        times: list = []
+
+        def write(self, text):
+            self.times.append(time.monotonic())
+            return super().write(text)
+
+    err_stream = Clocked()
+    monkeypatch.setattr(sys, "stderr", err_stream)
+    silent = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)  # a port where nothing answers
+    silent.bind(("127.0.0.1", 0))
+    port = silent.getsockname()[1]
+    try:
+        rc = main(["drive", "paper", "--robot", f"udp://127.0.0.1:{port}", "--token-file", str(_token(tmp_path)),
+                   "--connect-timeout", "0.5", "--out", str(tmp_path / "d")])
+        done = time.monotonic()
+    finally:
+        silent.close()
+    err = err_stream.getvalue().splitlines()
+    assert rc == 2 and len(err) == 2, err
+    assert err[0].startswith("avsc drive: waiting up to 0.5 s for the robot at udp://127.0.0.1:")
+    assert err[1].startswith("avsc: error: --robot udp://127.0.0.1:") and "within 0.5 s" in err[1]
+    assert 0.5 <= done - err_stream.times[0] < 5.0  # the wait itself: the timeout, not the old 120 s
+    assert not (tmp_path / "d").exists()
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "nan", "inf"])
+def test_drive_connect_timeout_is_checked(tmp_path, capsys, value):
+    rc = main(["drive", "paper", "--robot", "udp://127.0.0.1:9", "--token-file", str(_token(tmp_path)),
+               "--connect-timeout", value, "--out", str(tmp_path / "d")])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1 and "--connect-timeout: must be > 0 s" in err, err
+
+
 # --- 4. an unreachable --cluster fails before any folder is announced --------------------------------
 
 

@@ -55,7 +55,7 @@ def cmd_drive(args: argparse.Namespace) -> int:
     args : argparse.Namespace
         The parsed ``avsc drive`` arguments (:func:`add_deploy_parsers`): ``scenario``,
         ``set``, ``robot``, ``token_file``, ``out``, ``inject_drop``, ``inject_delay``,
-        ``inject_delay_ms`` [ms], ``inject_seed``, ``inject_stall`` (``AT:MS`` strings), ``no_figures``,
+        ``inject_delay_ms`` [ms], ``inject_seed``, ``inject_stall`` (``AT:MS`` strings), ``connect_timeout`` [s], ``no_figures``,
         ``no_report``, ``quiet``,
         ``realtime``.
 
@@ -76,7 +76,7 @@ def cmd_drive(args: argparse.Namespace) -> int:
         out = output_folder(args.out, args.scenario, "-drive", quiet=args.quiet)
         rep = run_drive(sc, host, port, token_file=args.token_file, out=out, drop_rate=args.inject_drop,
                         delay_rate=args.inject_delay, delay=args.inject_delay_ms * 1e-3, seed=args.inject_seed,
-                        stalls=[_stall(v) for v in args.inject_stall],
+                        stalls=[_stall(v) for v in args.inject_stall], connect_timeout=args.connect_timeout,
                         realtime=args.realtime, figures=not (args.no_figures or args.no_report),
                         report=not args.no_report, quiet=args.quiet)
     except ValueError as exc:
@@ -94,6 +94,10 @@ def _stall(text: str) -> tuple[float, float]:
     if not sep or not (a >= 0.0 and 0.0 < d <= 1e4):
         raise ValueError(f"--inject-stall {text!r}: expected AT:MS with AT >= 0 [s] and MS in (0, 10000] [ms]")
     return a, d * 1e-3
+
+
+DRIVE_CONNECT_TIMEOUT_S = 120.0
+"""``avsc drive --connect-timeout`` default [s]: as long as ``avsc robot`` waits for its controller."""
 
 
 def _common(p) -> None:
@@ -149,5 +153,8 @@ def add_deploy_parsers(sub) -> None:
     dr.add_argument("--inject-stall", action="append", default=[], metavar="AT:MS",
                     help="fault injection: at the first state of time >= AT [s], stop reading for MS ms "
                          "(repeatable)")
+    dr.add_argument("--connect-timeout", type=float, default=DRIVE_CONNECT_TIMEOUT_S, metavar="SECONDS",
+                    help="wait at most SECONDS for the robot's first state, then fail in one line "
+                         f"(default {DRIVE_CONNECT_TIMEOUT_S:g}: a robot started at the same time may still be compiling)")
     _common(dr)
     dr.set_defaults(func=cmd_drive)

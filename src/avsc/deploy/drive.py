@@ -15,6 +15,7 @@ both are drawn from a generator seeded with ``seed``.
 from __future__ import annotations
 
 import socket
+import sys
 import time
 from collections import deque
 from pathlib import Path
@@ -79,8 +80,11 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
     Raises
     ------
     ValueError
-        On an unreadable token, a rate outside [0, 1] or no state within ``connect_timeout``.
+        On an unreadable token, a rate outside [0, 1], a ``connect_timeout`` that is not > 0 or
+        no state within ``connect_timeout`` (one line each).
     """
+    if not 0.0 < connect_timeout < float("inf"):
+        raise ValueError(f"--connect-timeout: must be > 0 s and finite; got {connect_timeout:g}")
     token = P.read_token(token_file)
     for name, v in (("drop rate", drop_rate), ("delay rate", delay_rate)):
         if not 0.0 <= v <= 1.0:
@@ -116,12 +120,16 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
     P.collector_off()  # before the session: a collection takes longer than the watchdog allows
     try:
         # open the session
+        if not quiet:
+            print(f"avsc drive: waiting up to {connect_timeout:g} s for the robot at udp://{host}:{port} "
+                  f"(`avsc robot`; --connect-timeout)", file=sys.stderr, flush=True)
         sock.settimeout(0.1)
         t_give_up = time.perf_counter() + connect_timeout
         first = None
         while first is None:
             if time.perf_counter() > t_give_up:
-                raise ValueError(f"--robot {host}:{port}: no state received within {connect_timeout:g} s")
+                raise ValueError(f"--robot udp://{host}:{port}: no robot answered within {connect_timeout:g} s "
+                                 f"(--connect-timeout); is `avsc robot` running there with this token?")
             sock.sendto(P.pack(P.HELLO, n, m, 0, 0.0, token, dim=dim), robot)
             try:
                 data, addr = sock.recvfrom(65536)
