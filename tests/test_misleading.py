@@ -202,6 +202,83 @@ def test_unreachable_cluster_announces_nothing(tmp_path, monkeypatch, capsys, cm
     assert sorted(p.name for p in (tmp_path / "runs").iterdir()) == [earlier.name]
 
 
+# --- 5. the second Ctrl-C skips the figures and keeps the data ---------------------------------------
+
+
+def test_second_ctrl_c_while_drawing_keeps_the_data(tmp_path, monkeypatch, capsys):
+    import avsc.views.plots
+    from avsc.cli import run_scenario_to_folder
+
+    real = result_mod.RunWriter.write_rows
+    calls = [0]
+
+    def write_rows(self, rows):  # the first Ctrl-C, during the simulation
+        real(self, rows)
+        calls[0] += 1
+        if calls[0] == 3:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    def figures(res, folder):  # the second, while a figure is half written
+        (Path(folder) / "fig04_desired_path.png").write_bytes(b"\x89PNG half")
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(1.0)
+        raise AssertionError("the second Ctrl-C did not stop the figures")
+
+    monkeypatch.setattr(result_mod.RunWriter, "write_rows", write_rows)
+    monkeypatch.setattr(avsc.views.plots, "save_run_figures", figures)
+    run = tmp_path / "run"
+    try:
+        res, met = run_scenario_to_folder(load_scenario("paper", ["simulation.duration=20"]), run, quiet=True)
+    except KeyboardInterrupt:
+        pytest.fail("the second Ctrl-C discarded the partial run")
+    err = capsys.readouterr().err.splitlines()
+    assert res.status == "interrupted"
+    assert sorted(p.name for p in run.iterdir()) == ["metrics.json", "scenario.toml", "trajectory.csv"]
+    disk = json.loads((run / "metrics.json").read_text())
+    assert disk["status"] == "interrupted" and disk["t_end"] == 3.0
+    rows = np.loadtxt(run / "trajectory.csv", delimiter=",", skiprows=1, ndmin=2)
+    assert rows.shape[0] == disk["samples"] == 3000
+    assert load_scenario(str(run / "scenario.toml")).simulation.duration == 20
+    assert [p.name for p in tmp_path.iterdir()] == ["run"]  # no temporary folder
+    assert len(err) == 2
+    assert err[0].startswith("avsc: interrupted at t = 3.0000 s (Ctrl-C); keeping the partial run, drawing its figures")
+    assert "Ctrl-C again skips them" in err[0]
+    assert err[1].startswith("avsc: Ctrl-C again: figures and report skipped")
+
+
+@pytest.mark.slow
+def test_second_ctrl_c_on_the_command_line(tmp_path):
+    cmd = [sys.executable, "-m", "avsc.cli", "run", "paper", "--set", "simulation.duration=600",
+           "--out", str(tmp_path / "run")]
+    p = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:  # until rows stream into the temporary folder
+        csvs = [d / "trajectory.csv" for d in tmp_path.iterdir() if d.name.startswith(".run.")]
+        if csvs and csvs[0].is_file() and csvs[0].stat().st_size > 2_000_000:
+            break
+        time.sleep(0.05)
+    else:
+        p.kill()
+        pytest.fail("the run did not start streaming")
+    p.send_signal(signal.SIGINT)
+    first = p.stderr.readline()
+    while first.startswith("avsc: compiling"):
+        first = p.stderr.readline()
+    assert "keeping the partial run, drawing its figures (Ctrl-C again skips them" in first, first
+    time.sleep(0.3)
+    p.send_signal(signal.SIGINT)
+    out, rest = p.communicate(timeout=120)
+    assert p.returncode == 130, rest
+    assert "Traceback" not in rest and "figures and report skipped" in rest and "partial run kept in" in rest
+    run = tmp_path / "run"
+    met = json.loads((run / "metrics.json").read_text())
+    assert met["status"] == "interrupted"
+    assert not list(run.glob("*.png")) and not list(run.glob("*.svg")) and not (run / "report.html").exists()
+    rows = np.loadtxt(run / "trajectory.csv", delimiter=",", skiprows=1, ndmin=2)
+    assert rows.shape[0] == met["samples"] and rows[-1, 0] == pytest.approx(met["t_end"] - 1e-3)
+    assert [d.name for d in tmp_path.iterdir()] == ["run"]
+
+
 # --- 6. an obstacle touching a link at t = 0 is refused -----------------------------------------------
 
 

@@ -2,9 +2,11 @@
 
 A run folder either does not exist, or is complete: a finished run, or a run
 stopped by the first Ctrl-C whose ``metrics.json`` says ``"interrupted"`` and
-whose ``trajectory.csv`` holds every sample up to that point in whole rows.
-An interrupt at any other moment (a second Ctrl-C, during the CSV, the
-metrics or the figures, SIGTERM) leaves no folder and no temporary folder.
+whose ``trajectory.csv`` holds every sample up to that point in whole rows (a
+second Ctrl-C while its figures are drawn skips them: ``tests/test_misleading.py``).
+An interrupt at any other moment (a second Ctrl-C before the simulation stopped,
+during the CSV, the metrics or the figures of a run not interrupted, SIGTERM)
+leaves no folder and no temporary folder.
 """
 from __future__ import annotations
 
@@ -159,8 +161,10 @@ def test_ctrl_c_on_the_command_line(tmp_path):
     p.send_signal(signal.SIGINT)
     out, err = p.communicate(timeout=120)
     assert p.returncode == 130, err
-    assert "Traceback" not in err and err.count("\n") == 1
-    assert err.startswith("avsc: interrupted at t = ") and "partial run kept in" in err
+    assert "Traceback" not in err and err.count("\n") == 2  # what it does now, then what it kept
+    first, last = err.splitlines()
+    assert first.startswith("avsc: interrupted at t = ") and "drawing its figures (Ctrl-C again skips them" in first
+    assert last.startswith("avsc: interrupted at t = ") and "partial run kept in" in last
     run = tmp_path / "run"
     met = json.loads((run / "metrics.json").read_text())
     assert met["status"] == "interrupted" and 0.5 < met["t_end"] < 600

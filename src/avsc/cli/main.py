@@ -38,8 +38,10 @@ Errors in the input are reported in one line naming the field, with exit
 status 2 and nothing written.  A diverged run exits with status 1, a run that
 finished with a link inside an obstacle (``"status": "collided"``) with 3, an
 interrupted one with 130: the first Ctrl-C during the simulation keeps the
-samples so far in a run folder marked ``"status": "interrupted"``; a Ctrl-C
-(or SIGTERM) at any other moment leaves no folder.  A sweep exits with 0 once its table is written,
+samples so far in a run folder marked ``"status": "interrupted"`` and draws its
+figures; a second Ctrl-C while they are drawn skips the figures and the report
+and keeps the data (trajectory, metrics, scenario).  A Ctrl-C (or SIGTERM) at any
+other moment leaves no folder.  A sweep exits with 0 once its table is written,
 whatever the runs' status (the table says which diverged); stopped by Ctrl-C, it keeps the rows
 finished so far and exits with 130.  ``sweep``, ``compare``, ``stability``, ``tune`` and
 ``envelope`` take ``--cluster ADDRESS`` (a Dask scheduler) or ``--cluster local:N``.
@@ -69,6 +71,8 @@ EXIT_COLLIDED = 3
 """``avsc run`` / ``avsc soak``: the run finished, but a link entered an obstacle (``"collided"``)."""
 EXIT_INTERRUPTED = 130
 
+EXIT_COLLIDED = 3
+"""``avsc run`` / ``avsc soak``: the run finished, but a link entered an obstacle (``"collided"``)."""
 FIGURE_ROWS = 50_000
 """Logged samples kept in memory for the figures at most; longer runs keep a decimated copy."""
 
@@ -181,7 +185,7 @@ def run_scenario_to_folder(
     """
     from ..results.metrics import WINDOW_COLUMNS, MetricsAccumulator, json_safe
     from ..sim.models import scenario_columns
-    from ..results.result import RowDecimator, RunWriter, write_json, write_windows
+    from ..results.result import RowDecimator, RunWriter, sigint_deferred, write_json, write_windows
     from ..sim.simulate import simulate
 
     cols = scenario_columns(sc)
@@ -225,27 +229,52 @@ def run_scenario_to_folder(
             for rec in windows:
                 rec["wall_s"] = wall.get(int(round(rec["t_start"] / window)), 0.0)
             write_windows(writer.path / "windows.csv", windows, WINDOW_COLUMNS + ["wall_s"])
-        if figures and len(res.t) > 1:
-            if sc.robot.spatial:
-                from ..views.spatial_plots import save_spatial_figures
-
-                save_spatial_figures(res, writer.path)
-            else:
-                from ..views.plots import save_run_figures
-
-                save_run_figures(res, writer.path)
-            if window is not None:
-                from ..views.plots import save_soak_figure
-
-                save_soak_figure(res, windows, writer.path)
-        if extra_outputs is not None:
-            extra_outputs(res, writer.path)
-        if report:
-            from ..views.report import write_report
-
-            write_report(writer.path, render_missing=False)
+        partial = res.status == "interrupted"
+        drawing = (figures and len(res.t) > 1) or extra_outputs is not None or report
+        if partial and drawing:  # the first Ctrl-C: say what happens now, and what a second one does
+            print(f"avsc: {res.message}; keeping the partial run, drawing its figures "
+                  "(Ctrl-C again skips them; the data is kept)", file=sys.stderr, flush=True)
+        kept = {p.name for p in writer.path.iterdir()}
+        try:
+            _draw(res, sc, writer.path, figures=figures, report=report, extra_outputs=extra_outputs,
+                  windows=windows if window is not None else None)
+        except KeyboardInterrupt:
+            if not partial:  # a run interrupted only now: nothing is kept (module docstring)
+                raise
+            # the second Ctrl-C: drop what was being drawn (a figure may be half written), keep the data
+            with sigint_deferred():
+                for p in writer.path.iterdir():
+                    if p.name not in kept:
+                        p.unlink()
+                writer.commit()
+            print(f"avsc: Ctrl-C again: figures and report skipped (`avsc report {out}` draws them "
+                  "from the saved data)", file=sys.stderr, flush=True)
+            return res, met
         writer.commit()
     return res, met
+
+
+def _draw(res, sc, folder: Path, *, figures: bool, report: bool, extra_outputs, windows) -> None:
+    """The figures, the extra outputs and ``report.html`` of a run folder being written."""
+    if figures and len(res.t) > 1:
+        if sc.robot.spatial:
+            from ..views.spatial_plots import save_spatial_figures
+
+            save_spatial_figures(res, folder)
+        else:
+            from ..views.plots import save_run_figures
+
+            save_run_figures(res, folder)
+        if windows is not None:
+            from ..views.plots import save_soak_figure
+
+            save_soak_figure(res, windows, folder)
+    if extra_outputs is not None:
+        extra_outputs(res, folder)
+    if report:
+        from ..views.report import write_report
+
+        write_report(folder, render_missing=False)
 
 
 def _fmt_mm(v: float) -> str:
@@ -327,6 +356,9 @@ def cmd_soak(args: argparse.Namespace) -> int:
     ----------
     args : argparse.Namespace
         The parsed command line (``avsc soak --help`` lists the options).
+    if res.status == "collided":
+        print(f"avsc: collided: {res.message}", file=sys.stderr)
+        return EXIT_COLLIDED
 
     Returns
     -------

@@ -210,7 +210,7 @@ def check_replaceable(out: Path) -> None:
 
 
 @contextmanager
-def _sigint_deferred() -> Iterator[list]:
+def sigint_deferred() -> Iterator[list]:
     """Hold a Ctrl-C until the block is done; yields a list that is non-empty if one came."""
     got: list = []
     if threading.current_thread() is not threading.main_thread():
@@ -238,7 +238,7 @@ def replace_folder(tmp: Path, out: Path) -> Path:
     """
     tmp, out = Path(tmp), Path(out)
     check_replaceable(out)
-    with _sigint_deferred() as interrupted:
+    with sigint_deferred() as interrupted:
         if out.exists():
             trash = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=out.parent))
             os.replace(out, trash / "old")
