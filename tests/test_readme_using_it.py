@@ -8,6 +8,7 @@ add to a folder (``animate``, ``report``) but never replace an earlier result si
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import re
 import shlex
@@ -16,6 +17,8 @@ import sys
 from pathlib import Path
 
 import pytest
+
+from avsc.cli import main
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 SHORT = ["--set", "simulation.duration=0.3"]
@@ -73,3 +76,33 @@ def test_using_it_runs_in_order_and_loses_nothing(tmp_path):
         from avsc import load_scenario
 
         assert load_scenario(str(tmp_path / "my_scene.toml")).name == "paper"
+
+
+def using_it_runs() -> list[tuple[list[str], str]]:
+    """The section's ``avsc run`` lines of a built-in scene, as ``(arguments, comment)``."""
+    text = README.read_text(encoding="utf-8")
+    block = re.search(r"```bash\n(.*?)```", text.split("\n## Using it\n", 1)[1], re.S).group(1)
+    out = []
+    for line in block.splitlines():
+        command, _, comment = line.partition("  #")
+        words = shlex.split(command)
+        if words[:2] == ["avsc", "run"] and "/" not in words[2]:
+            out.append((words[2:], comment.strip()))
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("args,comment", using_it_runs(), ids=lambda v: " ".join(v) if isinstance(v, list) else "")
+def test_every_run_line_does_what_its_comment_says_at_full_length(tmp_path, args, comment):
+    # at the scene's own duration (the short runs above cannot see a late divergence): a run
+    # line finishes, and collides only where its comment announces a collision
+    if "plant.engine=mujoco" in " ".join(args):
+        pytest.importorskip("mujoco")
+    words = list(args)
+    if "--out" in words:  # written here instead
+        i = words.index("--out")
+        del words[i:i + 2]
+    rc = main(["run", *words, "--out", str(tmp_path / "r"), "-q", "--no-figures", "--no-report"])
+    met = json.loads((tmp_path / "r" / "metrics.json").read_text())
+    want = "collided" if "collision" in comment else "ok"
+    assert (met["status"], rc) == (want, {"ok": 0, "collided": 3}[want]), f"avsc run {' '.join(args)}: {met['message']}"
