@@ -46,7 +46,7 @@ whatever the runs' status (the table says which diverged); stopped by Ctrl-C, it
 finished so far and exits with 130.  ``sweep``, ``compare``, ``stability``, ``tune`` and
 ``envelope`` take ``--cluster ADDRESS`` (a Dask scheduler) or ``--cluster local:N``.
 """
-# One piece on purpose (about 360 lines of code, 630 with docstrings): the dispatcher holds every subcommand's arguments in one
+# One piece on purpose (about 400 lines of code, 680 with docstrings): the dispatcher holds every subcommand's arguments in one
 # parser, so that `avsc --help` and the options of all commands read in one place, beside the
 # path of a single run (run, soak) that compare reuses.  The other subcommands are modules of
 # their own (animate, compare, report, stability, sweep).
