@@ -80,9 +80,11 @@ def test_set_duration_and_no_figures_differ_only_in_what_they_apply_to():
 
 
 OWN_MEANING = {("--range", "sweep"), ("--range", "tune"), ("--seed", "sweep"), ("--seed", "tune"),
-               ("--token-file", "robot"), ("--token-file", "drive"), ("--out", "animate")}
+               ("--token-file", "robot"), ("--token-file", "drive"), ("--out", "animate"),
+               ("--connect-timeout", "robot"), ("--connect-timeout", "drive")}
 """Flags whose meaning is the command's own: sweep samples a range, tune searches one; the robot
-writes the token, the controller reads it; animate's --out is a file."""
+writes the token, the controller reads it; the robot waits for a controller, the controller for
+the robot; animate's --out is a file."""
 
 
 def test_no_shared_flag_drifts():

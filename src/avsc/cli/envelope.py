@@ -38,7 +38,7 @@ def cmd_envelope(args: argparse.Namespace) -> int:
     int
         The exit status.
     """
-    from .folders import output_folder
+    from .folders import announce_folder, output_folder
     from .main import EXIT_OK, CliError, executor_for
     from .options import check_duration, check_workers
     from ..studies.envelope import EnvelopeSpec, report_section, run_envelope, write_csv
@@ -64,7 +64,7 @@ def cmd_envelope(args: argparse.Namespace) -> int:
         raise CliError(str(exc)) from None
     check_workers(args.workers)
     base = load_scenario(args.scenario, args.set)
-    out = output_folder(args.out, args.scenario, "-envelope", name=base.name, quiet=args.quiet)
+    out = output_folder(args.out, args.scenario, "-envelope", name=base.name, quiet=True)  # said once the cluster answers
     check_replaceable(out)
     n = len(spec.speeds) * len(spec.offsets)
 
@@ -73,6 +73,7 @@ def cmd_envelope(args: argparse.Namespace) -> int:
             print(f"[{done}/{total}] runs", file=sys.stderr, flush=True)
 
     with executor_for(args.cluster) as ex:
+        announce_folder(args.out, out, args.scenario, "-envelope", name=base.name, quiet=args.quiet)
         rows = run_envelope(args.scenario, args.set, spec, workers=args.workers, progress=progress, executor=ex)
     period = base.simulation.control_period
     with atomic_folder(out) as folder:

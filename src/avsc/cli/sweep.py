@@ -5,8 +5,9 @@ import argparse
 import sys
 from pathlib import Path
 
+from ..results.outcomes import STATUSES
 from ..scenario import load_scenario
-from .folders import output_folder
+from .folders import announce_folder, output_folder
 from .main import EXIT_OK, CliError, compile_notice, executor_for
 from .options import check_workers, overrides
 
@@ -66,11 +67,12 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     except SweepError as exc:
         raise CliError(str(exc)) from None
     scenarios = check_points(args.scenario, fixed, points)
-    out = output_folder(args.out, args.scenario, "-sweep", name=base.name, quiet=args.quiet)
+    out = output_folder(args.out, args.scenario, "-sweep", name=base.name, quiet=True)  # said once the cluster answers
     check_replaceable(out)  # before any cluster starts or run begins
     workers = min(args.workers or default_workers(), len(scenarios))
     interrupted = False
     with executor_for(args.cluster) as ex, atomic_folder(out) as tmp:
+        announce_folder(args.out, out, args.scenario, "-sweep", name=base.name, quiet=args.quiet)
         if ex is not None:
             workers = len(ex.nthreads())
         else:
@@ -120,10 +122,12 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if interrupted:
         raise KeyboardInterrupt(f"the {len(rows)} of {len(scenarios)} runs finished are kept in {out}/")
     if not args.quiet:
-        status = table.header.index("status")
-        bad = sum(r[status] != "ok" for r in rows)
+        from collections import Counter
+
+        counts = Counter(r[table.header.index("status")] for r in rows)
+        tally = ", ".join(f"{counts[st]} {st}" for st in STATUSES if counts[st]) or "none"
         where = f"on {workers} workers" + (f" of {args.cluster}" if args.cluster else "")
-        print(f"{len(rows)} runs ({len(rows) - bad} ok, {bad} not) in {wall:.2f} s {where}")
+        print(f"{len(rows)} runs ({tally}) in {wall:.2f} s {where}")
         print(f"wrote {out}/")
     return EXIT_OK
 
