@@ -10,10 +10,10 @@ state and the obstacles' positions and velocities, and returns the torque to hol
 next call (zero-order hold).
 
 Here the loop is plain Python around the ``paper`` scene for 3 s: the obstacle "measurement"
-is the scenario's obstacle motion, and the plant is the scenario's own RK4 step, which stands
-for your simulator (the controller never sees it). With the torque held over each period this
-loop is the one :func:`avsc.simulate` runs, so the two trajectories agree to rounding; in fact
-bit for bit. As in :ref:`Fig. 7 <sphx_glr_auto_examples_plot_fig07_paper.py>`, 3 s from the
+is the scenario's obstacle motion (:class:`avsc.ObstacleMotion`), and the plant is the scene's
+own RK4 plant (:func:`avsc.scene.plant`), which stands for your simulator (the controller never
+sees it). With the torque held over each period this loop is the one :func:`avsc.simulate`
+runs, so the two trajectories agree to rounding; in fact bit for bit. As in :ref:`Fig. 7 <sphx_glr_auto_examples_plot_fig07_paper.py>`, 3 s from the
 stretched start is too short to reach the eight; the torques show the law's switching at the
 10 kHz control rate.
 """
@@ -22,13 +22,11 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import avsc
-from avsc.control.obstacles import obstacle_state
-from avsc.robot.plant import rk4_step  # "your simulator"
-from avsc.sim.models import build_models
 
 scenario = avsc.load_scenario("paper", ["simulation.duration=3"])
 ctl = avsc.Controller.from_scenario(scenario)
-plant = build_models(scenario)  # only to run a plant here; a robot has its own
+plant = avsc.scene.plant(scenario)  # "your simulator", only to run a plant here; a robot has its own
+obstacles = avsc.ObstacleMotion(scenario)  # "your obstacle measurement"
 T, n_steps = ctl.T, plant.n_steps
 print(f"n = {ctl.n} joints, {ctl.m} obstacle, control period T = {T * 1e3:g} ms, {n_steps} steps")
 
@@ -36,21 +34,20 @@ print(f"n = {ctl.n} joints, {ctl.m} obstacle, control period T = {T * 1e3:g} ms,
 # The loop
 # --------
 # One call of ``step`` per period. The torque returned is the controller's own buffer,
-# overwritten at the next call, so it is copied into the log.
+# overwritten at the next call, so it is copied into the log, with the end-effector
+# position [m] of the measured ``q`` (:meth:`~avsc.Controller.end_effector`).
 
-q, dq = plant.q0.copy(), plant.dq0.copy()
+q, dq = plant.q, plant.dq  # the plant's state, advanced in place
 obs_pos, obs_vel = np.empty((ctl.m, 2)), np.empty((ctl.m, 2))
 t_log, q_log, tau_log = np.empty(n_steps), np.empty((n_steps, ctl.n)), np.empty((n_steps, ctl.n))
+p = np.empty((n_steps, 2))
 ctl.reset(q, dq, t=0.0)
 for k in range(n_steps):
     t = k * T
-    for j in range(ctl.m):  # your obstacle measurement: positions [m] and velocities [m/s]
-        obstacle_state(plant.obs_rows[j], t, obs_pos[j], obs_vel[j])
+    obstacles(t, obs_pos, obs_vel)  # positions [m] and velocities [m/s], in place
     tau = ctl.step(t, q, dq, obs_pos, obs_vel)  # [N m]
-    t_log[k], q_log[k], tau_log[k] = t, q, tau
-    # your plant: the torque held constant over [t, t + T), q and dq advanced in place
-    rk4_step(plant.plant_dyn, plant.plant_g, plant.plant_visc, plant.plant_coul, plant.plant_vc,
-             q, dq, tau, T, plant.substeps)
+    t_log[k], q_log[k], tau_log[k], p[k] = t, q, tau, ctl.end_effector()
+    plant.advance(tau, obs_pos)  # your plant: the torque held constant over [t, t + T)
 
 # %%
 # Against ``avsc.simulate``
@@ -64,18 +61,10 @@ joints = [f"q{i + 1}" for i in range(ctl.n)]
 torques = [f"tau{i + 1}" for i in range(ctl.n)]
 dq_max = np.abs(q_log[::every] - result.block(*joints)).max()
 dtau_max = np.abs(tau_log[::every] - result.block(*torques)).max()
-print(f"max |q - q_simulate| = {dq_max:.3g} rad, max |tau - tau_simulate| = {dtau_max:.3g} N m")
-
-
-def end_effector(q, L):
-    """Planar forward kinematics: the end-effector position (N, 2) [m] of joint angles q (N, n)."""
-    a = np.cumsum(q, axis=1)
-    return np.column_stack([np.cos(a) @ L, np.sin(a) @ L])
-
-
-L = np.array(scenario.robot.link_lengths)
-p = end_effector(q_log, L)
-p_sim = end_effector(result.block(*joints), L)
+p_sim = result.block("x", "y")  # the simulator's log of the end effector
+dp_max = np.abs(p[::every] - p_sim).max()
+print(f"max |q - q_simulate| = {dq_max:.3g} rad, max |tau - tau_simulate| = {dtau_max:.3g} N m,"
+      f" max |x - x_simulate| = {dp_max:.3g} m")
 
 fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4.5))
 ax1.plot(*result.block("x_d", "y_d").T, "--", color="0.5", lw=1, label="desired $x_d$")

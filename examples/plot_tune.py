@@ -17,7 +17,6 @@ and a ``tuned.toml``.
 import matplotlib.pyplot as plt
 
 import avsc
-from avsc.studies.tune_output import tuned_toml
 from avsc.views.plots_compare import plot_tracking_error
 from avsc.views.tune_plot import plot_history, plot_param_scores
 
@@ -55,8 +54,9 @@ plt.gcf().tight_layout()
 # The best gains, and a run with them
 # -----------------------------------
 # ``study.best_params`` holds the best trial's gains by key, ``study.best`` is the scenario
-# with them. Simulating it reproduces the best trial; :func:`~avsc.studies.tune_output.tuned_toml`
-# writes it as a scenario file that ``extends`` the input, for ``avsc run tuned.toml``.
+# with them. Simulating it reproduces the best trial; ``study.tuned_toml()``
+# (:func:`~avsc.studies.tune_output.tuned_toml`) writes it as a scenario file that ``extends``
+# the input and sets the study's fixed keys too, for ``avsc run tuned.toml``.
 
 for key, value in study.best_params.items():
     section, name = key.split(".")
@@ -71,7 +71,7 @@ for label, res in (("paper's gains", default), ("tuned gains", tuned)):
 best_row = study.trials[study.best_trial]
 print(f"the best trial's own RMS error: {best_row['rms_error_second_half_m'] * 1e3:.2f} mm")
 
-print(tuned_toml(study, "paper", fixed=scene))
+print(study.tuned_toml())
 
 fig, ax = plt.subplots(figsize=(7, 3.5))
 plot_tracking_error([("paper's gains", default), ("tuned gains", tuned)], ax=ax)

@@ -22,6 +22,8 @@ from .results.metrics import compute_metrics  # noqa: E402
 from .studies.batch import RunOutcome, simulate_many  # noqa: E402
 from .studies.tune import tune  # noqa: E402  (optuna is imported only when a study runs)
 from .deploy.controller import Controller  # noqa: E402
+from . import scene  # noqa: E402  (a user's own loop: the scene's plant, obstacles and model file)
+from .scene import ObstacleMotion, model_file, mujoco_plant, obstacle_states  # noqa: E402
 
 __all__ = [
     "Scenario",
@@ -35,5 +37,9 @@ __all__ = [
     "compute_metrics",
     "tune",
     "Controller",
+    "mujoco_plant",
+    "obstacle_states",
+    "ObstacleMotion",
+    "model_file",
 ]
 __version__ = "0.1.0"

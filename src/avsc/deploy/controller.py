@@ -165,13 +165,31 @@ class Controller:
         self._ready = False
 
     @classmethod
-    def from_scenario(cls, sc, *, max_gap: float = 1.0) -> "Controller":
+    def from_scenario(cls, scenario, overrides=None, *, max_gap: float = 1.0) -> "Controller":
         """The scenario's law, with only the controller-side arrays of :func:`avsc.sim.models.build_models`.
 
         Never the plant's parameters (``plant_*``); model-based laws get the estimated model.
         A spatial scene (``robot.model`` an arm file) gives a
         :class:`~avsc.deploy.spatial_controller.SpatialController`, whose obstacles are (m, 3).
+
+        Parameters
+        ----------
+        scenario : Scenario, str or Path
+            A validated scenario, a built-in scene name (``"paper"``, ``"panda"``) or the path
+            of a scenario TOML file (:func:`avsc.scene.as_scenario`).
+        overrides : sequence of str, optional
+            ``section.key=value`` items applied to a name or a path, as ``--set``.
+        max_gap : float
+            Longest time between two calls [s].
+
+        Raises
+        ------
+        ScenarioError
+            One line: an unknown name, a file that does not load, a bad override.
         """
+        from ..scene import as_scenario
+
+        sc = as_scenario(scenario, overrides)
         if sc.robot.spatial:
             from .spatial_controller import SpatialController
 
@@ -216,6 +234,7 @@ class Controller:
         v["kappa_hat"][:] = self._kappa0
         for name in ("dkappa", "s", "u_last", "tau"):
             v[name][:] = 0.0
+        v["X"][: self.dim] = self._forward(q)       # end_effector() before the first step
         self._clock[0], self._clock[2] = t, 0.0
         self._r_at(t)
         self._ready = True
@@ -267,6 +286,38 @@ class Controller:
     def X(self) -> np.ndarray:
         """The measured extended position ``[x; h]`` (n,) of the last step; a view."""
         return self._v["X"]
+
+    def end_effector(self, q=None) -> np.ndarray:
+        """The end-effector position [m] in the base frame, from the controller's kinematics.
+
+        Parameters
+        ----------
+        q : (n,) array, optional
+            Joint angles [rad].  Default: the ``q`` measured at the last :meth:`step` (at
+            :meth:`reset` before the first step; after :meth:`set_state`, which holds no
+            ``q``, give it until the next step), with nothing computed again.
+
+        Returns
+        -------
+        (dim,) float array
+            A new array: ``(2,)`` ``[x, y]`` for a planar arm (the ``x`` of ``X = [x; h]``),
+            ``(3,)`` for a spatial arm (its end-effector site or body).
+
+        Raises
+        ------
+        ValueError
+            In one line: a ``q`` of the wrong shape or not finite, or no :meth:`reset` yet.
+        """
+        if q is None:
+            self._require_ready()
+            return self._v["X"][: self.dim].copy()
+        return self._forward(_array("q", q, self._shape_q))
+
+    def _forward(self, q: np.ndarray) -> np.ndarray:
+        """The end-effector position (2,) [m] at ``q`` (n,) [rad] (planar kinematics)."""
+        from ..robot.kinematics import end_effector
+
+        return end_effector(self._v["L"], q)
 
     # ------------------------------------------------------------------ step
     def step(self, t: float, q, dq, obs_pos, obs_vel) -> np.ndarray:

@@ -40,7 +40,7 @@ from ..control.spatial_obstacles import sphere_state
 from ..control.spatial_reference import pose_input_into
 from ..control.spatial_step import LAW_CODES, USES_ESTIMATE, SpatialCtlWork, start_xm
 from ..robot.spatial import SpatialKin
-from ..robot.spatial_step import SpatialWork
+from ..robot.spatial_step import SpatialWork, new_work, pose_kinematics_into
 from ..control.spatial_criterion import CriterionWork
 from ..control.spatial_osc import OscWork
 from .controller import Controller, _array
@@ -193,17 +193,37 @@ class SpatialController(Controller):
         self._ready = False
 
     @classmethod
-    def from_scenario(cls, sc, *, max_gap: float = 1.0) -> "SpatialController":
+    def from_scenario(cls, scenario, overrides=None, *, max_gap: float = 1.0) -> "SpatialController":
         """The scenario's law, with only the controller's side of :func:`avsc.sim.spatial_models.controller_side`.
 
         The arm file is loaded for its geometry, joint ranges and rated torque limits only; the
         plant (:func:`avsc.sim.spatial_loop.build_plant`: gravity compensation, payload) is never
         built.  OSC and computed torque get their estimated model
         (:func:`avsc.sim.spatial_models.estimated_model`).
+
+        Parameters
+        ----------
+        scenario : Scenario, str or Path
+            A spatial scenario, a built-in scene name (``"panda"``, ``"iiwa14"``) or the path of
+            a scenario TOML file (:func:`avsc.scene.as_scenario`).
+        overrides : sequence of str, optional
+            ``section.key=value`` items applied to a name or a path, as ``--set``.
+        max_gap : float
+            Longest time between two calls [s].
+
+        Raises
+        ------
+        ScenarioError
+            One line: an unknown name, a file that does not load, a bad override, or a planar scene.
         """
         from ..robot.load import load_arm
+        from ..scenario import ScenarioError
+        from ..scene import as_scenario
         from ..sim.spatial_models import controller_side, estimated_model
 
+        sc = as_scenario(scenario, overrides)
+        if not sc.robot.spatial:
+            raise ScenarioError(f"robot.model: {sc.robot.model!r} is a planar arm; use avsc.Controller.from_scenario")
         rb = sc.robot
         arm = load_arm(rb.model, joints=rb.joints, end_effector=rb.end_effector, capsules=rb.capsules,
                        capsule_radius=rb.capsule_radius, package_paths=rb.package_paths)
@@ -242,6 +262,9 @@ class SpatialController(Controller):
         v["kappa_hat"][:] = self._kappa0
         for name in ("dkappa", "u_last", "tau", "cs.s", "cs.xs"):
             v[name][...] = 0.0
+        # the pose at q for end_effector() before the first step (the step recomputes all of sw)
+        pose_kinematics_into(self._kin, q, dq, v["R_ref"], self._sw)
+        v["cs.xs"][:3] = self._sw.p[self.n]
         self._clock[0], self._clock[2] = t, 0.0
         self._r_at(t)
         self._ready = True
@@ -256,7 +279,43 @@ class SpatialController(Controller):
         """The measured extended position ``[p; r; h]`` (n,) of the last step [m, rad, J m^3/rad]; a view."""
         return self._v["cs.xs"][: self.n]
 
+    def end_effector_rotation(self, q=None) -> np.ndarray:
+        """The end-effector orientation, a rotation matrix from its frame to the world frame.
+
+        Parameters
+        ----------
+        q : (n,) array, optional
+            Joint angles [rad].  Default: the ``q`` measured at the last :meth:`step` (at
+            :meth:`reset` before the first step).
+
+        Returns
+        -------
+        (3, 3) float array
+            A new array ``R`` (MuJoCo's ``site_xmat`` or ``xmat`` of the end effector); its
+            columns are the frame's axes in world coordinates.
+
+        Raises
+        ------
+        ValueError
+            In one line: a ``q`` of the wrong shape or not finite, or no :meth:`reset` yet.
+        """
+        if q is None:
+            self._require_ready()
+            return self._sw.R[self.n].copy()
+        return self._pose(_array("q", q, self._shape_q))[1]
+
     # ------------------------------------------------------------- internals
+    def _pose(self, q: np.ndarray):
+        """End-effector position (3,) [m] and rotation (3, 3) at ``q``, on a work of their own."""
+        if getattr(self, "_ee_work", None) is None:
+            self._ee_work = new_work(self._kin)
+        w = self._ee_work
+        pose_kinematics_into(self._kin, q, np.zeros(self.n), self._v["R_ref"], w)
+        return w.p[self.n].copy(), w.R[self.n].copy()
+
+    def _forward(self, q: np.ndarray) -> np.ndarray:
+        return self._pose(q)[0]
+
     def _law(self, t, q, dq, obs_pos, obs_vel) -> int:
         """One compiled spatial controller period on the two buffers; its status code."""
         return spatial_controller_step(self._fb, self._ib, t, q, dq, obs_pos, obs_vel)

@@ -104,6 +104,11 @@ class TuneResult:
         The best trial's score on each plant (one entry without ``robust``).
     config : dict
         What the study was made for (space, objective, plants, sampler), as stored in the journal.
+    fixed : list of str
+        The ``KEY=VALUE`` items the study kept fixed (``fixed`` of :func:`tune`, ``--set``).
+    source : str or None
+        The scenario as given to :func:`tune` when it was a built-in name or a path (what
+        :func:`~avsc.studies.tune_output.tuned_toml` extends by default); None for a Scenario.
     """
 
     best: Scenario
@@ -123,11 +128,30 @@ class TuneResult:
     new_trials: int = 0
     best_plant_scores: list = field(default_factory=list)
     config: dict = field(default_factory=dict)
+    fixed: list = field(default_factory=list)
+    source: Optional[str] = None
 
     @property
     def trials(self) -> list[dict]:
         """The trials table as one dictionary per trial (keys: :attr:`header`)."""
         return [dict(zip(self.header, r)) for r in self.rows]
+
+    def tuned_toml(self, extends: Optional[str] = None) -> str:
+        """The text of ``tuned.toml``: :func:`avsc.studies.tune_output.tuned_toml` of this study.
+
+        Parameters
+        ----------
+        extends : str, optional
+            What it extends (default: the scenario name or path given to :func:`tune`).
+
+        Returns
+        -------
+        str
+            A scenario TOML that extends the input and sets the best gains and the fixed keys.
+        """
+        from .tune_output import tuned_toml
+
+        return tuned_toml(self, extends)
 
 
 def _resolve_base(scenario: Any, fixed: Sequence[str]) -> Scenario:
@@ -428,7 +452,8 @@ def tune(
         best_sc = _candidate(raw, gain_items(best_params), base.name)
         return TuneResult(best_sc, best_params, float(bt.value), bt.number, header, rows, base, params, rob,
                           weights, plants if rob.k else [], name, str(journal), wall, new,
-                          list(bt.user_attrs.get("plant_scores", [])), config)
+                          list(bt.user_attrs.get("plant_scores", [])), config, list(fixed),
+                          None if isinstance(scenario, Scenario) else str(scenario))
     finally:
         if tmp_journal is not None:
             Path(tmp_journal).unlink(missing_ok=True)

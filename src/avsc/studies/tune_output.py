@@ -32,7 +32,7 @@ from .tune import SUMMARY_KEYS, TuneResult, _candidate
 from .tune_space import run_score
 
 
-def tuned_toml(result: TuneResult, extends: str, fixed: Sequence[str] = ()) -> str:
+def tuned_toml(result: TuneResult, extends: Optional[str] = None, fixed: Optional[Sequence[str]] = None) -> str:
     """A scenario that ``extends`` the input and sets only the best gains (and the fixed ``--set`` keys).
 
     Every touched field is written whole from the best scenario (an indexed key such as
@@ -41,18 +41,34 @@ def tuned_toml(result: TuneResult, extends: str, fixed: Sequence[str] = ()) -> s
     Parameters
     ----------
     result : TuneResult
-        The finished study (the base and best scenarios, the space, the best trial).
-    extends : str
-        What the written scenario extends (a built-in name or a path).
-    fixed : sequence of str
+        The finished study (the base and best scenarios, the space, the best trial, the fixed
+        items and the input as given).
+    extends : str, optional
+        What the written scenario extends (a built-in name or a path).  Default: the scenario
+        as given to :func:`avsc.tune` (``result.source``), when it was a name or a path.
+    fixed : sequence of str, optional
         The ``--set`` items (``KEY=VALUE``) the study kept fixed; their keys are written too.
+        Default: the study's own (``result.fixed``).
 
     Returns
     -------
     str
         The TOML text of ``tuned.toml``.
+
+    Raises
+    ------
+    ValueError
+        With no ``extends`` for a study of a :class:`~avsc.scenario.Scenario` object, which has
+        no name or path to extend.
     """
     import tomli_w
+
+    if extends is None:
+        extends = result.source
+        if extends is None:
+            raise ValueError("extends: the study was given a Scenario, not a name or a path; "
+                             "name what tuned.toml extends (a built-in name or a scenario file)")
+    fixed = result.fixed if fixed is None else fixed
 
     best = result.best.model_dump(mode="python")
     data: dict[str, Any] = {"extends": extends}
@@ -160,7 +176,7 @@ def _summary(met: dict) -> dict:
     return {k: met[k] for k in SUMMARY_KEYS}
 
 
-def write_tune_folder(out: Path, result: TuneResult, *, extends: Optional[str], fixed: Sequence[str] = (),
+def write_tune_folder(out: Path, result: TuneResult, *, extends: Optional[str], fixed: Optional[Sequence[str]] = None,
                       figures: bool = True, report: bool = True, workers: Optional[int] = None,
                       request: Optional[dict] = None, executor=None) -> dict:
     """Write the tuning folder ``out`` (module docstring); returns the contents of ``tune.json``.
@@ -172,8 +188,8 @@ def write_tune_folder(out: Path, result: TuneResult, *, extends: Optional[str], 
     extends : str or None
         What ``tuned.toml`` extends, as given by the user (a built-in name or a path);
         None writes the base scenario as ``base.toml`` and extends that.
-    fixed : sequence of str
-        The ``--set`` items.
+    fixed : sequence of str, optional
+        The ``--set`` items (default: the study's own, ``result.fixed``).
     figures : bool
         Draw the study's figures (PNG).
     report : bool
