@@ -310,7 +310,7 @@ class Controller:
         """
         if q is None:
             self._require_ready()
-            return self._v["X"][: self.dim].copy()
+            return self.X[: self.dim].copy()
         return self._forward(_array("q", q, self._shape_q))
 
     def _forward(self, q: np.ndarray) -> np.ndarray:
