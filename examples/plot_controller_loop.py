@@ -13,9 +13,9 @@ Here the loop is plain Python around the ``paper`` scene for 3 s: the obstacle "
 is the scenario's obstacle motion (:class:`avsc.ObstacleMotion`), and the plant is the scene's
 own RK4 plant (:func:`avsc.scene.plant`), which stands for your simulator (the controller never
 sees it). With the torque held over each period this loop is the one :func:`avsc.simulate`
-runs, so the two trajectories agree to rounding; in fact bit for bit. As in :ref:`Fig. 7 <sphx_glr_auto_examples_plot_fig07_paper.py>`, 3 s from the
-stretched start is too short to reach the eight; the torques show the law's switching at the
-10 kHz control rate.
+runs, so the two trajectories agree to rounding; in fact bit for bit. As in
+:ref:`Fig. 7 <sphx_glr_auto_examples_plot_fig07_paper.py>`, 3 s from the stretched start is too
+short to reach the eight; the torques show the law's switching at the 10 kHz control rate.
 """
 
 import matplotlib.pyplot as plt

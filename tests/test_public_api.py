@@ -54,6 +54,10 @@ def test_controller_from_an_unknown_name_is_one_line():
     assert "\n" not in str(e.value) and "pandaa" in str(e.value)
     with pytest.raises(ScenarioError, match="scenario: expected a Scenario"):
         Controller.from_scenario(42)
+    from avsc.deploy.spatial_controller import SpatialController
+
+    with pytest.raises(ScenarioError, match="robot.model: 'planar' is a planar arm"):
+        SpatialController.from_scenario("paper")
 
 
 # --------------------------------------------------------------------------- obstacles
