@@ -52,3 +52,79 @@ def test_no_compile_is_announced_once_the_loop_is_loaded():
     sc = load_scenario("paper", ["simulation.duration=0.01"])
     simulate(sc)
     assert compile_pending(sc) is False
+
+
+HELPERS = textwrap.dedent(
+    """
+    from numba import njit
+
+    @njit(cache=True)
+    def half(x):
+        return 0.5 * x
+
+    @njit(cache=True)
+    def third(x):
+        return x / 3.0
+    """
+)
+
+ENTRY = textwrap.dedent(
+    """
+    from numba import njit
+    import helpers
+    from helpers import third
+
+    @njit(cache=True)
+    def entry(x):
+        return helpers.half(x) + third(x)
+    """
+)
+
+PROGRESS_PROBE = textwrap.dedent(
+    """
+    import json, sys
+    sys.path.insert(0, sys.argv[1])
+    from avsc.sim.compile_progress import compile_progress, kernels_reached
+    import entry
+    lines = []
+    with compile_progress(entry.entry, write=lines.append):
+        entry.entry(1.0)
+    print(json.dumps({"reached": sorted(d.py_func.__name__ for d in kernels_reached(entry.entry)),
+                      "lines": lines}))
+    """
+)
+
+
+def _progress_probe(tmp_path) -> dict:
+    import json
+
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    out = subprocess.run([sys.executable, "-c", PROGRESS_PROBE, str(tmp_path)], env=env, capture_output=True,
+                         text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    return json.loads(out.stdout)
+
+
+def test_compile_progress_names_each_group_with_a_counter_only_when_compiling(tmp_path):
+    (tmp_path / "helpers.py").write_text(HELPERS)
+    (tmp_path / "entry.py").write_text(ENTRY)
+    cold = _progress_probe(tmp_path)
+    assert cold["reached"] == ["entry", "half", "third"]  # through a module attribute and a global name
+    *groups, last = cold["lines"]
+    assert groups == ["compiling entry (kernels done: 0 of about 3)",
+                      "compiling helpers (kernels done: 0 of about 3)"]
+    assert last.startswith("compiled 3 kernels in ") and last.endswith(" s of CPU; later runs load them from the cache")
+    assert _progress_probe(tmp_path)["lines"] == []  # warm cache: nothing compiled, nothing said
+
+
+def test_the_loops_kernels_are_found_in_every_module_they_span():
+    from avsc.sim.compile_progress import kernels_reached
+    from avsc.sim.loop import run_chunk
+    from avsc.sim.spatial_loop import run_spatial_chunk
+
+    planar = {d.py_func.__module__ for d in kernels_reached(run_chunk)}
+    assert {"avsc.sim.loop", "avsc.control.criterion", "avsc.control.reference", "avsc.robot.kinematics",
+            "avsc.robot.plant"} <= planar
+    spatial = {d.py_func.__module__ for d in kernels_reached(run_spatial_chunk)}
+    assert {"avsc.sim.spatial_loop", "avsc.robot.spatial", "avsc.control.spatial_criterion"} <= spatial
+    assert "avsc.robot.plant" not in spatial  # the spatial loop steps MuJoCo, not the planar plant

@@ -55,6 +55,7 @@ import math
 import signal
 import sys
 import time
+from contextlib import nullcontext
 from pathlib import Path
 from typing import Callable, Optional, Sequence
 
@@ -84,8 +85,6 @@ NO_REPORT_HELP = "skip report.html (`avsc report DIR` writes it later from the s
 
 def _progress(quiet: bool, label: str, unit: str = "{task.fields[t]:.2f}/{task.total:.2f} s sim"):
     """A rich progress bar on stderr (a no-op when quiet or not a terminal)."""
-    from contextlib import nullcontext
-
     if quiet or not sys.stderr.isatty():
         return nullcontext(None)
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
@@ -100,26 +99,30 @@ def _progress(quiet: bool, label: str, unit: str = "{task.fields[t]:.2f}/{task.t
     )
 
 
-COMPILE_NOTICE = {
-    "builtin": "compiling the loop once, about 40 s; later runs load it from the cache",
-    "mujoco": "compiling the MuJoCo loop once, about 20 s; later runs load it from the cache",
-}
-
-
-def compile_notice(sc, quiet: bool) -> None:
+def compile_notice(sc, quiet: bool) -> bool:
     """Say on stderr, before it happens, that the first run compiles (else the bar sits at 0).
+
+    The figure said is :data:`avsc.sim.compile_progress.COMPILE_CPU_S`.
 
     Parameters
     ----------
     sc : Scenario
-        The scenario about to be run (its ``plant.engine`` picks the loop).
+        The scenario about to be run (its loop: built-in, MuJoCo or spatial).
     quiet : bool
         Say nothing.
+
+    Returns
+    -------
+    bool
+        Whether it was said (the loop compiles and ``quiet`` is False).
     """
+    from ..sim.compile_progress import compile_notice_text, loop_kind
     from ..sim.simulate import compile_pending
 
-    if not quiet and compile_pending(sc):
-        print(f"avsc: {COMPILE_NOTICE[sc.plant.engine]}", file=sys.stderr, flush=True)
+    if quiet or not compile_pending(sc):
+        return False
+    print(f"avsc: {compile_notice_text(loop_kind(sc))}", file=sys.stderr, flush=True)
+    return True
 
 
 def run_scenario_to_folder(
@@ -205,8 +208,11 @@ def run_scenario_to_folder(
             if len(res.data):
                 on_chunk(res.data)
         else:
-            compile_notice(sc, quiet)
-            with _progress(quiet, label or sc.name) as bar:
+            from ..sim.compile_progress import compile_progress
+            from ..sim.simulate import loop_kernel
+
+            compiling = compile_progress(loop_kernel(sc)) if compile_notice(sc, quiet) else nullcontext()
+            with compiling, _progress(quiet, label or sc.name) as bar:
                 task = bar.add_task("sim", total=sc.simulation.duration, t=0.0) if bar else None
 
                 def progress(t_done: float, t_total: float) -> None:

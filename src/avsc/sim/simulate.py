@@ -130,8 +130,32 @@ def plant_chunks(scenario: Scenario, ctrl, plant, loopset, state) -> Iterator[Ca
         yield advance
 
 
+def loop_kernel(scenario: Scenario):
+    """The compiled entry kernel that simulates ``scenario``: built-in, MuJoCo or spatial loop.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario; ``robot.spatial`` and ``plant.engine`` pick the loop.
+
+    Returns
+    -------
+    numba CPUDispatcher
+        :func:`avsc.sim.loop.run_chunk`, ``run_chunk_mujoco`` or ``run_spatial_chunk``.
+    """
+    if scenario.robot.spatial:
+        from .spatial_loop import run_spatial_chunk
+
+        return run_spatial_chunk
+    if scenario.plant.engine == "mujoco":
+        from .engines.mujoco_plant import run_chunk_mujoco
+
+        return run_chunk_mujoco
+    return run_chunk
+
+
 def compile_pending(scenario: Scenario) -> bool:
-    """Whether simulating ``scenario`` here first compiles its loop (tens of seconds, once).
+    """Whether simulating ``scenario`` here first compiles its loop (minutes of CPU, once).
 
     The compiled loop is cached on disk (:mod:`avsc.sim.jitcache`), so this is True on a
     fresh install or after the package changed, and False afterwards.
@@ -147,15 +171,7 @@ def compile_pending(scenario: Scenario) -> bool:
     """
     from .jitcache import will_compile
 
-    if scenario.robot.spatial:
-        from .spatial_loop import run_spatial_chunk
-
-        return will_compile(run_spatial_chunk)
-    if scenario.plant.engine == "mujoco":
-        from .engines.mujoco_plant import run_chunk_mujoco
-
-        return will_compile(run_chunk_mujoco)
-    return will_compile(run_chunk)
+    return will_compile(loop_kernel(scenario))
 
 
 def drive_chunks(advance, n_steps: int, T: float, chunk_steps: int, buf: np.ndarray, *, on_chunk, keep: bool,
