@@ -111,8 +111,7 @@ def test_compile_progress_names_each_group_with_a_counter_only_when_compiling(tm
     cold = _progress_probe(tmp_path)
     assert cold["reached"] == ["entry", "half", "third"]  # through a module attribute and a global name
     *groups, last = cold["lines"]
-    assert groups == ["compiling entry (kernels done: 0 of about 3)",
-                      "compiling helpers (kernels done: 0 of about 3)"]
+    assert groups == ["compiling entry (0 of 3 kernels done)", "compiling helpers (0 of 3 kernels done)"]
     assert last.startswith("compiled 3 kernels in ") and last.endswith(" s of CPU; later runs load them from the cache")
     assert _progress_probe(tmp_path)["lines"] == []  # warm cache: nothing compiled, nothing said
 

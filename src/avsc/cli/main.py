@@ -116,7 +116,7 @@ def compile_notice(sc, quiet: bool) -> bool:
     bool
         Whether it was said (the loop compiles and ``quiet`` is False).
     """
-    from ..sim.compile_progress import compile_notice_text, loop_kind
+    from ..sim.simulate import compile_notice_text, loop_kind
     from ..sim.simulate import compile_pending
 
     if quiet or not compile_pending(sc):

@@ -7,8 +7,9 @@ disk).  :func:`compile_progress` listens to numba's compile events meanwhile and
 one line per group of kernels (a module of the package) as numba reaches it, with a
 counter against :func:`kernels_reached`, the kernels the entry can call.
 
-The figures announced before the compile are :data:`COMPILE_CPU_S`, in one place so
-that they are easy to update when the compile changes.
+The figures announced before the compile are
+:data:`avsc.sim.simulate.COMPILE_CPU_S`, in one place so that they are easy to update
+when the compile changes.
 """
 from __future__ import annotations
 
@@ -17,45 +18,6 @@ import time
 import types
 from contextlib import contextmanager
 from typing import Callable, Iterator, Optional
-
-COMPILE_CPU_S = {"builtin": 150, "mujoco": 150, "spatial": 110}
-"""User + system CPU seconds of a cold first ``avsc run`` [s], by loop.
-
-Measured with ``/usr/bin/time -v`` on a fresh copy of the sources with an empty
-``NUMBA_CACHE_DIR``, on a 2-core x86-64 machine shared with other jobs (see
-:data:`COMPILE_CONDITIONS`): ``builtin`` is ``avsc run paper`` (figures and report
-included, a few seconds of them), ``spatial`` is ``avsc run panda``; ``mujoco``
-(``--set plant.engine=mujoco``) compiles nearly the same kernels as ``builtin``.
-The wall time equals the CPU time on an idle core and grows with the machine's load.
-"""
-
-COMPILE_CONDITIONS = "measured as CPU time on a 2-core x86-64 machine; longer in wall time under load"
-"""How :data:`COMPILE_CPU_S` was measured, in the words of the notice."""
-
-
-def loop_kind(scenario) -> str:
-    """The loop that simulates ``scenario``: ``"spatial"``, ``"mujoco"`` or ``"builtin"``.
-
-    Parameters
-    ----------
-    scenario : Scenario
-        Its ``robot.spatial`` and ``plant.engine`` decide.
-
-    Returns
-    -------
-    str
-    """
-    if scenario.robot.spatial:
-        return "spatial"
-    return "mujoco" if scenario.plant.engine == "mujoco" else "builtin"
-
-
-def compile_notice_text(kind: str) -> str:
-    """The line said before a cold compile of the loop ``kind`` (:func:`loop_kind`)."""
-    what = {"builtin": "the loop", "mujoco": "the MuJoCo loop", "spatial": "the spatial loop"}[kind]
-    return (f"compiling {what} once (empty cache): about {COMPILE_CPU_S[kind]} s of CPU "
-            f"({COMPILE_CONDITIONS}); later runs load it from the cache")
-
 
 def _names(code: types.CodeType) -> set[str]:
     out = set(code.co_names)
@@ -110,10 +72,12 @@ def compile_progress(entry, write: Optional[Callable[[str], None]] = None) -> It
     """Report numba's compiles inside the block: one line per group of kernels, with a counter.
 
     A line is written when numba starts compiling the first kernel of a module,
-    ``compiling avsc.robot.kinematics (kernels done: 12 of about 68)``, and one at the
-    end, ``compiled 70 kernels in 152 s of CPU``, only if anything was compiled: a warm
-    cache writes nothing.  The count of kernels is :func:`kernels_reached` of ``entry``;
-    a kernel compiled for two signatures counts twice, so "about".
+    ``compiling avsc.robot.kinematics (12 of 68 kernels done)``, and one at the end,
+    ``compiled 66 kernels in 152 s of CPU``, only if anything was compiled: a warm
+    cache writes nothing.  The kernels counted are :func:`kernels_reached` of ``entry``
+    (a kernel on a branch that numba prunes is never compiled, so the end may stop
+    short of the total) and any other kernel of its package compiled in the block (the
+    total grows by those); numba's own helpers compiled on the way are not.
 
     Parameters
     ----------
@@ -125,7 +89,8 @@ def compile_progress(entry, write: Optional[Callable[[str], None]] = None) -> It
     Yields
     ------
     dict
-        ``{"compiled": int, "groups": list of str, "cpu_s": float}``, filled as the block runs.
+        ``{"compiled": int, "groups": list of str, "cpu_s": float}``, filled as the block runs:
+        the kernels of ``entry`` compiled, their modules in the order reached, the CPU time.
     """
     from numba.core import event
 
@@ -134,20 +99,35 @@ def compile_progress(entry, write: Optional[Callable[[str], None]] = None) -> It
             print(f"avsc: {line}", file=sys.stderr, flush=True)
 
     state = {"compiled": 0, "groups": [], "cpu_s": 0.0}
-    total = len(kernels_reached(entry))
+    reached = {id(d) for d in kernels_reached(entry)}
+    package = _group(entry).split(".")[0]
+    done: set[int] = set()
     t0 = [None]
+
+    def ours(d) -> bool:
+        # numba also compiles its own helpers (numba.np...) on the way: neither said nor counted;
+        # kernels of the package that the entry does not call (set-up code) are, as they come
+        if id(d) not in reached and _group(d).split(".")[0] == package:
+            reached.add(id(d))
+        return id(d) in reached
 
     class _Listener(event.Listener):
         def on_start(self, ev):
+            d = ev.data["dispatcher"]
+            if not ours(d):
+                return
             if t0[0] is None:
                 t0[0] = time.process_time()
-            group = _group(ev.data["dispatcher"])
+            group = _group(d)
             if group not in state["groups"]:
                 state["groups"].append(group)
-                write(f"compiling {group} (kernels done: {state['compiled']} of about {total})")
+                write(f"compiling {group} ({len(done)} of {len(reached)} kernels done)")
 
         def on_end(self, ev):
-            state["compiled"] += 1
+            d = ev.data["dispatcher"]
+            if ours(d):
+                done.add(id(d))
+                state["compiled"] = len(done)
 
     listener = _Listener()
     event.register("numba:compile", listener)

@@ -140,8 +140,9 @@ def loop_kernel(scenario: Scenario):
 
     Returns
     -------
-    numba CPUDispatcher
-        :func:`avsc.sim.loop.run_chunk`, ``run_chunk_mujoco`` or ``run_spatial_chunk``.
+    CPUDispatcher
+        The compiled kernel :func:`avsc.sim.loop.run_chunk`, ``run_chunk_mujoco`` or
+        ``run_spatial_chunk``.
     """
     if scenario.robot.spatial:
         from .spatial_loop import run_spatial_chunk
@@ -152,6 +153,45 @@ def loop_kernel(scenario: Scenario):
 
         return run_chunk_mujoco
     return run_chunk
+
+
+COMPILE_CPU_S = {"builtin": 150, "mujoco": 150, "spatial": 110}
+"""User + system CPU seconds of a cold first ``avsc run`` [s], by loop.
+
+Measured with ``/usr/bin/time -v`` on a fresh copy of the sources with an empty
+``NUMBA_CACHE_DIR``, on a 2-core x86-64 machine shared with other jobs (see
+:data:`COMPILE_CONDITIONS`): ``builtin`` is ``avsc run paper`` (figures and report
+included, a few seconds of them), ``spatial`` is ``avsc run panda``; ``mujoco``
+(``--set plant.engine=mujoco``) compiles nearly the same kernels as ``builtin``.
+The wall time equals the CPU time on an idle core and grows with the machine's load.
+"""
+
+COMPILE_CONDITIONS = "measured as CPU time on a 2-core x86-64 machine; longer in wall time under load"
+"""How :data:`COMPILE_CPU_S` was measured, in the words of the notice."""
+
+
+def loop_kind(scenario) -> str:
+    """The loop that simulates ``scenario``: ``"spatial"``, ``"mujoco"`` or ``"builtin"``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Its ``robot.spatial`` and ``plant.engine`` decide.
+
+    Returns
+    -------
+    str
+    """
+    if scenario.robot.spatial:
+        return "spatial"
+    return "mujoco" if scenario.plant.engine == "mujoco" else "builtin"
+
+
+def compile_notice_text(kind: str) -> str:
+    """The line said before a cold compile of the loop ``kind`` (:func:`loop_kind`)."""
+    what = {"builtin": "the loop", "mujoco": "the MuJoCo loop", "spatial": "the spatial loop"}[kind]
+    return (f"compiling {what} once (empty cache): about {COMPILE_CPU_S[kind]} s of CPU "
+            f"({COMPILE_CONDITIONS}); later runs load it from the cache")
 
 
 def compile_pending(scenario: Scenario) -> bool:
