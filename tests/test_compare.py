@@ -191,7 +191,8 @@ def test_cli_unknown_controller_exits_2_and_writes_nothing(tmp_path, capsys):
 def test_cli_compare_writes_runs_tables_and_overlays(tmp_path, capsys):
     out = tmp_path / "cmp"
     code = main(
-        ["compare", "paper", "--controllers", "avs,pd-sliding", "--set", "simulation.duration=0.2", "--out", str(out)]
+        ["compare", "paper", "--controllers", "avs,pd-sliding", "--set", "simulation.duration=0.2", "--out", str(out),
+         "--svg"]
     )
     assert code == 0
     printed = capsys.readouterr().out
@@ -199,7 +200,7 @@ def test_cli_compare_writes_runs_tables_and_overlays(tmp_path, capsys):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["cmp"]  # no temporary sibling left
     for name in ("avs", "pd-sliding"):
         run = out / name
-        for f in ("scenario.toml", "trajectory.csv", "metrics.json", "fig07_path.png"):
+        for f in ("scenario.toml", "trajectory.csv", "metrics.json", "fig07_path.png", "fig07_path.svg"):
             assert (run / f).is_file(), f"{name}/{f}"
         assert load_run(run).scenario.controller.name == name
     for stem in OVERLAYS:

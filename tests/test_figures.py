@@ -45,6 +45,11 @@ def paper_run(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
+def paper_run_svg(tmp_path_factory):
+    return cli_run(tmp_path_factory, "paper", "--set", SHORT, "--svg", name="paper-svg")
+
+
+@pytest.fixture(scope="module")
 def paper_res(paper_run):
     return load_run(paper_run)
 
@@ -53,10 +58,16 @@ def test_registry_is_every_expected_figure():
     assert list(plots.RUN_FIGURES) == list(EXPECTED)
 
 
+def test_svg_only_on_request(paper_run, paper_run_svg):
+    assert sorted(p.name for p in paper_run.glob("*.svg")) == []
+    assert sorted(p.stem for p in paper_run_svg.glob("*.svg")) == sorted(EXPECTED)
+    assert sorted(p.name for p in paper_run.glob("*.png")) == sorted(p.name for p in paper_run_svg.glob("*.png"))
+
+
 @pytest.mark.parametrize("stem", list(EXPECTED))
-def test_run_folder_holds_png_and_svg(paper_run, stem):
-    png = paper_run / f"{stem}.png"
-    svg = paper_run / f"{stem}.svg"
+def test_run_folder_holds_png_and_svg(paper_run_svg, stem):
+    png = paper_run_svg / f"{stem}.png"
+    svg = paper_run_svg / f"{stem}.svg"
     assert png.stat().st_size > 5000, f"{png.name} is (nearly) empty"
     with Image.open(png) as im:
         assert im.format == "PNG"
@@ -217,7 +228,6 @@ def test_report_on_a_copied_folder_redraws_the_same_figures_without_simulating(p
         with Image.open(copy / f"{stem}.png") as a, Image.open(paper_run / f"{stem}.png") as b:
             assert a.size == size
             assert np.array_equal(np.asarray(a), np.asarray(b)), f"{stem} differs from the one of avsc run"
-        assert (copy / f"{stem}.svg").stat().st_size > 0
     assert (copy / "report.html").stat().st_size > 0
 
 

@@ -38,7 +38,7 @@ def test_soak_tracks_and_stays_bounded(soak):
     assert max(met["max_kappa_hat"]) < 10.0  # sigma-modification keeps them O(1/beta ...) here
     # the chattering (sum |d tau| per s at 10 kHz) of the second window is of the order of the first's
     assert 0.5 < rows[1]["torque_variation_per_s"] / rows[0]["torque_variation_per_s"] < 5.0
-    assert (soak / "soak.png").is_file() and (soak / "soak.svg").is_file()
+    assert (soak / "soak.png").is_file() and not (soak / "soak.svg").exists()  # SVG only with --svg
 
 
 def test_soak_windows_agree_with_the_samples_on_disk(soak):

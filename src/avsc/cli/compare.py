@@ -70,7 +70,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
                 metrics[name] = o.metrics
                 continue
             res, metrics[name] = run_scenario_to_folder(
-                var, tmp / name, figures=not args.no_figures, report=not args.no_report, quiet=True, result=o.result
+                var, tmp / name, figures=not args.no_figures, svg=args.svg, report=not args.no_report, quiet=True,
+                result=o.result
             )
             runs.append((name, res))
         rows = comparison_rows(metrics)
@@ -79,7 +80,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
         if not args.no_figures:
             from ..views.plots_compare import save_compare_figures
 
-            save_compare_figures(runs, tmp)
+            save_compare_figures(runs, tmp, svg=args.svg)
         if not args.no_report:
             from ..views.report import write_report
 

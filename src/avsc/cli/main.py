@@ -1,8 +1,8 @@
 """The ``avsc`` command line.
 
-``avsc run SCENARIO [--out DIR] [--set section.key=value ...] [--no-figures] [--no-report]``
-    Simulate a scenario and write a run folder (figures and ``report.html`` included;
-    ``--no-report`` writes only the trajectory, metrics and resolved scenario).
+``avsc run SCENARIO [--out DIR] [--set section.key=value ...] [--no-figures] [--svg] [--no-report]``
+    Simulate a scenario and write a run folder (PNG figures and ``report.html`` included;
+    ``--svg`` adds an SVG of every figure; ``--no-report`` skips the report).
 ``avsc animate RUN_DIR [--fps 25] [--no-mp4] [--still T] [--engine {2d,mujoco}] [--out FILE]``
     Write ``animation.gif`` (and ``animation.mp4`` where ffmpeg exists) from a saved run;
     ``--engine mujoco`` renders a 3-D view off-screen (EGL) instead, falling back to the
@@ -79,7 +79,8 @@ SET_HELP = (
     "override a key; VALUE is a TOML value: 1e-3, [0.5, 0.5, 0.5], true, 'text' (bare words are text); "
     "list entries by index: obstacles.0.radius=0.06, robot.q0.1=0.2 (repeatable)"
 )
-NO_FIGURES_HELP = "skip the figures (PNG and SVG); a report then shows none"
+NO_FIGURES_HELP = "skip the figures; a report then shows none"
+SVG_HELP = "also write every run figure as STEM.svg (default: PNG only, the SVGs double the figures' time)"
 NO_REPORT_HELP = "skip report.html (`avsc report DIR` writes it later from the saved folder)"
 
 
@@ -130,6 +131,7 @@ def run_scenario_to_folder(
     out: Path,
     *,
     figures: bool = True,
+    svg: bool = False,
     report: bool = True,
     quiet: bool = False,
     label: Optional[str] = None,
@@ -154,7 +156,9 @@ def run_scenario_to_folder(
     out : Path
         The run folder; an existing one is replaced only if it is an earlier avsc output.
     figures : bool
-        Write the per-run figures (:data:`avsc.views.plots.RUN_FIGURES`).
+        Write the per-run figures (:data:`avsc.views.plots.RUN_FIGURES`), as PNG.
+    svg : bool
+        Also write each figure as SVG.
     report : bool
         Write ``report.html``.
     quiet : bool
@@ -232,15 +236,15 @@ def run_scenario_to_folder(
             if sc.robot.spatial:
                 from ..views.spatial_plots import save_spatial_figures
 
-                save_spatial_figures(res, writer.path)
+                save_spatial_figures(res, writer.path, svg=svg)
             else:
                 from ..views.plots import save_run_figures
 
-                save_run_figures(res, writer.path)
+                save_run_figures(res, writer.path, svg=svg)
             if window is not None:
                 from ..views.plots import save_soak_figure
 
-                save_soak_figure(res, windows, writer.path)
+                save_soak_figure(res, windows, writer.path, svg=svg)
         if extra_outputs is not None:
             extra_outputs(res, writer.path)
         if report:
@@ -271,7 +275,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     sc = load_scenario(args.scenario, args.set)
     out = output_folder(args.out, args.scenario, quiet=args.quiet)
     res, met = run_scenario_to_folder(
-        sc, out, figures=not args.no_figures, report=not args.no_report, quiet=args.quiet
+        sc, out, figures=not args.no_figures, svg=args.svg, report=not args.no_report, quiet=args.quiet
     )
     if not args.quiet:
         print(
@@ -339,7 +343,8 @@ def cmd_soak(args: argparse.Namespace) -> int:
     sc = load_scenario(args.scenario, overrides)
     out = output_folder(args.out, args.scenario, "-soak", quiet=args.quiet)
     res, met = run_scenario_to_folder(
-        sc, out, figures=not args.no_figures, report=not args.no_report, quiet=args.quiet, window=args.window
+        sc, out, figures=not args.no_figures, svg=args.svg, report=not args.no_report, quiet=args.quiet,
+        window=args.window
     )
     if not args.quiet:
         print(
@@ -476,6 +481,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", help="run folder to write; an earlier avsc output there is replaced (default: runs/NAME, numbered -2, -3, ... if taken)")
     r.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help=SET_HELP)
     r.add_argument("--no-figures", action="store_true", help=NO_FIGURES_HELP)
+    r.add_argument("--svg", action="store_true", help=SVG_HELP)
     r.add_argument("--no-report", action="store_true", help=NO_REPORT_HELP)
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
     r.set_defaults(func=cmd_run)
@@ -487,6 +493,7 @@ def build_parser() -> argparse.ArgumentParser:
     k.add_argument("--out", help="run folder to write (default: runs/NAME-soak, numbered if taken)")
     k.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help=SET_HELP)
     k.add_argument("--no-figures", action="store_true", help=NO_FIGURES_HELP)
+    k.add_argument("--svg", action="store_true", help=SVG_HELP)
     k.add_argument("--no-report", action="store_true", help=NO_REPORT_HELP)
     k.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
     k.set_defaults(func=cmd_soak)
@@ -523,6 +530,7 @@ def build_parser() -> argparse.ArgumentParser:
     cp.add_argument("--out", help="compare folder to write (default: runs/NAME-compare, numbered if taken)")
     cp.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help=SET_HELP)
     cp.add_argument("--no-figures", action="store_true", help=NO_FIGURES_HELP)
+    cp.add_argument("--svg", action="store_true", help=SVG_HELP)
     cp.add_argument("--no-report", action="store_true", help=NO_REPORT_HELP)
     cp.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")
     add_cluster_option(cp)

@@ -7,7 +7,7 @@ calls ``show()``.  They read only a :class:`~avsc.results.result.Result`, so a s
 itself (Figs. 5, 6, 10) are in :mod:`avsc.views.drawing`.
 
 :data:`RUN_FIGURES` lists every per-run figure under its stable file stem;
-:func:`save_run_figures` writes them all as ``STEM.png`` and ``STEM.svg``.
+:func:`save_run_figures` writes them all as ``STEM.png`` (and ``STEM.svg`` on request).
 """
 # Over 400 lines only with its numpydoc docstrings (every parameter documented, with units and
 # shapes); its code is about 290 lines, which read as one piece.
@@ -407,6 +407,11 @@ RUN_FIGURES: dict[str, FigureSpec] = {
 """Every per-run figure under its stable file stem, in the paper's order."""
 
 
+def figure_formats(svg: bool) -> tuple[str, ...]:
+    """The files of a run figure: ``("png",)``, or ``("png", "svg")`` with ``svg``."""
+    return ("png", "svg") if svg else ("png",)
+
+
 def save_figure(fig, folder: Path, stem: str, formats: tuple[str, ...] = ("png", "svg")) -> list[Path]:
     """Save ``fig`` as ``folder/stem.png`` and ``.svg`` (stable names) and close it.
 
@@ -443,8 +448,8 @@ def save_figure(fig, folder: Path, stem: str, formats: tuple[str, ...] = ("png",
     return paths
 
 
-def save_run_figures(res: Result, folder: Path, stems: Optional[list[str]] = None) -> list[Path]:
-    """Render the per-run figures of :data:`RUN_FIGURES` into ``folder`` (PNG and SVG).
+def save_run_figures(res: Result, folder: Path, stems: Optional[list[str]] = None, svg: bool = False) -> list[Path]:
+    """Render the per-run figures of :data:`RUN_FIGURES` into ``folder`` (PNG, and SVG on request).
 
     Parameters
     ----------
@@ -453,6 +458,9 @@ def save_run_figures(res: Result, folder: Path, stems: Optional[list[str]] = Non
     folder : Path
     stems : list of str, optional
         Only these figures (default: all).
+    svg : bool
+        Also write each figure as ``STEM.svg`` (``avsc run --svg``); the SVGs take
+        about as long to write as the PNGs.
 
     Returns
     -------
@@ -466,7 +474,7 @@ def save_run_figures(res: Result, folder: Path, stems: Optional[list[str]] = Non
                 continue
             fig, ax = plt.subplots(figsize=spec.size)
             spec.plot(res, ax=ax)
-            out += save_figure(fig, folder, name)
+            out += save_figure(fig, folder, name, figure_formats(svg))
     return out
 
 
@@ -509,8 +517,8 @@ def plot_soak(res: Result, windows: list[dict], axes=None) -> list:
     return arts
 
 
-def save_soak_figure(res: Result, windows: list[dict], folder: Path) -> list[Path]:
-    """Render :func:`plot_soak` into ``folder/soak.png`` and ``.svg``.
+def save_soak_figure(res: Result, windows: list[dict], folder: Path, svg: bool = False) -> list[Path]:
+    """Render :func:`plot_soak` into ``folder/soak.png`` (and ``.svg`` with ``svg``).
 
     Parameters
     ----------
@@ -520,8 +528,10 @@ def save_soak_figure(res: Result, windows: list[dict], folder: Path) -> list[Pat
         Per-window metrics (:func:`avsc.results.metrics.window_metrics`).
     folder : Path
         The folder to write ``soak.png`` into.
+    svg : bool
+        Also write ``soak.svg``.
     """
     with plt.rc_context(STYLE):
         fig, axes = plt.subplots(3, 1, sharex=True, figsize=(7.6, 7.5), layout="constrained")
         plot_soak(res, windows, axes)
-        return save_figure(fig, folder, "soak")
+        return save_figure(fig, folder, "soak", figure_formats(svg))

@@ -12,7 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Optional, Sequence
 
-from .plots import STYLE, save_figure  # first: selects the non-interactive backend
+from .plots import STYLE, figure_formats, save_figure  # first: selects the non-interactive backend
 
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
@@ -267,8 +267,8 @@ COMPARE_FIGURES = {
 :func:`save_compare_figures`."""
 
 
-def save_compare_figures(runs: Runs, folder: Path) -> list[Path]:
-    """Render every overlay figure into ``folder`` (PNG and SVG, stable stems); return the paths.
+def save_compare_figures(runs: Runs, folder: Path, svg: bool = False) -> list[Path]:
+    """Render every overlay figure into ``folder`` (PNG, and SVG with ``svg``; stable stems); return the paths.
 
     Parameters
     ----------
@@ -276,15 +276,18 @@ def save_compare_figures(runs: Runs, folder: Path) -> list[Path]:
         ``(label, run)`` pairs, one per law, all on the same scenario.
     folder : Path
         The compare folder to write into.
+    svg : bool
+        Also write ``STEM.svg`` of each (``avsc compare --svg``).
     """
     out: list[Path] = []
+    formats = figure_formats(svg)
     with plt.rc_context(STYLE):
         for stem, fn in COMPARE_FIGURES.items():
             fig, ax = plt.subplots(figsize=(8.6, 4.2))
             fn(runs, ax=ax)
-            out += save_figure(fig, folder, stem)
+            out += save_figure(fig, folder, stem, formats)
         n = runs[0][1].n if runs else 1
         fig, axs = plt.subplots(n, 1, sharex=True, figsize=(8.6, 2.0 * n + 0.6))
         plot_torques(runs, ax=list(np.atleast_1d(axs)))
-        out += save_figure(fig, folder, "torques")
+        out += save_figure(fig, folder, "torques", formats)
     return out

@@ -3,7 +3,7 @@ the joints against their limits, the clearance per link and kappa_hat.
 
 Every plot function takes the :class:`~avsc.results.result.Result` and ``ax=`` (or
 ``fig=`` for the projections; a new figure when omitted), returns it, and never calls ``show()``; :func:`save_spatial_figures`
-writes them all as ``STEM.png`` and ``STEM.svg`` (the report shows every PNG of a run).
+writes them all as ``STEM.png`` (and ``STEM.svg`` on request; the report shows every PNG of a run).
 """
 from __future__ import annotations
 
@@ -181,10 +181,10 @@ def plot_kappa(res, ax=None):
     return ax
 
 
-def save_spatial_figures(res, folder: Path) -> list[Path]:
+def save_spatial_figures(res, folder: Path, svg: bool = False) -> list[Path]:
     """Write the spatial figures of ``res`` into ``folder``; returns the PNG paths.
 
-    Each figure is written as PNG and SVG: ``spatial_path``, ``spatial_errors``,
+    Each figure is written as PNG (and SVG with ``svg``): ``spatial_path``, ``spatial_errors``,
     ``spatial_joints``, ``spatial_clearance`` and ``spatial_kappa_hat``.
 
     Parameters
@@ -193,6 +193,8 @@ def save_spatial_figures(res, folder: Path) -> list[Path]:
         A spatial arm's run (columns of :func:`avsc.sim.spatial_loop.spatial_columns`).
     folder : Path
         An existing folder (the run folder).
+    svg : bool
+        Also write ``STEM.svg`` of each.
 
     Returns
     -------
@@ -224,7 +226,7 @@ def save_spatial_figures(res, folder: Path) -> list[Path]:
         f.tight_layout()
         figs.append((stem, f))
     for stem, f in figs:
-        for ext in ("png", "svg"):
+        for ext in ("png", "svg") if svg else ("png",):
             f.savefig(Path(folder) / f"{stem}.{ext}", dpi=110)
         plt.close(f)
         out.append(Path(folder) / f"{stem}.png")
