@@ -19,9 +19,28 @@ from .scenario import Scenario, ScenarioError, load_scenario  # noqa: E402
 from .sim.simulate import simulate  # noqa: E402
 from .results.result import Result, load_run  # noqa: E402
 from .results.metrics import compute_metrics  # noqa: E402
-from .studies.batch import RunOutcome, simulate_many  # noqa: E402
-from .studies.tune import tune  # noqa: E402  (optuna is imported only when a study runs)
-from .deploy.controller import Controller  # noqa: E402
+
+# imported at first use: a single run (`avsc run`) needs none of them
+_LAZY = {
+    "RunOutcome": ".studies.batch",
+    "simulate_many": ".studies.batch",
+    "tune": ".studies.tune",  # optuna is imported only when a study runs
+    "Controller": ".deploy.controller",
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        from importlib import import_module
+
+        value = getattr(import_module(_LAZY[name], __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'avsc' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
 
 __all__ = [
     "Scenario",
