@@ -105,6 +105,7 @@ def test_not_a_run_folder(tmp_path, capsys):
     assert "not a run folder" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_paper_gif_is_at_most_6_mb(tmp_path):
     # The acceptance number: the full 20 s paper run at 25 fps.
     from avsc.scenario import load_scenario

@@ -32,6 +32,7 @@ def _animate(args: list[str], **env_extra: str) -> subprocess.CompletedProcess:
     )
 
 
+@pytest.mark.slow
 def test_renders_a_gif_of_the_run(run_dir, tmp_path):
     out = tmp_path / "view.gif"
     proc = _animate([str(run_dir), "--engine", "mujoco", "--out", str(out), "--fps", "10", "-q"])
@@ -52,6 +53,7 @@ def test_renders_a_gif_of_the_run(run_dir, tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["view.gif"]  # no partial file left
 
 
+@pytest.mark.slow
 def test_without_egl_falls_back_in_one_line(run_dir, tmp_path):
     # PyOpenGL set to another platform makes MuJoCo's EGL backend fail to load, as on a machine without EGL
     proc = _animate([str(run_dir), "--engine", "mujoco", "--out", str(tmp_path / "v.gif")], PYOPENGL_PLATFORM="glx")

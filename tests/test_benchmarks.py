@@ -14,10 +14,10 @@ BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
 @pytest.mark.parametrize(
     "script, extra",
     [
-        ("bench_closed_loop.py", ["--b-duration", "0.02", "--c-duration", "0.002"]),
-        ("bench_batch.py", ["--count", "2", "--workers", "2"]),
-        ("bench_cluster.py", ["--count", "4"]),
-        ("bench_scaling.py", []),
+        pytest.param("bench_closed_loop.py", ["--b-duration", "0.02", "--c-duration", "0.002"], marks=pytest.mark.slow),
+        pytest.param("bench_batch.py", ["--count", "2", "--workers", "2"], marks=pytest.mark.slow),
+        pytest.param("bench_cluster.py", ["--count", "4"], marks=pytest.mark.slow),
+        pytest.param("bench_scaling.py", [], marks=pytest.mark.slow),
         ("bench_step.py", ["--calls", "500"]),
     ],
 )

@@ -75,6 +75,7 @@ def in_process_client():
     cluster.close()
 
 
+@pytest.mark.slow
 def test_sweep_csv_is_byte_identical_on_the_pool_local_1_and_local_2(tmp_path):
     tables = {}
     for name, extra in [("pool", ["--workers", "2"]), ("local1", ["--cluster", "local:1"]),
@@ -119,6 +120,7 @@ def _start_worker(address: str) -> subprocess.Popen:
                             env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
+@pytest.mark.slow
 def test_a_worker_killed_mid_sweep_changes_nothing(tmp_path):
     distributed = pytest.importorskip("distributed")
     scs = [load_scenario("paper", ["simulation.duration=1", f"controller.alpha={a}", "faults.q_noise_std=1e-4"])
@@ -152,6 +154,7 @@ def test_a_worker_killed_mid_sweep_changes_nothing(tmp_path):
             p.wait(timeout=30)
 
 
+@pytest.mark.slow
 def test_a_run_that_raises_is_an_error_row(tmp_path, monkeypatch, in_process_client):
     real = batch.simulate
 
@@ -170,6 +173,7 @@ def test_a_run_that_raises_is_an_error_row(tmp_path, monkeypatch, in_process_cli
     assert rows[0][header.index("status")] == "error" and rows[0][-1] == "FloatingPointError: no good"
 
 
+@pytest.mark.slow
 def test_a_task_dask_cannot_run_is_an_error_row(monkeypatch, in_process_client):
     def broken(sc, keep):
         raise RuntimeError("worker-side failure")
@@ -180,6 +184,7 @@ def test_a_task_dask_cannot_run_is_an_error_row(monkeypatch, in_process_client):
     assert out.status == "error" and out.message == "RuntimeError: worker-side failure"
 
 
+@pytest.mark.slow
 def test_an_exception_in_the_client_cancels_the_pending_runs(in_process_client):
     scs = [load_scenario("paper", ["simulation.duration=0.5", f"controller.alpha={a}"]) for a in range(5, 35)]
 
@@ -199,6 +204,7 @@ def test_an_exception_in_the_client_cancels_the_pending_runs(in_process_client):
     assert left == 0
 
 
+@pytest.mark.slow
 def test_workers_are_warmed_once_by_a_plugin(in_process_client):
     scs = [load_scenario("paper", ["simulation.duration=0.1"])] * 2
     simulate_many(scs, executor=in_process_client)
@@ -232,6 +238,7 @@ def test_without_dask_cluster_says_how_to_install_it(tmp_path, capsys, monkeypat
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("where", [["--workers", "2"], ["--cluster", "local:1"]])
 def test_ctrl_c_keeps_the_finished_rows(tmp_path, where):
     out = tmp_path / "sw"
@@ -262,6 +269,7 @@ def test_ctrl_c_keeps_the_finished_rows(tmp_path, where):
     assert not [d for d in tmp_path.iterdir() if d.name.startswith(".")]
 
 
+@pytest.mark.slow
 def test_compare_and_stability_on_a_cluster_match_the_pool(tmp_path):
     cmp = ["compare", "paper", "--controllers", "avs,pd-sliding", "--set", "simulation.duration=0.2", "--no-figures",
            "--no-report", "-q"]
@@ -280,6 +288,7 @@ def test_compare_and_stability_on_a_cluster_match_the_pool(tmp_path):
     assert (tmp_path / "s0" / "stability.csv").read_text() == (tmp_path / "s1" / "stability.csv").read_text()
 
 
+@pytest.mark.slow
 def test_tune_and_envelope_on_a_cluster_match_the_pool(tmp_path):
     tn = ["tune", "paper", "--trials", "3", "--seed", "1", "--set", "simulation.duration=0.2", "--no-figures",
           "--no-report", "-q"]

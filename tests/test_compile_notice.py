@@ -6,6 +6,8 @@ import subprocess
 import sys
 import textwrap
 
+import pytest
+
 from avsc import load_scenario, simulate
 from avsc.sim.simulate import compile_pending
 
@@ -40,6 +42,7 @@ def _probe(tmp_path) -> str:
     return out.stdout.strip()
 
 
+@pytest.mark.slow
 def test_will_compile_follows_the_on_disk_cache(tmp_path):
     (tmp_path / "kernel.py").write_text(KERNEL)
     assert _probe(tmp_path) == "True False"  # cold: compiles, then loaded
@@ -105,6 +108,7 @@ def _progress_probe(tmp_path) -> dict:
     return json.loads(out.stdout)
 
 
+@pytest.mark.slow
 def test_compile_progress_names_each_group_with_a_counter_only_when_compiling(tmp_path):
     (tmp_path / "helpers.py").write_text(HELPERS)
     (tmp_path / "entry.py").write_text(ENTRY)

@@ -73,6 +73,7 @@ def _deploy(folder):
     return json.loads((folder / "deploy.json").read_text())
 
 
+@pytest.mark.slow
 def test_a_killed_controller_makes_the_robot_stop_safely(tmp_path):
     robot, port, tok = _start_robot(tmp_path, "--watchdog", "20", duration=30.0)
     assert stat.S_IMODE(os.stat(tok).st_mode) == 0o600
@@ -95,6 +96,7 @@ def test_a_killed_controller_makes_the_robot_stop_safely(tmp_path):
     np.testing.assert_allclose(tau, -5.0 * dq, rtol=1e-12, atol=1e-12)  # zero torque plus damping
 
 
+@pytest.mark.slow
 def test_dropped_delayed_and_stalled_torques_are_counted_and_the_run_goes_on(tmp_path):
     robot, port, tok = _start_robot(tmp_path, "--watchdog", "500")
     drive = _drive(tmp_path, port, tok, "--inject-drop", "0.02", "--inject-delay", "0.02", "--inject-delay-ms", "3",
@@ -135,6 +137,7 @@ def test_dropped_delayed_and_stalled_torques_are_counted_and_the_run_goes_on(tmp
     assert np.abs(lp).max() > 1.0  # the filter held torques, not zeros
 
 
+@pytest.mark.slow
 def test_a_garbage_flood_at_the_port_crashes_nothing(tmp_path):
     robot, port, tok = _start_robot(tmp_path, "--watchdog", "500")
     drive = _drive(tmp_path, port, tok)
@@ -176,6 +179,7 @@ def test_a_garbage_flood_at_the_port_crashes_nothing(tmp_path):
     assert np.abs(data[:, 7:10]).max() < 1e3  # no flooded torque was ever applied
 
 
+@pytest.mark.slow
 def test_the_panda_robot_serves_its_mujoco_plant_with_the_firmware_gravity_compensation(tmp_path):
     """Zero torque from the controller: the firmware's gravity compensation holds the arm still."""
     tok = tmp_path / "token"
@@ -233,6 +237,7 @@ def test_the_panda_robot_serves_its_mujoco_plant_with_the_firmware_gravity_compe
     np.testing.assert_allclose(data[:, 22:25], np.tile([0.3069, 0.0, 0.5903], (len(data), 1)), atol=2e-4)  # flange
 
 
+@pytest.mark.slow
 def test_avsc_drive_drives_the_panda_with_the_spatial_controller(tmp_path):
     tok = tmp_path / "token"
     robot = subprocess.Popen(

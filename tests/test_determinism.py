@@ -47,6 +47,7 @@ def test_run_to_run_byte_identical(folder, tmp_path):
         assert (folder / name).read_bytes() == (b / name).read_bytes(), name
 
 
+@pytest.mark.slow
 def test_process_to_process_byte_identical(folder, tmp_path):
     """Another interpreter (another hash seed), through the command line."""
     args = [sys.executable, "-m", "avsc.cli", "run", "paper", "--out", str(tmp_path / "c"), "--no-figures", "-q"]
@@ -155,6 +156,7 @@ def test_scenario_toml_round_trip(raw):
 # --- a sweep on one core or two ------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_sweep_on_one_core_or_two_is_byte_identical():
     scs = [load_scenario("paper", ["simulation.duration=0.3", f"faults.seed={s}", "faults.q_noise_std=1e-3"])
            for s in range(4)]

@@ -487,6 +487,7 @@ def _cli(args, cwd):
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "content, expected",
     [

@@ -13,6 +13,8 @@ import sys
 import textwrap
 from pathlib import Path
 
+import pytest
+
 import avsc
 from avsc.sim.loop import run_chunk
 
@@ -25,6 +27,7 @@ def _run(pkg_parent: Path, code: str) -> str:
     return out.stdout.strip()
 
 
+@pytest.mark.slow
 def test_editing_a_callee_module_invalidates_the_callers_cache(tmp_path):
     pkg = tmp_path / "demo"
     pkg.mkdir()

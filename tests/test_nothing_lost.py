@@ -153,6 +153,7 @@ def _start(tmp_path, duration=600):
     pytest.fail("the run did not start streaming")
 
 
+@pytest.mark.slow
 def test_ctrl_c_on_the_command_line(tmp_path):
     p = _start(tmp_path)
     time.sleep(0.5)
@@ -170,6 +171,7 @@ def test_ctrl_c_on_the_command_line(tmp_path):
     _no_temporaries(tmp_path)
 
 
+@pytest.mark.slow
 def test_sigterm_leaves_nothing(tmp_path):
     p = _start(tmp_path)
     p.send_signal(signal.SIGTERM)
@@ -261,6 +263,7 @@ print(json.dumps({"peak_mb": peak, "chunk_s": list(__import__("numpy").diff(stam
 """
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(sys.platform != "linux", reason="ru_maxrss in kB is Linux's")
 def test_long_run_memory_is_bounded_and_chunks_do_not_slow_down(tmp_path):
     r = subprocess.run([sys.executable, "-c", _LONG_RUN, str(tmp_path)], capture_output=True, text=True, timeout=300)

@@ -42,6 +42,7 @@ def _avsc(args, cwd):
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "args",
     [

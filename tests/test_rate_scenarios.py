@@ -37,6 +37,7 @@ def test_acceptance_over_the_default_run(name):
     assert not m["collision"] and m["min_clearance_m"] > 0.03
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(LIMIT_M))
 def test_stable_with_bounded_kappa_over_120_s(name):
     sc = avsc.load_scenario(name, ["simulation.duration=120"])

@@ -47,6 +47,7 @@ def test_the_readme_lists_the_commands():
     assert len(cmds) >= 10 and cmds[0] == "scenarios"
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(__import__("importlib").util.find_spec("mujoco") is None, reason="needs the mujoco extra")
 def test_using_it_runs_in_order_and_loses_nothing(tmp_path):
     env = dict(os.environ, PYTHONWARNINGS="ignore")

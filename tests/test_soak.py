@@ -24,6 +24,7 @@ def soak(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_soak_tracks_and_stays_bounded(soak):
     met = json.loads((soak / "metrics.json").read_text())
     assert met["status"] == "ok" and met["t_end"] == 40.0 and met["samples"] == 40000
@@ -41,6 +42,7 @@ def test_soak_tracks_and_stays_bounded(soak):
     assert (soak / "soak.png").is_file() and not (soak / "soak.svg").exists()  # SVG only with --svg
 
 
+@pytest.mark.slow
 def test_soak_windows_agree_with_the_samples_on_disk(soak):
     data = np.loadtxt(soak / "trajectory.csv", delimiter=",", skiprows=1)
     with open(soak / "trajectory.csv") as fh:

@@ -263,6 +263,7 @@ def test_geometry_arrays_do_not_change_with_the_dynamics(tmp_path):
         np.testing.assert_array_equal(fa, fb)
 
 
+@pytest.mark.slow
 def test_the_3d_view_of_a_spatial_run(tmp_path):
     """``avsc animate --engine mujoco`` renders the arm, its capsules and the sphere (a fresh process:
     MuJoCo must be imported with EGL)."""
@@ -299,6 +300,7 @@ def test_osc_baseline_runs_on_its_own_estimated_model():
     np.testing.assert_array_equal(c.data, d.data)
 
 
+@pytest.mark.slow
 def test_compare_on_a_spatial_scene(tmp_path):
     from avsc.cli import main
 

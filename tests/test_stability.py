@@ -46,6 +46,7 @@ def test_cells_are_the_direct_runs_in_input_order(short_map):
     assert [rows[i]["status"] for i in (0, 2, 3)] == ["ok"] * 3
 
 
+@pytest.mark.slow
 def test_pool_and_in_process_runs_agree():
     cells = st.build_cells("paper", [], [5e-4, 2e-3], "criterion.h_scale", ["0.2", "1"], duration=0.4)
     scs = [c.scenario for c in cells]

@@ -67,6 +67,7 @@ def test_malformed_specs_name_the_key(grid, ranges, sample, needle):
         build_points(grid, ranges, sample, 0)
 
 
+@pytest.mark.slow
 def test_outcomes_do_not_depend_on_the_number_of_workers():
     scs = [
         load_scenario("paper", SHORT + [f"controller.alpha={a}", "faults.q_noise_std=1e-4", "faults.drop_probability=0.05"])
@@ -86,6 +87,7 @@ def test_outcomes_do_not_depend_on_the_number_of_workers():
     assert len({o.metrics["rms_error_m"] for o in one}) == 5
 
 
+@pytest.mark.slow
 def test_sweep_cli_writes_one_row_per_run(tmp_path, capsys):
     out = tmp_path / "sw"
     rc = main(["sweep", "paper", "--set", "simulation.duration=0.2", "--grid", "controller.Lambda1=5,20",

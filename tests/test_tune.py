@@ -52,6 +52,7 @@ def test_seeded_one_worker_study_is_reproducible(tmp_path):
     assert first["controller.boundary_layer"] == 1e-5  # the paper's 0 is below the space
 
 
+@pytest.mark.slow
 def test_a_batch_gives_the_same_study_on_one_or_two_workers(tmp_path):
     one = _study(tmp_path, "w1", batch=2, workers=1)
     two = _study(tmp_path, "w2", batch=2, workers=2)
