@@ -155,18 +155,19 @@ def loop_kernel(scenario: Scenario):
     return run_chunk
 
 
-COMPILE_CPU_S = {"builtin": 150, "mujoco": 150, "spatial": 110}
-"""User + system CPU seconds of a cold first ``avsc run`` [s], by loop.
+COMPILE_CPU_S = {"builtin": 200, "mujoco": 200, "spatial": 90}
+"""User + system CPU seconds of a cold first ``avsc run`` [s], by loop: what the notice announces.
 
 Measured with ``/usr/bin/time -v`` on a fresh copy of the sources with an empty
-``NUMBA_CACHE_DIR``, on a 2-core x86-64 machine shared with other jobs (see
-:data:`COMPILE_CONDITIONS`): ``builtin`` is ``avsc run paper`` (figures and report
-included, a few seconds of them), ``spatial`` is ``avsc run panda``; ``mujoco``
-(``--set plant.engine=mujoco``) compiles nearly the same kernels as ``builtin``.
-The wall time equals the CPU time on an idle core and grows with the machine's load.
+``NUMBA_CACHE_DIR``, on the 2-core x86-64 development machine at a load average of
+about 8 (other work running; CPU time grows somewhat with the load, wall time much
+more): ``avsc run paper`` took 209 s (198 s of it compiling, by the compile events),
+``avsc run panda`` 88 s (80 s compiling).  The MuJoCo loop (``plant.engine =
+"mujoco"``) compiles nearly the planar loop's kernels and was not measured apart; it is
+given the planar figure.  Update these when the compile changes.
 """
 
-COMPILE_CONDITIONS = "measured as CPU time on a 2-core x86-64 machine; longer in wall time under load"
+COMPILE_CONDITIONS = "CPU time measured on a 2-core machine; the wall time grows with its load"
 """How :data:`COMPILE_CPU_S` was measured, in the words of the notice."""
 
 
