@@ -80,7 +80,7 @@ SET_HELP = (
     "list entries by index: obstacles.0.radius=0.06, robot.q0.1=0.2 (repeatable)"
 )
 NO_FIGURES_HELP = "skip the figures; a report then shows none"
-SVG_HELP = "also write every run figure as STEM.svg (default: PNG only, the SVGs double the figures' time)"
+SVG_HELP = "also write every run figure as STEM.svg (default: PNG only; the SVGs add about 60%% to the figures' time)"
 NO_REPORT_HELP = "skip report.html (`avsc report DIR` writes it later from the saved folder)"
 
 

@@ -459,8 +459,8 @@ def save_run_figures(res: Result, folder: Path, stems: Optional[list[str]] = Non
     stems : list of str, optional
         Only these figures (default: all).
     svg : bool
-        Also write each figure as ``STEM.svg`` (``avsc run --svg``); the SVGs take
-        about as long to write as the PNGs.
+        Also write each figure as ``STEM.svg`` (``avsc run --svg``); the SVGs add about
+        60 % to the time of the figures.
 
     Returns
     -------
