@@ -18,7 +18,8 @@ BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
         pytest.param("bench_batch.py", ["--count", "2", "--workers", "2"], marks=pytest.mark.slow),
         pytest.param("bench_cluster.py", ["--count", "4"], marks=pytest.mark.slow),
         pytest.param("bench_scaling.py", [], marks=pytest.mark.slow),
-        ("bench_step.py", ["--calls", "500"]),
+        # its timing kernels are compiled in every process (no cache): slow even on a warm cache
+        pytest.param("bench_step.py", ["--calls", "500"], marks=pytest.mark.slow),
     ],
 )
 def test_benchmark_script_runs(tmp_path, script, extra):
@@ -34,3 +35,16 @@ def test_benchmark_script_runs(tmp_path, script, extra):
         assert res["step_along_trajectory"]["calls"] == 500 and res["law_us"] > 0
     if script == "bench_scaling.py":
         assert [r["status"] for r in res["rows"]] == ["ok"] * 4
+
+
+def test_the_shared_helpers_record_the_machine_and_summarise_times(tmp_path):
+    sys.path.insert(0, str(BENCH))
+    try:
+        import common
+    finally:
+        sys.path.remove(str(BENCH))
+    m = common.machine()
+    assert m["cores"] >= 1 and len(common.load_average().split()) == 3
+    assert common.summary([3.0, 1.0, 2.0]) == {"median": 2.0, "min": 1.0, "max": 3.0, "runs": 3}
+    common.save(str(tmp_path / "r.json"), {"machine": m})
+    assert json.loads((tmp_path / "r.json").read_text())["machine"] == json.loads(json.dumps(m))
