@@ -188,6 +188,7 @@ def test_cli_unknown_controller_exits_2_and_writes_nothing(tmp_path, capsys):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_cli_compare_writes_runs_tables_and_overlays(tmp_path, capsys):
     out = tmp_path / "cmp"
     code = main(

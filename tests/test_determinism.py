@@ -137,6 +137,7 @@ def valid_raw(draw):
     return d
 
 
+@pytest.mark.slow
 @settings(max_examples=200, deadline=None)
 @given(valid_raw())
 def test_scenario_toml_round_trip(raw):

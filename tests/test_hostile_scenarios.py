@@ -240,6 +240,7 @@ def _load_via_file(data: dict, folder: Path, tokens: set[str]):
     return load_scenario(f)
 
 
+@pytest.mark.slow
 @settings(max_examples=1000, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture,
                                                                   HealthCheck.too_slow])
 @given(st.lists(mutation(), min_size=1, max_size=3))

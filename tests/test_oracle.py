@@ -26,6 +26,7 @@ def _close(cols, got, ref):
     assert err.max() <= TOL, f"column {cols[worst[1]]} row {worst[0]}: {got[worst]!r} vs {ref[worst]!r}"
 
 
+@pytest.mark.slow
 def test_paper_scenario_half_second_matches_numpy_oracle():
     sc = load_scenario("paper", ["simulation.duration=0.5"])
     cols, ref = oracle.simulate(sc)

@@ -136,6 +136,7 @@ def compare_dir(tmp_path_factory):
     return root, names, metrics
 
 
+@pytest.mark.slow
 def test_compare_report(compare_dir):
     root, names, metrics = compare_dir
     path = write_report(root)
@@ -163,6 +164,7 @@ def test_compare_report(compare_dir):
     assert len(text) < 2_000_000, "the compare page should stay small"
 
 
+@pytest.mark.slow
 def test_compare_report_via_cli(compare_dir, capsys):
     root, _, _ = compare_dir
     assert main(["report", str(root)]) == 0

@@ -189,7 +189,17 @@ def loop_kind(scenario) -> str:
 
 
 def compile_notice_text(kind: str) -> str:
-    """The line said before a cold compile of the loop ``kind`` (:func:`loop_kind`)."""
+    """The line said before a cold compile of a loop, with its figure from :data:`COMPILE_CPU_S`.
+
+    Parameters
+    ----------
+    kind : str
+        The loop, ``"builtin"``, ``"mujoco"`` or ``"spatial"`` (:func:`loop_kind`).
+
+    Returns
+    -------
+    str
+    """
     what = {"builtin": "the loop", "mujoco": "the MuJoCo loop", "spatial": "the spatial loop"}[kind]
     return (f"compiling {what} once (empty cache): about {COMPILE_CPU_S[kind]} s of CPU "
             f"({COMPILE_CONDITIONS}); later runs load it from the cache")

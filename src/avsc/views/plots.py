@@ -408,7 +408,18 @@ RUN_FIGURES: dict[str, FigureSpec] = {
 
 
 def figure_formats(svg: bool) -> tuple[str, ...]:
-    """The files of a run figure: ``("png",)``, or ``("png", "svg")`` with ``svg``."""
+    """The formats a run figure is written in.
+
+    Parameters
+    ----------
+    svg : bool
+        Add SVG to PNG.
+
+    Returns
+    -------
+    tuple of str
+        ``("png",)``, or ``("png", "svg")`` with ``svg``.
+    """
     return ("png", "svg") if svg else ("png",)
 
 
