@@ -1,4 +1,4 @@
-"""What the first run on a cold cache compiles, how far it is, and how long it took when measured.
+"""What the first run on a cold cache compiles, and how far it is: one line per group of kernels.
 
 A loop's entry kernel (:func:`avsc.sim.loop.run_chunk` and its MuJoCo and spatial
 variants) is compiled by numba at its first call, together with every kernel it calls:
@@ -18,6 +18,7 @@ import time
 import types
 from contextlib import contextmanager
 from typing import Callable, Iterator, Optional
+
 
 def _names(code: types.CodeType) -> set[str]:
     out = set(code.co_names)
