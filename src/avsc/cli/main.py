@@ -1,8 +1,8 @@
 """The ``avsc`` command line.
 
-``avsc run SCENARIO [--out DIR] [--set section.key=value ...] [--duration S] [--no-figures] [--no-report]``
-    Simulate a scenario and write a run folder (figures and ``report.html`` included;
-    ``--no-figures`` skips the figures, ``--no-report`` the report).
+``avsc run SCENARIO [--out DIR] [--set section.key=value ...] [--duration S] [--no-figures] [--svg] [--no-report]``
+    Simulate a scenario and write a run folder (PNG figures and ``report.html`` included;
+    ``--svg`` adds an SVG of every figure, ``--no-figures`` skips the figures, ``--no-report`` the report).
 ``avsc animate RUN_DIR [--fps 25] [--no-mp4] [--still T] [--engine {2d,mujoco}] [--out FILE]``
     Write ``animation.gif`` (and ``animation.mp4`` where ffmpeg exists) from a saved run;
     ``--engine mujoco`` renders a 3-D view off-screen (EGL) instead, falling back to the
@@ -64,12 +64,13 @@ import math
 import signal
 import sys
 import time
+from contextlib import nullcontext
 from pathlib import Path
 from typing import Callable, Optional, Sequence
 
 from ..scenario import ScenarioError, builtin_names, load_scenario
 from .folders import output_folder, shown
-from .options import add_duration, add_out, add_outputs, add_quiet, add_scenario, add_set, add_workers, overrides
+from .options import add_duration, add_out, add_outputs, add_quiet, add_scenario, add_svg, add_set, add_workers, overrides
 
 EXIT_OK = 0
 EXIT_DIVERGED = 1
@@ -90,8 +91,6 @@ class CliError(Exception):
 
 def _progress(quiet: bool, label: str, unit: str = "{task.fields[t]:.2f}/{task.total:.2f} s sim"):
     """A rich progress bar on stderr (a no-op when quiet or not a terminal)."""
-    from contextlib import nullcontext
-
     if quiet or not sys.stderr.isatty():
         return nullcontext(None)
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
@@ -106,26 +105,30 @@ def _progress(quiet: bool, label: str, unit: str = "{task.fields[t]:.2f}/{task.t
     )
 
 
-COMPILE_NOTICE = {
-    "builtin": "compiling the loop once, about 40 s; later runs load it from the cache",
-    "mujoco": "compiling the MuJoCo loop once, about 20 s; later runs load it from the cache",
-}
-
-
-def compile_notice(sc, quiet: bool) -> None:
+def compile_notice(sc, quiet: bool) -> bool:
     """Say on stderr, before it happens, that the first run compiles (else the bar sits at 0).
+
+    The figure said is :data:`avsc.sim.compile_progress.COMPILE_CPU_S`.
 
     Parameters
     ----------
     sc : Scenario
-        The scenario about to be run (its ``plant.engine`` picks the loop).
+        The scenario about to be run (its loop: built-in, MuJoCo or spatial).
     quiet : bool
         Say nothing.
+
+    Returns
+    -------
+    bool
+        Whether it was said (the loop compiles and ``quiet`` is False).
     """
+    from ..sim.simulate import compile_notice_text, loop_kind
     from ..sim.simulate import compile_pending
 
-    if not quiet and compile_pending(sc):
-        print(f"avsc: {COMPILE_NOTICE[sc.plant.engine]}", file=sys.stderr, flush=True)
+    if quiet or not compile_pending(sc):
+        return False
+    print(f"avsc: {compile_notice_text(loop_kind(sc))}", file=sys.stderr, flush=True)
+    return True
 
 
 def run_scenario_to_folder(
@@ -133,6 +136,7 @@ def run_scenario_to_folder(
     out: Path,
     *,
     figures: bool = True,
+    svg: bool = False,
     report: bool = True,
     quiet: bool = False,
     label: Optional[str] = None,
@@ -157,7 +161,9 @@ def run_scenario_to_folder(
     out : Path
         The run folder; an existing one is replaced only if it is an earlier avsc output.
     figures : bool
-        Write the per-run figures (:data:`avsc.views.plots.RUN_FIGURES`).
+        Write the per-run figures (:data:`avsc.views.plots.RUN_FIGURES`), as PNG.
+    svg : bool
+        Also write each figure as SVG.
     report : bool
         Write ``report.html``.
     quiet : bool
@@ -211,8 +217,11 @@ def run_scenario_to_folder(
             if len(res.data):
                 on_chunk(res.data)
         else:
-            compile_notice(sc, quiet)
-            with _progress(quiet, label or sc.name) as bar:
+            from ..sim.compile_progress import compile_progress
+            from ..sim.simulate import loop_kernel
+
+            compiling = compile_progress(loop_kernel(sc)) if compile_notice(sc, quiet) else nullcontext()
+            with compiling, _progress(quiet, label or sc.name) as bar:
                 task = bar.add_task("sim", total=sc.simulation.duration, t=0.0) if bar else None
 
                 def progress(t_done: float, t_total: float) -> None:
@@ -235,7 +244,7 @@ def run_scenario_to_folder(
                   "(Ctrl-C again skips them; the data is kept)", file=sys.stderr, flush=True)
         kept = {p.name for p in writer.path.iterdir()}
         try:
-            _draw(res, sc, writer.path, figures=figures, report=report, extra_outputs=extra_outputs,
+            _draw(res, sc, writer.path, figures=figures, svg=svg, report=report, extra_outputs=extra_outputs,
                   windows=windows if window is not None else None)
         except KeyboardInterrupt:
             if not partial:  # a run interrupted only now: nothing is kept (module docstring)
@@ -253,21 +262,21 @@ def run_scenario_to_folder(
     return res, met
 
 
-def _draw(res, sc, folder: Path, *, figures: bool, report: bool, extra_outputs, windows) -> None:
-    """The figures, the extra outputs and ``report.html`` of a run folder being written."""
+def _draw(res, sc, folder: Path, *, figures: bool, svg: bool, report: bool, extra_outputs, windows) -> None:
+    """The figures (PNG, and SVG with ``svg``), the extra outputs and ``report.html`` of a run folder being written."""
     if figures and len(res.t) > 1:
         if sc.robot.spatial:
             from ..views.spatial_plots import save_spatial_figures
 
-            save_spatial_figures(res, folder)
+            save_spatial_figures(res, folder, svg=svg)
         else:
             from ..views.plots import save_run_figures
 
-            save_run_figures(res, folder)
+            save_run_figures(res, folder, svg=svg)
         if windows is not None:
             from ..views.plots import save_soak_figure
 
-            save_soak_figure(res, windows, folder)
+            save_soak_figure(res, windows, folder, svg=svg)
     if extra_outputs is not None:
         extra_outputs(res, folder)
     if report:
@@ -296,7 +305,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     sc = load_scenario(args.scenario, overrides(args))
     out = output_folder(args.out, args.scenario, name=sc.name, quiet=args.quiet)
     res, met = run_scenario_to_folder(
-        sc, out, figures=not args.no_figures, report=not args.no_report, quiet=args.quiet
+        sc, out, figures=not args.no_figures, svg=args.svg, report=not args.no_report, quiet=args.quiet
     )
     if not args.quiet:
         print(
@@ -369,7 +378,8 @@ def cmd_soak(args: argparse.Namespace) -> int:
     sc = load_scenario(args.scenario, overrides(args))
     out = output_folder(args.out, args.scenario, "-soak", name=sc.name, quiet=args.quiet)
     res, met = run_scenario_to_folder(
-        sc, out, figures=not args.no_figures, report=not args.no_report, quiet=args.quiet, window=args.window
+        sc, out, figures=not args.no_figures, svg=args.svg, report=not args.no_report, quiet=args.quiet,
+        window=args.window
     )
     if not args.quiet:
         print(
@@ -507,6 +517,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_set(r)
     add_duration(r)
     add_outputs(r)
+    add_svg(r)
     add_quiet(r)
     r.set_defaults(func=cmd_run)
 
@@ -517,6 +528,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_out(k, "-soak")
     add_set(k)
     add_outputs(k)
+    add_svg(k)
     add_quiet(k)
     k.set_defaults(func=cmd_soak)
 
@@ -554,6 +566,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_duration(cp)
     add_workers(cp)
     add_outputs(cp)
+    add_svg(cp)
     add_quiet(cp)
     add_cluster_option(cp)
     cp.set_defaults(func=cmd_compare)

@@ -28,6 +28,7 @@ SET_HELP = (
 NO_FIGURES_HELP = "skip the figures (PNG and SVG)"
 NO_FIGURES_REPORT_HELP = NO_FIGURES_HELP + "; report.html is then written without them"
 NO_REPORT_HELP = "skip report.html (the figures are still written)"
+SVG_HELP = "also write every run figure as STEM.svg (default: PNG only; the SVGs add about 60%% to the figures' time)"
 WORKERS_HELP = "worker processes on this machine (default: all cores)"
 QUIET_HELP = "no progress or summary"
 DURATION_HELP = "simulated time [s]{each}: sets simulation.duration (default: {default})"
@@ -139,6 +140,17 @@ def add_outputs(p: argparse.ArgumentParser, report: bool = True) -> None:
     p.add_argument("--no-figures", action="store_true", help=NO_FIGURES_REPORT_HELP if report else NO_FIGURES_HELP)
     if report:
         p.add_argument("--no-report", action="store_true", help=NO_REPORT_HELP)
+
+
+def add_svg(p: argparse.ArgumentParser) -> None:
+    """``--svg``: an SVG beside every PNG of a run's figures.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The subcommand's parser.
+    """
+    p.add_argument("--svg", action="store_true", help=SVG_HELP)
 
 
 def add_quiet(p: argparse.ArgumentParser) -> None:

@@ -132,8 +132,83 @@ def plant_chunks(scenario: Scenario, ctrl, plant, loopset, state) -> Iterator[Ca
         yield advance
 
 
+def loop_kernel(scenario: Scenario):
+    """The compiled entry kernel that simulates ``scenario``: built-in, MuJoCo or spatial loop.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario; ``robot.spatial`` and ``plant.engine`` pick the loop.
+
+    Returns
+    -------
+    CPUDispatcher
+        The compiled kernel :func:`avsc.sim.loop.run_chunk`, ``run_chunk_mujoco`` or
+        ``run_spatial_chunk``.
+    """
+    if scenario.robot.spatial:
+        from .spatial_loop import run_spatial_chunk
+
+        return run_spatial_chunk
+    if scenario.plant.engine == "mujoco":
+        from .engines.mujoco_plant import run_chunk_mujoco
+
+        return run_chunk_mujoco
+    return run_chunk
+
+
+COMPILE_CPU_S = {"builtin": 200, "mujoco": 200, "spatial": 90}
+"""User + system CPU seconds of a cold first ``avsc run`` [s], by loop: what the notice announces.
+
+Measured with ``/usr/bin/time -v`` on a fresh copy of the sources with an empty
+``NUMBA_CACHE_DIR``, on the 2-core x86-64 development machine at a load average of
+about 8 (other work running; CPU time grows somewhat with the load, wall time much
+more): ``avsc run paper`` took 209 s (198 s of it compiling, by the compile events),
+``avsc run panda`` 88 s (80 s compiling).  The MuJoCo loop (``plant.engine =
+"mujoco"``) compiles nearly the planar loop's kernels and was not measured apart; it is
+given the planar figure.  Update these when the compile changes.
+"""
+
+COMPILE_CONDITIONS = "CPU time measured on a 2-core machine; the wall time grows with its load"
+"""How :data:`COMPILE_CPU_S` was measured, in the words of the notice."""
+
+
+def loop_kind(scenario) -> str:
+    """The loop that simulates ``scenario``: ``"spatial"``, ``"mujoco"`` or ``"builtin"``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Its ``robot.spatial`` and ``plant.engine`` decide.
+
+    Returns
+    -------
+    str
+    """
+    if scenario.robot.spatial:
+        return "spatial"
+    return "mujoco" if scenario.plant.engine == "mujoco" else "builtin"
+
+
+def compile_notice_text(kind: str) -> str:
+    """The line said before a cold compile of a loop, with its figure from :data:`COMPILE_CPU_S`.
+
+    Parameters
+    ----------
+    kind : str
+        The loop, ``"builtin"``, ``"mujoco"`` or ``"spatial"`` (:func:`loop_kind`).
+
+    Returns
+    -------
+    str
+    """
+    what = {"builtin": "the loop", "mujoco": "the MuJoCo loop", "spatial": "the spatial loop"}[kind]
+    return (f"compiling {what} once (empty cache): about {COMPILE_CPU_S[kind]} s of CPU "
+            f"({COMPILE_CONDITIONS}); later runs load it from the cache")
+
+
 def compile_pending(scenario: Scenario) -> bool:
-    """Whether simulating ``scenario`` here first compiles its loop (tens of seconds, once).
+    """Whether simulating ``scenario`` here first compiles its loop (minutes of CPU, once).
 
     The compiled loop is cached on disk (:mod:`avsc.sim.jitcache`), so this is True on a
     fresh install or after the package changed, and False afterwards.
@@ -149,15 +224,7 @@ def compile_pending(scenario: Scenario) -> bool:
     """
     from .jitcache import will_compile
 
-    if scenario.robot.spatial:
-        from .spatial_loop import run_spatial_chunk
-
-        return will_compile(run_spatial_chunk)
-    if scenario.plant.engine == "mujoco":
-        from .engines.mujoco_plant import run_chunk_mujoco
-
-        return will_compile(run_chunk_mujoco)
-    return will_compile(run_chunk)
+    return will_compile(loop_kernel(scenario))
 
 
 def drive_chunks(advance, n_steps: int, T: float, chunk_steps: int, buf: np.ndarray, *, on_chunk, keep: bool,

@@ -4,8 +4,8 @@ the clearance per link and kappa_hat.
 
 Every plot function takes the :class:`~avsc.results.result.Result` and ``ax=`` (or ``fig=``
 for the figures of several panels; a new figure when omitted), returns it, and never calls
-``show()``; :func:`save_spatial_figures` writes them all as ``STEM.png`` and ``STEM.svg``
-(the report shows every PNG of a run, the headline and the arm first).
+``show()``; :func:`save_spatial_figures` writes them all as ``STEM.png`` (and ``STEM.svg`` on request;
+the report shows every PNG of a run, the headline and the arm first).
 """
 from __future__ import annotations
 
@@ -410,10 +410,10 @@ SPATIAL_FIGURES = ("spatial_headline", "spatial_arm", "spatial_path", "spatial_e
 """The stems of a spatial run's figures, in the report's order."""
 
 
-def save_spatial_figures(res, folder: Path, stems=None) -> list[Path]:
+def save_spatial_figures(res, folder: Path, stems=None, svg: bool = False) -> list[Path]:
     """Write the spatial figures of ``res`` into ``folder``; returns the PNG paths.
 
-    Each figure of :data:`SPATIAL_FIGURES` is written as PNG and SVG (:func:`plot_headline`,
+    Each figure of :data:`SPATIAL_FIGURES` is written as PNG (and SVG with ``svg``; :func:`plot_headline`,
     :func:`plot_arm`, :func:`plot_projections`, then the time series), each file complete or
     absent (:func:`avsc.views.plots.save_figure`).
 
@@ -425,6 +425,8 @@ def save_spatial_figures(res, folder: Path, stems=None) -> list[Path]:
         An existing folder (the run folder).
     stems : sequence of str, optional
         Only these figures (default: all).
+    svg : bool
+        Also write ``STEM.svg`` of each.
 
     Returns
     -------
@@ -437,7 +439,7 @@ def save_spatial_figures(res, folder: Path, stems=None) -> list[Path]:
     import matplotlib.pyplot as plt
 
     from ..robot.load import load_arm
-    from .plots import STYLE, save_figure
+    from .plots import STYLE, figure_formats, save_figure
 
     stride = -(-len(res.data) // PLOT_ROWS)  # ceil: the figures look the same, drawn in a fraction of the time
     if stride > 1:
@@ -463,5 +465,5 @@ def save_spatial_figures(res, folder: Path, stems=None) -> list[Path]:
                 fn, kw = series[stem]
                 f, ax = plt.subplots(figsize=(8, 3.5), layout="constrained")
                 fn(res, ax=ax, **kw)
-            out.append(save_figure(f, folder, stem)[0])
+            out.append(save_figure(f, folder, stem, figure_formats(svg))[0])
     return out
