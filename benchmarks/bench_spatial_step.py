@@ -61,11 +61,11 @@ def _extended(n, m, sw, cw, dq, ovel, xs, Je):
     xs[6] = cw.h0[0]
     v = 0.0
     for j in range(n):
-        Je[6, j] = cw.dh0[j]
-        v += cw.dh0[j] * dq[j]
+        Je[6, j] = cw.dh0[0, j]
+        v += cw.dh0[0, j] * dq[j]
     for jo in range(m):
         for a in range(3):
-            v += cw.dh0_dxo[jo, a] * ovel[jo, a]
+            v += cw.dh0_dxo[0, jo, a] * ovel[jo, a]
     xs[n + 6] = v
 
 
@@ -157,7 +157,7 @@ def run(which, calls, t, kin, q0, dq0, R_ref, sw, cw, obs_rows, obs_rad, omask, 
             SN.null_space_ws(sw.Jg, sw.N, sw.s_M, sw.s_y, sw.s_perm)
         elif which == 21:
             SN.null_space_dq_ws(sw.Jg, dJg, sw.N, sw.dN, G12, Jp, u6)
-        acc += sw.x[0] + sw.dN[1, 0, 0] + cw.dh0[0] + u[0] + xm[0] + r[0] + opos[0, 0]
+        acc += sw.x[0] + sw.dN[1, 0, 0] + cw.dh0[0, 0] + u[0] + xm[0] + r[0] + opos[0, 0]
     return acc
 
 
@@ -187,7 +187,7 @@ def controller_steps(calls, t, kin, q0, dq0, R_ref, sw, cw, obs_rows, obs_rad, o
         pose_reference_step(path, ref_model, t, T, xm, r, rws)
         for i in range(2 * n):
             xm[i] = xm0[i]
-        acc += u[0] + cw.dh0[0]
+        acc += u[0] + cw.dh0[0, 0]
     return acc
 
 

@@ -88,9 +88,9 @@ def test_every_derivative_against_finite_differences(arm):
         mixed_fd = _fd(lambda z: g(z).grad.copy(), opos.ravel()).reshape(2, 3, -1).transpose(0, 2, 1)
         pairs = [(cw.grad, _fd(lambda z: f(z).omega[0], q)),
                  (cw.hess, _fd(lambda z: f(z).grad.copy(), q)),
-                 (cw.dh0, _fd(lambda z: f(z).h0[0], q)),
+                 (cw.dh0[0], _fd(lambda z: f(z).h0[0], q)),
                  (cw.mixed, mixed_fd),
-                 (cw.dh0_dxo.ravel(), _fd(lambda z: g(z).h0[0], opos.ravel()))]
+                 (cw.dh0_dxo[0].ravel(), _fd(lambda z: g(z).h0[0], opos.ravel()))]
         for got, want in pairs:
             np.testing.assert_allclose(got, want, atol=1e-7 * max(1.0, np.abs(want).max()))
 

@@ -348,7 +348,7 @@ def test_computed_torque_gives_the_commanded_extended_acceleration_on_an_exact_m
     def xdot(q, dq, op, ov):
         pose_kinematics_into(kin, q, dq, cs["R_ref"], sw)
         criterion_into(kin, sw, q, op, cs["obs_rad"], cs["omask"], cs["crit"], cs["q_c"], cs["q_w"], cw)
-        return np.concatenate([sw.J @ dq, [cw.dh0 @ dq + np.sum(cw.dh0_dxo * ov)]])
+        return np.concatenate([sw.J @ dq, [cw.dh0[0] @ dq + np.sum(cw.dh0_dxo[0] * ov)]])
 
     rng = np.random.default_rng(1)
     a1, a2, b = cs["ref_model"]

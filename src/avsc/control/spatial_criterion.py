@@ -11,11 +11,11 @@
 with weight ``w_i = (2 / range_i)^2`` (:func:`posture_from_limits`), so that it
 doubles as a joint-limit term; ``k_q`` [J] sets its strength.
 
-The extended coordinate (k = n - 6 = 1, ``N`` from
-:mod:`avsc.robot.spatial_step`)::
+The extended coordinates (``k = n - m`` of them, ``N`` (n, k) from
+:mod:`avsc.robot.spatial_step`), one per column ``N_c`` of the basis::
 
-    h0 = N^T dOmega/dq,   dh0/dq = dN/dq^T dOmega/dq + N^T d2Omega/dq2,
-    dh0/dxo_j = N^T d2Omega/dq dxo_j
+    h0_c = N_c^T dOmega/dq,   dh0_c/dq = dN_c/dq^T dOmega/dq + N_c^T d2Omega/dq2,
+    dh0_c/dxo_j = N_c^T d2Omega/dq dxo_j
 
 A state-dependent scale ``s(q, xo) > 0`` of ``h`` (``h = s h0``, the same zero set)
 is applied with :func:`scale_h`, which adds the product-rule terms; ``s = 1`` is
@@ -59,12 +59,13 @@ class CriterionWork(NamedTuple):
     clear : (m, c) float64 array
         Clearance ``d_jl`` [m] of sphere ``j`` from capsule ``l``, for every pair
         (masked or not); negative when they overlap.
-    h0 : (1,) float64 array
-        The unscaled extended coordinate ``h0 = N^T dOmega/dq`` (eq. 3) [J m^3/rad].
-    dh0 : (n,) float64 array
-        ``dh0/dq = dN/dq^T dOmega/dq + N^T d2Omega/dq2``.
-    dh0_dxo : (m, 3) float64 array
-        ``dh0/dxo_j = N^T d2Omega/dq dxo_j``.
+    h0 : (k,) float64 array
+        The unscaled extended coordinates ``h0 = N^T dOmega/dq`` (eq. 3) ([J m^3/rad] for the
+        pose task's ``k = 1`` basis, [J/rad] for the block basis).
+    dh0 : (k, n) float64 array
+        ``dh0_c/dq = dN_c/dq^T dOmega/dq + N_c^T d2Omega/dq2``.
+    dh0_dxo : (k, m, 3) float64 array
+        ``dh0_c/dxo_j = N_c^T d2Omega/dq dxo_j``.
     Js : (3, n) float64 array
         Scratch: Jacobian [m/rad] of the capsule-axis point ``s*`` closest to the sphere.
     Ju : (3, n) float64 array
@@ -95,7 +96,7 @@ class CriterionWork(NamedTuple):
     phi_qt: np.ndarray
 
 
-def new_criterion_work(n: int, m: int, c: int) -> CriterionWork:
+def new_criterion_work(n: int, m: int, c: int, k: int = 1) -> CriterionWork:
     """A zero-filled :class:`CriterionWork`.
 
     Parameters
@@ -106,14 +107,16 @@ def new_criterion_work(n: int, m: int, c: int) -> CriterionWork:
         Number of obstacles (spheres).
     c : int
         Number of capsules.
+    k : int, default 1
+        Number of extended coordinates (columns of ``N``).
 
     Returns
     -------
     CriterionWork
-        Arrays sized for ``n``, ``m`` and ``c``.
+        Arrays sized for ``n``, ``m``, ``c`` and ``k``.
     """
     e = np.zeros
-    return CriterionWork(e(1), e(n), e((n, n)), e((m, n, 3)), e((m, c)), e(1), e(n), e((m, 3)),
+    return CriterionWork(e(1), e(n), e((n, n)), e((m, n, 3)), e((m, c)), e(k), e((k, n)), e((k, m, 3)),
                          e((3, n)), e((3, n)), e(n), e((n, n)), e((n, 3)), e(n))
 
 
@@ -256,7 +259,7 @@ def criterion_into(kin, sw, q, opos, orad, omask, params, q_c, q_w, cw):
     q_w : (n,) float64 array
         Posture weights [1/rad^2] (:func:`posture_from_limits`).
     cw : CriterionWork
-        Output (:func:`new_criterion_work` for ``n``, ``m``, ``c``): ``omega``,
+        Output (:func:`new_criterion_work` for ``n``, ``m``, ``c``, ``k``): ``omega``,
         ``grad``, ``hess``, ``mixed``, ``clear``, ``h0``, ``dh0``, ``dh0_dxo``.
     """
     # the tuples' arrays once, outside the loops
@@ -296,21 +299,22 @@ def criterion_into(kin, sw, q, opos, orad, omask, params, q_c, q_w, cw):
                 mixed[jo, i, 1] += b2 * gi * n1 + b1 * dqo[i, 1]
                 mixed[jo, i, 2] += b2 * gi * n2 + b1 * dqo[i, 2]
     omega[0] = om
-    h = 0.0
-    for i in range(n):
-        h += N[i, 0] * grad[i]
-    h0[0] = h
-    for k in range(n):
-        s = 0.0
+    for cc in range(N.shape[1]):
+        h = 0.0
         for i in range(n):
-            s += dN[k, i, 0] * grad[i] + N[i, 0] * hess[i, k]
-        dh0[k] = s
-    for jo in range(m):
-        for a in range(3):
+            h += N[i, cc] * grad[i]
+        h0[cc] = h
+        for k in range(n):
             s = 0.0
             for i in range(n):
-                s += N[i, 0] * mixed[jo, i, a]
-            dh0_dxo[jo, a] = s
+                s += dN[k, i, cc] * grad[i] + N[i, cc] * hess[i, k]
+            dh0[cc, k] = s
+        for jo in range(m):
+            for a in range(3):
+                s = 0.0
+                for i in range(n):
+                    s += N[i, cc] * mixed[jo, i, a]
+                dh0_dxo[cc, jo, a] = s
 
 
 @njit(cache=True, _nrt=False)

@@ -60,8 +60,8 @@ DRIFT_STEP = 1e-5
 
 
 @njit(cache=True)
-def h_rate(cw, dq, ovel):
-    """``h' = dh/dq q' + dh/dxo xo'`` from a filled criterion work.
+def h_rate(cw, dq, ovel, c=0):
+    """``h_c' = dh_c/dq q' + dh_c/dxo xo'`` from a filled criterion work.
 
     Parameters
     ----------
@@ -71,18 +71,20 @@ def h_rate(cw, dq, ovel):
         Joint rates [rad/s].
     ovel : (m, 3) float array
         Sphere velocities [m/s].
+    c : int, default 0
+        Which extended coordinate (column of ``N``).
 
     Returns
     -------
     float
-        The rate of the extended coordinate ``h`` [unit of h / s].
+        The rate of the extended coordinate ``h_c`` [unit of h / s].
     """
     v = 0.0
     for j in range(dq.shape[0]):
-        v += cw.dh0[j] * dq[j]
+        v += cw.dh0[c, j] * dq[j]
     for jo in range(ovel.shape[0]):
         for a in range(3):
-            v += cw.dh0_dxo[jo, a] * ovel[jo, a]
+            v += cw.dh0_dxo[c, jo, a] * ovel[jo, a]
     return v
 
 
@@ -118,16 +120,19 @@ def extended_drift_into(kin, R_ref, q, dq, opos, ovel, orad, omask, crit, q_c, q
     os_ : (m, 3) float array
         Scratch.
     c : (n,) float array, out
-        Rows 0-5: ``Jdot q'`` [m/s^2, rad/s^2]; row 6: the ``h`` drift [unit of h / s^2].
+        Rows ``0..m-1``: ``Jdot q'`` [m/s^2, rad/s^2]; rows ``m..n-1``: the drift of each ``h``
+        [unit of h / s^2].
     """
     n = q.shape[0]
     m = opos.shape[0]
-    for a in range(6):
+    mt = n - sw.N.shape[1]                     # task rows: 6 (pose) or 3 (position)
+    for a in range(mt):
         v = 0.0
         for j in range(n):
             v += sw.Jd[a, j] * dq[j]
         c[a] = v
-    hd = 0.0
+    for a in range(mt, n):
+        c[a] = 0.0
     for sgn in (1.0, -1.0):
         for i in range(n):
             qs[i] = q[i] + sgn * delta * dq[i]
@@ -136,8 +141,10 @@ def extended_drift_into(kin, R_ref, q, dq, opos, ovel, orad, omask, crit, q_c, q
                 os_[jo, a] = opos[jo, a] + sgn * delta * ovel[jo, a]
         pose_kinematics_into(kin, qs, dq, R_ref, sw)
         criterion_into(kin, sw, qs, os_, orad, omask, crit, q_c, q_w, cw)
-        hd += sgn * h_rate(cw, dq, ovel)
-    c[6] = hd / (2.0 * delta)
+        for a in range(mt, n):
+            c[a] += sgn * h_rate(cw, dq, ovel, a - mt)
+    for a in range(mt, n):
+        c[a] = c[a] / (2.0 * delta)
     pose_kinematics_into(kin, q, dq, R_ref, sw)
     criterion_into(kin, sw, q, opos, orad, omask, crit, q_c, q_w, cw)
 

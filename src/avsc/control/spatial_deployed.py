@@ -196,12 +196,12 @@ def _carve(fb, ib):
         _f3(fb, ib, i + 10), _f2(fb, ib, i + 11), _f2(fb, ib, i + 12), _f2(fb, ib, i + 13), _f2(fb, ib, i + 14),
         _f2(fb, ib, i + 15), _f2(fb, ib, i + 16), _f1(fb, ib, i + 17), _f2(fb, ib, i + 18), _f1(fb, ib, i + 19),
         _f2(fb, ib, i + 20), _f2(fb, ib, i + 21), _f2(fb, ib, i + 22), _f1(fb, ib, i + 23), _i1(ib, i + 24),
-        _f2(fb, ib, i + 25), _f2(fb, ib, i + 26),
+        _f2(fb, ib, i + 25), _f2(fb, ib, i + 26), _i1(ib, i + 27),
     )
     i = I_CW
     cw = CriterionWork(
         _f1(fb, ib, i), _f1(fb, ib, i + 1), _f2(fb, ib, i + 2), _f3(fb, ib, i + 3), _f2(fb, ib, i + 4),
-        _f1(fb, ib, i + 5), _f1(fb, ib, i + 6), _f2(fb, ib, i + 7), _f2(fb, ib, i + 8), _f2(fb, ib, i + 9),
+        _f1(fb, ib, i + 5), _f2(fb, ib, i + 6), _f3(fb, ib, i + 7), _f2(fb, ib, i + 8), _f2(fb, ib, i + 9),
         _f1(fb, ib, i + 10), _f2(fb, ib, i + 11), _f2(fb, ib, i + 12), _f1(fb, ib, i + 13),
     )
     i = I_OSC

@@ -7,7 +7,7 @@ deployed controller run the same kernels:
 * :func:`spatial_control_step`: from the measured ``q, dq`` and the sphere states at ``t``,
   the kinematics (:func:`~avsc.robot.spatial_step.pose_kinematics_into`), the criterion
   (:func:`~avsc.control.spatial_criterion.criterion_into`), the extended state (eqs. 1-3)
-  ``X = [p; r; h]``, ``Je = [J; dh/dq]``, ``Xdot = [J dq; dh/dq dq + dh/dxo . dxo]``, the
+  ``X = [p; r; h]`` (pose task) or ``[p; h]`` (position task), ``Je = [J; dh/dq]``, ``Xdot = [J dq; dh/dq dq + dh/dxo . dxo]``, the
   reference input ``r(t)`` (eq. 8) and the registered law: the paper's (13)-(16) with
   ``u = Je^T u*`` (eq. 2), or a baseline on its *estimated* model, OSC
   (:mod:`~avsc.control.spatial_osc`) or computed torque (:mod:`~avsc.control.spatial_ct`);
@@ -52,9 +52,10 @@ class SpatialCtlWork(NamedTuple):
     Attributes
     ----------
     xs : (2n,) float array
-        Measured extended state ``[X; Xdot]``, ``X = [p; r; h]`` [m, rad, J m^3/rad].
+        Measured extended state ``[X; Xdot]``, ``X = [p; r; h]`` (pose task) or ``[p; h]``
+        (position task) [m, rad, unit of h].
     Je : (n, n) float array
-        Extended Jacobian ``[J; dh/dq]``.
+        Extended Jacobian ``[J; dh/dq]`` (``m`` task rows, then ``k = n - m`` rows of ``h``).
     r : (n,) float array
         Reference input ``r(t)`` of eq. (8), reused by :func:`spatial_advance`.
     Xd, dXd, ddXd : (n,) float arrays
@@ -70,7 +71,7 @@ class SpatialCtlWork(NamedTuple):
     Mest : (n, n) float array
         OSC's estimated mass matrix [kg m^2] (dense).
     Jdq : (6,) float array
-        ``Jdot dq`` [m/s^2, rad/s^2], for OSC.
+        ``Jdot dq`` [m/s^2, rad/s^2], for OSC (pose task).
     ucmd : (n,) float array
         The commanded torque [N m] before the clip (what ``simulation.max_torque`` guards).
     drift : (n,) float array
@@ -204,24 +205,26 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
     n = q.shape[0]
     m = opos.shape[0]
     xs, Je, u, s, dkappa = cs.xs, cs.Je, cs.u, cs.s, cs.dkappa
+    mt = n - sw.N.shape[1]                     # task rows: 6 (pose) or 3 (position)
     pose_kinematics_into(kin, q, dq, R_ref, sw)
     criterion_into(kin, sw, q, opos, obs_rad, omask, crit, q_c, q_w, cw)
-    for a in range(6):
+    for a in range(mt):
         xs[a] = sw.x[a]
         v = 0.0
         for j in range(n):
             Je[a, j] = sw.J[a, j]
             v += sw.J[a, j] * dq[j]
         xs[n + a] = v
-    xs[6] = cw.h0[0]
-    v = 0.0
-    for j in range(n):
-        Je[6, j] = cw.dh0[j]
-        v += cw.dh0[j] * dq[j]
-    for jo in range(m):
-        for a in range(3):
-            v += cw.dh0_dxo[jo, a] * ovel[jo, a]
-    xs[n + 6] = v
+    for c in range(n - mt):
+        xs[mt + c] = cw.h0[c]
+        v = 0.0
+        for j in range(n):
+            Je[mt + c, j] = cw.dh0[c, j]
+            v += cw.dh0[c, j] * dq[j]
+        for jo in range(m):
+            for a in range(3):
+                v += cw.dh0_dxo[c, jo, a] * ovel[jo, a]
+        xs[n + mt + c] = v
     r = cs.r
     pose_input_into(path, ref_model, t, r, cs.Xd, cs.dXd, cs.ddXd)
     finite = True
@@ -353,6 +356,8 @@ def start_xm(kin, crit, q_c, q_w, obs_rad, omask, path, R_ref, start_desired, t,
     else:
         pose_kinematics_into(kin, q, dq, R_ref, sw)
         criterion_into(kin, sw, q, opos, obs_rad, omask, crit, q_c, q_w, cw)
-        xm[:6], xm[6] = sw.x[:6], cw.h0[0]
-        xm[n:n + 6] = sw.J @ dq
-        xm[n + 6] = cw.dh0 @ dq + float(np.sum(cw.dh0_dxo * ovel))
+        mt = n - sw.N.shape[1]
+        xm[:mt], xm[mt:n] = sw.x[:mt], cw.h0
+        xm[n:n + mt] = sw.J[:mt] @ dq
+        for c in range(n - mt):
+            xm[n + mt + c] = cw.dh0[c] @ dq + float(np.sum(cw.dh0_dxo[c] * ovel))

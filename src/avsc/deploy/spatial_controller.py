@@ -205,6 +205,9 @@ class SpatialController(Controller):
         from ..sim.spatial_models import controller_side, estimated_model
 
         rb = sc.robot
+        if rb.task != "pose":
+            raise ValueError(f'robot.task: avsc.Controller runs the pose task (7 joints) on spatial arms so far; '
+                             f'got {rb.task!r}')
         arm = load_arm(rb.model, joints=rb.joints, end_effector=rb.end_effector, capsules=rb.capsules,
                        capsule_radius=rb.capsule_radius, package_paths=rb.package_paths)
         cs = controller_side(sc, arm)

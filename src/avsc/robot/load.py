@@ -245,12 +245,9 @@ def _chain_joints(m, mujoco, joints):
     if len(set(ids)) != len(ids):
         raise RobotModelError("robot.joints: a joint is listed twice")
     n = len(ids)
-    if n - 6 <= 0:
-        raise RobotModelError(f"robot.joints: {n} joints give k = n - 6 = {n - 6} null-space "
-                              "coordinates for the pose task; the arm needs 7 joints")
-    if n - 6 > 1:
-        raise RobotModelError(f"robot.joints: {n} joints give k = n - 6 = {n - 6}; only k = 1 "
-                              "(7 joints) has a smooth null-space basis here; list 7 joints")
+    if n < 4:
+        raise RobotModelError(f"robot.joints: {n} joints give k = n - 3 = {n - 3} null-space "
+                              "coordinates even for the position task; the arm needs at least 4 joints")
     return ids
 
 
@@ -352,7 +349,7 @@ def _capsules_from_joints(kin_T_pos, kin_T_rot, j_pos, radius):
 def load_arm(model: str, joints: Sequence[str] | None = None, end_effector: str | None = None,
              capsules: str = "geometry", capsule_radius: float | None = None,
              package_paths: Sequence = ()) -> LoadedArm:
-    """Load a spatial arm for the pose task (m = 6, n = 7, k = 1).
+    """Load a spatial arm of ``n >= 4`` hinges (the task's ``k = n - m >= 1`` is checked by the scenario).
 
     Parameters
     ----------
@@ -376,8 +373,8 @@ def load_arm(model: str, joints: Sequence[str] | None = None, end_effector: str 
     ------
     RobotModelError
         One line naming the field: an unknown file, joint, site or body, a free,
-        ball or slide joint in the chain, a joint out of chain order, k = n - 6
-        other than 1, no capsule, or a file that MuJoCo cannot compile.
+        ball or slide joint in the chain, a joint out of chain order, fewer than 4
+        joints, no capsule, or a file that MuJoCo cannot compile.
     """
     mujoco = _mujoco()
     name, spec = _read_spec(model, package_paths)

@@ -98,6 +98,10 @@ class Robot(_Section):
     """Spatial arms with ``capsules = "joints"``: the capsules' radius [m]."""
     package_paths: list[str] = Field(default_factory=list, max_length=20)
     """Spatial arms from URDF: folders searched for ``package://`` URIs."""
+    task: Literal["pose", "position"] = "pose"
+    """Spatial arms: the end effector's ``pose`` (m = 6: position and orientation) or ``position``
+    only (m = 3); ``k = n - m >= 1`` null-space coordinates h.  Planar arms: ``pose`` (their planar
+    position task, m = 2)."""
 
     link_lengths: list[float] = Field(default=[0.5, 0.5, 0.5], min_length=2, max_length=20)
     """Link lengths [m], each > 0."""

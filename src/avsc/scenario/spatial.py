@@ -47,6 +47,9 @@ def check_planar(sc) -> None:
     for key in ("joints", "end_effector", "package_paths"):
         if getattr(rb, key):
             raise ValueError(f'robot.{key}: only for spatial arms (robot.model); got it with robot.model = "planar"')
+    if rb.task != "pose":
+        raise ValueError(f'robot.task: "position" is for spatial arms; planar arms track their planar '
+                         f'position (leave robot.task unset); got {rb.task!r}')
     for j, ob in enumerate(sc.obstacles):
         for key in ("position", "velocity"):
             if len(getattr(ob, key)) != 2:
@@ -93,6 +96,16 @@ def resolve_spatial(sc) -> None:
     except ImportError:
         raise ValueError("robot.model: spatial arms need MuJoCo (pip install 'avsc[mujoco]')") from None
     n = arm.n
+    m_task = 6 if rb.task == "pose" else 3
+    if n - m_task < 1:
+        raise ValueError(f"robot.joints: {n} joints give k = n - {m_task} = {n - m_task} null-space "
+                         f"coordinates for the {rb.task} task; it needs at least {m_task + 1} joints")
+    if (m_task, n) != (6, 7) and len(rb.q0) in (0, n):
+        from ..robot.spatial_step import task_columns
+        try:
+            task_columns(arm.kin, rb.q0 or arm.q_home, m_task)
+        except ValueError as exc:
+            raise ValueError(f"robot.q0: {exc} (robot.task = {rb.task!r}); choose another start posture") from None
     problems = []
     for key in ("q0", "dq0"):
         v = getattr(rb, key)
@@ -148,9 +161,12 @@ def resolve_spatial(sc) -> None:
     ct = sc.controller
     if ct.name not in SPATIAL_LAWS:
         problems.append(f"controller.name: spatial arms run {', '.join(SPATIAL_LAWS)} so far; got {ct.name!r}")
+    elif ct.name == "osc" and rb.task != "pose":
+        problems.append(f'controller.name: "osc" runs the pose task only so far; got robot.task = {rb.task!r}')
     if ct.K3_diagonal and len(ct.K3_diagonal) != 6:
         problems.append(f"controller.K3_diagonal: needs 6 values (Kp position, orientation, h, Kd position, "
-                        f"orientation, h); got {len(ct.K3_diagonal)}")
+                        f"orientation, h; the orientation pair unused by robot.task = \"position\"); "
+                        f"got {len(ct.K3_diagonal)}")
     for i, x in enumerate(ct.K3_diagonal):
         if not 0.0 <= x <= 1e8:
             problems.append(f"controller.K3_diagonal[{i}]: must be >= 0 and <= 1e8; got {x}")

@@ -281,31 +281,37 @@ def scenario_columns(sc: Scenario) -> list[str]:
         for a spatial one.
     """
     if sc.robot.spatial:
-        return spatial_columns(sc.robot.n, len(sc.obstacles))
+        n = sc.robot.n
+        return spatial_columns(n, len(sc.obstacles), n - (3 if sc.robot.task == "position" else 6))
     return column_names(sc.robot.n, len(sc.obstacles))
 
 
-def spatial_columns(n: int, m: int) -> list[str]:
-    """Header of a spatial arm's ``trajectory.csv`` for ``n`` joints (k = n - 6 = 1) and ``m`` spheres.
+def spatial_columns(n: int, m: int, k: int = 1) -> list[str]:
+    """Header of a spatial arm's ``trajectory.csv`` for ``n`` joints, ``m`` spheres and ``k`` h's.
 
     Parameters
     ----------
     n : int
-        Number of joints (7: one null-space coordinate ``h``).
+        Number of joints.
     m : int
         Number of obstacles (spheres).
+    k : int, default 1
+        Number of null-space coordinates (``n - 6`` for the pose task, ``n - 3`` for the
+        position task): one column ``h``, or ``h1..hk``.
 
     Returns
     -------
     list of str
         ``t``, ``q, dq, tau`` per joint, the end-effector, desired and reference-model
         positions ``x..z, x_d..z_d, x_m..z_m`` [m], the orientation error ``rx, ry, rz``
-        and its norm [rad], ``h``, ``s`` per joint, ``kappa_hat1..8``, the spheres' centres,
+        and its norm [rad] (logged for the position task too, which does not control it),
+        ``h`` (``h1..hk`` when ``k > 1``), ``s`` per joint, ``kappa_hat1..8``, the spheres' centres,
         the clearances per sphere and joint [m], ``energy`` and ``torque_variation``.
     """
     cols = ["t"] + [f"q{i + 1}" for i in range(n)] + [f"dq{i + 1}" for i in range(n)]
     cols += [f"tau{i + 1}" for i in range(n)]
-    cols += ["x", "y", "z", "x_d", "y_d", "z_d", "x_m", "y_m", "z_m", "rx", "ry", "rz", "orientation_error", "h"]
+    cols += ["x", "y", "z", "x_d", "y_d", "z_d", "x_m", "y_m", "z_m", "rx", "ry", "rz", "orientation_error"]
+    cols += ["h"] if k == 1 else [f"h{i + 1}" for i in range(k)]
     cols += [f"s{i + 1}" for i in range(n)] + [f"kappa_hat{g + 1}" for g in range(8)]
     for j in range(m):
         cols += [f"obs{j + 1}_x", f"obs{j + 1}_y", f"obs{j + 1}_z"]

@@ -7,7 +7,8 @@ steps per period, stepped by address from compiled code as the planar MuJoCo eng
    the noise of ``[faults]``; a dropped sample holds the last torque and freezes ``kappa_hat``);
 2. kinematics (:func:`~avsc.robot.spatial_step.pose_kinematics_into`) and the criterion
    (:func:`~avsc.control.spatial_criterion.criterion_into`, ``Omega`` scaled by
-   ``criterion.h_scale``); the extended state (eqs. 1-3) ``X = [p; r; h]``,
+   ``criterion.h_scale``); the extended state (eqs. 1-3) ``X = [p; r; h]`` (``robot.task =
+   "pose"``) or ``[p; h]`` (``"position"``),
    ``Je = [J; dh/dq]``, ``Xdot = [J dq; dh/dq dq + dh/dxo . dxo]``;
 3. the reference input ``r(t)`` of the reference model (eq. 8,
    :mod:`avsc.control.spatial_reference`), the law (13)-(16)
@@ -207,8 +208,11 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
             for a in range(3):
                 row[o + a], row[o + 3 + a], row[o + 6 + a], row[o + 9 + a] = sw.x[a], Xd[a], xm[a], sw.x[3 + a]
                 e2 += sw.x[3 + a] * sw.x[3 + a]
-            row[o + 12], row[o + 13] = np.sqrt(e2), cw.h0[0]
-            o += 14
+            row[o + 12] = np.sqrt(e2)
+            o += 13
+            for a in range(cw.h0.shape[0]):
+                row[o + a] = cw.h0[a]
+            o += cw.h0.shape[0]
             for i in range(n):
                 row[o + i] = s[i]
             o += n
@@ -369,8 +373,9 @@ def simulate_spatial(sc, *, progress=None, on_chunk=None, keep: bool = True, chu
     kin, R_ref, obs_rows, obs_rad, omask, crit, path, ref_model = (
         cs[k] for k in ("kin", "R_ref", "obs_rows", "obs_rad", "omask", "crit", "path", "ref_model"))
     q_c, q_w, cp = cs["q_c"], cs["q_w"], cs["cp"]
-    sw = new_work(kin)
-    cw = new_criterion_work(n, mo, kin.cap_link.shape[0])
+    mt = cs["task_m"]
+    sw = new_work(kin, mt, cs["cols"])
+    cw = new_criterion_work(n, mo, kin.cap_link.shape[0], n - mt)
     xm = np.zeros(2 * n)
     opos, ovel = np.zeros((mo, 3)), np.zeros((mo, 3))
     for j in range(mo):
@@ -386,7 +391,7 @@ def simulate_spatial(sc, *, progress=None, on_chunk=None, keep: bool = True, chu
     # the actuators: the motors' limits, or the lower ones of robot.torque_limits (the saturation fault)
     tau_lim = np.minimum(cs["tau_max"], rb.torque_limits) if rb.torque_limits else cs["tau_max"]
     est, _alive = estimated_model(sc, n)
-    cols = spatial_columns(n, mo)
+    cols = spatial_columns(n, mo, n - mt)
     buf = np.zeros((chunk_rows, len(cols)))
     chunk_steps = min(chunk_rows * sim.log_every, MAX_CHUNK_STEPS)
     step_fn = mj_function_address()

@@ -16,22 +16,26 @@ from ..control.spatial_criterion import posture_from_limits
 from ..control.spatial_obstacles import pack_obstacle
 from ..control.spatial_reference import pack_path
 from ..control.spatial_step import LAW_CODES, USES_ESTIMATE
-from ..robot.spatial_step import new_work, pose_kinematics_into
+from ..robot.spatial_step import TASK_ROWS, new_work, pose_kinematics_into, task_columns
 
 
-def pack_law(ct, n: int) -> np.ndarray:
+def pack_law(ct, n: int, m: int = 6) -> np.ndarray:
     """Packed parameters of :func:`avsc.control.controllers.avs.avs_law` on a spatial arm.
 
     ``Lambda1`` (scalar or n), ``alpha, w, beta`` (1 or 8), ``K3bar = [diag(Kp) | diag(Kd)]``
-    from ``controller.K3_diagonal`` over the groups position (3), orientation (3), h (n - 6);
-    ``K1bar = K2bar = K4bar = 0``; ``phi = boundary_layer``.
+    from ``controller.K3_diagonal = [Kp_p, Kp_r, Kp_h, Kd_p, Kd_r, Kd_h]`` over the rows of
+    ``X``: position (3), orientation (3, the pose task only), h (``n - m``); the orientation
+    pair is unused by the position task (``m = 3``).  ``K1bar = K2bar = K4bar = 0``;
+    ``phi = boundary_layer``.
 
     Parameters
     ----------
     ct : avsc.scenario.Controller
         The validated ``controller`` table of the scenario.
     n : int
-        Number of joints (``n >= 6``).
+        Number of joints (``n > m``).
+    m : int, default 6
+        Task rows: 6 (pose) or 3 (position).
 
     Returns
     -------
@@ -40,7 +44,7 @@ def pack_law(ct, n: int) -> np.ndarray:
     """
     lam = np.asarray(ct.Lambda1, float) * np.ones(n)
     g = ct.K3_diagonal
-    groups = np.array([0] * 3 + [1] * 3 + [2] * (n - 6))
+    groups = np.array([0] * 3 + [1] * (m - 3) + [2] * (n - m))
     K3 = np.hstack([np.diag(np.asarray(g[:3])[groups]), np.diag(np.asarray(g[3:])[groups])])
     eight = [np.asarray(v, float) * np.ones(8) for v in (ct.alpha, ct.w, ct.beta)]
     cp = np.concatenate([np.diag(lam).ravel(), *eight, np.zeros(n), np.zeros(2 * n * n), K3.ravel(),
@@ -126,7 +130,9 @@ def controller_side(sc, arm) -> dict:
         ``kin`` (SpatialKin); ``R_ref`` (3, 3), the desired orientation (the one at ``robot.q0``);
         ``q_c, q_w`` (n,) posture centres [rad] and weights [1/rad^2]; ``obs_rows`` (m, 19),
         ``obs_rad`` (m,) [m], ``omask`` (m, c); ``crit`` (7,); ``path`` (9,); ``ref_model`` (3,);
-        ``cp`` (the paper's law, :func:`pack_law`); ``law`` (code of :data:`LAWS`); ``kappa0`` (8,);
+        ``cp`` (the paper's law, :func:`pack_law`); ``task_m`` (rows of the task, 6 or 3) and
+        ``cols`` (n,) (the null-space basis' column split,
+        :func:`avsc.robot.spatial_step.task_columns`); ``law`` (code of :data:`LAWS`); ``kappa0`` (8,);
         ``tau_max`` (n,) [N m]; ``start_desired`` (bool, ``reference.start = "desired"``).
     """
     from ..control.controllers import initial_kappa
@@ -136,6 +142,8 @@ def controller_side(sc, arm) -> dict:
     n, mo = arm.n, len(sc.obstacles)
     kin = arm.kin
     q0, dq0 = np.asarray(rb.q0, float), np.asarray(rb.dq0, float)
+    mt = TASK_ROWS[rb.task]
+    cols = np.arange(n, dtype=np.int64) if (mt, n) == (6, 7) else task_columns(kin, q0, mt)
     sw = new_work(kin)
     pose_kinematics_into(kin, q0, dq0, np.eye(3), sw)
     c = kin.cap_link.shape[0]
@@ -155,7 +163,9 @@ def controller_side(sc, arm) -> dict:
         "crit": criterion_row(sc.criterion),
         "path": pack_path(sc.reference),
         "ref_model": np.asarray(sc.reference.model, float),
-        "cp": pack_law(sc.controller, n),
+        "cp": pack_law(sc.controller, n, mt),
+        "task_m": mt,
+        "cols": cols,
         "law": LAWS[sc.controller.name],
         "kappa0": initial_kappa(sc.controller).copy(),
         "tau_max": np.asarray(arm.tau_max, float),
