@@ -92,7 +92,9 @@ def test_capsules_from_joint_origins_follow_the_links(tmp_path):
      "robot.joints", "ball"),
     (chain_xml(), {"end_effector": "nowhere"}, "robot.end_effector", "nowhere"),
     (chain_xml(), {"joints": ["j0", "j1", "jx"]}, "robot.joints", "jx"),
-    (chain_xml(), {"joints": [f"j{i}" for i in range(6)], "end_effector": "tip"}, "robot.joints", "k = n - 6 = 0"),
+    # 6 joints load (the position task has k = 3; the scenario refuses the pose task's k = 0:
+    # tests/test_spatial_tasks.py); 3 joints leave no null space for any task
+    (chain_xml(), {"joints": [f"j{i}" for i in range(3)], "end_effector": "tip"}, "robot.joints", "at least 4 joints"),
     (chain_xml(), {"joints": ["j1", "j0", "j2", "j3", "j4", "j5", "j6"], "end_effector": "tip"},
      "robot.joints", "chain"),
     (chain_xml(), {"capsules": "joints"}, "robot.capsule_radius", "> 0"),

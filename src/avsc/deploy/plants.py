@@ -99,7 +99,7 @@ class SpatialPlant:
 
         from ..control.spatial_obstacles import pack_obstacle
         from ..robot.load import load_arm
-        from ..robot.spatial_step import new_work, pose_kinematics_into
+        from ..robot.spatial_step import start_orientation
         from ..sim.spatial_loop import build_plant
 
         self.sc, self._mj = sc, mujoco
@@ -117,9 +117,7 @@ class SpatialPlant:
         self.torque_limit = np.asarray(arm.tau_max, float)
         self.max_speed = sim.max_joint_speed
         self.obs_rows = np.array([pack_obstacle(ob) for ob in sc.obstacles]).reshape(self.m, 19)
-        sw = new_work(arm.kin)
-        pose_kinematics_into(arm.kin, np.asarray(rb.q0, float), np.zeros(self.n), np.eye(3), sw)
-        self.R_ref = sw.R[self.n].copy()  # the start orientation, as the spatial loop takes it
+        self.R_ref = start_orientation(arm.kin, rb.q0)  # the start orientation, as the spatial loop takes it
 
     def warm(self) -> None:
         self.obstacles(0.0, np.empty((self.m, 3)), np.empty((self.m, 3)))

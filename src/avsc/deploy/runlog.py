@@ -125,14 +125,12 @@ def spatial_geometry(sc):
         The end effector's orientation at ``robot.q0`` (the constant desired one, as in ``avsc run``).
     """
     from ..robot.load import load_arm
-    from ..robot.spatial_step import new_work, pose_kinematics_into
+    from ..robot.spatial_step import start_orientation
 
     rb = sc.robot
     arm = load_arm(rb.model, joints=rb.joints, end_effector=rb.end_effector, capsules=rb.capsules,
                    capsule_radius=rb.capsule_radius, package_paths=rb.package_paths)
-    sw = new_work(arm.kin)
-    pose_kinematics_into(arm.kin, np.asarray(rb.q0, float), np.zeros(arm.n), np.eye(3), sw)
-    return arm.kin, sw.R[arm.n].copy()
+    return arm.kin, start_orientation(arm.kin, rb.q0)
 
 
 def build_spatial_rows(sc, kin, R_ref, t, q, dq, tau, opos, *, xm=None, h=None, s=None,

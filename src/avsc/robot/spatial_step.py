@@ -187,6 +187,27 @@ def task_columns(kin: S.SpatialKin, q0: np.ndarray, m: int) -> np.ndarray:
     return SB.choose_columns(Jg[:m])
 
 
+def start_orientation(kin: S.SpatialKin, q0: np.ndarray) -> np.ndarray:
+    """The end effector's orientation at ``q0``: the constant desired one of the pose task.
+
+    Parameters
+    ----------
+    kin : SpatialKin
+        Geometry of the arm (``n`` joints).
+    q0 : (n,) array_like
+        Start joint angles [rad].
+
+    Returns
+    -------
+    (3, 3) ndarray
+        Its rotation matrix in the world.
+    """
+    n = kin.j_axis.shape[0]
+    R, p, w, o = np.zeros((n + 1, 3, 3)), np.zeros((n + 1, 3)), np.zeros((n, 3)), np.zeros((n, 3))
+    S.frames_into(kin, np.asarray(q0, float), R, p, w, o)
+    return R[n].copy()
+
+
 def new_work(kin: S.SpatialKin, m: int = 6, cols: np.ndarray | None = None) -> SpatialWork:
     """A zero-filled :class:`SpatialWork` sized for ``kin`` and an ``m``-row task.
 

@@ -16,7 +16,7 @@ from ..control.spatial_criterion import posture_from_limits
 from ..control.spatial_obstacles import pack_obstacle
 from ..control.spatial_reference import pack_path
 from ..control.spatial_step import LAW_CODES, USES_ESTIMATE
-from ..robot.spatial_step import TASK_ROWS, new_work, pose_kinematics_into, task_columns
+from ..robot.spatial_step import TASK_ROWS, start_orientation, task_columns
 
 
 def pack_law(ct, n: int, m: int = 6) -> np.ndarray:
@@ -144,8 +144,6 @@ def controller_side(sc, arm) -> dict:
     q0, dq0 = np.asarray(rb.q0, float), np.asarray(rb.dq0, float)
     mt = TASK_ROWS[rb.task]
     cols = np.arange(n, dtype=np.int64) if (mt, n) == (6, 7) else task_columns(kin, q0, mt)
-    sw = new_work(kin)
-    pose_kinematics_into(kin, q0, dq0, np.eye(3), sw)
     c = kin.cap_link.shape[0]
     q_c, q_w = posture_from_limits(arm.q_min, arm.q_max)
     omask = np.zeros((mo, c))
@@ -154,7 +152,7 @@ def controller_side(sc, arm) -> dict:
             omask[j, l] = 1.0 if kin.cap_link[l] + 1 in ob.links else 0.0
     return {
         "kin": kin,
-        "R_ref": sw.R[n].copy(),                # the constant desired orientation: the start one
+        "R_ref": start_orientation(kin, q0),    # the constant desired orientation: the start one
         "q_c": q_c,
         "q_w": q_w,
         "obs_rows": np.array([pack_obstacle(ob) for ob in sc.obstacles]).reshape(mo, 19),
