@@ -260,3 +260,13 @@ def test_panda_position_task_tracks_to_a_millimetre():
     m = avsc.compute_metrics(res)
     assert res.status == "ok" and not m["collision"]
     assert m["rms_error_second_half_m"] <= 1e-3, m["rms_error_second_half_m"]
+
+
+def test_the_deployed_controller_refuses_the_position_task_in_one_line():
+    import avsc
+    from avsc.scenario import load_scenario
+
+    with pytest.raises(ValueError) as err:
+        avsc.Controller.from_scenario(load_scenario("panda", ['robot.task="position"']))
+    msg = str(err.value)
+    assert msg.startswith("robot.task") and "\n" not in msg, msg
