@@ -270,3 +270,30 @@ def test_the_deployed_controller_refuses_the_position_task_in_one_line():
         avsc.Controller.from_scenario(load_scenario("panda", ['robot.task="position"']))
     msg = str(err.value)
     assert msg.startswith("robot.task") and "\n" not in msg, msg
+
+
+def test_block_basis_of_the_pose_rows(panda):
+    """The block kernels for m = 6 too (a pose task on more than 7 joints takes them), on the
+    Panda's 6 x 7 geometric Jacobian: J N = 0, N parallel to the cross product, dN/dq by differences."""
+    from avsc.robot import spatial as S
+    from avsc.robot import spatial_null_block as SB
+
+    def block(q, cols):
+        R, p, w, o = S.frames(panda.kin, q)
+        Jg = np.zeros((6, 7))
+        S.geometric_jacobian_into(p[7], w, o, Jg)
+        N, G, dN = np.zeros((7, 1)), np.zeros((7, 6)), np.zeros((7, 7, 1))
+        SB.null_space_block_ws(Jg, 6, cols, N, G, np.zeros((6, 6)), np.zeros(6, np.int64))
+        SB.null_space_block_dq_ws(Jg, 6, N, G, dN)
+        return Jg, N, G, dN
+
+    rng = np.random.default_rng(8)
+    q = panda.q_home + 0.3 * rng.standard_normal(7)
+    cols = task_columns(panda.kin, q, 6)
+    Jg, N, G, dN = block(q, cols)
+    assert np.abs(Jg @ N).max() < 1e-12 and N[cols[6], 0] == 1.0
+    np.testing.assert_allclose(Jg @ G, np.eye(6), atol=1e-12)
+    c = SN.null_space(Jg)[:, 0]
+    np.testing.assert_allclose(N[:, 0] * c[cols[6]], c, atol=1e-12)
+    fd = _fd(lambda z: block(z, cols)[1].copy(), q)
+    np.testing.assert_allclose(dN, fd, atol=1e-7 * np.abs(fd).max())
