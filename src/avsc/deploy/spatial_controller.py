@@ -51,7 +51,8 @@ class SpatialController(Controller):
 
     Build it with :meth:`avsc.Controller.from_scenario` (which returns this class for a spatial
     scene) or from its parts; call :meth:`reset` once, then :meth:`step` once per period.
-    Only 7-joint arms (one extended coordinate ``h``, ``n - 6 = 1``), as the simulator.
+    Only the pose task on 7-joint arms (one extended coordinate ``h``, ``n - 6 = 1``) so far; the
+    simulator also runs ``robot.task = "position"`` and other ``k``.
 
     Parameters
     ----------

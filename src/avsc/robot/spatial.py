@@ -1,4 +1,4 @@
-"""Kinematics of a spatial serial arm of hinge joints (pose task, m = 6, k = n - 6 = 1).
+"""Kinematics of a spatial serial arm of hinge joints (pose task, m = 6; position task: its first 3 rows).
 
 Geometry only (frames, axes, capsules): no mass or inertia, so the controller
 may use all of it.  The arrays come from :func:`avsc.robot.load.load_arm`.
