@@ -297,3 +297,16 @@ def test_block_basis_of_the_pose_rows(panda):
     np.testing.assert_allclose(N[:, 0] * c[cols[6]], c, atol=1e-12)
     fd = _fd(lambda z: block(z, cols)[1].copy(), q)
     np.testing.assert_allclose(dN, fd, atol=1e-7 * np.abs(fd).max())
+
+
+def test_compare_runs_the_laws_of_the_position_task(tmp_path):
+    """``avsc compare`` on the position task runs the paper's law and computed torque, not OSC
+    (pose only), instead of stopping at OSC's refusal."""
+    from avsc.cli import main
+
+    out = tmp_path / "c"
+    assert main(["compare", "panda", "--set", 'robot.task="position"', "--set", "simulation.duration=0.05",
+                 "--out", str(out), "--no-report", "--no-figures", "-q"]) == 0
+    assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["avs", "computed-torque"]
+    head = (out / "avs" / "trajectory.csv").read_text().splitlines()[0].split(",")
+    assert [c for c in head if c.startswith("h")] == ["h1", "h2", "h3", "h4"]

@@ -29,9 +29,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
     names = check_controller_names(args.controllers.split(",")) if args.controllers else list(CONTROLLERS)
     sc = load_scenario(args.scenario, args.set)
     if sc.robot.spatial and not args.controllers:  # the laws the spatial loop runs so far
-        from ..scenario.spatial import SPATIAL_LAWS
+        from ..scenario.spatial import spatial_laws
 
-        names = [nm for nm in names if nm in SPATIAL_LAWS]
+        names = [nm for nm in names if nm in spatial_laws(sc.robot.task)]
     variants = controller_variants(sc, names)
     out = output_folder(args.out, args.scenario, "-compare", quiet=args.quiet)
     check_replaceable(out)  # before any simulation

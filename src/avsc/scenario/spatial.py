@@ -15,6 +15,13 @@ DEFAULT_K3_DIAGONAL = [1500.0, 60.0, 5.0, 80.0, 4.0, 0.5]
 
 SPATIAL_LAWS = ("avs", "computed-torque", "osc")
 """The laws the spatial loop runs (:data:`avsc.sim.spatial_loop.LAWS`)."""
+POSE_ONLY_LAWS = ("osc",)
+"""The spatial laws written for the pose task only (``robot.task = "pose"``)."""
+
+
+def spatial_laws(task: str) -> tuple[str, ...]:
+    """The laws the spatial loop runs for ``robot.task`` (``"pose"`` or ``"position"``)."""
+    return SPATIAL_LAWS if task == "pose" else tuple(nm for nm in SPATIAL_LAWS if nm not in POSE_ONLY_LAWS)
 
 
 def _set(sc, table: str, **update) -> None:
@@ -161,8 +168,8 @@ def resolve_spatial(sc) -> None:
     ct = sc.controller
     if ct.name not in SPATIAL_LAWS:
         problems.append(f"controller.name: spatial arms run {', '.join(SPATIAL_LAWS)} so far; got {ct.name!r}")
-    elif ct.name == "osc" and rb.task != "pose":
-        problems.append(f'controller.name: "osc" runs the pose task only so far; got robot.task = {rb.task!r}')
+    elif ct.name not in spatial_laws(rb.task):
+        problems.append(f'controller.name: "{ct.name}" runs the pose task only so far; got robot.task = {rb.task!r}')
     if ct.K3_diagonal and len(ct.K3_diagonal) != 6:
         problems.append(f"controller.K3_diagonal: needs 6 values (Kp position, orientation, h, Kd position, "
                         f"orientation, h; the orientation pair unused by robot.task = \"position\"); "
