@@ -20,7 +20,19 @@ POSE_ONLY_LAWS = ("osc",)
 
 
 def spatial_laws(task: str) -> tuple[str, ...]:
-    """The laws the spatial loop runs for ``robot.task`` (``"pose"`` or ``"position"``)."""
+    """The laws the spatial loop runs for a task.
+
+    Parameters
+    ----------
+    task : str
+        ``robot.task``: ``"pose"`` or ``"position"``.
+
+    Returns
+    -------
+    tuple of str
+        ``controller.name`` values: :data:`SPATIAL_LAWS`, without :data:`POSE_ONLY_LAWS` for
+        the position task.
+    """
     return SPATIAL_LAWS if task == "pose" else tuple(nm for nm in SPATIAL_LAWS if nm not in POSE_ONLY_LAWS)
 
 
