@@ -11,9 +11,10 @@ invertible; ``N`` is a rational function of ``J``'s entries, hence smooth in ``q
 :func:`choose_columns`, the columns a complete-pivoting elimination keeps first, so that ``A``
 is the best-conditioned block there): a split that changed along the motion would make ``N``
 jump.  Unlike the generalized cross product of :mod:`avsc.robot.spatial_null` (the k = 1
-basis of the pose task, kept for it), the block basis has dimensionless entries ([rad/rad]):
-``h = N^T dOmega/dq`` is in the units of ``dOmega/dq`` [J/rad], and its rows are not scaled
-down by ``det(J J^T)`` (about 1e-3 on the Panda).
+basis of the pose task, kept for it), the block basis has dimensionless entries ([rad/rad])
+and an identity block of unit scale: ``h = N^T dOmega/dq`` is in the units of ``dOmega/dq``
+[J/rad], not scaled by the cross product's length ``det(J J^T)^(1/2)`` [m^3] (0.08 at the
+Panda's home pose).
 
 Derivative: with ``X = -A^{-1} B``, ``dX = -A^{-1} (dA X + dB)``, i.e. ``dN = -G dJ N`` with the
 right inverse ``G[cols] = [A^{-1}; 0]`` (``J G = I``); the identity block does not move.  For a
