@@ -32,9 +32,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
     fixed = overrides(args)
     sc = load_scenario(args.scenario, fixed)
     if sc.robot.spatial and not args.controllers:  # the laws the spatial loop runs so far
-        from ..scenario.spatial import SPATIAL_LAWS
+        from ..scenario.spatial import spatial_laws
 
-        names = [nm for nm in names if nm in SPATIAL_LAWS]
+        names = [nm for nm in names if nm in spatial_laws(sc.robot.task)]
     variants = controller_variants(sc, names)
     out = output_folder(args.out, args.scenario, "-compare", name=sc.name, quiet=True)  # said once the cluster answers
     check_replaceable(out)  # before any simulation

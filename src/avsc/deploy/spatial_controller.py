@@ -51,7 +51,8 @@ class SpatialController(Controller):
 
     Build it with :meth:`avsc.Controller.from_scenario` (which returns this class for a spatial
     scene) or from its parts; call :meth:`reset` once, then :meth:`step` once per period.
-    Only 7-joint arms (one extended coordinate ``h``, ``n - 6 = 1``), as the simulator.
+    Only the pose task on 7-joint arms (one extended coordinate ``h``, ``n - 6 = 1``) so far; the
+    simulator also runs ``robot.task = "position"`` and other ``k``.
 
     Parameters
     ----------
@@ -225,6 +226,9 @@ class SpatialController(Controller):
         if not sc.robot.spatial:
             raise ScenarioError(f"robot.model: {sc.robot.model!r} is a planar arm; use avsc.Controller.from_scenario")
         rb = sc.robot
+        if rb.task != "pose":
+            raise ValueError(f'robot.task: avsc.Controller runs the pose task (7 joints) on spatial arms so far; '
+                             f'got {rb.task!r}')
         arm = load_arm(rb.model, joints=rb.joints, end_effector=rb.end_effector, capsules=rb.capsules,
                        capsule_radius=rb.capsule_radius, package_paths=rb.package_paths)
         cs = controller_side(sc, arm)
