@@ -55,12 +55,13 @@ def _columns(n):
 )
 def test_python_loop_of_controller_step_reproduces_avsc_run(name, duration):
     # paper-intrude has the default criterion (quartic barrier, state-dependent scale of h);
-    # fast-obstacle has torque limits
+    # fast-obstacle has torque limits (and its obstacle reaches link 1 at t = 0.22 s: the run
+    # finishes, 'collided')
     sc = load_scenario(name, [f"simulation.duration={duration}"])
     res = simulate(sc)
     mine = _python_loop(sc)
     ref = res.block(*_columns(sc.robot.n))
-    assert mine.shape == ref.shape and res.status == "ok"
+    assert mine.shape == ref.shape and res.status == ("collided" if name == "fast-obstacle" else "ok")
     assert np.abs(mine - ref).max() <= 1e-12
     assert np.abs(ref[:, 7:10]).max() > 1.0  # the torques are not trivially zero
     if name == "paper-intrude":  # the obstacle term of the criterion is active

@@ -13,7 +13,7 @@ simulator builds around it.  These are the simulator's own builders, as public A
 * :func:`model_file`: the arm's resolved MJCF or URDF file.
 
 Every function takes a :class:`~avsc.scenario.Scenario`, a built-in scene name or the path
-of a scenario TOML file (:func:`as_scenario`).
+of a scenario TOML file (:func:`~avsc.scenario.as_scenario`).
 
 Gravity compensation in MuJoCo.  A body's ``gravcomp`` must be set on the model
 *specification* (``mujoco.MjSpec``, or ``gravcomp="1"`` in the MJCF) before it is compiled.
@@ -29,39 +29,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from .scenario import Scenario, ScenarioError, load_scenario
-
-
-def as_scenario(scenario, overrides: Optional[Sequence[str]] = None) -> Scenario:
-    """A validated scenario from a :class:`~avsc.scenario.Scenario`, a built-in name or a TOML path.
-
-    Parameters
-    ----------
-    scenario : Scenario, str or Path
-        A scenario (returned as it is), a built-in scene name (``"paper"``, ``"panda"``, ...)
-        or the path of a scenario TOML file.
-    overrides : sequence of str, optional
-        ``section.key=value`` items, as ``--set`` (only with a name or a path).
-
-    Returns
-    -------
-    Scenario
-
-    Raises
-    ------
-    ScenarioError
-        One line: an unknown name, a file that does not load, a bad override, or an
-        argument of another type.
-    """
-    if isinstance(scenario, Scenario):
-        if overrides:
-            raise ScenarioError("overrides: give them with a scenario name or path, not with a Scenario "
-                                "(use avsc.load_scenario(name, overrides))")
-        return scenario
-    if isinstance(scenario, (str, Path)):
-        return load_scenario(scenario, list(overrides or []))
-    raise ScenarioError(f"scenario: expected a Scenario, a built-in scene name or the path of a .toml file; "
-                        f"got {type(scenario).__name__}")
+from .scenario import ScenarioError, as_scenario
 
 
 def model_file(scenario) -> Path:
@@ -70,7 +38,7 @@ def model_file(scenario) -> Path:
     Parameters
     ----------
     scenario : Scenario, str or Path
-        A spatial scene (``robot.model`` a built-in arm or a file); see :func:`as_scenario`.
+        A spatial scene (``robot.model`` a built-in arm or a file); see :func:`~avsc.scenario.as_scenario`.
 
     Returns
     -------
@@ -108,7 +76,7 @@ def mujoco_plant(scenario):
     Parameters
     ----------
     scenario : Scenario, str or Path
-        See :func:`as_scenario`.
+        See :func:`~avsc.scenario.as_scenario`.
 
     Returns
     -------
@@ -162,7 +130,7 @@ def plant(scenario):
     Parameters
     ----------
     scenario : Scenario, str or Path
-        See :func:`as_scenario`.
+        See :func:`~avsc.scenario.as_scenario`.
 
     Returns
     -------
@@ -183,7 +151,7 @@ class ObstacleMotion:
     Parameters
     ----------
     scenario : Scenario, str or Path
-        See :func:`as_scenario`.
+        See :func:`~avsc.scenario.as_scenario`.
 
     Attributes
     ----------
@@ -247,7 +215,7 @@ def obstacle_states(scenario, t: float):
     Parameters
     ----------
     scenario : Scenario, str or Path
-        See :func:`as_scenario`.
+        See :func:`~avsc.scenario.as_scenario`.
     t : float
         Time [s].
 

@@ -176,7 +176,7 @@ class Controller:
         ----------
         scenario : Scenario, str or Path
             A validated scenario, a built-in scene name (``"paper"``, ``"panda"``) or the path
-            of a scenario TOML file (:func:`avsc.scene.as_scenario`).
+            of a scenario TOML file (:func:`avsc.scenario.as_scenario`).
         overrides : sequence of str, optional
             ``section.key=value`` items applied to a name or a path, as ``--set``.
         max_gap : float
@@ -187,7 +187,7 @@ class Controller:
         ScenarioError
             One line: an unknown name, a file that does not load, a bad override.
         """
-        from ..scene import as_scenario
+        from ..scenario import as_scenario
 
         sc = as_scenario(scenario, overrides)
         if sc.robot.spatial:

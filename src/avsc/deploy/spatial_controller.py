@@ -206,7 +206,7 @@ class SpatialController(Controller):
         ----------
         scenario : Scenario, str or Path
             A spatial scenario, a built-in scene name (``"panda"``, ``"iiwa14"``) or the path of
-            a scenario TOML file (:func:`avsc.scene.as_scenario`).
+            a scenario TOML file (:func:`avsc.scenario.as_scenario`).
         overrides : sequence of str, optional
             ``section.key=value`` items applied to a name or a path, as ``--set``.
         max_gap : float
@@ -219,7 +219,7 @@ class SpatialController(Controller):
         """
         from ..robot.load import load_arm
         from ..scenario import ScenarioError
-        from ..scene import as_scenario
+        from ..scenario import as_scenario
         from ..sim.spatial_models import controller_side, estimated_model
 
         sc = as_scenario(scenario, overrides)

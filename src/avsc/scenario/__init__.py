@@ -11,6 +11,7 @@ from .load import (
     MAX_FILE_BYTES,
     MAX_NESTING,
     apply_overrides,
+    as_scenario,
     builtin_names,
     load_scenario,
     parse_value,
@@ -32,7 +33,7 @@ from .schema import (
 
 __all__ = [
     "Controller", "Criterion", "Estimate", "Faults", "Obstacle", "Plant", "Reference", "Robot",
-    "Scenario", "ScenarioError", "Simulation", "MAX_FILE_BYTES", "MAX_NESTING", "apply_overrides",
+    "Scenario", "ScenarioError", "Simulation", "MAX_FILE_BYTES", "MAX_NESTING", "apply_overrides", "as_scenario",
     "builtin_names", "load_scenario", "parse_value", "validate", "desired_path_points",
     "initial_clearances", "obstacle_start",
 ]

@@ -9,7 +9,7 @@ import stat
 import sys
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, Optional, Sequence
 
 from pydantic import ValidationError
 
@@ -403,3 +403,35 @@ def load_scenario(spec: str | Path, overrides: list[str] | None = None) -> Scena
             data["name"] = stem
     data = apply_overrides(data, overrides)
     return validate(data, label=_label(str(spec)))
+
+
+def as_scenario(scenario, overrides: Optional[Sequence[str]] = None) -> Scenario:
+    """A validated scenario from a :class:`~avsc.scenario.Scenario`, a built-in name or a TOML path.
+
+    Parameters
+    ----------
+    scenario : Scenario, str or Path
+        A scenario (returned as it is), a built-in scene name (``"paper"``, ``"panda"``, ...)
+        or the path of a scenario TOML file.
+    overrides : sequence of str, optional
+        ``section.key=value`` items, as ``--set`` (only with a name or a path).
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ScenarioError
+        One line: an unknown name, a file that does not load, a bad override, or an
+        argument of another type.
+    """
+    if isinstance(scenario, Scenario):
+        if overrides:
+            raise ScenarioError("overrides: give them with a scenario name or path, not with a Scenario "
+                                "(use avsc.load_scenario(name, overrides))")
+        return scenario
+    if isinstance(scenario, (str, Path)):
+        return load_scenario(scenario, list(overrides or []))
+    raise ScenarioError(f"scenario: expected a Scenario, a built-in scene name or the path of a .toml file; "
+                        f"got {type(scenario).__name__}")
