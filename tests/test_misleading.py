@@ -218,7 +218,7 @@ def test_second_ctrl_c_while_drawing_keeps_the_data(tmp_path, monkeypatch, capsy
         if calls[0] == 3:
             os.kill(os.getpid(), signal.SIGINT)
 
-    def figures(res, folder):  # the second, while a figure is half written
+    def figures(res, folder, **kw):  # the second, while a figure is half written
         (Path(folder) / "fig04_desired_path.png").write_bytes(b"\x89PNG half")
         os.kill(os.getpid(), signal.SIGINT)
         time.sleep(1.0)
