@@ -157,16 +157,16 @@ def loop_kernel(scenario: Scenario):
     return run_chunk
 
 
-COMPILE_CPU_S = {"builtin": 200, "mujoco": 200, "spatial": 90}
+COMPILE_CPU_S = {"builtin": "100-210", "mujoco": "100-210", "spatial": "90"}
 """User + system CPU seconds of a cold first ``avsc run`` [s], by loop: what the notice announces.
 
-Measured with ``/usr/bin/time -v`` on a fresh copy of the sources with an empty
-``NUMBA_CACHE_DIR``, on the 2-core x86-64 development machine at a load average of
-about 8 (other work running; CPU time grows somewhat with the load, wall time much
-more): ``avsc run paper`` took 209 s (198 s of it compiling, by the compile events),
-``avsc run panda`` 88 s (80 s compiling).  The MuJoCo loop (``plant.engine =
-"mujoco"``) compiles nearly the planar loop's kernels and was not measured apart; it is
-given the planar figure.  Update these when the compile changes.
+Measured with ``/usr/bin/time`` on the 2-core x86-64 development machine, a fresh copy of the
+sources with an empty cache: ``avsc run paper`` took 105 s (100 s of it compiling, by the
+compile events) from a clean clone at a load average of about 2, and 209 s (198 s compiling)
+at a load average of about 8 (CPU time grows with the load, wall time much more);
+``avsc run panda`` took 88 s (80 s compiling) at load 8.  The MuJoCo loop (``plant.engine =
+"mujoco"``) compiles nearly the planar loop's kernels and was not measured apart; it is given
+the planar figure.  Update these when the compile changes.
 """
 
 COMPILE_CONDITIONS = "CPU time measured on a 2-core machine; the wall time grows with its load"
