@@ -98,11 +98,10 @@ def mujoco_plant(scenario):
         raise ScenarioError("robot.model: the MuJoCo plant needs MuJoCo (pip install 'avsc[mujoco]')") from None
     rb = sc.robot
     if rb.spatial:
-        from .robot.load import load_arm
+        from .robot.load import arm_of
         from .sim.spatial_loop import build_plant
 
-        arm = load_arm(rb.model, joints=rb.joints, end_effector=rb.end_effector, capsules=rb.capsules,
-                       capsule_radius=rb.capsule_radius, package_paths=rb.package_paths)
+        arm = arm_of(rb)
         model, data = build_plant(sc, arm)
     else:
         if any(f > 0.0 for f in rb.coulomb_friction):

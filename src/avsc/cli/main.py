@@ -69,6 +69,7 @@ from pathlib import Path
 from typing import Callable, Optional, Sequence
 
 from ..scenario import ScenarioError, builtin_names, load_scenario
+from ..scenario.notes import notes_to
 from .folders import output_folder, shown
 from .options import add_duration, add_out, add_outputs, add_quiet, add_scenario, add_svg, add_set, add_workers, overrides
 
@@ -675,8 +676,16 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             previous_term = signal.signal(signal.SIGTERM, _terminate)
     except ValueError:  # not the main thread
         pass
+    said: set = set()
+
+    def say(text: str) -> None:  # a scenario's notes (a default applied), each once, on stderr
+        if text not in said and not getattr(args, "quiet", False):
+            said.add(text)
+            print(f"avsc: note: {text}", file=sys.stderr, flush=True)
+
     try:
-        return args.func(args)
+        with notes_to(say):
+            return args.func(args)
     except (ScenarioError, CliError, OutputError, ClusterError) as exc:
         print(f"avsc: error: {exc}", file=sys.stderr)
         return EXIT_USAGE

@@ -98,14 +98,13 @@ class SpatialPlant:
         import mujoco
 
         from ..control.spatial_obstacles import pack_obstacle
-        from ..robot.load import load_arm
+        from ..robot.load import arm_of
         from ..robot.spatial_step import start_orientation
         from ..sim.spatial_loop import build_plant
 
         self.sc, self._mj = sc, mujoco
         rb = sc.robot
-        self.arm = arm = load_arm(rb.model, joints=rb.joints, end_effector=rb.end_effector, capsules=rb.capsules,
-                                  capsule_radius=rb.capsule_radius, package_paths=rb.package_paths)
+        self.arm = arm = arm_of(rb)
         self.n, self.m = arm.n, len(sc.obstacles)
         sim = sc.simulation
         self.T, self.n_steps, self.substeps = sim.control_period, sim.n_steps, int(sim.plant_substeps)

@@ -20,18 +20,33 @@ What the loader does to the model
   A position servo is thereby replaced by a torque motor with its force limit.
 * Equalities, tendons, sensors and keyframes are removed (they may name a
   locked joint).  The ``home`` keyframe (or the first one) gives
-  :attr:`LoadedArm.q_home`.
+  :attr:`LoadedArm.q_home`; a model without keyframes gets the middle of each
+  controlled joint's range (0 for a joint without limits), not ``qpos0``: a URDF's
+  ``qpos0`` is all zeros, the stretched arm, singular for the pose task and often
+  outside a joint's range (the Panda's joint 4 runs from -3.07 to -0.07 rad).
+* The controlled joints' ``armature`` [kg m^2], ``damping`` [N m s/rad] and
+  ``frictionloss`` [N m] are the file's unless given (one number, or one per
+  joint).  A model that gives none of them an armature (every URDF: the format
+  has no rotor inertia) gets ``default_armature`` when it is asked for
+  (:data:`DEFAULT_ARMATURE`, the scenario layer asks for it); these are plant
+  properties, kept out of :class:`~avsc.robot.spatial.SpatialKin`.
 * URDF: ``package://pkg/path`` is looked up as ``folder/pkg/path`` and
   ``folder/path`` in each of ``package_paths``; relative mesh paths are
   relative to the URDF's folder; static links are kept as bodies (so that a
   fixed frame such as ``panda_link8`` can be the end effector); visual
-  geometry is discarded.
+  geometry is discarded unless the URDF's own ``<mujoco><compiler .../></mujoco>``
+  block says otherwise (its other compiler options are kept; ``fusestatic`` and
+  ``strippath`` are set off, which the loader needs).
+* The default end effector is the first site carried by the last controlled joint's
+  body or a body below it (the built-in arms' ``flange``, and so that of a copy of
+  their files), else that body.
 """
 # Over 400 lines only with its numpydoc docstrings (every parameter documented, with units and
 # shapes); its code is about 290 lines, which read as one piece.
 from __future__ import annotations
 
 import re
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -43,6 +58,16 @@ from .spatial import SpatialKin
 
 #: Built-in arms: file in ``avsc/robot/models`` and default end effector.
 BUILTIN = {"panda": ("panda.xml", "flange"), "iiwa14": ("iiwa14.xml", "flange")}
+
+DEFAULT_ARMATURE = 0.1
+"""Armature [kg m^2] of every controlled joint of a model that gives none of them one.
+
+A geared joint's motor rotor, seen through the gear, adds ``N^2 J_rotor`` to the joint's
+inertia: about 0.1 kg m^2 for a rotor of 1e-5 kg m^2 behind a 100:1 gear, the order of a
+7-DOF arm's joints.  0.1 is the value of the MuJoCo Menagerie model of the Franka Panda
+(``franka_emika_panda/panda_nohand.xml``, Apache-2.0), which the built-in ``panda`` and
+``iiwa14`` carry too.  Without it the light wrist links of an arm from a URDF (about 1e-3 kg m^2
+about their axes) ring at the sampling rate under a 1 kHz controller."""
 
 #: Geometry that :func:`load_arm` turns into link capsules (sphere: length 0).
 _CAPSULE_TYPES = ("capsule", "sphere", "cylinder")
@@ -90,6 +115,11 @@ class LoadedArm:
         One label per capsule in ``kin`` (geom name, or ``link{i}``).
     spec : mujoco.MjSpec
         The edited specification ``model`` was compiled from (to add scenery).
+    armature, damping, frictionloss : (n,) float arrays
+        The controlled joints' armature [kg m^2], viscous damping [N m s/rad] and dry friction
+        (MuJoCo's ``frictionloss``) [N m] in ``model``.  Simulator side only.
+    armature_defaulted : bool
+        Whether ``armature`` is :func:`load_arm`'s ``default_armature``, the model giving none.
     """
 
     name: str
@@ -105,6 +135,10 @@ class LoadedArm:
     q_home: np.ndarray
     capsule_names: tuple
     spec: object = None
+    armature: np.ndarray = None
+    damping: np.ndarray = None
+    frictionloss: np.ndarray = None
+    armature_defaulted: bool = False
 
     @property
     def n(self) -> int:
@@ -167,10 +201,44 @@ def _resolve_packages(text: str, folder: Path, package_paths: Sequence) -> str:
     start = text.find("<robot")
     if start < 0:
         raise RobotModelError("robot.model: the URDF file has no <robot> element")
+    if re.search(r"<mujoco[\s>/]", text):
+        return _merge_compiler(text, folder)
     head = text.index(">", start) + 1
     compiler = (f'<mujoco><compiler strippath="false" fusestatic="false" '
                 f'discardvisual="true" meshdir="{folder.resolve()}"/></mujoco>')
     return text[:head] + compiler + text[head:]
+
+
+def _merge_compiler(text: str, folder: Path) -> str:
+    """URDF text whose own ``<mujoco>`` blocks are merged into one, with the loader's compiler options.
+
+    MuJoCo reads one ``<mujoco><compiler .../></mujoco>`` in a URDF.  The file's options are kept,
+    except ``strippath`` and ``fusestatic`` (off: mesh paths are absolute, and a fixed frame may
+    be the end effector); ``discardvisual`` is on unless the file says; a relative ``meshdir``
+    is taken from the URDF's folder.
+    """
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise RobotModelError(f"robot.model: the URDF file is not valid XML: {exc}") from None
+    blocks = [el for el in root if el.tag == "mujoco"]
+    block = blocks[0]
+    for extra in blocks[1:]:
+        block.extend(list(extra))
+        root.remove(extra)
+    compilers = [el for el in block if el.tag == "compiler"]
+    compiler = compilers[0] if compilers else ET.SubElement(block, "compiler")
+    for extra in compilers[1:]:
+        compiler.attrib.update(extra.attrib)
+        block.remove(extra)
+    compiler.set("strippath", "false")
+    compiler.set("fusestatic", "false")
+    compiler.attrib.setdefault("discardvisual", "true")
+    meshdir = Path(compiler.get("meshdir", "."))
+    compiler.set("meshdir", str((meshdir if meshdir.is_absolute() else folder / meshdir).resolve()))
+    root.remove(block)
+    root.insert(0, block)
+    return ET.tostring(root, encoding="unicode")
 
 
 def _read_spec(model: str, package_paths: Sequence):
@@ -259,7 +327,23 @@ def _end_effector(m, mujoco, name):
     bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)
     if bid > 0:
         return bid, np.zeros(3), np.eye(3)
-    raise RobotModelError(f"robot.end_effector: no site or body named {name!r} in the model")
+    sites = [m.site(i).name for i in range(m.nsite) if m.site(i).name]
+    raise RobotModelError(f"robot.end_effector: the scenario expects a site or body named {name!r}, which the "
+                          f"model does not have (its sites: {', '.join(sites[:8]) or 'none'}"
+                          f"{', ...' if len(sites) > 8 else ''}); name one of its sites or bodies")
+
+
+def _default_end_effector(m, j) -> str:
+    """The first named site carried by the body of joint ``j`` (the last controlled one) or by a body
+    below it (welded to it once the other joints are locked), else that body's name."""
+    b = m.jnt_bodyid[j]
+    for sid in range(m.nsite):
+        c = m.site_bodyid[sid]
+        while c not in (b, 0):
+            c = m.body_parentid[c]
+        if c == b and m.site(sid).name:
+            return m.site(sid).name
+    return m.body(b).name
 
 
 def _force_limit(m, mujoco, j) -> float:
@@ -276,6 +360,41 @@ def _force_limit(m, mujoco, j) -> float:
         elif (m.actuator_ctrllimited[a] and m.actuator_biastype[a] == mujoco.mjtBias.mjBIAS_NONE):
             lim = min(lim, gear * abs(m.actuator_gainprm[a, 0]) * np.max(np.abs(m.actuator_ctrlrange[a])))
     return float(lim)
+
+
+JOINT_PROPERTY_MAX = 1e6
+"""Largest ``armature`` [kg m^2], ``damping`` [N m s/rad] or ``frictionloss`` [N m] accepted."""
+
+
+def _per_joint(key: str, value, n: int):
+    """``value`` (None, one number or ``n`` numbers) as ``n`` floats in ``[0, 1e6]``, or None."""
+    if value is None:
+        return None
+    v = np.atleast_1d(np.asarray(value, dtype=float)).ravel()
+    if v.size == 1:
+        v = np.full(n, v[0])
+    if v.size != n:
+        raise RobotModelError(f"robot.{key}: needs {n} entries, one per controlled joint, or one number; "
+                              f"got {v.size}")
+    for i, x in enumerate(v):
+        if not 0.0 <= x <= JOINT_PROPERTY_MAX:
+            raise RobotModelError(f"robot.{key}[{i}]: must be >= 0 and <= {JOINT_PROPERTY_MAX:g}; got {x:g}")
+    return v
+
+
+def _set_joint_properties(spec, names, armature, damping, frictionloss) -> None:
+    """Set the given joint properties of the joints ``names`` in ``spec`` (None: the file's)."""
+    by_name = {el.name: el for el in spec.joints}
+    for i, nm in enumerate(names):
+        el = by_name[nm]
+        if armature is not None:
+            el.armature = float(armature[i])
+        if damping is not None:
+            d = np.array(el.damping, dtype=float)   # [linear, polynomial terms]: the linear one
+            d[0] = damping[i]
+            el.damping = d
+        if frictionloss is not None:
+            el.frictionloss = float(frictionloss[i])
 
 
 def _edit(spec, mujoco, m0, jids, tau_max):
@@ -348,7 +467,8 @@ def _capsules_from_joints(kin_T_pos, kin_T_rot, j_pos, radius):
 
 def load_arm(model: str, joints: Sequence[str] | None = None, end_effector: str | None = None,
              capsules: str = "geometry", capsule_radius: float | None = None,
-             package_paths: Sequence = ()) -> LoadedArm:
+             package_paths: Sequence = (), armature=None, damping=None, frictionloss=None,
+             default_armature: float | None = None) -> LoadedArm:
     """Load a spatial arm of ``n >= 4`` hinges (the task's ``k = n - m >= 1`` is checked by the scenario).
 
     Parameters
@@ -368,13 +488,21 @@ def load_arm(model: str, joints: Sequence[str] | None = None, end_effector: str 
         Radius [m] for ``capsules = "joints"``.
     package_paths : sequence of path-like
         Folders searched for URDF ``package://`` URIs.
+    armature, damping, frictionloss : float or (n,) sequence of float, optional
+        The controlled joints' armature [kg m^2], viscous damping [N m s/rad] and dry friction
+        (MuJoCo's ``frictionloss``) [N m], each in ``[0, 1e6]``: one number for every joint or
+        one per joint (None: the file's).
+    default_armature : float, optional
+        The armature [kg m^2] of every controlled joint when ``armature`` is None and the model
+        gives none of them one (:data:`DEFAULT_ARMATURE` is the documented value); None: none.
 
     Raises
     ------
     RobotModelError
         One line naming the field: an unknown file, joint, site or body, a free,
         ball or slide joint in the chain, a joint out of chain order, fewer than 4
-        joints, no capsule, or a file that MuJoCo cannot compile.
+        joints, no capsule, a joint property of the wrong length or range, or a file
+        that MuJoCo cannot compile.
     """
     mujoco = _mujoco()
     name, spec = _read_spec(model, package_paths)
@@ -382,7 +510,7 @@ def load_arm(model: str, joints: Sequence[str] | None = None, end_effector: str 
     jids = _chain_joints(m0, mujoco, joints)
     jnames = tuple(m0.joint(j).name for j in jids)
     if end_effector is None:
-        end_effector = BUILTIN[model][1] if model in BUILTIN else m0.body(m0.jnt_bodyid[jids[-1]]).name
+        end_effector = BUILTIN[model][1] if model in BUILTIN else _default_end_effector(m0, jids[-1])
     _end_effector(m0, mujoco, end_effector)
     # Nothing but the chain may move between the world and the end effector.
     ee_body0 = _end_effector(m0, mujoco, end_effector)[0]
@@ -396,8 +524,21 @@ def load_arm(model: str, joints: Sequence[str] | None = None, end_effector: str 
                                       "the arm's base must be fixed and its chain made of hinges")
         b = m0.body_parentid[b]
     tau_max = np.array([_force_limit(m0, mujoco, j) for j in jids])
-    q_home = (m0.key_qpos[m0.key("home").id if "home" in [m0.key(i).name for i in range(m0.nkey)] else 0]
-              if m0.nkey else m0.qpos0)[m0.jnt_qposadr[jids]].copy()
+    if m0.nkey:
+        q_home = m0.key_qpos[m0.key("home").id if "home" in [m0.key(i).name for i in range(m0.nkey)] else 0]
+        q_home = q_home[m0.jnt_qposadr[jids]].copy()
+    else:                                   # the middle of the ranges (module docstring)
+        lim = m0.jnt_limited[jids].astype(bool)
+        q_home = np.where(lim, 0.5 * (m0.jnt_range[jids, 0] + m0.jnt_range[jids, 1]), 0.0)
+    n = len(jids)
+    armature = _per_joint("armature", armature, n)
+    damping = _per_joint("damping", damping, n)
+    frictionloss = _per_joint("frictionloss", frictionloss, n)
+    dofs = m0.jnt_dofadr[jids]
+    defaulted = armature is None and default_armature is not None and not np.any(m0.dof_armature[dofs] > 0.0)
+    if defaulted:
+        armature = _per_joint("armature", default_armature, n)
+    _set_joint_properties(spec, jnames, armature, damping, frictionloss)
     m = _edit(spec, mujoco, m0, jids, tau_max)
     jid = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, nm) for nm in jnames])
     bodies = [int(m.jnt_bodyid[j]) for j in jid]
@@ -446,4 +587,25 @@ def load_arm(model: str, joints: Sequence[str] | None = None, end_effector: str 
         q_min=np.where(limited, m.jnt_range[jid, 0], -np.inf),
         q_max=np.where(limited, m.jnt_range[jid, 1], np.inf),
         tau_max=tau_max, q_home=q_home, capsule_names=tuple(c[4] for c in caps), spec=spec,
+        armature=m.dof_armature[m.jnt_dofadr[jid]].copy(), damping=m.dof_damping[m.jnt_dofadr[jid]].copy(),
+        frictionloss=m.dof_frictionloss[m.jnt_dofadr[jid]].copy(), armature_defaulted=bool(defaulted),
     )
+
+
+def arm_of(robot) -> LoadedArm:
+    """The arm of a validated scenario's ``[robot]`` table, its joint properties as resolved.
+
+    Parameters
+    ----------
+    robot : avsc.scenario.Robot
+        The ``robot`` table of a validated spatial scenario (model, joints, end effector, capsules,
+        package paths, and the resolved ``armature``, ``damping`` and ``frictionloss``).
+
+    Returns
+    -------
+    LoadedArm
+    """
+    return load_arm(robot.model, joints=robot.joints, end_effector=robot.end_effector, capsules=robot.capsules,
+                    capsule_radius=robot.capsule_radius, package_paths=robot.package_paths,
+                    armature=robot.armature or None, damping=robot.damping or None,
+                    frictionloss=robot.frictionloss or None)

@@ -18,6 +18,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
+from .notes import collecting, emit
 from .schema import Obstacle, Scenario, ScenarioError, _short
 
 # --- loading ----------------------------------------------------------------
@@ -108,6 +109,30 @@ def _deep_merge(base: dict, over: dict) -> dict:
     return out
 
 
+_MODEL_SUFFIXES = (".xml", ".mjcf", ".urdf")
+"""How a ``robot.model`` that names a file ends (the built-in names have no suffix)."""
+
+
+def _paths_beside(data: dict, base_dir: Path) -> None:
+    """Make the relative file paths of a scenario file (``robot.model``, ``robot.package_paths``)
+    relative to the file's folder ``base_dir``, in place; ``~`` and absolute paths are left as they are."""
+    robot = data.get("robot")
+    if not isinstance(robot, dict):
+        return
+
+    def beside(v):
+        if not isinstance(v, str) or not v or v.startswith("~") or Path(v).is_absolute():
+            return v
+        return str(base_dir / v)
+
+    model = robot.get("model")
+    if isinstance(model, str) and Path(model).suffix.lower() in _MODEL_SUFFIXES:
+        robot["model"] = beside(model)
+    paths = robot.get("package_paths")
+    if isinstance(paths, list):
+        robot["package_paths"] = [beside(v) for v in paths]
+
+
 def _raw_scenario(spec: str | Path, _depth: int = 0) -> dict:
     """The raw (merged, unvalidated) dictionary of a scenario name or path."""
     if _depth > 8:
@@ -124,6 +149,7 @@ def _raw_scenario(spec: str | Path, _depth: int = 0) -> dict:
     elif kind is not None or spec_s.endswith(".toml") or "/" in spec_s or "\\" in spec_s:
         data = _read_toml(path, label)
         base_dir = path.parent
+        _paths_beside(data, base_dir)
     else:
         close = difflib.get_close_matches(spec_s, builtin_names(), n=1, cutoff=0.6)
         raise ScenarioError(
@@ -372,7 +398,10 @@ def validate(data: dict, label: str = "scenario") -> Scenario:
         raise ScenarioError(f"{label}: must be a table of sections")
     _check_nesting(data, "", label)
     try:
-        return Scenario.model_validate(data)
+        with collecting() as pending:
+            sc = Scenario.model_validate(data)
+        emit(pending)       # notes of a valid scenario only (avsc.scenario.notes)
+        return sc
     except ValidationError as exc:
         raise ScenarioError(_format_error(exc, label)) from None
     except (TypeError, ValueError, ArithmeticError, RecursionError) as exc:

@@ -85,19 +85,32 @@ class Robot(_Section):
 
     model: str = Field(default="planar", min_length=1, max_length=4096)
     """``planar`` (the chain of ``link_lengths``), a built-in spatial arm (``panda``, ``iiwa14``) or the
-    path of an MJCF (``.xml``) or URDF (``.urdf``) file, relative to the working folder."""
+    path of an MJCF (``.xml``) or URDF (``.urdf``) file: in a scenario file, relative to that file's
+    folder; on the command line (``--set``), to the working folder; resolved to an absolute path."""
     joints: list[str] = Field(default_factory=list, max_length=20)
     """Spatial arms: the controlled joints in chain order (empty: every hinge joint; resolved to names)."""
     end_effector: str = Field(default="", max_length=200)
-    """Spatial arms: the end-effector site or body (empty: the built-in's ``flange``, else the last
-    joint's body; resolved to a name)."""
+    """Spatial arms: the end-effector site or body (empty: the first site carried by the last joint's
+    body or a body below it, as the built-in arms' ``flange``, else that body; resolved to a name)."""
     capsules: Literal["geometry", "joints"] = "geometry"
     """Spatial arms: link capsules from the model's capsule/sphere/cylinder geoms, or one per link from
     each joint origin to the next with ``capsule_radius``."""
     capsule_radius: float = Field(default=0.05, gt=0.0, le=10.0)
     """Spatial arms with ``capsules = "joints"``: the capsules' radius [m]."""
     package_paths: list[str] = Field(default_factory=list, max_length=20)
-    """Spatial arms from URDF: folders searched for ``package://`` URIs."""
+    """Spatial arms from URDF: folders searched for ``package://`` URIs (relative ones as ``model``;
+    resolved to absolute paths)."""
+    armature: list[float] = Field(default_factory=list, max_length=20)
+    """Spatial arms: each controlled joint's armature, its motor's rotor inertia seen through the gear
+    [kg m^2], >= 0; one number is used for every joint (empty: the model file's, or 0.1 where the file
+    gives none of the controlled joints one, as a URDF never does; resolved to one per joint).  Plant
+    only: the paper's law never sees it; the baselines' estimated model is built with it."""
+    damping: list[float] = Field(default_factory=list, max_length=20)
+    """Spatial arms: each controlled joint's viscous damping [N m s/rad], >= 0; one number is used for
+    every joint (empty: the model file's; resolved to one per joint).  Plant only, as ``armature``."""
+    frictionloss: list[float] = Field(default_factory=list, max_length=20)
+    """Spatial arms: each controlled joint's dry friction, MuJoCo's ``frictionloss`` [N m], >= 0; one
+    number is used for every joint (empty: the model file's; resolved to one per joint).  Plant only."""
     task: Literal["pose", "position"] = "pose"
     """Spatial arms: the end effector's ``pose`` (m = 6: position and orientation) or ``position``
     only (m = 3); ``k = n - m >= 1`` null-space coordinates h.  Planar arms: ``pose`` (their planar
@@ -127,7 +140,9 @@ class Robot(_Section):
     payload_mass: float = Field(default=0.0, ge=0.0, le=1000.0)
     """A point mass at the end effector [kg]: plant only, never in any controller's model."""
     q0: list[float] = Field(default_factory=list)
-    """Initial joint angles [rad] (empty: zeros, the stretched singular pose of Fig. 5)."""
+    """Initial joint angles [rad] (empty: zeros, the stretched singular pose of Fig. 5, for planar arms;
+    for spatial arms the model's ``home`` keyframe, or its first, or without keyframes the middle of
+    each joint's range).  Spatial arms: within the joint limits and not singular for the task."""
     dq0: list[float] = Field(default_factory=list)
     """Initial joint rates [rad/s] (empty: zeros)."""
 
@@ -144,13 +159,17 @@ class Robot(_Section):
     @model_validator(mode="before")
     @classmethod
     def _broadcast(cls, data: Any) -> Any:
-        if isinstance(data, dict) and data.get("model", "planar") != "planar":
+        if not isinstance(data, dict):
+            return data
+        for key in ("armature", "damping", "frictionloss"):  # one number: every joint (scenario.spatial)
+            v = data.get(key)
+            if isinstance(v, float) or (isinstance(v, int) and not isinstance(v, bool) and abs(v) <= 2**53):
+                data = {**data, key: [float(v)]}
+        if data.get("model", "planar") != "planar":
             v = data.get("torque_limits")  # one number: every joint (broadcast by scenario.spatial)
             if isinstance(v, (int, float)) and not isinstance(v, bool):
                 data = {**data, "torque_limits": [float(v)]}
             return data  # a spatial arm's lists are checked against its model (scenario.spatial)
-        if not isinstance(data, dict):
-            return data
         data = dict(data)
         lengths = data.get("link_lengths", [0.5, 0.5, 0.5])
         if not isinstance(lengths, list):

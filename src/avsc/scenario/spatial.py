@@ -10,7 +10,12 @@ and ``dq0``, the gains ``controller.K3_diagonal`` and the plant's gravity compen
 """
 from __future__ import annotations
 
+from pathlib import Path
+
+import numpy as np
+
 from .geometry import _check_spatial_obstacles_clear
+from .notes import note
 
 DEFAULT_K3_DIAGONAL = [1500.0, 60.0, 5.0, 80.0, 4.0, 0.5]
 """Hand-chosen stiffness and damping for a 17 kg arm at 1 kHz: position, orientation, h."""
@@ -65,7 +70,7 @@ def check_planar(sc) -> None:
                          '"iiwa14" or a file); the planar arms have none')
     _set(sc, "plant", gravity_compensation=False)
     rb = sc.robot
-    for key in ("joints", "end_effector", "package_paths"):
+    for key in ("joints", "end_effector", "package_paths", "armature", "damping", "frictionloss"):
         if getattr(rb, key):
             raise ValueError(f'robot.{key}: only for spatial arms (robot.model); got it with robot.model = "planar"')
     if rb.task != "pose":
@@ -84,6 +89,51 @@ def check_planar(sc) -> None:
         raise ValueError("controller.K3_diagonal: only for spatial arms; planar arms use K3_bar")
 
 
+SINGULAR_START_RATIO = 1e-3
+"""A start posture is singular for the task when the smallest singular value of its task Jacobian
+(the end effector's, pose or position rows) is below this fraction of the largest."""
+
+
+def check_start(arm, q0, task: str, given: bool) -> None:
+    """Refuse a start posture outside the joint limits or singular for the task, in one line.
+
+    Parameters
+    ----------
+    arm : avsc.robot.load.LoadedArm
+        The loaded arm (its geometry and joint limits).
+    q0 : (n,) sequence of float
+        The start joint angles [rad].
+    task : {"pose", "position"}
+        ``robot.task``.
+    given : bool
+        Whether ``q0`` is the scenario's ``robot.q0`` (else the model's default start,
+        :attr:`~avsc.robot.load.LoadedArm.q_home`), for the message.
+
+    Raises
+    ------
+    ValueError
+        ``robot.q0: ...`` naming the joint, its value and its range, or the singular value.
+    """
+    from ..robot import spatial as S
+    from ..robot.spatial_step import TASK_ROWS
+
+    q = np.asarray(q0, float)
+    what = "" if given else f" (not given: the default start of {arm.name}; set robot.q0)"
+    for i, (x, lo, hi) in enumerate(zip(q, arm.q_min, arm.q_max)):
+        if not lo <= x <= hi:
+            raise ValueError(f"robot.q0[{i}]: joint {arm.joints[i]} at {x:g} rad is outside its range "
+                             f"[{lo:g}, {hi:g}] rad{what}")
+    n, m = arm.n, TASK_ROWS[task]
+    _, p, w, o = S.frames(arm.kin, q)
+    J = np.empty((6, n))
+    S.geometric_jacobian_into(p[n], w, o, J)
+    sv = np.linalg.svd(J[:m], compute_uv=False)
+    if not sv[-1] >= SINGULAR_START_RATIO * sv[0]:
+        raise ValueError(f"robot.q0: the start posture is singular for the {task} task (smallest singular "
+                         f"value of the end effector's Jacobian {sv[-1]:.2g}, below {SINGULAR_START_RATIO:g} of "
+                         f"the largest, {sv[0]:.3g}){what}; choose another start posture")
+
+
 def resolve_spatial(sc) -> None:
     """Load the arm of ``sc.robot.model`` and resolve what depends on it (module docstring).
 
@@ -98,20 +148,20 @@ def resolve_spatial(sc) -> None:
     ValueError
         With one line naming the field.
     """
-    from ..robot.load import RobotModelError, load_arm
-
-    from pathlib import Path
-
-    from ..robot.load import BUILTIN
+    from ..robot.load import BUILTIN, DEFAULT_ARMATURE, RobotModelError, load_arm
 
     rb = sc.robot
+    # files as absolute paths, so that the resolved scenario re-runs from any folder
     if rb.model not in BUILTIN and Path(rb.model).expanduser().is_file():
-        # a file: its absolute path, so that the resolved scenario re-runs from any folder
         _set(sc, "robot", model=str(Path(rb.model).expanduser().resolve()))
-        rb = sc.robot
+    if rb.package_paths:
+        _set(sc, "robot", package_paths=[str(Path(p).expanduser().resolve()) for p in rb.package_paths])
+    rb = sc.robot
     try:
         arm = load_arm(rb.model, joints=rb.joints or None, end_effector=rb.end_effector or None,
-                       capsules=rb.capsules, capsule_radius=rb.capsule_radius, package_paths=rb.package_paths)
+                       capsules=rb.capsules, capsule_radius=rb.capsule_radius, package_paths=rb.package_paths,
+                       armature=rb.armature or None, damping=rb.damping or None,
+                       frictionloss=rb.frictionloss or None, default_armature=DEFAULT_ARMATURE)
     except RobotModelError as exc:
         raise ValueError(str(exc)) from None
     except ImportError:
@@ -121,12 +171,8 @@ def resolve_spatial(sc) -> None:
     if n - m_task < 1:
         raise ValueError(f"robot.joints: {n} joints give k = n - {m_task} = {n - m_task} null-space "
                          f"coordinates for the {rb.task} task; it needs at least {m_task + 1} joints")
-    if (m_task, n) != (6, 7) and len(rb.q0) in (0, n):
-        from ..robot.spatial_step import task_columns
-        try:
-            task_columns(arm.kin, rb.q0 or arm.q_home, m_task)
-        except ValueError as exc:
-            raise ValueError(f"robot.q0: {exc} (robot.task = {rb.task!r}); choose another start posture") from None
+    if len(rb.q0) in (0, n):
+        check_start(arm, rb.q0 or arm.q_home, rb.task, given=bool(rb.q0))
     problems = []
     for key in ("q0", "dq0"):
         v = getattr(rb, key)
@@ -137,8 +183,8 @@ def resolve_spatial(sc) -> None:
                 problems.append(f"robot.{key}[{i}]: must be within [-1000, 1000]; got {x}")
     for key in ("viscous_friction", "coulomb_friction"):
         if getattr(rb, key):
-            problems.append(f"robot.{key}: not for spatial arms (the model file holds damping and "
-                            f"friction)")
+            problems.append(f"robot.{key}: not for spatial arms; use robot.damping (viscous, N m s/rad) "
+                            f"and robot.frictionloss (dry, N m), or the model file's")
     # robot.torque_limits (the saturation fault): one number or one per joint, within the motors'
     # own limits, which the plant applies anyway; resolved to n entries
     lim = list(rb.torque_limits)
@@ -198,7 +244,12 @@ def resolve_spatial(sc) -> None:
     object.__setattr__(sc, "obstacles", [ob if len(ob.velocity) == 3 else ob.model_copy(update={"velocity": [0.0] * 3})
                                          for ob in sc.obstacles])
     _set(sc, "robot", joints=list(arm.joints), end_effector=arm.end_effector, torque_limits=[float(x) for x in lim],
-         q0=list(rb.q0) or [float(v) for v in arm.q_home], dq0=list(rb.dq0) or [0.0] * n)
+         q0=list(rb.q0) or [float(v) for v in arm.q_home], dq0=list(rb.dq0) or [0.0] * n,
+         armature=[float(x) for x in arm.armature], damping=[float(x) for x in arm.damping],
+         frictionloss=[float(x) for x in arm.frictionloss])
+    if arm.armature_defaulted:
+        note(f"robot.armature: {arm.name} gives its joints no armature (rotor inertia); using "
+             f"{DEFAULT_ARMATURE:g} kg m^2 on each (the documented default; set robot.armature to change it)")
     _check_spatial_obstacles_clear(arm.kin, sc.robot.q0, sc.obstacles)
     if not ct.K3_diagonal:
         _set(sc, "controller", K3_diagonal=list(DEFAULT_K3_DIAGONAL))

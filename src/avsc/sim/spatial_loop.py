@@ -357,13 +357,12 @@ def simulate_spatial(sc, *, progress=None, on_chunk=None, keep: bool = True, chu
     """
     import mujoco
 
-    from ..robot.load import load_arm
+    from ..robot.load import arm_of
     from ..results.result import Result
     from .simulate import MAX_CHUNK_STEPS, drive_chunks
 
     rb = sc.robot
-    arm = load_arm(rb.model, joints=rb.joints, end_effector=rb.end_effector, capsules=rb.capsules,
-                   capsule_radius=rb.capsule_radius, package_paths=rb.package_paths)
+    arm = arm_of(rb)
     n, mo = arm.n, len(sc.obstacles)
     m, d = build_plant(sc, arm)
     q0, dq0 = np.asarray(rb.q0, float), np.asarray(rb.dq0, float)

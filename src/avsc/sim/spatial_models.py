@@ -63,7 +63,9 @@ def estimated_model(sc, n: int):
 
     The estimate is the arm's file compiled on its own: the nominal robot, every body's mass and
     inertia times ``estimate.mass_scale``, without the payload, and without gravity when the arm's
-    firmware compensates it.  It never reads the plant's model.
+    firmware compensates it.  Its joints' armature, damping and friction loss are the scenario's
+    ``robot.armature``, ``robot.damping`` and ``robot.frictionloss`` as resolved (the nominal robot's,
+    as a built-in file's own armature is), not scaled.  It never reads the plant's model.
 
     Parameters
     ----------
@@ -89,11 +91,10 @@ def estimated_model(sc, n: int):
         return (0, 0, 0, z, z, np.zeros(1), z, zi, zi, zi, np.zeros(3), z), ()
     import mujoco
 
-    from ..robot.load import load_arm
+    from ..robot.load import arm_of
 
     rb = sc.robot
-    arm = load_arm(rb.model, joints=rb.joints, end_effector=rb.end_effector, capsules=rb.capsules,
-                   capsule_radius=rb.capsule_radius, package_paths=rb.package_paths)
+    arm = arm_of(rb)
     em = arm.model
     em.body_mass[:] *= sc.estimate.mass_scale
     em.body_inertia[:] *= sc.estimate.mass_scale
