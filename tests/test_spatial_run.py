@@ -203,18 +203,15 @@ def test_an_arm_from_a_urdf_no_one_here_wrote(tmp_path, monkeypatch):
     sc = load_scenario("panda", ['robot.model="arm.urdf"', 'robot.end_effector="panda_link8"',
                                  'robot.capsules="joints"', "robot.capsule_radius=0.06",
                                  f"robot.package_paths=[{str(urdf.parents[3])!r}]", f"robot.q0={home}",
-                                 "simulation.duration=2",
-                                 # without armature the wrist makes the law chatter at the motors' limits
-                                 # (87 N m) while it commands up to 1.5e4 N m at t = 1.23 s, which the
-                                 # default guard (1e4 N m) stops; this test is about the loading
-                                 "simulation.max_torque=1e5"])
+                                 "simulation.duration=2"])
     assert sc.robot.model == str(tmp_path / "arm.urdf") and len(sc.robot.joints) == 7
+    assert sc.simulation.max_torque == 1e4 and sc.robot.armature == [0.1] * 7   # the default guard and armature
     res = avsc.simulate(sc)
     m = avsc.compute_metrics(res)
     print("urdf panda 2 s:", m["rms_model_error_second_half_m"], m["min_clearance_m"])
-    # it follows the eight (a frozen arm moves 0 in y), though worse than the built-in panda: the URDF
-    # has no armature or damping, and its light wrist is what the built-in models' armature is for
-    assert res.status == "ok" and np.ptp(res["y"]) > 0.03 and m["rms_model_error_second_half_m"] < 0.05
+    # it follows the eight (a frozen arm moves 0 in y) as the built-in panda does (<= 3 mm): the URDF has
+    # no armature, and gets the documented default (its light wrist rings at 1 kHz without)
+    assert res.status == "ok" and np.ptp(res["y"]) > 0.03 and m["rms_model_error_second_half_m"] <= 3e-3
 
 
 def test_payload_is_in_the_plant_only():
