@@ -311,3 +311,14 @@ def test_the_soak_script_runs(tmp_path):
     assert code == (0 if all(r[3] for r in res["bars"]) else 1)
     assert res["t_end_s"] == 80.0 and 0.0 <= res["saturated_fraction_after_20_s"] <= 1.0
     assert res["rms_10_20_s_m"] > 0.0
+
+
+def test_a_divergence_without_armature_names_the_armature(capsys, tmp_path):
+    """The URDF's light wrist without rotor inertia rings at 1 kHz whatever the gains: the message says so."""
+    urdf = _panda_urdf()
+    sets = [*_urdf_sets(urdf), "robot.armature=0", "simulation.duration=4"]
+    code = main(["run", "panda", "--out", str(tmp_path / "o"), "--no-figures", "--no-report", "-q",
+                 *[a for s in sets for a in ("--set", s)]])
+    err = capsys.readouterr().err
+    assert code == 1 and "diverged" in err, err
+    assert "have almost no armature" in err and "set robot.armature" in err, err

@@ -4,9 +4,12 @@
 ``plant.gravity_compensation`` to off).  :func:`resolve_spatial` loads the spatial arm
 (:func:`avsc.robot.load.load_arm`, a MuJoCo compile of a few milliseconds) and writes
 into the validated scenario what the resolved ``scenario.toml`` must hold: the
-controlled joints by name, the end effector, ``q0`` (the model's home pose when absent)
-and ``dq0``, the gains ``controller.K3_diagonal`` and the plant's gravity compensation
-(on by default), so that re-running the file reproduces the run.
+model and package folders as absolute paths, the controlled joints by name, the end
+effector, the joints' ``armature``, ``damping`` and ``frictionloss`` (the default armature
+noted, :mod:`avsc.scenario.notes`, when the model has none), ``q0`` (the model's home pose
+when absent; :func:`check_start` refuses one outside the limits or singular) and ``dq0``,
+the gains ``controller.K3_diagonal`` and the plant's gravity compensation (on by default),
+so that re-running the file reproduces the run.
 """
 from __future__ import annotations
 

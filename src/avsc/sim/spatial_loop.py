@@ -403,7 +403,7 @@ def simulate_spatial(sc, *, progress=None, on_chunk=None, keep: bool = True, chu
 
     kept, status, message, k, wall = drive_chunks(
         advance, sim.n_steps, sim.control_period, chunk_steps, buf, on_chunk=on_chunk, keep=keep, progress=progress,
-        diverged=lambda code, bad, t: _divergence(code, bad, t, d, ctw.ucmd, n, sim),
+        diverged=lambda code, bad, t: _divergence(code, bad, t, d, ctw.ucmd, n, sim, m.dof_armature),
     )
     data = np.concatenate(kept) if kept else np.zeros((0, len(cols)))
     final = {"q": d.qpos.copy(), "dq": d.qvel.copy(), "xm": xm, "kappa": kappa, "u_hold": u_prev,
@@ -421,7 +421,11 @@ SPATIAL_DIVERGENCE_HINT = (
 for spatial arms)."""
 
 
-def _divergence(code: int, bad: int, t: float, d, u_cmd, n: int, sim) -> str:
+LIGHT_ARMATURE = 1e-2
+"""Armature [kg m^2] below which a divergence message names the joints' armature first."""
+
+
+def _divergence(code: int, bad: int, t: float, d, u_cmd, n: int, sim, armature=None) -> str:
     if code == STATUS_NONFINITE:
         what = (f"joint {bad + 1} state is not finite" if bad < n else f"kappa_hat{bad - n + 1} is not finite")
     elif code == STATUS_TORQUE:
@@ -430,4 +434,10 @@ def _divergence(code: int, bad: int, t: float, d, u_cmd, n: int, sim) -> str:
     else:
         what = (f"joint {bad + 1} rate |dq{bad + 1}| = {abs(d.qvel[bad]):.4g} rad/s exceeds "
                 f"simulation.max_joint_speed = {sim.max_joint_speed:g}")
+    light = [] if armature is None else [i + 1 for i in range(n) if armature[i] < LIGHT_ARMATURE]
+    if light:   # light links without rotor inertia ring at the sampling rate whatever the gains
+        joints = ", ".join(str(i) for i in light)
+        return (f"diverged at t = {t:.4f} s: {what}; joint(s) {joints} have almost no armature (robot.armature "
+                f"< {LIGHT_ARMATURE:g} kg m^2): a geared joint's rotor inertia, about 0.1 kg m^2, is what keeps "
+                f"light links from ringing at the sampling rate (set robot.armature); else {SPATIAL_DIVERGENCE_HINT}")
     return f"diverged at t = {t:.4f} s: {what}; {SPATIAL_DIVERGENCE_HINT}"
