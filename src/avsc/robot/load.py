@@ -42,7 +42,7 @@ What the loader does to the model
   their files), else that body.
 """
 # Over 400 lines only with its numpydoc docstrings (every parameter documented, with units and
-# shapes); its code is about 290 lines, which read as one piece.
+# shapes); its code is about 375 lines, which read as one piece.
 from __future__ import annotations
 
 import re
