@@ -130,6 +130,19 @@ def test_joint_property_errors_are_one_line(capsys, tmp_path, sets, words):
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.parametrize("kwargs, words", [
+    ({"armature": "x"}, "robot.armature: must be a number or a list of numbers"),
+    ({"damping": [1.0, 2.0]}, "robot.damping: needs 7 entries"),
+    ({"frictionloss": float("nan")}, "robot.frictionloss[0]: must be >= 0"),
+])
+def test_load_arm_refuses_bad_joint_properties_in_one_line(kwargs, words):
+    from avsc.robot.load import RobotModelError
+
+    with pytest.raises(RobotModelError) as err:
+        load_arm("panda", **kwargs)
+    assert "\n" not in str(err.value) and str(err.value).startswith(words), err.value
+
+
 def test_planar_arms_refuse_the_spatial_joint_keys(capsys, tmp_path):
     err = _cli_error(capsys, ["run", "paper", "--out", str(tmp_path / "o"), "--set", "robot.armature=0.1"])
     assert "robot.armature: only for spatial arms" in err

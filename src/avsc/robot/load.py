@@ -370,14 +370,17 @@ def _per_joint(key: str, value, n: int):
     """``value`` (None, one number or ``n`` numbers) as ``n`` floats in ``[0, 1e6]``, or None."""
     if value is None:
         return None
-    v = np.atleast_1d(np.asarray(value, dtype=float)).ravel()
+    try:
+        v = np.atleast_1d(np.asarray(value, dtype=float)).ravel()
+    except (TypeError, ValueError):
+        raise RobotModelError(f"robot.{key}: must be a number or a list of numbers; got {value!r:.60}") from None
     if v.size == 1:
         v = np.full(n, v[0])
     if v.size != n:
         raise RobotModelError(f"robot.{key}: needs {n} entries, one per controlled joint, or one number; "
                               f"got {v.size}")
     for i, x in enumerate(v):
-        if not 0.0 <= x <= JOINT_PROPERTY_MAX:
+        if not 0.0 <= x <= JOINT_PROPERTY_MAX:     # NaN too
             raise RobotModelError(f"robot.{key}[{i}]: must be >= 0 and <= {JOINT_PROPERTY_MAX:g}; got {x:g}")
     return v
 

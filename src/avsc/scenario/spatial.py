@@ -176,6 +176,12 @@ def resolve_spatial(sc) -> None:
                          f"coordinates for the {rb.task} task; it needs at least {m_task + 1} joints")
     if len(rb.q0) in (0, n):
         check_start(arm, rb.q0 or arm.q_home, rb.task, given=bool(rb.q0))
+        if (m_task, n) != (6, 7):       # the block basis' column split must exist there too
+            from ..robot.spatial_step import task_columns
+            try:
+                task_columns(arm.kin, rb.q0 or arm.q_home, m_task)
+            except ValueError as exc:
+                raise ValueError(f"robot.q0: {exc} (robot.task = {rb.task!r}); choose another start posture") from None
     problems = []
     for key in ("q0", "dq0"):
         v = getattr(rb, key)
