@@ -40,6 +40,7 @@ import numpy as np
 from numba import njit
 
 from .hnorm import barrier_in, limit_feed_ws, normalize_h_ws
+from .safety import safety_weights, weight_rows
 from ..robot.kinematics import (
     jacobian_dq_into,
     jacobian_into,
@@ -426,6 +427,16 @@ def extended_state_ws(L, q, dq, opos, ovel, orad, omask, crit, X, Xdot, Je, clea
         # the obstacle's part of the h-rate bounded (avsc.control.hnorm.limit_feed_ws), criterion.h_feed_limit > 0;
         # ddet is free once the rows of Je are built
         limit_feed_ws(N, G, touched, ovel, crit, cn, X, Xdot, Je, ddet, ws.so)
+    if crit.shape[0] > 9 and crit[7] > 0.0:
+        # safety first (avsc.control.safety): the torque rows of the task weakened, those of h
+        # strengthened near contact; X and Xdot are formed by now and stay
+        dmin = np.inf
+        for j in range(m):
+            for link in range(n):
+                if omask[j, link] != 0.0 and clear[j, link] < dmin:
+                    dmin = clear[j, link]
+        sig, bet = safety_weights(dmin, crit[7], crit[8], crit[9])
+        weight_rows(Je, 2, sig, bet)
 
 
 def extended_state(L, q, dq, opos, ovel, orad, omask, crit):

@@ -29,6 +29,7 @@ from numba import njit
 
 from ..robot.spatial_step import pose_kinematics_into
 from .controllers.avs import avs_law
+from .safety import safety_weights
 from .spatial_criterion import criterion_into
 from .spatial_ct import DRIFT_STEP as CT_DRIFT_STEP
 from .spatial_ct import extended_drift_into, spatial_ct_law_ws
@@ -232,10 +233,19 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
     if law == LAW_AVS:
         ustar = cs.ustar
         avs_law(cp, xs, xm, r, kappa, ustar, dkappa, s)
+        sig, bet = 1.0, 1.0
+        if crit.shape[0] > 9 and crit[7] > 0.0:
+            # safety first (avsc.control.safety): task rows weakened, h rows strengthened near contact
+            dmin = np.inf
+            for jo in range(m):
+                for cc in range(omask.shape[1]):
+                    if omask[jo, cc] != 0.0 and cw.clear[jo, cc] < dmin:
+                        dmin = cw.clear[jo, cc]
+            sig, bet = safety_weights(dmin, crit[7], crit[8], crit[9])
         for j in range(n):
             acc_j = 0.0
             for a in range(n):
-                acc_j += Je[a, j] * ustar[a]
+                acc_j += (sig if a < mt else bet) * Je[a, j] * ustar[a]
             ucmd[j] = acc_j
         for g in range(8):
             finite = finite and np.isfinite(dkappa[g])

@@ -119,8 +119,8 @@ class Controller:
             raise ValueError(f"T: must be a positive period [s]; got {T}")
         self.n, self.m, self.T, self.max_gap = n, m, float(T), float(max_gap)
         crit = np.ascontiguousarray(crit, dtype=float).reshape(-1)
-        if crit.size not in (3, 5, 7):
-            raise ValueError(f"crit: expected shape (7,) (or (5,), (3,)), got {np.shape(crit)}")
+        if crit.size not in (3, 5, 7, 10):
+            raise ValueError(f"crit: expected shape (10,) (or (7,), (5,), (3,)), got {np.shape(crit)}")
         model = {
             "L": L,
             "crit": crit,

@@ -422,6 +422,19 @@ class Criterion(_Section):
     (:func:`avsc.control.hnorm.limit_feed_ws`; beyond the paper).  It keeps an obstacle faster
     than the links, or one whose velocity jumps, from jumping ``s``.  0 is the paper's law."""
 
+    safety_range: float = Field(default=0.0, ge=0.0, le=100.0)
+    """``d_s`` [m]: within this clearance of a constrained obstacle the law's task yields ("safety
+    first", :mod:`avsc.control.safety`; beyond the paper): the task rows of ``Je`` in ``u = Je^T u*``
+    are weighted down to ``safety_task`` at contact and the h rows up to ``safety_h``, with a smooth
+    step in the clearance.  The regulated state ``X, Xdot`` is unchanged.  0 is the paper's law (off).
+    Read by the laws whose torques are ``Je^T u*`` (avs, pd-sign, pd-sliding), on planar and spatial arms."""
+    safety_task: float = Field(default=1.0, gt=0.0, le=1.0)
+    """``sigma_min``: weight of the task rows of ``Je`` in the torques at contact (``safety_range > 0``);
+    > 0, <= 1 (1: the task does not yield)."""
+    safety_h: float = Field(default=1.0, ge=1.0, le=1e3)
+    """``beta_max``: weight of the h rows of ``Je`` in the torques at contact (``safety_range > 0``);
+    >= 1, <= 1e3 (1: the h-axis is not strengthened)."""
+
     @model_validator(mode="after")
     def _normalize_needs(self) -> "Criterion":
         if self.h_normalize == "auto" or self.h_normalize > 0.0:

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..control.controllers import CONTROLLERS, initial_kappa
+from ..control.controllers.dispatch import CODE_AVS, CODE_PD_SIGN, CODE_PD_SLIDING
 from ..control.obstacles import KINDS as OBSTACLE_KINDS
 from ..control.reference import PATHS
 from ..scenario import Criterion, Robot, Scenario
@@ -51,8 +52,12 @@ def link_table(robot: Robot, *, payload: float = 0.0, mass_scale: float = 1.0) -
     return np.ascontiguousarray(dyn)
 
 
-def criterion_row(cr: Criterion) -> np.ndarray:
-    """The packed criterion ``[c k_q, c k_obstacle, d0, p, nu, omega_f, exact]`` (7,) with ``c = h_scale``.
+# the laws whose torques are u = Je^T u* (the safety weights of avsc.control.safety act on Je's rows)
+_JE_T_LAWS = (CODE_AVS, CODE_PD_SIGN, CODE_PD_SLIDING)
+
+
+def criterion_row(cr: Criterion, safety: bool = True) -> np.ndarray:
+    """The packed criterion ``[c k_q, c k_obstacle, d0, p, nu, omega_f, exact, d_s, sigma_min, beta_max]`` (10,), ``c = h_scale``.
 
     Scaling both weights by ``c`` scales ``Omega`` and hence ``h = N^T dOmega/dq``,
     its Jacobian row and its rate by ``c`` (:mod:`avsc.control.hscale`); ``d0`` is a length
@@ -63,18 +68,23 @@ def criterion_row(cr: Criterion) -> np.ndarray:
     ``S / k_q`` it uses does not depend on ``c``); ``omega_f`` is ``h_feed_limit``
     (:func:`avsc.control.hnorm.limit_feed_ws`, 0: off) and ``exact`` is ``h_normalize_exact``
     (1 or 0).  The kernels read a (3,) row as
-    ``p = 3, nu = 0`` and a (5,) row as ``omega_f = 0`` and the gain form.
+    ``p = 3, nu = 0`` and a (5,) row as ``omega_f = 0`` and the gain form.  ``d_s, sigma_min,
+    beta_max`` are ``safety_range``, ``safety_task`` and ``safety_h`` (:mod:`avsc.control.safety`;
+    ``d_s = 0``: off), read by the laws that map ``u = Je^T u*`` only.
 
     Parameters
     ----------
     cr : Criterion
         The ``[criterion]`` table, ``h_scale`` resolved.
+    safety : bool, optional
+        False for the model-based laws, which form their torques in joint space: ``d_s = 0``.
     """
     c = float(cr.h_scale)
     nu = auto_h_normalize() if cr.h_normalize == "auto" else cr.h_normalize
     return np.array(
         [c * cr.k_q, c * cr.k_obstacle, cr.d0, float(cr.barrier_power), float(nu), float(cr.h_feed_limit),
-         float(cr.h_normalize_exact)]
+         float(cr.h_normalize_exact), float(cr.safety_range) if safety else 0.0, float(cr.safety_task),
+         float(cr.safety_h)]
     )
 
 
@@ -237,7 +247,7 @@ def build_models(sc: Scenario) -> Models:
         obs_rows=obs_rows,
         obs_rad=obs_rad,
         obs_mask=obs_mask,
-        crit=criterion_row(sc.criterion),
+        crit=criterion_row(sc.criterion, safety=info.code in _JE_T_LAWS),
         path=path,
         ref_model=np.asarray(ref.model, float),
         ref_start_desired=ref.start == "desired",
