@@ -367,10 +367,14 @@ class Criterion(_Section):
 
     k_q: float = Field(default=1.0, ge=0.0, le=1e6)
     """Joint-energy weight [N m/rad]: Omega contains ``1/2 k_q |q|^2``."""
-    k_obstacle: float = Field(default=2.0, ge=0.0, le=1e6)
-    """Barrier height at contact (d = 0) [J]."""
-    d0: float = Field(default=0.1, gt=0.0, le=100.0)
-    """Range of the barrier [m]: it acts where the clearance is below d0."""
+    k_obstacle: float = Field(default=20.0, ge=0.0, le=1e6)
+    """Barrier height at contact (d = 0) [J].  The default 20 goes with ``d0 = 0.2`` (docs, "Avoidance
+    where it matters"); the ``paper`` scenes and spatial arms that leave it unset use 2."""
+    d0: float = Field(default=0.2, gt=0.0, le=100.0)
+    """Range of the barrier [m]: it acts where the clearance is below d0.  The default 0.2 lets the
+    barrier act before an obstacle reaches the links, with the state-dependent scale of h
+    (``h_normalize``) keeping the h-axis stable as it grows; the ``paper`` scenes and spatial arms that
+    leave it unset use 0.1."""
     h_scale: Union[float, Literal["auto"]] = "auto"
     """``c`` in ``X = [x; c h]`` (> 0, <= 1e6): the same as using ``c Omega`` as the criterion, so the
     zero set of h is unchanged; 1 is the paper's law (the ``paper`` scenes set it).  ``"auto"`` is resolved when the scenario is

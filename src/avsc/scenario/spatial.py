@@ -179,6 +179,10 @@ def resolve_spatial(sc) -> None:
                          or cr.h_feed_limit != 0.0):
         h = cr.h_scale if "h_scale" in given else 1.0
         _set(sc, "criterion", h_scale=h, barrier_power=3.0, h_normalize=0.0, h_feed_limit=0.0)
+    # the planar barrier defaults (k_obstacle 20, d0 0.2) lean on h_normalize; unset, the cubic keeps 2 J, 0.1 m
+    barrier = {k: v for k, v in (("k_obstacle", 2.0), ("d0", 0.1)) if k not in given}
+    if not problems and barrier:
+        _set(sc, "criterion", **barrier)
     ct = sc.controller
     if ct.name not in SPATIAL_LAWS:
         problems.append(f"controller.name: spatial arms run {', '.join(SPATIAL_LAWS)} so far; got {ct.name!r}")
