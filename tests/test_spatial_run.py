@@ -318,11 +318,16 @@ def test_the_planar_criterion_defaults_resolve_to_the_spatial_one():
     from avsc.scenario import ScenarioError
 
     cr = load_scenario("panda").criterion
-    assert (cr.h_scale, cr.barrier_power, cr.h_normalize, cr.h_feed_limit) == (1.0, 3.0, 0.0, 0.0)
-    for bad in ("criterion.h_normalize=0.1", "criterion.barrier_power=4", "criterion.h_scale='auto'",
-                "criterion.h_feed_limit=0.5"):
-        with pytest.raises(ScenarioError, match="spatial arms use the paper's criterion"):
+    # the cubic barrier and a constant h_scale; the gain of the h-axis and the feed bound as on planar arms
+    assert (cr.h_scale, cr.barrier_power, cr.h_feed_limit) == (1.0, 3.0, 0.5)
+    assert cr.h_normalize == pytest.approx(0.01)  # the spatial "auto" at the scene's 1 ms
+    cr = load_scenario("panda", ["criterion.h_normalize=0.1", "criterion.h_feed_limit=2"]).criterion
+    assert (cr.h_normalize, cr.h_feed_limit) == (0.1, 2.0)
+    for bad in ("criterion.barrier_power=4", "criterion.h_scale='auto'"):
+        with pytest.raises(ScenarioError, match="spatial arms use the paper's barrier"):
             load_scenario("panda", [bad])
+    with pytest.raises(ScenarioError, match="h_normalize_exact"):
+        load_scenario("panda", ["criterion.h_normalize_exact=true"])
 
 
 # --- computed torque, the torque guard ------------------------------------------------------------

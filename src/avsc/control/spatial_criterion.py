@@ -48,8 +48,9 @@ class CriterionWork(NamedTuple):
 
     Attributes
     ----------
-    omega : (1,) float64 array
-        The criterion ``Omega(q, xo)`` [J].
+    omega : (2,) float64 array
+        The criterion ``Omega(q, xo)`` [J], and the barrier stiffness ``S`` [J/rad^2] of the
+        state-dependent scale of h (:mod:`avsc.control.hnorm`; computed when ``params[4] > 0``).
     grad : (n,) float64 array
         ``dOmega/dq`` [J/rad].
     hess : (n, n) float64 array
@@ -116,7 +117,7 @@ def new_criterion_work(n: int, m: int, c: int, k: int = 1) -> CriterionWork:
         Arrays sized for ``n``, ``m``, ``c`` and ``k``.
     """
     e = np.zeros
-    return CriterionWork(e(1), e(n), e((n, n)), e((m, n, 3)), e((m, c)), e(k), e((k, n)), e((k, m, 3)),
+    return CriterionWork(e(2), e(n), e((n, n)), e((m, n, 3)), e((m, c)), e(k), e((k, n)), e((k, m, 3)),
                          e((3, n)), e((3, n)), e(n), e((n, n)), e((n, 3)), e(n))
 
 
@@ -270,6 +271,8 @@ def criterion_into(kin, sw, q, opos, orad, omask, params, q_c, q_w, cw):
     cap_link, cap_r = kin.cap_link, kin.cap_r
     n, m, c = q.shape[0], opos.shape[0], cap_link.shape[0]
     k_q, k_obs, d0 = params[0], params[1], params[2]
+    stiff = params.shape[0] > 4 and params[4] > 0.0
+    S = 0.0
     om = 0.0
     for i in range(n):
         dq = q[i] - q_c[i]
@@ -290,6 +293,16 @@ def criterion_into(kin, sw, q, opos, orad, omask, params, q_c, q_w, cw):
                 continue
             b0, b1, b2 = _barrier(d, k_obs, d0)
             om += b0
+            if stiff:
+                # S of the state-dependent scale of h (avsc.control.hnorm, gain form): a bound of the
+                # stiffness B'' dd/dq dd/dq^T + B' d2d/dq2 the pair adds along any unit joint direction
+                g2 = 0.0
+                hf = 0.0
+                for i in range(nl):
+                    g2 += gd[i] * gd[i]
+                    for j in range(nl):
+                        hf += dqq[i, j] * dqq[i, j]
+                S += abs(b2) * g2 + abs(b1) * np.sqrt(hf)
             for i in range(nl):     # the joints after the capsule's body add exact zeros
                 gi = gd[i]
                 grad[i] += b1 * gi
@@ -299,6 +312,8 @@ def criterion_into(kin, sw, q, opos, orad, omask, params, q_c, q_w, cw):
                 mixed[jo, i, 1] += b2 * gi * n1 + b1 * dqo[i, 1]
                 mixed[jo, i, 2] += b2 * gi * n2 + b1 * dqo[i, 2]
     omega[0] = om
+    if omega.shape[0] > 1:
+        omega[1] = S
     for cc in range(N.shape[1]):
         h = 0.0
         for i in range(n):

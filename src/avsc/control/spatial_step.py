@@ -141,6 +141,64 @@ def new_ctl_work(n: int, m: int = 0) -> SpatialCtlWork:
                           e((n, n)), e(n), e(n), e(n), e(n), new_osc_work(n))
 
 
+@njit(cache=True, _nrt=False)
+def h_rows_into(crit, cw, dq, ovel, mt, xs, Je):
+    """The h entries of ``xs = [X; Xdot]`` (2n,) and the h rows of ``Je`` (n, n), in place; allocates nothing.
+
+    ``X_h = c h0``, ``Je_h = c dh0/dq`` and ``Xdot_h = Je_h dq + F``, ``F = c dh0/dxo . dxo`` the
+    obstacle's part, with the gain ``c = 1 / (1 + nu S / k_q)`` of the h-axis (gain form of
+    :mod:`avsc.control.hnorm`; ``S`` from :func:`~avsc.control.spatial_criterion.criterion_into`,
+    ``nu = crit[4]``, 0: ``c = 1``) and ``F`` clipped to ``omega_f |Je_h|``
+    (:func:`avsc.control.hnorm.limit_feed_ws`; ``omega_f = crit[5]``, 0: exact).  With both off the
+    sums are those of eq. (2), in the same order.
+
+    Parameters
+    ----------
+    crit : (>= 3,) float array
+        Packed criterion (:func:`avsc.sim.models.criterion_row`).
+    cw : CriterionWork
+        After :func:`~avsc.control.spatial_criterion.criterion_into` at the measured state.
+    dq : (n,) float array
+        Joint rates [rad/s].
+    ovel : (m, 3) float array
+        Sphere velocities [m/s].
+    mt : int
+        Task rows (6 pose, 3 position).
+    xs : (2n,) float array, out
+        Rows ``mt..n-1`` and ``n+mt..2n-1`` written.
+    Je : (n, n) float array, out
+        Rows ``mt..n-1`` written.
+    """
+    n = dq.shape[0]
+    m = ovel.shape[0]
+    nu = crit[4] if crit.shape[0] > 4 else 0.0
+    wf = crit[5] if crit.shape[0] > 5 else 0.0
+    cn = 1.0
+    if nu > 0.0 and cw.omega.shape[0] > 1 and cw.omega[1] > 0.0:
+        cn = 1.0 / (1.0 + nu * cw.omega[1] / crit[0])
+    for c in range(n - mt):
+        xs[mt + c] = cn * cw.h0[c]
+        v = 0.0
+        row = 0.0
+        for j in range(n):
+            Je[mt + c, j] = cn * cw.dh0[c, j]
+            v += Je[mt + c, j] * dq[j]
+            row += Je[mt + c, j] * Je[mt + c, j]
+        if wf > 0.0:
+            f = 0.0
+            for jo in range(m):
+                for a in range(3):
+                    f += cw.dh0_dxo[c, jo, a] * ovel[jo, a]
+            f *= cn
+            fmax = wf * np.sqrt(row)
+            v += min(fmax, max(-fmax, f))
+        else:
+            for jo in range(m):
+                for a in range(3):
+                    v += cn * cw.dh0_dxo[c, jo, a] * ovel[jo, a]
+        xs[n + mt + c] = v
+
+
 @njit(cache=True, _nrt=False)   # allocates nothing: no reference counts (robot.spatial_step)
 def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref_model, R_ref, tau_max, est,
                          t, q, dq, opos, ovel, xm, kappa, sw, cw, cs):
@@ -158,7 +216,7 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
         The arm's geometry (:class:`avsc.robot.spatial.SpatialKin`), ``c`` capsules.
     cp : float array
         Packed parameters of the paper's law (:func:`avsc.sim.spatial_models.pack_law`).
-    crit : (7,) float array
+    crit : (10,) float array
         Packed criterion (:func:`avsc.sim.models.criterion_row`).
     q_c, q_w : (n,) float arrays
         Posture centres [rad] and weights [1/rad^2]
@@ -216,16 +274,7 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
             Je[a, j] = sw.J[a, j]
             v += sw.J[a, j] * dq[j]
         xs[n + a] = v
-    for c in range(n - mt):
-        xs[mt + c] = cw.h0[c]
-        v = 0.0
-        for j in range(n):
-            Je[mt + c, j] = cw.dh0[c, j]
-            v += cw.dh0[c, j] * dq[j]
-        for jo in range(m):
-            for a in range(3):
-                v += cw.dh0_dxo[c, jo, a] * ovel[jo, a]
-        xs[n + mt + c] = v
+    h_rows_into(crit, cw, dq, ovel, mt, xs, Je)
     r = cs.r
     pose_input_into(path, ref_model, t, r, cs.Xd, cs.dXd, cs.ddXd)
     finite = True
@@ -331,7 +380,7 @@ def start_xm(kin, crit, q_c, q_w, obs_rad, omask, path, R_ref, start_desired, t,
     ----------
     kin : SpatialKin
         The arm's geometry.
-    crit : (7,) float array
+    crit : (10,) float array
         Packed criterion.
     q_c, q_w : (n,) float arrays
         Posture centres [rad] and weights [1/rad^2].
@@ -367,7 +416,7 @@ def start_xm(kin, crit, q_c, q_w, obs_rad, omask, path, R_ref, start_desired, t,
         pose_kinematics_into(kin, q, dq, R_ref, sw)
         criterion_into(kin, sw, q, opos, obs_rad, omask, crit, q_c, q_w, cw)
         mt = n - sw.N.shape[1]
-        xm[:mt], xm[mt:n] = sw.x[:mt], cw.h0
+        xm[:mt] = sw.x[:mt]
         xm[n:n + mt] = sw.J[:mt] @ dq
-        for c in range(n - mt):
-            xm[n + mt + c] = cw.dh0[c] @ dq + float(np.sum(cw.dh0_dxo[c] * ovel))
+        h_rows_into(crit, cw, np.ascontiguousarray(dq, dtype=float), np.ascontiguousarray(ovel, dtype=float), mt, xm,
+                    np.zeros((n, n)))

@@ -73,9 +73,10 @@ class Controller:
     ----------
     L : (n,) array
         Link lengths [m] (planar kinematics).
-    crit : (7,) array
+    crit : (10,) array
         Packed criterion ``[c k_q, c k_obstacle, d0, barrier_power, h_normalize, h_feed_limit,
-        h_normalize_exact]`` (:func:`avsc.sim.models.criterion_row`; a (3,) row reads as power 3,
+        h_normalize_exact, safety_range, safety_task, safety_h]`` (:func:`avsc.sim.models.criterion_row`;
+        a (7,) row as no safety weights, a (3,) row reads as power 3,
         no normalisation, a (5,) row as no feed limit).
     obs_rad : (m,) array
         Obstacle radii [m].

@@ -403,7 +403,8 @@ class Criterion(_Section):
     the sampled h-loop's gain grows with the square of the row times ``T``), resolved when the
     scenario is validated.  A value > 0 needs ``barrier_power >= 4`` and ``k_q > 0``: on a scene that
     keeps the paper's cubic barrier (``barrier_power = 3``, the ``paper`` scenes), set
-    ``barrier_power`` with it."""
+    ``barrier_power`` with it.  On a spatial arm (cubic barrier, gain form) ``"auto"`` is
+    ``0.01 sqrt(T / 1 ms)`` (:func:`avsc.scenario.spatial.spatial_auto_h_normalize`)."""
 
     @field_validator("h_normalize", mode="before")
     @classmethod

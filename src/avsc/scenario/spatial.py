@@ -10,6 +10,8 @@ and ``dq0``, the gains ``controller.K3_diagonal`` and the plant's gravity compen
 """
 from __future__ import annotations
 
+import math
+
 from .geometry import _check_spatial_obstacles_clear
 
 DEFAULT_K3_DIAGONAL = [1500.0, 60.0, 5.0, 80.0, 4.0, 0.5]
@@ -36,6 +38,28 @@ def spatial_laws(task: str) -> tuple[str, ...]:
         the position task.
     """
     return SPATIAL_LAWS if task == "pose" else tuple(nm for nm in SPATIAL_LAWS if nm not in POSE_ONLY_LAWS)
+
+
+def spatial_auto_h_normalize(control_period: float) -> float:
+    """``criterion.h_normalize = "auto"`` on a spatial arm: ``0.01 sqrt(T / 1 ms)``.
+
+    Chosen among 0.01, 0.03 and 0.316 (the planar rule at 1 ms) on the panda scene and two spheres
+    hitting its elbow (docs, "Avoidance where it matters"): 0.03 let the panda scene's sphere come
+    within 9.3 mm, 0.316 let it hit; 0.01 keeps 70.6 mm there, and none of them diverges where the
+    paper's criterion does.  The posture term of a spatial arm is much weaker than the planar
+    joint-energy term (``k_q`` 0.05 on the panda), so the ratio ``S / k_q`` is larger.
+
+    Parameters
+    ----------
+    control_period : float
+        ``T`` [s], > 0.
+
+    Returns
+    -------
+    float
+        ``nu`` (0.01 at 1 kHz).
+    """
+    return 0.01 * math.sqrt(control_period / 1e-3)
 
 
 def _set(sc, table: str, **update) -> None:
@@ -165,20 +189,25 @@ def resolve_spatial(sc) -> None:
         if len(getattr(sc.reference, key)) != 3:
             problems.append(f"reference.{key}: needs 3 entries (x, y, z) on a spatial arm; "
                             f"got {len(getattr(sc.reference, key))}")
-    # The spatial criterion (avsc.control.spatial_criterion) is the paper's: a cubic barrier and a
-    # constant scale of h.  The planar defaults of these keys (h_scale "auto", a quartic barrier and
-    # the state-dependent scale h_normalize) resolve to it when the scenario leaves them unset;
-    # set explicitly, they are refused rather than silently ignored.
+    # The spatial criterion (avsc.control.spatial_criterion) keeps the paper's cubic barrier and a
+    # constant scale of h (h_scale "auto" and a quartic barrier resolve to it when unset; set
+    # explicitly, they are refused rather than silently ignored).  The state-dependent gain of the
+    # h-axis (h_normalize, gain form) and the bound of the obstacle's part of the h-rate
+    # (h_feed_limit) are those of the planar arms (avsc.control.spatial_step.h_rows_into).
     cr = sc.criterion
     given = cr.model_fields_set
-    for key, spatial_value in (("h_scale", 1.0), ("barrier_power", 3.0), ("h_normalize", 0.0), ("h_feed_limit", 0.0)):
+    for key, spatial_value in (("h_scale", 1.0), ("barrier_power", 3.0)):
         if getattr(cr, key) != spatial_value and key in given:
-            problems.append(f"criterion.{key}: spatial arms use the paper's criterion so far "
-                            f"(h_scale a number, barrier_power 3, h_normalize 0, h_feed_limit 0); got {getattr(cr, key)!r}")
-    if not problems and (cr.h_scale == "auto" or cr.barrier_power != 3.0 or cr.h_normalize != 0.0
-                         or cr.h_feed_limit != 0.0):
+            problems.append(f"criterion.{key}: spatial arms use the paper's barrier so far "
+                            f"(h_scale a number, barrier_power 3); got {getattr(cr, key)!r}")
+    if cr.h_normalize_exact:
+        problems.append("criterion.h_normalize_exact: spatial arms use the gain form of h_normalize; got true")
+    if not problems and (cr.h_scale == "auto" or cr.barrier_power != 3.0):
         h = cr.h_scale if "h_scale" in given else 1.0
-        _set(sc, "criterion", h_scale=h, barrier_power=3.0, h_normalize=0.0, h_feed_limit=0.0)
+        _set(sc, "criterion", h_scale=h, barrier_power=3.0)
+    if not problems and cr.h_normalize == "auto":
+        # the state-dependent gain of the h-axis (gain form), with the spatial arms' own "auto"
+        _set(sc, "criterion", h_normalize=spatial_auto_h_normalize(sc.simulation.control_period))
     # the planar barrier defaults (k_obstacle 20, d0 0.2) lean on h_normalize; unset, the cubic keeps 2 J, 0.1 m
     barrier = {k: v for k, v in (("k_obstacle", 2.0), ("d0", 0.1)) if k not in given}
     if not problems and barrier:
