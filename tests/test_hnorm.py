@@ -116,7 +116,8 @@ def test_criterion_keys_and_errors():
     assert (cr.h_scale, cr.barrier_power, cr.h_normalize, cr.h_feed_limit, cr.h_normalize_exact) == (
         "auto", 4.0, "auto", 0.5, False)
     with pytest.raises(ValueError, match="barrier_power >= 4"):
-        Criterion(barrier_power=3.0)
+        Criterion(barrier_power=3.0, h_normalize_exact=True)
+    Criterion(barrier_power=3.0)  # the gain form takes the cubic (spatial arms)
     Criterion(barrier_power=3.0, h_normalize=0.0)
     with pytest.raises(ValueError, match="k_q > 0"):
         Criterion(k_q=0.0)

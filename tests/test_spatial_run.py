@@ -402,14 +402,14 @@ def test_the_torque_guard_stops_before_the_torque_is_applied():
     """``simulation.max_torque`` below the run's torques: the guarded run is the free one up to the
     first period whose commanded torque exceeds it, logged, and the plant never receives it."""
     free = avsc.simulate(load_scenario("panda", ["simulation.duration=1.5"]))
-    lim = 1.0                                 # below the motors' limits: |tau| > lim iff commanded > lim
+    lim = 0.5                                 # below the motors' limits: |tau| > lim iff commanded > lim
     k = int(np.argmax(np.abs(free.tau).max(axis=1) > lim))
     assert k > 0 and np.abs(free.tau[k]).max() > lim
     res = avsc.simulate(load_scenario("panda", ["simulation.duration=1.5", f"simulation.max_torque={lim}"]))
     assert res.status == "diverged" and res.t_end == pytest.approx(k * 1e-3)
     joint = int(np.argmax(np.abs(free.tau[k]) > lim))
     assert f"the torque of joint {joint + 1} (commanded {abs(free.tau[k, joint]):.4g} N m) exceeds " \
-           f"simulation.max_torque = 1 N m; it was not applied" in res.message
+           f"simulation.max_torque = {lim:g} N m; it was not applied" in res.message
     assert "\n" not in res.message and "control_period" in res.message      # one line, with a hint
     np.testing.assert_array_equal(res.data, free.data[:k + 1])
     q_at_k = np.array([free[f"q{i + 1}"][k] for i in range(7)])

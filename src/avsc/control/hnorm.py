@@ -47,8 +47,8 @@ with ``dc/dS = -c^2 nu / k_q`` and::
     dS/dxo = sum B''' dd/dxo |dd/dq|^2 + 2 B'' d2d/dq dxo^T dd/dq
 
 Its derivatives need ``B'''``, which is continuous at ``d = d0`` for a barrier
-power ``p >= 4`` (:class:`avsc.scenario.Criterion` asks for ``p >= 4`` when
-``nu > 0``).  Inside an obstacle a pair contributes
+power ``p >= 4`` (:class:`avsc.scenario.Criterion` asks for ``p >= 4`` with
+``h_normalize_exact``).  Inside an obstacle a pair contributes
 ``beta(d) (w |dd/dq|^2 + (1 - w) l2)`` with ``beta = B''(0) + B'''(0) d`` and ``w``,
 ``l2`` as above.  At contact ``w = 1``, ``dw/dd = 0`` and ``beta' = B'''(0)``, so
 ``S`` and its first derivatives, hence the h-row and the h-rate, are continuous

@@ -393,7 +393,8 @@ class Criterion(_Section):
 
     barrier_power: float = Field(default=4.0, ge=3.0, le=12.0)
     """``p`` in the barrier ``B(d) = k_obstacle ((d0 - d)_+ / d0)^p``; 3 is the paper scenes' cubic.
-    ``h_normalize > 0`` needs ``p >= 4`` (the barrier's third derivative continuous, so ``Je`` is)."""
+    The exact form of ``h_normalize`` (``h_normalize_exact = true``) needs ``p >= 4`` (the barrier's
+    third derivative continuous, so ``Je`` is); the gain form, the default, takes ``p = 3`` too (spatial arms)."""
     h_normalize: Union[float, Literal["auto"]] = "auto"
     """``nu`` in the state-dependent scale ``c(q, xo) = 1 / (1 + nu S / k_q)`` of h, ``S`` a bound
     of the stiffness the constrained pairs within ``d0`` add to the Hessian of Omega
@@ -401,9 +402,8 @@ class Criterion(_Section):
     h-row can grow about ``1/nu`` times.  0 is the paper's law; >= 0, <= 1e6.  ``"auto"`` is
     ``0.1 sqrt(T / 0.1 ms)`` with ``T = simulation.control_period`` (0.1 at 10 kHz, 0.316 at 1 kHz:
     the sampled h-loop's gain grows with the square of the row times ``T``), resolved when the
-    scenario is validated.  A value > 0 needs ``barrier_power >= 4`` and ``k_q > 0``: on a scene that
-    keeps the paper's cubic barrier (``barrier_power = 3``, the ``paper`` scenes), set
-    ``barrier_power`` with it.  On a spatial arm (cubic barrier, gain form) ``"auto"`` is
+    scenario is validated.  A value > 0 needs ``k_q > 0``, and ``barrier_power >= 4`` with
+    ``h_normalize_exact``.  On a spatial arm (cubic barrier, gain form) ``"auto"`` is
     ``0.01 sqrt(T / 1 ms)`` (:func:`avsc.scenario.spatial.spatial_auto_h_normalize`)."""
 
     @field_validator("h_normalize", mode="before")
@@ -445,9 +445,10 @@ class Criterion(_Section):
         if self.h_normalize == "auto" or self.h_normalize > 0.0:
             if not self.k_q > 0.0:
                 raise ValueError(f"h_normalize > 0 needs k_q > 0 (c = 1 / (1 + nu S / k_q)); got k_q = {self.k_q}")
-            if self.barrier_power < 4.0:
+            if self.barrier_power < 4.0 and self.h_normalize_exact:
                 raise ValueError(
-                    f"h_normalize > 0 needs barrier_power >= 4 (a continuous Je); got barrier_power = {self.barrier_power}"
+                    "h_normalize_exact needs barrier_power >= 4 (a continuous Je); "
+                    f"got barrier_power = {self.barrier_power}"
                 )
         return self
 

@@ -15,7 +15,7 @@ from ..control.native import mj_function_address
 from ..control.spatial_criterion import posture_from_limits
 from ..control.spatial_obstacles import pack_obstacle
 from ..control.spatial_reference import pack_path
-from ..control.spatial_step import LAW_CODES, USES_ESTIMATE
+from ..control.spatial_step import LAW_AVS, LAW_CODES, USES_ESTIMATE
 from ..robot.spatial_step import TASK_ROWS, start_orientation, task_columns
 
 
@@ -129,7 +129,7 @@ def controller_side(sc, arm) -> dict:
     dict
         ``kin`` (SpatialKin); ``R_ref`` (3, 3), the desired orientation (the one at ``robot.q0``);
         ``q_c, q_w`` (n,) posture centres [rad] and weights [1/rad^2]; ``obs_rows`` (m, 19),
-        ``obs_rad`` (m,) [m], ``omask`` (m, c); ``crit`` (7,); ``path`` (9,); ``ref_model`` (3,);
+        ``obs_rad`` (m,) [m], ``omask`` (m, c); ``crit`` (10,); ``path`` (9,); ``ref_model`` (3,);
         ``cp`` (the paper's law, :func:`pack_law`); ``task_m`` (rows of the task, 6 or 3) and
         ``cols`` (n,) (the null-space basis' column split,
         :func:`avsc.robot.spatial_step.task_columns`); ``law`` (code of :data:`LAWS`); ``kappa0`` (8,);
@@ -150,6 +150,11 @@ def controller_side(sc, arm) -> dict:
     for j, ob in enumerate(sc.obstacles):
         for l in range(c):
             omask[j, l] = 1.0 if kin.cap_link[l] + 1 in ob.links else 0.0
+    crit = criterion_row(sc.criterion)
+    if LAWS[sc.controller.name] != LAW_AVS:
+        # the baselines model the unscaled h (their drift is that of h0): no gain of the h-axis, no feed
+        # bound, no safety weights (these act on the paper's law only)
+        crit[4] = crit[5] = crit[7] = 0.0
     return {
         "kin": kin,
         "R_ref": start_orientation(kin, q0),    # the constant desired orientation: the start one
@@ -158,7 +163,7 @@ def controller_side(sc, arm) -> dict:
         "obs_rows": np.array([pack_obstacle(ob) for ob in sc.obstacles]).reshape(mo, 19),
         "obs_rad": np.array([ob.radius for ob in sc.obstacles], float),
         "omask": omask,
-        "crit": criterion_row(sc.criterion),
+        "crit": crit,
         "path": pack_path(sc.reference),
         "ref_model": np.asarray(sc.reference.model, float),
         "cp": pack_law(sc.controller, n, mt),
