@@ -315,11 +315,16 @@ def test_the_planar_criterion_defaults_resolve_to_the_spatial_one():
     from avsc.scenario import ScenarioError
 
     cr = load_scenario("panda").criterion
-    assert (cr.h_scale, cr.barrier_power, cr.h_normalize, cr.h_feed_limit) == (1.0, 3.0, 0.0, 0.0)
-    for bad in ("criterion.h_normalize=0.1", "criterion.barrier_power=4", "criterion.h_scale='auto'",
-                "criterion.h_feed_limit=0.5"):
-        with pytest.raises(ScenarioError, match="spatial arms use the paper's criterion"):
+    # the cubic barrier and a constant h_scale; the gain of the h-axis and the feed bound as on planar arms
+    assert (cr.h_scale, cr.barrier_power, cr.h_feed_limit) == (1.0, 3.0, 0.5)
+    assert cr.h_normalize == pytest.approx(0.01)  # the spatial "auto" at the scene's 1 ms
+    cr = load_scenario("panda", ["criterion.h_normalize=0.1", "criterion.h_feed_limit=2"]).criterion
+    assert (cr.h_normalize, cr.h_feed_limit) == (0.1, 2.0)
+    for bad in ("criterion.barrier_power=4", "criterion.h_scale='auto'"):
+        with pytest.raises(ScenarioError, match="spatial arms use the paper's barrier"):
             load_scenario("panda", [bad])
+    with pytest.raises(ScenarioError, match="h_normalize_exact"):
+        load_scenario("panda", ["criterion.h_normalize_exact=true"])
 
 
 # --- computed torque, the torque guard ------------------------------------------------------------
@@ -394,14 +399,14 @@ def test_the_torque_guard_stops_before_the_torque_is_applied():
     """``simulation.max_torque`` below the run's torques: the guarded run is the free one up to the
     first period whose commanded torque exceeds it, logged, and the plant never receives it."""
     free = avsc.simulate(load_scenario("panda", ["simulation.duration=1.5"]))
-    lim = 1.0                                 # below the motors' limits: |tau| > lim iff commanded > lim
+    lim = 0.5                                 # below the motors' limits: |tau| > lim iff commanded > lim
     k = int(np.argmax(np.abs(free.tau).max(axis=1) > lim))
     assert k > 0 and np.abs(free.tau[k]).max() > lim
     res = avsc.simulate(load_scenario("panda", ["simulation.duration=1.5", f"simulation.max_torque={lim}"]))
     assert res.status == "diverged" and res.t_end == pytest.approx(k * 1e-3)
     joint = int(np.argmax(np.abs(free.tau[k]) > lim))
     assert f"the torque of joint {joint + 1} (commanded {abs(free.tau[k, joint]):.4g} N m) exceeds " \
-           f"simulation.max_torque = 1 N m; it was not applied" in res.message
+           f"simulation.max_torque = {lim:g} N m; it was not applied" in res.message
     assert "\n" not in res.message and "control_period" in res.message      # one line, with a hint
     np.testing.assert_array_equal(res.data, free.data[:k + 1])
     q_at_k = np.array([free[f"q{i + 1}"][k] for i in range(7)])

@@ -386,10 +386,14 @@ class Criterion(_Section):
 
     k_q: float = Field(default=1.0, ge=0.0, le=1e6)
     """Joint-energy weight [N m/rad]: Omega contains ``1/2 k_q |q|^2``."""
-    k_obstacle: float = Field(default=2.0, ge=0.0, le=1e6)
-    """Barrier height at contact (d = 0) [J]."""
-    d0: float = Field(default=0.1, gt=0.0, le=100.0)
-    """Range of the barrier [m]: it acts where the clearance is below d0."""
+    k_obstacle: float = Field(default=20.0, ge=0.0, le=1e6)
+    """Barrier height at contact (d = 0) [J].  The default 20 goes with ``d0 = 0.2`` (docs, "Avoidance
+    where it matters"); the ``paper`` scenes and spatial arms that leave it unset use 2."""
+    d0: float = Field(default=0.2, gt=0.0, le=100.0)
+    """Range of the barrier [m]: it acts where the clearance is below d0.  The default 0.2 lets the
+    barrier act before an obstacle reaches the links, with the state-dependent scale of h
+    (``h_normalize``) keeping the h-axis stable as it grows; the ``paper`` scenes and spatial arms that
+    leave it unset use 0.1."""
     h_scale: Union[float, Literal["auto"]] = "auto"
     """``c`` in ``X = [x; c h]`` (> 0, <= 1e6): the same as using ``c Omega`` as the criterion, so the
     zero set of h is unchanged; 1 is the paper's law (the ``paper`` scenes set it).  ``"auto"`` is resolved when the scenario is
@@ -408,7 +412,8 @@ class Criterion(_Section):
 
     barrier_power: float = Field(default=4.0, ge=3.0, le=12.0)
     """``p`` in the barrier ``B(d) = k_obstacle ((d0 - d)_+ / d0)^p``; 3 is the paper scenes' cubic.
-    ``h_normalize > 0`` needs ``p >= 4`` (the barrier's third derivative continuous, so ``Je`` is)."""
+    The exact form of ``h_normalize`` (``h_normalize_exact = true``) needs ``p >= 4`` (the barrier's
+    third derivative continuous, so ``Je`` is); the gain form, the default, takes ``p = 3`` too (spatial arms)."""
     h_normalize: Union[float, Literal["auto"]] = "auto"
     """``nu`` in the state-dependent scale ``c(q, xo) = 1 / (1 + nu S / k_q)`` of h, ``S`` a bound
     of the stiffness the constrained pairs within ``d0`` add to the Hessian of Omega
@@ -416,9 +421,9 @@ class Criterion(_Section):
     h-row can grow about ``1/nu`` times.  0 is the paper's law; >= 0, <= 1e6.  ``"auto"`` is
     ``0.1 sqrt(T / 0.1 ms)`` with ``T = simulation.control_period`` (0.1 at 10 kHz, 0.316 at 1 kHz:
     the sampled h-loop's gain grows with the square of the row times ``T``), resolved when the
-    scenario is validated.  A value > 0 needs ``barrier_power >= 4`` and ``k_q > 0``: on a scene that
-    keeps the paper's cubic barrier (``barrier_power = 3``, the ``paper`` scenes), set
-    ``barrier_power`` with it."""
+    scenario is validated.  A value > 0 needs ``k_q > 0``, and ``barrier_power >= 4`` with
+    ``h_normalize_exact``.  On a spatial arm (cubic barrier, gain form) ``"auto"`` is
+    ``0.01 sqrt(T / 1 ms)`` (:func:`avsc.scenario.spatial.spatial_auto_h_normalize`)."""
 
     @field_validator("h_normalize", mode="before")
     @classmethod
@@ -441,14 +446,28 @@ class Criterion(_Section):
     (:func:`avsc.control.hnorm.limit_feed_ws`; beyond the paper).  It keeps an obstacle faster
     than the links, or one whose velocity jumps, from jumping ``s``.  0 is the paper's law."""
 
+    safety_range: float = Field(default=0.0, ge=0.0, le=100.0)
+    """``d_s`` [m]: within this clearance of a constrained obstacle the law's task yields ("safety
+    first", :mod:`avsc.control.safety`; beyond the paper): the task rows of ``Je`` in ``u = Je^T u*``
+    are weighted down to ``safety_task`` at contact and the h rows up to ``safety_h``, with a smooth
+    step in the clearance.  The regulated state ``X, Xdot`` is unchanged.  0 is the paper's law (off).
+    Read by the laws whose torques are ``Je^T u*`` (avs, pd-sign, pd-sliding), on planar and spatial arms."""
+    safety_task: float = Field(default=1.0, gt=0.0, le=1.0)
+    """``sigma_min``: weight of the task rows of ``Je`` in the torques at contact (``safety_range > 0``);
+    > 0, <= 1 (1: the task does not yield)."""
+    safety_h: float = Field(default=1.0, ge=1.0, le=1e3)
+    """``beta_max``: weight of the h rows of ``Je`` in the torques at contact (``safety_range > 0``);
+    >= 1, <= 1e3 (1: the h-axis is not strengthened)."""
+
     @model_validator(mode="after")
     def _normalize_needs(self) -> "Criterion":
         if self.h_normalize == "auto" or self.h_normalize > 0.0:
             if not self.k_q > 0.0:
                 raise ValueError(f"h_normalize > 0 needs k_q > 0 (c = 1 / (1 + nu S / k_q)); got k_q = {self.k_q}")
-            if self.barrier_power < 4.0:
+            if self.barrier_power < 4.0 and self.h_normalize_exact:
                 raise ValueError(
-                    f"h_normalize > 0 needs barrier_power >= 4 (a continuous Je); got barrier_power = {self.barrier_power}"
+                    "h_normalize_exact needs barrier_power >= 4 (a continuous Je); "
+                    f"got barrier_power = {self.barrier_power}"
                 )
         return self
 
