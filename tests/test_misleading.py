@@ -40,7 +40,7 @@ def test_run_status_words():
 
     assert run_status("ok", True) == "collided" and run_status("ok", False) == "ok"
     assert run_status("diverged", True) == "diverged" and run_status("interrupted", True) == "interrupted"
-    assert set(FINISHED) == {"ok", "collided"}
+    assert set(FINISHED) == {"ok", "collided", "saturated"}
 
 
 def test_a_colliding_run_says_collided_and_exits_3(tmp_path, capsys):

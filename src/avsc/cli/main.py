@@ -77,6 +77,9 @@ EXIT_DIVERGED = 1
 EXIT_USAGE = 2
 EXIT_COLLIDED = 3
 """``avsc run`` / ``avsc soak``: the run finished, but a link entered an obstacle (``"collided"``)."""
+EXIT_SATURATED = 4
+"""``avsc run`` / ``avsc soak``: the run finished, but a motor was at its torque limit in more than
+1 % of the control periods after the settle time (``"saturated"``, :mod:`avsc.sim.saturation`)."""
 EXIT_INTERRUPTED = 130
 
 EXIT_COLLIDED = 3
@@ -230,7 +233,7 @@ def run_scenario_to_folder(
 
                 res = simulate(sc, progress=progress, on_chunk=on_chunk, keep=False)
         res = dataclasses.replace(res, data=kept.data(len(cols)), stride=kept.stride)
-        met = acc.metrics(res.status, res.message, res.t_end)
+        met = acc.metrics(res.status, res.message, res.t_end, res.final_state.get("saturation"))
         write_json(writer.path / "metrics.json", json_safe(met))
         if window is not None:
             windows = acc.windows()
@@ -322,6 +325,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             )
         if met["faults"]["active"]:
             print(f"faults: {_fault_line(met['faults'])}")
+        print(_saturation_line(met))
         print(f"wrote {out}/")
     return _exit_status(res, out)
 
@@ -337,7 +341,19 @@ def _exit_status(res, out: Path) -> int:
     if res.status == "collided":
         print(f"avsc: collided: {res.message}", file=sys.stderr)
         return EXIT_COLLIDED
+    if res.status == "saturated":
+        print(f"avsc: saturated: {res.message}", file=sys.stderr)
+        return EXIT_SATURATED
     return EXIT_OK
+
+
+def _saturation_line(met: dict) -> str:
+    """One line of the per-period saturation metrics (:mod:`avsc.sim.saturation`)."""
+    frac = met.get("saturated_fraction_after_settle", math.nan)
+    if not frac == frac:                       # NaN: nothing counted after the settle time
+        return f"torque limits: no control period after t = {met.get('settle_time_s', math.nan):g} s"
+    return (f"torque limits: a motor at its limit in {100 * frac:.2f} % of the periods after "
+            f"t = {met['settle_time_s']:g} s, largest torque step {met['max_torque_step_after_settle_Nm']:.3g} N m")
 
 
 def _fault_line(f: dict) -> str:
@@ -387,6 +403,7 @@ def cmd_soak(args: argparse.Namespace) -> int:
             f"{_fmt_mm(met['rms_error_second_half_m'])}  chattering {met['torque_variation_per_s']:.4g} N m/s  "
             f"largest kappa_hat {max(met['max_kappa_hat']):.4g}  ({res.wall_time:.1f} s wall)"
         )
+        print(_saturation_line(met))
         print(f"wrote {out}/ (windows.csv: one row per {args.window:g} s)")
     return _exit_status(res, out)
 
@@ -659,7 +676,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     -------
     int
         The exit status: 0 ok, 1 a run diverged, 2 bad input (one line on stderr, nothing
-        written), 3 a run collided (``avsc run``, ``avsc soak``), 130 interrupted.
+        written), 3 a run collided (``avsc run``, ``avsc soak``), 4 a run saturated (a motor at its
+        torque limit in more than 1 % of the periods after the settle time), 130 interrupted.
     """
     from ..results.result import OutputError
     from ..studies.executors import ClusterError

@@ -13,7 +13,8 @@ deployed controller run the same kernels:
   (:mod:`~avsc.control.spatial_osc`) or computed torque (:mod:`~avsc.control.spatial_ct`);
   the torque clipped to the torque limits (the commanded one, before the clip, kept too);
 * :func:`spatial_advance`: the reference model (RK4, eq. 8) and ``kappa_hat`` (forward
-  Euler, clamped at 0) over ``dt``, with the rates of the period held.
+  Euler, clamped at 0: :func:`avsc.control.adaptation.advance_kappa`, shared with the planar
+  arms) over ``dt``, with the rates of the period held.
 
 Nothing here knows the plant: the arguments are the arm's geometry
 (:class:`~avsc.robot.spatial.SpatialKin`), the criterion, the obstacles' radii and masks,
@@ -28,6 +29,7 @@ import numpy as np
 from numba import njit
 
 from ..robot.spatial_step import pose_kinematics_into
+from .adaptation import advance_kappa
 from .controllers.avs import avs_law
 from .spatial_criterion import criterion_into
 from .spatial_ct import DRIFT_STEP as CT_DRIFT_STEP
@@ -306,8 +308,7 @@ def spatial_advance(path, ref_model, t, dt, xm, kappa, dkappa, r0, rws):
         Scratch of :func:`~avsc.control.spatial_reference.pose_reference_step`.
     """
     pose_reference_step(path, ref_model, t, dt, xm, r0, rws)
-    for g in range(8):
-        kappa[g] = max(0.0, kappa[g] + dt * dkappa[g])
+    advance_kappa(kappa, dkappa, dt)
 
 
 def start_xm(kin, crit, q_c, q_w, obs_rad, omask, path, R_ref, start_desired, t, q, dq, opos, ovel, sw, cw, xm):

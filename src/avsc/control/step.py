@@ -10,7 +10,8 @@ deployed controller run the same machine code path:
 * :func:`law_ws`: the registered law (:func:`avsc.control.controllers.dispatch.control`):
   torques ``u`` (n,) and adaptive rates ``dkappa`` (8,);
 * :func:`advance_ws`: the reference model with RK4 and ``kappa_hat`` with
-  forward Euler (clamped at 0) over ``dt``.
+  forward Euler (clamped at 0) over ``dt`` (:func:`avsc.control.adaptation.advance_kappa`,
+  which the spatial arms' :func:`~avsc.control.spatial_step.spatial_advance` calls too).
 
 Nothing here knows the plant: ``ctrl`` is a :class:`~avsc.control.bundles.ControllerModel`
 (the law with its parameters and, for model-based laws, the *estimated* model; the
@@ -23,6 +24,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from .adaptation import advance_kappa
 from .bundles import ControlOut, ControlState, Obstacles
 from .controllers.dispatch import control
 from .criterion import ExtendedWork, extended_state_ws, extended_workspace
@@ -207,7 +209,4 @@ def advance_ws(path, ref_model, t, dt, xm, kappa, dkappa, r0, ref_ws):
         Scratch arrays.
     """
     reference_step_ws(path, ref_model, t, dt, xm, r0, ref_ws)
-    for g in range(8):
-        kappa[g] += dt * dkappa[g]
-        if kappa[g] < 0.0:
-            kappa[g] = 0.0
+    advance_kappa(kappa, dkappa, dt)

@@ -4,6 +4,7 @@
 key                                        meaning
 =========================================  ===============================================================
 ``status``, ``message``                    ``"ok"``, ``"collided"`` (finished, some clearance negative),
+                                           ``"saturated"`` (finished, a motor at its limit too often),
                                            ``"diverged"`` or ``"interrupted"``, and why
                                            (:data:`avsc.results.outcomes.STATUSES`)
 ``t_end``                                  simulated time reached [s]
@@ -28,6 +29,14 @@ key                                        meaning
 ``peak_torque``                            max ``|tau_i|`` [N m]
 ``final_kappa_hat``                        kappa_hat at the last logged sample (8 values)
 ``max_kappa_hat``                          the largest value of each kappa_hat over the run (8 values)
+``settle_time_s``                           when saturation starts to count: ``min(20 s, duration / 2)`` [s]
+``saturated_fraction_after_settle``        fraction of the control periods after ``settle_time_s`` with some motor
+                                           at its torque limit, counted per period in the loop
+                                           (:mod:`avsc.sim.saturation`); above 1 % a finished run is ``"saturated"``
+``max_torque_step_after_settle_Nm``        the largest change of a joint torque from one control period to the
+                                           next after ``settle_time_s`` [N m]: chattering between the limits shows
+                                           as twice the limit
+``periods_after_settle``                   the control periods counted after ``settle_time_s``
 ``all_finite``                             whether every logged value is finite
 ``faults``                                 what the faults of the run did (see :func:`fault_summary`)
 =========================================  ===============================================================
@@ -54,6 +63,7 @@ from typing import Optional
 import numpy as np
 
 from ..sim.faults import active_faults, count_dropped
+from ..sim.saturation import saturation_summary
 from .outcomes import collision_message, run_status
 from .result import Result
 
@@ -231,8 +241,13 @@ class MetricsAccumulator:
             prev_tv, prev_t = tv, t_last
         return out
 
-    def metrics(self, status: str = "ok", message: str = "", t_end: float = 0.0) -> dict:
-        """The metrics of the rows seen so far as a JSON-ready dict (module docstring)."""
+    def metrics(self, status: str = "ok", message: str = "", t_end: float = 0.0, saturation=None) -> dict:
+        """The metrics of the rows seen so far as a JSON-ready dict (module docstring).
+
+        ``saturation``: the loop's saturation accumulators at the end of the run
+        (``Result.final_state["saturation"]``, :mod:`avsc.sim.saturation`); None leaves their
+        metrics NaN (a run not counted per period).
+        """
         have = self.rows > 0
         last = self.last
         t_last = float(last[self._t]) if have else 0.0
@@ -265,6 +280,7 @@ class MetricsAccumulator:
             "peak_torque": self.peak,
             "final_kappa_hat": [float(last[c]) for c in self._kap] if have else [math.nan] * 8,
             "max_kappa_hat": [float(v) for v in self.kappa_max] if have else [math.nan] * 8,
+            **saturation_summary(saturation),
             "all_finite": self.all_finite,
             "faults": self._faults(t_end),
         }
@@ -323,7 +339,7 @@ def compute_metrics(res: Result) -> dict:
     """
     acc = MetricsAccumulator(res.scenario, res.columns)
     acc.update(res.data)
-    return acc.metrics(res.status, res.message, res.t_end)
+    return acc.metrics(res.status, res.message, res.t_end, res.final_state.get("saturation"))
 
 
 def window_metrics(res: Result, window: float) -> list[dict]:

@@ -9,7 +9,7 @@ shares :data:`OUTCOMES` without importing the study.
 OUTCOMES = ("avoided", "collided", "lost tracking", "diverged")
 """Every outcome, in the order of the envelope map's colour scale."""
 
-STATUSES = ("ok", "collided", "diverged", "interrupted", "error")
+STATUSES = ("ok", "collided", "saturated", "diverged", "interrupted", "error")
 """Every run status of ``metrics.json``:
 
 ``"ok"``
@@ -17,6 +17,10 @@ STATUSES = ("ok", "collided", "diverged", "interrupted", "error")
 ``"collided"``
     the simulation reached its duration, but some clearance was negative (a link entered an
     obstacle; ``first_collision_time_s`` and ``collided_links`` say when and which);
+``"saturated"``
+    the simulation reached its duration without a collision, but some motor was at its torque
+    limit in more than 1 % of the control periods after the settle time
+    (:mod:`avsc.sim.saturation`): the law chatters between the limits;
 ``"diverged"``
     the simulation stopped early on a non-finite or runaway state;
 ``"interrupted"``
@@ -25,7 +29,7 @@ STATUSES = ("ok", "collided", "diverged", "interrupted", "error")
     the run raised (a study's row; no run folder).
 """
 
-FINISHED = ("ok", "collided")
+FINISHED = ("ok", "collided", "saturated")
 """The statuses of a simulation that reached its duration (stable, whatever the clearance)."""
 
 

@@ -19,8 +19,9 @@ Per control period ``k`` (time ``t = k T``):
    (clamped at 0, which the continuous-time law preserves) advance by ``T``.
 
 The state carried between chunks is explicit: plant ``(q, dq)``, reference
-model ``xm``, adaptive gains ``kappa``, the held and pending torques and two
-accumulators (control energy and total variation of the torque).
+model ``xm``, adaptive gains ``kappa``, the held and pending torques and the
+accumulators (control energy, total variation of the torque, the previous torque and the
+per-period saturation counts of :mod:`avsc.sim.saturation`).
 
 Speed.  Each step kernel has an allocating form (``controller_sample``,
 ``log_sample``, ``advance_controller_state``; convenient from Python) and a
@@ -44,6 +45,7 @@ from numba import njit
 from ..control.criterion import extended_state_into
 from ..control.step import ControllerWork, advance_ws, controller_workspace, law_ws, sense_ws  # noqa: F401 (re-exported)
 from .faults import hash_normal, hash_uniform, sample_dropped  # noqa: F401 (hash_uniform re-exported)
+from .saturation import count_saturation
 from ..control.obstacles import obstacle_state
 from ..control.reference import desired_into, reference_input_into
 from ..robot.kinematics import link_points_into, segment_distance
@@ -164,6 +166,7 @@ def controller_sample_ws(k, ctrl, loopset, state, tau, opos, ovel, X, ws):
             tau[i] = -lim
         if i == failed and t >= faults[5]:
             tau[i] = 0.0
+    count_saturation(acc, 2 + n, t, tau, acc, 2, torque_limit, k == 0)
     e_k = 0.0
     tv_k = 0.0
     for i in range(n):

@@ -14,6 +14,7 @@ from ..control.bundles import Geometry, Law
 from .bundles import ControllerModel, LoopSettings, LoopState, PlantModel
 from .loop import STATUS_NONFINITE, STATUS_OK, STATUS_TORQUE, initial_extended_state, run_chunk
 from .models import Models, build_models, column_names, scenario_columns
+from .saturation import SAT_FIELDS, SATURATED_FRACTION, saturation_message, saturation_summary, settle_time
 from ..control.reference import desired
 from ..results.outcomes import collision_message, run_status
 from ..results.result import Result
@@ -71,10 +72,17 @@ def _initial_state(md: Models) -> dict[str, np.ndarray]:
         "kappa": md.kappa0.copy(),
         "u_hold": np.zeros(md.n),
         "u_pending": np.zeros(md.n),
-        "acc": np.zeros(2 + md.n),
+        "acc": _initial_acc(md.n, md.T * md.n_steps),
         "dkappa": np.zeros(8),
         "s": np.zeros(md.n),
     }
+
+
+def _initial_acc(n: int, duration: float) -> np.ndarray:
+    """The planar loop's accumulators: energy, variation, previous torque (n), saturation (:mod:`.saturation`)."""
+    acc = np.zeros(2 + n + SAT_FIELDS)
+    acc[2 + n] = settle_time(duration)
+    return acc
 
 
 def loop_tuples(md: Models, st: dict[str, np.ndarray]):
@@ -362,8 +370,8 @@ def simulate(
     if scenario.robot.spatial:  # a spatial arm: its own loop (MuJoCo plant, pose task)
         from .spatial_loop import simulate_spatial
 
-        return watch.result(simulate_spatial(scenario, progress=progress, on_chunk=watch, keep=keep,
-                                             chunk_rows=chunk_rows))
+        return _saturated(watch.result(simulate_spatial(scenario, progress=progress, on_chunk=watch, keep=keep,
+                                                        chunk_rows=chunk_rows)))
     md = build_models(scenario)
     st = _initial_state(md)
     cols = column_names(md.n, md.m)
@@ -376,7 +384,7 @@ def simulate(
             diverged=lambda code, bad, t: _divergence_message(code, bad, t, md, st),
         )
     data = np.concatenate(kept) if kept else np.zeros((0, len(cols)))
-    return watch.result(Result(
+    return _saturated(watch.result(Result(
         scenario=scenario,
         columns=cols,
         data=data,
@@ -384,8 +392,23 @@ def simulate(
         message=message,
         t_end=k * md.T,
         wall_time=wall,
-        final_state={key: v.copy() for key, v in st.items()},
-    ))
+        final_state={**{key: v.copy() for key, v in st.items()},
+                     "saturation": st["acc"][2 + md.n:2 + md.n + SAT_FIELDS].copy()},
+    )))
+
+
+def _saturated(res: Result) -> Result:
+    """``res`` with the status ``"saturated"`` if it finished ``"ok"`` with a motor at its limit too often.
+
+    More than :data:`~avsc.sim.saturation.SATURATED_FRACTION` of the control periods after the
+    settle time (:mod:`avsc.sim.saturation`); a collided, diverged or interrupted run keeps its status.
+    """
+    if res.status != "ok":
+        return res
+    summary = saturation_summary(res.final_state.get("saturation"))
+    if not summary["saturated_fraction_after_settle"] > SATURATED_FRACTION:
+        return res
+    return dataclasses.replace(res, status="saturated", message=saturation_message(summary))
 
 
 def _divergence_message(code: int, bad: int, t: float, md: Models, st: dict) -> str:

@@ -42,6 +42,7 @@ from ..control.spatial_obstacles import sphere_state
 from ..control.spatial_step import new_ctl_work, spatial_advance, spatial_control_step, start_xm
 from ..robot.spatial_step import new_work, pose_kinematics_into
 from .faults import hash_normal, sample_dropped
+from .saturation import SAT_FIELDS, count_saturation, settle_time
 from .spatial_models import LAWS, controller_side, estimated_model, pack_law  # noqa: F401 (re-exported)
 from .models import spatial_columns  # noqa: F401 (re-exported: the header lives with the planar one)
 
@@ -55,8 +56,8 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
     """Control periods ``k0 <= k < k1``; logged rows into ``log``.  Returns ``(status, k_end, n_log, bad)``.
 
     ``loopset`` packs the settings (:func:`pack_loopset`; law 0: the paper's, 1: OSC, 2: computed
-    torque); ``xm`` (2n,), ``kappa`` (8,), ``u_prev`` (n,), ``uh`` (2, n) and ``acc`` (2,)
-    ``[energy, torque variation]`` are the state carried between chunks.  ``est = (fwd_fn, em_addr,
+    torque); ``xm`` (2n,), ``kappa`` (8,), ``u_prev`` (n,), ``uh`` (2, n) and ``acc`` (6,)
+    ``[energy, torque variation, saturation (4)]`` are the state carried between chunks.  ``est = (fwd_fn, em_addr,
     ed_addr, e_qpos, e_qvel, e_M, e_bias, rowadr, rownnz, colind, gains, e_passive)`` is the
     baselines' own *estimated* model (a separate MuJoCo model and data, never the plant's):
     ``mj_forward`` of it at the measured state gives its mass matrix (CSR), bias forces and passive
@@ -122,8 +123,9 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
     uh : (2, n) float array, in/out
         The last computed torque (held over a dropped sample) and the one pending under a
         one-sample delay [N m].
-    acc : (2,) float array, in/out
-        Running ``[energy [N^2 m^2 s], torque variation [N m]]``.
+    acc : (6,) float array, in/out
+        Running ``[energy [N^2 m^2 s], torque variation [N m]]``, then the saturation
+        accumulators of :mod:`avsc.sim.saturation` (``acc[2]``: the settle time, set before the run).
     sw : SpatialWork
         Kinematics scratch (:func:`avsc.robot.spatial_step.new_work`).
     cw : CriterionWork
@@ -236,6 +238,7 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
             for j in range(n):
                 if not abs(ucmd[j]) <= max_torque:     # (also catches NaN)
                     return STATUS_TORQUE, k, n_log, j
+        count_saturation(acc, 2, t, tau, u_prev, 0, tau_lim, k == 0)
         for j in range(n):
             acc[0] += T * tau[j] * tau[j]
             acc[1] += abs(tau[j] - u_prev[j])
@@ -383,7 +386,8 @@ def simulate_spatial(sc, *, progress=None, on_chunk=None, keep: bool = True, chu
     start_xm(kin, crit, q_c, q_w, obs_rad, omask, path, R_ref, cs["start_desired"], 0.0, q0, dq0, opos, ovel,
              sw, cw, xm)
     kappa = cs["kappa0"].copy()
-    u_prev, uh, acc = np.zeros(n), np.zeros((2, n)), np.zeros(2)
+    u_prev, uh, acc = np.zeros(n), np.zeros((2, n)), np.zeros(2 + SAT_FIELDS)
+    acc[2] = settle_time(sc.simulation.duration)
     rws = np.zeros((10, 2 * n))
     sim = sc.simulation
     loopset = pack_loopset(sc)
@@ -408,7 +412,8 @@ def simulate_spatial(sc, *, progress=None, on_chunk=None, keep: bool = True, chu
     )
     data = np.concatenate(kept) if kept else np.zeros((0, len(cols)))
     final = {"q": d.qpos.copy(), "dq": d.qvel.copy(), "xm": xm, "kappa": kappa, "u_hold": u_prev,
-             "u_commanded": uh[0], "u_pending": uh[1], "acc": acc}
+             "u_commanded": uh[0], "u_pending": uh[1], "acc": acc,
+             "saturation": acc[2:2 + SAT_FIELDS].copy()}
     return Result(scenario=sc, columns=cols, data=data, status=status, message=message,
                   t_end=k * sim.control_period, wall_time=wall, final_state=final)
 

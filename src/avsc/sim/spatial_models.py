@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..control.controllers import adaptation_tail
 from ..control.controllers.avs import avs_param_size
 from ..control.native import mj_function_address
 from ..control.spatial_criterion import posture_from_limits
@@ -26,7 +27,8 @@ def pack_law(ct, n: int, m: int = 6) -> np.ndarray:
     from ``controller.K3_diagonal = [Kp_p, Kp_r, Kp_h, Kd_p, Kd_r, Kd_h]`` over the rows of
     ``X``: position (3), orientation (3, the pose task only), h (``n - m``); the orientation
     pair is unused by the position task (``m = 3``).  ``K1bar = K2bar = K4bar = 0``;
-    ``phi = boundary_layer``.
+    ``phi = boundary_layer``; the adaptation of ``controller.adaptation``
+    (:func:`~avsc.control.controllers.adaptation_tail`).
 
     Parameters
     ----------
@@ -48,7 +50,7 @@ def pack_law(ct, n: int, m: int = 6) -> np.ndarray:
     K3 = np.hstack([np.diag(np.asarray(g[:3])[groups]), np.diag(np.asarray(g[3:])[groups])])
     eight = [np.asarray(v, float) * np.ones(8) for v in (ct.alpha, ct.w, ct.beta)]
     cp = np.concatenate([np.diag(lam).ravel(), *eight, np.zeros(n), np.zeros(2 * n * n), K3.ravel(),
-                         np.zeros(n * n), np.array([ct.boundary_layer, 0.0, 1.0])])
+                         np.zeros(n * n), adaptation_tail(ct, use_k4=False)])
     assert cp.size == avs_param_size(n)
     return cp
 

@@ -32,6 +32,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..adaptation import ADAPT_FROZEN, ADAPT_MODES
 from .avs import N_GAINS, avs_param_size
 from .dispatch import CODE_AVS, CODE_COMPUTED_TORQUE, CODE_OSC, CODE_PD_SIGN, CODE_PD_SLIDING
 
@@ -74,6 +75,24 @@ def _lambda1(v, n: int) -> np.ndarray:
     return np.diag(diag)
 
 
+def adaptation_tail(c, adapt: bool = True, use_k4: bool = True) -> np.ndarray:
+    """The packed tail ``[phi, use_K4, mode, dead_zone, kappa_max, leak]`` of the law (13)-(16).
+
+    Parameters
+    ----------
+    c : Controller
+        The validated ``[controller]`` table (``boundary_layer``, ``adaptation``,
+        ``adaptation_dead_zone``, ``kappa_max``, ``adaptation_leak``).
+    adapt : bool
+        False freezes kappa_hat (mode 0, :mod:`avsc.control.adaptation`).
+    use_k4 : bool
+        Include the anticipation term K4.r (False: law 53).
+    """
+    mode = ADAPT_MODES[c.adaptation] if adapt else ADAPT_FROZEN
+    return np.array([c.boundary_layer, 1.0 if use_k4 else 0.0, float(mode), c.dead_zone_width, c.kappa_max,
+                     c.adaptation_leak])
+
+
 def pack_avs(c, n: int, *, use_k4: bool = True, adapt: bool = True) -> np.ndarray:
     """Pack the ``[controller]`` table for the law (13)-(16); see :mod:`avsc.control.controllers.avs`.
 
@@ -86,7 +105,7 @@ def pack_avs(c, n: int, *, use_k4: bool = True, adapt: bool = True) -> np.ndarra
     use_k4 : bool
         Include the anticipation term K4.r (False: law 53).
     adapt : bool
-        Adapt kappa_hat (False: frozen at kappa_hat(0)).
+        Adapt kappa_hat (False: frozen at kappa_hat(0)), as ``controller.adaptation`` says.
     """
     parts = [
         _lambda1(c.Lambda1, n).ravel(),
@@ -97,7 +116,7 @@ def pack_avs(c, n: int, *, use_k4: bool = True, adapt: bool = True) -> np.ndarra
         np.full(n * 2 * n, c.K2_bar),
         np.full(n * 2 * n, c.K3_bar),
         np.full(n * n, c.K4_bar),
-        np.array([c.boundary_layer, 1.0 if use_k4 else 0.0, 1.0 if adapt else 0.0]),
+        adaptation_tail(c, adapt, use_k4),
     ]
     cp = np.concatenate(parts)
     assert cp.size == avs_param_size(n)

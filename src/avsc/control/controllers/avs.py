@@ -34,15 +34,20 @@ nothing of the robot's dynamics.
 Packed parameters (``cp``, a flat float array; see :func:`avsc.control.controllers.pack_avs`)::
 
     [Lambda1 (n*n) | alpha (8) | w (8) | beta (8) | K1bar (n) | K2bar (n*2n) |
-     K3bar (n*2n) | K4bar (n*n) | phi | use_K4 | adapt]
+     K3bar (n*2n) | K4bar (n*n) | phi | use_K4 | adapt | dead_zone | kappa_max | leak]
 
 ``phi > 0`` replaces every ``sgn(.)`` by the boundary layer ``sat(./phi)``;
-``use_K4 = 0`` gives law (53); ``adapt = 0`` freezes ``kappa_hat``.
+``use_K4 = 0`` gives law (53); ``adapt`` is the adaptation mode of
+:mod:`avsc.control.adaptation` (0 freezes ``kappa_hat``, 1 is eq. 16 as printed, 2 its
+bounded form with the dead zone ``dead_zone`` on ``s``, the bound ``kappa_max`` and the
+leakage ``leak``).
 """
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
+
+from ..adaptation import adaptive_rates
 
 N_GAINS = 8
 GAIN_NAMES = ("k10", "k11", "k12", "k20", "k21", "k22", "k3", "k4")
@@ -56,7 +61,7 @@ def avs_param_size(n: int) -> int:
     n : int
         Number of joints.
     """
-    return n * n + 3 * N_GAINS + n + 2 * (2 * n * n) + n * n + 3
+    return n * n + 3 * N_GAINS + n + 2 * (2 * n * n) + n * n + 6
 
 
 @njit(cache=True)
@@ -128,7 +133,7 @@ def avs_law(cp, xs, xm, r, kappa, ustar, dkappa, s):
     o += n * n
     phi = cp[o]
     use_k4 = cp[o + 1] != 0.0
-    adapt = cp[o + 2] != 0.0
+    mode = int(cp[o + 2])
 
     # e = xm - xs (eq. 9) is recomputed where it is used, so the law allocates nothing
     ne1 = 0.0
@@ -143,15 +148,11 @@ def avs_law(cp, xs, xm, r, kappa, ustar, dkappa, s):
     nr1 = 0.0
     for i in range(n):
         nr1 += abs(r[i])
-    ns1 = 0.0
-    ns2sq = 0.0
     for i in range(n):
         acc = xm[n + i] - xs[n + i]
         for j in range(n):
             acc += L1[i * n + j] * (xm[j] - xs[j])
         s[i] = acc
-        ns1 += abs(acc)
-        ns2sq += acc * acc
 
     # scalar weights of each gain's (alpha s + sgn s) term in u*, eq. (13)-(15)
     c10 = kappa[0]
@@ -176,13 +177,9 @@ def avs_law(cp, xs, xm, r, kappa, ustar, dkappa, s):
                 acc += K4b[i * n + j] * r[j]
         ustar[i] = acc
 
-    # eq. (16)
+    # eq. (16), or its bounded form (controller.adaptation)
     reg = (1.0, ne2, ne2sq, nx1, ne2 * nx1, ne2sq * nx1, ne1, nr1)
-    for g in range(8):
-        if adapt and (g != 7 or use_k4):
-            dkappa[g] = w[g] * (ns1 - beta[g] * kappa[g] * ns2sq) * reg[g]
-        else:
-            dkappa[g] = 0.0
+    adaptive_rates(mode, cp[o + 3], cp[o + 4], cp[o + 5], w, beta, use_k4, reg, s, kappa, dkappa)
 
 
 @njit(cache=True)

@@ -1,0 +1,116 @@
+"""The adaptation of kappa_hat (avsc.control.adaptation): eq. (16) as printed, and its bounded form."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from avsc.control.adaptation import ADAPT_BOUNDED, ADAPT_EQ16, ADAPT_FROZEN, adaptive_rates, advance_kappa, dead_zone
+from avsc.scenario import ScenarioError, load_scenario
+
+
+def _eq16_by_hand(w, beta, reg, s, kappa, use_k4=True):
+    """Eq. (16) written out: k_g' = w_g (|s|_1 - beta_g k_g |s|_2^2) rho_g."""
+    ns1 = sum(abs(float(v)) for v in s)          # summed in order, as the loop does
+    ns2sq = sum(float(v) * float(v) for v in s)
+    out = np.array([w[g] * (ns1 - beta[g] * kappa[g] * ns2sq) * reg[g] for g in range(8)])
+    if not use_k4:
+        out[7] = 0.0
+    return out
+
+
+def _rates(mode, s, kappa, *, d=0.0, kmax=1e9, leak=0.0, w=None, beta=None, reg=None, use_k4=True):
+    w = np.full(8, 2.0) if w is None else w
+    beta = np.full(8, 0.5) if beta is None else beta
+    reg = (1.0, 0.3, 0.09, 2.0, 0.6, 0.18, 1.5, 0.7) if reg is None else reg
+    dk = np.full(8, np.nan)
+    adaptive_rates(mode, d, kmax, leak, w, beta, use_k4, reg, np.asarray(s, float), np.asarray(kappa, float), dk)
+    return dk
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_eq16_mode_is_the_printed_formula_bit_for_bit(seed):
+    rng = np.random.default_rng(seed)
+    w, beta = rng.uniform(0.1, 10, 8), rng.uniform(0.1, 10, 8)
+    reg = tuple(rng.uniform(0, 3, 8))
+    s, kappa = rng.uniform(-1, 1, 7), rng.uniform(0, 5, 8)
+    for use_k4 in (True, False):
+        got = _rates(ADAPT_EQ16, s, kappa, d=0.3, kmax=0.1, leak=5.0, w=w, beta=beta, reg=reg, use_k4=use_k4)
+        # the bounded settings are ignored by eq16: exactly the printed update
+        np.testing.assert_array_equal(got, _eq16_by_hand(w, beta, reg, s, kappa, use_k4))
+
+
+def test_bounded_without_dead_zone_below_the_bound_is_eq16():
+    rng = np.random.default_rng(7)
+    s, kappa = rng.uniform(-1, 1, 3), rng.uniform(0, 1, 8)
+    np.testing.assert_array_equal(_rates(ADAPT_BOUNDED, s, kappa, d=0.0, kmax=2.0), _rates(ADAPT_EQ16, s, kappa))
+
+
+def test_frozen_mode_has_no_rates():
+    np.testing.assert_array_equal(_rates(ADAPT_FROZEN, [0.5, -1.0], np.ones(8)), np.zeros(8))
+
+
+def test_dead_zone_stops_growth_inside_the_layer():
+    kappa = np.full(8, 0.5)
+    inside = [0.049, -0.02, 0.0, 0.05]           # every |s_i| <= d = 0.05
+    np.testing.assert_array_equal(_rates(ADAPT_BOUNDED, inside, kappa, d=0.05), np.zeros(8))
+    assert np.all(_rates(ADAPT_EQ16, inside, kappa) > 0.0)  # eq. 16 grows there
+    # outside, the rates are eq. 16's of the distance outside the layer
+    s = np.array([0.25, -0.15, 0.01])
+    np.testing.assert_allclose(_rates(ADAPT_BOUNDED, s, kappa, d=0.05),
+                               _rates(ADAPT_EQ16, [0.2, -0.1, 0.0], kappa), rtol=1e-14)
+    assert dead_zone(0.3, 0.1) == pytest.approx(0.2) and dead_zone(-0.3, 0.1) == pytest.approx(-0.2)
+    assert dead_zone(0.05, 0.1) == 0.0 and dead_zone(-0.7, 0.0) == -0.7
+
+
+def test_leak_pulls_the_gains_down_inside_the_layer():
+    kappa = np.linspace(0.0, 1.4, 8)
+    np.testing.assert_allclose(_rates(ADAPT_BOUNDED, [0.01, 0.0], kappa, d=0.05, leak=0.1), -0.1 * kappa)
+
+
+def test_kappa_stays_in_its_bound_under_a_persistent_error():
+    """A large |s| that never shrinks: eq. 16 grows without end, the bounded gains stop at kappa_max."""
+    T, kmax = 1e-3, 0.8
+    s = np.array([0.6, -0.4, 0.5])
+    kb, ke = np.zeros(8), np.zeros(8)
+    dk = np.zeros(8)
+    top = 0.0
+    for _ in range(20000):                        # 20 s at 1 kHz
+        dk[:] = _rates(ADAPT_BOUNDED, s, kb, d=0.05, kmax=kmax, beta=np.full(8, 1e-3))
+        top = max(top, float(dk.max()))
+        advance_kappa(kb, dk, T)
+        advance_kappa(ke, _rates(ADAPT_EQ16, s, ke, beta=np.full(8, 1e-3)), T)
+    assert ke.max() > 5 * kmax                    # the printed law runs away
+    assert kb.max() <= kmax + T * top             # at most one period's step past the bound
+    np.testing.assert_array_equal(_rates(ADAPT_BOUNDED, s, kb, d=0.05, kmax=kmax, beta=np.full(8, 1e-3))[kb >= kmax], 0.0)
+
+
+def test_advance_kappa_is_euler_clamped_at_zero():
+    k = np.array([1.0, 0.5, 0.0, 2.0, 0.0, 0.0, 0.1, 0.0])
+    advance_kappa(k, np.array([1.0, -1000.0, 2.0, 0.0, 0.0, 0.0, -0.05, 0.0]), 0.01)
+    np.testing.assert_array_equal(k, [1.01, 0.0, 0.02, 2.0, 0.0, 0.0, 0.1 - 0.0005, 0.0])
+
+
+def test_scenes_and_keys():
+    for name in ("paper", "paper-payload", "paper-1khz", "paper-payload-1khz"):
+        assert load_scenario(name).controller.adaptation == "eq16", name
+    for name in ("panda", "iiwa14", "panda-payload", "four-link"):
+        c = load_scenario(name).controller
+        assert c.adaptation == "bounded" and c.adaptation_dead_zone == c.boundary_layer, name
+    sc = load_scenario("panda", ["controller.adaptation_dead_zone=0.02"])
+    assert sc.controller.adaptation_dead_zone == 0.02 and sc.controller.boundary_layer == 0.05
+    text = sc.to_toml()
+    assert 'adaptation = "bounded"' in text and "adaptation_dead_zone = 0.02" in text and "kappa_max = 2.0" in text
+
+
+@pytest.mark.parametrize("setting, words", [
+    ('controller.adaptation="eq15"', "controller.adaptation"),
+    ("controller.kappa_max=0", "controller.kappa_max"),
+    ("controller.adaptation_dead_zone=-1", "controller.adaptation_dead_zone"),
+    ("controller.adaptation_leak=-0.1", "controller.adaptation_leak"),
+    ("controller.kappa_hat0=3", "kappa_max"),
+])
+def test_bad_adaptation_settings_fail_in_one_line(setting, words):
+    with pytest.raises(ScenarioError) as exc:
+        load_scenario("panda", [setting])
+    msg = str(exc.value)
+    assert words in msg and "\n" not in msg
