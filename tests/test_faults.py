@@ -174,7 +174,8 @@ def test_dropped_samples_hold_the_last_torque_in_the_log():
 def test_metrics_report_saturation_and_failure():
     res = simulate(load_scenario("paper", ["simulation.duration=2", "robot.torque_limits=[30, 20, 10]",
                                            "faults.failed_joint=3", "faults.failure_time=1.5"]))
-    assert res.status == "ok"
+    at_limit = np.any(np.abs(res.tau[res.t >= 1.0]) >= [30.0, 20.0, 10.0], axis=1).mean()  # second half
+    assert res.status == ("saturated" if at_limit > 0.01 else "ok")
     met = compute_metrics(res)
     f = met["faults"]
     lim = np.array([30.0, 20.0, 10.0])
@@ -294,7 +295,9 @@ def test_spatial_faults_do_what_they_say(sets, active):
     res = simulate(sc)
     cols = [f"{p}{i + 1}" for p in ("q", "dq", "tau") for i in range(7)]
     ref = _spatial_reference(sc)
-    assert res.status == "ok" and np.abs(res.block(*cols) - ref).max() <= 1e-12
+    at_limit = np.any(np.abs(res.tau[res.t >= 0.15]) >= 0.2, axis=1).mean() if "robot.torque_limits=0.2" in sets else 0
+    assert res.status == ("saturated" if at_limit > 0.01 else "ok")  # the second half at the limit: "saturated"
+    assert np.abs(res.block(*cols) - ref).max() <= 1e-12
     clean = simulate(load_scenario("panda", ["simulation.duration=0.3"]))
     assert not np.array_equal(res.tau, clean.tau)                       # the fault did something
     assert compute_metrics(res)["faults"]["active"] == active
@@ -318,8 +321,10 @@ def test_spatial_faults_do_what_they_say(sets, active):
 def test_spatial_dropped_samples_hold_the_torque_and_freeze_kappa():
     pytest.importorskip("mujoco")
     p, seed, n = 0.3, 5, 7
+    # eq. (16) as printed: kappa_hat moves at every period it is not frozen (the bounded form's dead
+    # zone would also stop it inside the boundary layer)
     res = simulate(load_scenario("panda", ["simulation.duration=0.3", f"faults.drop_probability={p}",
-                                           f"faults.seed={seed}"]))
+                                           f"faults.seed={seed}", 'controller.adaptation="eq16"']))
     N = len(res.t)
     dropped = np.array([hash_uniform(seed, k, 4 * n + 7) < p for k in range(N)])
     tau, kap = res.tau, res.kappa_hat

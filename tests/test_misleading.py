@@ -62,7 +62,8 @@ def test_a_colliding_run_says_collided_and_exits_3(tmp_path, capsys):
 def test_a_clear_run_stays_ok_and_exits_0(tmp_path):
     out = tmp_path / "fo"
     assert main(["run", "fast-obstacle", "--out", str(out), "-q", "--no-figures", "--no-report",
-                 "--set", "simulation.duration=0.2"]) == 0
+                 "--set", "simulation.duration=0.2", "--set", "robot.torque_limits=[]"]) == 0  # no torque limit:
+    # with the scene's 50 N m the 0.2 s transient keeps a motor at its limit (the run is "saturated")
     assert _clearances(out).min() > 0.0
     assert json.loads((out / "metrics.json").read_text())["status"] == "ok"
 

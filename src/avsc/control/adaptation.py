@@ -23,23 +23,31 @@ Its leakage ``beta_g k_g |s|_2^2`` vanishes with ``s`` faster than the growth te
 residual ``s`` that never reaches zero (sampling, chattering, an unmodelled payload) keeps
 ``kappa_hat`` growing, without bound, until the motors saturate.
 
-``"bounded"`` (the default of every arm but the pinned paper scenes), two standard remedies
+``"bounded"`` (the default of every arm but the pinned paper scenes), three standard remedies
 of robust adaptive control combined:
 
 * a **dead zone matched to the boundary layer** (Slotine & Coetsee 1986; Slotine & Li,
   *Applied Nonlinear Control*, 1991, Sec. 8.3): the rates use the distance of ``s`` outside
   the layer, ``s_D,i = s_i - d sat(s_i / d)`` with ``d = controller.adaptation_dead_zone``
-  (by default ``controller.boundary_layer``).  Inside the layer the law is a linear
+  times ``controller.boundary_layer`` (by default 1: the layer itself).  Inside the layer the law is a linear
   feedback that is not meant to drive ``s`` to zero, so adaptation has nothing to learn
-  there: it stops, and ``kappa_hat`` settles as soon as the tracking is inside the layer;
+  there: it stops;
 * a **projection onto** ``[0, kappa_max]`` (Ioannou & Sun, *Robust Adaptive Control*, 1996,
-  Sec. 8.5.3; Pomet & Praly 1992): a rate that would push ``k_g`` above ``kappa_max`` is
-  set to zero, so that no residual error can drive the gains to the motors' limits.
+  Sec. 8.5; Pomet & Praly 1992): a rate that would push ``k_g`` above ``kappa_max`` is set
+  to zero, so that no residual error (an unmodelled payload the law cannot cancel) drives
+  the gains to where the sampled loop chatters between the motors' limits;
+* a **sigma-modification** leak (Ioannou & Kokotovic 1983; Ioannou & Sun 1996, Sec. 8.5):
+  ``- sigma k_g`` in every rate (``controller.adaptation_leak``, 1/s), so that a residual
+  ``s`` that leaves the dead zone now and then (a slow drift of the null-space row) gives
+  gains that settle at an equilibrium instead of creeping up to the bound.
 
-With ``d = 0`` and ``kappa_hat`` below ``kappa_max`` the bounded rates are eq. (16)'s,
-bit for bit.  The projection acts on the rate, as the continuous-time operator does: after
-the Euler step a gain can exceed ``kappa_max`` by at most one period's step ``T k_g'``, and
-then no longer grows.
+The default values (dead zone = boundary layer, ``kappa_max = 2``, ``sigma = 0.03 /s``) were
+chosen from 600 s runs on several arms and payloads (the soak page of the documentation).
+
+With ``d = 0``, ``sigma = 0`` and ``kappa_hat`` below ``kappa_max`` the bounded rates are
+eq. (16)'s, bit for bit.  The projection acts on the rate, as the continuous-time operator
+does: after the Euler step a gain can exceed ``kappa_max`` by at most one period's step
+``T k_g'``, and then no longer grows.
 """
 from __future__ import annotations
 

@@ -467,15 +467,16 @@ class Controller(_Section):
     adaptation: Literal["eq16", "bounded"] = "bounded"
     """How kappa_hat adapts (laws avs, avs-53): ``"eq16"``, the paper's eq. (16) as printed (the
     ``paper`` scenes); ``"bounded"``, eq. (16) with a dead zone on ``s`` matched to the boundary
-    layer and a projection onto ``[0, kappa_max]``, so that the gains settle on long runs
-    (:mod:`avsc.control.adaptation`)."""
-    adaptation_dead_zone: Optional[float] = Field(default=None, ge=0.0, le=1e3)
-    """Bounded adaptation: half-width d of the dead zone on each component of s (the units of s):
-    no adaptation while ``|s_i| <= d``.  Not given: ``boundary_layer``.  Unused by ``"eq16"``."""
+    layer, a projection onto ``[0, kappa_max]`` and a sigma-modification leak, so that the gains
+    settle on long runs (:mod:`avsc.control.adaptation`)."""
+    adaptation_dead_zone: float = Field(default=1.0, ge=0.0, le=100.0)
+    """Bounded adaptation: half-width of the dead zone on each component of s, as a multiple of
+    ``boundary_layer`` (1: the layer itself; 0: none): no adaptation while ``|s_i| <= d``,
+    ``d = adaptation_dead_zone * boundary_layer``.  Unused by ``"eq16"``."""
     kappa_max: float = Field(default=2.0, gt=0.0, le=1e9)
     """Bounded adaptation: the upper bound of every kappa_hat (>= every ``kappa_hat0``).  Unused by
     ``"eq16"``."""
-    adaptation_leak: float = Field(default=0.0, ge=0.0, le=1e3)
+    adaptation_leak: float = Field(default=0.03, ge=0.0, le=1e3)
     """Bounded adaptation: sigma-modification leakage sigma [1/s], ``- sigma kappa_hat`` in every rate
     (0: none).  Unused by ``"eq16"``."""
     # --- the paper's fixed-gain comparison laws (51), (52); Section 4 gains
@@ -525,8 +526,6 @@ class Controller(_Section):
 
     @model_validator(mode="after")
     def _adaptation(self) -> "Controller":
-        if self.adaptation_dead_zone is None:      # resolved, so that scenario.toml holds the number
-            object.__setattr__(self, "adaptation_dead_zone", float(self.boundary_layer))
         if self.adaptation == "bounded":
             k0 = self.kappa_hat0 if isinstance(self.kappa_hat0, list) else [self.kappa_hat0]
             if max(k0) > self.kappa_max:
@@ -536,8 +535,8 @@ class Controller(_Section):
 
     @property
     def dead_zone_width(self) -> float:
-        """The dead zone's half-width d (``adaptation_dead_zone``, resolved from ``boundary_layer``)."""
-        return float(self.boundary_layer if self.adaptation_dead_zone is None else self.adaptation_dead_zone)
+        """The dead zone's half-width ``d = adaptation_dead_zone * boundary_layer`` (units of s)."""
+        return float(self.adaptation_dead_zone * self.boundary_layer)
 
     @field_validator("Lambda1")
     @classmethod

@@ -528,6 +528,10 @@ def plot_soak(res: Result, windows: list[dict], axes=None) -> list:
     tv = np.array([w["torque_variation_per_s"] for w in windows])
     arts += ax_c.plot(mid, tv, "o-", ms=3, lw=1.0, color="C3")
     ax_c.set_ylabel(r"$\sum|\Delta\tau|$ per s [N m/s]")
+    sat = res.final_state.get("saturation") if res.final_state else None
+    if sat is not None and sat[1] > 0:          # counted per control period in the loop (sim.saturation)
+        ax_c.set_title(f"a motor at its torque limit in {100 * sat[2] / sat[1]:.2f} % of the periods after "
+                       f"t = {sat[0]:g} s; largest torque step {sat[3]:.3g} N m", fontsize=9)
     ax_c.set_xlabel("t [s]")
     return arts
 
