@@ -115,3 +115,22 @@ def test_bad_adaptation_settings_fail_in_one_line(setting, words):
         load_scenario("panda", [setting])
     msg = str(exc.value)
     assert words in msg and "\n" not in msg
+
+
+def test_closed_loop_gains_stop_at_their_bound_and_eq16_does_not():
+    """panda for 3 s: with a small kappa_max the gains stop at it (one period's step at most); eq. 16 passes it."""
+    pytest.importorskip("mujoco")
+    from avsc.sim.simulate import simulate
+
+    kmax = 0.1
+    bounded = simulate(load_scenario("panda", ["simulation.duration=3", f"controller.kappa_max={kmax}",
+                                               "controller.adaptation_leak=0"]))
+    printed = simulate(load_scenario("panda", ["simulation.duration=3", 'controller.adaptation="eq16"']))
+    assert bounded.status == printed.status == "ok"
+    kb, ke = bounded.kappa_hat, printed.kappa_hat
+    assert ke.max() > 2 * kmax
+    steps = np.diff(kb, axis=0).max()
+    assert kmax <= kb.max() <= kmax + steps + 1e-15
+    # once a gain is at its bound it stays there (no leak): settled, not creeping
+    at = kb[:, 0] >= kmax
+    assert at.any() and np.all(kb[np.argmax(at):, 0] >= kmax) and np.ptp(kb[np.argmax(at):, 0]) <= steps

@@ -187,8 +187,9 @@ def test_torque_limit_and_actuator_failure():
             ],
         )
     )
-    assert res.status == "ok"
     lim = np.array([8.0, 6.0, 2.0])
+    at_limit = np.any(np.abs(res.tau[res.t >= 0.1 - 1e-12]) >= lim, axis=1).mean()   # logged every period
+    assert res.status == ("saturated" if at_limit > 0.01 else "ok")                 # (avsc.sim.saturation)
     assert np.all(np.abs(res.tau) <= lim)
     # at t = 0 the law asks for [9.72, 6.48, 3.24] N m (test_first_torque_by_hand): all saturate
     np.testing.assert_array_equal(res.tau[0], lim)

@@ -71,7 +71,7 @@ def test_four_links_three_obstacles_friction_payload_limits_match_numpy_oracle()
     sc = validate(d)
     cols, ref = oracle.simulate(sc)
     res = simulate(sc)
-    assert res.status == "ok"
+    assert res.status in ("ok", "saturated")    # finished; its 40 N m limits may hold a motor at its limit
     _close(cols, res.data, ref)
     clear = np.stack([res.clearance(j) for j in range(3)])
     assert clear.min() < sc.criterion.d0  # barrier terms are exercised

@@ -214,7 +214,8 @@ def test_an_arm_from_a_urdf_no_one_here_wrote(tmp_path, monkeypatch):
     print("urdf panda 2 s:", m["rms_model_error_second_half_m"], m["min_clearance_m"])
     # it follows the eight (a frozen arm moves 0 in y), though worse than the built-in panda: the URDF
     # has no armature or damping, and its light wrist is what the built-in models' armature is for
-    assert res.status == "ok" and np.ptp(res["y"]) > 0.03 and m["rms_model_error_second_half_m"] < 0.05
+    # (without armature its motors may sit at their limits: "saturated", which finishes like "ok")
+    assert res.status in ("ok", "saturated") and np.ptp(res["y"]) > 0.03 and m["rms_model_error_second_half_m"] < 0.05
 
 
 def test_payload_is_in_the_plant_only():
