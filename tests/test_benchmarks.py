@@ -38,6 +38,17 @@ def test_benchmark_script_runs(tmp_path, script, extra):
         assert len(res["rows"]) == 4 and all(r["status"] in ("ok", "collided") for r in res["rows"])
 
 
+@pytest.mark.slow
+def test_the_spatial_soak_benchmark_prints_its_bars(tmp_path):
+    out = tmp_path / "soak.json"
+    r = subprocess.run([sys.executable, str(BENCH / "soak_spatial.py"), "--scale", "0.1", "--only", "iiwa14 simulation",
+                        "--json", str(out)], check=True, capture_output=True, text=True, timeout=600)
+    (case,) = json.loads(out.read_text())
+    assert case["case"] == "iiwa14 simulation.control_period=0.002" and case["duration_s"] == 30.0
+    assert set(case["bars"]) == {"finished", "rms", "saturation", "kappa_growth"}
+    assert case["bars"]["finished"]["met"] and "finished" in r.stdout and "required" in r.stdout
+
+
 def test_the_shared_helpers_record_the_machine_and_summarise_times(tmp_path):
     sys.path.insert(0, str(BENCH))
     try:
