@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from avsc.cli import main
-from avsc.sim.saturation import count_saturation, saturation_summary, settle_time
+from avsc.results.metrics import saturation_summary
+from avsc.sim.saturation import count_saturation, settle_time
 
 
 def _rows(folder):

@@ -63,7 +63,6 @@ from typing import Optional
 import numpy as np
 
 from ..sim.faults import active_faults, count_dropped
-from ..sim.saturation import saturation_summary
 from .outcomes import collision_message, run_status
 from .result import Result
 
@@ -320,6 +319,33 @@ class MetricsAccumulator:
             if failed and self.count_fail
             else None,
         }
+
+
+def saturation_summary(sat: np.ndarray | None) -> dict:
+    """The saturation metrics from the accumulators ``acc[o : o + 4]`` at the end of a run.
+
+    Parameters
+    ----------
+    sat : (4,) float array or None
+        The final accumulators (``Result.final_state["saturation"]``, :mod:`avsc.sim.saturation`); None: not counted.
+
+    Returns
+    -------
+    dict
+        ``settle_time_s``, ``periods_after_settle``, ``saturated_fraction_after_settle``
+        (fraction of those periods with some motor at its limit) and
+        ``max_torque_step_after_settle_Nm``; NaN where nothing was counted.
+    """
+    if sat is None or len(sat) < 4:
+        return {"settle_time_s": float("nan"), "periods_after_settle": 0,
+                "saturated_fraction_after_settle": float("nan"), "max_torque_step_after_settle_Nm": float("nan")}
+    periods = int(sat[1])
+    return {
+        "settle_time_s": float(sat[0]),
+        "periods_after_settle": periods,
+        "saturated_fraction_after_settle": float(sat[2]) / periods if periods else float("nan"),
+        "max_torque_step_after_settle_Nm": float(sat[3]) if periods else float("nan"),
+    }
 
 
 def _distance(rows: np.ndarray, a: list[int], b: list[int]) -> np.ndarray:

@@ -64,3 +64,22 @@ def collision_message(first_time_s: float, links) -> str:
     """
     which = ", ".join(map(str, links))
     return f"a link entered an obstacle: first at t = {first_time_s:g} s, link(s) {which}"
+
+
+SATURATED_FRACTION = 0.01
+"""A finished run with a motor at its limit in more than this fraction of the control periods after
+the settle time is ``"saturated"`` (:mod:`avsc.sim.saturation`)."""
+
+
+def saturation_message(summary: dict) -> str:
+    """The one-line ``message`` of a ``"saturated"`` run.
+
+    Parameters
+    ----------
+    summary : dict
+        :func:`avsc.results.metrics.saturation_summary` of the run.
+    """
+    return (f"a motor was at its torque limit in {100 * summary['saturated_fraction_after_settle']:.1f} % of the "
+            f"control periods after t = {summary['settle_time_s']:g} s (more than "
+            f"{100 * SATURATED_FRACTION:g} %), largest torque step {summary['max_torque_step_after_settle_Nm']:.3g} N m "
+            "per period: the law chatters between the limits")

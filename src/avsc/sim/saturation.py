@@ -11,23 +11,20 @@ carry :data:`SAT_FIELDS` accumulators in their ``acc`` array, from offset ``o``
                 over the periods with t >= t_s [N m]
 
 Counted on the torque applied (after the controller's clip, a delay and the actuators'
-limits), at every period, not at the logged samples.  :func:`saturation_summary` turns them
+limits), at every period, not at the logged samples.  :func:`~avsc.results.metrics.saturation_summary` turns them
 into the metrics ``saturated_fraction_after_settle`` and ``max_torque_step_after_settle_Nm``
-(:mod:`avsc.results.metrics`), and a finished run that spends more than
-:data:`SATURATED_FRACTION` of its periods after ``t_s`` with a motor at its limit ends
-``"saturated"`` (:data:`avsc.results.outcomes.STATUSES`).
+(:func:`avsc.results.metrics.saturation_summary`), and a finished run that spends more than
+:data:`avsc.results.outcomes.SATURATED_FRACTION` of its periods after ``t_s`` with a motor at its
+limit ends ``"saturated"`` (:data:`avsc.results.outcomes.STATUSES`).
 """
 from __future__ import annotations
 
-import numpy as np
 from numba import njit
 
 SAT_FIELDS = 4
 """Accumulators of :func:`count_saturation` in the loops' ``acc``."""
 SETTLE_TIME_MAX = 20.0
 """The settle time is ``min(SETTLE_TIME_MAX, duration / 2)`` [s]: 20 s on long runs, the second half on short ones."""
-SATURATED_FRACTION = 0.01
-"""A finished run with a motor at its limit in more than this fraction of the periods after t_s is ``"saturated"``."""
 
 
 def settle_time(duration: float) -> float:
@@ -93,43 +90,3 @@ def count_saturation(acc, o, t, tau, prev, p0, limit, first):
         acc[o + 2] += 1.0
     acc[o + 3] = max(acc[o + 3], step)
 
-
-def saturation_summary(sat: np.ndarray | None) -> dict:
-    """The saturation metrics from the accumulators ``acc[o : o + 4]`` at the end of a run.
-
-    Parameters
-    ----------
-    sat : (4,) float array or None
-        The final accumulators (``Result.final_state["saturation"]``); None: not counted.
-
-    Returns
-    -------
-    dict
-        ``settle_time_s``, ``periods_after_settle``, ``saturated_fraction_after_settle``
-        (fraction of those periods with some motor at its limit) and
-        ``max_torque_step_after_settle_Nm``; NaN where nothing was counted.
-    """
-    if sat is None or len(sat) < SAT_FIELDS:
-        return {"settle_time_s": float("nan"), "periods_after_settle": 0,
-                "saturated_fraction_after_settle": float("nan"), "max_torque_step_after_settle_Nm": float("nan")}
-    periods = int(sat[1])
-    return {
-        "settle_time_s": float(sat[0]),
-        "periods_after_settle": periods,
-        "saturated_fraction_after_settle": float(sat[2]) / periods if periods else float("nan"),
-        "max_torque_step_after_settle_Nm": float(sat[3]) if periods else float("nan"),
-    }
-
-
-def saturation_message(summary: dict) -> str:
-    """The one-line ``message`` of a ``"saturated"`` run.
-
-    Parameters
-    ----------
-    summary : dict
-        :func:`saturation_summary` of the run.
-    """
-    return (f"a motor was at its torque limit in {100 * summary['saturated_fraction_after_settle']:.1f} % of the "
-            f"control periods after t = {summary['settle_time_s']:g} s (more than "
-            f"{100 * SATURATED_FRACTION:g} %), largest torque step {summary['max_torque_step_after_settle_Nm']:.3g} N m "
-            "per period: the law chatters between the limits")

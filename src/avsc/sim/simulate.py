@@ -14,9 +14,10 @@ from ..control.bundles import Geometry, Law
 from .bundles import ControllerModel, LoopSettings, LoopState, PlantModel
 from .loop import STATUS_NONFINITE, STATUS_OK, STATUS_TORQUE, initial_extended_state, run_chunk
 from .models import Models, build_models, column_names, scenario_columns
-from .saturation import SAT_FIELDS, SATURATED_FRACTION, saturation_message, saturation_summary, settle_time
+from .saturation import SAT_FIELDS, settle_time
 from ..control.reference import desired
-from ..results.outcomes import collision_message, run_status
+from ..results.metrics import saturation_summary
+from ..results.outcomes import SATURATED_FRACTION, collision_message, run_status, saturation_message
 from ..results.result import Result
 from ..scenario import Scenario
 
@@ -400,7 +401,7 @@ def simulate(
 def _saturated(res: Result) -> Result:
     """``res`` with the status ``"saturated"`` if it finished ``"ok"`` with a motor at its limit too often.
 
-    More than :data:`~avsc.sim.saturation.SATURATED_FRACTION` of the control periods after the
+    More than :data:`~avsc.results.outcomes.SATURATED_FRACTION` of the control periods after the
     settle time (:mod:`avsc.sim.saturation`); a collided, diverged or interrupted run keeps its status.
     """
     if res.status != "ok":
