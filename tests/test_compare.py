@@ -48,7 +48,7 @@ def test_every_law_gets_the_same_plant_rate_and_initial_state():
         for key in ("plant_g", "T", "substeps", "n_steps", "log_every"):
             assert getattr(md, key) == getattr(mds[0], key), key
         np.testing.assert_array_equal(row[i_q], first[0][i_q])
-    assert len({md.ctrl_code for md in mds}) == 5  # five compiled kernels
+    assert len({md.ctrl_code for md in mds}) == len({info.code for info in CONTROLLERS.values()})  # one kernel each
 
 
 def test_payload_and_friction_are_in_the_plant_only():

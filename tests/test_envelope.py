@@ -46,3 +46,59 @@ def test_envelope_bad_input_is_one_line(capsys, tmp_path):
     assert main(["envelope", "paper-intrude", "--speeds", "0", "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err
     assert "speeds" in err and "Traceback" not in err and not (tmp_path / "x").exists()
+
+
+def test_spatial_cells_bounce_a_sphere_through_a_point_of_the_arm():
+    from avsc.robot.load import load_arm
+    from avsc.robot.spatial_step import new_work, pose_kinematics_into, start_orientation
+    from avsc.studies.envelope_spatial import approach_point
+
+    sc = load_scenario("panda")
+    arm = load_arm("panda")
+    q0 = np.asarray(sc.robot.q0, float)
+    sw = new_work(arm.kin)
+    pose_kinematics_into(arm.kin, q0, np.zeros_like(q0), start_orientation(arm.kin, q0), sw)
+    moving = [l for l in range(arm.kin.cap_link.shape[0]) if arm.kin.cap_link[l] >= 0]
+    for o in (0.2, 0.5, 0.9):
+        p, d = approach_point(sc, o)
+        assert np.linalg.norm(d) == pytest.approx(1.0)
+        # the point is on one capsule's axis, and d is normal to that axis
+        on = []
+        for l in moving:
+            a, b = sw.cap_A[l], sw.cap_B[l]
+            u = b - a
+            t = np.clip((p - a) @ u / (u @ u), 0.0, 1.0)
+            if np.linalg.norm(a + t * u - p) < 1e-9:
+                on.append(abs(d @ u) / np.linalg.norm(u))
+        assert on and min(on) < 1e-9
+    spec = EnvelopeSpec(speeds=(0.5,), offsets=(0.5,))
+    cell = load_scenario("panda", cell_overrides(spec, sc, 0.5, 0.5))
+    ob = cell.obstacles[0]
+    p, d = approach_point(sc, 0.5)
+    # deepest point depth beyond the arm's axis along -d, peak speed amplitude pi f
+    np.testing.assert_allclose(ob.position, p - spec.depth * d, atol=1e-12)
+    assert ob.amplitude * np.pi * ob.frequency == pytest.approx(0.5)
+    assert ob.links == list(range(1, 8))
+    with pytest.raises(ValueError, match="fractions"):
+        approach_point(sc, 1.5)
+
+
+@pytest.mark.slow
+def test_envelope_runs_the_baseline_beside_the_law(tmp_path, capsys):
+    out = tmp_path / "env"
+    rc = main(["envelope", "paper-intrude-1khz", "--speeds", "0.5", "--offsets", "0.3,0.8", "--duration", "4",
+               "--out", str(out), "--workers", "1"])
+    assert rc == 0
+    rows = list(csv.DictReader(open(out / "envelope.csv", encoding="utf-8")))
+    printed = capsys.readouterr().out
+    for who, key in (("avs", "outcome"), ("qp-damper", "baseline_outcome")):
+        counts = {oc: sum(r[key] == oc for r in rows) for oc in ("avoided", "collided", "lost tracking", "diverged")}
+        assert f"{who}: " + ", ".join(f"{k} {v}" for k, v in counts.items()) + " of 2 cells" in printed
+    assert "baseline `qp-damper`" in (out / "envelope.md").read_text()
+    assert (out / "envelope_map.png").is_file()
+
+
+def test_an_unknown_baseline_is_one_line(capsys, tmp_path):
+    assert main(["envelope", "paper-intrude", "--baseline", "nope", "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert "--baseline" in err and "Traceback" not in err and not (tmp_path / "x").exists()

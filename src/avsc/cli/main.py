@@ -230,7 +230,7 @@ def run_scenario_to_folder(
 
                 res = simulate(sc, progress=progress, on_chunk=on_chunk, keep=False)
         res = dataclasses.replace(res, data=kept.data(len(cols)), stride=kept.stride)
-        met = acc.metrics(res.status, res.message, res.t_end)
+        met = acc.metrics(res.status, res.message, res.t_end, contact=res.final_state.get("contact"))
         write_json(writer.path / "metrics.json", json_safe(met))
         if window is not None:
             windows = acc.windows()
@@ -316,9 +316,12 @@ def cmd_run(args: argparse.Namespace) -> int:
             f"  collision {'yes' if met['collision'] else 'no'}  ({res.wall_time:.2f} s wall)"
         )
         if met["collision"]:
+            touch = met.get("first_contact_time_s")  # seen at every control period (sim.contact)
             print(
                 f"collision: first at t = {met['first_collision_time_s']:g} s, "
                 f"{met['collision_time_s']:g} s in all, link(s) {', '.join(map(str, met['collided_links']))}"
+                + ("" if touch is None else f"; first contact {met['first_contact_depth_m'] * 1e3:.3g} mm deep "
+                   f"(link {met['first_contact_link']}), deepest {met['max_penetration_m'] * 1e3:.3g} mm")
             )
         if met["faults"]["active"]:
             print(f"faults: {_fault_line(met['faults'])}")

@@ -29,6 +29,8 @@ from .native import address_to_voidptr
 from .borrow import borrowed
 from .spatial_criterion import CriterionWork, new_criterion_work
 from .spatial_osc import OscWork
+from .qp_damper import DamperWork
+from .qp_solver import QpWork
 from .spatial_step import SpatialCtlWork, new_ctl_work, spatial_advance, spatial_control_step
 from .spatial_reference import pose_input_into
 
@@ -48,8 +50,9 @@ HEAD = [("kin." + f, "i" if f == "cap_link" else "f") for f in SpatialKin._field
 I_SW = len(HEAD)
 I_CW = I_SW + len(SpatialWork._fields)
 I_CS = I_CW + len(CriterionWork._fields)
-I_OSC = I_CS + len(SpatialCtlWork._fields) - 1
-I_END = I_OSC + len(OscWork._fields)
+I_OSC = I_CS + len(SpatialCtlWork._fields) - 2
+I_QP = I_OSC + len(OscWork._fields)
+I_END = I_QP + len(DamperWork._fields) - 1 + len(QpWork._fields)
 
 
 def spatial_layout(model: dict, n: int, m: int) -> list[tuple[str, tuple, str]]:
@@ -74,7 +77,7 @@ def spatial_layout(model: dict, n: int, m: int) -> list[tuple[str, tuple, str]]:
         a = getattr(kin, name[4:]) if name.startswith("kin.") else model[name]
         out.append((name, tuple(np.shape(a)), kind))
     c = kin.cap_link.shape[0]
-    for prefix, ws in (("sw.", new_work(kin)), ("cw.", new_criterion_work(n, m, c)), ("cs.", new_ctl_work(n, m))):
+    for prefix, ws in (("sw.", new_work(kin)), ("cw.", new_criterion_work(n, m, c)), ("cs.", new_ctl_work(n, m, c))):
         out += _leaves(prefix, ws)
     return out
 
@@ -210,6 +213,13 @@ def _carve(fb, ib):
         _f1(fb, ib, i + 5), _f1(fb, ib, i + 6), _f1(fb, ib, i + 7), _f1(fb, ib, i + 8), _f2(fb, ib, i + 9),
         _f1(fb, ib, i + 10), _f2(fb, ib, i + 11), _f1(fb, ib, i + 12),
     )
+    i = I_QP
+    qp = DamperWork(
+        _f2(fb, ib, i), _f1(fb, ib, i + 1), _f2(fb, ib, i + 2), _f1(fb, ib, i + 3), _f1(fb, ib, i + 4),
+        _f1(fb, ib, i + 5), _f1(fb, ib, i + 6),
+        QpWork(_f2(fb, ib, i + 7), _f2(fb, ib, i + 8), _f2(fb, ib, i + 9), _f2(fb, ib, i + 10), _f1(fb, ib, i + 11),
+               _f1(fb, ib, i + 12), _f1(fb, ib, i + 13), _f1(fb, ib, i + 14), _f1(fb, ib, i + 15), _i1(ib, i + 16)),
+    )
     i = I_CS
     cs = SpatialCtlWork(
         _f1(fb, ib, i), _f2(fb, ib, i + 1), _f1(fb, ib, i + 2), _f1(fb, ib, i + 3), _f1(fb, ib, i + 4),
@@ -217,7 +227,7 @@ def _carve(fb, ib):
         _f2(fb, ib, i + 10), _f1(fb, ib, i + 11), _f1(fb, ib, i + 12), _f1(fb, ib, i + 13), _f1(fb, ib, i + 14),
         _f1(fb, ib, i + 15), _f2(fb, ib, i + 16), _f2(fb, ib, i + 17), _f2(fb, ib, i + 18), _f2(fb, ib, i + 19),
         _f2(fb, ib, i + 20), _f2(fb, ib, i + 21), _f1(fb, ib, i + 22), _f1(fb, ib, i + 23), _f1(fb, ib, i + 24),
-        _f1(fb, ib, i + 25), osc,
+        _f1(fb, ib, i + 25), osc, qp,
     )
     return kin, model, law, state, est, sw, cw, cs
 

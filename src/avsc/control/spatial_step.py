@@ -33,16 +33,18 @@ from .spatial_criterion import criterion_into
 from .spatial_ct import DRIFT_STEP as CT_DRIFT_STEP
 from .spatial_ct import extended_drift_into, spatial_ct_law_ws
 from .spatial_osc import OscWork, new_osc_work, osc_pose_law_ws
+from .qp_damper import DamperWork, new_damper_work
+from .spatial_qp import spatial_qp_law_ws
 from .spatial_reference import desired_pose_into, pose_input_into, pose_reference_step
 from .native import call_void_pp
 
-LAW_AVS, LAW_OSC, LAW_CT = 0, 1, 2
+LAW_AVS, LAW_OSC, LAW_CT, LAW_QP = 0, 1, 2, 3
 """Codes of the laws registered for spatial arms (``controller.name`` ``"avs"``, ``"osc"``,
-``"computed-torque"``)."""
-LAW_CODES = {"avs": LAW_AVS, "osc": LAW_OSC, "computed-torque": LAW_CT}
+``"computed-torque"``, ``"qp-damper"``)."""
+LAW_CODES = {"avs": LAW_AVS, "osc": LAW_OSC, "computed-torque": LAW_CT, "qp-damper": LAW_QP}
 """The spatial laws by ``controller.name``: a new one adds its code here and its branch in
 :func:`spatial_control_step`."""
-USES_ESTIMATE = frozenset({LAW_OSC, LAW_CT})
+USES_ESTIMATE = frozenset({LAW_OSC, LAW_CT, LAW_QP})
 """The codes of the laws that read the estimated model ``est`` (model-based baselines)."""
 
 
@@ -88,6 +90,8 @@ class SpatialCtlWork(NamedTuple):
         Computed torque's scratch.
     osc : OscWork
         OSC's scratch (:func:`avsc.control.spatial_osc.new_osc_work`).
+    qp : DamperWork
+        The QP baseline's scratch (:func:`avsc.control.qp_damper.new_damper_work`).
     """
 
     xs: np.ndarray
@@ -117,9 +121,10 @@ class SpatialCtlWork(NamedTuple):
     ct_ddq: np.ndarray
     ct_w: np.ndarray
     osc: OscWork
+    qp: DamperWork
 
 
-def new_ctl_work(n: int, m: int = 0) -> SpatialCtlWork:
+def new_ctl_work(n: int, m: int = 0, c: int = 0) -> SpatialCtlWork:
     """A zero-filled :class:`SpatialCtlWork` for ``n`` joints and ``m`` spheres.
 
     Parameters
@@ -128,6 +133,8 @@ def new_ctl_work(n: int, m: int = 0) -> SpatialCtlWork:
         Number of joints.
     m : int, default 0
         Number of obstacles (spheres).
+    c : int, default 0
+        Number of capsules (the QP baseline's damper rows are ``m c`` at most).
 
     Returns
     -------
@@ -137,7 +144,8 @@ def new_ctl_work(n: int, m: int = 0) -> SpatialCtlWork:
     e = np.zeros
     return SpatialCtlWork(e(2 * n), e((n, n)), e(n), e(n), e(n), e(n), e(n), e(n), e(n), e(8), e((n, n)), e(6),
                           e(n), e(n), e(n), e(n), e((m, 3)), e((n, n)), e((n, n)), e((n, n)), e((n, n)),
-                          e((n, n)), e(n), e(n), e(n), e(n), new_osc_work(n))
+                          e((n, n)), e(n), e(n), e(n), e(n), new_osc_work(n),
+                          new_damper_work(n, m * c))
 
 
 @njit(cache=True, _nrt=False)   # allocates nothing: no reference counts (robot.spatial_step)
@@ -239,7 +247,7 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
             ucmd[j] = acc_j
         for g in range(8):
             finite = finite and np.isfinite(dkappa[g])
-    elif law == LAW_OSC or law == LAW_CT:      # the baselines, on their estimated model
+    elif law == LAW_OSC or law == LAW_CT or law == LAW_QP:      # the baselines, on their estimated model
         Mest, Jdq = cs.Mest, cs.Jdq
         for i in range(n):
             est[3][i], est[4][i] = q[i], dq[i]
@@ -258,6 +266,11 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
                 Jdq[a] = v
             osc_pose_law_ws(est[10], ref_model, sw.J[:6], Jdq, Mest, est[6], cw.grad, xs, xm, r, dq, ucmd,
                             cs.osc)
+        elif law == LAW_QP:
+            for i in range(n):
+                cs.ctb[i] = est[6][i] - est[11][i]     # bias minus the estimated passive (damping) torque
+            spatial_qp_law_ws(est[10], ref_model, kin, sw, cw, mt, Mest, cs.ctb, xs, xm, r, q, dq, opos, ovel,
+                              obs_rad, omask, ucmd, cs.qp)
         else:
             extended_drift_into(kin, R_ref, q, dq, opos, ovel, obs_rad, omask, crit, q_c, q_w, CT_DRIFT_STEP,
                                 sw, cw, cs.qs, cs.os_, cs.drift)

@@ -22,6 +22,12 @@ key                                        meaning
 ``first_collision_time_s``                 first logged time with a negative clearance [s] (null: none)
 ``collision_time_s``                       logged samples in collision times the log period [s]
 ``collided_links``                         links (1-based) that had a negative clearance
+``first_contact_time_s``                   first control period with a negative clearance of the true state,
+                                           seen at every period, not only at the logged rows [s] (null: none)
+``first_contact_depth_m``                  deepest penetration of that first contact [m] (null: none)
+``first_contact_link``                     its link (1-based; null: none)
+``max_penetration_m``                      deepest penetration of the run, at every period [m] (0: none)
+``contact_periods_s``                      control periods in contact times the period [s]
 ``control_energy``                         ``int tau^T tau dt`` [N^2 m^2 s], summed at the control rate
 ``torque_variation_per_s``                 total variation of tau at the control rate, per second [N m/s]:
                                            the chattering measure
@@ -36,7 +42,11 @@ The errors are against the desired path ``x_d``, except ``rms_model_error_second
 which is against the reference model ``x_m`` that the laws actually track: with
 ``reference.start = "robot"`` the difference between the two is the reference model's own
 transient from the robot's initial position.
-Clearances are taken at the logged samples (1 kHz by default).  The energy and
+Clearances are taken at the logged samples (every ``simulation.log_every`` periods); the ``*contact*`` keys and
+``max_penetration_m`` at every control period (:mod:`avsc.sim.contact`), and ``collision``,
+``min_clearance_m``, ``first_collision_time_s`` and ``collided_links`` take them in, so a contact
+shorter than the log interval is not missed (a run read back from its folder has only the
+logged rows: its ``metrics.json`` keeps what the run saw).  The energy and
 torque variation are accumulated at every control period inside the loop and
 read from the last logged sample.
 
@@ -231,19 +241,41 @@ class MetricsAccumulator:
             prev_tv, prev_t = tv, t_last
         return out
 
-    def metrics(self, status: str = "ok", message: str = "", t_end: float = 0.0) -> dict:
-        """The metrics of the rows seen so far as a JSON-ready dict (module docstring)."""
+    def metrics(self, status: str = "ok", message: str = "", t_end: float = 0.0, contact=None) -> dict:
+        """The metrics of the rows seen so far as a JSON-ready dict (module docstring).
+
+        Parameters
+        ----------
+        status, message : str
+            How the run ended.
+        t_end : float
+            Simulated time reached [s].
+        contact : array_like, optional
+            The loop's contact record at every control period (:mod:`avsc.sim.contact`;
+            ``Result.final_state["contact"]``); None: only the logged rows are known.
+        """
+        from ..sim.contact import contact_summary
+
         have = self.rows > 0
         last = self.last
         t_last = float(last[self._t]) if have else 0.0
         tv = float(last[self._tv]) if have else 0.0
         min_clear = float(np.min(self.min_clear)) if self.m and have else math.inf
-        per_link = self.min_clear if self.m and have else np.full(self.n, math.inf)
+        per_link = self.min_clear.copy() if self.m and have else np.full(self.n, math.inf)
+        collided_links = self.collided.copy()
+        first = self.first_collision
+        touch = contact_summary(contact, self.sc.simulation.control_period)
+        if touch.get("first_contact_time_s") is not None:  # seen between the logged rows too
+            min_clear = min(min_clear, -touch["max_penetration_m"])
+            li = touch["first_contact_link"] - 1
+            per_link[li] = min(per_link[li], -touch["first_contact_depth_m"])
+            collided_links[li] = True
+            first = touch["first_contact_time_s"] if first is None else min(first, touch["first_contact_time_s"])
         collided = bool(min_clear < 0.0)
         if run_status(status, collided) != status:  # finished, but a link entered an obstacle
-            links = [i + 1 for i in range(self.n) if self.collided[i]]
+            links = [i + 1 for i in range(self.n) if collided_links[i]]
             status, message = "collided", message or collision_message(
-                self.first_collision if self.first_collision is not None else math.nan, links)
+                first if first is not None else math.nan, links, touch.get("first_contact_depth_m"))
         out = {
             "status": status,
             "message": message,
@@ -257,9 +289,10 @@ class MetricsAccumulator:
             "min_clearance_m": min_clear,
             "min_clearance_per_link_m": [float(v) for v in per_link],
             "collision": collided,
-            "first_collision_time_s": self.first_collision,
+            "first_collision_time_s": first,
             "collision_time_s": self.collision_rows * self.log_period,
-            "collided_links": [i + 1 for i in range(self.n) if self.collided[i]],
+            "collided_links": [i + 1 for i in range(self.n) if collided_links[i]],
+            **touch,
             "control_energy": float(last[self._energy]) if have else 0.0,
             "torque_variation_per_s": tv / t_last if t_last > 0 else 0.0,
             "peak_torque": self.peak,
@@ -323,7 +356,7 @@ def compute_metrics(res: Result) -> dict:
     """
     acc = MetricsAccumulator(res.scenario, res.columns)
     acc.update(res.data)
-    return acc.metrics(res.status, res.message, res.t_end)
+    return acc.metrics(res.status, res.message, res.t_end, contact=res.final_state.get("contact"))
 
 
 def window_metrics(res: Result, window: float) -> list[dict]:

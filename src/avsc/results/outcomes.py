@@ -48,15 +48,18 @@ def run_status(status: str, collision: bool) -> str:
     return "collided" if status == "ok" and collision else status
 
 
-def collision_message(first_time_s: float, links) -> str:
+def collision_message(first_time_s: float, links, depth_m=None) -> str:
     """The one-line ``message`` of a collided run.
 
     Parameters
     ----------
     first_time_s : float
-        First logged time with a negative clearance [s].
+        First time with a negative clearance [s].
     links : sequence of int
         The links (1-based) that had a negative clearance.
+    depth_m : float, optional
+        How deep the first contact went [m] (None: not known).
     """
     which = ", ".join(map(str, links))
-    return f"a link entered an obstacle: first at t = {first_time_s:g} s, link(s) {which}"
+    deep = "" if depth_m is None else f", {depth_m * 1e3:.3g} mm deep"
+    return f"a link entered an obstacle: first at t = {first_time_s:g} s{deep}, link(s) {which}"

@@ -496,6 +496,33 @@ class Controller(_Section):
     """Damped least squares: smallest singular value below which damping starts (units of the Jacobian)."""
     dls_damping: float = Field(default=0.1, gt=0.0, le=1e3)
     """Damped least squares: damping lambda_max at a singularity (units of the Jacobian)."""
+    # --- the reactive QP baseline "qp-damper" (velocity dampers, its own estimated model)
+    qp_Kp: float = Field(default=400.0, ge=0.0, le=1e8)
+    """QP baseline: task stiffness of the desired acceleration [1/s^2]."""
+    qp_Kv: float = Field(default=40.0, ge=0.0, le=1e6)
+    """QP baseline: task damping of the desired acceleration [1/s]."""
+    qp_xi: float = Field(default=0.5, gt=0.0, le=100.0)
+    """QP baseline: velocity-damper gain xi, the approach speed allowed at d = qp_d_influence [m/s]."""
+    qp_d_influence: float = Field(default=0.15, gt=0.0, le=10.0)
+    """QP baseline: clearance d_i below which a link's damper is active [m]; > qp_d_safe."""
+    qp_d_safe: float = Field(default=0.005, ge=0.0, le=10.0)
+    """QP baseline: clearance d_s the dampers keep [m]."""
+    qp_max_rate: float = Field(default=3.0, gt=0.0, le=1e3)
+    """QP baseline: joint-rate bound |q'| [rad/s]."""
+    qp_max_accel: float = Field(default=50.0, gt=0.0, le=1e6)
+    """QP baseline: joint-acceleration bound |q''| [rad/s^2]."""
+    qp_horizon: float = Field(default=0.01, gt=0.0, le=1.0)
+    """QP baseline: look-ahead h over which the dampers and rate bounds hold q' + h q'' [s]."""
+    qp_weight: float = Field(default=1e-3, gt=0.0, le=1e3)
+    """QP baseline: weight w of the joint-space term 1/2 w |q'' + D q'|^2 beside the task's (keeps the QP strictly convex)."""
+    qp_null_damping: float = Field(default=10.0, ge=0.0, le=1e6)
+    """QP baseline: damping D of the self-motion in that term [1/s]."""
+    qp_posture: float = Field(default=25.0, ge=0.0, le=1e6)
+    """QP baseline: stiffness K of the posture held in that term, q'' = -K (q - qp_posture_target) - D q' [1/s^2]."""
+    qp_posture_target: list[float] = Field(default_factory=list, max_length=20)
+    """QP baseline: the posture [rad] held by the redundancy; empty: the working posture of the
+    paper's criterion (planar arms, the one its law settles in without obstacles) or robot.q0
+    (spatial arms)."""
 
     @field_validator("alpha", "w", "beta", "kappa_hat0")
     @classmethod
@@ -644,6 +671,8 @@ class Scenario(_Section):
             raise ValueError(
                 f"controller.name: must be one of {', '.join(sorted(CONTROLLERS))}; got {_short(self.controller.name)}"
             )
+        if self.controller.name == "qp-damper":
+            self._check_qp()
         if self.robot.spatial:
             return self
         _check_reach(self.robot, self.reference)
@@ -654,6 +683,18 @@ class Scenario(_Section):
             nu = auto_h_normalize(self.simulation.control_period)
             object.__setattr__(self, "criterion", self.criterion.model_copy(update={"h_normalize": nu}))
         return self
+
+    def _check_qp(self) -> None:
+        """The QP baseline's keys that depend on each other or on the arm."""
+        ct, n = self.controller, self.robot.n
+        if not ct.qp_d_safe < ct.qp_d_influence:
+            raise ValueError(f"controller.qp_d_safe: must be below controller.qp_d_influence = "
+                             f"{ct.qp_d_influence:g} m; got {ct.qp_d_safe:g}")
+        target = ct.qp_posture_target
+        if target and len(target) != n:
+            raise ValueError(f"controller.qp_posture_target: needs {n} joint angles [rad] (or none); got {len(target)}")
+        if not all(math.isfinite(v) and abs(v) <= 100.0 for v in target):
+            raise ValueError("controller.qp_posture_target: angles must be finite, within +-100 rad")
 
     def _resolve_auto_h_scale(self) -> None:
         """Replace ``criterion.h_scale = "auto"`` by its number (kinematics and criterion only)."""

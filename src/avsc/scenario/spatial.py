@@ -15,7 +15,7 @@ from .geometry import _check_spatial_obstacles_clear
 DEFAULT_K3_DIAGONAL = [1500.0, 60.0, 5.0, 80.0, 4.0, 0.5]
 """Hand-chosen stiffness and damping for a 17 kg arm at 1 kHz: position, orientation, h."""
 
-SPATIAL_LAWS = ("avs", "computed-torque", "osc")
+SPATIAL_LAWS = ("avs", "computed-torque", "osc", "qp-damper")
 """The laws the spatial loop runs (:data:`avsc.sim.spatial_loop.LAWS`)."""
 POSE_ONLY_LAWS = ("osc",)
 """The spatial laws written for the pose task only (``robot.task = "pose"``)."""

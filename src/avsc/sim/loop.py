@@ -19,8 +19,10 @@ Per control period ``k`` (time ``t = k T``):
    (clamped at 0, which the continuous-time law preserves) advance by ``T``.
 
 The state carried between chunks is explicit: plant ``(q, dq)``, reference
-model ``xm``, adaptive gains ``kappa``, the held and pending torques and two
-accumulators (control energy and total variation of the torque).
+model ``xm``, adaptive gains ``kappa``, the held and pending torques and the
+accumulators ``acc``: control energy, total variation of the torque, the last torques and the
+contact record of :mod:`avsc.sim.contact` (every period's true clearance, not only the logged
+ones).
 
 Speed.  Each step kernel has an allocating form (``controller_sample``,
 ``log_sample``, ``advance_controller_state``; convenient from Python) and a
@@ -49,6 +51,7 @@ from ..control.reference import desired_into, reference_input_into
 from ..robot.kinematics import link_points_into, segment_distance
 from ..robot.plant import Rk4Work, rk4_step_ws, rk4_workspace
 from ..control.borrow import borrowed
+from .contact import record_contact
 
 STATUS_OK = 0
 STATUS_NONFINITE = 1
@@ -283,6 +286,42 @@ def log_sample_ws(row, k, ctrl, loopset, state, tau, opos, X, ws):
     row[c + 1] = acc[1]
 
 
+@njit(cache=True, inline="always")
+def contact_ws(k, ctrl, loopset, state, opos, P):
+    """Record the true state's contact at period ``k`` (:mod:`avsc.sim.contact`) in ``state.acc[2 + n:]``.
+
+    Parameters
+    ----------
+    k : int
+        Index of the control period (time ``k T``).
+    ctrl : ControllerModel
+        Its link lengths and obstacle radii are read.
+    loopset : LoopSettings
+        Its period ``T``.
+    state : LoopState
+        The true ``q``; the record is in ``acc`` after the energy, variation and last torques.
+    opos : (m, 2) float array
+        Obstacle centres at ``kT`` [m].
+    P : (n + 1, 2) float array
+        Scratch: the true link points [m].
+    """
+    q = state.q
+    n = q.shape[0]
+    m = opos.shape[0]
+    if m == 0:
+        return
+    link_points_into(ctrl.geometry.L, q, P)
+    dmin = np.inf
+    jmin = 0
+    lmin = 0
+    for j in range(m):
+        for li in range(n):
+            d = segment_distance(P, li, opos[j], ctrl.obs_rad[j])
+            if d < dmin:
+                dmin, jmin, lmin = d, j, li
+    record_contact(state.acc, 2 + n, k * loopset.T, dmin, lmin, jmin)
+
+
 @njit(cache=True)
 def advance_controller_state(k, ctrl, loopset, state):
     """Step 5: the reference model (RK4) and kappa_hat (forward Euler, clamped at 0) over one period.
@@ -499,6 +538,7 @@ def run_chunk_ws(k0, k1, ctrl, plant, loopset, state, log, ws):
     n_logged = 0
     for k in range(k0, k1):
         controller_sample_ws(k, ctrl, loopset, state, tau, opos, ovel, X, cws)
+        contact_ws(k, ctrl, loopset, state, opos, cws.Plog)
         if k % log_every == 0:
             log_sample_ws(log[n_logged], k, ctrl, loopset, state, tau, opos, X, cws)
             n_logged += 1

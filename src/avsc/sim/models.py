@@ -15,6 +15,7 @@ import numpy as np
 from ..control.controllers import CONTROLLERS, initial_kappa
 from ..control.obstacles import KINDS as OBSTACLE_KINDS
 from ..control.reference import PATHS
+from ..control.qp_damper import pack_qp, posture_target
 from ..scenario import Criterion, Robot, Scenario
 from ..scenario.schema import auto_h_normalize
 
@@ -242,7 +243,8 @@ def build_models(sc: Scenario) -> Models:
         ref_model=np.asarray(ref.model, float),
         ref_start_desired=ref.start == "desired",
         ctrl_code=info.code,
-        ctrl_params=info.pack(sc.controller, n),
+        ctrl_params=(pack_qp(sc.controller, posture_target(sc)) if sc.controller.name == "qp-damper"  # its posture
+                     else info.pack(sc.controller, n)),                                  # needs the arm
         kappa0=initial_kappa(sc.controller),
         q0=np.asarray(rb.q0, float),
         dq0=np.asarray(rb.dq0, float),

@@ -13,6 +13,7 @@ import numpy as np
 from ..control.bundles import Geometry, Law
 from .bundles import ControllerModel, LoopSettings, LoopState, PlantModel
 from .loop import STATUS_NONFINITE, STATUS_OK, STATUS_TORQUE, initial_extended_state, run_chunk
+from .contact import contact_summary, new_contact
 from .models import Models, build_models, column_names, scenario_columns
 from ..control.reference import desired
 from ..results.outcomes import collision_message, run_status
@@ -71,7 +72,7 @@ def _initial_state(md: Models) -> dict[str, np.ndarray]:
         "kappa": md.kappa0.copy(),
         "u_hold": np.zeros(md.n),
         "u_pending": np.zeros(md.n),
-        "acc": np.zeros(2 + md.n),
+        "acc": np.concatenate([np.zeros(2 + md.n), new_contact()]),  # energy, variation, last tau, contact
         "dkappa": np.zeros(8),
         "s": np.zeros(md.n),
     }
@@ -312,11 +313,22 @@ class _CollisionWatch:
             self.then(rows)
 
     def result(self, res: Result) -> Result:
-        """``res`` with the status ``"collided"`` if it finished ``"ok"`` with a negative clearance."""
-        if run_status(res.status, self.first is not None) == res.status:
+        """``res`` with the status ``"collided"`` if it finished ``"ok"`` with a negative clearance.
+
+        The clearance is the logged one or that of any control period (the contact record
+        ``res.final_state["contact"]`` of :mod:`avsc.sim.contact`), which sees a contact shorter
+        than the log interval.
+        """
+        summary = contact_summary(res.final_state.get("contact"), res.scenario.simulation.control_period)
+        t_first = summary.get("first_contact_time_s")
+        first = self.first if t_first is None or (self.first is not None and self.first <= t_first) else t_first
+        if run_status(res.status, first is not None) == res.status:
             return res
-        links = sorted(set(self.link[self.hit].tolist()))
-        return dataclasses.replace(res, status="collided", message=collision_message(self.first, links))
+        links = set(self.link[self.hit].tolist())
+        if summary.get("first_contact_link"):
+            links.add(summary["first_contact_link"])
+        message = collision_message(first, sorted(links), summary.get("first_contact_depth_m"))
+        return dataclasses.replace(res, status="collided", message=message)
 
 
 def simulate(
@@ -384,7 +396,7 @@ def simulate(
         message=message,
         t_end=k * md.T,
         wall_time=wall,
-        final_state={key: v.copy() for key, v in st.items()},
+        final_state={**{key: v.copy() for key, v in st.items()}, "contact": st["acc"][2 + md.n:].copy()},
     ))
 
 

@@ -41,6 +41,7 @@ from ..control.spatial_criterion import criterion_into, new_criterion_work
 from ..control.spatial_obstacles import sphere_state
 from ..control.spatial_step import new_ctl_work, spatial_advance, spatial_control_step, start_xm
 from ..robot.spatial_step import new_work, pose_kinematics_into
+from .contact import new_contact, record_contact
 from .faults import hash_normal, sample_dropped
 from .spatial_models import LAWS, controller_side, estimated_model, pack_law  # noqa: F401 (re-exported)
 from .models import spatial_columns  # noqa: F401 (re-exported: the header lives with the planar one)
@@ -55,8 +56,8 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
     """Control periods ``k0 <= k < k1``; logged rows into ``log``.  Returns ``(status, k_end, n_log, bad)``.
 
     ``loopset`` packs the settings (:func:`pack_loopset`; law 0: the paper's, 1: OSC, 2: computed
-    torque); ``xm`` (2n,), ``kappa`` (8,), ``u_prev`` (n,), ``uh`` (2, n) and ``acc`` (2,)
-    ``[energy, torque variation]`` are the state carried between chunks.  ``est = (fwd_fn, em_addr,
+    torque); ``xm`` (2n,), ``kappa`` (8,), ``u_prev`` (n,), ``uh`` (2, n) and ``acc``
+    ``[energy, torque variation, contact record...]`` are the state carried between chunks.  ``est = (fwd_fn, em_addr,
     ed_addr, e_qpos, e_qvel, e_M, e_bias, rowadr, rownnz, colind, gains, e_passive)`` is the
     baselines' own *estimated* model (a separate MuJoCo model and data, never the plant's):
     ``mj_forward`` of it at the measured state gives its mass matrix (CSR), bias forces and passive
@@ -122,8 +123,9 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
     uh : (2, n) float array, in/out
         The last computed torque (held over a dropped sample) and the one pending under a
         one-sample delay [N m].
-    acc : (2,) float array, in/out
-        Running ``[energy [N^2 m^2 s], torque variation [N m]]``.
+    acc : (2 + CONTACT_SLOTS,) float array, in/out
+        Running ``[energy [N^2 m^2 s], torque variation [N m]]``, then the contact record of
+        every period's true clearances (:mod:`avsc.sim.contact`).
     sw : SpatialWork
         Kinematics scratch (:func:`avsc.robot.spatial_step.new_work`).
     cw : CriterionWork
@@ -193,12 +195,19 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
             if j == failed and t >= t_fail:
                 tau[j] = 0.0
         e2 = 0.0
+        if noisy:                              # the log and the contact record hold the true state
+            for i in range(n):
+                qt[i], dqt[i] = qpos[i], qvel[i]
+            pose_kinematics_into(kin, qt, dqt, R_ref, sw)
+            criterion_into(kin, sw, qt, opos, obs_rad, omask, crit, q_c, q_w, cw)
+        if m > 0:                              # contact at every period (sim.contact), not only at the log rows
+            dmin, lmin, jmin = np.inf, 0, 0
+            for jo in range(m):
+                for l in range(c):
+                    if kin.cap_link[l] >= 0 and cw.clear[jo, l] < dmin:
+                        dmin, lmin, jmin = cw.clear[jo, l], kin.cap_link[l], jo
+            record_contact(acc, 2, t, dmin, lmin, jmin)
         if k % log_every == 0:
-            if noisy:                          # the log holds the true state, not the measured one
-                for i in range(n):
-                    qt[i], dqt[i] = qpos[i], qvel[i]
-                pose_kinematics_into(kin, qt, dqt, R_ref, sw)
-                criterion_into(kin, sw, qt, opos, obs_rad, omask, crit, q_c, q_w, cw)
             row = log[n_log]
             n_log += 1
             row[0] = t
@@ -383,11 +392,11 @@ def simulate_spatial(sc, *, progress=None, on_chunk=None, keep: bool = True, chu
     start_xm(kin, crit, q_c, q_w, obs_rad, omask, path, R_ref, cs["start_desired"], 0.0, q0, dq0, opos, ovel,
              sw, cw, xm)
     kappa = cs["kappa0"].copy()
-    u_prev, uh, acc = np.zeros(n), np.zeros((2, n)), np.zeros(2)
+    u_prev, uh, acc = np.zeros(n), np.zeros((2, n)), np.concatenate([np.zeros(2), new_contact()])
     rws = np.zeros((10, 2 * n))
     sim = sc.simulation
     loopset = pack_loopset(sc)
-    ctw = new_ctl_work(n, mo)
+    ctw = new_ctl_work(n, mo, kin.cap_link.shape[0])
     # the actuators: the motors' limits, or the lower ones of robot.torque_limits (the saturation fault)
     tau_lim = np.minimum(cs["tau_max"], rb.torque_limits) if rb.torque_limits else cs["tau_max"]
     est, _alive = estimated_model(sc, n)
@@ -408,7 +417,7 @@ def simulate_spatial(sc, *, progress=None, on_chunk=None, keep: bool = True, chu
     )
     data = np.concatenate(kept) if kept else np.zeros((0, len(cols)))
     final = {"q": d.qpos.copy(), "dq": d.qvel.copy(), "xm": xm, "kappa": kappa, "u_hold": u_prev,
-             "u_commanded": uh[0], "u_pending": uh[1], "acc": acc}
+             "u_commanded": uh[0], "u_pending": uh[1], "acc": acc, "contact": acc[2:].copy()}
     return Result(scenario=sc, columns=cols, data=data, status=status, message=message,
                   t_end=k * sim.control_period, wall_time=wall, final_state=final)
 

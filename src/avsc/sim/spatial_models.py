@@ -12,6 +12,7 @@ import numpy as np
 
 from ..control.controllers.avs import avs_param_size
 from ..control.native import mj_function_address
+from ..control.qp_damper import pack_qp, posture_target
 from ..control.spatial_criterion import posture_from_limits
 from ..control.spatial_obstacles import pack_obstacle
 from ..control.spatial_reference import pack_path
@@ -78,7 +79,8 @@ def estimated_model(sc, n: int):
         ``(fwd_fn, em_addr, ed_addr, e_qpos, e_qvel, e_M, e_bias, rowadr, rownnz, colind, gains,
         e_passive)`` as :func:`avsc.sim.spatial_loop.run_spatial_chunk` reads it; ``gains`` are
         OSC's ``[Kp [1/s^2], Kv [1/s], D [N m s/rad]]`` or computed torque's ``[ct_Kp [1/s^2],
-        ct_Kv [1/s], dls_sigma, dls_damping]``; ``e_passive`` the passive (joint damping) forces.
+        ct_Kv [1/s], dls_sigma, dls_damping]`` or the QP baseline's
+        (:func:`avsc.control.qp_damper.pack_qp`); ``e_passive`` the passive (joint damping) forces.
     keep_alive : tuple
         The estimated ``mjModel`` and ``mjData`` whose addresses ``est`` holds (empty for the
         paper's law); keep it referenced while ``est`` is used.
@@ -101,8 +103,11 @@ def estimated_model(sc, n: int):
         em.opt.gravity[:] = 0.0
     ed = mujoco.MjData(em)
     ct = sc.controller
-    gains = ([ct.osc_Kp, ct.osc_Kv, ct.osc_null_damping] if ct.name == "osc" else
-             [ct.ct_Kp, ct.ct_Kv, ct.dls_sigma, ct.dls_damping])
+    if ct.name == "qp-damper":
+        gains = list(pack_qp(ct, posture_target(sc)))
+    else:
+        gains = ([ct.osc_Kp, ct.osc_Kv, ct.osc_null_damping] if ct.name == "osc" else
+                 [ct.ct_Kp, ct.ct_Kv, ct.dls_sigma, ct.dls_damping])
     est = (mj_function_address("mj_forward"), em._address, ed._address, ed.qpos, ed.qvel, ed.M, ed.qfrc_bias,
            np.asarray(em.M_rowadr, i64), np.asarray(em.M_rownnz, i64), np.asarray(em.M_colind, i64),
            np.array(gains, float), ed.qfrc_passive)

@@ -15,8 +15,14 @@ so ``speed`` is the obstacle's peak speed.  A straight-line sweep across the
 whole arm is not used: the arm joins the base to the path, so such an
 obstacle always meets it, whatever the law.
 
-Each cell (speed, offset) is run twice through :func:`avsc.studies.batch.simulate_many`:
-with the scene's criterion and without its obstacle term (``k_obstacle = 0``).
+On a spatial arm the obstacle is a sphere and ``offset`` a fraction of the arm's length, the
+sphere bouncing onto that point of the arm (:mod:`avsc.studies.envelope_spatial`).
+
+Each cell (speed, offset) is run through :func:`avsc.studies.batch.simulate_many` with the
+scene's criterion, without its obstacle term (``k_obstacle = 0``) and, unless
+``EnvelopeSpec.baseline`` is empty, with the baseline law (default ``qp-damper``,
+:mod:`avsc.control.qp_damper`) in place of the scene's, so that the map shows what a reactive
+controller users would pick instead does on the same obstacles (``baseline_*`` columns).
 Outcome of a cell, in this order of precedence:
 
 ``diverged``
@@ -50,7 +56,10 @@ COLUMNS = (
     "speed_m_s", "offset_m", "outcome", "status", "min_clearance_mm", "max_model_error_mm",
     "rms_error_second_half_mm", "max_joint_speed_rad_s", "t_end_s",
     "no_term_outcome", "no_term_min_clearance_mm",
+    "baseline_outcome", "baseline_min_clearance_mm", "baseline_max_model_error_mm",
 )
+DEFAULT_BASELINE = "qp-damper"
+"""The law run beside the scene's on every cell (:mod:`avsc.control.qp_damper`)."""
 
 
 @dataclass(frozen=True)
@@ -64,7 +73,8 @@ class EnvelopeSpec:
     offsets : tuple of float
         Abscissae ``o`` of the obstacle's approach [m] (one column each).
     links : tuple of int
-        The links the obstacle constrains (1-based, as ``obstacles.links``).
+        The links the obstacle constrains (1-based, as ``obstacles.links``); empty: links 1
+        and 2 of a planar arm, every link of a spatial one.
     radius : float
         Obstacle radius [m], > 0.
     amplitude : float
@@ -79,11 +89,13 @@ class EnvelopeSpec:
         ``max |x - x_m|`` above which tracking is lost [m], > 0.
     log_period : float
         Period of the logged rows [s], > 0 (rounded to a multiple of the control period).
+    baseline : str
+        A law (``controller.name``) also run on every cell, beside the scene's; "" for none.
     """
 
     speeds: tuple = DEFAULT_SPEEDS
     offsets: tuple = DEFAULT_OFFSETS
-    links: tuple = (1, 2)
+    links: tuple = ()
     radius: float = 0.05
     amplitude: float = 0.2
     depth: float = 0.1
@@ -91,6 +103,7 @@ class EnvelopeSpec:
     track_from: float = 3.0
     lost_m: float = 0.02
     log_period: float = 0.01
+    baseline: str = DEFAULT_BASELINE
 
     def __post_init__(self):
         for name in ("speeds", "offsets"):
@@ -149,14 +162,19 @@ def cell_overrides(spec: EnvelopeSpec, sc, speed: float, offset: float) -> list[
     list of str
         ``obstacles=[...]``, ``simulation.duration`` and ``simulation.log_every`` items.
     """
+    log_every = max(1, int(round(spec.log_period / sc.simulation.control_period)))
+    timing = [f"simulation.duration={spec.duration!r}", f"simulation.log_every={log_every}"]
+    if sc.robot.spatial:  # spheres onto points along the arm (offset: a fraction of its length)
+        from .envelope_spatial import spatial_cell_obstacle
+
+        return [spatial_cell_obstacle(spec, sc, speed, offset)] + timing
     f = speed / (math.pi * spec.amplitude)
     y0 = link_height(sc, offset) - spec.depth
-    log_every = max(1, int(round(spec.log_period / sc.simulation.control_period)))
     ob = (
         f"[{{motion='paper', position=[{offset!r},{y0!r}], amplitude={spec.amplitude!r}, frequency={f!r}, "
-        f"radius={spec.radius!r}, links=[{','.join(str(li) for li in spec.links)}]}}]"
+        f"radius={spec.radius!r}, links=[{','.join(str(li) for li in spec.links or (1, 2))}]}}]"
     )
-    return [f"obstacles={ob}", f"simulation.duration={spec.duration!r}", f"simulation.log_every={log_every}"]
+    return [f"obstacles={ob}"] + timing
 
 
 def _classify(out, spec: EnvelopeSpec) -> dict:
@@ -164,7 +182,8 @@ def _classify(out, spec: EnvelopeSpec) -> dict:
     res = out.result
     t = res["t"]
     keep = t >= spec.track_from
-    err = np.hypot(res["x"] - res["x_m"], res["y"] - res["y_m"])[keep]
+    axes = ("x", "y", "z") if "z" in res.columns else ("x", "y")
+    err = np.sqrt(sum((res[a] - res[f"{a}_m"]) ** 2 for a in axes))[keep]
     err = err[np.isfinite(err)]
     max_err = float(err.max()) if err.size else math.nan
     n = res.scenario.robot.n
@@ -212,7 +231,8 @@ def run_envelope(
     workers : int or None
         Worker processes (None: :func:`avsc.studies.batch.default_workers`).
     progress : callable or None
-        ``progress(done, total)`` over the ``2 len(speeds) len(offsets)`` runs.
+        ``progress(done, total)`` over the ``2 len(speeds) len(offsets)`` runs (3 with a
+        baseline: the cell again with ``controller.name = spec.baseline``).
     executor : dask.distributed.Client, optional
         Run on this Dask cluster (``None``: the process pool).
 
@@ -238,16 +258,41 @@ def run_envelope(
             except ScenarioError as exc:
                 raise ScenarioError(f"envelope cell speed {v:g} m/s, offset {o:g} m: {exc}") from None
             scenarios.append(load_scenario(scene, ov + ["criterion.k_obstacle=0"]))
+            if spec.baseline:
+                scenarios.append(load_scenario(scene, ov + [f"controller.name={spec.baseline!r}"]))
     outs = simulate_many(scenarios, workers=workers, keep=True, progress=progress, executor=executor)
+    per = 3 if spec.baseline else 2
     rows = []
     for i, (v, o) in enumerate(cells):
         row = {"speed_m_s": v, "offset_m": o}
-        row.update(_classify(outs[2 * i], spec))
-        free = _classify(outs[2 * i + 1], spec)
+        row.update(_classify(outs[per * i], spec))
+        free = _classify(outs[per * i + 1], spec)
         row["no_term_outcome"] = free["outcome"]
         row["no_term_min_clearance_mm"] = free["min_clearance_mm"]
+        base = _classify(outs[per * i + 2], spec) if spec.baseline else None
+        row["baseline_outcome"] = base["outcome"] if base else ""
+        row["baseline_min_clearance_mm"] = base["min_clearance_mm"] if base else math.nan
+        row["baseline_max_model_error_mm"] = base["max_model_error_mm"] if base else math.nan
         rows.append(row)
     return rows
+
+
+def outcome_counts(rows: Sequence[dict], key: str = "outcome") -> dict:
+    """How many cells had each outcome (:data:`avsc.results.outcomes.OUTCOMES`, in that order).
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        The rows of :func:`run_envelope`.
+    key : str
+        ``"outcome"`` (the scene's law) or ``"baseline_outcome"``.
+
+    Returns
+    -------
+    dict
+        Outcome -> number of cells.
+    """
+    return {oc: sum(r[key] == oc for r in rows) for oc in OUTCOMES}
 
 
 def write_csv(path: Path, rows: Sequence[dict]) -> None:
@@ -267,7 +312,8 @@ def write_csv(path: Path, rows: Sequence[dict]) -> None:
             w.writerow({k: (f"{r[k]:.6g}" if isinstance(r[k], float) else r[k]) for k in COLUMNS})
 
 
-def report_section(scene: str, spec: EnvelopeSpec, rows: Sequence[dict], period: float) -> str:
+def report_section(scene: str, spec: EnvelopeSpec, rows: Sequence[dict], period: float,
+                   spatial: bool = False) -> str:
     """A markdown section: the counts of each outcome and the fastest obstacle avoided at each offset.
 
     Parameters
@@ -280,26 +326,34 @@ def report_section(scene: str, spec: EnvelopeSpec, rows: Sequence[dict], period:
         The rows of :func:`run_envelope`.
     period : float
         The control period [s], for the heading.
+    spatial : bool
+        Whether the arm is spatial (offsets are fractions of its length).
 
     Returns
     -------
     str
         The markdown text, ending with a newline.
     """
+    where = ("down to {d:g} m below links 1-2 of the working posture at x = offset" if not spatial else
+             "along the normal of the arm through the point at that fraction of its length (at q0), {d:g} m "
+             "beyond it").format(d=spec.depth)
+    links = list(spec.links) or ("every link" if spatial else [1, 2])
+    base = spec.baseline
     lines = [
         f"## Envelope of the law: `{scene}` at T = {period * 1e3:g} ms",
         "",
-        f"One obstacle of radius {spec.radius:g} m, constrained on links {list(spec.links)}, bouncing (eq. 49, "
-        f"amplitude {spec.amplitude:g} m) down to {spec.depth:g} m below links 1-2 of the working posture "
-        f"at x = offset; speed is its peak speed; {spec.duration:g} s per cell. "
-        f"Lost tracking: max |x - x_m| > {spec.lost_m * 1e3:g} mm after {spec.track_from:g} s.",
+        f"One obstacle of radius {spec.radius:g} m, constrained on links {links}, bouncing (eq. 49, "
+        f"amplitude {spec.amplitude:g} m) {where}; speed is its peak speed; {spec.duration:g} s per cell. "
+        f"Lost tracking: max |x - x_m| > {spec.lost_m * 1e3:g} mm after {spec.track_from:g} s."
+        + (f" The baseline `{base}` runs every cell too." if base else ""),
         "",
-        "| outcome | cells | of which the no-term run collides |",
-        "|---|---|---|",
+        "| outcome | cells | of which the no-term run collides |" + (f" baseline `{base}` |" if base else ""),
+        "|---|---|---|" + ("---|" if base else ""),
     ]
     for oc in OUTCOMES:
         sel = [r for r in rows if r["outcome"] == oc]
-        lines.append(f"| {oc} | {len(sel)} | {sum(r['no_term_outcome'] == 'collided' for r in sel)} |")
+        tail = f" {sum(r['baseline_outcome'] == oc for r in rows)} |" if base else ""
+        lines.append(f"| {oc} | {len(sel)} | {sum(r['no_term_outcome'] == 'collided' for r in sel)} |{tail}")
     lines += ["", "| offset [m] | fastest avoided [m/s] | no-term run collides at |", "|---|---|---|"]
     for o in spec.offsets:
         sel = [r for r in rows if r["offset_m"] == o]

@@ -283,7 +283,8 @@ def _metrics_section(met: dict) -> list[str]:
     return out + [_table(rows, ("metric", "value"))]
 
 
-HEADLINE = ("rms_error_second_half_m", "max_error_second_half_m", "min_clearance_m", "collision")
+HEADLINE = ("rms_error_second_half_m", "max_error_second_half_m", "min_clearance_m", "collision",
+            "first_contact_time_s", "first_contact_depth_m")
 """The metrics shown first, above the figures and the full table."""
 
 

@@ -10,6 +10,7 @@ name                 law                                                      mo
 ``pd-sliding``       (52): PD + sliding sign                                  :mod:`.pd_sign`
 ``computed-torque``  inverse dynamics in the extended task space              :mod:`.computed_torque`
 ``osc``              Khatib's operational-space control, null-space FIRAS     :mod:`.osc`
+``qp-damper``        reactive QP with velocity dampers, computed torque       :mod:`.qp_damper`
 ===================  ======================================================  ===========================
 
 Every law is registered in :data:`CONTROLLERS` under the name used by
@@ -33,7 +34,8 @@ from typing import Callable
 import numpy as np
 
 from .avs import N_GAINS, avs_param_size
-from .dispatch import CODE_AVS, CODE_COMPUTED_TORQUE, CODE_OSC, CODE_PD_SIGN, CODE_PD_SLIDING
+from ..qp_damper import pack_qp
+from .dispatch import CODE_AVS, CODE_COMPUTED_TORQUE, CODE_OSC, CODE_PD_SIGN, CODE_PD_SLIDING, CODE_QP_DAMPER
 
 
 @dataclass(frozen=True)
@@ -187,6 +189,13 @@ CONTROLLERS: dict[str, ControllerInfo] = {
         CODE_OSC,
         "Khatib operational-space control, FIRAS obstacle avoidance in the null space, estimated model",
         pack_osc,
+        model_based=True,
+    ),
+    "qp-damper": ControllerInfo(
+        CODE_QP_DAMPER,
+        "reactive joint-acceleration QP with velocity dampers (a CBF safety filter), computed torque on "
+        "its estimated model",
+        lambda c, n: pack_qp(c, c.qp_posture_target or np.zeros(n)),  # build_models gives the default target
         model_based=True,
     ),
 }

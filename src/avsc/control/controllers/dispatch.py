@@ -7,12 +7,14 @@ from .avs import avs_law, torques_from_ustar
 from .computed_torque import computed_torque_law
 from .osc import osc_law
 from .pd_sign import pd_sign_law, pd_sliding_law
+from .qp_damper import qp_damper_law
 
 CODE_AVS = 0
 CODE_PD_SIGN = 1
 CODE_PD_SLIDING = 2
 CODE_COMPUTED_TORQUE = 3
 CODE_OSC = 4
+CODE_QP_DAMPER = 5
 
 
 @njit(cache=True, inline="always")
@@ -60,6 +62,11 @@ def control(law, geom, obs, st, out):
             computed_torque_law(
                 cp, law.est_dyn, law.est_aux, geom.L, obs.pos, obs.vel, obs.rad, obs.mask, geom.crit, law.ref_model,
                 xs, xm, r, Je, st.q, st.dq, u,
+            )
+        elif code == CODE_QP_DAMPER:
+            qp_damper_law(
+                cp, law.est_dyn, law.est_aux, geom.L, obs.pos, obs.vel, obs.rad, obs.mask, law.ref_model, xs, xm, r,
+                st.q, st.dq, u,
             )
         else:
             osc_law(

@@ -35,7 +35,8 @@ from typing import Callable, Iterator
 import numpy as np
 from numba import carray, cfunc, njit, types
 
-from ..loop import STATUS_OK, advance_controller_state, check_state, check_torque, controller_sample, log_sample
+from ..loop import (STATUS_OK, advance_controller_state, check_state, check_torque, contact_ws, controller_sample,
+                    log_sample)
 from ...robot.mjcf import arm_mjcf
 from ...scenario import Scenario, ScenarioError
 from .native import address_to_voidptr, call_void_pp, voidptr_to_address
@@ -241,9 +242,11 @@ def run_chunk_mujoco(k0, k1, ctrl, loopset, state, log, engine):
     opos = np.empty((m, 2))
     ovel = np.empty((m, 2))
     X = np.empty(n)
+    P = np.empty((n + 1, 2))
     n_logged = 0
     for k in range(k0, k1):
         controller_sample(k, ctrl, loopset, state, tau, opos, ovel, X)
+        contact_ws(k, ctrl, loopset, state, opos, P)
         if k % log_every == 0:
             log_sample(log[n_logged], k, ctrl, loopset, state, tau, opos, X)
             n_logged += 1
