@@ -65,3 +65,20 @@ def test_rows_past_mc_are_ignored():
     status, _ = solve_qp_ws(H, g, A, b, 6, x, new_qp_work(4), 200)
     assert status == QP_OK
     np.testing.assert_allclose(x, _reference(H, g, A[:6], b[:6]), atol=1e-9)
+
+
+def test_a_bound_contradicting_a_parallel_active_bound_is_infeasible_not_a_huge_step():
+    """A QP met by the baseline (a fast obstacle, 1 kHz): the damper 0.00213 x1 >= 4.85 asks for
+    x1 >= 2273 against the box |x| <= 50.  With the box's x1 <= 50 active the damper's primal step
+    direction is zero up to round-off (1e-19); it was once taken as a step of 1.7e6 and reported a
+    success."""
+    H = np.array([[2.238665681834537, 1.4914314059816571, 0.7439613932514189],
+                  [1.4914314059816571, 0.996197130128777, 0.4975985650643885],
+                  [0.7439613932514189, 0.4975985650643885, 0.25100000000000006]])
+    g = np.array([0.012221558161694518, -0.032599360771012956, -0.02169710575063778])
+    A = np.vstack([-np.eye(3), np.eye(3), [[0.002133626301535649, 0.0, 0.0]]])
+    b = np.array([-50.0] * 6 + [4.850040622453834])
+    with pytest.raises(ValueError, match="inconsistent"):
+        quadprog.solve_qp(H, -g, A.T.copy(), b, 0)       # the reference agrees: no solution
+    _, status = solve_qp(H, g, A, b)
+    assert status == QP_INFEASIBLE

@@ -240,15 +240,15 @@ def solve_qp_ws(H, g, A, b, mc, x, ws, max_iter):
                     kdrop = c
             za = 0.0
             zz = 0.0
-            aa = 0.0
+            vv = 0.0
             sp = -b[p]
             for k in range(n):
                 za += z[k] * A[p, k]
                 zz += z[k] * z[k]
-                aa += A[p, k] * A[p, k]
+                vv += v[k] * v[k]
                 sp += A[p, k] * x[k]
             t2 = np.inf                          # the full step: constraint p becomes active
-            if za > QP_TOL * np.sqrt(zz * aa) and zz > 0.0:
+            if zz > 1e-20 * vv and za > 0.0:     # z = 0 (round-off aside): a_p depends on the active normals
                 t2 = -sp / za
             t = min(t1, t2)
             if t == np.inf:

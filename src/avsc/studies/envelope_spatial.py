@@ -5,12 +5,14 @@ length of the arm's capsule chain at ``robot.q0`` (the capsules' axes in order, 
 a capsule of a body that does not move, ``cap_link < 0``, is skipped).  At the point ``p(o)`` of
 that chain, on the capsule with axis ``u``, the sphere bounces (eq. 49) along the direction
 ``d`` normal to the axis and horizontal (``d = u x z`` normalised; ``x`` made normal to ``u``
-where the axis is vertical), its deepest point ``depth`` m beyond the axis::
+where the axis is vertical), from ``amplitude`` m in front of the axis to ``depth`` m beyond it::
 
-    xo(t) = p(o) - depth d + amplitude (1 - |sin(pi f t)|) d,   f = speed / (pi amplitude)
+    xo(t) = p(o) - depth d + A (1 - |sin(pi f t)|) d,   A = amplitude + depth,   f = speed / (pi A)
 
-so, as on a planar arm, it comes from ``amplitude - depth`` m in front of the arm and reaches
-through it; every link is constrained (``obstacles.links`` = 1..n) unless links are given.
+so, as on a planar arm, it reaches through the arm; it starts further out than on a planar arm
+(``amplitude`` instead of ``amplitude - depth``) because a spatial arm's capsules are thick (6 to
+9 cm on the Panda) and the sphere must start clear of them.  Every link is constrained
+(``obstacles.links`` = 1..n) unless links are given.
 """
 from __future__ import annotations
 
@@ -86,11 +88,12 @@ def spatial_cell_obstacle(spec, sc, speed: float, offset: float) -> str:
         The TOML override.
     """
     point, d = approach_point(sc, offset)
-    f = speed / (math.pi * spec.amplitude)
+    amp = spec.amplitude + spec.depth
+    f = speed / (math.pi * amp)
     p = point - spec.depth * d
     links = spec.links or tuple(range(1, sc.robot.n + 1))
     return (
         f"obstacles=[{{motion='paper', position=[{', '.join(repr(float(v)) for v in p)}], "
-        f"direction=[{', '.join(repr(float(v)) for v in d)}], amplitude={spec.amplitude!r}, frequency={f!r}, "
+        f"direction=[{', '.join(repr(float(v)) for v in d)}], amplitude={amp!r}, frequency={f!r}, "
         f"radius={spec.radius!r}, links=[{','.join(str(li) for li in links)}]}}]"
     )
