@@ -42,3 +42,15 @@ def test_no_contact_leaves_the_record_empty():
     met = compute_metrics(simulate(sc))
     assert met["first_contact_time_s"] is None and met["max_penetration_m"] == 0.0
     assert not met["collision"]
+
+
+def test_the_terminal_and_the_report_say_the_first_contact(tmp_path, capsys):
+    from avsc.cli import main
+
+    out = tmp_path / "graze"
+    rc = main(["run", "paper", "--out", str(out), "--no-figures", *sum((["--set", s] for s in CROSSING), [])])
+    assert rc == 3                                # collided
+    printed = capsys.readouterr().out
+    assert "collision: first at t = 0.0" in printed and "mm deep (link 1)" in printed
+    html = (out / "report.html").read_text(encoding="utf-8")
+    assert "first_contact_time_s" in html and "first_contact_depth" in html

@@ -317,9 +317,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         )
         if met["collision"]:
             touch = met.get("first_contact_time_s")  # seen at every control period (sim.contact)
+            first = touch if touch is not None else met["first_collision_time_s"]
             print(
-                f"collision: first at t = {met['first_collision_time_s']:g} s, "
-                f"{met['collision_time_s']:g} s in all, link(s) {', '.join(map(str, met['collided_links']))}"
+                f"collision: first at t = {first:g} s, "
+                f"{met['collision_time_s']:g} s in all in the log, link(s) {', '.join(map(str, met['collided_links']))}"
                 + ("" if touch is None else f"; first contact {met['first_contact_depth_m'] * 1e3:.3g} mm deep "
                    f"(link {met['first_contact_link']}), deepest {met['max_penetration_m'] * 1e3:.3g} mm")
             )

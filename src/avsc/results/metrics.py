@@ -19,7 +19,7 @@ key                                        meaning
 ``min_clearance_m``                        smallest clearance of any obstacle from any link [m]
 ``min_clearance_per_link_m``               per link, over all obstacles [m]
 ``collision``                              whether any clearance was negative
-``first_collision_time_s``                 first logged time with a negative clearance [s] (null: none)
+``first_collision_time_s``                 first logged time with a negative clearance [s] (null: none logged)
 ``collision_time_s``                       logged samples in collision times the log period [s]
 ``collided_links``                         links (1-based) that had a negative clearance
 ``first_contact_time_s``                   first control period with a negative clearance of the true state,
@@ -44,7 +44,8 @@ which is against the reference model ``x_m`` that the laws actually track: with
 transient from the robot's initial position.
 Clearances are taken at the logged samples (every ``simulation.log_every`` periods); the ``*contact*`` keys and
 ``max_penetration_m`` at every control period (:mod:`avsc.sim.contact`), and ``collision``,
-``min_clearance_m``, ``first_collision_time_s`` and ``collided_links`` take them in, so a contact
+``min_clearance_m`` and ``collided_links`` take them in (``first_collision_time_s`` and
+``collision_time_s`` stay those of the logged rows), so a contact
 shorter than the log interval is not missed (a run read back from its folder has only the
 logged rows: its ``metrics.json`` keeps what the run saw).  The energy and
 torque variation are accumulated at every control period inside the loop and
@@ -270,7 +271,7 @@ class MetricsAccumulator:
             li = touch["first_contact_link"] - 1
             per_link[li] = min(per_link[li], -touch["first_contact_depth_m"])
             collided_links[li] = True
-            first = touch["first_contact_time_s"] if first is None else min(first, touch["first_contact_time_s"])
+            first = touch["first_contact_time_s"]  # for the message; first_collision_time_s stays the logged one
         collided = bool(min_clear < 0.0)
         if run_status(status, collided) != status:  # finished, but a link entered an obstacle
             links = [i + 1 for i in range(self.n) if collided_links[i]]
@@ -289,7 +290,7 @@ class MetricsAccumulator:
             "min_clearance_m": min_clear,
             "min_clearance_per_link_m": [float(v) for v in per_link],
             "collision": collided,
-            "first_collision_time_s": first,
+            "first_collision_time_s": self.first_collision,
             "collision_time_s": self.collision_rows * self.log_period,
             "collided_links": [i + 1 for i in range(self.n) if collided_links[i]],
             **touch,
