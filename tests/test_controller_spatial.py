@@ -103,9 +103,9 @@ def test_the_spatial_constructor_refuses_an_unknown_law_and_a_missing_estimate()
             "ref_model": ctl._v["ref_model"], "R_ref": ctl._v["R_ref"], "ctrl_params": ctl._v["cp"],
             "kappa0": np.zeros(8), "T": 1e-3}
     assert SpatialController(law=0, **base).n == 7
-    with pytest.raises(ValueError, match=r"law: must be one of 0 \(avs\), 1 \(osc\), 2 \(computed-torque\); got 7"):
+    with pytest.raises(ValueError, match=r"law: must be one of 0 \(avs\), 1 \(osc\), 2 \(computed-torque\), 3 \(qp-damper\); got 7"):
         SpatialController(law=7, **base)
-    for law in (1, 2):                        # OSC and computed torque
+    for law in (1, 2, 3):                     # OSC, computed torque and the QP baseline
         with pytest.raises(ValueError, match="estimate: this law needs its estimated model"):
             SpatialController(law=law, **base)
     with pytest.raises(ValueError, match=r"path: expected shape \(9,\)"):

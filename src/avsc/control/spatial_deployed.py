@@ -279,7 +279,8 @@ def check_spatial_layout(fb, ib, layout) -> None:
         or start than its layout entry.
     """
     kin, model, law, state, est, sw, cw, cs = carve_spatial(fb, ib)
-    carved = [*kin, *model, est[10], est[7], est[8], est[9], None, law, *state, *sw, *cw, *cs[:-1], *cs[-1]]
+    carved = [*kin, *model, est[10], est[7], est[8], est[9], None, law, *state, *sw, *cw, *cs[:-2], *cs[-2],
+              *cs[-1][:-1], *cs[-1][-1]]   # ..., osc, then qp and its solver's scratch
     if len(carved) != len(layout) or I_END != len(layout):
         raise RuntimeError(f"spatial controller buffer: {len(carved)} carved arrays for {len(layout)} in the layout")
     for i, ((name, shape, kind), a) in enumerate(zip(layout, carved)):

@@ -43,6 +43,8 @@ from ..robot.spatial import SpatialKin
 from ..robot.spatial_step import SpatialWork, new_work, pose_kinematics_into
 from ..control.spatial_criterion import CriterionWork
 from ..control.spatial_osc import OscWork
+from ..control.qp_damper import DamperWork
+from ..control.qp_solver import QpWork
 from .controller import Controller, _array
 
 
@@ -183,7 +185,8 @@ class SpatialController(Controller):
         self._kin = fields("kin.", SpatialKin)
         self._sw = fields("sw.", SpatialWork)
         self._cw = fields("cw.", CriterionWork)
-        self._cs = SpatialCtlWork(*(v["cs." + f] for f in SpatialCtlWork._fields[:-1]), fields("cs.osc.", OscWork))
+        qp = DamperWork(*(v["cs.qp." + f] for f in DamperWork._fields[:-1]), fields("cs.qp.qp.", QpWork))
+        self._cs = SpatialCtlWork(*(v["cs." + f] for f in SpatialCtlWork._fields[:-2]), fields("cs.osc.", OscWork), qp)
         self._kappa0 = np.array(kappa0, dtype=float).reshape(8)
         self._start_desired = bool(start_desired)
         v["clock"][:] = [0.0, self.T, 0.0]
