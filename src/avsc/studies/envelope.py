@@ -337,12 +337,12 @@ def report_section(scene: str, spec: EnvelopeSpec, rows: Sequence[dict], period:
     where = ("down to {d:g} m below links 1-2 of the working posture at x = offset" if not spatial else
              "along the normal of the arm through the point at that fraction of its length (at q0), {d:g} m "
              "beyond it").format(d=spec.depth)
-    links = list(spec.links) or ("every link" if spatial else [1, 2])
+    links = f"links {list(spec.links)}" if spec.links else ("every link" if spatial else "links [1, 2]")
     base = spec.baseline
     lines = [
         f"## Envelope of the law: `{scene}` at T = {period * 1e3:g} ms",
         "",
-        f"One obstacle of radius {spec.radius:g} m, constrained on links {links}, bouncing (eq. 49, "
+        f"One obstacle of radius {spec.radius:g} m, constrained on {links}, bouncing (eq. 49, "
         f"amplitude {spec.amplitude:g} m) {where}; speed is its peak speed; {spec.duration:g} s per cell. "
         f"Lost tracking: max |x - x_m| > {spec.lost_m * 1e3:g} mm after {spec.track_from:g} s."
         + (f" The baseline `{base}` runs every cell too." if base else ""),
