@@ -255,7 +255,7 @@ class MetricsAccumulator:
             The loop's contact record at every control period (:mod:`avsc.sim.contact`;
             ``Result.final_state["contact"]``); None: only the logged rows are known.
         """
-        from ..sim.contact import contact_summary
+        from .outcomes import contact_summary
 
         have = self.rows > 0
         last = self.last

@@ -5,6 +5,9 @@ the studies that read a status (compare, sweep, stability, tune, envelope, the r
 one definition, and the view that draws the envelope map (:mod:`avsc.views.envelope_plot`)
 shares :data:`OUTCOMES` without importing the study.
 """
+import math
+
+import numpy as np
 
 OUTCOMES = ("avoided", "collided", "lost tracking", "diverged")
 """Every outcome, in the order of the envelope map's colour scale."""
@@ -63,3 +66,35 @@ def collision_message(first_time_s: float, links, depth_m=None) -> str:
     which = ", ".join(map(str, links))
     deep = "" if depth_m is None else f", {depth_m * 1e3:.3g} mm deep"
     return f"a link entered an obstacle: first at t = {first_time_s:g} s{deep}, link(s) {which}"
+
+
+def contact_summary(c, period: float) -> dict:
+    """The metrics of a contact record: the first contact's time, depth and link, the deepest penetration.
+
+    Parameters
+    ----------
+    c : (7,) array_like or None
+        The record of :mod:`avsc.sim.contact` (None: the run did not keep one, e.g. a run
+        folder read back).
+    period : float
+        The control period [s].
+
+    Returns
+    -------
+    dict
+        ``first_contact_time_s`` [s], ``first_contact_depth_m`` [m], ``first_contact_link``
+        (1-based), ``max_penetration_m`` [m] and ``contact_periods_s`` (periods in contact
+        times the period) [s]; None / 0 where there was no contact; an empty dict for ``c``
+        None.
+    """
+    if c is None:
+        return {}
+    c = np.asarray(c, float)
+    hit = not math.isnan(c[0])
+    return {
+        "first_contact_time_s": float(c[0]) if hit else None,
+        "first_contact_depth_m": float(c[1]) if hit else None,
+        "first_contact_link": int(c[4]) if hit else None,
+        "max_penetration_m": float(c[3]),
+        "contact_periods_s": float(c[6]) * period,
+    }

@@ -16,11 +16,9 @@ the record below in the loop state (``contact``, :data:`CONTACT_SLOTS` floats)::
     [5] obst_first    obstacle of the first contact (1-based; 0: none)
     [6] periods       control periods in contact
 
-:func:`contact_summary` turns it into the metrics' keys.
+:func:`avsc.results.outcomes.contact_summary` turns it into the metrics' keys.
 """
 from __future__ import annotations
-
-import math
 
 import numpy as np
 from numba import njit
@@ -66,34 +64,3 @@ def record_contact(c, o, t, d, link, obst):
         c[o + 6] += 1.0
     elif not np.isnan(c[o]):
         c[o + 2] = 0.0
-
-
-def contact_summary(c, period: float) -> dict:
-    """The metrics of a contact record: the first contact's time, depth and link, the deepest penetration.
-
-    Parameters
-    ----------
-    c : (CONTACT_SLOTS,) array_like or None
-        The record (None: the run did not keep one, e.g. a run folder read back).
-    period : float
-        The control period [s].
-
-    Returns
-    -------
-    dict
-        ``first_contact_time_s`` [s], ``first_contact_depth_m`` [m], ``first_contact_link``
-        (1-based), ``max_penetration_m`` [m] and ``contact_periods_s`` (periods in contact
-        times the period) [s]; None / 0 where there was no contact; an empty dict for ``c``
-        None.
-    """
-    if c is None:
-        return {}
-    c = np.asarray(c, float)
-    hit = not math.isnan(c[0])
-    return {
-        "first_contact_time_s": float(c[0]) if hit else None,
-        "first_contact_depth_m": float(c[1]) if hit else None,
-        "first_contact_link": int(c[4]) if hit else None,
-        "max_penetration_m": float(c[3]),
-        "contact_periods_s": float(c[6]) * period,
-    }

@@ -13,10 +13,10 @@ import numpy as np
 from ..control.bundles import Geometry, Law
 from .bundles import ControllerModel, LoopSettings, LoopState, PlantModel
 from .loop import STATUS_NONFINITE, STATUS_OK, STATUS_TORQUE, initial_extended_state, run_chunk
-from .contact import contact_summary, new_contact
+from .contact import new_contact
 from .models import Models, build_models, column_names, scenario_columns
 from ..control.reference import desired
-from ..results.outcomes import collision_message, run_status
+from ..results.outcomes import collision_message, contact_summary, run_status
 from ..results.result import Result
 from ..scenario import Scenario
 
