@@ -27,7 +27,8 @@ def test_cell_obstacle_reaches_below_the_working_posture_at_the_requested_speed(
 
 def test_envelope_command_writes_the_map(tmp_path):
     out = tmp_path / "env"
-    rc = main(["envelope", "paper-intrude", "--speeds", "0.5", "--offsets", "0.3,0.6", "--out", str(out), "-q", "--workers", "1"])
+    rc = main(["envelope", "paper-intrude", "--speeds", "0.5", "--offsets", "0.3,0.6", "--out", str(out), "-q", "--workers", "1",
+               "--baseline", "none"])  # the baseline beside the law: test_envelope_runs_the_baseline_beside_the_law
     assert rc == 0
     for name in ("envelope.csv", "envelope.md", "envelope_map.png", "scenario.toml"):
         assert (out / name).is_file()
