@@ -5,6 +5,9 @@ the studies that read a status (compare, sweep, stability, tune, envelope, the r
 one definition, and the view that draws the envelope map (:mod:`avsc.views.envelope_plot`)
 shares :data:`OUTCOMES` without importing the study.
 """
+import math
+
+import numpy as np
 
 OUTCOMES = ("avoided", "collided", "lost tracking", "diverged")
 """Every outcome, in the order of the envelope map's colour scale."""
@@ -52,18 +55,21 @@ def run_status(status: str, collision: bool) -> str:
     return "collided" if status == "ok" and collision else status
 
 
-def collision_message(first_time_s: float, links) -> str:
+def collision_message(first_time_s: float, links, depth_m=None) -> str:
     """The one-line ``message`` of a collided run.
 
     Parameters
     ----------
     first_time_s : float
-        First logged time with a negative clearance [s].
+        First time with a negative clearance [s].
     links : sequence of int
         The links (1-based) that had a negative clearance.
+    depth_m : float, optional
+        How deep the first contact went [m] (None: not known).
     """
     which = ", ".join(map(str, links))
-    return f"a link entered an obstacle: first at t = {first_time_s:g} s, link(s) {which}"
+    deep = "" if depth_m is None else f", {depth_m * 1e3:.3g} mm deep"
+    return f"a link entered an obstacle: first at t = {first_time_s:g} s{deep}, link(s) {which}"
 
 
 SATURATED_FRACTION = 0.01
@@ -83,3 +89,35 @@ def saturation_message(summary: dict) -> str:
             f"control periods after t = {summary['settle_time_s']:g} s (more than "
             f"{100 * SATURATED_FRACTION:g} %), largest torque step {summary['max_torque_step_after_settle_Nm']:.3g} N m "
             "per period: the law chatters between the limits")
+
+
+def contact_summary(c, period: float) -> dict:
+    """The metrics of a contact record: the first contact's time, depth and link, the deepest penetration.
+
+    Parameters
+    ----------
+    c : (7,) array_like or None
+        The record of :mod:`avsc.sim.contact` (None: the run did not keep one, e.g. a run
+        folder read back).
+    period : float
+        The control period [s].
+
+    Returns
+    -------
+    dict
+        ``first_contact_time_s`` [s], ``first_contact_depth_m`` [m], ``first_contact_link``
+        (1-based), ``max_penetration_m`` [m] and ``contact_periods_s`` (periods in contact
+        times the period) [s]; None / 0 where there was no contact; an empty dict for ``c``
+        None.
+    """
+    if c is None:
+        return {}
+    c = np.asarray(c, float)
+    hit = not math.isnan(c[0])
+    return {
+        "first_contact_time_s": float(c[0]) if hit else None,
+        "first_contact_depth_m": float(c[1]) if hit else None,
+        "first_contact_link": int(c[4]) if hit else None,
+        "max_penetration_m": float(c[3]),
+        "contact_periods_s": float(c[6]) * period,
+    }

@@ -20,8 +20,9 @@ Per control period ``k`` (time ``t = k T``):
 
 The state carried between chunks is explicit: plant ``(q, dq)``, reference
 model ``xm``, adaptive gains ``kappa``, the held and pending torques and the
-accumulators (control energy, total variation of the torque, the previous torque and the
-per-period saturation counts of :mod:`avsc.sim.saturation`).
+accumulators ``acc``: control energy, total variation of the torque, the previous torque, the
+per-period saturation counts of :mod:`avsc.sim.saturation`, then the contact record of
+:mod:`avsc.sim.contact` (every period's true clearance, not only the logged ones).
 
 Speed.  Each step kernel has an allocating form (``controller_sample``,
 ``log_sample``, ``advance_controller_state``; convenient from Python) and a
@@ -45,12 +46,13 @@ from numba import njit
 from ..control.criterion import extended_state_into
 from ..control.step import ControllerWork, advance_ws, controller_workspace, law_ws, sense_ws  # noqa: F401 (re-exported)
 from .faults import hash_normal, hash_uniform, sample_dropped  # noqa: F401 (hash_uniform re-exported)
-from .saturation import count_saturation
+from .saturation import SAT_FIELDS, count_saturation
 from ..control.obstacles import obstacle_state
 from ..control.reference import desired_into, reference_input_into
 from ..robot.kinematics import link_points_into, segment_distance
 from ..robot.plant import Rk4Work, rk4_step_ws, rk4_workspace
 from ..control.borrow import borrowed
+from .contact import record_contact
 
 STATUS_OK = 0
 STATUS_NONFINITE = 1
@@ -286,6 +288,43 @@ def log_sample_ws(row, k, ctrl, loopset, state, tau, opos, X, ws):
     row[c + 1] = acc[1]
 
 
+@njit(cache=True, inline="always")
+def contact_ws(k, ctrl, loopset, state, opos, P):
+    """Record the true state's contact at period ``k`` (:mod:`avsc.sim.contact`) in ``state.acc[2 + n + SAT_FIELDS:]``.
+
+    Parameters
+    ----------
+    k : int
+        Index of the control period (time ``k T``).
+    ctrl : ControllerModel
+        Its link lengths and obstacle radii are read.
+    loopset : LoopSettings
+        Its period ``T``.
+    state : LoopState
+        The true ``q``; the record is in ``acc`` after the energy, variation, last torques and
+        saturation counts.
+    opos : (m, 2) float array
+        Obstacle centres at ``kT`` [m].
+    P : (n + 1, 2) float array
+        Scratch: the true link points [m].
+    """
+    q = state.q
+    n = q.shape[0]
+    m = opos.shape[0]
+    if m == 0:
+        return
+    link_points_into(ctrl.geometry.L, q, P)
+    dmin = np.inf
+    jmin = 0
+    lmin = 0
+    for j in range(m):
+        for li in range(n):
+            d = segment_distance(P, li, opos[j], ctrl.obs_rad[j])
+            if d < dmin:
+                dmin, jmin, lmin = d, j, li
+    record_contact(state.acc, 2 + n + SAT_FIELDS, k * loopset.T, dmin, lmin, jmin)
+
+
 @njit(cache=True)
 def advance_controller_state(k, ctrl, loopset, state):
     """Step 5: the reference model (RK4) and kappa_hat (forward Euler, clamped at 0) over one period.
@@ -502,6 +541,7 @@ def run_chunk_ws(k0, k1, ctrl, plant, loopset, state, log, ws):
     n_logged = 0
     for k in range(k0, k1):
         controller_sample_ws(k, ctrl, loopset, state, tau, opos, ovel, X, cws)
+        contact_ws(k, ctrl, loopset, state, opos, cws.Plog)
         if k % log_every == 0:
             log_sample_ws(log[n_logged], k, ctrl, loopset, state, tau, opos, X, cws)
             n_logged += 1

@@ -13,11 +13,12 @@ import numpy as np
 from ..control.bundles import Geometry, Law
 from .bundles import ControllerModel, LoopSettings, LoopState, PlantModel
 from .loop import STATUS_NONFINITE, STATUS_OK, STATUS_TORQUE, initial_extended_state, run_chunk
+from .contact import new_contact
 from .models import Models, build_models, column_names, scenario_columns
 from .saturation import SAT_FIELDS, settle_time
 from ..control.reference import desired
 from ..results.metrics import saturation_summary
-from ..results.outcomes import SATURATED_FRACTION, collision_message, run_status, saturation_message
+from ..results.outcomes import SATURATED_FRACTION, collision_message, contact_summary, run_status, saturation_message
 from ..results.result import Result
 from ..scenario import Scenario
 
@@ -80,8 +81,9 @@ def _initial_state(md: Models) -> dict[str, np.ndarray]:
 
 
 def _initial_acc(n: int, duration: float) -> np.ndarray:
-    """The planar loop's accumulators: energy, variation, previous torque (n), saturation (:mod:`.saturation`)."""
-    acc = np.zeros(2 + n + SAT_FIELDS)
+    """The planar loop's accumulators: energy, variation, previous torque (n), saturation
+    (:mod:`.saturation`), then the contact record (:mod:`.contact`)."""
+    acc = np.concatenate([np.zeros(2 + n + SAT_FIELDS), new_contact()])
     acc[2 + n] = settle_time(duration)
     return acc
 
@@ -321,11 +323,22 @@ class _CollisionWatch:
             self.then(rows)
 
     def result(self, res: Result) -> Result:
-        """``res`` with the status ``"collided"`` if it finished ``"ok"`` with a negative clearance."""
-        if run_status(res.status, self.first is not None) == res.status:
+        """``res`` with the status ``"collided"`` if it finished ``"ok"`` with a negative clearance.
+
+        The clearance is the logged one or that of any control period (the contact record
+        ``res.final_state["contact"]`` of :mod:`avsc.sim.contact`), which sees a contact shorter
+        than the log interval.
+        """
+        summary = contact_summary(res.final_state.get("contact"), res.scenario.simulation.control_period)
+        t_first = summary.get("first_contact_time_s")
+        first = self.first if t_first is None or (self.first is not None and self.first <= t_first) else t_first
+        if run_status(res.status, first is not None) == res.status:
             return res
-        links = sorted(set(self.link[self.hit].tolist()))
-        return dataclasses.replace(res, status="collided", message=collision_message(self.first, links))
+        links = set(self.link[self.hit].tolist())
+        if summary.get("first_contact_link"):
+            links.add(summary["first_contact_link"])
+        message = collision_message(first, sorted(links), summary.get("first_contact_depth_m"))
+        return dataclasses.replace(res, status="collided", message=message)
 
 
 def simulate(
@@ -394,7 +407,8 @@ def simulate(
         t_end=k * md.T,
         wall_time=wall,
         final_state={**{key: v.copy() for key, v in st.items()},
-                     "saturation": st["acc"][2 + md.n:2 + md.n + SAT_FIELDS].copy()},
+                     "saturation": st["acc"][2 + md.n:2 + md.n + SAT_FIELDS].copy(),
+                     "contact": st["acc"][2 + md.n + SAT_FIELDS:].copy()},
     )))
 
 

@@ -284,7 +284,7 @@ def _metrics_section(met: dict) -> list[str]:
 
 
 HEADLINE = ("rms_error_second_half_m", "max_error_second_half_m", "min_clearance_m", "collision",
-            "saturated_fraction_after_settle")
+            "first_contact_time_s", "first_contact_depth_m", "saturated_fraction_after_settle")
 """The metrics shown first, above the figures and the full table."""
 
 
