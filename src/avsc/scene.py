@@ -30,6 +30,7 @@ from typing import Optional, Sequence
 import numpy as np
 
 from .scenario import ScenarioError, as_scenario
+from ._glossary import ARM
 
 
 def model_file(scenario) -> Path:
@@ -61,6 +62,7 @@ def model_file(scenario) -> Path:
     return builtin_path(model) if model in BUILTIN else Path(model).expanduser().resolve()
 
 
+@ARM
 def mujoco_plant(scenario):
     """The scene's MuJoCo plant, built as :func:`avsc.simulate` builds it, at the start state.
 
@@ -72,11 +74,6 @@ def mujoco_plant(scenario):
     the MJCF of ``plant.engine = "mujoco"`` (joint damping for the viscous friction).  The time
     step is ``simulation.control_period / plant_substeps``: call ``mujoco.mj_step``
     ``plant_substeps`` times per control period with the torque [N m] in ``data.ctrl``.
-
-    Parameters
-    ----------
-    scenario : Scenario, str or Path
-        See :func:`~avsc.scenario.as_scenario`.
 
     Returns
     -------
@@ -116,6 +113,7 @@ def mujoco_plant(scenario):
     return model, data
 
 
+@ARM
 def plant(scenario):
     """The scene's plant as an object, integrated as :func:`avsc.simulate` integrates it.
 
@@ -126,11 +124,6 @@ def plant(scenario):
     built-in RK4 plant (:class:`avsc.deploy.plants.PlanarPlant`), a spatial arm the MuJoCo
     plant of :func:`mujoco_plant` (:class:`avsc.deploy.plants.SpatialPlant`, with its
     ``model`` and ``data``).
-
-    Parameters
-    ----------
-    scenario : Scenario, str or Path
-        See :func:`~avsc.scenario.as_scenario`.
 
     Returns
     -------
@@ -176,13 +169,12 @@ class ObstacleMotion:
             self.dim, self._state = 2, obstacle_state
             self._rows = np.ascontiguousarray(build_models(sc).obs_rows)
 
+    @ARM
     def __call__(self, t: float, pos: Optional[np.ndarray] = None, vel: Optional[np.ndarray] = None):
         """The obstacles' states at ``t``.
 
         Parameters
         ----------
-        t : float
-            Time [s].
         pos, vel : (m, dim) float64 arrays, optional
             Filled in place when given (nothing is allocated then: for a real-time loop);
             new arrays otherwise.
@@ -207,17 +199,11 @@ class ObstacleMotion:
         return pos, vel
 
 
+@ARM
 def obstacle_states(scenario, t: float):
     """The obstacles' centres [m] and velocities [m/s] at time ``t``, as the simulator moves them.
 
     For many calls (a loop), build :class:`ObstacleMotion` once and call it.
-
-    Parameters
-    ----------
-    scenario : Scenario, str or Path
-        See :func:`~avsc.scenario.as_scenario`.
-    t : float
-        Time [s].
 
     Returns
     -------

@@ -10,6 +10,7 @@ import argparse
 import math
 import sys
 from pathlib import Path
+from .._glossary import CLI
 
 
 def _numbers(text: str, what: str) -> tuple:
@@ -91,14 +92,9 @@ def cmd_envelope(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+@CLI
 def add_envelope_parser(sub) -> None:
-    """Register ``avsc envelope`` on the CLI's subparsers.
-
-    Parameters
-    ----------
-    sub : argparse._SubParsersAction
-        What ``ArgumentParser.add_subparsers`` returned.
-    """
+    """Register ``avsc envelope`` on the CLI's subparsers."""
     e = sub.add_parser("envelope", help="map obstacle speed against approach offset: avoided / collided / lost tracking / diverged")
     from .main import add_cluster_option
     from .options import add_duration, add_out, add_outputs, add_quiet, add_scenario, add_set, add_workers

@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Optional
 
 from ..scenario import builtin_names
+from .._glossary import CLI
 
 RESOLVED_NAME = "scenario.toml"
 
@@ -130,6 +131,7 @@ def output_folder(out: Optional[str], spec: str, suffix: str = "", *, name: Opti
     return chosen
 
 
+@CLI
 def announce_folder(out: Optional[str], chosen: Path, spec: str, suffix: str = "", *, name: Optional[str] = None,
                     quiet: bool = False) -> None:
     """Say on stderr that ``chosen`` is a numbered folder beside an earlier result (if it is).
@@ -148,8 +150,6 @@ def announce_folder(out: Optional[str], chosen: Path, spec: str, suffix: str = "
         As given to :func:`output_folder`.
     name : str, optional
         The loaded scenario's ``name``, as given to :func:`output_folder`.
-    quiet : bool
-        Say nothing.
     """
     base = base_folder(spec, suffix, name)
     if out or quiet or chosen == base:

@@ -20,6 +20,8 @@ import argparse
 import math
 from typing import Optional
 
+from .._glossary import CLI
+
 SCENARIO_HELP = "built-in name (see `avsc scenarios`) or path to a TOML file"
 SET_HELP = (
     "override a key; VALUE is a TOML value: 1e-3, [0.5, 0.5, 0.5], true, 'text' (bare words are text); "
@@ -53,26 +55,24 @@ def out_help(suffix: str = "", note: str = "numbered -2, -3, ... if taken") -> s
             "NAME is the scenario's name)")
 
 
+@CLI
 def add_scenario(p: argparse.ArgumentParser, note: str = "") -> None:
     """The positional ``scenario`` argument.
 
     Parameters
     ----------
-    p : argparse.ArgumentParser
-        The subcommand's parser.
     note : str
         Appended in parentheses (how the command uses the scenario), or ``""``.
     """
     p.add_argument("scenario", help=SCENARIO_HELP + (f" ({note})" if note else ""))
 
 
+@CLI
 def add_out(p: argparse.ArgumentParser, suffix: str = "", note: Optional[str] = None) -> None:
     """``--out DIR`` (see :func:`out_help`).
 
     Parameters
     ----------
-    p : argparse.ArgumentParser
-        The subcommand's parser.
     suffix : str
         The suffix of the default folder.
     note : str, optional
@@ -81,13 +81,12 @@ def add_out(p: argparse.ArgumentParser, suffix: str = "", note: Optional[str] = 
     p.add_argument("--out", metavar="DIR", help=out_help(suffix) if note is None else out_help(suffix, note))
 
 
+@CLI
 def add_set(p: argparse.ArgumentParser, each: str = "") -> None:
     """``--set SECTION.KEY=VALUE`` (repeatable).
 
     Parameters
     ----------
-    p : argparse.ArgumentParser
-        The subcommand's parser.
     each : str
         What the overrides apply to (``"every run"``, ...), or ``""``.
     """
@@ -95,13 +94,12 @@ def add_set(p: argparse.ArgumentParser, each: str = "") -> None:
                    help=SET_HELP + (f"; applies to {each}" if each else ""))
 
 
+@CLI
 def add_duration(p: argparse.ArgumentParser, default: Optional[float] = None, each: str = "") -> None:
     """``--duration SECONDS``: the simulated time.
 
     Parameters
     ----------
-    p : argparse.ArgumentParser
-        The subcommand's parser.
     default : float, optional
         The command's own default [s]; None keeps the scenario's ``simulation.duration``.
     each : str
@@ -112,13 +110,12 @@ def add_duration(p: argparse.ArgumentParser, default: Optional[float] = None, ea
                                              default="the scenario's" if default is None else f"{default:g}"))
 
 
+@CLI
 def add_workers(p: argparse.ArgumentParser, old: Optional[str] = None) -> None:
     """``--workers N``; ``old`` is an earlier spelling kept working, hidden from the help.
 
     Parameters
     ----------
-    p : argparse.ArgumentParser
-        The subcommand's parser.
     old : str, optional
         The earlier spelling (``"--jobs"``), or None.
     """
@@ -127,13 +124,12 @@ def add_workers(p: argparse.ArgumentParser, old: Optional[str] = None) -> None:
         p.add_argument(old, dest="workers", type=int, metavar="N", help=argparse.SUPPRESS)
 
 
+@CLI
 def add_outputs(p: argparse.ArgumentParser, report: bool = True) -> None:
     """``--no-figures`` (and ``--no-report`` where the command writes ``report.html``).
 
     Parameters
     ----------
-    p : argparse.ArgumentParser
-        The subcommand's parser.
     report : bool
         The command writes a report: add ``--no-report`` too.
     """
@@ -142,25 +138,15 @@ def add_outputs(p: argparse.ArgumentParser, report: bool = True) -> None:
         p.add_argument("--no-report", action="store_true", help=NO_REPORT_HELP)
 
 
+@CLI
 def add_svg(p: argparse.ArgumentParser) -> None:
-    """``--svg``: an SVG beside every PNG of a run's figures.
-
-    Parameters
-    ----------
-    p : argparse.ArgumentParser
-        The subcommand's parser.
-    """
+    """``--svg``: an SVG beside every PNG of a run's figures."""
     p.add_argument("--svg", action="store_true", help=SVG_HELP)
 
 
+@CLI
 def add_quiet(p: argparse.ArgumentParser) -> None:
-    """``-q/--quiet``.
-
-    Parameters
-    ----------
-    p : argparse.ArgumentParser
-        The subcommand's parser.
-    """
+    """``-q/--quiet``."""
     p.add_argument("-q", "--quiet", action="store_true", help=QUIET_HELP)
 
 

@@ -20,20 +20,16 @@ from ..studies.tune_space import DEFAULT_PERTURB, DEFAULT_SPACE, Weights
 from .folders import announce_folder, base_folder, output_folder, shown
 from .options import (add_duration, add_out, add_outputs, add_quiet, add_scenario, add_set, add_workers,
                       check_workers, overrides)
+from .._glossary import CLI
 
 
 def _space_help() -> str:
     return ", ".join(f"{k.split('.', 1)[1]} {lo:g}:{hi:g}{':log' if log else ''}" for k, (lo, hi, log) in DEFAULT_SPACE.items())
 
 
+@CLI
 def register(sub) -> None:
-    """Add the ``tune`` subcommand to the ``avsc`` subparsers ``sub``.
-
-    Parameters
-    ----------
-    sub : argparse._SubParsersAction
-        What ``ArgumentParser.add_subparsers`` returned.
-    """
+    """Add the ``tune`` subcommand to the ``avsc`` subparsers ``sub``."""
     t = sub.add_parser(
         "tune",
         help="find the law's gains for a scenario (Optuna: CMA-ES or TPE), on all cores",

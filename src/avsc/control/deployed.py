@@ -25,6 +25,7 @@ from .bundles import ControllerModel, Geometry, Law
 from .criterion import ExtendedWork, extended_state_into
 from .reference import ReferenceWork, reference_input_ws
 from .step import ControllerWork, advance_ws, controller_workspace, law_ws, sense_ws
+from .._glossary import ARM
 
 STEP_OK = 0
 STEP_HELD = 5
@@ -135,6 +136,7 @@ def _carve(buf, offs, shp, code):
 
 
 @njit(cache=True)
+@ARM
 def carve(buf, offs, shp, code):
     """:func:`_carve` callable from Python (for :func:`check_layout`).
 
@@ -144,8 +146,6 @@ def carve(buf, offs, shp, code):
         The controller's buffer (:func:`buffer_layout`).
     offs, shp : int64 arrays
         Offsets (k + 1,) and shapes (k, 3) of its arrays (:func:`pack_layout`).
-    code : int
-        Dispatch code of the law.
 
     Returns
     -------
@@ -157,6 +157,7 @@ def carve(buf, offs, shp, code):
     return _carve(buf, offs, shp, code)
 
 
+@ARM
 def check_layout(buf, offs, shp, code, layout) -> None:
     """Raise if a carved view is not where :func:`buffer_layout` put it, with its shape.
 
@@ -168,8 +169,6 @@ def check_layout(buf, offs, shp, code, layout) -> None:
         The controller's buffer.
     offs, shp : int64 arrays
         Offsets (k + 1,) and shapes (k, 3) of its arrays (:func:`pack_layout`).
-    code : int
-        Dispatch code of the law.
     layout : list of (str, tuple)
         ``(name, shape)`` of the ``k`` arrays (:func:`buffer_layout`).
 
@@ -208,6 +207,7 @@ def _all_finite(a):
 
 
 @njit(cache=True)
+@ARM
 def controller_step(buf, offs, shp, code, t, q, dq, opos, ovel):
     """One control period of :class:`avsc.Controller`; allocates nothing.
 
@@ -219,8 +219,6 @@ def controller_step(buf, offs, shp, code, t, q, dq, opos, ovel):
         ``clock = [t_prev, T, n_held]``; ``ws.r`` holds ``r(t_prev)`` on entry.
     offs, shp : int arrays
         Offsets and shapes of the arrays in ``buf`` (:func:`pack_layout`).
-    code : int
-        Dispatch code of the law.
     t : float
         Sampling time [s], not before ``clock[0]`` (checked by the caller).
     q, dq : (n,) float arrays
@@ -295,19 +293,16 @@ def controller_step(buf, offs, shp, code, t, q, dq, opos, ovel):
 
 
 @njit(cache=True)
+@ARM
 def measured_xm(L, q, dq, opos, ovel, orad, omask, crit):
     """``[X; Xdot]`` (2n,) from measurements (eqs. 1-3): the reference model's start on the measured state.
 
     Parameters
     ----------
-    L : (n,) float array
-        Link lengths [m].
     q, dq : (n,) float arrays
         Measured joint angles [rad] and rates [rad/s].
     opos, ovel : (m, 2) float arrays
         Measured obstacle centres [m] and velocities [m/s].
-    orad : (m,) float array
-        Obstacle radii [m].
     omask : (m, n) float array
         1 where a link is checked against an obstacle, 0 where not.
     crit : (5,) or (3,) float array

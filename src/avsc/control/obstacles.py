@@ -17,11 +17,13 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from .._glossary import ARM
 
 KINDS = {"paper": 0, "static": 1, "linear": 2, "circular": 3}
 
 
 @njit(cache=True)
+@ARM
 def obstacle_state(row, t, pos, vel):
     """Position (2,) [m] and velocity (2,) [m/s] of one obstacle at time ``t`` [s].
 
@@ -32,8 +34,6 @@ def obstacle_state(row, t, pos, vel):
     ----------
     row : (8,) float array
         Packed motion of one obstacle (:func:`avsc.sim.models.build_models`).
-    t : float
-        Time [s].
     pos : (2,) float array
         Output: position [m].
     vel : (2,) float array

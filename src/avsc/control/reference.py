@@ -33,6 +33,7 @@ from typing import NamedTuple
 
 import numpy as np
 from numba import njit
+from .._glossary import ARM
 
 PATHS = {"eight": 0, "circle": 1}
 
@@ -80,6 +81,7 @@ def desired_into(path, t, Xd, dXd, ddXd):
 
 
 @njit(cache=True)
+@ARM
 def reference_input_into(path, model, t, r):
     """Reference-model input ``r(t) = (Xd'' - a1 Xd - a2 Xd') / b`` (n,), into ``r``.
 
@@ -87,13 +89,6 @@ def reference_input_into(path, model, t, r):
 
     Parameters
     ----------
-    path : (8,) float array
-        Packed desired path ``[kind, cx, cy, ax, ay, f, phase, 0]``
-        (:mod:`avsc.control.reference`).
-    model : (3,) float array
-        ``[a1, a2, b]`` of the reference model (eq. 8).
-    t : float
-        Time [s].
     r : (n,) float array
         Output, written in place.
     """
@@ -102,18 +97,12 @@ def reference_input_into(path, model, t, r):
 
 
 @njit(cache=True, inline="always")
+@ARM
 def reference_input_ws(path, model, t, r, Xd, dXd, ddXd):
     """:func:`reference_input_into` that also returns ``Xd, Xd', Xd''`` (n,) at ``t`` in the given arrays.
 
     Parameters
     ----------
-    path : (8,) float array
-        Packed desired path ``[kind, cx, cy, ax, ay, f, phase, 0]``
-        (:mod:`avsc.control.reference`).
-    model : (3,) float array
-        ``[a1, a2, b]`` of the reference model (eq. 8).
-    t : float
-        Time [s].
     r : (n,) float array
         Output: r(t).
     Xd : (n,) float array
@@ -199,6 +188,7 @@ def reference_workspace(n):
 
 
 @njit(cache=True)
+@ARM
 def reference_step(path, model, t, dt, xm):
     """Advance the reference-model state ``xm = [Xm; Xm']`` (2n,) in place by one RK4 step.
 
@@ -206,11 +196,6 @@ def reference_step(path, model, t, dt, xm):
 
     Parameters
     ----------
-    path : (8,) float array
-        Packed desired path ``[kind, cx, cy, ax, ay, f, phase, 0]``
-        (:mod:`avsc.control.reference`).
-    model : (3,) float array
-        ``[a1, a2, b]`` of the reference model (eq. 8).
     t : float
         Time at the start of the step [s].
     dt : float
@@ -225,6 +210,7 @@ def reference_step(path, model, t, dt, xm):
 
 
 @njit(cache=True, inline="always")
+@ARM
 def reference_step_ws(path, model, t, dt, xm, r0, ws):
     """:func:`reference_step` given ``r0 = r(t)`` (n,) and scratch ``ws`` (:func:`reference_workspace`).
 
@@ -232,11 +218,6 @@ def reference_step_ws(path, model, t, dt, xm, r0, ws):
 
     Parameters
     ----------
-    path : (8,) float array
-        Packed desired path ``[kind, cx, cy, ax, ay, f, phase, 0]``
-        (:mod:`avsc.control.reference`).
-    model : (3,) float array
-        ``[a1, a2, b]`` of the reference model (eq. 8).
     t : float
         Time at the start of the step [s].
     dt : float
@@ -272,14 +253,12 @@ def reference_step_ws(path, model, t, dt, xm, r0, ws):
         xm[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
+@ARM
 def desired(path: np.ndarray, t, n: int = 3):
     """Desired ``Xd``, ``Xd'``, ``Xd''`` at times ``t`` (m,), each of shape (m, n).
 
     Parameters
     ----------
-    path : (8,) float array
-        Packed desired path ``[kind, cx, cy, ax, ay, f, phase, 0]``
-        (:mod:`avsc.control.reference`).
     t : (m,) float array
         Times [s].
     n : int
@@ -293,16 +272,12 @@ def desired(path: np.ndarray, t, n: int = 3):
     return out[0], out[1], out[2]
 
 
+@ARM
 def reference_input(path: np.ndarray, model: np.ndarray, t, n: int = 3) -> np.ndarray:
     """Reference input ``r`` at times ``t`` (m,), shape (m, n).
 
     Parameters
     ----------
-    path : (8,) float array
-        Packed desired path ``[kind, cx, cy, ax, ay, f, phase, 0]``
-        (:mod:`avsc.control.reference`).
-    model : (3,) float array
-        ``[a1, a2, b]`` of the reference model (eq. 8).
     t : (m,) float array
         Times [s].
     n : int

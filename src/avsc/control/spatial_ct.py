@@ -54,12 +54,14 @@ from numba import njit
 from ..robot.spatial_step import pose_kinematics_into
 from .controllers.linalg import damped_inverse_ws
 from .spatial_criterion import criterion_into
+from .._glossary import ARM
 
 DRIFT_STEP = 1e-5
 """Time step [s] of the central difference giving the ``h`` row of the drift."""
 
 
 @njit(cache=True)
+@ARM
 def h_rate(cw, dq, ovel, c=0):
     """``h_c' = dh_c/dq q' + dh_c/dxo xo'`` from a filled criterion work.
 
@@ -67,8 +69,6 @@ def h_rate(cw, dq, ovel, c=0):
     ----------
     cw : CriterionWork
         Filled by :func:`avsc.control.spatial_criterion.criterion_into` (``dh0``, ``dh0_dxo``).
-    dq : (n,) float array
-        Joint rates [rad/s].
     ovel : (m, 3) float array
         Sphere velocities [m/s].
     c : int, default 0
@@ -89,6 +89,7 @@ def h_rate(cw, dq, ovel, c=0):
 
 
 @njit(cache=True)
+@ARM
 def extended_drift_into(kin, R_ref, q, dq, opos, ovel, orad, omask, crit, q_c, q_w, delta, sw, cw, qs, os_, c):
     """The drift ``c = Je' q' + (dh/dxo)' xo'`` (n,) at zero joint and obstacle acceleration.
 
@@ -99,8 +100,6 @@ def extended_drift_into(kin, R_ref, q, dq, opos, ovel, orad, omask, crit, q_c, q
 
     Parameters
     ----------
-    kin : SpatialKin
-        The arm's geometry.
     R_ref : (3, 3) float array
         The reference orientation of the pose task.
     q, dq : (n,) float arrays
@@ -109,8 +108,6 @@ def extended_drift_into(kin, R_ref, q, dq, opos, ovel, orad, omask, crit, q_c, q
         Sphere centres [m] and velocities [m/s].
     orad, omask, crit, q_c, q_w : float arrays
         As in :func:`avsc.control.spatial_criterion.criterion_into`.
-    delta : float
-        Time step of the difference [s].
     sw : SpatialWork
         Kinematics at ``(q, dq)`` (:func:`avsc.robot.spatial_step.pose_kinematics_into`).
     cw : CriterionWork
@@ -150,21 +147,16 @@ def extended_drift_into(kin, R_ref, q, dq, opos, ovel, orad, omask, crit, q_c, q
 
 
 @njit(cache=True)
+@ARM
 def spatial_ct_law_ws(cp, ref_model, Je, c, M, bias, xs, xm, r, u, B, y, A, Ainv, z, ddq, w, V, S):
     """Computed torque on the pose task and ``h`` (module docstring); ``u`` (n,) [N m]; allocates nothing.
 
     Parameters
     ----------
-    cp : (4,) float array
-        ``[ct_Kp [1/s^2], ct_Kv [1/s], dls_sigma, dls_damping]``.
-    ref_model : (3,) float array
-        ``[a1, a2, b]`` of the reference model (eq. 8).
     Je : (n, n) float array
         Extended Jacobian ``[J; dh/dq]`` at the measured state.
     c : (n,) float array
         The drift (:func:`extended_drift_into`).
-    M : (n, n) float array
-        Estimated joint-space mass matrix [kg m^2].
     bias : (n,) float array
         Estimated ``b^ - f^`` [N m]: bias torques (Coriolis and centrifugal, plus gravity when
         the plant has no firmware compensation) minus the passive joint torques.
@@ -174,8 +166,6 @@ def spatial_ct_law_ws(cp, ref_model, Je, c, M, bias, xs, xm, r, u, B, y, A, Ainv
         Reference-model state ``[Xm; Xm']`` (eq. 8).
     r : (n,) float array
         Reference input of eq. (8).
-    u : (n,) float array, out
-        Joint torques [N m].
     B, A, Ainv, V, S : (n, n) float arrays
         Scratch: ``D Je``, ``B B^T``, its damped inverse, eigenvectors and a copy.
     y, z, ddq, w : (n,) float arrays
@@ -219,6 +209,7 @@ def spatial_ct_law_ws(cp, ref_model, Je, c, M, bias, xs, xm, r, u, B, y, A, Ainv
 
 
 @njit(cache=True)
+@ARM
 def spatial_ct_law(cp, ref_model, Je, c, M, bias, xs, xm, r, u):
     """:func:`spatial_ct_law_ws` with its scratch allocated; ``u`` (n,) [N m].
 
@@ -226,8 +217,6 @@ def spatial_ct_law(cp, ref_model, Je, c, M, bias, xs, xm, r, u):
     ----------
     cp, ref_model, Je, c, M, bias, xs, xm, r : float arrays
         As in :func:`spatial_ct_law_ws`.
-    u : (n,) float array, out
-        Joint torques [N m].
     """
     n = Je.shape[0]
     e = np.empty

@@ -21,6 +21,7 @@ import numpy as np
 from numba import njit
 
 from .obstacles import KINDS
+from .._glossary import ARM
 
 ROW = 19
 
@@ -66,6 +67,7 @@ def pack_obstacle(ob) -> np.ndarray:
 
 
 @njit(cache=True)
+@ARM
 def sphere_state(row, t, pos, vel):
     """Position (3,) [m] and velocity (3,) [m/s] of one sphere at ``t`` [s] (row of :func:`pack_obstacle`).
 
@@ -75,8 +77,6 @@ def sphere_state(row, t, pos, vel):
     ----------
     row : (19,) float array
         The packed motion (:func:`pack_obstacle`).
-    t : float
-        Time [s].
     pos : (3,) float array, out
         Centre [m] at ``t``.
     vel : (3,) float array, out

@@ -21,6 +21,7 @@ import numpy as np
 from numba import njit
 
 from .controllers.linalg import spd_inverse_ws
+from .._glossary import ARM
 
 
 class OscWork(NamedTuple):
@@ -66,13 +67,9 @@ class OscWork(NamedTuple):
 
 
 @njit(cache=True)
+@ARM
 def new_osc_work(n):
     """A zero-filled :class:`OscWork` for ``n`` joints.
-
-    Parameters
-    ----------
-    n : int
-        Number of joints.
 
     Returns
     -------
@@ -85,6 +82,7 @@ def new_osc_work(n):
 
 
 @njit(cache=True)
+@ARM
 def osc_pose_law(gains, ref_model, J, Jdq, M, bias, grad, xs, xm, r, dq, u):
     """``u`` (n,) [N m] from the law above; allocates its scratch (:func:`osc_pose_law_ws` does not).
 
@@ -92,13 +90,12 @@ def osc_pose_law(gains, ref_model, J, Jdq, M, bias, grad, xs, xm, r, dq, u):
     ----------
     gains, ref_model, J, Jdq, M, bias, grad, xs, xm, r, dq : arrays
         As :func:`osc_pose_law_ws`.
-    u : (n,) float array, out
-        Joint torques [N m].
     """
     osc_pose_law_ws(gains, ref_model, J, Jdq, M, bias, grad, xs, xm, r, dq, u, new_osc_work(dq.shape[0]))
 
 
 @njit(cache=True)
+@ARM
 def osc_pose_law_ws(gains, ref_model, J, Jdq, M, bias, grad, xs, xm, r, dq, u, ws):
     """``u`` (n,) [N m] from the law above; allocates nothing.
 
@@ -106,14 +103,10 @@ def osc_pose_law_ws(gains, ref_model, J, Jdq, M, bias, grad, xs, xm, r, dq, u, w
     ----------
     gains : (3,) float array
         ``[Kp [1/s^2], Kv [1/s], D [N m s/rad]]``.
-    ref_model : (3,) float array
-        ``[a1, a2, b]`` of the reference model (eq. 8).
     J : (6, n) float array
         Pose-task Jacobian (rows: position [m/rad], orientation [rad/rad]).
     Jdq : (6,) float array
         ``Jdot dq``, the task acceleration at zero joint acceleration [m/s^2, rad/s^2].
-    M : (n, n) float array
-        Estimated joint-space mass matrix [kg m^2].
     bias : (n,) float array
         Estimated bias torques ``b(q, dq)`` [N m] (Coriolis and centrifugal, plus gravity
         when the plant has no firmware compensation).
@@ -127,8 +120,6 @@ def osc_pose_law_ws(gains, ref_model, J, Jdq, M, bias, grad, xs, xm, r, dq, u, w
         Reference input of eq. (8).
     dq : (n,) float array
         Measured joint rates [rad/s].
-    u : (n,) float array, out
-        Joint torques [N m].
     ws : OscWork
         Scratch (:func:`new_osc_work`).
     """

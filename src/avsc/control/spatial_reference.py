@@ -26,6 +26,7 @@ import numpy as np
 from numba import njit
 
 from .reference import PATHS
+from .._glossary import ARM
 
 
 def pack_path(ref) -> np.ndarray:
@@ -46,6 +47,7 @@ def pack_path(ref) -> np.ndarray:
 
 
 @njit(cache=True, _nrt=False)
+@ARM
 def desired_pose_into(path, t, Xd, dXd, ddXd):
     """Desired extended position, velocity and acceleration (n,) at ``t`` [s]; zero beyond the position.
 
@@ -53,8 +55,6 @@ def desired_pose_into(path, t, Xd, dXd, ddXd):
     ----------
     path : (9,) float array
         The packed desired position (:func:`pack_path`).
-    t : float
-        Time [s].
     Xd, dXd, ddXd : (n,) float arrays, out
         ``Xd`` [m, rad], ``Xd'`` and ``Xd''``: the position in entries 0-2, the orientation
         (``r_d = 0``) and null-space coordinates (``h_d = 0``, eq. 50) zero.
@@ -86,6 +86,7 @@ def desired_pose_into(path, t, Xd, dXd, ddXd):
 
 
 @njit(cache=True, _nrt=False)
+@ARM
 def pose_input_into(path, model, t, r, Xd, dXd, ddXd):
     """``r(t) = (Xd'' - a1 Xd - a2 Xd') / b`` (n,) into ``r``; ``Xd, Xd', Xd''`` left in the scratch arrays.
 
@@ -93,10 +94,6 @@ def pose_input_into(path, model, t, r, Xd, dXd, ddXd):
     ----------
     path : (9,) float array
         The packed desired position (:func:`pack_path`).
-    model : (3,) float array
-        ``[a1, a2, b]`` of the reference model (eq. 8).
-    t : float
-        Time [s].
     r : (n,) float array, out
         Reference input of eq. (8).
     Xd, dXd, ddXd : (n,) float arrays, out
@@ -116,6 +113,7 @@ def _rhs(model, xm, r, out):
 
 
 @njit(cache=True, _nrt=False)
+@ARM
 def pose_reference_step(path, model, t, dt, xm, r0, ws):
     """Advance ``xm = [Xm; Xm']`` (2n,) in place by one RK4 step of ``dt`` from ``t``, given ``r0 = r(t)``.
 
@@ -125,8 +123,6 @@ def pose_reference_step(path, model, t, dt, xm, r0, ws):
     ----------
     path : (9,) float array
         The packed desired position (:func:`pack_path`).
-    model : (3,) float array
-        ``[a1, a2, b]`` of the reference model (eq. 8).
     t, dt : float
         Start time and step [s].
     xm : (2n,) float array, in/out

@@ -52,6 +52,7 @@ from ..control.deployed import (
 )
 from ..control.obstacles import obstacle_state
 from ..control.reference import desired, reference_input_into
+from .._glossary import DEPLOY
 
 
 def _array(name: str, value, shape: tuple) -> np.ndarray:
@@ -165,6 +166,7 @@ class Controller:
         self._ready = False
 
     @classmethod
+    @DEPLOY
     def from_scenario(cls, scenario, overrides=None, *, max_gap: float = 1.0) -> "Controller":
         """The scenario's law, with only the controller-side arrays of :func:`avsc.sim.models.build_models`.
 
@@ -177,10 +179,6 @@ class Controller:
         scenario : Scenario, str or Path
             A validated scenario, a built-in scene name (``"paper"``, ``"panda"``) or the path
             of a scenario TOML file (:func:`avsc.scenario.as_scenario`).
-        overrides : sequence of str, optional
-            ``section.key=value`` items applied to a name or a path, as ``--set``.
-        max_gap : float
-            Longest time between two calls [s].
 
         Raises
         ------

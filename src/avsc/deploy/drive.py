@@ -25,8 +25,10 @@ import numpy as np
 from .controller import Controller
 from . import protocol as P
 from .runlog import build_rows, build_spatial_rows, percentiles, spatial_geometry, write_run
+from .._glossary import DEPLOY
 
 
+@DEPLOY
 def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0.0, delay_rate: float = 0.0,
               delay: float = 0.0, seed: int = 0, stalls=(), connect_timeout: float = 120.0, idle_timeout: float = 2.0,
               realtime: int | None = None, figures: bool = True, report: bool = True, quiet: bool = False) -> dict:
@@ -43,8 +45,6 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
         The robot's UDP port.
     token_file : str or path
         The session token written by ``avsc robot`` (:func:`avsc.deploy.protocol.read_token`).
-    out : str or path
-        The run folder to write (:func:`avsc.deploy.runlog.write_run`).
     drop_rate : float, default 0
         Fault injection: probability in [0, 1] of withholding a torque packet.
     delay_rate : float, default 0
@@ -64,12 +64,6 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
     realtime : int, optional
         Ask for ``SCHED_FIFO`` at this priority (1-99) once the step is compiled
         (:func:`avsc.deploy.protocol.set_realtime`); None keeps the normal scheduling.
-    figures : bool, default True
-        Write the run's figures.
-    report : bool, default True
-        Write ``report.html``.
-    quiet : bool, default False
-        Print no summary.
 
     Returns
     -------

@@ -42,6 +42,7 @@ import struct
 from dataclasses import dataclass, field
 
 import numpy as np
+from .._glossary import DEPLOY
 
 MAGIC = b"AVSC"
 VERSION = 2
@@ -52,17 +53,14 @@ HEADER = struct.Struct("<4sBBBBBB2xQd16s")
 assert HEADER.size == 44
 
 
+@DEPLOY
 def body_size(kind: int, n: int, m: int, dim: int = 2) -> int:
     """Number of float64 values in the body of a packet of ``kind``.
 
     Parameters
     ----------
-    kind : int
-        ``STATE``, ``TORQUE``, ``HELLO`` or ``END``.
     n, m : int
         Joints and obstacles.
-    dim : int, default 2
-        Obstacle coordinates (2 planar, 3 spatial).
 
     Returns
     -------
@@ -76,14 +74,13 @@ def body_size(kind: int, n: int, m: int, dim: int = 2) -> int:
     return 0
 
 
+@DEPLOY
 def pack(kind: int, n: int, m: int, seq: int, t: float, token: bytes, body=None, status: int = RUNNING,
          dim: int = 2) -> bytes:
     """One datagram (see the module docstring).
 
     Parameters
     ----------
-    kind : int
-        ``STATE``, ``TORQUE``, ``HELLO`` or ``END``.
     n, m : int
         Joints and obstacles (0-255).
     seq : int
@@ -97,8 +94,6 @@ def pack(kind: int, n: int, m: int, seq: int, t: float, token: bytes, body=None,
         centres (m, dim) [m], velocities (m, dim) [m/s]; TORQUE: ``tau`` (n,) [N m]).
     status : int, default RUNNING
         ``RUNNING``, ``SAFE_STOP`` or ``FINISHED``.
-    dim : int, default 2
-        Obstacle coordinates (2 planar, 3 spatial).
 
     Returns
     -------

@@ -55,6 +55,7 @@ import numpy as np
 
 from . import protocol as P
 from .runlog import percentiles, write_run
+from .._glossary import DEPLOY
 
 GAPS_KEPT = 1000
 """Runs of periods without an on-time torque listed in ``deploy.json`` (the first ones)."""
@@ -135,6 +136,7 @@ def _wait_until(t_target: float) -> None:
             time.sleep(left - 2.5e-4)
 
 
+@DEPLOY
 def run_robot(sc, host: str, port: int, *, token_file, out, allow_remote: bool = False, watchdog: int = 20,
               window: float = 0.8, hold: str = "filtered", hold_filter: float = 0.01, connect_timeout: float = 120.0,
               stop_time: float = 0.5, damping: float = 5.0, stale_after: int = 5, realtime: int | None = None,
@@ -151,8 +153,6 @@ def run_robot(sc, host: str, port: int, *, token_file, out, allow_remote: bool =
         The UDP port to listen on.
     token_file : str or path
         Where to write the session token (:func:`write_token`).
-    out : str or path
-        The run folder to write (:func:`avsc.deploy.runlog.write_run`).
     allow_remote : bool, default False
         Allow a non-loopback ``host`` (the protocol is neither authenticated nor encrypted).
     watchdog : int, default 20
@@ -176,12 +176,6 @@ def run_robot(sc, host: str, port: int, *, token_file, out, allow_remote: bool =
     realtime : int, optional
         Ask for ``SCHED_FIFO`` at this priority (1-99) once the kernels are compiled
         (:func:`avsc.deploy.protocol.set_realtime`); None keeps the normal scheduling.
-    figures : bool, default True
-        Write the run's figures.
-    report : bool, default True
-        Write ``report.html``.
-    quiet : bool, default False
-        Print no summary.
 
     Returns
     -------

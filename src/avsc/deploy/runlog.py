@@ -19,6 +19,7 @@ from numba import njit
 from ..sim.models import column_names
 from ..control.reference import desired
 from ..robot.kinematics import link_points_into, segment_distance
+from .._glossary import DEPLOY
 
 
 @njit(cache=True)
@@ -35,6 +36,7 @@ def _geometry(L, q, opos, orad, xy, clear):
                 clear[r, j * n + li] = segment_distance(P, li, opos[r, j], orad[j])
 
 
+@DEPLOY
 def build_rows(sc, t, q, dq, tau, opos, *, xm=None, h=None, s=None, kappa=None) -> tuple[list[str], np.ndarray]:
     """``trajectory.csv`` rows ``(columns, data)`` from logged arrays (r rows; NaN where not given).
 
@@ -42,22 +44,14 @@ def build_rows(sc, t, q, dq, tau, opos, *, xm=None, h=None, s=None, kappa=None) 
     ----------
     sc : avsc.scenario.Scenario
         The scenario run (kinematics, obstacles' radii, path, control period).
-    t : (r,) float array
-        Times [s].
     q, dq : (r, n) float arrays
         Joint angles [rad] and rates [rad/s].
-    tau : (r, n) float array
-        Torques [N m].
     opos : (r, 2m) float array
         Obstacle centres ``[x1, y1, x2, y2, ...]`` [m].
     xm : (r, 2) float array, optional
         Reference-model position ``x_m, y_m`` [m] (eq. 8).
     h : (r, n - 2) float array, optional
         Null-space coordinates ``h`` (eq. 3).
-    s : (r, n) float array, optional
-        Switching vector.
-    kappa : (r, 8) float array, optional
-        Adaptive gains ``kappa_hat`` (eq. 16).
 
     Returns
     -------
@@ -109,13 +103,9 @@ def build_rows(sc, t, q, dq, tau, opos, *, xm=None, h=None, s=None, kappa=None) 
     return cols, data
 
 
+@DEPLOY
 def spatial_geometry(sc):
     """The arm's geometry and the reference orientation of a spatial scenario: ``(kin, R_ref)``.
-
-    Parameters
-    ----------
-    sc : avsc.scenario.Scenario
-        A validated spatial scenario.
 
     Returns
     -------
@@ -133,6 +123,7 @@ def spatial_geometry(sc):
     return arm.kin, start_orientation(arm.kin, rb.q0)
 
 
+@DEPLOY
 def build_spatial_rows(sc, kin, R_ref, t, q, dq, tau, opos, *, xm=None, h=None, s=None,
                        kappa=None) -> tuple[list[str], np.ndarray]:
     """``trajectory.csv`` rows of a spatial arm (:func:`avsc.sim.models.spatial_columns`; NaN where not given).
@@ -148,22 +139,14 @@ def build_spatial_rows(sc, kin, R_ref, t, q, dq, tau, opos, *, xm=None, h=None, 
         The arm's geometry (frames, axes, capsules).
     R_ref : (3, 3) float array
         The reference orientation (the start one) of the orientation error.
-    t : (r,) float array
-        Times [s].
     q, dq : (r, n) float arrays
         Joint angles [rad] and rates [rad/s].
-    tau : (r, n) float array
-        Torques [N m].
     opos : (r, 3m) float array
         Sphere centres ``[x1, y1, z1, x2, ...]`` [m].
     xm : (r, 3) float array, optional
         Reference-model position ``x_m, y_m, z_m`` [m] (eq. 8).
     h : (r,) float array, optional
         The null-space coordinate ``h`` (eq. 3).
-    s : (r, n) float array, optional
-        Switching vector.
-    kappa : (r, 8) float array, optional
-        Adaptive gains ``kappa_hat`` (eq. 16).
 
     Returns
     -------
@@ -228,6 +211,7 @@ def build_spatial_rows(sc, kin, R_ref, t, q, dq, tau, opos, *, xm=None, h=None, 
     return cols, data
 
 
+@DEPLOY
 def write_run(out: Path, sc, cols, data, *, status: str, message: str, t_end: float, deploy: dict,
               figures: bool = True, report: bool = True) -> Path:
     """Write a run folder atomically (``scenario.toml``, ``trajectory.csv``, ``metrics.json``, ``deploy.json``...).
@@ -252,8 +236,6 @@ def write_run(out: Path, sc, cols, data, *, status: str, message: str, t_end: fl
         The link's figures, written as ``deploy.json`` and under ``deploy`` in ``metrics.json``.
     figures : bool, default True
         Write the run's figures (if there are at least two rows).
-    report : bool, default True
-        Write ``report.html``.
 
     Returns
     -------

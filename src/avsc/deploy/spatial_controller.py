@@ -44,6 +44,7 @@ from ..robot.spatial_step import SpatialWork, new_work, pose_kinematics_into
 from ..control.spatial_criterion import CriterionWork
 from ..control.spatial_osc import OscWork
 from .controller import Controller, _array
+from .._glossary import DEPLOY
 
 
 class SpatialController(Controller):
@@ -194,6 +195,7 @@ class SpatialController(Controller):
         self._ready = False
 
     @classmethod
+    @DEPLOY
     def from_scenario(cls, scenario, overrides=None, *, max_gap: float = 1.0) -> "SpatialController":
         """The scenario's law, with only the controller's side of :func:`avsc.sim.spatial_models.controller_side`.
 
@@ -207,10 +209,6 @@ class SpatialController(Controller):
         scenario : Scenario, str or Path
             A spatial scenario, a built-in scene name (``"panda"``, ``"iiwa14"``) or the path of
             a scenario TOML file (:func:`avsc.scenario.as_scenario`).
-        overrides : sequence of str, optional
-            ``section.key=value`` items applied to a name or a path, as ``--set``.
-        max_gap : float
-            Longest time between two calls [s].
 
         Raises
         ------

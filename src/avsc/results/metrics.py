@@ -56,6 +56,7 @@ import numpy as np
 from ..sim.faults import active_faults, count_dropped
 from .outcomes import collision_message, run_status
 from .result import Result
+from .._glossary import VIEWS
 
 WINDOW_COLUMNS = (
     ["t_start", "t_end", "rms_error_m", "max_error_m", "min_clearance_m", "torque_variation_per_s"]
@@ -64,14 +65,9 @@ WINDOW_COLUMNS = (
 """Columns of :meth:`MetricsAccumulator.windows` (``windows.csv``); kappa_hat at the window's last sample."""
 
 
+@VIEWS
 def tracking_error(res: Result) -> np.ndarray:
-    """``|x - x_d|`` at every logged sample (rows,) [m].
-
-    Parameters
-    ----------
-    res : Result
-        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
-    """
+    """``|x - x_d|`` at every logged sample (rows,) [m]."""
     return np.linalg.norm(res.x - res.x_d, axis=1)
 
 
@@ -313,26 +309,20 @@ def _distance(rows: np.ndarray, a: list[int], b: list[int]) -> np.ndarray:
     return np.sqrt(np.sum((rows[:, a] - rows[:, b]) ** 2, axis=1))
 
 
+@VIEWS
 def compute_metrics(res: Result) -> dict:
-    """All metrics of a run as a JSON-ready dict (see the module docstring).
-
-    Parameters
-    ----------
-    res : Result
-        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
-    """
+    """All metrics of a run as a JSON-ready dict (see the module docstring)."""
     acc = MetricsAccumulator(res.scenario, res.columns)
     acc.update(res.data)
     return acc.metrics(res.status, res.message, res.t_end)
 
 
+@VIEWS
 def window_metrics(res: Result, window: float) -> list[dict]:
     """Metrics of consecutive windows of ``window`` seconds (see :meth:`MetricsAccumulator.windows`).
 
     Parameters
     ----------
-    res : Result
-        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
     window : float
         Window length [s], > 0.
     """

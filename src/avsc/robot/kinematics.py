@@ -20,18 +20,16 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from .._glossary import ARM
 
 
 @njit(cache=True)
+@ARM
 def link_points_into(L, q, P):
     """Joint and end-effector positions.
 
     Parameters
     ----------
-    L : (n,) float array
-        Link lengths [m].
-    q : (n,) float array
-        Joint angles [rad].
     P : (n+1, 2) float array, out
         ``P[i]`` is the position of joint ``i`` [m]; ``P[n]`` is the end effector.
     """
@@ -189,22 +187,11 @@ def null_space_dq_compact_into(J, dJ, dN01, ddet):
 
 
 @njit(cache=True)
+@ARM
 def segment_distance(P, link, o, R):
     """The clearance of :func:`segment_clearance` alone, in O(1) (no derivatives).
 
     Evaluates the same expressions, so the value is bit-identical.
-
-    Parameters
-    ----------
-    P : (n+1, 2) float array
-        Joint positions [m] (:func:`avsc.robot.kinematics.link_points`); row n is the
-        end effector.
-    link : int
-        Link index, 0-based.
-    o : (2,) float array
-        Centre of the circle [m].
-    R : float
-        Radius of the circle [m].
     """
     ax = P[link, 0]
     ay = P[link, 1]
@@ -344,82 +331,42 @@ def segment_clearance(P, link, o, R, grad_q, grad_o, hess_qq, hess_qo, want_hess
 # --- allocating wrappers, for interactive use and tests -------------------
 
 
+@ARM
 def link_points(L: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Joint positions ``(n+1, 2)`` [m] for link lengths ``L`` (n,) and angles ``q`` (n,).
-
-    Parameters
-    ----------
-    L : (n,) float array
-        Link lengths [m].
-    q : (n,) float array
-        Joint angles [rad].
-    """
+    """Joint positions ``(n+1, 2)`` [m] for link lengths ``L`` (n,) and angles ``q`` (n,)."""
     L = np.ascontiguousarray(L, dtype=float)
     P = np.empty((L.shape[0] + 1, 2))
     link_points_into(L, np.ascontiguousarray(q, dtype=float), P)
     return P
 
 
+@ARM
 def end_effector(L: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """End-effector position ``x`` (2,) [m].
-
-    Parameters
-    ----------
-    L : (n,) float array
-        Link lengths [m].
-    q : (n,) float array
-        Joint angles [rad].
-    """
+    """End-effector position ``x`` (2,) [m]."""
     return link_points(L, q)[-1].copy()
 
 
+@ARM
 def jacobian(L: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """End-effector Jacobian ``J`` (2, n) [m/rad].
-
-    Parameters
-    ----------
-    L : (n,) float array
-        Link lengths [m].
-    q : (n,) float array
-        Joint angles [rad].
-    """
+    """End-effector Jacobian ``J`` (2, n) [m/rad]."""
     P = link_points(L, q)
     J = np.empty((2, P.shape[0] - 1))
     jacobian_into(P, J)
     return J
 
 
+@ARM
 def null_space(L: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Smooth null-space basis ``N`` (n, n-2) of ``J`` (see :func:`null_space_into`).
-
-    Parameters
-    ----------
-    L : (n,) float array
-        Link lengths [m].
-    q : (n,) float array
-        Joint angles [rad].
-    """
+    """Smooth null-space basis ``N`` (n, n-2) of ``J`` (see :func:`null_space_into`)."""
     J = jacobian(L, q)
     N = np.empty((J.shape[1], J.shape[1] - 2))
     null_space_into(J, N)
     return N
 
 
+@ARM
 def clearance(L: np.ndarray, q: np.ndarray, link: int, o: np.ndarray, R: float):
     """Clearance of circle ``(o, R)`` from link ``link`` and its derivatives.
-
-    Parameters
-    ----------
-    L : (n,) float array
-        Link lengths [m].
-    q : (n,) float array
-        Joint angles [rad].
-    link : int
-        Link index, 0-based.
-    o : (2,) float array
-        Centre of the circle [m].
-    R : float
-        Radius of the circle [m].
 
     Returns
     -------

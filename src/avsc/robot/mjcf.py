@@ -40,6 +40,7 @@ import numpy as np
 
 from ..control.obstacles import KINDS, obstacle_state
 from ..scenario import Scenario, ScenarioError
+from .._glossary import SPATIAL
 
 MJ_MINVAL = 1e-15
 """MuJoCo's ``mjMINVAL``: the smallest mass and inertia it accepts for a moving body."""
@@ -54,17 +55,13 @@ def _f(x: float) -> str:
     return repr(float(x))
 
 
+@SPATIAL
 def check_representable(sc: Scenario) -> None:
     """Refuse a scenario that MuJoCo cannot represent, with a one-line :class:`ScenarioError`.
 
     MuJoCo rejects a moving body whose mass or any principal inertia is below
     ``mjMINVAL`` = 1e-15, so a link with ``link_inertias[i] = 0`` (a point mass,
     which the built-in plant accepts) cannot be simulated on MuJoCo.
-
-    Parameters
-    ----------
-    sc : Scenario
-        A validated scenario.
     """
     rb = sc.robot
     for key in ("link_masses", "link_inertias"):

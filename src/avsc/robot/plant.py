@@ -27,9 +27,11 @@ from .rigid_body import (  # noqa: F401  (re-exported: the plant's dynamics are 
     mass_matrix_into,
     rnea,
 )
+from .._glossary import ARM
 
 
 @njit(cache=True)
+@ARM
 def friction_into(visc, coul, v_coul, dq, out):
     """Joint friction torque ``-b dq - f_c tanh(dq / v_c)`` [N m], into ``out`` (n,).
 
@@ -38,14 +40,6 @@ def friction_into(visc, coul, v_coul, dq, out):
 
     Parameters
     ----------
-    visc : (n,) float array
-        Viscous friction per joint [N m s/rad].
-    coul : (n,) float array
-        Coulomb friction per joint [N m].
-    v_coul : float
-        Velocity scale of the smooth Coulomb model [rad/s].
-    dq : (n,) float array
-        Joint rates [rad/s].
     out : (n,) float array
         Output: friction torque [N m].
     """
@@ -57,58 +51,20 @@ def friction_into(visc, coul, v_coul, dq, out):
 
 
 @njit(cache=True)
+@ARM
 def plant_rhs(dyn, g, visc, coul, v_coul, q, dq, tau, ddq):
-    """Joint accelerations of the true plant under applied torque ``tau`` (n,) [N m].
-
-    Parameters
-    ----------
-    dyn : (n, 4) float array
-        Links ``[length, mass, com, inertia]`` (:func:`avsc.sim.models.link_table`).
-    g : float
-        Gravity [m/s^2], acting along -y.
-    visc : (n,) float array
-        Viscous friction per joint [N m s/rad].
-    coul : (n,) float array
-        Coulomb friction per joint [N m].
-    v_coul : float
-        Velocity scale of the smooth Coulomb model [rad/s].
-    q : (n,) float array
-        Joint angles [rad].
-    dq : (n,) float array
-        Joint rates [rad/s].
-    tau : (n,) float array
-        Applied joint torques [N m].
-    ddq : (n,) float array
-        Output: joint accelerations [rad/s^2].
-    """
+    """Joint accelerations of the true plant under applied torque ``tau`` (n,) [N m]."""
     n = q.shape[0]
     plant_rhs_ws(dyn, g, visc, coul, v_coul, q, dq, tau, ddq, np.empty(n), aba_workspace(n))
 
 
 @njit(cache=True, inline="always")
+@ARM
 def plant_rhs_ws(dyn, g, visc, coul, v_coul, q, dq, tau, ddq, tot, ws):
     """:func:`plant_rhs` with scratch ``tot`` (n,) and ``ws`` (:func:`aba_workspace`).
 
     Parameters
     ----------
-    dyn : (n, 4) float array
-        Links ``[length, mass, com, inertia]`` (:func:`avsc.sim.models.link_table`).
-    g : float
-        Gravity [m/s^2], acting along -y.
-    visc : (n,) float array
-        Viscous friction per joint [N m s/rad].
-    coul : (n,) float array
-        Coulomb friction per joint [N m].
-    v_coul : float
-        Velocity scale of the smooth Coulomb model [rad/s].
-    q : (n,) float array
-        Joint angles [rad].
-    dq : (n,) float array
-        Joint rates [rad/s].
-    tau : (n,) float array
-        Applied joint torques [N m].
-    ddq : (n,) float array
-        Output: joint accelerations [rad/s^2].
     tot : (n,) float array
         Scratch: applied plus friction torque.
     ws : AbaWork
@@ -148,18 +104,14 @@ class Rk4Work(NamedTuple):
 
 
 @njit(cache=True)
+@ARM
 def rk4_workspace(n):
-    """Allocate the scratch arrays of :func:`rk4_step_ws` for ``n`` joints.
-
-    Parameters
-    ----------
-    n : int
-        Number of joints.
-    """
+    """Allocate the scratch arrays of :func:`rk4_step_ws` for ``n`` joints."""
     return Rk4Work(np.empty((4, n)), np.empty((4, n)), np.empty(n), np.empty(n), np.empty(n), aba_workspace(n))
 
 
 @njit(cache=True)
+@ARM
 def rk4_step(dyn, g, visc, coul, v_coul, q, dq, tau, dt, substeps):
     """Advance ``(q, dq)`` in place by ``dt`` with ``substeps`` classical RK4 steps.
 
@@ -167,56 +119,29 @@ def rk4_step(dyn, g, visc, coul, v_coul, q, dq, tau, dt, substeps):
 
     Parameters
     ----------
-    dyn : (n, 4) float array
-        Links ``[length, mass, com, inertia]`` (:func:`avsc.sim.models.link_table`).
-    g : float
-        Gravity [m/s^2], acting along -y.
-    visc : (n,) float array
-        Viscous friction per joint [N m s/rad].
-    coul : (n,) float array
-        Coulomb friction per joint [N m].
-    v_coul : float
-        Velocity scale of the smooth Coulomb model [rad/s].
     q : (n,) float array
         Joint angles [rad], advanced in place.
     dq : (n,) float array
         Joint rates [rad/s], advanced in place.
     tau : (n,) float array
         Applied torques, held over ``dt`` [N m].
-    dt : float
-        Time step [s].
-    substeps : int
-        Number of RK4 steps over ``dt``.
     """
     rk4_step_ws(dyn, g, visc, coul, v_coul, q, dq, tau, dt, substeps, rk4_workspace(q.shape[0]))
 
 
 @njit(cache=True, inline="always")
+@ARM
 def rk4_step_ws(dyn, g, visc, coul, v_coul, q, dq, tau, dt, substeps, ws):
     """:func:`rk4_step` with preallocated scratch arrays ``ws`` (:func:`rk4_workspace`): allocates nothing.
 
     Parameters
     ----------
-    dyn : (n, 4) float array
-        Links ``[length, mass, com, inertia]`` (:func:`avsc.sim.models.link_table`).
-    g : float
-        Gravity [m/s^2], acting along -y.
-    visc : (n,) float array
-        Viscous friction per joint [N m s/rad].
-    coul : (n,) float array
-        Coulomb friction per joint [N m].
-    v_coul : float
-        Velocity scale of the smooth Coulomb model [rad/s].
     q : (n,) float array
         Joint angles [rad], advanced in place.
     dq : (n,) float array
         Joint rates [rad/s], advanced in place.
     tau : (n,) float array
         Applied torques, held over ``dt`` [N m].
-    dt : float
-        Time step [s].
-    substeps : int
-        Number of RK4 steps over ``dt``.
     ws : Rk4Work
         Scratch arrays (:func:`rk4_workspace`).
     """

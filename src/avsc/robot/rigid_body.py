@@ -39,6 +39,7 @@ import numpy as np
 from numba import njit
 
 from .kinematics import link_points_into
+from .._glossary import ARM
 
 
 @njit(cache=True)
@@ -94,6 +95,7 @@ def _geometry(dyn, q, S, Ib):
 
 
 @njit(cache=True)
+@ARM
 def rnea(dyn, g, q, dq, ddq, tau):
     """Recursive Newton-Euler inverse dynamics ``tau = M(q) ddq + C(q, dq) dq + G(q)``.
 
@@ -101,8 +103,6 @@ def rnea(dyn, g, q, dq, ddq, tau):
     ----------
     dyn : (n, 4) float array
         Packed link parameters (see module docstring).
-    g : float
-        Gravity [m/s^2], acting along -y.
     q, dq, ddq : (n,) float arrays
         Joint angles [rad], rates [rad/s], accelerations [rad/s^2].
     tau : (n,) float array, out
@@ -198,14 +198,9 @@ class AbaWork(NamedTuple):
 
 
 @njit(cache=True)
+@ARM
 def aba_workspace(n):
-    """Allocate the scratch arrays of :func:`aba_ws` for ``n`` joints.
-
-    Parameters
-    ----------
-    n : int
-        Number of joints.
-    """
+    """Allocate the scratch arrays of :func:`aba_ws` for ``n`` joints."""
     return AbaWork(
         np.empty((n, 3)),
         np.empty((n, 6)),
@@ -237,6 +232,7 @@ def aba(dyn, g, q, dq, tau, ddq):
 
 
 @njit(cache=True, inline="always")
+@ARM
 def aba_ws(dyn, g, q, dq, tau, ddq, ws):
     """:func:`aba` with preallocated scratch arrays ``ws`` (:func:`aba_workspace`): allocates nothing.
 
@@ -246,18 +242,6 @@ def aba_ws(dyn, g, q, dq, tau, ddq, ws):
 
     Parameters
     ----------
-    dyn : (n, 4) float array
-        Links ``[length, mass, com, inertia]`` (:func:`avsc.sim.models.link_table`).
-    g : float
-        Gravity [m/s^2], acting along -y.
-    q : (n,) float array
-        Joint angles [rad].
-    dq : (n,) float array
-        Joint rates [rad/s].
-    tau : (n,) float array
-        Applied joint torques [N m].
-    ddq : (n,) float array
-        Output: joint accelerations [rad/s^2].
     ws : AbaWork
         Scratch arrays (:func:`aba_workspace`).
     """
@@ -380,35 +364,21 @@ def aba_ws(dyn, g, q, dq, tau, ddq, ws):
 # --- allocating wrappers ---------------------------------------------------
 
 
+@ARM
 def mass_matrix(dyn: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Joint-space inertia matrix ``M(q)`` (n, n) [kg m^2].
-
-    Parameters
-    ----------
-    dyn : (n, 4) float array
-        Links ``[length, mass, com, inertia]`` (:func:`avsc.sim.models.link_table`).
-    q : (n,) float array
-        Joint angles [rad].
-    """
+    """Joint-space inertia matrix ``M(q)`` (n, n) [kg m^2]."""
     dyn = np.ascontiguousarray(dyn, dtype=float)
     M = np.empty((dyn.shape[0], dyn.shape[0]))
     mass_matrix_into(dyn, np.ascontiguousarray(q, dtype=float), M)
     return M
 
 
+@ARM
 def inverse_dynamics(dyn: np.ndarray, g: float, q, dq, ddq) -> np.ndarray:
     """``M ddq + C dq + G`` (n,) [N m], without friction.
 
     Parameters
     ----------
-    dyn : (n, 4) float array
-        Links ``[length, mass, com, inertia]`` (:func:`avsc.sim.models.link_table`).
-    g : float
-        Gravity [m/s^2], acting along -y.
-    q : (n,) float array
-        Joint angles [rad].
-    dq : (n,) float array
-        Joint rates [rad/s].
     ddq : (n,) float array
         Joint accelerations [rad/s^2].
     """
@@ -418,39 +388,15 @@ def inverse_dynamics(dyn: np.ndarray, g: float, q, dq, ddq) -> np.ndarray:
     return tau
 
 
+@ARM
 def bias_forces(dyn: np.ndarray, g: float, q, dq) -> np.ndarray:
-    """Coriolis, centrifugal and gravity torques ``C dq + G`` (n,) [N m].
-
-    Parameters
-    ----------
-    dyn : (n, 4) float array
-        Links ``[length, mass, com, inertia]`` (:func:`avsc.sim.models.link_table`).
-    g : float
-        Gravity [m/s^2], acting along -y.
-    q : (n,) float array
-        Joint angles [rad].
-    dq : (n,) float array
-        Joint rates [rad/s].
-    """
+    """Coriolis, centrifugal and gravity torques ``C dq + G`` (n,) [N m]."""
     return inverse_dynamics(dyn, g, q, dq, np.zeros(len(q)))
 
 
+@ARM
 def forward_dynamics(dyn: np.ndarray, g: float, q, dq, tau) -> np.ndarray:
-    """Joint accelerations (n,) [rad/s^2] for applied torque ``tau`` (no friction).
-
-    Parameters
-    ----------
-    dyn : (n, 4) float array
-        Links ``[length, mass, com, inertia]`` (:func:`avsc.sim.models.link_table`).
-    g : float
-        Gravity [m/s^2], acting along -y.
-    q : (n,) float array
-        Joint angles [rad].
-    dq : (n,) float array
-        Joint rates [rad/s].
-    tau : (n,) float array
-        Applied joint torques [N m].
-    """
+    """Joint accelerations (n,) [rad/s^2] for applied torque ``tau`` (no friction)."""
     dyn = np.ascontiguousarray(dyn, dtype=float)
     ddq = np.empty(dyn.shape[0])
     aba(dyn, float(g), *(np.ascontiguousarray(a, dtype=float) for a in (q, dq, tau)), ddq)

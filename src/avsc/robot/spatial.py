@@ -39,6 +39,7 @@ from typing import NamedTuple
 
 import numpy as np
 from numba import njit
+from .._glossary import SPATIAL
 
 
 class SpatialKin(NamedTuple):
@@ -90,6 +91,7 @@ def _cross(a0, a1, a2, b0, b1, b2):
 
 
 @njit(cache=True)
+@SPATIAL
 def frames_into(kin, q, R, p, w, o):
     """World frames of every body, the end effector, the joint axes and anchors.
 
@@ -97,10 +99,6 @@ def frames_into(kin, q, R, p, w, o):
 
     Parameters
     ----------
-    kin : SpatialKin
-        Geometry of the arm (``n`` joints).
-    q : (n,) float64 array
-        Joint angles [rad].
     R : (n+1, 3, 3) float64 array
         Output: ``R[i]`` is the orientation of body ``i`` after its joint (``i < n``),
         ``R[n]`` that of the end effector, in the world.
@@ -115,15 +113,12 @@ def frames_into(kin, q, R, p, w, o):
 
 
 @njit(cache=True, _nrt=False)
+@SPATIAL
 def frames_ws(kin, q, R, p, w, o, Rb, Rq):
     """:func:`frames_into` with caller-provided scratch, allocating nothing.
 
     Parameters
     ----------
-    kin : SpatialKin
-        Geometry of the arm (``n`` joints).
-    q : (n,) float64 array
-        Joint angles [rad].
     R : (n+1, 3, 3) float64 array
         Output: body orientations after their joints, then the end effector's (world).
     p : (n+1, 3) float64 array
@@ -244,6 +239,7 @@ def _jl_inv_coeffs(th):
 
 
 @njit(cache=True, _nrt=False)
+@SPATIAL
 def jl_inv_into(r, A):
     """Inverse left Jacobian of SO(3), ``A = J_l(r)^{-1} = I - [r]x / 2 + f(|r|) [r]x^2``.
 
@@ -253,8 +249,6 @@ def jl_inv_into(r, A):
 
     Parameters
     ----------
-    r : (3,) float64 array
-        Rotation vector [rad].
     A : (3, 3) float64 array
         Output: ``J_l(r)^{-1}`` (dimensionless).
     """
@@ -273,13 +267,12 @@ def jl_inv_into(r, A):
 
 
 @njit(cache=True, _nrt=False)
+@SPATIAL
 def jl_inv_dr_into(r, dA):
     """Derivative of :func:`jl_inv_into` in the rotation vector: ``dA[k] = dA / dr_k``.
 
     Parameters
     ----------
-    r : (3,) float64 array
-        Rotation vector [rad].
     dA : (3, 3, 3) float64 array
         Output: ``dA[k, a, b] = d A[a, b] / d r_k`` [1/rad].
     """
@@ -301,6 +294,7 @@ def jl_inv_dr_into(r, dA):
 
 
 @njit(cache=True, _nrt=False)
+@SPATIAL
 def geometric_jacobian_into(pe, w, o, Jg):
     """Geometric Jacobian ``Jg = [J_v; J_w]`` of a point carried by the last body.
 
@@ -309,8 +303,6 @@ def geometric_jacobian_into(pe, w, o, Jg):
 
     Parameters
     ----------
-    pe : (3,) float64 array
-        The point [m] in the world, fixed to the last body (the end effector ``p[n]``).
     w : (n, 3) float64 array
         Unit joint axes in the world (:func:`frames_into`).
     o : (n, 3) float64 array
@@ -326,6 +318,7 @@ def geometric_jacobian_into(pe, w, o, Jg):
 
 
 @njit(cache=True, _nrt=False)
+@SPATIAL
 def geometric_jacobian_dq_into(pe, w, o, dJg):
     """``dJg[i, :, j] = d Jg[:, j] / d q_i``, the q-derivative of :func:`geometric_jacobian_into`.
 
@@ -335,8 +328,6 @@ def geometric_jacobian_dq_into(pe, w, o, dJg):
 
     Parameters
     ----------
-    pe : (3,) float64 array
-        The point [m] in the world, fixed to the last body (the end effector ``p[n]``).
     w : (n, 3) float64 array
         Unit joint axes in the world.
     o : (n, 3) float64 array
@@ -368,6 +359,7 @@ def geometric_jacobian_dq_into(pe, w, o, dJg):
 
 
 @njit(cache=True)
+@SPATIAL
 def pose_task_into(R, p, R_ref, Jg, x, J):
     """Pose task ``x`` and its analytic Jacobian ``J`` from the frames and ``Jg``.
 
@@ -379,8 +371,6 @@ def pose_task_into(R, p, R_ref, Jg, x, J):
     ----------
     R : (n+1, 3, 3) float64 array
         Frame orientations from :func:`frames_into` (uses the end effector's ``R[n]``).
-    p : (n+1, 3) float64 array
-        Frame origins [m] from :func:`frames_into` (uses ``p[n]``).
     R_ref : (3, 3) float64 array
         Fixed reference orientation of the orientation error.
     Jg : (6, n) float64 array
@@ -394,6 +384,7 @@ def pose_task_into(R, p, R_ref, Jg, x, J):
 
 
 @njit(cache=True, _nrt=False)
+@SPATIAL
 def pose_task_ws(R, p, R_ref, Jg, x, J, E, r, A):
     """:func:`pose_task_into` with caller-provided scratch, allocating nothing.
 
@@ -401,12 +392,8 @@ def pose_task_ws(R, p, R_ref, Jg, x, J, E, r, A):
     ----------
     R : (n+1, 3, 3) float64 array
         Frame orientations from :func:`frames_into` (uses ``R[n]``).
-    p : (n+1, 3) float64 array
-        Frame origins [m] from :func:`frames_into` (uses ``p[n]``).
     R_ref : (3, 3) float64 array
         Fixed reference orientation.
-    Jg : (6, n) float64 array
-        Geometric Jacobian of the end effector.
     x : (6,) float64 array
         Output: position [m] and rotation vector [rad] of the pose task.
     J : (6, n) float64 array
@@ -436,6 +423,7 @@ def pose_task_ws(R, p, R_ref, Jg, x, J, E, r, A):
 
 
 @njit(cache=True)
+@SPATIAL
 def pose_task_dq_into(x, J, Jg, dJg, dJ):
     """Derivative of the pose-task Jacobian in ``q``: ``dJ[i, :, j] = d J[:, j] / d q_i``.
 
@@ -448,8 +436,6 @@ def pose_task_dq_into(x, J, Jg, dJg, dJ):
         Pose task from :func:`pose_task_into` (uses the rotation vector ``x[3:]``).
     J : (6, n) float64 array
         Task Jacobian from :func:`pose_task_into`.
-    Jg : (6, n) float64 array
-        Geometric Jacobian of the end effector.
     dJg : (n, 6, n) float64 array
         Its derivative (:func:`geometric_jacobian_dq_into`).
     dJ : (n, 6, n) float64 array
@@ -462,6 +448,7 @@ def pose_task_dq_into(x, J, Jg, dJg, dJ):
 
 
 @njit(cache=True, _nrt=False)
+@SPATIAL
 def pose_task_dq_ws(x, J, Jg, dJg, dJ, A, dA, dAq):
     """:func:`pose_task_dq_into` given ``A = A(r)``, with caller-provided scratch.
 
@@ -470,12 +457,8 @@ def pose_task_dq_ws(x, J, Jg, dJg, dJ, A, dA, dAq):
 
     Parameters
     ----------
-    x : (6,) float64 array
-        Pose task (uses the rotation vector ``x[3:]`` [rad]).
     J : (6, n) float64 array
         Task Jacobian from :func:`pose_task_ws`.
-    Jg : (6, n) float64 array
-        Geometric Jacobian of the end effector.
     dJg : (n, 6, n) float64 array
         Its derivative in ``q``.
     dJ : (n, 6, n) float64 array
@@ -508,6 +491,7 @@ def pose_task_dq_ws(x, J, Jg, dJg, dJ, A, dA, dAq):
 
 
 @njit(cache=True, _nrt=False)
+@SPATIAL
 def jacobian_dot_into(dJ, dq, Jd):
     """Time derivative of a matrix from its ``q``-derivative: ``Jd = sum_i dJ[i] dq_i``.
 
@@ -518,8 +502,6 @@ def jacobian_dot_into(dJ, dq, Jd):
     ----------
     dJ : (n, m, k) float64 array
         ``dJ[i] = d J / d q_i`` of an (m, k) matrix ``J``.
-    dq : (n,) float64 array
-        Joint rates [rad/s].
     Jd : (m, k) float64 array
         Output: ``dJ/dt`` (the units of ``J`` per second).
     """
@@ -534,6 +516,7 @@ def jacobian_dot_into(dJ, dq, Jd):
 
 
 @njit(cache=True, _nrt=False)
+@SPATIAL
 def geometric_jacobian_dot_into(Jg, dq, Jgd):
     """``Jgd = dJg/dt = sum_i dJg[i] dq_i`` straight from ``Jg``, without ``dJg``; allocates nothing.
 
@@ -546,8 +529,6 @@ def geometric_jacobian_dot_into(Jg, dq, Jgd):
     ----------
     Jg : (6, n) float64 array
         Geometric Jacobian of a point on the last body (:func:`geometric_jacobian_into`).
-    dq : (n,) float64 array
-        Joint rates [rad/s].
     Jgd : (6, n) float64 array
         Output: rows 0-2 [m/(rad s)], rows 3-5 [1/s].
     """
@@ -574,6 +555,7 @@ def geometric_jacobian_dot_into(Jg, dq, Jgd):
 
 
 @njit(cache=True, _nrt=False)
+@SPATIAL
 def jl_inv_dot_into(r, rd, Ad):
     """Time derivative of :func:`jl_inv_into` along ``rd = dr/dt``: ``Ad = sum_k dA/dr_k rd_k``.
 
@@ -582,8 +564,6 @@ def jl_inv_dot_into(r, rd, Ad):
 
     Parameters
     ----------
-    r : (3,) float64 array
-        Rotation vector [rad].
     rd : (3,) float64 array
         Its rate [rad/s].
     Ad : (3, 3) float64 array
@@ -607,6 +587,7 @@ def jl_inv_dot_into(r, rd, Ad):
 
 
 @njit(cache=True, _nrt=False)
+@SPATIAL
 def pose_task_dot_ws(x, J, Jg, Jgd, dq, A, Jd, rd, Ad):
     """``Jd = dJ/dt`` of the pose task from ``Jgd = dJg/dt``, without ``dJ/dq``; allocates nothing.
 
@@ -615,16 +596,10 @@ def pose_task_dot_ws(x, J, Jg, Jgd, dq, A, Jd, rd, Ad):
 
     Parameters
     ----------
-    x : (6,) float64 array
-        Pose task (uses the rotation vector ``x[3:]`` [rad]).
     J : (6, n) float64 array
         Task Jacobian from :func:`pose_task_ws`.
-    Jg : (6, n) float64 array
-        Geometric Jacobian of the end effector.
     Jgd : (6, n) float64 array
         Its time derivative (:func:`geometric_jacobian_dot_into`).
-    dq : (n,) float64 array
-        Joint rates [rad/s].
     A : (3, 3) float64 array
         ``A(r)`` as left by :func:`pose_task_ws`.
     Jd : (6, n) float64 array
@@ -685,13 +660,12 @@ def capsule_points_into(kin, R, p, A, B):
 
 # --- allocating wrappers for interactive use and tests --------------------------------------
 
+@SPATIAL
 def frames(kin: SpatialKin, q: np.ndarray):
     """The frames of :func:`frames_into` at ``q``, freshly allocated.
 
     Parameters
     ----------
-    kin : SpatialKin
-        Geometry of the arm (``n`` joints).
     q : (n,) array_like
         Joint angles [rad].
 
@@ -713,13 +687,12 @@ def frames(kin: SpatialKin, q: np.ndarray):
     return R, p, w, o
 
 
+@SPATIAL
 def pose_task(kin: SpatialKin, q: np.ndarray, R_ref: np.ndarray):
     """The pose task, its Jacobian and the Jacobian's ``q``-derivative at ``q``, freshly allocated.
 
     Parameters
     ----------
-    kin : SpatialKin
-        Geometry of the arm (``n`` joints).
     q : (n,) array_like
         Joint angles [rad].
     R_ref : (3, 3) array_like

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from .._glossary import SPATIAL
 
 
 @njit(cache=True, inline="always")
@@ -59,6 +60,7 @@ def null_space_into(J, N):
 
 
 @njit(cache=True, _nrt=False)
+@SPATIAL
 def null_space_ws(J, N, M, y, perm):
     """:func:`null_space_into` with caller-provided scratch, allocating nothing.
 
@@ -68,16 +70,8 @@ def null_space_ws(J, N, M, y, perm):
 
     Parameters
     ----------
-    J : (m, n) float64 array, m = n - 1
-        The Jacobian.
-    N : (n, 1) float64 array
-        Output: ``N[i, 0] = (-1)^i det(J without column i)``.
     M : (m, n) float64 array
         Scratch: the eliminated, column-permuted copy of ``J`` (``U`` in its upper triangle).
-    y : (n,) float64 array
-        Scratch: the null vector of ``U`` in permuted order.
-    perm : (n,) int64 array
-        Scratch: the column permutation of the complete pivoting.
     """
     m, n = J.shape
     for a in range(m):
@@ -134,6 +128,7 @@ def null_space_ws(J, N, M, y, perm):
 
 
 @njit(cache=True)
+@SPATIAL
 def null_space_dq_into(J, dJ, N, dN):
     """Derivative of :func:`null_space_into` in ``q``: ``dN[k] = d N / d q_k``.
 
@@ -143,10 +138,6 @@ def null_space_dq_into(J, dJ, N, dN):
 
     Parameters
     ----------
-    J : (m, n) float64 array, m = n - 1
-        The Jacobian.
-    dJ : (n, m, n) float64 array
-        ``dJ[k, :, j] = d J[:, j] / d q_k``.
     N : (n, 1) float64 array
         The null-space vector of ``J`` (:func:`null_space_into`).
     dN : (n, n, 1) float64 array
@@ -157,6 +148,7 @@ def null_space_dq_into(J, dJ, N, dN):
 
 
 @njit(cache=True, _nrt=False)
+@SPATIAL
 def null_space_dq_ws(J, dJ, N, dN, G, Jp, u):
     """:func:`null_space_dq_into` with caller-provided scratch, allocating nothing.
 
@@ -164,8 +156,6 @@ def null_space_dq_ws(J, dJ, N, dN, G, Jp, u):
     ----------
     J : (m, n) float64 array, m = n - 1
         The Jacobian (full rank).
-    dJ : (n, m, n) float64 array
-        ``dJ[k, :, j] = d J[:, j] / d q_k``.
     N : (n, 1) float64 array
         The null-space vector of ``J``.
     dN : (n, n, 1) float64 array
@@ -227,6 +217,7 @@ def null_space_dq_ws(J, dJ, N, dN, G, Jp, u):
 
 
 @njit(cache=True, _nrt=False)
+@SPATIAL
 def null_space_rinv_ws(J, N, G, M, E, y, perm):
     """:func:`null_space_ws` (the same ``N``, bit for bit) and a right inverse ``G`` of ``J``.
 
@@ -239,20 +230,12 @@ def null_space_rinv_ws(J, N, G, M, E, y, perm):
 
     Parameters
     ----------
-    J : (m, n) float64 array, m = n - 1
-        The Jacobian.
-    N : (n, 1) float64 array
-        Output: ``N[i, 0] = (-1)^i det(J without column i)``.
     G : (n, m) float64 array
         Output: a right inverse of ``J`` (``J G = I``) [1/units of ``J``].
     M : (m, n) float64 array
         Scratch: the eliminated, column-permuted copy of ``J``.
     E : (m, m) float64 array
         Scratch: the row operations of the elimination, then ``Ua^{-1} E``.
-    y : (n,) float64 array
-        Scratch: the null vector of ``U`` in permuted order.
-    perm : (n,) int64 array
-        Scratch: the column permutation of the complete pivoting.
     """
     m, n = J.shape
     for a in range(m):

@@ -52,6 +52,7 @@ from numba import njit
 from . import spatial as S
 from . import spatial_null as SN
 from . import spatial_null_block as SB
+from .._glossary import SPATIAL
 
 
 class SpatialWork(NamedTuple):
@@ -163,15 +164,12 @@ TASK_ROWS = {"pose": 6, "position": 3}
 """Rows ``m`` of each task (``robot.task``)."""
 
 
+@SPATIAL
 def task_columns(kin: S.SpatialKin, q0: np.ndarray, m: int) -> np.ndarray:
     """The fixed column split of the block basis for an ``m``-row task, chosen at ``q0``.
 
     Parameters
     ----------
-    kin : SpatialKin
-        Geometry of the arm (``n`` joints).
-    q0 : (n,) array_like
-        Start joint angles [rad].
     m : int
         Task rows (3 or 6).
 
@@ -187,15 +185,9 @@ def task_columns(kin: S.SpatialKin, q0: np.ndarray, m: int) -> np.ndarray:
     return SB.choose_columns(Jg[:m])
 
 
+@SPATIAL
 def start_orientation(kin: S.SpatialKin, q0: np.ndarray) -> np.ndarray:
     """The end effector's orientation at ``q0``: the constant desired one of the pose task.
-
-    Parameters
-    ----------
-    kin : SpatialKin
-        Geometry of the arm (``n`` joints).
-    q0 : (n,) array_like
-        Start joint angles [rad].
 
     Returns
     -------
@@ -242,6 +234,7 @@ def new_work(kin: S.SpatialKin, m: int = 6, cols: np.ndarray | None = None) -> S
 
 
 @njit(cache=True, _nrt=False)
+@SPATIAL
 def pose_kinematics_into(kin, q, dq, R_ref, ws):
     """Fill ``ws`` with everything a control step needs at ``(q, dq)``; allocates nothing.
 
@@ -254,8 +247,6 @@ def pose_kinematics_into(kin, q, dq, R_ref, ws):
     ----------
     kin : SpatialKin
         Geometry of the arm (``n`` joints, ``c`` capsules).
-    q : (n,) float64 array
-        Joint angles [rad].
     dq : (n,) float64 array
         Joint rates [rad/s] (for ``Jgd``, ``Jd`` and ``Nd`` only).
     R_ref : (3, 3) float64 array

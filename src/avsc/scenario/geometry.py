@@ -5,6 +5,7 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
+from .._glossary import ARM
 
 if TYPE_CHECKING:
     from .schema import Obstacle, Reference, Robot
@@ -20,13 +21,12 @@ if TYPE_CHECKING:
 _PATH_SAMPLES = 4096
 
 
+@ARM
 def desired_path_points(ref: Reference, samples: int = _PATH_SAMPLES) -> np.ndarray:
     """Points of one period of the desired path (samples, 2) [m] (see :mod:`avsc.control.reference`).
 
     Parameters
     ----------
-    ref : Reference
-        The ``[reference]`` table.
     samples : int, optional
         Number of points over one period.
     """
@@ -56,14 +56,9 @@ def _check_reach(robot: Robot, ref: Reference) -> None:
         )
 
 
+@ARM
 def obstacle_start(ob: Obstacle) -> tuple[float, float]:
-    """Centre of an obstacle at t = 0 [m] (see :mod:`avsc.control.obstacles`).
-
-    Parameters
-    ----------
-    ob : Obstacle
-        One ``[[obstacles]]`` entry.
-    """
+    """Centre of an obstacle at t = 0 [m] (see :mod:`avsc.control.obstacles`)."""
     px, py = ob.position
     if ob.motion == "paper":  # eq. (49): y = py + amplitude (1 - |sin 0|)
         return px, py + ob.amplitude
@@ -72,6 +67,7 @@ def obstacle_start(ob: Obstacle) -> tuple[float, float]:
     return px, py
 
 
+@ARM
 def initial_clearances(robot: Robot, ob: Obstacle) -> np.ndarray:
     """Clearance of an obstacle from every link at t = 0 (n,) [m]: distance to the segment minus the radius.
 
@@ -79,8 +75,6 @@ def initial_clearances(robot: Robot, ob: Obstacle) -> np.ndarray:
     ----------
     robot : Robot
         The ``[robot]`` table (link lengths and ``q0``).
-    ob : Obstacle
-        One ``[[obstacles]]`` entry.
     """
     L = np.asarray(robot.link_lengths)
     th = np.cumsum(robot.q0)
@@ -183,6 +177,7 @@ def capsule_segments(kin, q) -> tuple[np.ndarray, np.ndarray]:
     return A, B
 
 
+@ARM
 def spatial_initial_clearances(kin, q0, ob: Obstacle) -> np.ndarray:
     """Clearance (n,) [m] of a sphere from every link of a spatial arm at t = 0.
 
@@ -192,8 +187,6 @@ def spatial_initial_clearances(kin, q0, ob: Obstacle) -> np.ndarray:
 
     Parameters
     ----------
-    kin : SpatialKin
-        The arm's geometry.
     q0 : (n,) array_like
         Initial joint angles [rad].
     ob : Obstacle

@@ -23,18 +23,16 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from .._glossary import ARM
 
 
 @njit(cache=True)
+@ARM
 def hash_uniform(seed, k, i):
     """A uniform number in (0, 1) that depends only on ``(seed, k, i)`` (splitmix64).
 
     Parameters
     ----------
-    seed : int
-        Seed of the faults (``faults.seed``).
-    k : int
-        Index of the control period (time ``k T``).
     i : int
         Channel index within the sample.
     """
@@ -47,15 +45,12 @@ def hash_uniform(seed, k, i):
 
 
 @njit(cache=True)
+@ARM
 def hash_normal(seed, k, i):
     """A standard normal number that depends only on ``(seed, k, i)`` (Box-Muller on uniforms ``2i, 2i+1``).
 
     Parameters
     ----------
-    seed : int
-        Seed of the faults (``faults.seed``).
-    k : int
-        Index of the control period (time ``k T``).
     i : int
         Channel index within the sample.
     """
@@ -65,6 +60,7 @@ def hash_normal(seed, k, i):
 
 
 @njit(cache=True)
+@ARM
 def sample_dropped(seed, k, n, p):
     """Whether control sample ``k`` of an ``n``-joint loop is lost (probability ``p``).
 
@@ -72,12 +68,6 @@ def sample_dropped(seed, k, n, p):
 
     Parameters
     ----------
-    seed : int
-        Seed of the faults (``faults.seed``).
-    k : int
-        Index of the control period (time ``k T``).
-    n : int
-        Number of joints.
     p : float
         Drop probability.
     """
@@ -85,15 +75,12 @@ def sample_dropped(seed, k, n, p):
 
 
 @njit(cache=True)
+@ARM
 def count_dropped(seed, n, p, k_end):
     """Number of dropped samples among control periods ``0 <= k < k_end``.
 
     Parameters
     ----------
-    seed : int
-        Seed of the faults (``faults.seed``).
-    n : int
-        Number of joints.
     p : float
         Drop probability.
     k_end : int

@@ -17,6 +17,7 @@ from ..control.obstacles import KINDS as OBSTACLE_KINDS
 from ..control.reference import PATHS
 from ..scenario import Criterion, Robot, Scenario
 from ..scenario.schema import auto_h_normalize
+from .._glossary import ARM
 
 
 def link_table(robot: Robot, *, payload: float = 0.0, mass_scale: float = 1.0) -> np.ndarray:
@@ -187,14 +188,9 @@ class Models:
     faults: np.ndarray  # (7,) [q_std, dq_std, p_drop, delay, failed_joint(0-based, -1 none), t_fail, seed]
 
 
+@ARM
 def build_models(sc: Scenario) -> Models:
-    """Pack a validated scenario into arrays.
-
-    Parameters
-    ----------
-    sc : Scenario
-        A validated scenario.
-    """
+    """Pack a validated scenario into arrays."""
     rb = sc.robot
     n = rb.n
     m = len(sc.obstacles)
@@ -266,13 +262,9 @@ def build_models(sc: Scenario) -> Models:
     )
 
 
+@ARM
 def scenario_columns(sc: Scenario) -> list[str]:
     """Header of ``trajectory.csv`` for a scenario, planar (:func:`column_names`) or spatial.
-
-    Parameters
-    ----------
-    sc : Scenario
-        A validated scenario.
 
     Returns
     -------
@@ -286,13 +278,12 @@ def scenario_columns(sc: Scenario) -> list[str]:
     return column_names(sc.robot.n, len(sc.obstacles))
 
 
+@ARM
 def spatial_columns(n: int, m: int, k: int = 1) -> list[str]:
     """Header of a spatial arm's ``trajectory.csv`` for ``n`` joints, ``m`` spheres and ``k`` h's.
 
     Parameters
     ----------
-    n : int
-        Number of joints.
     m : int
         Number of obstacles (spheres).
     k : int, default 1
@@ -320,16 +311,9 @@ def spatial_columns(n: int, m: int, k: int = 1) -> list[str]:
     return cols + ["energy", "torque_variation"]
 
 
+@ARM
 def column_names(n: int, m: int) -> list[str]:
-    """Header of ``trajectory.csv`` for ``n`` joints and ``m`` obstacles.
-
-    Parameters
-    ----------
-    n : int
-        Number of joints.
-    m : int
-        Number of obstacles.
-    """
+    """Header of ``trajectory.csv`` for ``n`` joints and ``m`` obstacles."""
     k = n - 2
     cols = ["t"]
     cols += [f"q{i + 1}" for i in range(n)]

@@ -33,6 +33,7 @@ import numpy as np
 
 from .models import column_names
 from ..scenario import Scenario
+from .._glossary import ARM
 
 
 _ROT90 = np.array([-1.0, 1.0])
@@ -49,29 +50,20 @@ def perp(v: np.ndarray) -> np.ndarray:
     return v[..., ::-1] * _ROT90
 
 
+@ARM
 def link_points(L: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Joint positions (n+1, 2) [m]; joint 0 at the origin, row n the end effector.
-
-    Parameters
-    ----------
-    L : (n,) float array
-        Link lengths [m].
-    q : (n,) float array
-        Joint angles [rad].
-    """
+    """Joint positions (n+1, 2) [m]; joint 0 at the origin, row n the end effector."""
     th = np.cumsum(q)
     steps = L[:, None] * np.stack([np.cos(th), np.sin(th)], axis=1)
     return np.vstack([np.zeros(2), np.cumsum(steps, axis=0)])
 
 
+@ARM
 def point_jacobian(P: np.ndarray, p: np.ndarray, upto: int) -> np.ndarray:
     """Jacobian (2, n) of a point ``p`` fixed to link ``upto - 1``: column i is ``z x (p - P_i)`` for i < upto.
 
     Parameters
     ----------
-    P : (n+1, 2) float array
-        Joint positions [m] (:func:`avsc.robot.kinematics.link_points`); row n is the
-        end effector.
     p : (2,) float array
         The point [m].
     upto : int
@@ -85,16 +77,9 @@ def point_jacobian(P: np.ndarray, p: np.ndarray, upto: int) -> np.ndarray:
 # --- obstacles, desired path, reference input --------------------------------------
 
 
+@ARM
 def obstacle_state(ob, t: float) -> tuple[np.ndarray, np.ndarray]:
-    """Centre (2,) [m] and velocity (2,) [m/s] of one obstacle at ``t`` (eq. 49 for ``paper``).
-
-    Parameters
-    ----------
-    ob : Obstacle
-        One ``[[obstacles]]`` entry.
-    t : float
-        Time [s].
-    """
+    """Centre (2,) [m] and velocity (2,) [m/s] of one obstacle at ``t`` (eq. 49 for ``paper``)."""
     p = np.array(ob.position, float)
     if ob.motion == "paper":
         w = math.pi * ob.frequency
@@ -111,15 +96,12 @@ def obstacle_state(ob, t: float) -> tuple[np.ndarray, np.ndarray]:
     return p + ob.amplitude * np.array([math.cos(ph), math.sin(ph)]), ob.amplitude * w * np.array([-math.sin(ph), math.cos(ph)])
 
 
+@ARM
 def desired(ref, t: float, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``Xd, Xd', Xd''`` (n,) at ``t``: the path for x, zero for h (eq. 50).
 
     Parameters
     ----------
-    ref : Reference
-        The ``[reference]`` table.
-    t : float
-        Time [s].
     n : int
         Number of extended coordinates (joints).
     """
@@ -141,15 +123,12 @@ def desired(ref, t: float, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return np.concatenate([x, z]), np.concatenate([dx, z]), np.concatenate([ddx, z])
 
 
+@ARM
 def reference_input(ref, t: float, n: int) -> np.ndarray:
     """``r = (Xd'' - a1 Xd - a2 Xd') / b`` (n,), so that ``Xm = Xd`` solves eq. (8).
 
     Parameters
     ----------
-    ref : Reference
-        The ``[reference]`` table.
-    t : float
-        Time [s].
     n : int
         Number of extended coordinates (joints).
     """
@@ -161,21 +140,10 @@ def reference_input(ref, t: float, n: int) -> np.ndarray:
 # --- criterion and extended task space (eqs. 1-3) ---------------------------------------
 
 
+@ARM
 def clearance(P: np.ndarray, link: int, o: np.ndarray, R: float):
     """Clearance ``d`` [m] of circle (o, R) from a link, with ``dd/dq`` (n,), ``dd/do`` (2,),
     ``d2d/dq2`` (n, n) and ``d2d/dq do`` (n, 2).
-
-    Parameters
-    ----------
-    P : (n+1, 2) float array
-        Joint positions [m] (:func:`avsc.robot.kinematics.link_points`); row n is the
-        end effector.
-    link : int
-        Link index, 0-based.
-    o : (2,) float array
-        Centre of the circle [m].
-    R : float
-        Radius of the circle [m].
     """
     n = P.shape[0] - 1
     A, B = P[link], P[link + 1]
@@ -212,6 +180,7 @@ def clearance(P: np.ndarray, link: int, o: np.ndarray, R: float):
     return r - R, g, nh, H, -Jp.T @ proj
 
 
+@ARM
 def criterion(sc: Scenario, P, q, opos):
     """``Omega``'s gradient (n,), Hessian (n, n) and mixed derivative (m, n, 2), over the constrained pairs.
 
@@ -219,13 +188,6 @@ def criterion(sc: Scenario, P, q, opos):
     ----------
     sc : Scenario
         The scenario (criterion, obstacles and their links).
-    P : (n+1, 2) float array
-        Joint positions [m] (:func:`avsc.robot.kinematics.link_points`); row n is the
-        end effector.
-    q : (n,) float array
-        Joint angles [rad].
-    opos : (m, 2) float array
-        Obstacle centres [m].
     """
     cr = sc.criterion
     n = q.size
@@ -271,6 +233,7 @@ def null_space(J: np.ndarray, dJ: np.ndarray):
     return N, dN
 
 
+@ARM
 def extended_state(sc: Scenario, q, dq, opos, ovel):
     """``X = [x; h]``, ``Xdot`` and ``Je = [J; dh/dq]`` (eqs. 1-3).
 
@@ -278,14 +241,6 @@ def extended_state(sc: Scenario, q, dq, opos, ovel):
     ----------
     sc : Scenario
         The scenario.
-    q : (n,) float array
-        Joint angles [rad].
-    dq : (n,) float array
-        Joint rates [rad/s].
-    opos : (m, 2) float array
-        Obstacle centres [m].
-    ovel : (m, 2) float array
-        Obstacle velocities [m/s].
     """
     L = np.array(sc.robot.link_lengths, float)
     n = q.size
@@ -366,6 +321,7 @@ class Gains:
         )
 
 
+@ARM
 def avs_control(gains: Gains, xs, xm, r, Je, kappa):
     """Torques ``u = Je^T u*`` (n,), switching vector ``s`` (n,) and ``d kappa_hat/dt`` (8,).
 
@@ -373,12 +329,6 @@ def avs_control(gains: Gains, xs, xm, r, Je, kappa):
     ----------
     gains : Gains
         The law's gains.
-    xs : (2n,) float array
-        Measured extended state ``[X; Xdot]``.
-    xm : (2n,) float array
-        Reference-model state.
-    r : (n,) float array
-        Reference input.
     Je : (n, n) float array
         Extended Jacobian.
     kappa : (8,) float array
@@ -466,6 +416,7 @@ class Arm:
         )
 
 
+@ARM
 def plant_acceleration(arm: Arm, q, dq, tau):
     """``ddq = M(q)^-1 (tau + friction - b(q, dq))`` from the centre-of-mass Jacobians.
 
@@ -478,12 +429,6 @@ def plant_acceleration(arm: Arm, q, dq, tau):
     ----------
     arm : Arm
         The true arm.
-    q : (n,) float array
-        Joint angles [rad].
-    dq : (n,) float array
-        Joint rates [rad/s].
-    tau : (n,) float array
-        Applied joint torques [N m].
     """
     n = q.size
     P = link_points(arm.L, q)
@@ -523,23 +468,18 @@ def rk4(f, y, dt):
     return y + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
+@ARM
 def reference_model_step(xm, r0, r_half, r_end, model, dt):
     """One RK4 step of ``Xm'' = a1 Xm + a2 Xm' + b r`` (eq. 8), ``r`` taken at t, t + dt/2, t + dt.
 
     Parameters
     ----------
-    xm : (2n,) float array
-        Reference-model state.
     r0 : (n,) float array
         r(t).
     r_half : (n,) float array
         r(t + dt/2).
     r_end : (n,) float array
         r(t + dt).
-    model : (3,) float array
-        ``[a1, a2, b]`` of the reference model (eq. 8).
-    dt : float
-        Time step [s].
     """
     a1, a2, b = model
     n = r0.size

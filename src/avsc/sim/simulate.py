@@ -18,6 +18,7 @@ from ..control.reference import desired
 from ..results.outcomes import collision_message, run_status
 from ..results.result import Result
 from ..scenario import Scenario
+from .._glossary import ARM
 
 ChunkCallback = Callable[[np.ndarray], None]
 ProgressCallback = Callable[[float, float], None]
@@ -319,6 +320,7 @@ class _CollisionWatch:
         return dataclasses.replace(res, status="collided", message=collision_message(self.first, links))
 
 
+@ARM
 def simulate(
     scenario: Scenario,
     *,
@@ -337,8 +339,6 @@ def simulate(
     ----------
     scenario : Scenario
         A validated scenario (:func:`avsc.load_scenario`).
-    progress : callable, optional
-        ``progress(t_done, t_total)`` [s], called after every chunk.
     on_chunk : callable, optional
         ``on_chunk(rows)`` receives each chunk of logged rows ``(r, ncol)``
         as it is produced (used to stream the log to disk).

@@ -17,6 +17,7 @@ from ..control.spatial_obstacles import pack_obstacle
 from ..control.spatial_reference import pack_path
 from ..control.spatial_step import LAW_CODES, USES_ESTIMATE
 from ..robot.spatial_step import TASK_ROWS, start_orientation, task_columns
+from .._glossary import ARM
 
 
 def pack_law(ct, n: int, m: int = 6) -> np.ndarray:
@@ -57,6 +58,7 @@ LAWS = LAW_CODES
 """The laws the spatial loop runs, by ``controller.name``."""
 
 
+@ARM
 def estimated_model(sc, n: int):
     """The baselines' own model (OSC, computed torque): ``(tuple for the kernel, keep-alive objects)``;
     a dummy for the paper's law.
@@ -69,8 +71,6 @@ def estimated_model(sc, n: int):
     ----------
     sc : avsc.scenario.Scenario
         A validated spatial scenario (``controller``, ``estimate.mass_scale``, ``robot``).
-    n : int
-        Number of joints.
 
     Returns
     -------

@@ -27,6 +27,7 @@ from ..results.metrics import compute_metrics
 from ..results.result import Result
 from ..scenario import Scenario
 from ..sim.simulate import simulate
+from .._glossary import ARM
 
 BatchProgress = Callable[[int, int], None]
 
@@ -107,6 +108,7 @@ def _context():
     return mp.get_context("spawn")
 
 
+@ARM
 def simulate_many(
     scenarios: Sequence[Scenario],
     *,
@@ -120,7 +122,6 @@ def simulate_many(
 
     Parameters
     ----------
-    scenarios : sequence of Scenario
     workers : int, optional
         Number of processes (default: all cores, :func:`default_workers`);
         1 runs everything in this process.  Ignored with a Dask ``executor``

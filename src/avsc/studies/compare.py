@@ -21,6 +21,7 @@ from typing import Sequence
 from ..control.controllers import CONTROLLERS
 from ..results.outcomes import FINISHED
 from ..scenario import Scenario, ScenarioError, validate
+from .._glossary import ARM
 
 
 def check_controller_names(names: Sequence[str]) -> list[str]:
@@ -152,6 +153,7 @@ def _g(v) -> str:
     return "—" if v is None or not math.isfinite(v) else f"{v:.3g}"
 
 
+@ARM
 def comparison_markdown(rows: list[dict], sc: Scenario, command: str = "") -> str:
     """``comparison.md``: the main metrics of every law as a Markdown table.
 
@@ -159,8 +161,6 @@ def comparison_markdown(rows: list[dict], sc: Scenario, command: str = "") -> st
     ----------
     rows : list of dict
         One dict per law (:func:`comparison_rows`).
-    sc : Scenario
-        A validated scenario.
     command : str, optional
         The command line that produced the table, shown above it.
     """

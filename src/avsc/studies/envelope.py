@@ -43,6 +43,7 @@ import numpy as np
 from .batch import simulate_many
 from ..results.outcomes import OUTCOMES
 from ..scenario import ScenarioError, load_scenario
+from .._glossary import ARM
 
 DEFAULT_SPEEDS = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0)
 DEFAULT_OFFSETS = (0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
@@ -130,13 +131,12 @@ def link_height(sc, x: float) -> float:
     return float(P[np.argmin(np.abs(P[:, 0] - x)), 1])
 
 
+@ARM
 def cell_overrides(spec: EnvelopeSpec, sc, speed: float, offset: float) -> list[str]:
     """The ``--set`` overrides of one cell of base scenario ``sc``.
 
     Parameters
     ----------
-    spec : EnvelopeSpec
-        The map's axes and the obstacle's motion.
     sc : Scenario
         The base scenario (its arm and control period).
     speed : float
@@ -190,6 +190,7 @@ def _classify(out, spec: EnvelopeSpec) -> dict:
     }
 
 
+@ARM
 def run_envelope(
     scene: str,
     overrides: Sequence[str] = (),
@@ -207,14 +208,8 @@ def run_envelope(
         A built-in scenario name or a TOML path.
     overrides : sequence of str
         ``--set`` items applied to the scene before each cell's own.
-    spec : EnvelopeSpec
-        The map's axes and the obstacle's motion.
-    workers : int or None
-        Worker processes (None: :func:`avsc.studies.batch.default_workers`).
     progress : callable or None
         ``progress(done, total)`` over the ``2 len(speeds) len(offsets)`` runs.
-    executor : dask.distributed.Client, optional
-        Run on this Dask cluster (``None``: the process pool).
 
     Returns
     -------
@@ -267,6 +262,7 @@ def write_csv(path: Path, rows: Sequence[dict]) -> None:
             w.writerow({k: (f"{r[k]:.6g}" if isinstance(r[k], float) else r[k]) for k in COLUMNS})
 
 
+@ARM
 def report_section(scene: str, spec: EnvelopeSpec, rows: Sequence[dict], period: float) -> str:
     """A markdown section: the counts of each outcome and the fastest obstacle avoided at each offset.
 
@@ -274,8 +270,6 @@ def report_section(scene: str, spec: EnvelopeSpec, rows: Sequence[dict], period:
     ----------
     scene : str
         The scene's name, for the heading.
-    spec : EnvelopeSpec
-        The map's axes and the obstacle's motion.
     rows : sequence of dict
         The rows of :func:`run_envelope`.
     period : float

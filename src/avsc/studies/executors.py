@@ -37,6 +37,7 @@ import logging
 import weakref
 from contextlib import contextmanager
 from typing import TYPE_CHECKING, Any, Callable, Iterator, Optional, Sequence
+from .._glossary import ARM
 
 if TYPE_CHECKING:  # pragma: no cover
     from .batch import RunOutcome
@@ -217,6 +218,7 @@ def warm_workers(client: Any, sc: "Scenario") -> None:
     _warmed[client] = True
 
 
+@ARM
 def run_on_client(
     client: Any,
     scenarios: Sequence["Scenario"],
@@ -230,7 +232,6 @@ def run_on_client(
     Parameters
     ----------
     client : dask.distributed.Client
-    scenarios : sequence of Scenario
     keep : bool
         Passed to ``task`` (whether the full result travels back).
     task : callable

@@ -23,6 +23,7 @@ import numpy as np
 from .batch import RunOutcome, simulate_many
 from ..results.outcomes import FINISHED
 from ..scenario import Scenario, ScenarioError, load_scenario
+from .._glossary import ARM
 
 DEFAULT_PERIODS = (5e-5, 1e-4, 2e-4, 3.5e-4, 5e-4, 7.5e-4, 1e-3, 1.5e-3, 2e-3)
 """Control periods of the default map [s]: 0.05 ms to 2 ms."""
@@ -81,13 +82,12 @@ def log_every_for(period: float) -> int:
     return max(1, int(round(1e-3 / period)))
 
 
+@ARM
 def resolved_value(sc: Scenario, key: str) -> float:
     """The value of a dotted ``key`` in a validated scenario (``"auto"`` resolved), as a float.
 
     Parameters
     ----------
-    sc : Scenario
-        A validated scenario.
     key : str
         A dotted key such as ``criterion.h_scale``.
     """

@@ -32,6 +32,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..scenario import ScenarioError, parse_value
+from .._glossary import ARM
 
 METRIC_COLUMNS = [
     "rms_error_m",
@@ -283,6 +284,7 @@ def table_header(keys: Sequence[str]) -> list[str]:
     return ["run", *keys, "status", *METRIC_COLUMNS, "wall_time_s", "message"]
 
 
+@ARM
 def table_row(i: int, keys: Sequence[str], point: dict[str, str], out) -> list[Any]:
     """Row ``i`` of the result table, for run ``i`` at ``point`` with outcome ``out``.
 
@@ -290,8 +292,6 @@ def table_row(i: int, keys: Sequence[str], point: dict[str, str], out) -> list[A
     ----------
     i : int
         Index of the run (its ``run`` column).
-    keys : sequence of str
-        The swept keys.
     point : dict
         ``key: value`` text of the run's sweep point (parsed into numbers for the row).
     out : RunOutcome
@@ -391,16 +391,9 @@ def _md_cell(v: Any) -> str:
     return str(v).replace("|", "\\|")
 
 
+@ARM
 def to_csv(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
-    """``sweep.csv``: the header and one line per run.
-
-    Parameters
-    ----------
-    header : sequence of str
-        Column names (:func:`table_rows`).
-    rows : sequence of sequence
-        One row per run, in the order of ``header``.
-    """
+    """``sweep.csv``: the header and one line per run."""
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(header)
@@ -409,16 +402,9 @@ def to_csv(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
     return buf.getvalue()
 
 
+@ARM
 def to_markdown(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
-    """``sweep.md``: the same table as :func:`to_csv`, in Markdown.
-
-    Parameters
-    ----------
-    header : sequence of str
-        Column names (:func:`table_rows`).
-    rows : sequence of sequence
-        One row per run, in the order of ``header``.
-    """
+    """``sweep.md``: the same table as :func:`to_csv`, in Markdown."""
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(_md_cell(v) for v in r) + " |" for r in rows]
     return "\n".join(lines) + "\n"

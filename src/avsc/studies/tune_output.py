@@ -30,6 +30,7 @@ from ..scenario import load_scenario
 from .sweep import to_csv
 from .tune import SUMMARY_KEYS, TuneResult, _candidate
 from .tune_space import run_score
+from .._glossary import ARM
 
 
 def tuned_toml(result: TuneResult, extends: Optional[str] = None, fixed: Optional[Sequence[str]] = None) -> str:
@@ -102,6 +103,7 @@ def cpu_note() -> dict:
     return {"cores": default_workers(), "cpu_count": os.cpu_count(), "load_average_1_5_15min": load}
 
 
+@ARM
 def evaluate(result: TuneResult, tuned, workers: Optional[int], executor=None) -> dict:
     """Run the default and the tuned gains on the nominal plant (kept for figures) and on every robust plant.
 
@@ -111,10 +113,6 @@ def evaluate(result: TuneResult, tuned, workers: Optional[int], executor=None) -
         The finished study (base scenario, robust plants, weights).
     tuned : Scenario
         The scenario of ``tuned.toml``.
-    workers : int or None
-        Worker processes (None: :func:`avsc.studies.batch.default_workers`).
-    executor : dask.distributed.Client, optional
-        Run on this Dask cluster (``None``: the process pool).
 
     Returns
     -------
@@ -176,6 +174,7 @@ def _summary(met: dict) -> dict:
     return {k: met[k] for k in SUMMARY_KEYS}
 
 
+@ARM
 def write_tune_folder(out: Path, result: TuneResult, *, extends: Optional[str], fixed: Optional[Sequence[str]] = None,
                       figures: bool = True, report: bool = True, workers: Optional[int] = None,
                       request: Optional[dict] = None, executor=None) -> dict:
@@ -192,8 +191,6 @@ def write_tune_folder(out: Path, result: TuneResult, *, extends: Optional[str], 
         The ``--set`` items (default: the study's own, ``result.fixed``).
     figures : bool
         Draw the study's figures (PNG).
-    report : bool
-        Write ``report.html``.
     executor : dask.distributed.Client, optional
         Run the evaluation runs on this cluster (``None``: the process pool).
     workers : int, optional

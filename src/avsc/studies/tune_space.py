@@ -49,6 +49,7 @@ import numpy as np
 
 from ..results.outcomes import FINISHED
 from .sweep import SweepError, _value_at, parse_range
+from .._glossary import ARM
 
 
 class TuneError(ValueError):
@@ -163,13 +164,12 @@ def _base_number(v: Any) -> Optional[float]:
     return None
 
 
+@ARM
 def build_space(base: dict, ranges: Sequence[str] = (), fixed: Sequence[str] = ()) -> list[Param]:
     """The search space: the defaults (for the avs laws) updated by ``ranges``, minus the ``fixed`` keys.
 
     Parameters
     ----------
-    base : dict
-        The base scenario as a dictionary (``Scenario.model_dump()``).
     ranges : sequence of str
         ``KEY=LO:HI`` or ``KEY=LO:HI:log`` items.
     fixed : sequence of str
@@ -213,13 +213,12 @@ def build_space(base: dict, ranges: Sequence[str] = (), fixed: Sequence[str] = (
     return list(space.values())
 
 
+@ARM
 def start_point(base: dict, space: Sequence[Param]) -> dict[str, float]:
     """The base scenario's values clipped into the space: the first trial and CMA-ES's mean.
 
     Parameters
     ----------
-    base : dict
-        The base scenario as a dictionary (``Scenario.model_dump()``).
     space : sequence of Param
         The search space (:func:`build_space`).
 
@@ -255,13 +254,12 @@ def gain_items(params: dict[str, Any]) -> list[str]:
 # --- the objective ------------------------------------------------------------------------
 
 
+@ARM
 def run_failure(met: dict, torque_limited: bool) -> str:
     """Why a run fails the objective ("" if it does not).
 
     Parameters
     ----------
-    met : dict
-        The run's metrics (:func:`avsc.results.metrics.compute_metrics`).
     torque_limited : bool
         Whether ``robot.torque_limits`` is set, so that reaching a limit fails the run.
 
@@ -282,13 +280,12 @@ def run_failure(met: dict, torque_limited: bool) -> str:
     return ""
 
 
+@ARM
 def run_score(met: dict, weights: Weights, torque_limited: bool = False) -> tuple[float, str]:
     """``(J, failure)`` of one run's metrics (:func:`avsc.results.metrics.compute_metrics`); see the module docstring.
 
     Parameters
     ----------
-    met : dict
-        The run's metrics (:func:`avsc.results.metrics.compute_metrics`).
     weights : Weights
         The objective's weights and the failure penalty.
     torque_limited : bool

@@ -30,6 +30,7 @@ from .drawing import ARM_COLOR, DESIRED_COLOR, OBSTACLE_COLOR, draw_base  # noqa
 from .plots import STYLE  # noqa: E402
 from ..results.result import Result  # noqa: E402
 from ..robot.kinematics import link_points  # noqa: E402
+from .._glossary import VIEWS
 
 FPS = 25
 """Default frame rate [frames per second of simulated time]."""
@@ -41,16 +42,9 @@ GIF_COLORS = 64
 ProgressCallback = Callable[[int, int], None]
 
 
+@VIEWS
 def frame_times(res: Result, fps: float = FPS) -> np.ndarray:
-    """Frame instants ``k / fps`` [s] from 0 to the last logged sample, shape (frames,).
-
-    Parameters
-    ----------
-    res : Result
-        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
-    fps : float, optional
-        Frames per second of simulated time.
-    """
+    """Frame instants ``k / fps`` [s] from 0 to the last logged sample, shape (frames,)."""
     if fps <= 0:
         raise ValueError(f"fps: must be > 0; got {fps}")
     if len(res.t) == 0:
@@ -145,6 +139,7 @@ class _Scene:
         plt.close(self.fig)
 
 
+@VIEWS
 def render_frames(
     res: Result, fps: float = FPS, *, size: tuple[int, int] = FRAME_SIZE, progress: Optional[ProgressCallback] = None
 ) -> Iterator[np.ndarray]:
@@ -152,12 +147,6 @@ def render_frames(
 
     Parameters
     ----------
-    res : Result
-        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
-    fps : float, optional
-        Frames per second of simulated time.
-    size : (int, int), optional
-        Frame width and height [px].
     progress : callable, optional
         Called as ``progress(done, total)`` after each frame.
     """
@@ -175,19 +164,16 @@ def render_frames(
         scene.close()
 
 
+@VIEWS
 def save_still(res: Result, t: float, path: Path, *, size: tuple[int, int] = FRAME_SIZE) -> Path:
     """Write the animation frame nearest to time ``t`` [s] as a PNG (for documentation).
 
     Parameters
     ----------
-    res : Result
-        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
     t : float
         Simulated time of the frame [s].
     path : Path
         The PNG file to write.
-    size : (int, int), optional
-        Frame width and height [px].
     """
     if len(res.t) == 0:
         raise ValueError("the run has no logged samples")
@@ -244,6 +230,7 @@ def _palette(frames: list[np.ndarray]) -> Image.Image:
     return sample.quantize(colors=GIF_COLORS, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
 
 
+@VIEWS
 def write_animation(
     res: Result,
     folder: Path,
@@ -266,10 +253,6 @@ def write_animation(
     mp4 : bool, optional
         True: require the MP4 (``RuntimeError`` without ffmpeg); False: skip it;
         None (default): write it if ffmpeg is available.
-    progress : callable, optional
-        ``progress(frames_done, frames_total)``.
-    size : (int, int), optional
-        Frame width and height [px].
 
     Returns
     -------

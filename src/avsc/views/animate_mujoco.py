@@ -22,6 +22,7 @@ import numpy as np
 
 from ..results.result import Result, load_run
 from ..robot.mjcf import arm_mjcf
+from .._glossary import VIEWS
 
 ProgressCallback = Callable[[int, int], None]
 
@@ -120,6 +121,7 @@ def _spatial_scene(mujoco, sc):
     return sp.compile()
 
 
+@VIEWS
 def render_frames(
     res: Result,
     *,
@@ -135,10 +137,6 @@ def render_frames(
 
     Parameters
     ----------
-    res : Result
-        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
-    fps : float, optional
-        Frames per second of simulated time.
     width : int, optional
         Frame width [px].
     height : int, optional
@@ -211,6 +209,7 @@ def render_frames(
         renderer.close()
 
 
+@VIEWS
 def render_mujoco_animation(
     run_dir: str | Path,
     out_path: Optional[str | Path] = None,
@@ -236,8 +235,6 @@ def render_mujoco_animation(
         Frame size [pixels], at most 1280 x 960.
     shadows : bool
         Cast shadows on the backdrop (slower).
-    progress : callable, optional
-        ``progress(frames_done, frames_total)``.
 
     Returns
     -------

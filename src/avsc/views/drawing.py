@@ -18,6 +18,7 @@ from matplotlib.axes import Axes
 
 from ..results.result import Result
 from ..robot.kinematics import link_points
+from .._glossary import VIEWS
 
 ARM_COLOR = "C0"
 OBSTACLE_COLOR = "C3"
@@ -37,6 +38,7 @@ def _plane(ax: Axes, title: str) -> None:
     ax.set_title(title)
 
 
+@VIEWS
 def draw_arm(
     ax: Axes,
     L: np.ndarray,
@@ -52,8 +54,6 @@ def draw_arm(
     Parameters
     ----------
     ax : Axes
-    L : (n,) array
-        Link lengths [m].
     q : (n,) array
         Joint angles [rad] (relative, see :mod:`avsc.robot.kinematics`).
     color : str, optional
@@ -120,6 +120,7 @@ def draw_obstacle(
     return [patch]
 
 
+@VIEWS
 def draw_desired(ax: Axes, res: Result, **kw) -> list:
     """The desired path ``x_d`` over the run (thin black line).
 
@@ -127,8 +128,6 @@ def draw_desired(ax: Axes, res: Result, **kw) -> list:
     ----------
     ax : matplotlib.axes.Axes
         The axes to draw on.
-    res : Result
-        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
     **kw
         Passed to :meth:`matplotlib.axes.Axes.plot`.
     """
@@ -137,17 +136,11 @@ def draw_desired(ax: Axes, res: Result, **kw) -> list:
     return ax.plot(res["x_d"], res["y_d"], "-", color=DESIRED_COLOR, **kw)
 
 
+@VIEWS
 def plot_initial(res: Result, ax: Optional[Axes] = None) -> list:
     """The initial configuration of the arm and the obstacles at t = 0 (Fig. 5).
 
     The desired path is drawn for reference; obstacles are discs of their true radius.
-
-    Parameters
-    ----------
-    res : Result
-        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
-    ax : matplotlib.axes.Axes, optional
-        The axes to draw on; None makes a new figure.
     """
     ax = _ax(ax)
     L = np.asarray(res.scenario.robot.link_lengths)
@@ -162,6 +155,7 @@ def plot_initial(res: Result, ax: Optional[Axes] = None) -> list:
     return arts
 
 
+@VIEWS
 def plot_snapshots(res: Result, ax: Optional[Axes] = None, count: int = 12, cmap: str = "viridis") -> list:
     """Stroboscopic snapshots of the arm and obstacles over the run (Fig. 6).
 
@@ -171,10 +165,6 @@ def plot_snapshots(res: Result, ax: Optional[Axes] = None, count: int = 12, cmap
 
     Parameters
     ----------
-    res : Result
-        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
-    ax : matplotlib.axes.Axes, optional
-        The axes to draw on; None makes a new figure.
     count : int, optional
         Number of snapshots.
     cmap : str, optional
@@ -203,6 +193,7 @@ def plot_snapshots(res: Result, ax: Optional[Axes] = None, count: int = 12, cmap
     return arts
 
 
+@VIEWS
 def configuration_times(res: Result, count: int = 4) -> np.ndarray:
     """Instants [s] shown in Fig. 10.
 
@@ -215,8 +206,6 @@ def configuration_times(res: Result, count: int = 4) -> np.ndarray:
 
     Parameters
     ----------
-    res : Result
-        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
     count : int, optional
         Number of instants.
 
@@ -244,6 +233,7 @@ def configuration_times(res: Result, count: int = 4) -> np.ndarray:
     return np.sort(t[idx])
 
 
+@VIEWS
 def plot_configurations(res: Result, ax: Optional[Axes] = None, times: Optional[Sequence[float]] = None) -> list:
     """Four configurations of the arm with their obstacle positions (Fig. 10).
 
@@ -254,10 +244,6 @@ def plot_configurations(res: Result, ax: Optional[Axes] = None, times: Optional[
     ----------
     times : sequence of float, optional
         Instants [s]; default :func:`configuration_times`.
-    res : Result
-        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
-    ax : matplotlib.axes.Axes, optional
-        The axes to draw on; None makes a new figure.
     """
     ax = _ax(ax)
     L = np.asarray(res.scenario.robot.link_lengths)

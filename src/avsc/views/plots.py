@@ -34,6 +34,7 @@ from .drawing import (  # noqa: E402
     plot_snapshots,
 )
 from ..results.result import Result  # noqa: E402
+from .._glossary import VIEWS
 
 __all__ = [
     "STYLE",
@@ -90,18 +91,12 @@ def _thin(res: Result) -> slice:
     return slice(None, None, max(1, -(-len(res.t) // MAX_POINTS)))
 
 
+@VIEWS
 def plot_desired_path(res: Result, ax: Optional[Axes] = None) -> list:
     """The desired path ``x_d`` over one period of the reference, with its direction (Fig. 4).
 
     Drawn from the logged ``x_d, y_d`` over the first ``1/reference.frequency`` seconds
     (the whole log if the run is shorter); the circle marks ``x_d(0)``.
-
-    Parameters
-    ----------
-    res : Result
-        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
-    ax : matplotlib.axes.Axes, optional
-        The axes to draw on; None makes a new figure.
     """
     ax = _ax(ax)
     t = res.t
@@ -129,16 +124,9 @@ def plot_desired_path(res: Result, ax: Optional[Axes] = None) -> list:
     return arts
 
 
+@VIEWS
 def plot_path(res: Result, ax: Optional[Axes] = None) -> list:
-    """Task-space path of the end effector against the desired one (Fig. 7).
-
-    Parameters
-    ----------
-    res : Result
-        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
-    ax : matplotlib.axes.Axes, optional
-        The axes to draw on; None makes a new figure.
-    """
+    """Task-space path of the end effector against the desired one (Fig. 7)."""
     ax = _ax(ax)
     a = ax.plot(res["x_d"], res["y_d"], "-", color="k", lw=1.2, label="desired $x_d$")
     b = ax.plot(res["x"], res["y"], "--", color="C0", lw=1.0, label="end effector $x$")
@@ -150,16 +138,9 @@ def plot_path(res: Result, ax: Optional[Axes] = None) -> list:
     return a + b
 
 
+@VIEWS
 def plot_xy_time(res: Result, ax: Optional[Axes] = None) -> list:
-    """End-effector x and y against time with the desired ones (Fig. 8).
-
-    Parameters
-    ----------
-    res : Result
-        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
-    ax : matplotlib.axes.Axes, optional
-        The axes to draw on; None makes a new figure.
-    """
+    """End-effector x and y against time with the desired ones (Fig. 8)."""
     ax = _ax(ax)
     k = _thin(res)
     t = res.t[k]
@@ -175,16 +156,9 @@ def plot_xy_time(res: Result, ax: Optional[Axes] = None) -> list:
     return arts
 
 
+@VIEWS
 def plot_joints(res: Result, ax: Optional[Axes] = None) -> list:
-    """Joint angles against time (Fig. 9).
-
-    Parameters
-    ----------
-    res : Result
-        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
-    ax : matplotlib.axes.Axes, optional
-        The axes to draw on; None makes a new figure.
-    """
+    """Joint angles against time (Fig. 9)."""
     ax = _ax(ax)
     k = _thin(res)
     q = res.q[k]
@@ -217,6 +191,7 @@ def constrained_pairs(res: Result) -> list[tuple[int, int]]:
     return [(j, li - 1) for j, ob in enumerate(res.scenario.obstacles) for li in ob.links if li <= res.n]
 
 
+@VIEWS
 def plot_clearance(res: Result, ax: Optional[Axes] = None) -> list:
     """Clearance of the obstacles from the links against time [mm] (Fig. 13 for link 1).
 
@@ -224,13 +199,6 @@ def plot_clearance(res: Result, ax: Optional[Axes] = None) -> list:
     scale chosen so that contact (0) and the criterion's range ``d0`` can be read; their
     smallest clearance is marked.  The unconstrained pairs are drawn thin and grey, clipped
     where they leave that scale.
-
-    Parameters
-    ----------
-    res : Result
-        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
-    ax : matplotlib.axes.Axes, optional
-        The axes to draw on; None makes a new figure.
     """
     ax = _ax(ax)
     arts = []
@@ -280,18 +248,12 @@ def plot_clearance(res: Result, ax: Optional[Axes] = None) -> list:
     return arts
 
 
+@VIEWS
 def plot_s_norm(res: Result, ax: Optional[Axes] = None) -> list:
     """The norm of the switching vector ``|s|_2`` against time (eq. 10), log scale.
 
     ``s = Lambda1 eps + eps'`` with ``eps = Xm - X`` in the extended task space; its x and
     y rows are in m/s, its null-space rows in units of ``h`` per second.
-
-    Parameters
-    ----------
-    res : Result
-        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
-    ax : matplotlib.axes.Axes, optional
-        The axes to draw on; None makes a new figure.
     """
     ax = _ax(ax)
     sn = np.linalg.norm(res.s, axis=1)
@@ -309,18 +271,12 @@ def _gain_label(name: str) -> str:
     return r"$\hat\kappa_{" + name[1:] + "}$"
 
 
+@VIEWS
 def plot_kappa_hat(res: Result, ax: Optional[Axes] = None) -> list:
     """The eight adaptive gains ``kappa_hat`` against time (eq. 16).
 
     Order ``k10, k11, k12, k20, k21, k22, k3, k4``; each gain's unit is that of the
     torque term it scales divided by the matching norm (eq. 15), shown as [-].
-
-    Parameters
-    ----------
-    res : Result
-        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
-    ax : matplotlib.axes.Axes, optional
-        The axes to draw on; None makes a new figure.
     """
     ax = _ax(ax)
     k = _thin(res)
@@ -335,18 +291,12 @@ def plot_kappa_hat(res: Result, ax: Optional[Axes] = None) -> list:
     return arts
 
 
+@VIEWS
 def plot_h(res: Result, ax: Optional[Axes] = None) -> list:
     """The null-space coordinates ``h = N^T dOmega/dq`` against time (eqs. 1-3), desired 0 (eq. 50).
 
     ``h`` is in J m^2/rad (``N`` is a product of Jacobian entries): a coordinate to regulate
     to zero, not a physical quantity.
-
-    Parameters
-    ----------
-    res : Result
-        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
-    ax : matplotlib.axes.Axes, optional
-        The axes to draw on; None makes a new figure.
     """
     ax = _ax(ax)
     k = res.n - 2
@@ -532,13 +482,12 @@ def plot_soak(res: Result, windows: list[dict], axes=None) -> list:
     return arts
 
 
+@VIEWS
 def save_soak_figure(res: Result, windows: list[dict], folder: Path, svg: bool = False) -> list[Path]:
     """Render :func:`plot_soak` into ``folder/soak.png`` (and ``.svg`` with ``svg``).
 
     Parameters
     ----------
-    res : Result
-        A run, from :func:`avsc.simulate` or :func:`avsc.load_run`.
     windows : list of dict
         Per-window metrics (:func:`avsc.results.metrics.window_metrics`).
     folder : Path

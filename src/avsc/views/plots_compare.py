@@ -21,6 +21,7 @@ from matplotlib.axes import Axes  # noqa: E402
 from ..results.metrics import tracking_error  # noqa: E402
 from ..results.outcomes import FINISHED  # noqa: E402
 from ..results.result import Result  # noqa: E402
+from .._glossary import VIEWS
 
 Runs = Sequence[tuple[str, Result]]
 
@@ -89,32 +90,19 @@ def _plot_coordinate(runs: Runs, ax: Optional[Axes], coord: str) -> list:
     return arts
 
 
+@VIEWS
 def plot_x_time(runs: Runs, ax: Optional[Axes] = None) -> list:
-    """End-effector x against time for every law, with the desired x_d (the paper's Fig. 11).
-
-    Parameters
-    ----------
-    runs : sequence of (str, Result)
-        ``(label, run)`` pairs, one per law, all on the same scenario.
-    ax : matplotlib.axes.Axes, optional
-        The axes to draw on; None makes a new figure.
-    """
+    """End-effector x against time for every law, with the desired x_d (the paper's Fig. 11)."""
     return _plot_coordinate(runs, ax, "x")
 
 
+@VIEWS
 def plot_y_time(runs: Runs, ax: Optional[Axes] = None) -> list:
-    """End-effector y against time for every law, with the desired y_d (the paper's Fig. 12).
-
-    Parameters
-    ----------
-    runs : sequence of (str, Result)
-        ``(label, run)`` pairs, one per law, all on the same scenario.
-    ax : matplotlib.axes.Axes, optional
-        The axes to draw on; None makes a new figure.
-    """
+    """End-effector y against time for every law, with the desired y_d (the paper's Fig. 12)."""
     return _plot_coordinate(runs, ax, "y")
 
 
+@VIEWS
 def plot_clearance_link(runs: Runs, ax: Optional[Axes] = None, *, link: int = 1) -> list:
     """Clearance [mm] between the obstacles and link ``link`` (1-based) for every law (the paper's Fig. 13).
 
@@ -123,10 +111,6 @@ def plot_clearance_link(runs: Runs, ax: Optional[Axes] = None, *, link: int = 1)
 
     Parameters
     ----------
-    runs : sequence of (str, Result)
-        ``(label, run)`` pairs, one per law, all on the same scenario.
-    ax : matplotlib.axes.Axes, optional
-        The axes to draw on; None makes a new figure.
     link : int, optional
         The link (1-based).
     """
@@ -150,16 +134,9 @@ def plot_clearance_link(runs: Runs, ax: Optional[Axes] = None, *, link: int = 1)
     return arts
 
 
+@VIEWS
 def plot_tracking_error(runs: Runs, ax: Optional[Axes] = None) -> list:
-    """Task-space error ``|x - x_d|`` against time for every law, on a log scale.
-
-    Parameters
-    ----------
-    runs : sequence of (str, Result)
-        ``(label, run)`` pairs, one per law, all on the same scenario.
-    ax : matplotlib.axes.Axes, optional
-        The axes to draw on; None makes a new figure.
-    """
+    """Task-space error ``|x - x_d|`` against time for every law, on a log scale."""
     ax = _ax(ax)
     arts = []
     for k, (label, res) in enumerate(runs):
@@ -172,18 +149,12 @@ def plot_tracking_error(runs: Runs, ax: Optional[Axes] = None) -> list:
     return arts
 
 
+@VIEWS
 def plot_model_error(runs: Runs, ax: Optional[Axes] = None) -> list:
     """Error against the reference model ``|x - x_m|`` for every law, on a log scale.
 
     This is what the laws regulate; ``|x - x_d|`` adds the reference model's own
     transient from the robot's initial position.
-
-    Parameters
-    ----------
-    runs : sequence of (str, Result)
-        ``(label, run)`` pairs, one per law, all on the same scenario.
-    ax : matplotlib.axes.Axes, optional
-        The axes to draw on; None makes a new figure.
     """
     ax = _ax(ax)
     arts = []
@@ -197,6 +168,7 @@ def plot_model_error(runs: Runs, ax: Optional[Axes] = None) -> list:
     return arts
 
 
+@VIEWS
 def plot_torque(runs: Runs, ax: Optional[Axes] = None, *, joint: int = 1, robust: bool = True) -> list:
     """Torque of joint ``joint`` (1-based) against time for every law.
 
@@ -206,10 +178,6 @@ def plot_torque(runs: Runs, ax: Optional[Axes] = None, *, joint: int = 1, robust
 
     Parameters
     ----------
-    runs : sequence of (str, Result)
-        ``(label, run)`` pairs, one per law, all on the same scenario.
-    ax : matplotlib.axes.Axes, optional
-        The axes to draw on; None makes a new figure.
     joint : int, optional
         The joint (1-based).
     robust : bool, optional
@@ -233,13 +201,12 @@ def plot_torque(runs: Runs, ax: Optional[Axes] = None, *, joint: int = 1, robust
     return arts
 
 
+@VIEWS
 def plot_torques(runs: Runs, ax: Optional[Sequence[Axes]] = None) -> list:
     """Every joint's torque for every law: one axes per joint (``ax``: a sequence of n axes).
 
     Parameters
     ----------
-    runs : sequence of (str, Result)
-        ``(label, run)`` pairs, one per law, all on the same scenario.
     ax : sequence of matplotlib.axes.Axes, optional
         One axes per joint; None makes a new figure.
     """
@@ -268,13 +235,12 @@ COMPARE_FIGURES = {
 :func:`save_compare_figures`."""
 
 
+@VIEWS
 def save_compare_figures(runs: Runs, folder: Path, svg: bool = False) -> list[Path]:
     """Render every overlay figure into ``folder`` (PNG, and SVG with ``svg``; stable stems); return the paths.
 
     Parameters
     ----------
-    runs : sequence of (str, Result)
-        ``(label, run)`` pairs, one per law, all on the same scenario.
     folder : Path
         The compare folder to write into.
     svg : bool

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Optional, Sequence
 
 import numpy as np
+from .._glossary import VIEWS
 
 RMS_BAR_M = 2e-3
 """RMS tracking error over the second half, at most [m]."""
@@ -51,13 +52,9 @@ def read_table(path: Path) -> dict[str, np.ndarray]:
     return out
 
 
+@VIEWS
 def swept_keys(table: dict[str, np.ndarray]) -> list[str]:
     """The swept keys: the columns between ``run`` and ``status``.
-
-    Parameters
-    ----------
-    table : dict
-        The columns of a ``sweep.csv`` (:func:`read_table`).
 
     Returns
     -------
@@ -67,13 +64,9 @@ def swept_keys(table: dict[str, np.ndarray]) -> list[str]:
     return cols[cols.index("run") + 1 : cols.index("status")]
 
 
+@VIEWS
 def meets_bar(table: dict[str, np.ndarray]) -> np.ndarray:
     """Boolean (runs,): finished, RMS error (2nd half) <= 2 mm, clearance > 10 mm, no collision.
-
-    Parameters
-    ----------
-    table : dict
-        The columns of a ``sweep.csv`` (:func:`read_table`).
 
     Returns
     -------
@@ -121,13 +114,12 @@ def plot_distribution(values: np.ndarray, bar: float, *, ax, label: str, good_be
     return ax
 
 
+@VIEWS
 def plot_map(table: dict[str, np.ndarray], x: str, y: str, *, ax):
     """Each run at its (x, y) swept values, coloured by its RMS error (2nd half) [mm]; misses of the bar ringed.
 
     Parameters
     ----------
-    table : dict
-        The columns of a ``sweep.csv`` (:func:`read_table`).
     x, y : str
         Two numeric swept keys, for the x and y axes.
     ax : matplotlib Axes
@@ -152,13 +144,12 @@ def plot_map(table: dict[str, np.ndarray], x: str, y: str, *, ax):
     return ax
 
 
+@VIEWS
 def robustness_figure(table: dict[str, np.ndarray], title: str = ""):
     """The figure: RMS error and clearance histograms, and the runs over the first two swept keys.
 
     Parameters
     ----------
-    table : dict
-        The columns of a ``sweep.csv`` (:func:`read_table`).
     title : str
         The figure's title ("" for none).
 

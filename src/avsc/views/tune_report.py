@@ -9,6 +9,7 @@ from .plots import STYLE, save_figure
 from .plots_compare import plot_tracking_error
 from .report import _esc, _figure, _fmt, _page, _table, _write_atomic
 from .tune_plot import plot_history, plot_param_scores, plot_plants
+from .._glossary import VIEWS
 
 
 def write_figures(folder: Path, result, ev: dict) -> dict[str, Path]:
@@ -60,6 +61,7 @@ def _mm(v) -> str:
     return "n/a" if v is None else f"{_fmt(float(v) * 1e3)} mm"
 
 
+@VIEWS
 def write_figures_and_report(folder: Path, result, ev: dict, info: dict, tuned_text: str, *,
                              figures: bool = True, report: bool = True) -> Path | None:
     """Draw the figures (``figures``) and write ``report.html`` (``report``) into ``folder``.
@@ -82,8 +84,6 @@ def write_figures_and_report(folder: Path, result, ev: dict, info: dict, tuned_t
         The text of ``tuned.toml``, shown in the report.
     figures : bool
         Draw the figures (:func:`write_figures`).
-    report : bool
-        Write ``report.html``.
     """
     figs = write_figures(folder, result, ev) if figures else {}
     if not report:

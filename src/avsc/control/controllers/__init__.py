@@ -34,6 +34,7 @@ import numpy as np
 
 from .avs import N_GAINS, avs_param_size
 from .dispatch import CODE_AVS, CODE_COMPUTED_TORQUE, CODE_OSC, CODE_PD_SIGN, CODE_PD_SLIDING
+from ..._glossary import ARM
 
 
 @dataclass(frozen=True)
@@ -74,15 +75,12 @@ def _lambda1(v, n: int) -> np.ndarray:
     return np.diag(diag)
 
 
+@ARM
 def pack_avs(c, n: int, *, use_k4: bool = True, adapt: bool = True) -> np.ndarray:
     """Pack the ``[controller]`` table for the law (13)-(16); see :mod:`avsc.control.controllers.avs`.
 
     Parameters
     ----------
-    c : Controller
-        The ``[controller]`` table.
-    n : int
-        Number of joints.
     use_k4 : bool
         Include the anticipation term K4.r (False: law 53).
     adapt : bool
@@ -104,52 +102,48 @@ def pack_avs(c, n: int, *, use_k4: bool = True, adapt: bool = True) -> np.ndarra
     return cp
 
 
+@ARM
 def pack_pd_sign(c, n: int) -> np.ndarray:
     """``[Kp, Kv, rho, phi]`` for law (51); see :mod:`avsc.control.controllers.pd_sign`.
 
     Parameters
     ----------
-    c : Controller
-        The ``[controller]`` table.
     n : int
         Number of joints (unused: the gains are scalars).
     """
     return np.array([c.Kp, c.Kv, c.rho, c.boundary_layer])
 
 
+@ARM
 def pack_pd_sliding(c, n: int) -> np.ndarray:
     """``[Kp, Kv, upsilon, zeta, phi]`` for law (52).
 
     Parameters
     ----------
-    c : Controller
-        The ``[controller]`` table.
     n : int
         Number of joints (unused: the gains are scalars).
     """
     return np.array([c.Kp, c.Kv, c.upsilon, c.zeta, c.boundary_layer])
 
 
+@ARM
 def pack_computed_torque(c, n: int) -> np.ndarray:
     """``[ct_Kp, ct_Kv, dls_sigma, dls_damping]``; see :mod:`avsc.control.controllers.computed_torque`.
 
     Parameters
     ----------
-    c : Controller
-        The ``[controller]`` table.
     n : int
         Number of joints (unused: the gains are scalars).
     """
     return np.array([c.ct_Kp, c.ct_Kv, c.dls_sigma, c.dls_damping])
 
 
+@ARM
 def pack_osc(c, n: int) -> np.ndarray:
     """``[osc_Kp, osc_Kv, dls_sigma, dls_damping, osc_eta, osc_d0, osc_posture, osc_null_damping]``.
 
     Parameters
     ----------
-    c : Controller
-        The ``[controller]`` table.
     n : int
         Number of joints (unused: the gains are scalars).
     """
@@ -192,12 +186,7 @@ CONTROLLERS: dict[str, ControllerInfo] = {
 }
 
 
+@ARM
 def initial_kappa(c) -> np.ndarray:
-    """kappa_hat(0) (8,) from the ``[controller]`` table.
-
-    Parameters
-    ----------
-    c : Controller
-        The ``[controller]`` table.
-    """
+    """kappa_hat(0) (8,) from the ``[controller]`` table."""
     return _eight(c.kappa_hat0)

@@ -42,27 +42,25 @@ from numba import njit
 from ..criterion import extended_state_into
 from ...robot.rigid_body import rnea
 from .linalg import damped_inverse_into
+from ..._glossary import ARM
 
 DRIFT_STEP = 1e-5
 """Time step [s] of the central difference giving the drift ``Je' q'``."""
 
 
 @njit(cache=True)
+@ARM
 def extended_drift_into(L, q, dq, opos, ovel, orad, omask, crit, delta, c):
     """``d X'/dt`` at zero joint and obstacle acceleration, by a central difference in time.
 
     Parameters
     ----------
-    L : (n,) float array
-        Link lengths [m].
     q, dq : (n,) float arrays
         Joint angles [rad] and rates [rad/s].
     opos, ovel : (m, 2) float arrays
         Obstacle centres [m] and velocities [m/s].
     orad, omask, crit : float arrays
         As in :func:`avsc.control.criterion.extended_state_into`.
-    delta : float
-        Time step of the difference [s].
     c : (n,) float array, out
         ``Je' q' + (dh/dxo)' xo'`` [m/s^2 for the x rows].
     """
@@ -88,13 +86,12 @@ def extended_drift_into(L, q, dq, opos, ovel, orad, omask, crit, delta, c):
 
 
 @njit(cache=True)
+@ARM
 def computed_torque_law(cp, est_dyn, est_aux, L, opos, ovel, orad, omask, crit, ref_model, xs, xm, r, Je, q, dq, u):
     """Computed torque in the extended task space (module docstring).
 
     Parameters
     ----------
-    cp : (4,) float array
-        ``[ct_Kp [1/s^2], ct_Kv [1/s], dls_sigma, dls_damping]``.
     est_dyn : (n, 4) float array
         The *estimated* link parameters (never the plant's).
     est_aux : (1 + n,) float array
@@ -105,14 +102,10 @@ def computed_torque_law(cp, est_dyn, est_aux, L, opos, ovel, orad, omask, crit, 
         ``[a1, a2, b]`` of eq. (8).
     xs, xm : (2n,) float arrays
         Measured extended state and reference-model state.
-    r : (n,) float array
-        Reference input.
     Je : (n, n) float array
         Extended Jacobian at the measured state.
     q, dq : (n,) float arrays
         Measured joint state.
-    u : (n,) float array, out
-        Joint torques [N m].
     """
     Kp = cp[0]
     Kv = cp[1]

@@ -25,11 +25,13 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from ..._glossary import ARM
 
 _MAX_SWEEPS = 60
 
 
 @njit(cache=True)
+@ARM
 def sym_eig_into(A, w, V):
     """Eigen-decomposition ``A = V diag(w) V^T`` of a symmetric matrix (cyclic Jacobi).
 
@@ -37,15 +39,12 @@ def sym_eig_into(A, w, V):
     ----------
     A : (n, n) float array
         Symmetric; not modified.
-    w : (n,) float array, out
-        Eigenvalues (unsorted).
-    V : (n, n) float array, out
-        Orthonormal eigenvectors in the columns.
     """
     sym_eig_ws(A.copy(), w, V)
 
 
 @njit(cache=True)
+@ARM
 def sym_eig_ws(B, w, V):
     """:func:`sym_eig_into` in place: ``B`` is overwritten (its diagonal ends as ``w``); allocates nothing.
 
@@ -53,10 +52,6 @@ def sym_eig_ws(B, w, V):
     ----------
     B : (n, n) float array, in/out
         Symmetric; destroyed.
-    w : (n,) float array, out
-        Eigenvalues (unsorted).
-    V : (n, n) float array, out
-        Orthonormal eigenvectors in the columns.
     """
     n = B.shape[0]
     for i in range(n):
@@ -104,13 +99,12 @@ def sym_eig_ws(B, w, V):
 
 
 @njit(cache=True)
+@ARM
 def damped_inverse_into(A, eps, lam_max, Ainv):
     """Singularity-robust inverse ``(A + lambda^2 I)^-1`` of ``A = B B^T`` (module docstring).
 
     Parameters
     ----------
-    A : (k, k) float array
-        Symmetric positive semi-definite.
     eps : float
         Singular-value threshold below which damping starts (> 0), in the units of ``B``.
     lam_max : float
@@ -129,13 +123,12 @@ def damped_inverse_into(A, eps, lam_max, Ainv):
 
 
 @njit(cache=True)
+@ARM
 def damped_inverse_ws(A, eps, lam_max, Ainv, w, V, S):
     """:func:`damped_inverse_into` on given scratch arrays; allocates nothing.
 
     Parameters
     ----------
-    A : (k, k) float array
-        Symmetric positive semi-definite.
     eps : float
         Singular-value threshold below which damping starts (> 0).
     lam_max : float

@@ -44,12 +44,14 @@ from numba import njit
 from ...robot.kinematics import jacobian_dq_into, jacobian_into, link_points_into, segment_clearance
 from ...robot.rigid_body import mass_matrix_into, rnea
 from .linalg import damped_inverse_into, spd_inverse_into
+from ..._glossary import ARM
 
 MIN_CLEARANCE = 1e-3
 """Clearance [m] below which the FIRAS force stops growing (keeps it finite in contact)."""
 
 
 @njit(cache=True)
+@ARM
 def avoidance_torque_into(P, q, dq, opos, orad, omask, eta, d0, k_post, damp, tau0):
     """Null-space torque before projection: FIRAS repulsion, posture and damping.
 
@@ -58,8 +60,6 @@ def avoidance_torque_into(P, q, dq, opos, orad, omask, eta, d0, k_post, damp, ta
     P : (n+1, 2) float array
         Joint positions [m].
     q, dq : (n,) float arrays
-    opos : (m, 2) float array
-        Obstacle centres [m].
     orad : (m,) float array
         Radii [m].
     omask : (m, n) float array
@@ -165,6 +165,7 @@ def task_inertia_into(J, Minv, eps, lam, Lam, Jbar):
 
 
 @njit(cache=True)
+@ARM
 def osc_law(cp, est_dyn, est_aux, L, opos, orad, omask, ref_model, xs, xm, r, q, dq, u):
     """Operational-space control with null-space obstacle avoidance (module docstring).
 
@@ -176,8 +177,6 @@ def osc_law(cp, est_dyn, est_aux, L, opos, orad, omask, ref_model, xs, xm, r, q,
         The *estimated* link parameters.
     est_aux : (1 + n,) float array
         ``[g, estimated viscous friction...]``.
-    L : (n,) float array
-        Link lengths [m].
     opos : (m, 2) float array
         Measured obstacle centres [m].
     orad, omask : float arrays
@@ -187,12 +186,8 @@ def osc_law(cp, est_dyn, est_aux, L, opos, orad, omask, ref_model, xs, xm, r, q,
     xs, xm : (2n,) float arrays
         Measured extended state and reference-model state (only the end-effector
         coordinates 0, 1 and ``n``, ``n + 1`` are used).
-    r : (n,) float array
-        Reference input.
     q, dq : (n,) float arrays
         Measured joint state.
-    u : (n,) float array, out
-        Joint torques [N m].
     """
     Kp = cp[0]
     Kv = cp[1]

@@ -25,9 +25,11 @@ from __future__ import annotations
 from numba import njit
 
 from .avs import switch
+from ..._glossary import ARM
 
 
 @njit(cache=True)
+@ARM
 def pd_sign_law(cp, xs, xm, ustar, s):
     """Law (51): ``u* = Kp eps + Kv eps' + rho sgn(eps)``.
 
@@ -37,8 +39,6 @@ def pd_sign_law(cp, xs, xm, ustar, s):
         ``[Kp, Kv, rho, phi]``.
     xs, xm : (2n,) float arrays
         Measured extended state ``[X; X']`` and reference-model state ``[Xm; Xm']``.
-    ustar : (n,) float array, out
-        Extended-space control ``u*``.
     s : (n,) float array, out
         ``eps``, the argument of ``sgn``.
     """

@@ -39,6 +39,7 @@ from ..loop import STATUS_OK, advance_controller_state, check_state, check_torqu
 from ...robot.mjcf import arm_mjcf
 from ...scenario import Scenario, ScenarioError
 from .native import address_to_voidptr, call_void_pp, voidptr_to_address
+from ..._glossary import ARM
 
 INSTALL_HINT = "pip install 'avsc[mujoco]'"
 
@@ -64,13 +65,9 @@ def _libmujoco(mujoco) -> ctypes.CDLL:
     raise ScenarioError(f'plant.engine = "mujoco": no MuJoCo shared library next to {mujoco.__file__}')
 
 
+@ARM
 def build_model(sc: Scenario):
     """Compile the scenario's MJCF: ``(MjModel, MjData, xml)``.
-
-    Parameters
-    ----------
-    sc : Scenario
-        A validated scenario.
 
     Raises
     ------
@@ -270,6 +267,7 @@ def run_chunk_mujoco(k0, k1, ctrl, loopset, state, log, engine):
 
 
 @contextmanager
+@ARM
 def mujoco_chunks(sc: Scenario, ctrl, loopset, state) -> Iterator[Callable]:
     """A chunk runner ``advance(k0, k1, log) -> (status, k_end, n_logged, bad)`` on MuJoCo.
 
@@ -278,8 +276,6 @@ def mujoco_chunks(sc: Scenario, ctrl, loopset, state) -> Iterator[Callable]:
 
     Parameters
     ----------
-    sc : Scenario
-        A validated scenario.
     ctrl : tuple
         The controller's arrays (:func:`avsc.sim.simulate.loop_tuples`): what the law
         may see.
