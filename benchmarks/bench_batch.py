@@ -15,12 +15,11 @@ overhead of going parallel, whatever the load.
 """
 from __future__ import annotations
 
-import argparse
 import resource
 import statistics
 import time
 
-from common import load_average, machine, save, summary
+from common import arguments, load_average, measured, save, summary
 
 from avsc.studies.batch import default_workers, simulate_many
 from avsc.scenario import load_scenario
@@ -34,12 +33,10 @@ def _cpu() -> float:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=5)
-    ap.add_argument("--count", type=int, default=16)
-    ap.add_argument("--workers", type=int, default=default_workers())
-    ap.add_argument("--json")
-    args = ap.parse_args()
+    args = arguments(__doc__, runs=5, options=[
+        ("--count", dict(type=int, default=16)),
+        ("--workers", dict(type=int, default=default_workers())),
+    ])
     load_before = load_average()
     scs = [load_scenario("paper")] * args.count
     simulate_many(scs[:1], workers=1)  # load the kernels
@@ -60,10 +57,7 @@ def main() -> None:
         reference = reference or a[0].metrics
         assert all(o.metrics == reference for o in a + b), "a run's outcome depended on where it ran"
     ratio = statistics.median(parallel) / statistics.median(serial)
-    payload = {
-        "machine": machine(),
-        "load_average_before": load_before,
-        "load_average_after": load_average(),
+    payload = measured(load_before, {
         "count": args.count,
         "workers": args.workers,
         "serial_s": summary(serial),
@@ -73,8 +67,7 @@ def main() -> None:
         "cpu_serial_s": summary(cpu_serial),
         "cpu_parallel_s": summary(cpu_parallel),
         "cpu_overhead_parallel_over_serial": statistics.median(cpu_parallel) / statistics.median(cpu_serial),
-    }
-    print(f"load average before/after: {load_before} / {payload['load_average_after']}")
+    })
     print(
         f"{args.count} paper runs: serial median {statistics.median(serial):.2f} s (min {min(serial):.2f}), "
         f"{args.workers} workers median {statistics.median(parallel):.2f} s (min {min(parallel):.2f}); "

@@ -15,13 +15,12 @@ checks that (b) and (c) follow the same trajectory as (a).
 """
 from __future__ import annotations
 
-import argparse
 import importlib
 import time
 
 import numpy as np
 
-from common import load_average, machine, repeat, save, summary
+from common import arguments, load_average, measured, repeat, save, summary
 
 import avsc
 from avsc.sim import loop, oracle
@@ -102,12 +101,10 @@ def mujoco_parts(sc, steps: int) -> dict:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=5)
-    ap.add_argument("--b-duration", type=float, default=2.0, help="simulated time of (b) [s]")
-    ap.add_argument("--c-duration", type=float, default=0.2, help="simulated time of (c) [s]")
-    ap.add_argument("--json")
-    args = ap.parse_args()
+    args = arguments(__doc__, runs=5, options=[
+        ("--b-duration", dict(type=float, default=2.0, help="simulated time of (b) [s]")),
+        ("--c-duration", dict(type=float, default=0.2, help="simulated time of (c) [s]")),
+    ])
 
     load_before = load_average()
     sc_a = load_scenario("paper")
@@ -130,10 +127,7 @@ def main() -> None:
     }
     per_step = {k: times[k]["median"] / steps[k] for k in times}
     parts = mujoco_parts(sc_b, 20_000)
-    payload = {
-        "machine": machine(),
-        "load_average_before": load_before,
-        "load_average_after": load_average(),
+    payload = measured(load_before, {
         "steps": steps,
         "times_s": times,
         "per_step_us": {k: v * 1e6 for k, v in per_step.items()},
@@ -142,8 +136,7 @@ def main() -> None:
         "mujoco_loop_parts_us": {k: v * 1e6 for k, v in parts.items()},
         "max_xy_deviation_b_vs_a_m": dev_b,
         "max_rel_deviation_c_vs_a": dev_c,
-    }
-    print(f"load average before/after: {load_before} / {payload['load_average_after']}")
+    })
     labels = {"a": "(a) ours, compiled", "b": "(b) MuJoCo plant + our controller", "c": "(c) NumPy"}
     for k in ("a", "b", "c"):
         t = times[k]

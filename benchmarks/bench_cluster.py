@@ -20,12 +20,11 @@ is the overhead whatever the other users do.
 """
 from __future__ import annotations
 
-import argparse
 import resource
 import statistics
 import time
 
-from common import load_average, machine, save, summary
+from common import arguments, load_average, measured, save, summary
 
 from avsc.studies.batch import simulate_many
 from avsc.studies.executors import open_executor
@@ -46,11 +45,9 @@ def _worker_cpu() -> float:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=3)
-    ap.add_argument("--count", type=int, default=256)
-    ap.add_argument("--json")
-    args = ap.parse_args()
+    args = arguments(__doc__, runs=3, options=[
+        ("--count", dict(type=int, default=256)),
+    ])
     base = load_scenario("paper-payload")
     _, points = build_points([], ["robot.payload_mass=0:3", "robot.viscous_friction=0:2"], args.count, 0, base.model_dump())
     scs = check_points("paper-payload", [], points)
@@ -83,10 +80,7 @@ def main() -> None:
             for side in (a, b, c):
                 assert [o.metrics for o in side] == reference, "a run's outcome depended on where it ran"
     med = {k: statistics.median(v) for k, v in times.items()}
-    payload = {
-        "machine": machine(),
-        "load_average_before": load_before,
-        "load_average_after": load_average(),
+    payload = measured(load_before, {
         "count": args.count,
         "scenario": "paper-payload, robot.payload_mass 0..3 kg, robot.viscous_friction 0..2 N m s/rad",
         "pool_s": summary(times["pool"]),
@@ -99,8 +93,7 @@ def main() -> None:
         "cpu_pool_s": summary(cpu["pool"]),
         "cpu_local2_warm_s": summary(cpu["warm"]),
         "cpu_ratio_warm_over_pool": statistics.median(cpu["warm"]) / statistics.median(cpu["pool"]),
-    }
-    print(f"load average before/after: {load_before} / {payload['load_average_after']}")
+    })
     print(
         f"{args.count} runs: pool (2 workers) median {med['pool']:.2f} s, local:2 started in the timing "
         f"{med['cold']:.2f} s (ratio {payload['ratio_cold_over_pool']:.3f}), local:2 already running "

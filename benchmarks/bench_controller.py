@@ -18,14 +18,13 @@ Python once per step (what a Python-driven plant pays).
 """
 from __future__ import annotations
 
-import argparse
 import importlib
 import time
 
 import numpy as np
 from numba import njit
 
-from common import load_average, machine, repeat, save, summary
+from common import arguments, load_average, measured, repeat, save, summary
 
 from avsc.sim import loop
 from avsc.control.borrow import borrowed
@@ -81,10 +80,7 @@ def _setup(sc):
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=5)
-    ap.add_argument("--json")
-    args = ap.parse_args()
+    args = arguments(__doc__)
     load_before = load_average()
     sc = load_scenario("paper")
 
@@ -123,18 +119,14 @@ def main() -> None:
         loop.controller_sample(k, ctrl, loopset, state, tau, opos, ovel, X)
     python_call = (time.perf_counter() - t0) / P
 
-    payload = {
-        "machine": machine(),
-        "load_average_before": load_before,
-        "load_average_after": load_average(),
+    payload = measured(load_before, {
         "closed_loop_1_eval_s": summary(t1),
         "closed_loop_2_evals_s": summary(t2),
         "trajectory_unchanged_by_second_eval": bool(same),
         "controller_marginal_us": marginal * 1e6,
         "controller_fixed_state_us": fixed["median"] / K * 1e6,
         "controller_from_python_us": python_call * 1e6,
-    }
-    print(f"load average before/after: {load_before} / {payload['load_average_after']}")
+    })
     print(
         f"closed loop, 20 s: 1 controller evaluation per step {np.median(t1):.3f} s, 2 evaluations {np.median(t2):.3f} s"
         f" (trajectory unchanged: {same})"

@@ -18,12 +18,11 @@ The growth exponent is the least-squares slope of log(cost) against log(n).
 """
 from __future__ import annotations
 
-import argparse
 import importlib
 
 import numpy as np
 
-from common import load_average, machine, repeat, save, summary
+from common import arguments, load_average, measured, repeat, save, summary
 
 from avsc import compute_metrics, simulate
 from avsc.sim import loop
@@ -76,10 +75,7 @@ def slope(ns, costs) -> float:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=5)
-    ap.add_argument("--json")
-    args = ap.parse_args()
+    args = arguments(__doc__)
     load_before = load_average()
     rows = []
     for n in NS:
@@ -109,15 +105,11 @@ def main() -> None:
             }
         )
     ns = [r["n"] for r in rows]
-    payload = {
-        "machine": machine(),
-        "load_average_before": load_before,
-        "load_average_after": load_average(),
+    payload = measured(load_before, {
         "rows": rows,
         "loop_exponent": slope(ns, [r["loop_per_step_us"] for r in rows]),
         "controller_worst_case_exponent": slope(ns, [r["controller_worst_case_ns"] for r in rows]),
-    }
-    print(f"load average before/after: {load_before} / {payload['load_average_after']}")
+    })
     print(" n  status  loop us/step  (vs n=3)  rms 2nd half  within d0   controller worst case ns  (pairs in range)")
     base = rows[0]
     for r in rows:

@@ -14,13 +14,12 @@ one call with a preallocated workspace.  For scale, MuJoCo's
 """
 from __future__ import annotations
 
-import argparse
 import time
 
 import numpy as np
 from numba import njit
 
-from common import load_average, machine, save, summary
+from common import arguments, load_average, machine, save, summary
 
 from avsc.robot import spatial as S
 from avsc.robot import spatial_null as SN
@@ -78,11 +77,9 @@ def run(which, calls, kin, q0, dq, R_ref, R, p, w, o, Jg, dJg, x, J, dJ, Jd, N, 
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=7)
-    ap.add_argument("--calls", type=int, default=20000)
-    ap.add_argument("--json")
-    args = ap.parse_args()
+    args = arguments(__doc__, runs=7, options=[
+        ("--calls", dict(type=int, default=20000)),
+    ])
     arm = load_arm("panda")
     n, c = arm.n, arm.kin.cap_link.shape[0]
     bufs = dict(R=np.empty((n + 1, 3, 3)), p=np.empty((n + 1, 3)), w=np.empty((n, 3)), o=np.empty((n, 3)),

@@ -22,7 +22,6 @@ bookkeeping and logging) per step.  In the same run:
 """
 from __future__ import annotations
 
-import argparse
 import ctypes
 import os
 import resource
@@ -34,7 +33,7 @@ from pathlib import Path
 
 from numba import njit
 
-from common import load_average, machine, save, summary
+from common import arguments, load_average, machine, save, summary
 
 import avsc
 from avsc.sim.engines.native import call_void_pp
@@ -56,11 +55,9 @@ def step_only(steps, step_fn, m_addr, d_addr, qvel):
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=5)
-    ap.add_argument("--json")
-    ap.add_argument("--no-process", action="store_true", help="skip the whole-process timings")
-    args = ap.parse_args()
+    args = arguments(__doc__, runs=5, options=[
+        ("--no-process", dict(action="store_true", help="skip the whole-process timings")),
+    ])
     import mujoco
 
     print("load average before:", load_average())

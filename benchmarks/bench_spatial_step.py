@@ -21,13 +21,12 @@ compiled loop (``q`` nudged by 1e-9 rad each call so that nothing is constant); 
 """
 from __future__ import annotations
 
-import argparse
 import time
 
 import numpy as np
 from numba import njit
 
-from common import load_average, machine, save, summary
+from common import arguments, load_average, machine, save, summary
 
 import avsc
 from avsc.control.controllers import initial_kappa
@@ -217,11 +216,9 @@ def setup(t: float = 2.5) -> dict:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=7)
-    ap.add_argument("--calls", type=int, default=100000)
-    ap.add_argument("--json")
-    args = ap.parse_args()
+    args = arguments(__doc__, runs=7, options=[
+        ("--calls", dict(type=int, default=100000)),
+    ])
     print("load average before:", load_average())
     kw = setup()
     t0 = time.perf_counter()

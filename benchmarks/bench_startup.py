@@ -15,7 +15,6 @@ folder's ``__pycache__`` and later runs load from it.  Then:
 """
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import subprocess
@@ -24,7 +23,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from common import load_average, machine, save, summary
+from common import arguments, load_average, measured, save, summary
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -87,10 +86,7 @@ def _timed(cmd: list[str], env: dict) -> float:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=5)
-    ap.add_argument("--json")
-    args = ap.parse_args()
+    args = arguments(__doc__)
     load_before = load_average()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -112,17 +108,13 @@ def main() -> None:
             [sys.executable, "-c", PHASES, str(tmp / "t.csv"), str(figs)], env=env, check=True, capture_output=True, text=True
         )
         phases = json.loads(out.stdout.strip().splitlines()[-1])
-    payload = {
-        "machine": machine(),
-        "load_average_before": load_before,
-        "load_average_after": load_average(),
+    payload = measured(load_before, {
         "cold_no_figures_s": cold,
         "numba_cache_index_files": len(cached_files),
         "warm_no_figures_s": summary(warm),
         "warm_with_figures_s": summary(warm_fig),
         **phases,
-    }
-    print(f"load average before/after: {load_before} / {payload['load_average_after']}")
+    })
     print(f"cold  avsc run paper --no-report --no-figures: {cold:.1f} s (compiles; {len(cached_files)} cache index files written)")
     print(f"warm  avsc run paper --no-report --no-figures: median {summary(warm)['median']:.2f} s (min {min(warm):.2f}, max {max(warm):.2f})")
     print(f"warm  avsc run paper --no-report:              median {summary(warm_fig)['median']:.2f} s (min {min(warm_fig):.2f}, max {max(warm_fig):.2f})")

@@ -24,14 +24,13 @@ the time slices lost to other processes.  The means are printed too.
 """
 from __future__ import annotations
 
-import argparse
 import ctypes
 import time
 
 import numpy as np
 from numba import njit
 
-from common import load_average, machine, save
+from common import arguments, load_average, measured, save
 
 from avsc.control.deployed import controller_step
 from avsc.control.obstacles import obstacle_state
@@ -208,12 +207,10 @@ def replay(sc, rec: _Record) -> dict:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--scenario", default="paper")
-    ap.add_argument("--calls", type=int, default=100_000)
-    ap.add_argument("--runs", type=int, default=3, help="repeats of the breakdown replays")
-    ap.add_argument("--json")
-    args = ap.parse_args()
+    args = arguments(__doc__, runs=3, runs_help="repeats of the breakdown replays", options=[
+        ("--scenario", dict(default="paper")),
+        ("--calls", dict(type=int, default=100_000)),
+    ])
     load_before = load_average()
     sc = load_scenario(args.scenario)
     duration = args.calls * sc.simulation.control_period
@@ -224,18 +221,14 @@ def main() -> None:
     step = _percentiles(ns)
     reps = [replay(sc, rec) for _ in range(args.runs)]
     br = {k: float(np.median([r[k] for r in reps])) for k in reps[0]}
-    payload = {
-        "machine": machine(),
-        "load_average_before": load_before,
-        "load_average_after": load_average(),
+    payload = measured(load_before, {
         "scenario": args.scenario,
         "step_along_trajectory": step,
         "law_us": br["law_median_us"],
         "dispatch_us": br["direct_median_us"] - br["law_median_us"],
         "wrapper_us": br["step_median_us"] - br["direct_median_us"],
         "replays": reps,
-    }
-    print(f"load average before/after: {load_before} / {payload['load_average_after']}")
+    })
     print(f"Controller.step on {args.scenario}, {step['calls']} calls along the closed loop: "
           f"p50 {step['p50_us']:.2f} us, p99 {step['p99_us']:.2f} us, p99.9 {step['p99_9_us']:.2f} us, "
           f"max {step['max_us']:.0f} us")

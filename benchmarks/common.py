@@ -1,6 +1,7 @@
 """Timing helpers shared by the benchmark scripts (plain ``time.perf_counter``)."""
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import platform
@@ -60,3 +61,40 @@ def save(path: str | None, payload: dict) -> None:
     """Write ``payload`` as JSON if a path was given."""
     if path:
         Path(path).write_text(json.dumps(payload, indent=2) + "\n", encoding="utf-8")
+
+
+def arguments(doc: str, runs: int = 5, options: tuple = (), runs_help: str = "repeats of each timing") -> argparse.Namespace:
+    """The command line of a timing script: ``--runs``, the script's own options, ``--json``.
+
+    Parameters
+    ----------
+    doc : str
+        The script's docstring; its first line is the description.
+    runs : int
+        Default of ``--runs``, the repeats of each timing.
+    options : sequence of (str, dict)
+        The script's own options: ``(flag, keywords of add_argument)``.
+    runs_help : str
+        The help of ``--runs``.
+    """
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=runs, help=runs_help)
+    for flag, kw in options:
+        ap.add_argument(flag, **kw)
+    ap.add_argument("--json")
+    return ap.parse_args()
+
+
+def measured(load_before: str, fields: dict) -> dict:
+    """``fields`` with the machine and the load averages before and after; prints the loads.
+
+    Parameters
+    ----------
+    load_before : str
+        :func:`load_average` before the timings.
+    fields : dict
+        What the script measured.
+    """
+    out = {"machine": machine(), "load_average_before": load_before, "load_average_after": load_average(), **fields}
+    print(f"load average before/after: {load_before} / {out['load_average_after']}")
+    return out

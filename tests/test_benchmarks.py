@@ -49,3 +49,19 @@ def test_the_shared_helpers_record_the_machine_and_summarise_times(tmp_path):
     assert common.summary([3.0, 1.0, 2.0]) == {"median": 2.0, "min": 1.0, "max": 3.0, "runs": 3}
     common.save(str(tmp_path / "r.json"), {"machine": m})
     assert json.loads((tmp_path / "r.json").read_text())["machine"] == json.loads(json.dumps(m))
+
+
+def test_the_shared_command_line_and_record(monkeypatch, capsys):
+    sys.path.insert(0, str(BENCH))
+    try:
+        import common
+    finally:
+        sys.path.remove(str(BENCH))
+    monkeypatch.setattr(sys, "argv", ["bench", "--runs", "2", "--count", "7"])
+    args = common.arguments("Title line.\n\nMore.", runs=5, options=[("--count", dict(type=int, default=3))])
+    assert (args.runs, args.count, args.json) == (2, 7, None)
+    monkeypatch.setattr(sys, "argv", ["bench"])
+    assert common.arguments("T.", runs=9).runs == 9
+    rec = common.measured("0.10 0.20 0.30", {"x": 1})
+    assert rec["x"] == 1 and rec["load_average_before"] == "0.10 0.20 0.30" and rec["machine"]["cores"] >= 1
+    assert "load average before/after: 0.10 0.20 0.30 / " in capsys.readouterr().out
