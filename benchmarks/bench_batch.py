@@ -33,10 +33,7 @@ def _cpu() -> float:
 
 
 def main() -> None:
-    args = arguments(__doc__, runs=5, options=[
-        ("--count", dict(type=int, default=16)),
-        ("--workers", dict(type=int, default=default_workers())),
-    ])
+    args = arguments(__doc__, count=dict(type=int, default=16), workers=dict(type=int, default=default_workers()))
     load_before = load_average()
     scs = [load_scenario("paper")] * args.count
     simulate_many(scs[:1], workers=1)  # load the kernels

@@ -101,10 +101,8 @@ def mujoco_parts(sc, steps: int) -> dict:
 
 
 def main() -> None:
-    args = arguments(__doc__, runs=5, options=[
-        ("--b-duration", dict(type=float, default=2.0, help="simulated time of (b) [s]")),
-        ("--c-duration", dict(type=float, default=0.2, help="simulated time of (c) [s]")),
-    ])
+    args = arguments(__doc__, b_duration=dict(type=float, default=2.0, help="simulated time of (b) [s]"),
+                     c_duration=dict(type=float, default=0.2, help="simulated time of (c) [s]"))
 
     load_before = load_average()
     sc_a = load_scenario("paper")

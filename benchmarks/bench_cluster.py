@@ -45,9 +45,7 @@ def _worker_cpu() -> float:
 
 
 def main() -> None:
-    args = arguments(__doc__, runs=3, options=[
-        ("--count", dict(type=int, default=256)),
-    ])
+    args = arguments(__doc__, runs=3, count=dict(type=int, default=256))
     base = load_scenario("paper-payload")
     _, points = build_points([], ["robot.payload_mass=0:3", "robot.viscous_friction=0:2"], args.count, 0, base.model_dump())
     scs = check_points("paper-payload", [], points)

@@ -77,9 +77,7 @@ def run(which, calls, kin, q0, dq, R_ref, R, p, w, o, Jg, dJg, x, J, dJ, Jd, N, 
 
 
 def main() -> None:
-    args = arguments(__doc__, runs=7, options=[
-        ("--calls", dict(type=int, default=20000)),
-    ])
+    args = arguments(__doc__, runs=7, calls=dict(type=int, default=20000))
     arm = load_arm("panda")
     n, c = arm.n, arm.kin.cap_link.shape[0]
     bufs = dict(R=np.empty((n + 1, 3, 3)), p=np.empty((n + 1, 3)), w=np.empty((n, 3)), o=np.empty((n, 3)),

@@ -55,9 +55,7 @@ def step_only(steps, step_fn, m_addr, d_addr, qvel):
 
 
 def main() -> None:
-    args = arguments(__doc__, runs=5, options=[
-        ("--no-process", dict(action="store_true", help="skip the whole-process timings")),
-    ])
+    args = arguments(__doc__, no_process=dict(action="store_true", help="skip the whole-process timings"))
     import mujoco
 
     print("load average before:", load_average())

@@ -216,9 +216,7 @@ def setup(t: float = 2.5) -> dict:
 
 
 def main() -> None:
-    args = arguments(__doc__, runs=7, options=[
-        ("--calls", dict(type=int, default=100000)),
-    ])
+    args = arguments(__doc__, runs=7, calls=dict(type=int, default=100000))
     print("load average before:", load_average())
     kw = setup()
     t0 = time.perf_counter()

@@ -207,10 +207,8 @@ def replay(sc, rec: _Record) -> dict:
 
 
 def main() -> None:
-    args = arguments(__doc__, runs=3, runs_help="repeats of the breakdown replays", options=[
-        ("--scenario", dict(default="paper")),
-        ("--calls", dict(type=int, default=100_000)),
-    ])
+    args = arguments(__doc__, runs=3, runs_help="repeats of the breakdown replays", scenario=dict(default="paper"),
+                     calls=dict(type=int, default=100_000))
     load_before = load_average()
     sc = load_scenario(args.scenario)
     duration = args.calls * sc.simulation.control_period

@@ -63,7 +63,7 @@ def save(path: str | None, payload: dict) -> None:
         Path(path).write_text(json.dumps(payload, indent=2) + "\n", encoding="utf-8")
 
 
-def arguments(doc: str, runs: int = 5, options: tuple = (), runs_help: str = "repeats of each timing") -> argparse.Namespace:
+def arguments(doc: str, runs: int = 5, runs_help: str = "repeats of each timing", **options: dict) -> argparse.Namespace:
     """The command line of a timing script: ``--runs``, the script's own options, ``--json``.
 
     Parameters
@@ -72,15 +72,16 @@ def arguments(doc: str, runs: int = 5, options: tuple = (), runs_help: str = "re
         The script's docstring; its first line is the description.
     runs : int
         Default of ``--runs``, the repeats of each timing.
-    options : sequence of (str, dict)
-        The script's own options: ``(flag, keywords of add_argument)``.
     runs_help : str
         The help of ``--runs``.
+    **options : dict
+        The script's own options: ``name=keywords of add_argument`` for ``--name``
+        (underscores become dashes).
     """
     ap = argparse.ArgumentParser(description=doc.splitlines()[0])
     ap.add_argument("--runs", type=int, default=runs, help=runs_help)
-    for flag, kw in options:
-        ap.add_argument(flag, **kw)
+    for name, kw in options.items():
+        ap.add_argument("--" + name.replace("_", "-"), **kw)
     ap.add_argument("--json")
     return ap.parse_args()
 

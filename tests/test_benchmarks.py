@@ -57,9 +57,9 @@ def test_the_shared_command_line_and_record(monkeypatch, capsys):
         import common
     finally:
         sys.path.remove(str(BENCH))
-    monkeypatch.setattr(sys, "argv", ["bench", "--runs", "2", "--count", "7"])
-    args = common.arguments("Title line.\n\nMore.", runs=5, options=[("--count", dict(type=int, default=3))])
-    assert (args.runs, args.count, args.json) == (2, 7, None)
+    monkeypatch.setattr(sys, "argv", ["bench", "--runs", "2", "--count", "7", "--b-duration", "0.5"])
+    args = common.arguments("Title line.\n\nMore.", runs=5, count=dict(type=int, default=3), b_duration=dict(type=float))
+    assert (args.runs, args.count, args.b_duration, args.json) == (2, 7, 0.5, None)
     monkeypatch.setattr(sys, "argv", ["bench"])
     assert common.arguments("T.", runs=9).runs == 9
     rec = common.measured("0.10 0.20 0.30", {"x": 1})
