@@ -78,3 +78,28 @@ def test_but_replaces_one_entry_and_keeps_the_others():
     assert g3.entries["q"][0] == "q : (n,) float64 array"
     assert g3.entries["dq"] == G.entries["dq"]
     assert G.entries["q"][0] == "q : (n,) float array"
+
+
+def test_a_shared_returns_section_goes_where_a_function_writes_none():
+    plots = G.but(returns="""
+    matplotlib.axes.Axes
+        The axes drawn on.
+    """)
+
+    @plots
+    def f(q):
+        """Summary."""
+
+    @plots
+    def g(q):
+        """Summary.
+
+        Returns
+        -------
+        list
+            Its own.
+        """
+
+    assert NumpyDocString(inspect.getdoc(f))["Returns"][0].desc == ["The axes drawn on."]
+    assert NumpyDocString(inspect.getdoc(g))["Returns"][0].type == "list"
+    assert G.returns is None

@@ -225,3 +225,14 @@ quiet : bool
 sub : argparse._SubParsersAction
     What ``ArgumentParser.add_subparsers`` returned.
 """)
+
+#: The spatial arm's figures against time, each of which returns the axes it drew on.
+SPATIAL_PLOTS = VIEWS.but("""
+ax : matplotlib.axes.Axes, optional
+    The axes to draw on; new axes in a new figure when omitted.
+res : Result
+    A spatial arm's run (columns of :func:`avsc.sim.spatial_loop.spatial_columns`).
+""", returns="""
+matplotlib.axes.Axes
+    The axes drawn on.
+""")

@@ -17,13 +17,14 @@ A glossary is written as a numpydoc ``Parameters`` body::
     ''')
 
 and :meth:`Glossary.but` derives one that differs in a few entries (a spatial arm's
-obstacles are ``(m, 3)``, a planar arm's ``(m, 2)``).
+obstacles are ``(m, 3)``, a planar arm's ``(m, 2)``) or that also gives the ``Returns``
+section of a family of functions that all return the same thing (the figures' axes).
 """
 from __future__ import annotations
 
 import inspect
 import re
-from typing import Callable, Dict, List, Tuple, TypeVar
+from typing import Callable, Dict, List, Optional, Tuple, TypeVar
 
 F = TypeVar("F", bound=Callable)
 
@@ -81,21 +82,27 @@ class Glossary:
     text : str
         A numpydoc ``Parameters`` body: ``name : type`` lines, each followed by its
         indented description.
+    returns : str, optional
+        A numpydoc ``Returns`` body, given to the functions that write none.
     """
 
-    def __init__(self, text: str = "") -> None:
+    def __init__(self, text: str = "", returns: Optional[str] = None) -> None:
         self.entries: Dict[str, List[str]] = _parse(text)
+        self.returns = None if returns is None else inspect.cleandoc(returns).splitlines()
 
-    def but(self, text: str) -> "Glossary":
+    def but(self, text: str = "", returns: Optional[str] = None) -> "Glossary":
         """A copy with the entries of ``text`` added or replacing the ones of the same name.
 
         Parameters
         ----------
         text : str
             A numpydoc ``Parameters`` body, as for :class:`Glossary`.
+        returns : str, optional
+            A numpydoc ``Returns`` body; default: this glossary's.
         """
         new = Glossary()
         new.entries = {**self.entries, **_parse(text)}
+        new.returns = self.returns if returns is None else inspect.cleandoc(returns).splitlines()
         return new
 
     def __call__(self, f: F) -> F:
@@ -141,6 +148,9 @@ class Glossary:
         if "Parameters" not in order:
             order.insert(0, "Parameters")
         bodies["Parameters"] = body + [""]
+        if self.returns is not None and "Returns" not in order:
+            order.insert(order.index("Parameters") + 1, "Returns")
+            bodies["Returns"] = list(self.returns)
         while head and not head[-1].strip():
             head.pop()
         out = head + [""]

@@ -16,6 +16,7 @@ import numpy as np
 from matplotlib.ticker import MaxNLocator
 
 from .plots import _ax
+from .._glossary import SPATIAL_PLOTS
 
 MM = 1e3
 PLOT_ROWS = 4000
@@ -29,6 +30,15 @@ def _col(res, name):
 def _legend_outside(ax, **kw) -> None:
     """The legend to the right of the axes, where it covers no curve."""
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False, **kw)
+
+
+def _labelled(ax, ylabel: str, title: str, **legend):
+    """Time [s] across, ``ylabel`` up, the title and the legend outside; returns ``ax``."""
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    _legend_outside(ax, **legend)
+    return ax
 
 
 def path_plane(points: np.ndarray) -> np.ndarray:
@@ -95,6 +105,7 @@ def _plane_title(basis) -> str:
     return f"In the plane of the desired path (normal {n})"
 
 
+@SPATIAL_PLOTS
 def plot_projections(res, fig=None):
     """The end-effector path: in the plane of the desired path, its distance from that plane, and in 3-D [mm].
 
@@ -103,8 +114,6 @@ def plot_projections(res, fig=None):
 
     Parameters
     ----------
-    res : Result
-        A spatial arm's run (columns of :func:`avsc.sim.spatial_loop.spatial_columns`).
     fig : matplotlib.figure.Figure, optional
         The figure to draw on: three panels are added to it.  A new 9 x 7 in figure (constrained
         layout) when omitted.
@@ -163,6 +172,7 @@ VIEWS = (("side (x-z)", 0, 2), ("front (y-z)", 1, 2), ("top (x-y)", 0, 1))
 """The three orthographic views of :func:`plot_arm`: title and the world axes drawn across and up."""
 
 
+@SPATIAL_PLOTS
 def plot_arm(res, kin, fig=None, times=None):
     """A picture of the arm from the side, the front and the top, at a few instants [mm].
 
@@ -172,8 +182,6 @@ def plot_arm(res, kin, fig=None, times=None):
 
     Parameters
     ----------
-    res : Result
-        A spatial arm's run (columns of :func:`avsc.sim.spatial_loop.spatial_columns`).
     kin : SpatialKin
         The arm's geometry (``load_arm(...).kin``).
     fig : matplotlib.figure.Figure, optional
@@ -240,13 +248,12 @@ def _closest(res):
     return float(c[r]), r
 
 
+@SPATIAL_PLOTS
 def plot_headline(res, fig=None):
     """The run at a glance: the path in the plane of the desired one, and the smallest clearance against time.
 
     Parameters
     ----------
-    res : Result
-        A spatial arm's run (columns of :func:`avsc.sim.spatial_loop.spatial_columns`).
     fig : matplotlib.figure.Figure, optional
         The figure to draw on (two panels are added); a new 10 x 4.2 in one when omitted.
 
@@ -282,87 +289,45 @@ def plot_headline(res, fig=None):
     return fig
 
 
+@SPATIAL_PLOTS
 def plot_errors(res, ax=None):
     """Position error [mm] and orientation error [mrad] against time, on a log scale of at most
     four decades below the largest value.
-
-    Parameters
-    ----------
-    res : Result
-        A spatial arm's run (columns of :func:`avsc.sim.spatial_loop.spatial_columns`).
-    ax : matplotlib.axes.Axes, optional
-        The axes to draw on; new axes in a new figure when omitted.
-
-    Returns
-    -------
-    matplotlib.axes.Axes
-        The axes drawn on.
     """
-    ax = _ax(ax)
-    t = _col(res, "t")
+    ax, t = _ax(ax), _col(res, "t")
     e = np.sqrt(sum((_col(res, a) - _col(res, f"{a}_d")) ** 2 for a in "xyz"))
     ax.plot(t, e * MM, color="C0", lw=1, label="|p - p_d| [mm]")
     ax.plot(t, _col(res, "orientation_error") * MM, color="C1", lw=1, label="|r| [mrad]")
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("error [mm] or [mrad]")
     ax.set_yscale("log")
     v = np.concatenate([ln.get_ydata() for ln in ax.lines])
     v = v[np.isfinite(v) & (v > 0)]
     if v.size and v.min() < 1e-4 * v.max():  # the orientation error starts at exactly 0: four decades are enough
         ax.set_ylim(1e-4 * v.max(), None)
-    ax.set_title("Position and orientation errors against the desired pose")
-    _legend_outside(ax, fontsize=7)
-    return ax
+    return _labelled(ax, "error [mm] or [mrad]", "Position and orientation errors against the desired pose", fontsize=7)
 
 
+@SPATIAL_PLOTS
 def plot_joints(res, ax=None, q_min=None, q_max=None):
     """Joint angles [rad] against time, with the limits as dotted lines of the same colour.
 
     Parameters
     ----------
-    res : Result
-        A spatial arm's run (columns of :func:`avsc.sim.spatial_loop.spatial_columns`).
-    ax : matplotlib.axes.Axes, optional
-        The axes to draw on; new axes in a new figure when omitted.
     q_min, q_max : (n,) float arrays, optional
         Joint limits [rad]; a non-finite entry is not drawn.
-
-    Returns
-    -------
-    matplotlib.axes.Axes
-        The axes drawn on.
     """
-    ax = _ax(ax)
-    t = _col(res, "t")
+    ax, t = _ax(ax), _col(res, "t")
     for i in range(res.scenario.robot.n):
         ax.plot(t, _col(res, f"q{i + 1}"), color=f"C{i}", lw=1, label=f"q{i + 1}")
         if q_min is not None and np.isfinite(q_min[i]):
             ax.axhline(q_min[i], color=f"C{i}", ls=":", lw=0.8)
             ax.axhline(q_max[i], color=f"C{i}", ls=":", lw=0.8)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("q [rad]")
-    ax.set_title("Joint angles (dotted: their limits)")
-    _legend_outside(ax, fontsize=7)
-    return ax
+    return _labelled(ax, "q [rad]", "Joint angles (dotted: their limits)", fontsize=7)
 
 
+@SPATIAL_PLOTS
 def plot_clearance(res, ax=None):
-    """Clearance of every link from every sphere [mm], with 0 and d0 marked.
-
-    Parameters
-    ----------
-    res : Result
-        A spatial arm's run (columns of :func:`avsc.sim.spatial_loop.spatial_columns`).
-    ax : matplotlib.axes.Axes, optional
-        The axes to draw on; new axes in a new figure when omitted.
-
-    Returns
-    -------
-    matplotlib.axes.Axes
-        The axes drawn on.
-    """
-    ax = _ax(ax)
-    t = _col(res, "t")
+    """Clearance of every link from every sphere [mm], with 0 and d0 marked."""
+    ax, t = _ax(ax), _col(res, "t")
     n, m = res.scenario.robot.n, len(res.scenario.obstacles)
     for j in range(m):
         for i in range(n):
@@ -371,38 +336,18 @@ def plot_clearance(res, ax=None):
                 ax.plot(t, c * MM, lw=1, label=f"sphere {j + 1}, link {i + 1}" if m > 1 else f"link {i + 1}")
     ax.axhline(0.0, color="k", lw=0.8)
     ax.axhline(res.scenario.criterion.d0 * MM, color="0.5", ls="--", lw=0.8, label="d0")
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("clearance [mm]")
-    ax.set_title("Clearance of every link from every sphere")
-    _legend_outside(ax, fontsize=6, ncol=2 if n * m > 12 else 1)
-    return ax
+    return _labelled(ax, "clearance [mm]", "Clearance of every link from every sphere", fontsize=6,
+                     ncol=2 if n * m > 12 else 1)
 
 
+@SPATIAL_PLOTS
 def plot_kappa(res, ax=None):
-    """The adaptive gains kappa_hat (eq. 16) against time.
-
-    Parameters
-    ----------
-    res : Result
-        A spatial arm's run (columns of :func:`avsc.sim.spatial_loop.spatial_columns`).
-    ax : matplotlib.axes.Axes, optional
-        The axes to draw on; new axes in a new figure when omitted.
-
-    Returns
-    -------
-    matplotlib.axes.Axes
-        The axes drawn on.
-    """
-    ax = _ax(ax)
-    t = _col(res, "t")
+    """The adaptive gains kappa_hat (eq. 16) against time."""
+    ax, t = _ax(ax), _col(res, "t")
     names = ("k10", "k11", "k12", "k20", "k21", "k22", "k3", "k4")
     for g in range(8):
         ax.plot(t, _col(res, f"kappa_hat{g + 1}"), lw=1, label=names[g])
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("kappa_hat [-]")
-    ax.set_title("Adaptive gains kappa_hat (eq. 16)")
-    _legend_outside(ax, fontsize=7)
-    return ax
+    return _labelled(ax, "kappa_hat [-]", "Adaptive gains kappa_hat (eq. 16)", fontsize=7)
 
 
 SPATIAL_FIGURES = ("spatial_headline", "spatial_arm", "spatial_path", "spatial_errors", "spatial_joints",
@@ -410,6 +355,7 @@ SPATIAL_FIGURES = ("spatial_headline", "spatial_arm", "spatial_path", "spatial_e
 """The stems of a spatial run's figures, in the report's order."""
 
 
+@SPATIAL_PLOTS
 def save_spatial_figures(res, folder: Path, stems=None, svg: bool = False) -> list[Path]:
     """Write the spatial figures of ``res`` into ``folder``; returns the PNG paths.
 
@@ -419,8 +365,6 @@ def save_spatial_figures(res, folder: Path, stems=None, svg: bool = False) -> li
 
     Parameters
     ----------
-    res : Result
-        A spatial arm's run (columns of :func:`avsc.sim.spatial_loop.spatial_columns`).
     folder : Path
         An existing folder (the run folder).
     stems : sequence of str, optional
