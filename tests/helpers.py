@@ -31,3 +31,20 @@ def central_diff(f, x, h=1e-6):
         xm[idx] -= h
         out[(Ellipsis,) + idx] = (np.asarray(f(xp)) - np.asarray(f(xm))) / (2.0 * h)
     return out
+
+
+def panda_urdf():
+    """example-robot-data's ``panda.urdf`` (a Path), or skip the test where the package is missing."""
+    from importlib import metadata
+    from pathlib import Path
+
+    import pytest
+
+    try:
+        files = metadata.files("example-robot-data") or []
+    except metadata.PackageNotFoundError:
+        pytest.skip("example-robot-data is not installed (pip install '.[test]')")
+    hits = [f for f in files if str(f).endswith("panda_description/urdf/panda.urdf")]
+    if not hits:
+        pytest.skip("example-robot-data has no panda.urdf")
+    return Path(hits[0].locate())

@@ -179,19 +179,12 @@ def test_run_folder_of_a_spatial_arm(tmp_path):
 def test_an_arm_from_a_urdf_no_one_here_wrote(tmp_path, monkeypatch):
     """example-robot-data's panda.urdf (hand and fingers removed), capsules from the joint origins,
     named by a relative path: the resolved scenario holds the absolute path and runs the scene."""
-    from importlib import metadata
-
-    try:
-        files = metadata.files("example-robot-data") or []
-    except metadata.PackageNotFoundError:
-        pytest.skip("example-robot-data is not installed (pip install '.[test]')")
-    hits = [f for f in files if str(f).endswith("panda_description/urdf/panda.urdf")]
-    if not hits:
-        pytest.skip("example-robot-data has no panda.urdf")
     import xml.etree.ElementTree as ET
 
+    from helpers import panda_urdf
+
     hand = {"panda_hand", "panda_hand_tcp", "panda_leftfinger", "panda_rightfinger"}
-    urdf = Path(hits[0].locate())
+    urdf = panda_urdf()
     tree = ET.parse(urdf)
     root = tree.getroot()
     for el in list(root):

@@ -8,7 +8,6 @@
    agree as well.
 """
 import xml.etree.ElementTree as ET
-from importlib import metadata
 from pathlib import Path
 
 import numpy as np
@@ -19,22 +18,12 @@ pin = pytest.importorskip("pinocchio")
 
 from avsc.robot import spatial as S  # noqa: E402
 from avsc.robot.load import load_arm  # noqa: E402
+from helpers import panda_urdf  # noqa: E402
 
 JOINTS = [f"panda_joint{i}" for i in range(1, 8)]
 HAND = {"panda_hand", "panda_hand_tcp", "panda_leftfinger", "panda_rightfinger"}
 TOL = 1e-9
 POSES = 6
-
-
-def _urdf() -> Path:
-    try:
-        files = metadata.files("example-robot-data") or []
-    except metadata.PackageNotFoundError:
-        pytest.skip("example-robot-data is not installed (pip install '.[test]')")
-    hits = [f for f in files if str(f).endswith("panda_description/urdf/panda.urdf")]
-    if not hits:
-        pytest.skip("example-robot-data has no panda.urdf")
-    return Path(hits[0].locate())
 
 
 def _share(urdf: Path) -> Path:
@@ -100,7 +89,7 @@ def _compare(arm, pmodel, armature, tmp_rng):
 
 
 def test_urdf_through_avsc_loader_matches_pinocchio():
-    urdf = _urdf()
+    urdf = panda_urdf()
     arm = load_arm(str(urdf), joints=JOINTS, end_effector="panda_link8",
                    capsules="joints", capsule_radius=0.06, package_paths=[_share(urdf)])
     assert arm.model.nv == 7                       # the fingers are locked
@@ -111,7 +100,7 @@ def test_urdf_through_avsc_loader_matches_pinocchio():
 
 
 def test_builtin_panda_matches_the_urdf_without_hand(tmp_path):
-    urdf = _without_hand(_urdf(), tmp_path)
+    urdf = _without_hand(panda_urdf(), tmp_path)
     builtin = load_arm("panda")
     worst = _compare(builtin, _pin_model(urdf, False), builtin.model.dof_armature.copy(),
                      np.random.default_rng(12))
@@ -119,7 +108,7 @@ def test_builtin_panda_matches_the_urdf_without_hand(tmp_path):
     assert np.all(worst < TOL)
     # and the same hand-less URDF through the avsc loader
     arm = load_arm(str(urdf), joints=JOINTS, end_effector="panda_link8", capsules="joints",
-                   capsule_radius=0.06, package_paths=[_share(_urdf())])
+                   capsule_radius=0.06, package_paths=[_share(panda_urdf())])
     rng = np.random.default_rng(13)
     for _ in range(POSES):
         q = rng.uniform(builtin.q_min, builtin.q_max)
