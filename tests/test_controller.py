@@ -7,13 +7,8 @@ one-line refusals, never a non-finite torque, resumable state, no plant inside.
 """
 from __future__ import annotations
 
-import tracemalloc
-
 import numpy as np
 import pytest
-from numba.core.runtime import nrt, rtsys
-
-_nrt = nrt._nrt  # NRT allocation counters (numba.core.runtime.nrt)
 
 from avsc import load_scenario, simulate
 from avsc.deploy.controller import Controller
@@ -22,6 +17,7 @@ from avsc.sim.models import build_models
 from avsc.control.obstacles import obstacle_state
 from avsc.control.reference import reference_input, reference_step
 from avsc.robot.plant import rk4_step
+from controller_checks import allocations, check_non_finite_output_is_held, check_refused, ready, resumed
 
 
 def _python_loop(sc):
@@ -79,44 +75,20 @@ def test_every_registered_law_reproduces_avsc_run(law):
 
 
 def _ready(name="paper"):
-    sc = load_scenario(name)
-    ctl = Controller.from_scenario(sc)
-    q = np.array(sc.robot.q0, float)
-    dq = np.zeros(3)
-    op, ov = np.array([[1.0, 0.5]]), np.zeros((1, 2))
-    ctl.reset(q, dq, 0.0)
-    return ctl, q, dq, op, ov
+    return ready(name, [[1.0, 0.5]], np.zeros((1, 2)))
 
 
 def test_step_allocates_nothing_and_returns_its_own_buffer():
-    ctl, q, dq, op, ov = _ready()
-    T = ctl.T
-    first = ctl.step(0.0, q, dq, op, ov)
-    for k in range(1, 50):  # warm up
-        ctl.step(k * T, q, dq, op, ov)
-    _nrt.memsys_enable_stats()
-    stats0 = rtsys.get_allocation_stats()
-    tracemalloc.start()
-    c0, _ = tracemalloc.get_traced_memory()
-    for k in range(50, 5050):
-        tau = ctl.step(k * T, q, dq, op, ov)
-        assert tau is first
-    c1, _ = tracemalloc.get_traced_memory()
-    tracemalloc.stop()
-    stats1 = rtsys.get_allocation_stats()
-    _nrt.memsys_disable_stats()
+    allocs, kept, grown = allocations(*_ready(), 5000)
     # the compiled step allocates no array; numba wraps each of its 7 array arguments
     # (buffer, offsets, shapes, q, dq, obs_pos, obs_vel) in a MemInfo on every call, freed on return
-    assert stats1.alloc - stats0.alloc <= 7 * 5000
-    assert stats1.alloc - stats1.free == stats0.alloc - stats0.free
-    assert c1 - c0 < 1024  # no Python-side growth over 5000 steps
+    assert allocs <= 7 * 5000 and kept == 0
+    assert grown < 1024  # no Python-side growth over 5000 steps
 
 
 def test_bad_measurements_are_refused_in_one_line_and_change_nothing():
     ctl, q, dq, op, ov = _ready()
-    ctl.step(0.0, q, dq, op, ov)
-    before = ctl.state()
-    cases = [
+    check_refused(ctl, "paper", q, dq, op, ov, [
         ((ctl.T, q[:2], dq, op, ov), "q: expected shape (3,)"),
         ((ctl.T, q, dq, op[:, :1], ov), "obs_pos: expected shape (1, 2)"),
         ((ctl.T, q, np.array([0.0, np.nan, 0.0]), op, ov), "dq: non-finite"),
@@ -124,44 +96,17 @@ def test_bad_measurements_are_refused_in_one_line_and_change_nothing():
         ((-ctl.T, q, dq, op, ov), "is before the previous call"),
         ((float("nan"), q, dq, op, ov), "is before the previous call"),
         ((5.0, q, dq, op, ov), "exceeds max_gap"),
-    ]
-    for args, msg in cases:
-        with pytest.raises(ValueError, match=msg.replace("(", r"\(").replace(")", r"\)")) as ei:
-            ctl.step(*args)
-        assert "\n" not in str(ei.value)
-        after = ctl.state()
-        for key in before:
-            assert np.array_equal(before[key], after[key]), (msg, key)
-    with pytest.raises(ValueError, match="call reset"):
-        Controller.from_scenario(load_scenario("paper")).step(0.0, q, dq, op, ov)
+    ])
 
 
 def test_a_non_finite_law_output_holds_the_last_finite_torque():
-    ctl, q, dq, op, ov = _ready()
-    good = ctl.step(0.0, q, dq, op, ov).copy()
-    st = ctl.state()
-    st["xm"][:] = 1e308  # an absurd reference-model state: the law overflows
-    ctl.set_state(st)
-    tau = ctl.step(ctl.T, q, dq, op, ov)
-    assert ctl.held_count == 1
-    assert np.isfinite(tau).all() and np.array_equal(tau, good)
-    assert np.array_equal(ctl.state()["dkappa"], np.zeros(8))
+    check_non_finite_output_is_held(*_ready())
 
 
 def test_state_round_trip_resumes_bit_for_bit():
-    sc = load_scenario("paper")
     ctl, q, dq, op, ov = _ready()
-    rng = np.random.default_rng(0)
-    meas = [(q + 0.01 * rng.standard_normal(3), 0.1 * rng.standard_normal(3)) for _ in range(60)]
-    T = ctl.T
-    for k in range(30):
-        ctl.step(k * T, *meas[k], op, ov)
-    saved = ctl.state()
-    a = [ctl.step(k * T, *meas[k], op, ov).copy() for k in range(30, 60)]
-    other = Controller.from_scenario(sc)
-    other.set_state(saved)
-    b = [other.step(k * T, *meas[k], op, ov).copy() for k in range(30, 60)]
-    assert np.array_equal(np.array(a), np.array(b))
+    ctl, other, a, b = resumed("paper", ctl, q, op, ov)
+    assert np.array_equal(a, b)
     assert np.array_equal(ctl.state()["kappa_hat"], other.state()["kappa_hat"])
 
 

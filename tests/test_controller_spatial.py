@@ -9,8 +9,6 @@ state, no plant inside.
 """
 from __future__ import annotations
 
-import tracemalloc
-
 import mujoco
 import numpy as np
 import pytest
@@ -23,6 +21,7 @@ from avsc.deploy.spatial_controller import SpatialController
 from avsc.robot.load import load_arm
 from avsc.scenario.spatial import SPATIAL_LAWS
 from avsc.sim.spatial_loop import build_plant
+from controller_checks import allocations, check_non_finite_output_is_held, check_refused, ready, resumed
 
 _nrt = nrt._nrt
 
@@ -113,44 +112,21 @@ def test_the_spatial_constructor_refuses_an_unknown_law_and_a_missing_estimate()
 
 
 def _ready(name="panda", sets=()):
-    sc = load_scenario(name, list(sets))
-    ctl = Controller.from_scenario(sc)
-    q = np.array(sc.robot.q0, float)
-    dq = np.zeros(7)
-    op, ov = np.array([[-0.1651, 0.1, 0.6148]]), np.array([[0.0, 0.04, 0.0]])
-    ctl.reset(q, dq, 0.0)
-    return ctl, q, dq, op, ov
+    return ready(name, [[-0.1651, 0.1, 0.6148]], [[0.0, 0.04, 0.0]], sets)
 
 
 @pytest.mark.parametrize("law", ["avs", "computed-torque"])  # OSC: test_osc_step_allocates_nothing_either
 def test_step_allocates_nothing_and_returns_its_own_buffer(law):
-    ctl, q, dq, op, ov = _ready(sets=[f'controller.name="{law}"'])
-    T = ctl.T
-    first = ctl.step(0.0, q, dq, op, ov)
-    for k in range(1, 50):
-        ctl.step(k * T, q, dq, op, ov)
-    _nrt.memsys_enable_stats()
-    s0 = rtsys.get_allocation_stats()
-    tracemalloc.start()
-    c0, _ = tracemalloc.get_traced_memory()
-    for k in range(50, 3050):
-        assert ctl.step(k * T, q, dq, op, ov) is first
-    c1, _ = tracemalloc.get_traced_memory()
-    tracemalloc.stop()
-    s1 = rtsys.get_allocation_stats()
-    _nrt.memsys_disable_stats()
+    allocs, kept, grown = allocations(*_ready(sets=[f'controller.name="{law}"']), 3000)
     # numba wraps each of the 6 array arguments (two buffers, q, dq, obs_pos, obs_vel) in a MemInfo
     # on every call, freed on return; the compiled step itself allocates nothing
-    assert s1.alloc - s0.alloc <= 6 * 3000
-    assert s1.alloc - s1.free == s0.alloc - s0.free
-    assert c1 - c0 < 1024
+    assert allocs <= 6 * 3000 and kept == 0
+    assert grown < 1024
 
 
 def test_bad_measurements_are_refused_in_one_line_and_change_nothing():
     ctl, q, dq, op, ov = _ready()
-    ctl.step(0.0, q, dq, op, ov)
-    before = ctl.state()
-    cases = [
+    check_refused(ctl, "panda", q, dq, op, ov, [
         ((ctl.T, q[:6], dq, op, ov), "q: expected shape (7,)"),
         ((ctl.T, q, dq, op[:, :2], ov), "obs_pos: expected shape (1, 3)"),
         ((ctl.T, q, dq, op, np.zeros((2, 3))), "obs_vel: expected shape (1, 3)"),
@@ -160,49 +136,21 @@ def test_bad_measurements_are_refused_in_one_line_and_change_nothing():
         ((-ctl.T, q, dq, op, ov), "is before the previous call"),
         ((float("nan"), q, dq, op, ov), "is before the previous call"),
         ((5.0, q, dq, op, ov), "exceeds max_gap"),
-    ]
-    for args, msg in cases:
-        with pytest.raises(ValueError, match=msg.replace("(", r"\(").replace(")", r"\)")) as ei:
-            ctl.step(*args)
-        assert "\n" not in str(ei.value)
-        after = ctl.state()
-        for key in before:
-            assert np.array_equal(before[key], after[key]), (msg, key)
-    with pytest.raises(ValueError, match="call reset"):
-        Controller.from_scenario(load_scenario("panda")).step(0.0, q, dq, op, ov)
+    ])
     with pytest.raises(ValueError, match=r"obs_pos: expected shape \(1, 3\)"):
         ctl.reset(q, dq, 0.0, obs_pos=np.zeros((1, 2)), obs_vel=np.zeros((1, 2)))
 
 
 @pytest.mark.parametrize("law", ["avs", "osc", "computed-torque"])
 def test_a_non_finite_law_output_holds_the_last_finite_torque(law):
-    ctl, q, dq, op, ov = _ready(sets=[f'controller.name="{law}"'])
-    good = ctl.step(0.0, q, dq, op, ov).copy()
-    assert np.abs(good).max() > 0.0
-    st = ctl.state()
-    st["xm"][:] = 1e308  # an absurd reference-model state: the law overflows before the clip
-    ctl.set_state(st)
-    tau = ctl.step(ctl.T, q, dq, op, ov)
-    assert ctl.held_count == 1
-    assert np.isfinite(tau).all() and np.array_equal(tau, good)
-    assert np.array_equal(ctl.state()["dkappa"], np.zeros(8))
+    check_non_finite_output_is_held(*_ready(sets=[f'controller.name="{law}"']))
 
 
 def test_state_round_trip_resumes_bit_for_bit():
-    sc = load_scenario("panda")
     ctl, q, dq, op, ov = _ready()
-    rng = np.random.default_rng(0)
-    meas = [(q + 0.01 * rng.standard_normal(7), 0.1 * rng.standard_normal(7)) for _ in range(60)]
-    T = ctl.T
-    for k in range(30):
-        ctl.step(k * T, *meas[k], op, ov)
-    saved = ctl.state()
-    a = [ctl.step(k * T, *meas[k], op, ov).copy() for k in range(30, 60)]
-    other = Controller.from_scenario(sc)
-    other.set_state(saved)
-    b = [other.step(k * T, *meas[k], op, ov).copy() for k in range(30, 60)]
-    assert np.array_equal(np.array(a), np.array(b))
-    assert np.abs(np.diff(np.array(a), axis=0)).max() > 0.0
+    ctl, other, a, b = resumed("panda", ctl, q, op, ov)
+    assert np.array_equal(a, b)
+    assert np.abs(np.diff(a, axis=0)).max() > 0.0
     for key in ("xm", "kappa_hat", "dkappa", "u_last", "t"):
         assert np.array_equal(ctl.state()[key], other.state()[key]), key
 
