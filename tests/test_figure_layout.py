@@ -24,6 +24,7 @@ from avsc.cli import main  # noqa: E402
 from avsc.views.envelope_plot import save_envelope_figure  # noqa: E402
 from avsc.views.stability_plot import colour_range, plot_stability_map, save_stability_figure  # noqa: E402
 from avsc.views import tune_plot  # noqa: E402
+from avsc.studies.tune_space import Param  # noqa: E402
 
 OUTCOMES = ("avoided", "collided", "lost tracking", "diverged")
 
@@ -138,11 +139,11 @@ def _synthetic_tune(space):
 
 
 # narrow log ranges (less than a decade) and a wide linear one: the labels that used to overlap
-SPACE = [tune_plot.SearchedKey("controller.Lambda1", 12.0, 14.0, True),
-         tune_plot.SearchedKey("controller.alpha", 0.5, 300.0, True),
-         tune_plot.SearchedKey("controller.w", 1e-5, 1e-1, True),
-         tune_plot.SearchedKey("controller.beta", 1e-4, 3e-4, False),
-         tune_plot.SearchedKey("controller.K1_bar", 1000.0, 90000.0, False)]
+SPACE = [Param("controller.Lambda1", 12.0, 14.0, True),
+         Param("controller.alpha", 0.5, 300.0, True),
+         Param("controller.w", 1e-5, 1e-1, True),
+         Param("controller.beta", 1e-4, 3e-4, False),
+         Param("controller.K1_bar", 1000.0, 90000.0, False)]
 
 
 def test_tune_figures_take_the_result_and_their_labels_fit(tmp_path, monkeypatch):
@@ -184,7 +185,7 @@ def test_a_tune_folder_reads_back_into_what_the_plots_take(tmp_path):
         w = csv.writer(fh)
         w.writerow(res.header)
         w.writerows([[repr(v) if isinstance(v, float) else v for v in r] for r in res.rows])
-    (tmp_path / "tune.json").write_text(json.dumps({"space": [list(p) for p in SPACE]}), encoding="utf-8")
+    (tmp_path / "tune.json").write_text(json.dumps({"space": [[p.key, p.lo, p.hi, p.log, p.integer] for p in SPACE]}), encoding="utf-8")
     back = tune_plot.read_tune_folder(tmp_path)
     assert back.header == res.header and back.space == SPACE
     assert back.rows == res.rows

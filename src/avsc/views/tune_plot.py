@@ -12,7 +12,7 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import NamedTuple, Optional, Sequence
+from typing import Optional, Sequence
 
 import matplotlib
 
@@ -22,27 +22,7 @@ import numpy as np  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.ticker import FuncFormatter, LogLocator, MaxNLocator, NullFormatter  # noqa: E402
 
-
-class SearchedKey(NamedTuple):
-    """One searched key of a tune folder (the fields of :class:`avsc.studies.tune_space.Param`).
-
-    Attributes
-    ----------
-    key : str
-        Dotted scenario key, e.g. ``"controller.alpha"``.
-    lo, hi : float
-        Bounds of the search, in the key's own units.
-    log : bool
-        Searched on a log scale.
-    integer : bool
-        An integer key.
-    """
-
-    key: str
-    lo: float
-    hi: float
-    log: bool = False
-    integer: bool = False
+from ..studies.tune_space import Param  # noqa: E402
 
 
 @dataclass(frozen=True)
@@ -55,8 +35,8 @@ class TuneTrials:
         The columns of ``trials.csv`` (:func:`avsc.studies.tune.trials_table`).
     rows : list of list
         One row per trial: numbers as floats (the trial number as int), the rest as strings.
-    space : list of SearchedKey
-        The searched keys, from ``tune.json``.
+    space : list of Param
+        The searched keys, from ``tune.json`` (:class:`avsc.studies.tune_space.Param`).
     """
 
     header: list
@@ -102,7 +82,7 @@ def read_tune_folder(folder: str | Path) -> TuneTrials:
     for r in rows:
         if it is not None:
             r[it] = int(r[it])
-    space = [SearchedKey(k, float(lo), float(hi), bool(lg), bool(i))
+    space = [Param(k, float(lo), float(hi), bool(lg), bool(i))
              for k, lo, hi, lg, i in json.loads((folder / "tune.json").read_text(encoding="utf-8"))["space"]]
     return TuneTrials(header, rows, space)
 
