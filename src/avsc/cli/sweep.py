@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 from ..results.outcomes import STATUSES
@@ -13,29 +12,10 @@ from .options import check_workers, overrides
 
 
 def _batch_progress(quiet: bool, total: int):
-    """A rich progress bar over runs on stderr (a no-op when quiet or not a terminal).
+    """A progress bar over runs (:func:`avsc.cli.progress.progress_bar`); ``total`` is set by the caller."""
+    from .progress import progress_bar
 
-    It refreshes only when a run finishes (no refresh thread), so that the
-    workers are forked from a single-threaded process.
-    """
-    from contextlib import nullcontext
-
-    if quiet or not sys.stderr.isatty():
-        return nullcontext(None)
-    from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
-
-    return Progress(
-        TextColumn("[bold]sweep[/bold]"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("runs"),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-        transient=True,
-        auto_refresh=False,
-        console=Console(stderr=True),
-    )
+    return progress_bar(quiet, "sweep", "runs", count=True)
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:

@@ -12,8 +12,6 @@ journal (exit status 130) and writes no folder; the folder is written once, at t
 from __future__ import annotations
 
 import argparse
-import sys
-from contextlib import nullcontext
 from pathlib import Path
 
 from ..studies.tune_space import DEFAULT_PERTURB, DEFAULT_SPACE, Weights
@@ -75,23 +73,10 @@ def register(sub) -> None:
 
 
 def _bar(quiet: bool):
-    """A rich bar over trials (refreshed only by updates: workers fork from a single-threaded process)."""
-    if quiet or not sys.stderr.isatty():
-        return nullcontext(None)
-    from rich.console import Console
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+    """A progress bar over trials (:func:`avsc.cli.progress.progress_bar`)."""
+    from .progress import progress_bar
 
-    return Progress(
-        TextColumn("[bold]tune[/bold]"),
-        BarColumn(),
-        TextColumn("{task.completed:.0f}/{task.total:.0f} trials"),
-        TextColumn("best {task.fields[best]}"),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-        transient=True,
-        auto_refresh=False,
-        console=Console(stderr=True),
-    )
+    return progress_bar(quiet, "tune", "{task.completed:.0f}/{task.total:.0f} trials", "best {task.fields[best]}")
 
 
 def _mm(v) -> str:
