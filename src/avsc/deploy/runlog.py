@@ -36,6 +36,24 @@ def _geometry(L, q, opos, orad, xy, clear):
                 clear[r, j * n + li] = segment_distance(P, li, opos[r, j], orad[j])
 
 
+def _law_and_effort(data, ix, n, tau, s, kappa, T):
+    """The switching vector, the gains (when logged), the energy and the torque variation into ``data``.
+
+    ``ix`` maps a column name to its index; ``tau`` is (r, n) [N m], ``T`` the control
+    period [s]: energy ``sum tau^2 T`` and variation ``sum |delta tau|``, both cumulative.
+    """
+    if s is not None:
+        data[:, [ix[f"s{i + 1}"] for i in range(n)]] = s
+    if kappa is not None:
+        data[:, [ix[f"kappa_hat{g + 1}"] for g in range(8)]] = kappa
+    data[:, ix["energy"]] = np.cumsum(np.sum(tau * tau, axis=1)) * T
+    r = len(tau)
+    tv = np.zeros(r)
+    if r > 1:
+        tv[1:] = np.sum(np.abs(np.diff(tau, axis=0)), axis=1)
+    data[:, ix["torque_variation"]] = np.cumsum(tv)
+
+
 @DEPLOY
 def build_rows(sc, t, q, dq, tau, opos, *, xm=None, h=None, s=None, kappa=None) -> tuple[list[str], np.ndarray]:
     """``trajectory.csv`` rows ``(columns, data)`` from logged arrays (r rows; NaN where not given).
@@ -84,22 +102,13 @@ def build_rows(sc, t, q, dq, tau, opos, *, xm=None, h=None, s=None, kappa=None) 
     hcols = [c for c in cols if c == "h" or (c.startswith("h") and c[1:].isdigit())]
     if h is not None:
         data[:, [ix[c] for c in hcols]] = h
-    if s is not None:
-        data[:, [ix[f"s{i + 1}"] for i in range(n)]] = s
-    if kappa is not None:
-        data[:, [ix[f"kappa_hat{g + 1}"] for g in range(8)]] = kappa
     for j in range(m):
         data[:, ix[f"obs{j + 1}_x"]] = opos[:, 2 * j]
         data[:, ix[f"obs{j + 1}_y"]] = opos[:, 2 * j + 1]
     c0 = ix["clearance1_1"] if m else None
     if m:
         data[:, c0:c0 + m * n] = clear
-    T = md.T
-    data[:, ix["energy"]] = np.cumsum(np.sum(tau * tau, axis=1)) * T
-    tv = np.zeros(r)
-    if r > 1:
-        tv[1:] = np.sum(np.abs(np.diff(tau, axis=0)), axis=1)
-    data[:, ix["torque_variation"]] = np.cumsum(tv)
+    _law_and_effort(data, ix, n, tau, s, kappa, md.T)
     return cols, data
 
 
@@ -199,15 +208,7 @@ def build_spatial_rows(sc, kin, R_ref, t, q, dq, tau, opos, *, xm=None, h=None, 
         data[:, ix["x_m"]:ix["x_m"] + 3] = xm
     if h is not None:
         data[:, ix["h"]] = np.asarray(h).reshape(r)
-    if s is not None:
-        data[:, [ix[f"s{i + 1}"] for i in range(n)]] = s
-    if kappa is not None:
-        data[:, [ix[f"kappa_hat{g + 1}"] for g in range(8)]] = kappa
-    data[:, ix["energy"]] = np.cumsum(np.sum(tau * tau, axis=1)) * sc.simulation.control_period
-    tv = np.zeros(r)
-    if r > 1:
-        tv[1:] = np.sum(np.abs(np.diff(tau, axis=0)), axis=1)
-    data[:, ix["torque_variation"]] = np.cumsum(tv)
+    _law_and_effort(data, ix, n, tau, s, kappa, sc.simulation.control_period)
     return cols, data
 
 
