@@ -10,7 +10,7 @@ from __future__ import annotations
 import re
 import typing
 from dataclasses import dataclass
-from typing import Any, Literal, Union
+from typing import Any, Callable, Literal, Union
 
 import annotated_types as at
 from pydantic import BaseModel
@@ -117,7 +117,7 @@ def _keydoc(table: str, name: str, field: Any) -> KeyDoc:
         table=table,
         key=name,
         type=_type_words(field.annotation),
-        default=_toml(field.get_default(call_default_factory=True)),
+        default=toml_literal(field.get_default(call_default_factory=True)),
         unit=_unit(desc),
         range=_range(field.metadata, "characters" if field.annotation is str else "entries"),
         description=desc,
@@ -145,15 +145,26 @@ def _type_words(annotation: Any) -> str:
     return {float: "float", int: "integer", str: "string", bool: "boolean"}.get(annotation, str(annotation))
 
 
-def _toml(value: Any) -> str:
+def toml_literal(value: Any, floats: Callable[[float], str] = repr, quote: bool = True) -> str:
+    """A scenario value as TOML spells it: ``true``, ``"text"``, ``[1.0, 2]``...
+
+    Parameters
+    ----------
+    value : bool, int, float, str or list of them
+        The value.
+    floats : callable
+        How a float is written (default ``repr``: exact).
+    quote : bool
+        Write strings in double quotes.
+    """
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, str):
-        return f'"{value}"'
+        return f'"{value}"' if quote else value
     if isinstance(value, list):
-        return "[" + ", ".join(_toml(v) for v in value) + "]"
+        return "[" + ", ".join(toml_literal(v, floats, quote) for v in value) + "]"
     if isinstance(value, float):
-        return repr(value)
+        return floats(value)
     return str(value)
 
 

@@ -29,6 +29,8 @@ import sys
 from pathlib import Path
 from typing import Any, Iterable
 
+from ..scenario.keydoc import toml_literal
+
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
@@ -103,14 +105,8 @@ def _fmt(v: Any) -> str:
 
 
 def _exact(v: Any) -> str:
-    """A scenario value as TOML would spell it (floats to 12 significant digits)."""
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, float):
-        return f"{v:.12g}"
-    if isinstance(v, list):
-        return "[" + ", ".join(_exact(x) for x in v) + "]"
-    return str(v)
+    """A scenario value as TOML would spell it (floats to 12 significant digits, strings bare)."""
+    return toml_literal(v, floats=lambda x: f"{x:.12g}", quote=False)
 
 
 def _metric_value(key: str, v: Any) -> str:
