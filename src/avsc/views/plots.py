@@ -91,6 +91,15 @@ def _thin(res: Result) -> slice:
     return slice(None, None, max(1, -(-len(res.t) // MAX_POINTS)))
 
 
+def _against_time(ax: Axes, arts: list, ylabel: str, title: str, **legend) -> list:
+    """Time [s] across, ``ylabel`` up, the title and the legend (``loc="best"`` unless given); returns ``arts``."""
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(ylabel)
+    ax.legend(**{"loc": "best", **legend})
+    ax.set_title(title)
+    return arts
+
+
 @VIEWS
 def plot_desired_path(res: Result, ax: Optional[Axes] = None) -> list:
     """The desired path ``x_d`` over one period of the reference, with its direction (Fig. 4).
@@ -141,35 +150,25 @@ def plot_path(res: Result, ax: Optional[Axes] = None) -> list:
 @VIEWS
 def plot_xy_time(res: Result, ax: Optional[Axes] = None) -> list:
     """End-effector x and y against time with the desired ones (Fig. 8)."""
-    ax = _ax(ax)
-    k = _thin(res)
+    ax, k = _ax(ax), _thin(res)
     t = res.t[k]
     arts = []
     arts += ax.plot(t, res["x_d"][k], "-", color="C0", lw=1.0, label="$x_d$")
     arts += ax.plot(t, res["x"][k], "--", color="C0", lw=1.0, label="$x$")
     arts += ax.plot(t, res["y_d"][k], "-", color="C1", lw=1.0, label="$y_d$")
     arts += ax.plot(t, res["y"][k], "--", color="C1", lw=1.0, label="$y$")
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("position [m]")
-    ax.legend(loc="best", ncol=2)
-    ax.set_title("End-effector coordinates")
-    return arts
+    return _against_time(ax, arts, "position [m]", "End-effector coordinates", ncol=2)
 
 
 @VIEWS
 def plot_joints(res: Result, ax: Optional[Axes] = None) -> list:
     """Joint angles against time (Fig. 9)."""
-    ax = _ax(ax)
-    k = _thin(res)
+    ax, k = _ax(ax), _thin(res)
     q = res.q[k]
     arts = []
     for i in range(res.n):
         arts += ax.plot(res.t[k], q[:, i], lw=1.0, label=f"$q_{i + 1}$")
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("joint angle [rad]")
-    ax.legend(loc="best")
-    ax.set_title("Joint displacements")
-    return arts
+    return _against_time(ax, arts, "joint angle [rad]", "Joint displacements")
 
 
 def constrained_pairs(res: Result) -> list[tuple[int, int]]:
@@ -241,11 +240,7 @@ def plot_clearance(res: Result, ax: Optional[Axes] = None) -> list:
     shown = [ln for ln in grey if np.any((ln.get_ydata() >= lo) & (ln.get_ydata() <= hi))]
     if shown:  # a legend entry only for what can be seen
         shown[0].set_label("unconstrained pairs")
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("clearance [mm]")
-    ax.legend(loc="upper right", ncol=3, fontsize=8)
-    ax.set_title("Obstacle clearance")
-    return arts
+    return _against_time(ax, arts, "clearance [mm]", "Obstacle clearance", loc="upper right", ncol=3, fontsize=8)
 
 
 @VIEWS
@@ -260,11 +255,7 @@ def plot_s_norm(res: Result, ax: Optional[Axes] = None) -> list:
     arts = ax.plot(res.t, sn, lw=0.8, color="C0", label=r"$\|s\|_2$")
     if np.any(sn > 0):
         ax.set_yscale("log")
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel(r"$\|s\|_2$ [m/s in x, y]")
-    ax.legend(loc="best")
-    ax.set_title("Sliding variable (eq. 10)")
-    return arts
+    return _against_time(ax, arts, r"$\|s\|_2$ [m/s in x, y]", "Sliding variable (eq. 10)")
 
 
 def _gain_label(name: str) -> str:
@@ -278,17 +269,12 @@ def plot_kappa_hat(res: Result, ax: Optional[Axes] = None) -> list:
     Order ``k10, k11, k12, k20, k21, k22, k3, k4``; each gain's unit is that of the
     torque term it scales divided by the matching norm (eq. 15), shown as [-].
     """
-    ax = _ax(ax)
-    k = _thin(res)
+    ax, k = _ax(ax), _thin(res)
     kap = res.kappa_hat[k]
     arts = []
     for i, name in enumerate(GAIN_NAMES):
         arts += ax.plot(res.t[k], kap[:, i], lw=1.0, color=f"C{i}", label=_gain_label(name))
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel(r"$\hat\kappa$ [-]")
-    ax.legend(loc="best", ncol=4)
-    ax.set_title("Adaptive gains (eq. 16)")
-    return arts
+    return _against_time(ax, arts, r"$\hat\kappa$ [-]", "Adaptive gains (eq. 16)", ncol=4)
 
 
 @VIEWS

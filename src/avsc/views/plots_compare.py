@@ -68,6 +68,15 @@ def _legend(ax: Axes) -> None:
     ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8, frameon=False)
 
 
+def _against_time(ax: Axes, arts: list, ylabel: str, title: str) -> list:
+    """Time [s] across, ``ylabel`` up, the title and the legend; returns ``arts``."""
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    _legend(ax)
+    return arts
+
+
 def _desired(runs: Runs, ax: Axes, column: str, sym: str) -> list:
     """The desired coordinate, from the longest run (all runs share the scenario's path)."""
     if not runs:
@@ -83,11 +92,7 @@ def _plot_coordinate(runs: Runs, ax: Optional[Axes], coord: str) -> list:
     for k, (label, res) in enumerate(runs):
         arts += ax.plot(res.t, res[coord], lw=0.9, label=_label(label, res), **_style(k))
     _focus(ax, runs, [res[coord] for _, res in runs])
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel(f"{coord} [m]")
-    ax.set_title(f"End-effector {coord}")
-    _legend(ax)
-    return arts
+    return _against_time(ax, arts, f"{coord} [m]", f"End-effector {coord}")
 
 
 @VIEWS
@@ -127,11 +132,8 @@ def plot_clearance_link(runs: Runs, ax: Optional[Axes] = None, *, link: int = 1)
         curves.append(c)
     _focus(ax, shown, curves, floor=0.0)
     arts.append(ax.axhline(0.0, color="r", lw=0.8, ls=":"))
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel(f"clearance of link {link} [mm]")
-    ax.set_title(f"Distance between the obstacle and link {link}")
-    _legend(ax)
-    return arts
+    return _against_time(ax, arts, f"clearance of link {link} [mm]",
+                         f"Distance between the obstacle and link {link}")
 
 
 @VIEWS
@@ -142,11 +144,7 @@ def plot_tracking_error(runs: Runs, ax: Optional[Axes] = None) -> list:
     for k, (label, res) in enumerate(runs):
         err = tracking_error(res)
         arts += ax.semilogy(res.t, np.maximum(err, 1e-9), lw=0.9, label=_label(label, res), **_style(k))
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel(r"$\|x - x_d\|$ [m]")
-    ax.set_title("Tracking error")
-    _legend(ax)
-    return arts
+    return _against_time(ax, arts, r"$\|x - x_d\|$ [m]", "Tracking error")
 
 
 @VIEWS
@@ -161,11 +159,7 @@ def plot_model_error(runs: Runs, ax: Optional[Axes] = None) -> list:
     for k, (label, res) in enumerate(runs):
         err = np.linalg.norm(res.x - res.x_m, axis=1)
         arts += ax.semilogy(res.t, np.maximum(err, 1e-9), lw=0.9, label=_label(label, res), **_style(k))
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel(r"$\|x - x_m\|$ [m]")
-    ax.set_title("Error against the reference model")
-    _legend(ax)
-    return arts
+    return _against_time(ax, arts, r"$\|x - x_m\|$ [m]", "Error against the reference model")
 
 
 @VIEWS
