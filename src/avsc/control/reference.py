@@ -187,21 +187,22 @@ def reference_workspace(n):
     )
 
 
+_STEP = ARM.but("""
+t : float
+    Time at the start of the step [s].
+dt : float
+    Step [s].
+xm : (2n,) float array
+    Reference-model state, advanced in place.
+""")
+
+
 @njit(cache=True)
-@ARM
+@_STEP
 def reference_step(path, model, t, dt, xm):
     """Advance the reference-model state ``xm = [Xm; Xm']`` (2n,) in place by one RK4 step.
 
     The input ``r`` is evaluated exactly at ``t``, ``t + dt/2`` and ``t + dt``.
-
-    Parameters
-    ----------
-    t : float
-        Time at the start of the step [s].
-    dt : float
-        Step [s].
-    xm : (2n,) float array
-        Reference-model state, advanced in place.
     """
     n = xm.shape[0] // 2
     r0 = np.empty(n)
@@ -210,7 +211,7 @@ def reference_step(path, model, t, dt, xm):
 
 
 @njit(cache=True, inline="always")
-@ARM
+@_STEP
 def reference_step_ws(path, model, t, dt, xm, r0, ws):
     """:func:`reference_step` given ``r0 = r(t)`` (n,) and scratch ``ws`` (:func:`reference_workspace`).
 
@@ -218,12 +219,6 @@ def reference_step_ws(path, model, t, dt, xm, r0, ws):
 
     Parameters
     ----------
-    t : float
-        Time at the start of the step [s].
-    dt : float
-        Step [s].
-    xm : (2n,) float array
-        Reference-model state, advanced in place.
     r0 : (n,) float array
         r(t), already computed by the controller.
     ws : ReferenceWork

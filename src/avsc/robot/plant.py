@@ -103,6 +103,18 @@ class Rk4Work(NamedTuple):
     aba: AbaWork
 
 
+_RK4 = ARM.but("""
+q : (n,) float array
+    Joint angles [rad], advanced in place.
+dq : (n,) float array
+    Joint rates [rad/s], advanced in place.
+tau : (n,) float array
+    Applied torques, held over ``dt`` [N m].
+ws : Rk4Work
+    Scratch arrays (:func:`rk4_workspace`).
+""")
+
+
 @njit(cache=True)
 @ARM
 def rk4_workspace(n):
@@ -111,40 +123,19 @@ def rk4_workspace(n):
 
 
 @njit(cache=True)
-@ARM
+@_RK4
 def rk4_step(dyn, g, visc, coul, v_coul, q, dq, tau, dt, substeps):
     """Advance ``(q, dq)`` in place by ``dt`` with ``substeps`` classical RK4 steps.
 
     The torque ``tau`` is held constant over ``dt`` (zero-order hold).
-
-    Parameters
-    ----------
-    q : (n,) float array
-        Joint angles [rad], advanced in place.
-    dq : (n,) float array
-        Joint rates [rad/s], advanced in place.
-    tau : (n,) float array
-        Applied torques, held over ``dt`` [N m].
     """
     rk4_step_ws(dyn, g, visc, coul, v_coul, q, dq, tau, dt, substeps, rk4_workspace(q.shape[0]))
 
 
 @njit(cache=True, inline="always")
-@ARM
+@_RK4
 def rk4_step_ws(dyn, g, visc, coul, v_coul, q, dq, tau, dt, substeps, ws):
-    """:func:`rk4_step` with preallocated scratch arrays ``ws`` (:func:`rk4_workspace`): allocates nothing.
-
-    Parameters
-    ----------
-    q : (n,) float array
-        Joint angles [rad], advanced in place.
-    dq : (n,) float array
-        Joint rates [rad/s], advanced in place.
-    tau : (n,) float array
-        Applied torques, held over ``dt`` [N m].
-    ws : Rk4Work
-        Scratch arrays (:func:`rk4_workspace`).
-    """
+    """:func:`rk4_step` with preallocated scratch arrays ``ws`` (:func:`rk4_workspace`): allocates nothing."""
     n = q.shape[0]
     h = dt / substeps
     kq = ws.kq

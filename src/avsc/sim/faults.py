@@ -23,19 +23,20 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+
 from .._glossary import ARM
 
 
-@njit(cache=True)
-@ARM
-def hash_uniform(seed, k, i):
-    """A uniform number in (0, 1) that depends only on ``(seed, k, i)`` (splitmix64).
+_HASH = ARM.but("""
+i : int
+    Channel index within the sample.
+""")
 
-    Parameters
-    ----------
-    i : int
-        Channel index within the sample.
-    """
+
+@njit(cache=True)
+@_HASH
+def hash_uniform(seed, k, i):
+    """A uniform number in (0, 1) that depends only on ``(seed, k, i)`` (splitmix64)."""
     z = np.uint64(seed) * np.uint64(0x9E3779B97F4A7C15)
     z = z + np.uint64(k) * np.uint64(0xBF58476D1CE4E5B9) + np.uint64(i + 1) * np.uint64(0x94D049BB133111EB)
     z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
@@ -45,15 +46,9 @@ def hash_uniform(seed, k, i):
 
 
 @njit(cache=True)
-@ARM
+@_HASH
 def hash_normal(seed, k, i):
-    """A standard normal number that depends only on ``(seed, k, i)`` (Box-Muller on uniforms ``2i, 2i+1``).
-
-    Parameters
-    ----------
-    i : int
-        Channel index within the sample.
-    """
+    """A standard normal number that depends only on ``(seed, k, i)`` (Box-Muller on uniforms ``2i, 2i+1``)."""
     u1 = hash_uniform(seed, k, 2 * i)
     u2 = hash_uniform(seed, k, 2 * i + 1)
     return np.sqrt(-2.0 * np.log(u1)) * np.cos(2.0 * np.pi * u2)

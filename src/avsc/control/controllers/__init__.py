@@ -102,51 +102,33 @@ def pack_avs(c, n: int, *, use_k4: bool = True, adapt: bool = True) -> np.ndarra
     return cp
 
 
-@ARM
-def pack_pd_sign(c, n: int) -> np.ndarray:
-    """``[Kp, Kv, rho, phi]`` for law (51); see :mod:`avsc.control.controllers.pd_sign`.
+_PACK = ARM.but("""
+n : int
+    Number of joints (unused: the gains are scalars).
+""")
 
-    Parameters
-    ----------
-    n : int
-        Number of joints (unused: the gains are scalars).
-    """
+
+@_PACK
+def pack_pd_sign(c, n: int) -> np.ndarray:
+    """``[Kp, Kv, rho, phi]`` for law (51); see :mod:`avsc.control.controllers.pd_sign`."""
     return np.array([c.Kp, c.Kv, c.rho, c.boundary_layer])
 
 
-@ARM
+@_PACK
 def pack_pd_sliding(c, n: int) -> np.ndarray:
-    """``[Kp, Kv, upsilon, zeta, phi]`` for law (52).
-
-    Parameters
-    ----------
-    n : int
-        Number of joints (unused: the gains are scalars).
-    """
+    """``[Kp, Kv, upsilon, zeta, phi]`` for law (52)."""
     return np.array([c.Kp, c.Kv, c.upsilon, c.zeta, c.boundary_layer])
 
 
-@ARM
+@_PACK
 def pack_computed_torque(c, n: int) -> np.ndarray:
-    """``[ct_Kp, ct_Kv, dls_sigma, dls_damping]``; see :mod:`avsc.control.controllers.computed_torque`.
-
-    Parameters
-    ----------
-    n : int
-        Number of joints (unused: the gains are scalars).
-    """
+    """``[ct_Kp, ct_Kv, dls_sigma, dls_damping]``; see :mod:`avsc.control.controllers.computed_torque`."""
     return np.array([c.ct_Kp, c.ct_Kv, c.dls_sigma, c.dls_damping])
 
 
-@ARM
+@_PACK
 def pack_osc(c, n: int) -> np.ndarray:
-    """``[osc_Kp, osc_Kv, dls_sigma, dls_damping, osc_eta, osc_d0, osc_posture, osc_null_damping]``.
-
-    Parameters
-    ----------
-    n : int
-        Number of joints (unused: the gains are scalars).
-    """
+    """``[osc_Kp, osc_Kv, dls_sigma, dls_damping, osc_eta, osc_d0, osc_posture, osc_null_damping]``."""
     return np.array(
         [c.osc_Kp, c.osc_Kv, c.dls_sigma, c.dls_damping, c.osc_eta, c.osc_d0, c.osc_posture, c.osc_null_damping]
     )
