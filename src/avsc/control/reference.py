@@ -117,12 +117,46 @@ def reference_input_ws(path, model, t, r, Xd, dXd, ddXd):
         r[i] = (ddXd[i] - model[0] * Xd[i] - model[1] * dXd[i]) / model[2]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _model_rhs(model, xm, r, out):
     n = r.shape[0]
     for i in range(n):
         out[i] = xm[n + i]
         out[n + i] = model[0] * xm[i] + model[1] * xm[n + i] + model[2] * r[i]
+
+
+@njit(cache=True, inline="always", _nrt=False)
+@ARM
+def model_rk4_into(model, dt, xm, r0, rh, r1, k1, k2, k3, k4, tmp):
+    """Advance ``xm = [Xm; Xm']`` (2n,) in place by one RK4 step of the reference model (eq. 8).
+
+    The planar and the spatial reference steps both end here, given the input at the
+    start, the middle and the end of the step.
+
+    Parameters
+    ----------
+    dt : float
+        Step [s].
+    xm : (2n,) float array
+        Reference-model state, advanced in place.
+    r0, rh, r1 : (n,) float arrays
+        The reference input ``r`` at ``t``, ``t + dt/2`` and ``t + dt``.
+    k1, k2, k3, k4, tmp : (2n,) float arrays
+        Scratch: the stage slopes and the stage state.
+    """
+    n2 = xm.shape[0]
+    _model_rhs(model, xm, r0, k1)
+    for i in range(n2):
+        tmp[i] = xm[i] + 0.5 * dt * k1[i]
+    _model_rhs(model, tmp, rh, k2)
+    for i in range(n2):
+        tmp[i] = xm[i] + 0.5 * dt * k2[i]
+    _model_rhs(model, tmp, rh, k3)
+    for i in range(n2):
+        tmp[i] = xm[i] + dt * k3[i]
+    _model_rhs(model, tmp, r1, k4)
+    for i in range(n2):
+        xm[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
 class ReferenceWork(NamedTuple):
@@ -224,28 +258,9 @@ def reference_step_ws(path, model, t, dt, xm, r0, ws):
     ws : ReferenceWork
         Scratch arrays (:func:`reference_workspace`).
     """
-    n2 = xm.shape[0]
-    rh = ws.rh
-    r1 = ws.r1
-    k1 = ws.k1
-    k2 = ws.k2
-    k3 = ws.k3
-    k4 = ws.k4
-    tmp = ws.tmp
-    reference_input_ws(path, model, t + 0.5 * dt, rh, ws.Xd, ws.dXd, ws.ddXd)
-    reference_input_ws(path, model, t + dt, r1, ws.Xd, ws.dXd, ws.ddXd)
-    _model_rhs(model, xm, r0, k1)
-    for i in range(n2):
-        tmp[i] = xm[i] + 0.5 * dt * k1[i]
-    _model_rhs(model, tmp, rh, k2)
-    for i in range(n2):
-        tmp[i] = xm[i] + 0.5 * dt * k2[i]
-    _model_rhs(model, tmp, rh, k3)
-    for i in range(n2):
-        tmp[i] = xm[i] + dt * k3[i]
-    _model_rhs(model, tmp, r1, k4)
-    for i in range(n2):
-        xm[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    reference_input_ws(path, model, t + 0.5 * dt, ws.rh, ws.Xd, ws.dXd, ws.ddXd)
+    reference_input_ws(path, model, t + dt, ws.r1, ws.Xd, ws.dXd, ws.ddXd)
+    model_rk4_into(model, dt, xm, r0, ws.rh, ws.r1, ws.k1, ws.k2, ws.k3, ws.k4, ws.tmp)
 
 
 @ARM

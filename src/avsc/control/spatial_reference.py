@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .reference import PATHS
+from .reference import PATHS, model_rk4_into
 from .._glossary import ARM
 
 
@@ -105,14 +105,6 @@ def pose_input_into(path, model, t, r, Xd, dXd, ddXd):
 
 
 @njit(cache=True, _nrt=False)
-def _rhs(model, xm, r, out):
-    n = r.shape[0]
-    for i in range(n):
-        out[i] = xm[n + i]
-        out[n + i] = model[0] * xm[i] + model[1] * xm[n + i] + model[2] * r[i]
-
-
-@njit(cache=True, _nrt=False)
 @ARM
 def pose_reference_step(path, model, t, dt, xm, r0, ws):
     """Advance ``xm = [Xm; Xm']`` (2n,) in place by one RK4 step of ``dt`` from ``t``, given ``r0 = r(t)``.
@@ -133,20 +125,8 @@ def pose_reference_step(path, model, t, dt, xm, r0, ws):
         Scratch rows.
     """
     n = r0.shape[0]
-    n2 = 2 * n
     rh, r1, Xd, dXd, ddXd = ws[0, :n], ws[1, :n], ws[2, :n], ws[3, :n], ws[4, :n]
     k1, k2, k3, k4, tmp = ws[5], ws[6], ws[7], ws[8], ws[9]
     pose_input_into(path, model, t + 0.5 * dt, rh, Xd, dXd, ddXd)
     pose_input_into(path, model, t + dt, r1, Xd, dXd, ddXd)
-    _rhs(model, xm, r0, k1)
-    for i in range(n2):
-        tmp[i] = xm[i] + 0.5 * dt * k1[i]
-    _rhs(model, tmp, rh, k2)
-    for i in range(n2):
-        tmp[i] = xm[i] + 0.5 * dt * k2[i]
-    _rhs(model, tmp, rh, k3)
-    for i in range(n2):
-        tmp[i] = xm[i] + dt * k3[i]
-    _rhs(model, tmp, r1, k4)
-    for i in range(n2):
-        xm[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    model_rk4_into(model, dt, xm, r0, rh, r1, k1, k2, k3, k4, tmp)
