@@ -59,6 +59,33 @@ def null_space_into(J, N):
     null_space_ws(J, N, np.empty((m, n)), np.empty(n), np.empty(n, dtype=np.int64))
 
 
+@njit(cache=True, inline="always", _nrt=False)
+def _null_vector(M, perm, sign, y, N):
+    """``N`` (n, 1) from the eliminated ``M`` (``U`` in its upper triangle), its column order
+    ``perm`` and the sign of its row swaps: the null vector of ``U`` with last entry 1 (in
+    ``y``), scaled by the cofactor of the column left last."""
+    m, n = M.shape
+    det = sign
+    for k in range(m):
+        det *= M[k, k]
+    # det(J[:, perm[:m]]) -> det(J without column perm[m]): sort the kept columns
+    inversions = 0
+    for a in range(m):
+        for b in range(a + 1, m):
+            if perm[a] > perm[b]:
+                inversions += 1
+    j = perm[m]
+    cj = det * (-1.0 if (inversions + j) % 2 else 1.0)
+    y[m] = 1.0
+    for k in range(m - 1, -1, -1):
+        s = M[k, m]
+        for b in range(k + 1, m):
+            s += M[k, b] * y[b]
+        y[k] = -s / M[k, k]
+    for b in range(n):
+        N[perm[b], 0] = cj * y[b]
+
+
 @njit(cache=True, _nrt=False)
 @SPATIAL
 def null_space_ws(J, N, M, y, perm):
@@ -106,25 +133,7 @@ def null_space_ws(J, N, M, y, perm):
             if f != 0.0:
                 for b in range(k + 1, n):
                     M[a, b] -= f * M[k, b]
-    det = sign
-    for k in range(m):
-        det *= M[k, k]
-    # det(J[:, perm[:m]]) -> det(J without column perm[m]): sort the kept columns
-    inversions = 0
-    for a in range(m):
-        for b in range(a + 1, m):
-            if perm[a] > perm[b]:
-                inversions += 1
-    j = perm[m]
-    cj = det * (-1.0 if (inversions + j) % 2 else 1.0)
-    y[m] = 1.0
-    for k in range(m - 1, -1, -1):
-        s = M[k, m]
-        for b in range(k + 1, m):
-            s += M[k, b] * y[b]
-        y[k] = -s / M[k, k]
-    for b in range(n):
-        N[perm[b], 0] = cj * y[b]
+    _null_vector(M, perm, sign, y, N)
 
 
 @njit(cache=True)
@@ -278,24 +287,7 @@ def null_space_rinv_ws(J, N, G, M, E, y, perm):
                     M[a, b] -= f * M[k, b]
                 for b in range(m):
                     E[a, b] -= f * E[k, b]
-    det = sign
-    for k in range(m):
-        det *= M[k, k]
-    inversions = 0
-    for a in range(m):
-        for b in range(a + 1, m):
-            if perm[a] > perm[b]:
-                inversions += 1
-    j = perm[m]
-    cj = det * (-1.0 if (inversions + j) % 2 else 1.0)
-    y[m] = 1.0
-    for k in range(m - 1, -1, -1):
-        s = M[k, m]
-        for b in range(k + 1, m):
-            s += M[k, b] * y[b]
-        y[k] = -s / M[k, k]
-    for b in range(n):
-        N[perm[b], 0] = cj * y[b]
+    _null_vector(M, perm, sign, y, N)
     # Ua^{-1} E by back substitution, in place in E
     for k in range(m - 1, -1, -1):
         inv = 1.0 / M[k, k]
