@@ -186,13 +186,10 @@ def null_space_dq_compact_into(J, dJ, dN01, ddet):
             dN01[i, 1, col] = -(-dc * j0 - c * dj0 + da * j1 + a * dj1)
 
 
-@njit(cache=True)
-@ARM
-def segment_distance(P, link, o, R):
-    """The clearance of :func:`segment_clearance` alone, in O(1) (no derivatives).
-
-    Evaluates the same expressions, so the value is bit-identical.
-    """
+@njit(cache=True, inline="always")
+def _along(P, link, o):
+    """Link ``link``'s vector ``u``, ``|u|^2``, the centre ``o`` from the link's start ``w``, and
+    ``t = w.u / |u|^2`` (where the nearest point of the line lies, 0 and 1 at the joints)."""
     ax = P[link, 0]
     ay = P[link, 1]
     ux = P[link + 1, 0] - ax
@@ -201,6 +198,17 @@ def segment_distance(P, link, o, R):
     wx = o[0] - ax
     wy = o[1] - ay
     t = (wx * ux + wy * uy) / uu
+    return ux, uy, uu, wx, wy, t
+
+
+@njit(cache=True)
+@ARM
+def segment_distance(P, link, o, R):
+    """The clearance of :func:`segment_clearance` alone, in O(1) (no derivatives).
+
+    Evaluates the same expressions, so the value is bit-identical.
+    """
+    ux, uy, uu, wx, wy, t = _along(P, link, o)
     if 0.0 < t < 1.0:
         Ll = np.sqrt(uu)
         etx = ux / Ll
@@ -256,14 +264,7 @@ def segment_clearance(P, link, o, R, grad_q, grad_o, hess_qq, hess_qo, want_hess
         The clearance ``d`` [m].
     """
     n = P.shape[0] - 1
-    ax = P[link, 0]
-    ay = P[link, 1]
-    ux = P[link + 1, 0] - ax
-    uy = P[link + 1, 1] - ay
-    uu = ux * ux + uy * uy
-    wx = o[0] - ax
-    wy = o[1] - ay
-    t = (wx * ux + wy * uy) / uu
+    ux, uy, uu, wx, wy, t = _along(P, link, o)
     for i in range(n):
         grad_q[i] = 0.0
     if want_hess:
