@@ -38,12 +38,8 @@ sim = importlib.import_module("avsc.sim.simulate")
 @njit(cache=True)
 def closed_loop(k0, k1, ctrl, plant, loopset, state, log, ws, evaluations):
     """:func:`avsc.sim.loop.run_chunk_ws` with the controller evaluated ``evaluations`` times per step."""
-    ctrl = borrowed(ctrl)
-    plant = borrowed(plant)
-    loopset = borrowed(loopset)
-    state = borrowed(state)
-    log = borrowed(log)
-    ws = borrowed(ws)
+    ctrl, plant, loopset = borrowed(ctrl), borrowed(plant), borrowed(loopset)
+    state, log, ws = borrowed(state), borrowed(log), borrowed(ws)
     T = loopset[0]
     n_logged = 0
     for k in range(k0, k1):
@@ -60,10 +56,7 @@ def closed_loop(k0, k1, ctrl, plant, loopset, state, log, ws, evaluations):
 @njit(cache=True)
 def controller_only(k0, k1, ctrl, loopset, state, ws):
     """The controller for periods ``k0 <= k < k1`` on a fixed measured state."""
-    ctrl = borrowed(ctrl)
-    loopset = borrowed(loopset)
-    state = borrowed(state)
-    ws = borrowed(ws)
+    ctrl, loopset, state, ws = borrowed(ctrl), borrowed(loopset), borrowed(state), borrowed(ws)
     acc = 0.0
     for k in range(k0, k1):
         loop.controller_sample_ws(k, ctrl, loopset, state, ws.tau, ws.opos, ws.ovel, ws.X, ws.ctrl)

@@ -206,6 +206,48 @@ def _all_finite(a):
     return True
 
 
+@njit(cache=True, inline="always")
+def non_finite_input(q, dq, opos, ovel):
+    """0 when the measurements are all finite, else 1-4: the first of ``q, dq, opos, ovel`` that is not.
+
+    Parameters
+    ----------
+    q, dq : (n,) float arrays
+        Measured joint angles [rad] and rates [rad/s].
+    opos, ovel : (m, d) float arrays
+        Measured obstacle centres [m] and velocities [m/s] (d = 2 planar, 3 spatial).
+    """
+    if not _all_finite(q):
+        return 1
+    if not _all_finite(dq):
+        return 2
+    if not _all_finite(opos):
+        return 3
+    if not _all_finite(ovel):
+        return 4
+    return 0
+
+
+@njit(cache=True, inline="always")
+def substeps(dt, T):
+    """``(count, h)``: a gap of ``dt > 0`` [s] since the last call, integrated in ``count`` steps of ``h`` [s].
+
+    One period when ``dt`` is ``T`` to within :data:`PERIOD_SNAP`; otherwise the fewest
+    steps of at most about ``T``.
+
+    Parameters
+    ----------
+    dt : float
+        Time since the last call [s].
+    T : float
+        Nominal control period [s].
+    """
+    if abs(dt - T) <= PERIOD_SNAP * T:
+        return 1, T
+    nsub = max(1, int(math.ceil(dt / T - PERIOD_SNAP)))
+    return nsub, dt / nsub
+
+
 @njit(cache=True)
 @ARM
 def controller_step(buf, offs, shp, code, t, q, dq, opos, ovel):
@@ -233,36 +275,21 @@ def controller_step(buf, offs, shp, code, t, q, dq, opos, ovel):
         non-finite ``q, dq, opos, ovel`` (nothing changed); 5 the law gave a
         non-finite value: ``tau`` is the last finite torque and the rates are zeroed.
     """
-    buf = borrowed(buf)
-    offs = borrowed(offs)
-    shp = borrowed(shp)
-    q = borrowed(q)
-    dq = borrowed(dq)
-    opos = borrowed(opos)
-    ovel = borrowed(ovel)
+    buf, offs, shp, q = borrowed(buf), borrowed(offs), borrowed(shp), borrowed(q)
+    dq, opos, ovel = borrowed(dq), borrowed(opos), borrowed(ovel)
     n = q.shape[0]
     ctrl, st, ws = _carve(buf, offs, shp, code)
     xm, kappa, dkappa, s, u_last, tlim, clock, X, tau = st
-    if not _all_finite(q):
-        return 1
-    if not _all_finite(dq):
-        return 2
-    if not _all_finite(opos):
-        return 3
-    if not _all_finite(ovel):
-        return 4
+    bad = non_finite_input(q, dq, opos, ovel)
+    if bad:
+        return bad
     path = ctrl.path
     ref_model = ctrl.ref_model
     t_prev = clock[0]
     T = clock[1]
     dt = t - t_prev
     if dt > 0.0:
-        if abs(dt - T) <= PERIOD_SNAP * T:
-            nsub = 1
-            h = T
-        else:
-            nsub = max(1, int(math.ceil(dt / T - PERIOD_SNAP)))
-            h = dt / nsub
+        nsub, h = substeps(dt, T)
         for i in range(nsub):
             ti = t_prev + i * h
             if i > 0:

@@ -18,8 +18,6 @@ for an int one).  See :mod:`avsc.deploy.controller` for the semantics.
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import carray, njit
 
@@ -27,6 +25,7 @@ from ..robot.spatial import SpatialKin
 from ..robot.spatial_step import SpatialWork, new_work
 from .native import address_to_voidptr
 from .borrow import borrowed
+from .deployed import _all_finite, non_finite_input, substeps
 from .spatial_criterion import CriterionWork, new_criterion_work
 from .spatial_osc import OscWork
 from .spatial_step import SpatialCtlWork, new_ctl_work, spatial_advance, spatial_control_step
@@ -34,8 +33,6 @@ from .spatial_reference import pose_input_into
 
 STEP_OK, STEP_HELD = 0, 5
 """Statuses as :mod:`avsc.control.deployed`: 1-4 a non-finite input, 5 the law's output was held."""
-PERIOD_SNAP = 1e-9
-"""A gap within this fraction of the nominal period between two calls is taken as exactly the period."""
 
 HEAD = [("kin." + f, "i" if f == "cap_link" else "f") for f in SpatialKin._fields] + [
     ("cp", "f"), ("crit", "f"), ("q_c", "f"), ("q_w", "f"), ("obs_rad", "f"), ("omask", "f"), ("path", "f"),
@@ -281,14 +278,6 @@ def check_spatial_layout(fb, ib, layout) -> None:
             raise RuntimeError(f"spatial controller buffer: {name} carved as {a.shape}, laid out as {shape}")
 
 
-@njit(cache=True, inline="always")
-def _all_finite(a):
-    for v in a.ravel():
-        if not np.isfinite(v):
-            return False
-    return True
-
-
 @njit(cache=True)
 def spatial_controller_step(fb, ib, t, q, dq, opos, ovel):
     """One control period of :class:`avsc.Controller` on a spatial arm; allocates nothing.
@@ -316,20 +305,10 @@ def spatial_controller_step(fb, ib, t, q, dq, opos, ovel):
         ``q, dq, opos, ovel`` (nothing changed); 5 the law gave a non-finite value: ``tau`` is
         the last finite torque and the rates are zeroed.
     """
-    fb = borrowed(fb)
-    ib = borrowed(ib)
-    q = borrowed(q)
-    dq = borrowed(dq)
-    opos = borrowed(opos)
-    ovel = borrowed(ovel)
-    if not _all_finite(q):
-        return 1
-    if not _all_finite(dq):
-        return 2
-    if not _all_finite(opos):
-        return 3
-    if not _all_finite(ovel):
-        return 4
+    fb, ib, q, dq, opos, ovel = borrowed(fb), borrowed(ib), borrowed(q), borrowed(dq), borrowed(opos), borrowed(ovel)
+    bad = non_finite_input(q, dq, opos, ovel)
+    if bad:
+        return bad
     kin, model, law, state, est, sw, cw, cs = _carve(fb, ib)
     cp, crit, q_c, q_w, obs_rad, omask, path, ref_model, R_ref, tau_max, _rows = model
     xm, kappa, dkappa, u_last, clock, tau, rws = state
@@ -338,12 +317,7 @@ def spatial_controller_step(fb, ib, t, q, dq, opos, ovel):
     T = clock[1]
     dt = t - t_prev
     if dt > 0.0:
-        if abs(dt - T) <= PERIOD_SNAP * T:
-            nsub = 1
-            h = T
-        else:
-            nsub = max(1, int(math.ceil(dt / T - PERIOD_SNAP)))
-            h = dt / nsub
+        nsub, h = substeps(dt, T)
         for i in range(nsub):
             ti = t_prev + i * h
             if i > 0:
