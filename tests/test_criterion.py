@@ -81,6 +81,17 @@ def _setup(n, seed, two_obstacles=False):
     return L, q, np.array(opos), np.array(orad), np.array(omask)
 
 
+def _moving(n, base, two, count=5):
+    """``count`` arms of :func:`_setup` (seeds ``base + k``), each with random rates ``dq`` and
+    obstacle velocities: ``(L, q, dq, opos, ovel, orad, omask)``."""
+    for seed in range(count):
+        L, q, opos, orad, omask = _setup(n, base + seed, two)
+        rng = np.random.default_rng(seed)
+        dq = rng.uniform(-1, 1, n)
+        ovel = rng.uniform(-0.3, 0.3, opos.shape)
+        yield L, q, dq, opos, ovel, orad, omask
+
+
 CASES = [(3, False), (4, False), (3, True), (4, True)]
 
 
@@ -155,11 +166,7 @@ def _h(L, q, opos, orad, omask):
 
 @pytest.mark.parametrize("n, two", CASES)
 def test_extended_state_X_and_Je(n, two):
-    for seed in range(5):
-        L, q, opos, orad, omask = _setup(n, 200 + seed, two)
-        rng = np.random.default_rng(seed)
-        dq = rng.uniform(-1, 1, n)
-        ovel = rng.uniform(-0.3, 0.3, opos.shape)
+    for L, q, dq, opos, ovel, orad, omask in _moving(n, 200, two):
         X, Xdot, Je, clear = extended_state(L, q, dq, opos, ovel, orad, omask, CRIT)
         P = kin.link_points(L, q)
         J = kin.jacobian(L, q)
@@ -178,11 +185,7 @@ def test_extended_state_X_and_Je(n, two):
 @pytest.mark.parametrize("n, two", CASES)
 def test_extended_state_hdot_along_a_trajectory(n, two):
     """Xdot's h part is d/dt h(q(t), xo(t)) for q(t) = q0 + dq t and obstacles in linear motion."""
-    for seed in range(5):
-        L, q0, o0, orad, omask = _setup(n, 300 + seed, two)
-        rng = np.random.default_rng(seed)
-        dq = rng.uniform(-1, 1, n)
-        ovel = rng.uniform(-0.3, 0.3, o0.shape)
+    for L, q0, dq, o0, ovel, orad, omask in _moving(n, 300, two):
 
         def h_of_t(t):
             return _h(L, q0 + dq * t, o0 + ovel * t, orad, omask)

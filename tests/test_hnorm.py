@@ -14,7 +14,7 @@ from avsc.sim.models import criterion_row
 from avsc.robot import kinematics as kin
 from avsc.scenario import Criterion, load_scenario
 from helpers import assert_rel, central_diff
-from test_criterion import CASES, _setup
+from test_criterion import CASES, _moving, _setup
 
 NU = 0.7
 # k_q, k_obs, d0, p, nu, omega_f (off), exact: the exact form regulates c h (row c dh/dq + h dc/dq)
@@ -61,11 +61,7 @@ def _c_h(L, q, opos, orad, omask, crit):
 
 @pytest.mark.parametrize("n, two", CASES)
 def test_scaled_X_and_Je_match_finite_differences(n, two):
-    for seed in range(5):
-        L, q, opos, orad, omask = _setup(n, 500 + seed, two)
-        rng = np.random.default_rng(seed)
-        dq = rng.uniform(-1, 1, n)
-        ovel = rng.uniform(-0.3, 0.3, opos.shape)
+    for L, q, dq, opos, ovel, orad, omask in _moving(n, 500, two):
         X, _, Je, _ = extended_state(L, q, dq, opos, ovel, orad, omask, CRIT5)
         ch, S = _c_h(L, q, opos, orad, omask, CRIT5)
         assert S > 0.5  # the barrier is on and c is well below 1
@@ -78,11 +74,7 @@ def test_scaled_X_and_Je_match_finite_differences(n, two):
 @pytest.mark.parametrize("n, two", CASES)
 def test_scaled_rate_along_a_trajectory(n, two):
     """Xdot's h part is d/dt (c h)(q(t), xo(t)) for q(t) = q0 + dq t and obstacles in linear motion."""
-    for seed in range(5):
-        L, q0, o0, orad, omask = _setup(n, 600 + seed, two)
-        rng = np.random.default_rng(seed)
-        dq = rng.uniform(-1, 1, n)
-        ovel = rng.uniform(-0.3, 0.3, o0.shape)
+    for L, q0, dq, o0, ovel, orad, omask in _moving(n, 600, two):
 
         def x_of_t(t):
             return extended_state(L, q0 + dq * t, dq, o0 + ovel * t, ovel, orad, omask, CRIT5)[0][2:]
@@ -187,11 +179,7 @@ def _s_gain(L, q, opos, orad, omask, crit):
 @pytest.mark.parametrize("n, two", CASES)
 def test_gain_form_scales_h_its_row_and_its_rate_by_c(n, two):
     """Default form: X_h = c h, Je_h = c dh/dq, Xdot_h = c hdot, c = 1 / (1 + nu S / k_q)."""
-    for seed in range(4):
-        L, q, opos, orad, omask = _setup(n, 700 + seed, two)
-        rng = np.random.default_rng(seed)
-        dq = rng.uniform(-1, 1, n)
-        ovel = rng.uniform(-0.3, 0.3, opos.shape)
+    for L, q, dq, opos, ovel, orad, omask in _moving(n, 700, two, 4):
         X, Xdot, Je, _ = extended_state(L, q, dq, opos, ovel, orad, omask, CRIT_GAIN)
         X0, Xdot0, Je0, _ = extended_state(L, q, dq, opos, ovel, orad, omask, np.r_[CRIT_GAIN[:4], 0.0])
         S = _s_gain(L, q, opos, orad, omask, CRIT_GAIN)
