@@ -191,13 +191,7 @@ def apply_overrides(data: dict, overrides: list[str] | None) -> dict:
         for depth, p in enumerate(parts[:-1]):
             nxt_is_list = p == "obstacles"
             if isinstance(node, list):
-                try:
-                    idx = int(p)
-                except ValueError:
-                    raise ScenarioError(f"--set {key}: {p!r} is not a list index") from None
-                if not 0 <= idx < len(node):
-                    raise ScenarioError(f"--set {key}: index {idx} out of range (0..{len(node) - 1})")
-                node = node[idx]
+                node = node[_list_index(key, p, node)]
                 continue
             if not isinstance(node, dict):
                 raise ScenarioError(f"--set {key}: {'.'.join(parts[:depth])} is not a table")
@@ -212,18 +206,23 @@ def apply_overrides(data: dict, overrides: list[str] | None) -> dict:
         if isinstance(node, dict) and not node and last.isdigit() and len(parts) >= 2:
             # `robot.q0.1=0.2` where the file leaves robot.q0 at its default: index the resolved list
             node = _resolved_list(data, parts[:-1], key)
-            try:
-                idx = int(last)
-            except ValueError:
-                raise ScenarioError(f"--set {key}: {last!r} is not a list index") from None
-            if not 0 <= idx < len(node):
-                raise ScenarioError(f"--set {key}: index {idx} out of range")
-            node[idx] = val
+            node[_list_index(key, last, node)] = val
         elif isinstance(node, dict):
             node[last] = val
         else:
             raise ScenarioError(f"--set {key}: parent is not a table")
     return data
+
+
+def _list_index(key: str, part: str, node: list) -> int:
+    """``part`` of the ``--set`` key ``key`` as an index into ``node``, or a one-line error."""
+    try:
+        idx = int(part)
+    except ValueError:
+        raise ScenarioError(f"--set {key}: {part!r} is not a list index") from None
+    if not 0 <= idx < len(node):
+        raise ScenarioError(f"--set {key}: index {idx} out of range (0..{len(node) - 1})")
+    return idx
 
 
 def _resolved_list(data: dict, path: list[str], key: str) -> list:
