@@ -263,17 +263,17 @@ def reference_step_ws(path, model, t, dt, xm, r0, ws):
     model_rk4_into(model, dt, xm, r0, ws.rh, ws.r1, ws.k1, ws.k2, ws.k3, ws.k4, ws.tmp)
 
 
-@ARM
-def desired(path: np.ndarray, t, n: int = 3):
-    """Desired ``Xd``, ``Xd'``, ``Xd''`` at times ``t`` (m,), each of shape (m, n).
+_SAMPLED = ARM.but("""
+t : (m,) float array
+    Times [s].
+n : int
+    Number of extended coordinates (joints).
+""")
 
-    Parameters
-    ----------
-    t : (m,) float array
-        Times [s].
-    n : int
-        Number of extended coordinates (joints).
-    """
+
+@_SAMPLED
+def desired(path: np.ndarray, t, n: int = 3):
+    """Desired ``Xd``, ``Xd'``, ``Xd''`` at times ``t`` (m,), each of shape (m, n)."""
     path = np.ascontiguousarray(path, dtype=float)
     t = np.atleast_1d(np.asarray(t, dtype=float))
     out = np.empty((3, t.size, n))
@@ -282,17 +282,9 @@ def desired(path: np.ndarray, t, n: int = 3):
     return out[0], out[1], out[2]
 
 
-@ARM
+@_SAMPLED
 def reference_input(path: np.ndarray, model: np.ndarray, t, n: int = 3) -> np.ndarray:
-    """Reference input ``r`` at times ``t`` (m,), shape (m, n).
-
-    Parameters
-    ----------
-    t : (m,) float array
-        Times [s].
-    n : int
-        Number of extended coordinates (joints).
-    """
+    """Reference input ``r`` at times ``t`` (m,), shape (m, n)."""
     path = np.ascontiguousarray(path, dtype=float)
     model = np.ascontiguousarray(model, dtype=float)
     t = np.atleast_1d(np.asarray(t, dtype=float))
