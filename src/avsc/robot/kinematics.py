@@ -201,6 +201,20 @@ def _along(P, link, o):
     return ux, uy, uu, wx, wy, t
 
 
+@njit(cache=True, inline="always")
+def _across(ux, uy, uu, wx, wy):
+    """The link's unit tangent ``e_t`` and normal ``e_n``, the signed distance ``rho = e_n . w`` of
+    the centre from the link's line and its sign (from :func:`_along`)."""
+    Ll = np.sqrt(uu)
+    etx = ux / Ll
+    ety = uy / Ll
+    enx = -ety
+    eny = etx
+    rho = enx * wx + eny * wy
+    sg = 1.0 if rho >= 0.0 else -1.0
+    return etx, ety, enx, eny, rho, sg
+
+
 @njit(cache=True)
 @ARM
 def segment_distance(P, link, o, R):
@@ -210,13 +224,7 @@ def segment_distance(P, link, o, R):
     """
     ux, uy, uu, wx, wy, t = _along(P, link, o)
     if 0.0 < t < 1.0:
-        Ll = np.sqrt(uu)
-        etx = ux / Ll
-        ety = uy / Ll
-        enx = -ety
-        eny = etx
-        rho = enx * wx + eny * wy
-        sg = 1.0 if rho >= 0.0 else -1.0
+        etx, ety, enx, eny, rho, sg = _across(ux, uy, uu, wx, wy)
         return sg * rho - R
     jp = link if t <= 0.0 else link + 1
     vx = o[0] - P[jp, 0]
@@ -274,13 +282,7 @@ def segment_clearance(P, link, o, R, grad_q, grad_o, hess_qq, hess_qo, want_hess
             for j in range(n):
                 hess_qq[i, j] = 0.0
     if 0.0 < t < 1.0:
-        Ll = np.sqrt(uu)
-        etx = ux / Ll
-        ety = uy / Ll
-        enx = -ety
-        eny = etx
-        rho = enx * wx + eny * wy
-        sg = 1.0 if rho >= 0.0 else -1.0
+        etx, ety, enx, eny, rho, sg = _across(ux, uy, uu, wx, wy)
         grad_o[0] = sg * enx
         grad_o[1] = sg * eny
         for i in range(link + 1):

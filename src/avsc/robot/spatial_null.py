@@ -60,6 +60,19 @@ def null_space_into(J, N):
 
 
 @njit(cache=True, inline="always", _nrt=False)
+def _pivot(M, k):
+    """Row, column and magnitude of the largest ``|M[a, b]|`` with ``a, b >= k`` (complete pivoting)."""
+    m, n = M.shape
+    pa, pb, big = k, k, 0.0
+    for a in range(k, m):
+        for b in range(k, n):
+            v = abs(M[a, b])
+            if v > big:
+                pa, pb, big = a, b, v
+    return pa, pb, big
+
+
+@njit(cache=True, inline="always", _nrt=False)
 def _null_vector(M, perm, sign, y, N):
     """``N`` (n, 1) from the eliminated ``M`` (``U`` in its upper triangle), its column order
     ``perm`` and the sign of its row swaps: the null vector of ``U`` with last entry 1 (in
@@ -108,12 +121,7 @@ def null_space_ws(J, N, M, y, perm):
         perm[b] = b
     sign = 1.0
     for k in range(m):
-        pa, pb, big = k, k, 0.0
-        for a in range(k, m):
-            for b in range(k, n):
-                v = abs(M[a, b])
-                if v > big:
-                    pa, pb, big = a, b, v
+        pa, pb, big = _pivot(M, k)
         if big == 0.0:
             for b in range(n):
                 N[b, 0] = 0.0
@@ -256,12 +264,7 @@ def null_space_rinv_ws(J, N, G, M, E, y, perm):
         perm[b] = b
     sign = 1.0
     for k in range(m):
-        pa, pb, big = k, k, 0.0
-        for a in range(k, m):
-            for b in range(k, n):
-                v = abs(M[a, b])
-                if v > big:
-                    pa, pb, big = a, b, v
+        pa, pb, big = _pivot(M, k)
         if big == 0.0:
             for b in range(n):
                 N[b, 0] = 0.0
