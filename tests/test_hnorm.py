@@ -45,17 +45,21 @@ def test_power_4_third_derivative_vanishes_at_the_range():
     assert abs(barrier_p(0.1 - 1e-9, 2.0, 0.1, 3.0)[3]) > 1e3
 
 
+def _checked_pairs(L, q, opos, orad, omask):
+    """``(j, link, d, dd/dq)`` for every obstacle ``j`` and link the mask checks (clearance ``d`` [m])."""
+    for j in range(len(orad)):
+        for link in range(len(L)):
+            if omask[j, link] != 0.0:
+                d, gq, _, _, _ = kin.clearance(L, q, link, opos[j], orad[j])
+                yield j, link, d, gq
+
+
 def _c_h(L, q, opos, orad, omask, crit):
     """``c h`` from independent pieces: h = N^T dOmega/dq and c = 1 / (1 + nu S / k_q)."""
     _, g, _, _ = omega(L, q, opos, orad, omask, crit)
     h = kin.null_space(L, q).T @ g
-    S = 0.0
-    for j in range(len(orad)):
-        for link in range(len(L)):
-            if omask[j, link] == 0.0:
-                continue
-            d, gq, _, _, _ = kin.clearance(L, q, link, opos[j], orad[j])
-            S += barrier_p(d, crit[1], crit[2], crit[3])[2] * float(gq @ gq)
+    S = sum(barrier_p(d, crit[1], crit[2], crit[3])[2] * float(gq @ gq)
+            for _, _, d, gq in _checked_pairs(L, q, opos, orad, omask))
     return h / (1.0 + crit[4] * S / crit[0]), S
 
 
@@ -162,17 +166,13 @@ def _s_gain(L, q, opos, orad, omask, crit):
     from avsc.control.hnorm import barrier_in
 
     S = 0.0
-    for j in range(len(orad)):
-        for link in range(len(L)):
-            if omask[j, link] == 0.0:
-                continue
-            d, gq, _, _, _ = kin.clearance(L, q, link, opos[j], orad[j])
-            if d >= crit[2]:
-                continue
-            assert d > 0.0
-            hqq = central_diff(lambda qq: kin.clearance(L, qq, link, opos[j], orad[j])[1], q)
-            _, b1, b2 = barrier_in(d, crit[1], crit[2], crit[3], orad[j])
-            S += abs(b2) * float(gq @ gq) + abs(b1) * np.linalg.norm(hqq)
+    for j, link, d, gq in _checked_pairs(L, q, opos, orad, omask):
+        if d >= crit[2]:
+            continue
+        assert d > 0.0
+        hqq = central_diff(lambda qq: kin.clearance(L, qq, link, opos[j], orad[j])[1], q)
+        _, b1, b2 = barrier_in(d, crit[1], crit[2], crit[3], orad[j])
+        S += abs(b2) * float(gq @ gq) + abs(b1) * np.linalg.norm(hqq)
     return S
 
 
