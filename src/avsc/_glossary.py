@@ -200,6 +200,9 @@ overrides : sequence of str, optional
     ``section.key=value`` items applied to a name or a path, as ``--set``.
 quiet : bool, default False
     Print no summary.
+realtime : int, optional
+    Ask for ``SCHED_FIFO`` at this priority (1-99) once the kernels are compiled
+    (:func:`avsc.deploy.protocol.set_realtime`); None keeps the normal scheduling.
 ref_model : (3,) array
     Reference model ``[a1, a2, b]`` (eq. 8).
 report : bool, default True

@@ -61,9 +61,6 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
         Wait at most this long [s] for the robot's first state.
     idle_timeout : float, default 2
         End the run after this long [s] without a packet from the robot.
-    realtime : int, optional
-        Ask for ``SCHED_FIFO`` at this priority (1-99) once the step is compiled
-        (:func:`avsc.deploy.protocol.set_realtime`); None keeps the normal scheduling.
 
     Returns
     -------

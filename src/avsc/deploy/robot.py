@@ -173,9 +173,6 @@ def run_robot(sc, host: str, port: int, *, token_file, out, allow_remote: bool =
         Joint damping ``D`` [N m s/rad] of the safe stop, ``tau = -D dq``.
     stale_after : int, default 5
         A torque answering a period more than this many periods back is stale (dropped).
-    realtime : int, optional
-        Ask for ``SCHED_FIFO`` at this priority (1-99) once the kernels are compiled
-        (:func:`avsc.deploy.protocol.set_realtime`); None keeps the normal scheduling.
 
     Returns
     -------
