@@ -109,10 +109,7 @@ def null_space_into(J, N):
     """
     n = J.shape[1]
     k = n - 2
-    a = J[0, 0]
-    b = J[0, 1]
-    c = J[1, 0]
-    d = J[1, 1]
+    (a, b), (c, d) = (J[0, 0], J[0, 1]), (J[1, 0], J[1, 1])  # Ja, the first two columns
     det = a * d - b * c
     for col in range(k):
         j0 = J[0, 2 + col]
@@ -167,10 +164,7 @@ def null_space_dq_compact_into(J, dJ, dN01, ddet):
     """
     n = J.shape[1]
     k = n - 2
-    a = J[0, 0]
-    b = J[0, 1]
-    c = J[1, 0]
-    d = J[1, 1]
+    (a, b), (c, d) = (J[0, 0], J[0, 1]), (J[1, 0], J[1, 1])  # Ja, the first two columns
     for i in range(n):
         da = dJ[i, 0, 0]
         db = dJ[i, 0, 1]
