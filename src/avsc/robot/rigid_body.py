@@ -246,13 +246,7 @@ def aba_ws(dyn, g, q, dq, tau, ddq, ws):
         Scratch arrays (:func:`aba_workspace`).
     """
     n = dyn.shape[0]
-    S = ws.S
-    IA = ws.IA
-    c = ws.c
-    pA = ws.pA
-    U = ws.U
-    D = ws.D
-    u = ws.u
+    S, IA, c, pA, U, D, u = ws.S, ws.IA, ws.c, ws.pA, ws.U, ws.D, ws.u
     # pass 1: geometry, velocities, bias terms (rigid-body inertias in IA)
     px = 0.0
     py = 0.0

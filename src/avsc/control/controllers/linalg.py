@@ -43,6 +43,16 @@ def sym_eig_into(A, w, V):
     sym_eig_ws(A.copy(), w, V)
 
 
+@njit(cache=True, inline="always")
+def _rotate_columns(A, p, q, c, s):
+    """Columns ``p, q`` of ``A`` turned by the plane rotation ``[[c, s], [-s, c]]``, in place."""
+    for k in range(A.shape[0]):
+        akp = A[k, p]
+        akq = A[k, q]
+        A[k, p] = c * akp - s * akq
+        A[k, q] = s * akp + c * akq
+
+
 @njit(cache=True)
 @ARM
 def sym_eig_ws(B, w, V):
@@ -79,21 +89,13 @@ def sym_eig_ws(B, w, V):
                 t = sg / (abs(theta) + np.sqrt(theta * theta + 1.0))
                 c = 1.0 / np.sqrt(t * t + 1.0)
                 s = t * c
-                for k in range(n):
-                    bkp = B[k, p]
-                    bkq = B[k, q]
-                    B[k, p] = c * bkp - s * bkq
-                    B[k, q] = s * bkp + c * bkq
+                _rotate_columns(B, p, q, c, s)
                 for k in range(n):
                     bpk = B[p, k]
                     bqk = B[q, k]
                     B[p, k] = c * bpk - s * bqk
                     B[q, k] = s * bpk + c * bqk
-                for k in range(n):
-                    vkp = V[k, p]
-                    vkq = V[k, q]
-                    V[k, p] = c * vkp - s * vkq
-                    V[k, q] = s * vkp + c * vkq
+                _rotate_columns(V, p, q, c, s)
     for i in range(n):
         w[i] = B[i, i]
 

@@ -42,10 +42,7 @@ def pd_sign_law(cp, xs, xm, ustar, s):
     s : (n,) float array, out
         ``eps``, the argument of ``sgn``.
     """
-    Kp = cp[0]
-    Kv = cp[1]
-    rho = cp[2]
-    phi = cp[3]
+    Kp, Kv, rho, phi = cp[0], cp[1], cp[2], cp[3]
     n = ustar.shape[0]
     for i in range(n):
         eps = xm[i] - xs[i]
@@ -68,11 +65,7 @@ def pd_sliding_law(cp, xs, xm, ustar, s):
     s : (n,) float array, out
         The sliding variable ``eps' + zeta eps``.
     """
-    Kp = cp[0]
-    Kv = cp[1]
-    ups = cp[2]
-    zeta = cp[3]
-    phi = cp[4]
+    Kp, Kv, ups, zeta, phi = cp[0], cp[1], cp[2], cp[3], cp[4]
     n = ustar.shape[0]
     for i in range(n):
         eps = xm[i] - xs[i]
