@@ -7,7 +7,7 @@ import matplotlib.pyplot as plt
 
 from .plots import STYLE, save_figure
 from .plots_compare import plot_tracking_error
-from .report import _esc, _figure, _fmt, _page, _table, _write_atomic
+from .page import _esc, _figure, _fmt, _page, _table, _write_atomic
 from .tune_plot import plot_history, plot_param_scores, plot_plants
 from .._glossary import VIEWS
 
