@@ -122,7 +122,7 @@ def test_unknown_keys_suggest_the_nearest_valid_one():
 
 def test_set_indexes_a_list_the_scenario_leaves_at_its_default():
     assert load_scenario("paper", ["robot.q0.1=0.2"]).robot.q0 == [0.0, 0.2, 0.0]
-    with pytest.raises(ScenarioError, match="index 5 out of range"):
+    with pytest.raises(ScenarioError, match=r"robot.q0.5: index 5 out of range \(0..2\)"):
         load_scenario("paper", ["robot.q0.5=0.2"])
 
 
