@@ -14,7 +14,7 @@ from avsc.sim.models import criterion_row
 from avsc.robot import kinematics as kin
 from avsc.scenario import Criterion, load_scenario
 from helpers import assert_rel, central_diff
-from test_criterion import CASES, _setup
+from test_criterion import CASES, _moving, _setup
 
 NU = 0.7
 # k_q, k_obs, d0, p, nu, omega_f (off), exact: the exact form regulates c h (row c dh/dq + h dc/dq)
@@ -45,27 +45,27 @@ def test_power_4_third_derivative_vanishes_at_the_range():
     assert abs(barrier_p(0.1 - 1e-9, 2.0, 0.1, 3.0)[3]) > 1e3
 
 
+def _checked_pairs(L, q, opos, orad, omask):
+    """``(j, link, d, dd/dq)`` for every obstacle ``j`` and link the mask checks (clearance ``d`` [m])."""
+    for j in range(len(orad)):
+        for link in range(len(L)):
+            if omask[j, link] != 0.0:
+                d, gq, _, _, _ = kin.clearance(L, q, link, opos[j], orad[j])
+                yield j, link, d, gq
+
+
 def _c_h(L, q, opos, orad, omask, crit):
     """``c h`` from independent pieces: h = N^T dOmega/dq and c = 1 / (1 + nu S / k_q)."""
     _, g, _, _ = omega(L, q, opos, orad, omask, crit)
     h = kin.null_space(L, q).T @ g
-    S = 0.0
-    for j in range(len(orad)):
-        for link in range(len(L)):
-            if omask[j, link] == 0.0:
-                continue
-            d, gq, _, _, _ = kin.clearance(L, q, link, opos[j], orad[j])
-            S += barrier_p(d, crit[1], crit[2], crit[3])[2] * float(gq @ gq)
+    S = sum(barrier_p(d, crit[1], crit[2], crit[3])[2] * float(gq @ gq)
+            for _, _, d, gq in _checked_pairs(L, q, opos, orad, omask))
     return h / (1.0 + crit[4] * S / crit[0]), S
 
 
 @pytest.mark.parametrize("n, two", CASES)
 def test_scaled_X_and_Je_match_finite_differences(n, two):
-    for seed in range(5):
-        L, q, opos, orad, omask = _setup(n, 500 + seed, two)
-        rng = np.random.default_rng(seed)
-        dq = rng.uniform(-1, 1, n)
-        ovel = rng.uniform(-0.3, 0.3, opos.shape)
+    for L, q, dq, opos, ovel, orad, omask in _moving(n, 500, two):
         X, _, Je, _ = extended_state(L, q, dq, opos, ovel, orad, omask, CRIT5)
         ch, S = _c_h(L, q, opos, orad, omask, CRIT5)
         assert S > 0.5  # the barrier is on and c is well below 1
@@ -78,11 +78,7 @@ def test_scaled_X_and_Je_match_finite_differences(n, two):
 @pytest.mark.parametrize("n, two", CASES)
 def test_scaled_rate_along_a_trajectory(n, two):
     """Xdot's h part is d/dt (c h)(q(t), xo(t)) for q(t) = q0 + dq t and obstacles in linear motion."""
-    for seed in range(5):
-        L, q0, o0, orad, omask = _setup(n, 600 + seed, two)
-        rng = np.random.default_rng(seed)
-        dq = rng.uniform(-1, 1, n)
-        ovel = rng.uniform(-0.3, 0.3, o0.shape)
+    for L, q0, dq, o0, ovel, orad, omask in _moving(n, 600, two):
 
         def x_of_t(t):
             return extended_state(L, q0 + dq * t, dq, o0 + ovel * t, ovel, orad, omask, CRIT5)[0][2:]
@@ -171,28 +167,20 @@ def _s_gain(L, q, opos, orad, omask, crit):
     from avsc.control.hnorm import barrier_in
 
     S = 0.0
-    for j in range(len(orad)):
-        for link in range(len(L)):
-            if omask[j, link] == 0.0:
-                continue
-            d, gq, _, _, _ = kin.clearance(L, q, link, opos[j], orad[j])
-            if d >= crit[2]:
-                continue
-            assert d > 0.0
-            hqq = central_diff(lambda qq: kin.clearance(L, qq, link, opos[j], orad[j])[1], q)
-            _, b1, b2 = barrier_in(d, crit[1], crit[2], crit[3], orad[j])
-            S += abs(b2) * float(gq @ gq) + abs(b1) * np.linalg.norm(hqq)
+    for j, link, d, gq in _checked_pairs(L, q, opos, orad, omask):
+        if d >= crit[2]:
+            continue
+        assert d > 0.0
+        hqq = central_diff(lambda qq: kin.clearance(L, qq, link, opos[j], orad[j])[1], q)
+        _, b1, b2 = barrier_in(d, crit[1], crit[2], crit[3], orad[j])
+        S += abs(b2) * float(gq @ gq) + abs(b1) * np.linalg.norm(hqq)
     return S
 
 
 @pytest.mark.parametrize("n, two", CASES)
 def test_gain_form_scales_h_its_row_and_its_rate_by_c(n, two):
     """Default form: X_h = c h, Je_h = c dh/dq, Xdot_h = c hdot, c = 1 / (1 + nu S / k_q)."""
-    for seed in range(4):
-        L, q, opos, orad, omask = _setup(n, 700 + seed, two)
-        rng = np.random.default_rng(seed)
-        dq = rng.uniform(-1, 1, n)
-        ovel = rng.uniform(-0.3, 0.3, opos.shape)
+    for L, q, dq, opos, ovel, orad, omask in _moving(n, 700, two, 4):
         X, Xdot, Je, _ = extended_state(L, q, dq, opos, ovel, orad, omask, CRIT_GAIN)
         X0, Xdot0, Je0, _ = extended_state(L, q, dq, opos, ovel, orad, omask, np.r_[CRIT_GAIN[:4], 0.0])
         S = _s_gain(L, q, opos, orad, omask, CRIT_GAIN)

@@ -12,28 +12,22 @@ journal (exit status 130) and writes no folder; the folder is written once, at t
 from __future__ import annotations
 
 import argparse
-import sys
-from contextlib import nullcontext
 from pathlib import Path
 
 from ..studies.tune_space import DEFAULT_PERTURB, DEFAULT_SPACE, Weights
 from .folders import announce_folder, base_folder, output_folder, shown
 from .options import (add_duration, add_out, add_outputs, add_quiet, add_scenario, add_set, add_workers,
                       check_workers, overrides)
+from .._glossary import CLI
 
 
 def _space_help() -> str:
     return ", ".join(f"{k.split('.', 1)[1]} {lo:g}:{hi:g}{':log' if log else ''}" for k, (lo, hi, log) in DEFAULT_SPACE.items())
 
 
+@CLI
 def register(sub) -> None:
-    """Add the ``tune`` subcommand to the ``avsc`` subparsers ``sub``.
-
-    Parameters
-    ----------
-    sub : argparse._SubParsersAction
-        What ``ArgumentParser.add_subparsers`` returned.
-    """
+    """Add the ``tune`` subcommand to the ``avsc`` subparsers ``sub``."""
     t = sub.add_parser(
         "tune",
         help="find the law's gains for a scenario (Optuna: CMA-ES or TPE), on all cores",
@@ -79,23 +73,10 @@ def register(sub) -> None:
 
 
 def _bar(quiet: bool):
-    """A rich bar over trials (refreshed only by updates: workers fork from a single-threaded process)."""
-    if quiet or not sys.stderr.isatty():
-        return nullcontext(None)
-    from rich.console import Console
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+    """A progress bar over trials (:func:`avsc.cli.progress.progress_bar`)."""
+    from .progress import progress_bar
 
-    return Progress(
-        TextColumn("[bold]tune[/bold]"),
-        BarColumn(),
-        TextColumn("{task.completed:.0f}/{task.total:.0f} trials"),
-        TextColumn("best {task.fields[best]}"),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-        transient=True,
-        auto_refresh=False,
-        console=Console(stderr=True),
-    )
+    return progress_bar(quiet, "tune", "{task.completed:.0f}/{task.total:.0f} trials", "best {task.fields[best]}")
 
 
 def _mm(v) -> str:

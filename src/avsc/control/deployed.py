@@ -25,6 +25,7 @@ from .bundles import ControllerModel, Geometry, Law
 from .criterion import ExtendedWork, extended_state_into
 from .reference import ReferenceWork, reference_input_ws
 from .step import ControllerWork, advance_ws, controller_workspace, law_ws, sense_ws
+from .._glossary import ARM
 
 STEP_OK = 0
 STEP_HELD = 5
@@ -135,6 +136,7 @@ def _carve(buf, offs, shp, code):
 
 
 @njit(cache=True)
+@ARM
 def carve(buf, offs, shp, code):
     """:func:`_carve` callable from Python (for :func:`check_layout`).
 
@@ -144,8 +146,6 @@ def carve(buf, offs, shp, code):
         The controller's buffer (:func:`buffer_layout`).
     offs, shp : int64 arrays
         Offsets (k + 1,) and shapes (k, 3) of its arrays (:func:`pack_layout`).
-    code : int
-        Dispatch code of the law.
 
     Returns
     -------
@@ -157,6 +157,7 @@ def carve(buf, offs, shp, code):
     return _carve(buf, offs, shp, code)
 
 
+@ARM
 def check_layout(buf, offs, shp, code, layout) -> None:
     """Raise if a carved view is not where :func:`buffer_layout` put it, with its shape.
 
@@ -168,8 +169,6 @@ def check_layout(buf, offs, shp, code, layout) -> None:
         The controller's buffer.
     offs, shp : int64 arrays
         Offsets (k + 1,) and shapes (k, 3) of its arrays (:func:`pack_layout`).
-    code : int
-        Dispatch code of the law.
     layout : list of (str, tuple)
         ``(name, shape)`` of the ``k`` arrays (:func:`buffer_layout`).
 
@@ -207,7 +206,50 @@ def _all_finite(a):
     return True
 
 
+@njit(cache=True, inline="always")
+def non_finite_input(q, dq, opos, ovel):
+    """0 when the measurements are all finite, else 1-4: the first of ``q, dq, opos, ovel`` that is not.
+
+    Parameters
+    ----------
+    q, dq : (n,) float arrays
+        Measured joint angles [rad] and rates [rad/s].
+    opos, ovel : (m, d) float arrays
+        Measured obstacle centres [m] and velocities [m/s] (d = 2 planar, 3 spatial).
+    """
+    if not _all_finite(q):
+        return 1
+    if not _all_finite(dq):
+        return 2
+    if not _all_finite(opos):
+        return 3
+    if not _all_finite(ovel):
+        return 4
+    return 0
+
+
+@njit(cache=True, inline="always")
+def substeps(dt, T):
+    """``(count, h)``: a gap of ``dt > 0`` [s] since the last call, integrated in ``count`` steps of ``h`` [s].
+
+    One period when ``dt`` is ``T`` to within :data:`PERIOD_SNAP`; otherwise the fewest
+    steps of at most about ``T``.
+
+    Parameters
+    ----------
+    dt : float
+        Time since the last call [s].
+    T : float
+        Nominal control period [s].
+    """
+    if abs(dt - T) <= PERIOD_SNAP * T:
+        return 1, T
+    nsub = max(1, int(math.ceil(dt / T - PERIOD_SNAP)))
+    return nsub, dt / nsub
+
+
 @njit(cache=True)
+@ARM
 def controller_step(buf, offs, shp, code, t, q, dq, opos, ovel):
     """One control period of :class:`avsc.Controller`; allocates nothing.
 
@@ -219,8 +261,6 @@ def controller_step(buf, offs, shp, code, t, q, dq, opos, ovel):
         ``clock = [t_prev, T, n_held]``; ``ws.r`` holds ``r(t_prev)`` on entry.
     offs, shp : int arrays
         Offsets and shapes of the arrays in ``buf`` (:func:`pack_layout`).
-    code : int
-        Dispatch code of the law.
     t : float
         Sampling time [s], not before ``clock[0]`` (checked by the caller).
     q, dq : (n,) float arrays
@@ -235,36 +275,21 @@ def controller_step(buf, offs, shp, code, t, q, dq, opos, ovel):
         non-finite ``q, dq, opos, ovel`` (nothing changed); 5 the law gave a
         non-finite value: ``tau`` is the last finite torque and the rates are zeroed.
     """
-    buf = borrowed(buf)
-    offs = borrowed(offs)
-    shp = borrowed(shp)
-    q = borrowed(q)
-    dq = borrowed(dq)
-    opos = borrowed(opos)
-    ovel = borrowed(ovel)
+    buf, offs, shp, q = borrowed(buf), borrowed(offs), borrowed(shp), borrowed(q)
+    dq, opos, ovel = borrowed(dq), borrowed(opos), borrowed(ovel)
     n = q.shape[0]
     ctrl, st, ws = _carve(buf, offs, shp, code)
     xm, kappa, dkappa, s, u_last, tlim, clock, X, tau = st
-    if not _all_finite(q):
-        return 1
-    if not _all_finite(dq):
-        return 2
-    if not _all_finite(opos):
-        return 3
-    if not _all_finite(ovel):
-        return 4
+    bad = non_finite_input(q, dq, opos, ovel)
+    if bad:
+        return bad
     path = ctrl.path
     ref_model = ctrl.ref_model
     t_prev = clock[0]
     T = clock[1]
     dt = t - t_prev
     if dt > 0.0:
-        if abs(dt - T) <= PERIOD_SNAP * T:
-            nsub = 1
-            h = T
-        else:
-            nsub = max(1, int(math.ceil(dt / T - PERIOD_SNAP)))
-            h = dt / nsub
+        nsub, h = substeps(dt, T)
         for i in range(nsub):
             ti = t_prev + i * h
             if i > 0:
@@ -295,19 +320,16 @@ def controller_step(buf, offs, shp, code, t, q, dq, opos, ovel):
 
 
 @njit(cache=True)
+@ARM
 def measured_xm(L, q, dq, opos, ovel, orad, omask, crit):
     """``[X; Xdot]`` (2n,) from measurements (eqs. 1-3): the reference model's start on the measured state.
 
     Parameters
     ----------
-    L : (n,) float array
-        Link lengths [m].
     q, dq : (n,) float arrays
         Measured joint angles [rad] and rates [rad/s].
     opos, ovel : (m, 2) float arrays
         Measured obstacle centres [m] and velocities [m/s].
-    orad : (m,) float array
-        Obstacle radii [m].
     omask : (m, n) float array
         1 where a link is checked against an obstacle, 0 where not.
     crit : (5,) or (3,) float array

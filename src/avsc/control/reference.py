@@ -33,6 +33,7 @@ from typing import NamedTuple
 
 import numpy as np
 from numba import njit
+from .._glossary import ARM
 
 PATHS = {"eight": 0, "circle": 1}
 
@@ -80,6 +81,7 @@ def desired_into(path, t, Xd, dXd, ddXd):
 
 
 @njit(cache=True)
+@ARM
 def reference_input_into(path, model, t, r):
     """Reference-model input ``r(t) = (Xd'' - a1 Xd - a2 Xd') / b`` (n,), into ``r``.
 
@@ -87,13 +89,6 @@ def reference_input_into(path, model, t, r):
 
     Parameters
     ----------
-    path : (8,) float array
-        Packed desired path ``[kind, cx, cy, ax, ay, f, phase, 0]``
-        (:mod:`avsc.control.reference`).
-    model : (3,) float array
-        ``[a1, a2, b]`` of the reference model (eq. 8).
-    t : float
-        Time [s].
     r : (n,) float array
         Output, written in place.
     """
@@ -102,18 +97,12 @@ def reference_input_into(path, model, t, r):
 
 
 @njit(cache=True, inline="always")
+@ARM
 def reference_input_ws(path, model, t, r, Xd, dXd, ddXd):
     """:func:`reference_input_into` that also returns ``Xd, Xd', Xd''`` (n,) at ``t`` in the given arrays.
 
     Parameters
     ----------
-    path : (8,) float array
-        Packed desired path ``[kind, cx, cy, ax, ay, f, phase, 0]``
-        (:mod:`avsc.control.reference`).
-    model : (3,) float array
-        ``[a1, a2, b]`` of the reference model (eq. 8).
-    t : float
-        Time [s].
     r : (n,) float array
         Output: r(t).
     Xd : (n,) float array
@@ -128,12 +117,46 @@ def reference_input_ws(path, model, t, r, Xd, dXd, ddXd):
         r[i] = (ddXd[i] - model[0] * Xd[i] - model[1] * dXd[i]) / model[2]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _model_rhs(model, xm, r, out):
     n = r.shape[0]
     for i in range(n):
         out[i] = xm[n + i]
         out[n + i] = model[0] * xm[i] + model[1] * xm[n + i] + model[2] * r[i]
+
+
+@njit(cache=True, inline="always", _nrt=False)
+@ARM
+def model_rk4_into(model, dt, xm, r0, rh, r1, k1, k2, k3, k4, tmp):
+    """Advance ``xm = [Xm; Xm']`` (2n,) in place by one RK4 step of the reference model (eq. 8).
+
+    The planar and the spatial reference steps both end here, given the input at the
+    start, the middle and the end of the step.
+
+    Parameters
+    ----------
+    dt : float
+        Step [s].
+    xm : (2n,) float array
+        Reference-model state, advanced in place.
+    r0, rh, r1 : (n,) float arrays
+        The reference input ``r`` at ``t``, ``t + dt/2`` and ``t + dt``.
+    k1, k2, k3, k4, tmp : (2n,) float arrays
+        Scratch: the stage slopes and the stage state.
+    """
+    n2 = xm.shape[0]
+    _model_rhs(model, xm, r0, k1)
+    for i in range(n2):
+        tmp[i] = xm[i] + 0.5 * dt * k1[i]
+    _model_rhs(model, tmp, rh, k2)
+    for i in range(n2):
+        tmp[i] = xm[i] + 0.5 * dt * k2[i]
+    _model_rhs(model, tmp, rh, k3)
+    for i in range(n2):
+        tmp[i] = xm[i] + dt * k3[i]
+    _model_rhs(model, tmp, r1, k4)
+    for i in range(n2):
+        xm[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
 class ReferenceWork(NamedTuple):
@@ -198,25 +221,22 @@ def reference_workspace(n):
     )
 
 
+_STEP = ARM.but("""
+t : float
+    Time at the start of the step [s].
+dt : float
+    Step [s].
+xm : (2n,) float array
+    Reference-model state, advanced in place.
+""")
+
+
 @njit(cache=True)
+@_STEP
 def reference_step(path, model, t, dt, xm):
     """Advance the reference-model state ``xm = [Xm; Xm']`` (2n,) in place by one RK4 step.
 
     The input ``r`` is evaluated exactly at ``t``, ``t + dt/2`` and ``t + dt``.
-
-    Parameters
-    ----------
-    path : (8,) float array
-        Packed desired path ``[kind, cx, cy, ax, ay, f, phase, 0]``
-        (:mod:`avsc.control.reference`).
-    model : (3,) float array
-        ``[a1, a2, b]`` of the reference model (eq. 8).
-    t : float
-        Time at the start of the step [s].
-    dt : float
-        Step [s].
-    xm : (2n,) float array
-        Reference-model state, advanced in place.
     """
     n = xm.shape[0] // 2
     r0 = np.empty(n)
@@ -225,6 +245,7 @@ def reference_step(path, model, t, dt, xm):
 
 
 @njit(cache=True, inline="always")
+@_STEP
 def reference_step_ws(path, model, t, dt, xm, r0, ws):
     """:func:`reference_step` given ``r0 = r(t)`` (n,) and scratch ``ws`` (:func:`reference_workspace`).
 
@@ -232,59 +253,27 @@ def reference_step_ws(path, model, t, dt, xm, r0, ws):
 
     Parameters
     ----------
-    path : (8,) float array
-        Packed desired path ``[kind, cx, cy, ax, ay, f, phase, 0]``
-        (:mod:`avsc.control.reference`).
-    model : (3,) float array
-        ``[a1, a2, b]`` of the reference model (eq. 8).
-    t : float
-        Time at the start of the step [s].
-    dt : float
-        Step [s].
-    xm : (2n,) float array
-        Reference-model state, advanced in place.
     r0 : (n,) float array
         r(t), already computed by the controller.
     ws : ReferenceWork
         Scratch arrays (:func:`reference_workspace`).
     """
-    n2 = xm.shape[0]
-    rh = ws.rh
-    r1 = ws.r1
-    k1 = ws.k1
-    k2 = ws.k2
-    k3 = ws.k3
-    k4 = ws.k4
-    tmp = ws.tmp
-    reference_input_ws(path, model, t + 0.5 * dt, rh, ws.Xd, ws.dXd, ws.ddXd)
-    reference_input_ws(path, model, t + dt, r1, ws.Xd, ws.dXd, ws.ddXd)
-    _model_rhs(model, xm, r0, k1)
-    for i in range(n2):
-        tmp[i] = xm[i] + 0.5 * dt * k1[i]
-    _model_rhs(model, tmp, rh, k2)
-    for i in range(n2):
-        tmp[i] = xm[i] + 0.5 * dt * k2[i]
-    _model_rhs(model, tmp, rh, k3)
-    for i in range(n2):
-        tmp[i] = xm[i] + dt * k3[i]
-    _model_rhs(model, tmp, r1, k4)
-    for i in range(n2):
-        xm[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    reference_input_ws(path, model, t + 0.5 * dt, ws.rh, ws.Xd, ws.dXd, ws.ddXd)
+    reference_input_ws(path, model, t + dt, ws.r1, ws.Xd, ws.dXd, ws.ddXd)
+    model_rk4_into(model, dt, xm, r0, ws.rh, ws.r1, ws.k1, ws.k2, ws.k3, ws.k4, ws.tmp)
 
 
+_SAMPLED = ARM.but("""
+t : (m,) float array
+    Times [s].
+n : int
+    Number of extended coordinates (joints).
+""")
+
+
+@_SAMPLED
 def desired(path: np.ndarray, t, n: int = 3):
-    """Desired ``Xd``, ``Xd'``, ``Xd''`` at times ``t`` (m,), each of shape (m, n).
-
-    Parameters
-    ----------
-    path : (8,) float array
-        Packed desired path ``[kind, cx, cy, ax, ay, f, phase, 0]``
-        (:mod:`avsc.control.reference`).
-    t : (m,) float array
-        Times [s].
-    n : int
-        Number of extended coordinates (joints).
-    """
+    """Desired ``Xd``, ``Xd'``, ``Xd''`` at times ``t`` (m,), each of shape (m, n)."""
     path = np.ascontiguousarray(path, dtype=float)
     t = np.atleast_1d(np.asarray(t, dtype=float))
     out = np.empty((3, t.size, n))
@@ -293,21 +282,9 @@ def desired(path: np.ndarray, t, n: int = 3):
     return out[0], out[1], out[2]
 
 
+@_SAMPLED
 def reference_input(path: np.ndarray, model: np.ndarray, t, n: int = 3) -> np.ndarray:
-    """Reference input ``r`` at times ``t`` (m,), shape (m, n).
-
-    Parameters
-    ----------
-    path : (8,) float array
-        Packed desired path ``[kind, cx, cy, ax, ay, f, phase, 0]``
-        (:mod:`avsc.control.reference`).
-    model : (3,) float array
-        ``[a1, a2, b]`` of the reference model (eq. 8).
-    t : (m,) float array
-        Times [s].
-    n : int
-        Number of extended coordinates (joints).
-    """
+    """Reference input ``r`` at times ``t`` (m,), shape (m, n)."""
     path = np.ascontiguousarray(path, dtype=float)
     model = np.ascontiguousarray(model, dtype=float)
     t = np.atleast_1d(np.asarray(t, dtype=float))

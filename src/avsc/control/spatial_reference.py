@@ -25,7 +25,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .reference import PATHS
+from .reference import PATHS, model_rk4_into
+from .._glossary import ARM
 
 
 def pack_path(ref) -> np.ndarray:
@@ -46,6 +47,7 @@ def pack_path(ref) -> np.ndarray:
 
 
 @njit(cache=True, _nrt=False)
+@ARM
 def desired_pose_into(path, t, Xd, dXd, ddXd):
     """Desired extended position, velocity and acceleration (n,) at ``t`` [s]; zero beyond the position.
 
@@ -53,8 +55,6 @@ def desired_pose_into(path, t, Xd, dXd, ddXd):
     ----------
     path : (9,) float array
         The packed desired position (:func:`pack_path`).
-    t : float
-        Time [s].
     Xd, dXd, ddXd : (n,) float arrays, out
         ``Xd`` [m, rad], ``Xd'`` and ``Xd''``: the position in entries 0-2, the orientation
         (``r_d = 0``) and null-space coordinates (``h_d = 0``, eq. 50) zero.
@@ -86,6 +86,7 @@ def desired_pose_into(path, t, Xd, dXd, ddXd):
 
 
 @njit(cache=True, _nrt=False)
+@ARM
 def pose_input_into(path, model, t, r, Xd, dXd, ddXd):
     """``r(t) = (Xd'' - a1 Xd - a2 Xd') / b`` (n,) into ``r``; ``Xd, Xd', Xd''`` left in the scratch arrays.
 
@@ -93,10 +94,6 @@ def pose_input_into(path, model, t, r, Xd, dXd, ddXd):
     ----------
     path : (9,) float array
         The packed desired position (:func:`pack_path`).
-    model : (3,) float array
-        ``[a1, a2, b]`` of the reference model (eq. 8).
-    t : float
-        Time [s].
     r : (n,) float array, out
         Reference input of eq. (8).
     Xd, dXd, ddXd : (n,) float arrays, out
@@ -108,14 +105,7 @@ def pose_input_into(path, model, t, r, Xd, dXd, ddXd):
 
 
 @njit(cache=True, _nrt=False)
-def _rhs(model, xm, r, out):
-    n = r.shape[0]
-    for i in range(n):
-        out[i] = xm[n + i]
-        out[n + i] = model[0] * xm[i] + model[1] * xm[n + i] + model[2] * r[i]
-
-
-@njit(cache=True, _nrt=False)
+@ARM
 def pose_reference_step(path, model, t, dt, xm, r0, ws):
     """Advance ``xm = [Xm; Xm']`` (2n,) in place by one RK4 step of ``dt`` from ``t``, given ``r0 = r(t)``.
 
@@ -125,8 +115,6 @@ def pose_reference_step(path, model, t, dt, xm, r0, ws):
     ----------
     path : (9,) float array
         The packed desired position (:func:`pack_path`).
-    model : (3,) float array
-        ``[a1, a2, b]`` of the reference model (eq. 8).
     t, dt : float
         Start time and step [s].
     xm : (2n,) float array, in/out
@@ -137,20 +125,8 @@ def pose_reference_step(path, model, t, dt, xm, r0, ws):
         Scratch rows.
     """
     n = r0.shape[0]
-    n2 = 2 * n
     rh, r1, Xd, dXd, ddXd = ws[0, :n], ws[1, :n], ws[2, :n], ws[3, :n], ws[4, :n]
     k1, k2, k3, k4, tmp = ws[5], ws[6], ws[7], ws[8], ws[9]
     pose_input_into(path, model, t + 0.5 * dt, rh, Xd, dXd, ddXd)
     pose_input_into(path, model, t + dt, r1, Xd, dXd, ddXd)
-    _rhs(model, xm, r0, k1)
-    for i in range(n2):
-        tmp[i] = xm[i] + 0.5 * dt * k1[i]
-    _rhs(model, tmp, rh, k2)
-    for i in range(n2):
-        tmp[i] = xm[i] + 0.5 * dt * k2[i]
-    _rhs(model, tmp, rh, k3)
-    for i in range(n2):
-        tmp[i] = xm[i] + dt * k3[i]
-    _rhs(model, tmp, r1, k4)
-    for i in range(n2):
-        xm[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    model_rk4_into(model, dt, xm, r0, rh, r1, k1, k2, k3, k4, tmp)

@@ -19,6 +19,7 @@ from numba import njit
 from ..sim.models import column_names
 from ..control.reference import desired
 from ..robot.kinematics import link_points_into, segment_distance
+from .._glossary import DEPLOY
 
 
 @njit(cache=True)
@@ -35,6 +36,25 @@ def _geometry(L, q, opos, orad, xy, clear):
                 clear[r, j * n + li] = segment_distance(P, li, opos[r, j], orad[j])
 
 
+def _law_and_effort(data, ix, n, tau, s, kappa, T):
+    """The switching vector, the gains (when logged), the energy and the torque variation into ``data``.
+
+    ``ix`` maps a column name to its index; ``tau`` is (r, n) [N m], ``T`` the control
+    period [s]: energy ``sum tau^2 T`` and variation ``sum |delta tau|``, both cumulative.
+    """
+    if s is not None:
+        data[:, [ix[f"s{i + 1}"] for i in range(n)]] = s
+    if kappa is not None:
+        data[:, [ix[f"kappa_hat{g + 1}"] for g in range(8)]] = kappa
+    data[:, ix["energy"]] = np.cumsum(np.sum(tau * tau, axis=1)) * T
+    r = len(tau)
+    tv = np.zeros(r)
+    if r > 1:
+        tv[1:] = np.sum(np.abs(np.diff(tau, axis=0)), axis=1)
+    data[:, ix["torque_variation"]] = np.cumsum(tv)
+
+
+@DEPLOY
 def build_rows(sc, t, q, dq, tau, opos, *, xm=None, h=None, s=None, kappa=None) -> tuple[list[str], np.ndarray]:
     """``trajectory.csv`` rows ``(columns, data)`` from logged arrays (r rows; NaN where not given).
 
@@ -42,22 +62,14 @@ def build_rows(sc, t, q, dq, tau, opos, *, xm=None, h=None, s=None, kappa=None) 
     ----------
     sc : avsc.scenario.Scenario
         The scenario run (kinematics, obstacles' radii, path, control period).
-    t : (r,) float array
-        Times [s].
     q, dq : (r, n) float arrays
         Joint angles [rad] and rates [rad/s].
-    tau : (r, n) float array
-        Torques [N m].
     opos : (r, 2m) float array
         Obstacle centres ``[x1, y1, x2, y2, ...]`` [m].
     xm : (r, 2) float array, optional
         Reference-model position ``x_m, y_m`` [m] (eq. 8).
     h : (r, n - 2) float array, optional
         Null-space coordinates ``h`` (eq. 3).
-    s : (r, n) float array, optional
-        Switching vector.
-    kappa : (r, 8) float array, optional
-        Adaptive gains ``kappa_hat`` (eq. 16).
 
     Returns
     -------
@@ -90,32 +102,19 @@ def build_rows(sc, t, q, dq, tau, opos, *, xm=None, h=None, s=None, kappa=None) 
     hcols = [c for c in cols if c == "h" or (c.startswith("h") and c[1:].isdigit())]
     if h is not None:
         data[:, [ix[c] for c in hcols]] = h
-    if s is not None:
-        data[:, [ix[f"s{i + 1}"] for i in range(n)]] = s
-    if kappa is not None:
-        data[:, [ix[f"kappa_hat{g + 1}"] for g in range(8)]] = kappa
     for j in range(m):
         data[:, ix[f"obs{j + 1}_x"]] = opos[:, 2 * j]
         data[:, ix[f"obs{j + 1}_y"]] = opos[:, 2 * j + 1]
     c0 = ix["clearance1_1"] if m else None
     if m:
         data[:, c0:c0 + m * n] = clear
-    T = md.T
-    data[:, ix["energy"]] = np.cumsum(np.sum(tau * tau, axis=1)) * T
-    tv = np.zeros(r)
-    if r > 1:
-        tv[1:] = np.sum(np.abs(np.diff(tau, axis=0)), axis=1)
-    data[:, ix["torque_variation"]] = np.cumsum(tv)
+    _law_and_effort(data, ix, n, tau, s, kappa, md.T)
     return cols, data
 
 
+@DEPLOY
 def spatial_geometry(sc):
     """The arm's geometry and the reference orientation of a spatial scenario: ``(kin, R_ref)``.
-
-    Parameters
-    ----------
-    sc : avsc.scenario.Scenario
-        A validated spatial scenario.
 
     Returns
     -------
@@ -133,6 +132,7 @@ def spatial_geometry(sc):
     return arm.kin, start_orientation(arm.kin, rb.q0)
 
 
+@DEPLOY
 def build_spatial_rows(sc, kin, R_ref, t, q, dq, tau, opos, *, xm=None, h=None, s=None,
                        kappa=None) -> tuple[list[str], np.ndarray]:
     """``trajectory.csv`` rows of a spatial arm (:func:`avsc.sim.models.spatial_columns`; NaN where not given).
@@ -148,22 +148,14 @@ def build_spatial_rows(sc, kin, R_ref, t, q, dq, tau, opos, *, xm=None, h=None, 
         The arm's geometry (frames, axes, capsules).
     R_ref : (3, 3) float array
         The reference orientation (the start one) of the orientation error.
-    t : (r,) float array
-        Times [s].
     q, dq : (r, n) float arrays
         Joint angles [rad] and rates [rad/s].
-    tau : (r, n) float array
-        Torques [N m].
     opos : (r, 3m) float array
         Sphere centres ``[x1, y1, z1, x2, ...]`` [m].
     xm : (r, 3) float array, optional
         Reference-model position ``x_m, y_m, z_m`` [m] (eq. 8).
     h : (r,) float array, optional
         The null-space coordinate ``h`` (eq. 3).
-    s : (r, n) float array, optional
-        Switching vector.
-    kappa : (r, 8) float array, optional
-        Adaptive gains ``kappa_hat`` (eq. 16).
 
     Returns
     -------
@@ -216,18 +208,11 @@ def build_spatial_rows(sc, kin, R_ref, t, q, dq, tau, opos, *, xm=None, h=None, 
         data[:, ix["x_m"]:ix["x_m"] + 3] = xm
     if h is not None:
         data[:, ix["h"]] = np.asarray(h).reshape(r)
-    if s is not None:
-        data[:, [ix[f"s{i + 1}"] for i in range(n)]] = s
-    if kappa is not None:
-        data[:, [ix[f"kappa_hat{g + 1}"] for g in range(8)]] = kappa
-    data[:, ix["energy"]] = np.cumsum(np.sum(tau * tau, axis=1)) * sc.simulation.control_period
-    tv = np.zeros(r)
-    if r > 1:
-        tv[1:] = np.sum(np.abs(np.diff(tau, axis=0)), axis=1)
-    data[:, ix["torque_variation"]] = np.cumsum(tv)
+    _law_and_effort(data, ix, n, tau, s, kappa, sc.simulation.control_period)
     return cols, data
 
 
+@DEPLOY
 def write_run(out: Path, sc, cols, data, *, status: str, message: str, t_end: float, deploy: dict,
               figures: bool = True, report: bool = True) -> Path:
     """Write a run folder atomically (``scenario.toml``, ``trajectory.csv``, ``metrics.json``, ``deploy.json``...).
@@ -252,8 +237,6 @@ def write_run(out: Path, sc, cols, data, *, status: str, message: str, t_end: fl
         The link's figures, written as ``deploy.json`` and under ``deploy`` in ``metrics.json``.
     figures : bool, default True
         Write the run's figures (if there are at least two rows).
-    report : bool, default True
-        Write ``report.html``.
 
     Returns
     -------

@@ -20,18 +20,16 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from .._glossary import ARM
 
 
 @njit(cache=True)
+@ARM
 def link_points_into(L, q, P):
     """Joint and end-effector positions.
 
     Parameters
     ----------
-    L : (n,) float array
-        Link lengths [m].
-    q : (n,) float array
-        Joint angles [rad].
     P : (n+1, 2) float array, out
         ``P[i]`` is the position of joint ``i`` [m]; ``P[n]`` is the end effector.
     """
@@ -111,10 +109,7 @@ def null_space_into(J, N):
     """
     n = J.shape[1]
     k = n - 2
-    a = J[0, 0]
-    b = J[0, 1]
-    c = J[1, 0]
-    d = J[1, 1]
+    (a, b), (c, d) = (J[0, 0], J[0, 1]), (J[1, 0], J[1, 1])  # Ja, the first two columns
     det = a * d - b * c
     for col in range(k):
         j0 = J[0, 2 + col]
@@ -169,10 +164,7 @@ def null_space_dq_compact_into(J, dJ, dN01, ddet):
     """
     n = J.shape[1]
     k = n - 2
-    a = J[0, 0]
-    b = J[0, 1]
-    c = J[1, 0]
-    d = J[1, 1]
+    (a, b), (c, d) = (J[0, 0], J[0, 1]), (J[1, 0], J[1, 1])  # Ja, the first two columns
     for i in range(n):
         da = dJ[i, 0, 0]
         db = dJ[i, 0, 1]
@@ -188,24 +180,10 @@ def null_space_dq_compact_into(J, dJ, dN01, ddet):
             dN01[i, 1, col] = -(-dc * j0 - c * dj0 + da * j1 + a * dj1)
 
 
-@njit(cache=True)
-def segment_distance(P, link, o, R):
-    """The clearance of :func:`segment_clearance` alone, in O(1) (no derivatives).
-
-    Evaluates the same expressions, so the value is bit-identical.
-
-    Parameters
-    ----------
-    P : (n+1, 2) float array
-        Joint positions [m] (:func:`avsc.robot.kinematics.link_points`); row n is the
-        end effector.
-    link : int
-        Link index, 0-based.
-    o : (2,) float array
-        Centre of the circle [m].
-    R : float
-        Radius of the circle [m].
-    """
+@njit(cache=True, inline="always")
+def _along(P, link, o):
+    """Link ``link``'s vector ``u``, ``|u|^2``, the centre ``o`` from the link's start ``w``, and
+    ``t = w.u / |u|^2`` (where the nearest point of the line lies, 0 and 1 at the joints)."""
     ax = P[link, 0]
     ay = P[link, 1]
     ux = P[link + 1, 0] - ax
@@ -214,14 +192,33 @@ def segment_distance(P, link, o, R):
     wx = o[0] - ax
     wy = o[1] - ay
     t = (wx * ux + wy * uy) / uu
+    return ux, uy, uu, wx, wy, t
+
+
+@njit(cache=True, inline="always")
+def _across(ux, uy, uu, wx, wy):
+    """The link's unit tangent ``e_t`` and normal ``e_n``, the signed distance ``rho = e_n . w`` of
+    the centre from the link's line and its sign (from :func:`_along`)."""
+    Ll = np.sqrt(uu)
+    etx = ux / Ll
+    ety = uy / Ll
+    enx = -ety
+    eny = etx
+    rho = enx * wx + eny * wy
+    sg = 1.0 if rho >= 0.0 else -1.0
+    return etx, ety, enx, eny, rho, sg
+
+
+@njit(cache=True)
+@ARM
+def segment_distance(P, link, o, R):
+    """The clearance of :func:`segment_clearance` alone, in O(1) (no derivatives).
+
+    Evaluates the same expressions, so the value is bit-identical.
+    """
+    ux, uy, uu, wx, wy, t = _along(P, link, o)
     if 0.0 < t < 1.0:
-        Ll = np.sqrt(uu)
-        etx = ux / Ll
-        ety = uy / Ll
-        enx = -ety
-        eny = etx
-        rho = enx * wx + eny * wy
-        sg = 1.0 if rho >= 0.0 else -1.0
+        etx, ety, enx, eny, rho, sg = _across(ux, uy, uu, wx, wy)
         return sg * rho - R
     jp = link if t <= 0.0 else link + 1
     vx = o[0] - P[jp, 0]
@@ -269,14 +266,7 @@ def segment_clearance(P, link, o, R, grad_q, grad_o, hess_qq, hess_qo, want_hess
         The clearance ``d`` [m].
     """
     n = P.shape[0] - 1
-    ax = P[link, 0]
-    ay = P[link, 1]
-    ux = P[link + 1, 0] - ax
-    uy = P[link + 1, 1] - ay
-    uu = ux * ux + uy * uy
-    wx = o[0] - ax
-    wy = o[1] - ay
-    t = (wx * ux + wy * uy) / uu
+    ux, uy, uu, wx, wy, t = _along(P, link, o)
     for i in range(n):
         grad_q[i] = 0.0
     if want_hess:
@@ -286,13 +276,7 @@ def segment_clearance(P, link, o, R, grad_q, grad_o, hess_qq, hess_qo, want_hess
             for j in range(n):
                 hess_qq[i, j] = 0.0
     if 0.0 < t < 1.0:
-        Ll = np.sqrt(uu)
-        etx = ux / Ll
-        ety = uy / Ll
-        enx = -ety
-        eny = etx
-        rho = enx * wx + eny * wy
-        sg = 1.0 if rho >= 0.0 else -1.0
+        etx, ety, enx, eny, rho, sg = _across(ux, uy, uu, wx, wy)
         grad_o[0] = sg * enx
         grad_o[1] = sg * eny
         for i in range(link + 1):
@@ -344,82 +328,42 @@ def segment_clearance(P, link, o, R, grad_q, grad_o, hess_qq, hess_qo, want_hess
 # --- allocating wrappers, for interactive use and tests -------------------
 
 
+@ARM
 def link_points(L: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Joint positions ``(n+1, 2)`` [m] for link lengths ``L`` (n,) and angles ``q`` (n,).
-
-    Parameters
-    ----------
-    L : (n,) float array
-        Link lengths [m].
-    q : (n,) float array
-        Joint angles [rad].
-    """
+    """Joint positions ``(n+1, 2)`` [m] for link lengths ``L`` (n,) and angles ``q`` (n,)."""
     L = np.ascontiguousarray(L, dtype=float)
     P = np.empty((L.shape[0] + 1, 2))
     link_points_into(L, np.ascontiguousarray(q, dtype=float), P)
     return P
 
 
+@ARM
 def end_effector(L: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """End-effector position ``x`` (2,) [m].
-
-    Parameters
-    ----------
-    L : (n,) float array
-        Link lengths [m].
-    q : (n,) float array
-        Joint angles [rad].
-    """
+    """End-effector position ``x`` (2,) [m]."""
     return link_points(L, q)[-1].copy()
 
 
+@ARM
 def jacobian(L: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """End-effector Jacobian ``J`` (2, n) [m/rad].
-
-    Parameters
-    ----------
-    L : (n,) float array
-        Link lengths [m].
-    q : (n,) float array
-        Joint angles [rad].
-    """
+    """End-effector Jacobian ``J`` (2, n) [m/rad]."""
     P = link_points(L, q)
     J = np.empty((2, P.shape[0] - 1))
     jacobian_into(P, J)
     return J
 
 
+@ARM
 def null_space(L: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Smooth null-space basis ``N`` (n, n-2) of ``J`` (see :func:`null_space_into`).
-
-    Parameters
-    ----------
-    L : (n,) float array
-        Link lengths [m].
-    q : (n,) float array
-        Joint angles [rad].
-    """
+    """Smooth null-space basis ``N`` (n, n-2) of ``J`` (see :func:`null_space_into`)."""
     J = jacobian(L, q)
     N = np.empty((J.shape[1], J.shape[1] - 2))
     null_space_into(J, N)
     return N
 
 
+@ARM
 def clearance(L: np.ndarray, q: np.ndarray, link: int, o: np.ndarray, R: float):
     """Clearance of circle ``(o, R)`` from link ``link`` and its derivatives.
-
-    Parameters
-    ----------
-    L : (n,) float array
-        Link lengths [m].
-    q : (n,) float array
-        Joint angles [rad].
-    link : int
-        Link index, 0-based.
-    o : (2,) float array
-        Centre of the circle [m].
-    R : float
-        Radius of the circle [m].
 
     Returns
     -------

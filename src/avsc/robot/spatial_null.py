@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from .._glossary import SPATIAL
 
 
 @njit(cache=True, inline="always")
@@ -58,60 +59,25 @@ def null_space_into(J, N):
     null_space_ws(J, N, np.empty((m, n)), np.empty(n), np.empty(n, dtype=np.int64))
 
 
-@njit(cache=True, _nrt=False)
-def null_space_ws(J, N, M, y, perm):
-    """:func:`null_space_into` with caller-provided scratch, allocating nothing.
+@njit(cache=True, inline="always", _nrt=False)
+def _pivot(M, k):
+    """Row, column and magnitude of the largest ``|M[a, b]|`` with ``a, b >= k`` (complete pivoting)."""
+    m, n = M.shape
+    pa, pb, big = k, k, 0.0
+    for a in range(k, m):
+        for b in range(k, n):
+            v = abs(M[a, b])
+            if v > big:
+                pa, pb, big = a, b, v
+    return pa, pb, big
 
-    One Gaussian elimination with complete pivoting, ``J[:, perm] = P L U``; the
-    null vector of ``U`` with its last entry 1, scaled by the cofactor of the
-    column left last (module docstring).
 
-    Parameters
-    ----------
-    J : (m, n) float64 array, m = n - 1
-        The Jacobian.
-    N : (n, 1) float64 array
-        Output: ``N[i, 0] = (-1)^i det(J without column i)``.
-    M : (m, n) float64 array
-        Scratch: the eliminated, column-permuted copy of ``J`` (``U`` in its upper triangle).
-    y : (n,) float64 array
-        Scratch: the null vector of ``U`` in permuted order.
-    perm : (n,) int64 array
-        Scratch: the column permutation of the complete pivoting.
-    """
-    m, n = J.shape
-    for a in range(m):
-        for b in range(n):
-            M[a, b] = J[a, b]
-    for b in range(n):
-        perm[b] = b
-    sign = 1.0
-    for k in range(m):
-        pa, pb, big = k, k, 0.0
-        for a in range(k, m):
-            for b in range(k, n):
-                v = abs(M[a, b])
-                if v > big:
-                    pa, pb, big = a, b, v
-        if big == 0.0:
-            for b in range(n):
-                N[b, 0] = 0.0
-            return
-        if pa != k:
-            sign = -sign
-            for b in range(n):
-                M[k, b], M[pa, b] = M[pa, b], M[k, b]
-        if pb != k:
-            perm[k], perm[pb] = perm[pb], perm[k]
-            for a in range(m):
-                M[a, k], M[a, pb] = M[a, pb], M[a, k]
-        inv = 1.0 / M[k, k]
-        for a in range(k + 1, m):
-            f = M[a, k] * inv
-            M[a, k] = 0.0
-            if f != 0.0:
-                for b in range(k + 1, n):
-                    M[a, b] -= f * M[k, b]
+@njit(cache=True, inline="always", _nrt=False)
+def _null_vector(M, perm, sign, y, N):
+    """``N`` (n, 1) from the eliminated ``M`` (``U`` in its upper triangle), its column order
+    ``perm`` and the sign of its row swaps: the null vector of ``U`` with last entry 1 (in
+    ``y``), scaled by the cofactor of the column left last."""
+    m, n = M.shape
     det = sign
     for k in range(m):
         det *= M[k, k]
@@ -133,7 +99,53 @@ def null_space_ws(J, N, M, y, perm):
         N[perm[b], 0] = cj * y[b]
 
 
+@njit(cache=True, _nrt=False)
+@SPATIAL
+def null_space_ws(J, N, M, y, perm):
+    """:func:`null_space_into` with caller-provided scratch, allocating nothing.
+
+    One Gaussian elimination with complete pivoting, ``J[:, perm] = P L U``; the
+    null vector of ``U`` with its last entry 1, scaled by the cofactor of the
+    column left last (module docstring).
+
+    Parameters
+    ----------
+    M : (m, n) float64 array
+        Scratch: the eliminated, column-permuted copy of ``J`` (``U`` in its upper triangle).
+    """
+    m, n = J.shape
+    for a in range(m):
+        for b in range(n):
+            M[a, b] = J[a, b]
+    for b in range(n):
+        perm[b] = b
+    sign = 1.0
+    for k in range(m):
+        pa, pb, big = _pivot(M, k)
+        if big == 0.0:
+            for b in range(n):
+                N[b, 0] = 0.0
+            return
+        if pa != k:
+            sign = -sign
+            for b in range(n):
+                M[k, b], M[pa, b] = M[pa, b], M[k, b]
+        if pb != k:
+            perm[k], perm[pb] = perm[pb], perm[k]
+            for a in range(m):
+                M[a, k], M[a, pb] = M[a, pb], M[a, k]
+        inv = 1.0 / M[k, k]
+        for a in range(k + 1, m):
+            f = M[a, k] * inv
+            M[a, k] = 0.0
+            if f != 0.0:
+                for b in range(k + 1, n):
+                    M[a, b] -= f * M[k, b]
+    _null_vector(M, perm, sign, y, N)
+
+
 @njit(cache=True)
+@SPATIAL
 def null_space_dq_into(J, dJ, N, dN):
     """Derivative of :func:`null_space_into` in ``q``: ``dN[k] = d N / d q_k``.
 
@@ -143,10 +155,6 @@ def null_space_dq_into(J, dJ, N, dN):
 
     Parameters
     ----------
-    J : (m, n) float64 array, m = n - 1
-        The Jacobian.
-    dJ : (n, m, n) float64 array
-        ``dJ[k, :, j] = d J[:, j] / d q_k``.
     N : (n, 1) float64 array
         The null-space vector of ``J`` (:func:`null_space_into`).
     dN : (n, n, 1) float64 array
@@ -157,6 +165,7 @@ def null_space_dq_into(J, dJ, N, dN):
 
 
 @njit(cache=True, _nrt=False)
+@SPATIAL
 def null_space_dq_ws(J, dJ, N, dN, G, Jp, u):
     """:func:`null_space_dq_into` with caller-provided scratch, allocating nothing.
 
@@ -164,8 +173,6 @@ def null_space_dq_ws(J, dJ, N, dN, G, Jp, u):
     ----------
     J : (m, n) float64 array, m = n - 1
         The Jacobian (full rank).
-    dJ : (n, m, n) float64 array
-        ``dJ[k, :, j] = d J[:, j] / d q_k``.
     N : (n, 1) float64 array
         The null-space vector of ``J``.
     dN : (n, n, 1) float64 array
@@ -227,6 +234,7 @@ def null_space_dq_ws(J, dJ, N, dN, G, Jp, u):
 
 
 @njit(cache=True, _nrt=False)
+@SPATIAL
 def null_space_rinv_ws(J, N, G, M, E, y, perm):
     """:func:`null_space_ws` (the same ``N``, bit for bit) and a right inverse ``G`` of ``J``.
 
@@ -239,20 +247,12 @@ def null_space_rinv_ws(J, N, G, M, E, y, perm):
 
     Parameters
     ----------
-    J : (m, n) float64 array, m = n - 1
-        The Jacobian.
-    N : (n, 1) float64 array
-        Output: ``N[i, 0] = (-1)^i det(J without column i)``.
     G : (n, m) float64 array
         Output: a right inverse of ``J`` (``J G = I``) [1/units of ``J``].
     M : (m, n) float64 array
         Scratch: the eliminated, column-permuted copy of ``J``.
     E : (m, m) float64 array
         Scratch: the row operations of the elimination, then ``Ua^{-1} E``.
-    y : (n,) float64 array
-        Scratch: the null vector of ``U`` in permuted order.
-    perm : (n,) int64 array
-        Scratch: the column permutation of the complete pivoting.
     """
     m, n = J.shape
     for a in range(m):
@@ -264,12 +264,7 @@ def null_space_rinv_ws(J, N, G, M, E, y, perm):
         perm[b] = b
     sign = 1.0
     for k in range(m):
-        pa, pb, big = k, k, 0.0
-        for a in range(k, m):
-            for b in range(k, n):
-                v = abs(M[a, b])
-                if v > big:
-                    pa, pb, big = a, b, v
+        pa, pb, big = _pivot(M, k)
         if big == 0.0:
             for b in range(n):
                 N[b, 0] = 0.0
@@ -295,24 +290,7 @@ def null_space_rinv_ws(J, N, G, M, E, y, perm):
                     M[a, b] -= f * M[k, b]
                 for b in range(m):
                     E[a, b] -= f * E[k, b]
-    det = sign
-    for k in range(m):
-        det *= M[k, k]
-    inversions = 0
-    for a in range(m):
-        for b in range(a + 1, m):
-            if perm[a] > perm[b]:
-                inversions += 1
-    j = perm[m]
-    cj = det * (-1.0 if (inversions + j) % 2 else 1.0)
-    y[m] = 1.0
-    for k in range(m - 1, -1, -1):
-        s = M[k, m]
-        for b in range(k + 1, m):
-            s += M[k, b] * y[b]
-        y[k] = -s / M[k, k]
-    for b in range(n):
-        N[perm[b], 0] = cj * y[b]
+    _null_vector(M, perm, sign, y, N)
     # Ua^{-1} E by back substitution, in place in E
     for k in range(m - 1, -1, -1):
         inv = 1.0 / M[k, k]

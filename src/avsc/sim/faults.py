@@ -24,20 +24,19 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .._glossary import ARM
+
+
+_HASH = ARM.but("""
+i : int
+    Channel index within the sample.
+""")
+
 
 @njit(cache=True)
+@_HASH
 def hash_uniform(seed, k, i):
-    """A uniform number in (0, 1) that depends only on ``(seed, k, i)`` (splitmix64).
-
-    Parameters
-    ----------
-    seed : int
-        Seed of the faults (``faults.seed``).
-    k : int
-        Index of the control period (time ``k T``).
-    i : int
-        Channel index within the sample.
-    """
+    """A uniform number in (0, 1) that depends only on ``(seed, k, i)`` (splitmix64)."""
     z = np.uint64(seed) * np.uint64(0x9E3779B97F4A7C15)
     z = z + np.uint64(k) * np.uint64(0xBF58476D1CE4E5B9) + np.uint64(i + 1) * np.uint64(0x94D049BB133111EB)
     z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
@@ -47,24 +46,16 @@ def hash_uniform(seed, k, i):
 
 
 @njit(cache=True)
+@_HASH
 def hash_normal(seed, k, i):
-    """A standard normal number that depends only on ``(seed, k, i)`` (Box-Muller on uniforms ``2i, 2i+1``).
-
-    Parameters
-    ----------
-    seed : int
-        Seed of the faults (``faults.seed``).
-    k : int
-        Index of the control period (time ``k T``).
-    i : int
-        Channel index within the sample.
-    """
+    """A standard normal number that depends only on ``(seed, k, i)`` (Box-Muller on uniforms ``2i, 2i+1``)."""
     u1 = hash_uniform(seed, k, 2 * i)
     u2 = hash_uniform(seed, k, 2 * i + 1)
     return np.sqrt(-2.0 * np.log(u1)) * np.cos(2.0 * np.pi * u2)
 
 
 @njit(cache=True)
+@ARM
 def sample_dropped(seed, k, n, p):
     """Whether control sample ``k`` of an ``n``-joint loop is lost (probability ``p``).
 
@@ -72,12 +63,6 @@ def sample_dropped(seed, k, n, p):
 
     Parameters
     ----------
-    seed : int
-        Seed of the faults (``faults.seed``).
-    k : int
-        Index of the control period (time ``k T``).
-    n : int
-        Number of joints.
     p : float
         Drop probability.
     """
@@ -85,15 +70,12 @@ def sample_dropped(seed, k, n, p):
 
 
 @njit(cache=True)
+@ARM
 def count_dropped(seed, n, p, k_end):
     """Number of dropped samples among control periods ``0 <= k < k_end``.
 
     Parameters
     ----------
-    seed : int
-        Seed of the faults (``faults.seed``).
-    n : int
-        Number of joints.
     p : float
         Drop probability.
     k_end : int

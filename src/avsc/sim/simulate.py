@@ -21,6 +21,7 @@ from ..results.metrics import saturation_summary
 from ..results.outcomes import SATURATED_FRACTION, collision_message, contact_summary, run_status, saturation_message
 from ..results.result import Result
 from ..scenario import Scenario
+from .._glossary import ARM
 
 ChunkCallback = Callable[[np.ndarray], None]
 ProgressCallback = Callable[[float, float], None]
@@ -341,6 +342,7 @@ class _CollisionWatch:
         return dataclasses.replace(res, status="collided", message=message)
 
 
+@ARM
 def simulate(
     scenario: Scenario,
     *,
@@ -359,8 +361,6 @@ def simulate(
     ----------
     scenario : Scenario
         A validated scenario (:func:`avsc.load_scenario`).
-    progress : callable, optional
-        ``progress(t_done, t_total)`` [s], called after every chunk.
     on_chunk : callable, optional
         ``on_chunk(rows)`` receives each chunk of logged rows ``(r, ncol)``
         as it is produced (used to stream the log to disk).

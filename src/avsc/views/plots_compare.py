@@ -21,6 +21,7 @@ from matplotlib.axes import Axes  # noqa: E402
 from ..results.metrics import tracking_error  # noqa: E402
 from ..results.outcomes import FINISHED  # noqa: E402
 from ..results.result import Result  # noqa: E402
+from .._glossary import VIEWS
 
 Runs = Sequence[tuple[str, Result]]
 
@@ -67,6 +68,15 @@ def _legend(ax: Axes) -> None:
     ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8, frameon=False)
 
 
+def _against_time(ax: Axes, arts: list, ylabel: str, title: str) -> list:
+    """Time [s] across, ``ylabel`` up, the title and the legend; returns ``arts``."""
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    _legend(ax)
+    return arts
+
+
 def _desired(runs: Runs, ax: Axes, column: str, sym: str) -> list:
     """The desired coordinate, from the longest run (all runs share the scenario's path)."""
     if not runs:
@@ -82,39 +92,22 @@ def _plot_coordinate(runs: Runs, ax: Optional[Axes], coord: str) -> list:
     for k, (label, res) in enumerate(runs):
         arts += ax.plot(res.t, res[coord], lw=0.9, label=_label(label, res), **_style(k))
     _focus(ax, runs, [res[coord] for _, res in runs])
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel(f"{coord} [m]")
-    ax.set_title(f"End-effector {coord}")
-    _legend(ax)
-    return arts
+    return _against_time(ax, arts, f"{coord} [m]", f"End-effector {coord}")
 
 
+@VIEWS
 def plot_x_time(runs: Runs, ax: Optional[Axes] = None) -> list:
-    """End-effector x against time for every law, with the desired x_d (the paper's Fig. 11).
-
-    Parameters
-    ----------
-    runs : sequence of (str, Result)
-        ``(label, run)`` pairs, one per law, all on the same scenario.
-    ax : matplotlib.axes.Axes, optional
-        The axes to draw on; None makes a new figure.
-    """
+    """End-effector x against time for every law, with the desired x_d (the paper's Fig. 11)."""
     return _plot_coordinate(runs, ax, "x")
 
 
+@VIEWS
 def plot_y_time(runs: Runs, ax: Optional[Axes] = None) -> list:
-    """End-effector y against time for every law, with the desired y_d (the paper's Fig. 12).
-
-    Parameters
-    ----------
-    runs : sequence of (str, Result)
-        ``(label, run)`` pairs, one per law, all on the same scenario.
-    ax : matplotlib.axes.Axes, optional
-        The axes to draw on; None makes a new figure.
-    """
+    """End-effector y against time for every law, with the desired y_d (the paper's Fig. 12)."""
     return _plot_coordinate(runs, ax, "y")
 
 
+@VIEWS
 def plot_clearance_link(runs: Runs, ax: Optional[Axes] = None, *, link: int = 1) -> list:
     """Clearance [mm] between the obstacles and link ``link`` (1-based) for every law (the paper's Fig. 13).
 
@@ -123,10 +116,6 @@ def plot_clearance_link(runs: Runs, ax: Optional[Axes] = None, *, link: int = 1)
 
     Parameters
     ----------
-    runs : sequence of (str, Result)
-        ``(label, run)`` pairs, one per law, all on the same scenario.
-    ax : matplotlib.axes.Axes, optional
-        The axes to draw on; None makes a new figure.
     link : int, optional
         The link (1-based).
     """
@@ -143,60 +132,37 @@ def plot_clearance_link(runs: Runs, ax: Optional[Axes] = None, *, link: int = 1)
         curves.append(c)
     _focus(ax, shown, curves, floor=0.0)
     arts.append(ax.axhline(0.0, color="r", lw=0.8, ls=":"))
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel(f"clearance of link {link} [mm]")
-    ax.set_title(f"Distance between the obstacle and link {link}")
-    _legend(ax)
-    return arts
+    return _against_time(ax, arts, f"clearance of link {link} [mm]",
+                         f"Distance between the obstacle and link {link}")
 
 
+@VIEWS
 def plot_tracking_error(runs: Runs, ax: Optional[Axes] = None) -> list:
-    """Task-space error ``|x - x_d|`` against time for every law, on a log scale.
-
-    Parameters
-    ----------
-    runs : sequence of (str, Result)
-        ``(label, run)`` pairs, one per law, all on the same scenario.
-    ax : matplotlib.axes.Axes, optional
-        The axes to draw on; None makes a new figure.
-    """
+    """Task-space error ``|x - x_d|`` against time for every law, on a log scale."""
     ax = _ax(ax)
     arts = []
     for k, (label, res) in enumerate(runs):
         err = tracking_error(res)
         arts += ax.semilogy(res.t, np.maximum(err, 1e-9), lw=0.9, label=_label(label, res), **_style(k))
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel(r"$\|x - x_d\|$ [m]")
-    ax.set_title("Tracking error")
-    _legend(ax)
-    return arts
+    return _against_time(ax, arts, r"$\|x - x_d\|$ [m]", "Tracking error")
 
 
+@VIEWS
 def plot_model_error(runs: Runs, ax: Optional[Axes] = None) -> list:
     """Error against the reference model ``|x - x_m|`` for every law, on a log scale.
 
     This is what the laws regulate; ``|x - x_d|`` adds the reference model's own
     transient from the robot's initial position.
-
-    Parameters
-    ----------
-    runs : sequence of (str, Result)
-        ``(label, run)`` pairs, one per law, all on the same scenario.
-    ax : matplotlib.axes.Axes, optional
-        The axes to draw on; None makes a new figure.
     """
     ax = _ax(ax)
     arts = []
     for k, (label, res) in enumerate(runs):
         err = np.linalg.norm(res.x - res.x_m, axis=1)
         arts += ax.semilogy(res.t, np.maximum(err, 1e-9), lw=0.9, label=_label(label, res), **_style(k))
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel(r"$\|x - x_m\|$ [m]")
-    ax.set_title("Error against the reference model")
-    _legend(ax)
-    return arts
+    return _against_time(ax, arts, r"$\|x - x_m\|$ [m]", "Error against the reference model")
 
 
+@VIEWS
 def plot_torque(runs: Runs, ax: Optional[Axes] = None, *, joint: int = 1, robust: bool = True) -> list:
     """Torque of joint ``joint`` (1-based) against time for every law.
 
@@ -206,10 +172,6 @@ def plot_torque(runs: Runs, ax: Optional[Axes] = None, *, joint: int = 1, robust
 
     Parameters
     ----------
-    runs : sequence of (str, Result)
-        ``(label, run)`` pairs, one per law, all on the same scenario.
-    ax : matplotlib.axes.Axes, optional
-        The axes to draw on; None makes a new figure.
     joint : int, optional
         The joint (1-based).
     robust : bool, optional
@@ -233,13 +195,12 @@ def plot_torque(runs: Runs, ax: Optional[Axes] = None, *, joint: int = 1, robust
     return arts
 
 
+@VIEWS
 def plot_torques(runs: Runs, ax: Optional[Sequence[Axes]] = None) -> list:
     """Every joint's torque for every law: one axes per joint (``ax``: a sequence of n axes).
 
     Parameters
     ----------
-    runs : sequence of (str, Result)
-        ``(label, run)`` pairs, one per law, all on the same scenario.
     ax : sequence of matplotlib.axes.Axes, optional
         One axes per joint; None makes a new figure.
     """
@@ -268,13 +229,12 @@ COMPARE_FIGURES = {
 :func:`save_compare_figures`."""
 
 
+@VIEWS
 def save_compare_figures(runs: Runs, folder: Path, svg: bool = False) -> list[Path]:
     """Render every overlay figure into ``folder`` (PNG, and SVG with ``svg``; stable stems); return the paths.
 
     Parameters
     ----------
-    runs : sequence of (str, Result)
-        ``(label, run)`` pairs, one per law, all on the same scenario.
     folder : Path
         The compare folder to write into.
     svg : bool

@@ -37,6 +37,7 @@ from ..adaptation import ADAPT_FROZEN, ADAPT_MODES
 from .avs import N_GAINS, avs_param_size
 from ..qp_damper import pack_qp
 from .dispatch import CODE_AVS, CODE_COMPUTED_TORQUE, CODE_OSC, CODE_PD_SIGN, CODE_PD_SLIDING, CODE_QP_DAMPER
+from ..._glossary import ARM
 
 
 @dataclass(frozen=True)
@@ -95,15 +96,12 @@ def adaptation_tail(c, adapt: bool = True, use_k4: bool = True) -> np.ndarray:
                      c.adaptation_leak])
 
 
+@ARM
 def pack_avs(c, n: int, *, use_k4: bool = True, adapt: bool = True) -> np.ndarray:
     """Pack the ``[controller]`` table for the law (13)-(16); see :mod:`avsc.control.controllers.avs`.
 
     Parameters
     ----------
-    c : Controller
-        The ``[controller]`` table.
-    n : int
-        Number of joints.
     use_k4 : bool
         Include the anticipation term K4.r (False: law 53).
     adapt : bool
@@ -125,55 +123,33 @@ def pack_avs(c, n: int, *, use_k4: bool = True, adapt: bool = True) -> np.ndarra
     return cp
 
 
-def pack_pd_sign(c, n: int) -> np.ndarray:
-    """``[Kp, Kv, rho, phi]`` for law (51); see :mod:`avsc.control.controllers.pd_sign`.
+_PACK = ARM.but("""
+n : int
+    Number of joints (unused: the gains are scalars).
+""")
 
-    Parameters
-    ----------
-    c : Controller
-        The ``[controller]`` table.
-    n : int
-        Number of joints (unused: the gains are scalars).
-    """
+
+@_PACK
+def pack_pd_sign(c, n: int) -> np.ndarray:
+    """``[Kp, Kv, rho, phi]`` for law (51); see :mod:`avsc.control.controllers.pd_sign`."""
     return np.array([c.Kp, c.Kv, c.rho, c.boundary_layer])
 
 
+@_PACK
 def pack_pd_sliding(c, n: int) -> np.ndarray:
-    """``[Kp, Kv, upsilon, zeta, phi]`` for law (52).
-
-    Parameters
-    ----------
-    c : Controller
-        The ``[controller]`` table.
-    n : int
-        Number of joints (unused: the gains are scalars).
-    """
+    """``[Kp, Kv, upsilon, zeta, phi]`` for law (52)."""
     return np.array([c.Kp, c.Kv, c.upsilon, c.zeta, c.boundary_layer])
 
 
+@_PACK
 def pack_computed_torque(c, n: int) -> np.ndarray:
-    """``[ct_Kp, ct_Kv, dls_sigma, dls_damping]``; see :mod:`avsc.control.controllers.computed_torque`.
-
-    Parameters
-    ----------
-    c : Controller
-        The ``[controller]`` table.
-    n : int
-        Number of joints (unused: the gains are scalars).
-    """
+    """``[ct_Kp, ct_Kv, dls_sigma, dls_damping]``; see :mod:`avsc.control.controllers.computed_torque`."""
     return np.array([c.ct_Kp, c.ct_Kv, c.dls_sigma, c.dls_damping])
 
 
+@_PACK
 def pack_osc(c, n: int) -> np.ndarray:
-    """``[osc_Kp, osc_Kv, dls_sigma, dls_damping, osc_eta, osc_d0, osc_posture, osc_null_damping]``.
-
-    Parameters
-    ----------
-    c : Controller
-        The ``[controller]`` table.
-    n : int
-        Number of joints (unused: the gains are scalars).
-    """
+    """``[osc_Kp, osc_Kv, dls_sigma, dls_damping, osc_eta, osc_d0, osc_posture, osc_null_damping]``."""
     return np.array(
         [c.osc_Kp, c.osc_Kv, c.dls_sigma, c.dls_damping, c.osc_eta, c.osc_d0, c.osc_posture, c.osc_null_damping]
     )
@@ -220,12 +196,7 @@ CONTROLLERS: dict[str, ControllerInfo] = {
 }
 
 
+@ARM
 def initial_kappa(c) -> np.ndarray:
-    """kappa_hat(0) (8,) from the ``[controller]`` table.
-
-    Parameters
-    ----------
-    c : Controller
-        The ``[controller]`` table.
-    """
+    """kappa_hat(0) (8,) from the ``[controller]`` table."""
     return _eight(c.kappa_hat0)

@@ -25,9 +25,11 @@ from __future__ import annotations
 from numba import njit
 
 from .avs import switch
+from ..._glossary import ARM
 
 
 @njit(cache=True)
+@ARM
 def pd_sign_law(cp, xs, xm, ustar, s):
     """Law (51): ``u* = Kp eps + Kv eps' + rho sgn(eps)``.
 
@@ -37,15 +39,10 @@ def pd_sign_law(cp, xs, xm, ustar, s):
         ``[Kp, Kv, rho, phi]``.
     xs, xm : (2n,) float arrays
         Measured extended state ``[X; X']`` and reference-model state ``[Xm; Xm']``.
-    ustar : (n,) float array, out
-        Extended-space control ``u*``.
     s : (n,) float array, out
         ``eps``, the argument of ``sgn``.
     """
-    Kp = cp[0]
-    Kv = cp[1]
-    rho = cp[2]
-    phi = cp[3]
+    Kp, Kv, rho, phi = cp[0], cp[1], cp[2], cp[3]
     n = ustar.shape[0]
     for i in range(n):
         eps = xm[i] - xs[i]
@@ -68,11 +65,7 @@ def pd_sliding_law(cp, xs, xm, ustar, s):
     s : (n,) float array, out
         The sliding variable ``eps' + zeta eps``.
     """
-    Kp = cp[0]
-    Kv = cp[1]
-    ups = cp[2]
-    zeta = cp[3]
-    phi = cp[4]
+    Kp, Kv, ups, zeta, phi = cp[0], cp[1], cp[2], cp[3], cp[4]
     n = ustar.shape[0]
     for i in range(n):
         eps = xm[i] - xs[i]
