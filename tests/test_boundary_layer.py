@@ -21,7 +21,7 @@ def _case(seed, n=3):
 
 def _law(phi, xs, xm, r, kappa):
     n = r.shape[0]
-    cp = pack_avs(Controller(boundary_layer=phi), n)
+    cp = pack_avs(Controller(boundary_layer=phi, adaptation="eq16"), n)  # the printed eq. (16)
     u, dk, s = np.empty(n), np.empty(8), np.empty(n)
     avs_law(cp, xs, xm, r, kappa, u, dk, s)
     return u, dk, s
@@ -47,7 +47,7 @@ def test_switch_tends_to_sgn():
 
 @pytest.mark.parametrize("seed", range(6))
 def test_boundary_layer_changes_only_the_switching_term(seed):
-    """u*(phi) - u*(0) = C (sat(s/phi) - sgn(s)) with the hand-computed weight C; rates (16) unchanged."""
+    """u*(phi) - u*(0) = C (sat(s/phi) - sgn(s)) with the hand-computed weight C; the rates of eq. (16) unchanged."""
     xs, xm, r, kappa = _case(seed)
     u0, dk0, s = _law(0.0, xs, xm, r, kappa)
     C = _switching_weight(xs, xm, r, kappa)

@@ -11,7 +11,6 @@
 * example-robot-data's Panda URDF, given as a new user gives it, runs the panda scene cleanly.
 """
 import xml.etree.ElementTree as ET
-from importlib import metadata
 from pathlib import Path
 
 import numpy as np
@@ -25,17 +24,9 @@ from avsc.robot.load import DEFAULT_ARMATURE, arm_of, builtin_path, load_arm  # 
 from avsc.scenario import ScenarioError, load_scenario  # noqa: E402
 from avsc.sim.spatial_loop import build_plant  # noqa: E402
 from avsc.sim.spatial_models import controller_side, estimated_model  # noqa: E402
+from helpers import panda_urdf  # noqa: E402
 
 
-def _panda_urdf() -> Path:
-    try:
-        files = metadata.files("example-robot-data") or []
-    except metadata.PackageNotFoundError:
-        pytest.skip("example-robot-data is not installed (pip install '.[test]')")
-    hits = [f for f in files if str(f).endswith("panda_description/urdf/panda.urdf")]
-    if not hits:
-        pytest.skip("example-robot-data has no panda.urdf")
-    return Path(hits[0].locate())
 
 
 def _urdf_sets(urdf: Path) -> list:
@@ -154,7 +145,7 @@ def test_planar_arms_refuse_the_spatial_joint_keys(capsys, tmp_path):
 
 
 def test_a_urdf_gets_the_default_armature_noted_once_and_written(capsys, tmp_path, monkeypatch):
-    urdf = _panda_urdf()
+    urdf = panda_urdf()
     arm = load_arm(str(urdf), package_paths=[urdf.parents[3]], capsules="joints", capsule_radius=0.06)
     np.testing.assert_array_equal(arm.armature, 0.0)             # URDF has no rotor inertia
     sets = [a for s in [*_urdf_sets(urdf), "simulation.duration=0.05"] for a in ("--set", s)]
@@ -199,7 +190,7 @@ def test_a_singular_q0_is_refused(capsys, tmp_path):
 
 
 def test_the_default_start_without_keyframes_is_the_middle_of_the_ranges():
-    urdf = _panda_urdf()
+    urdf = panda_urdf()
     sc = load_scenario("panda", _urdf_sets(urdf))
     lim = _limits(urdf)
     expected = [0.5 * (lim[j][0] + lim[j][1]) for j in sc.robot.joints]
@@ -247,7 +238,7 @@ def test_a_urdf_with_its_own_mujoco_block_loads(tmp_path):
 
 
 def test_paths_in_a_scenario_file_are_beside_it(tmp_path, monkeypatch):
-    urdf = _panda_urdf()
+    urdf = panda_urdf()
     (tmp_path / "robots").mkdir()
     (tmp_path / "robots" / "arm.urdf").write_text(urdf.read_text())
     (tmp_path / "robots" / "pkgs").symlink_to(urdf.parents[3])
@@ -270,7 +261,7 @@ def test_paths_in_a_scenario_file_are_beside_it(tmp_path, monkeypatch):
 def test_the_panda_urdf_as_given_runs_the_panda_scene_cleanly():
     """20 s of the panda scene on panda.urdf given with its package folder and capsules only, at the
     default torque guard: no divergence, millimetre tracking, no drift, no motor held at its limit."""
-    urdf = _panda_urdf()
+    urdf = panda_urdf()
     sc = load_scenario("panda", [*_urdf_sets(urdf), "simulation.duration=20"])
     assert sc.simulation.max_torque == 1e4                       # the default guard
     res = avsc.simulate(sc)
@@ -314,7 +305,7 @@ def test_the_soak_script_judges_its_bars():
 
 @pytest.mark.slow
 def test_the_soak_script_runs(tmp_path):
-    _panda_urdf()
+    panda_urdf()
     soak = _soak_module()
     out = tmp_path / "soak.json"
     code = soak.main(["--duration", "80", "--json", str(out)])
@@ -328,7 +319,7 @@ def test_the_soak_script_runs(tmp_path):
 
 def test_a_divergence_without_armature_names_the_armature(capsys, tmp_path):
     """The URDF's light wrist without rotor inertia rings at 1 kHz whatever the gains: the message says so."""
-    urdf = _panda_urdf()
+    urdf = panda_urdf()
     sets = [*_urdf_sets(urdf), "robot.armature=0", "simulation.duration=4"]
     code = main(["run", "panda", "--out", str(tmp_path / "o"), "--no-figures", "--no-report", "-q",
                  *[a for s in sets for a in ("--set", s)]])

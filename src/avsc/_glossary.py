@@ -17,6 +17,8 @@ c : Controller
     The ``[controller]`` table.
 code : int
     Dispatch code of the law.
+control_period : float
+    The control period ``T`` [s], > 0.
 coul : (n,) float array
     Coulomb friction per joint [N m].
 cp : (4,) float array

@@ -30,6 +30,7 @@ from pydantic import (
     model_validator,
 )
 
+from .._glossary import ARM
 from .geometry import _check_obstacles_clear, _check_reach
 from .resolved import resolved_h_scale, to_toml
 
@@ -365,13 +366,9 @@ class Reference(_Section):
         return self
 
 
+@ARM
 def auto_h_normalize(control_period: float = 1e-4) -> float:
     """The number ``criterion.h_normalize = "auto"`` stands for: ``0.1 sqrt(T / 0.1 ms)``.
-
-    Parameters
-    ----------
-    control_period : float
-        ``T`` [s], > 0.
 
     Returns
     -------

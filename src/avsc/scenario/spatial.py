@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._glossary import ARM
 from .geometry import _check_spatial_obstacles_clear
 from .notes import note
 
@@ -47,6 +48,7 @@ def spatial_laws(task: str) -> tuple[str, ...]:
     return SPATIAL_LAWS if task == "pose" else tuple(nm for nm in SPATIAL_LAWS if nm not in POSE_ONLY_LAWS)
 
 
+@ARM
 def spatial_auto_h_normalize(control_period: float) -> float:
     """``criterion.h_normalize = "auto"`` on a spatial arm: ``0.01 sqrt(T / 1 ms)``.
 
@@ -55,11 +57,6 @@ def spatial_auto_h_normalize(control_period: float) -> float:
     within 9.3 mm, 0.316 let it hit; 0.01 keeps 70.6 mm there, and none of them diverges where the
     paper's criterion does.  The posture term of a spatial arm is much weaker than the planar
     joint-energy term (``k_q`` 0.05 on the panda), so the ratio ``S / k_q`` is larger.
-
-    Parameters
-    ----------
-    control_period : float
-        ``T`` [s], > 0.
 
     Returns
     -------
