@@ -91,7 +91,7 @@ def test_determinism_and_chunking(short):
     chunked = simulate(sc, chunk_rows=7)  # the loop state is carried explicitly between chunks
     assert np.array_equal(chunked.data, short.data)
     for key in short.final_state:
-        assert np.array_equal(chunked.final_state[key], short.final_state[key])
+        assert np.array_equal(chunked.final_state[key], short.final_state[key], equal_nan=True)  # NaN: no contact yet
 
 
 def test_callbacks_see_every_row():

@@ -50,7 +50,7 @@ def test_step_kernels_called_one_by_one_equal_run_chunk():
         assert loop.check_state(loopset, state_b)[0] == loop.STATUS_OK
     assert np.array_equal(log_a, log_b)
     for key in st_a:
-        assert np.array_equal(st_a[key], st_b[key]), key
+        assert np.array_equal(st_a[key], st_b[key], equal_nan=True), key  # NaN: no contact yet
 
 
 def test_unconstrained_clearances_are_skipped_only_in_the_hot_path():

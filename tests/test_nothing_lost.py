@@ -199,7 +199,8 @@ def test_streamed_metrics_equal_the_whole_run_metrics():
     cuts = np.sort(rng.choice(np.arange(1, len(res.t)), 40, replace=False))
     for part in np.split(res.data, cuts):
         acc.update(part)
-    streamed = acc.metrics(res.status, res.message, res.t_end, res.final_state.get("saturation"))  # as `avsc run`
+    streamed = acc.metrics(res.status, res.message, res.t_end, res.final_state.get("saturation"),
+                           contact=res.final_state.get("contact"))  # as `avsc run`
     assert streamed.keys() == whole.keys()
     for key, v in whole.items():
         if isinstance(v, float) and "rms" in key:

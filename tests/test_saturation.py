@@ -46,7 +46,7 @@ def test_count_saturation_by_hand():
 
 @pytest.mark.parametrize("scene, sets, n", [
     ("paper", ["simulation.duration=0.4", "simulation.log_every=1", "robot.torque_limits=[4.0, 4.0, 4.0]"], 3),
-    ("panda", ["simulation.duration=2", "robot.torque_limits=[1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]"], 7),
+    ("panda", ["simulation.duration=2", "robot.torque_limits=[0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2]"], 7),
 ])
 def test_per_period_count_matches_the_log_and_the_run_says_saturated(tmp_path, capsys, scene, sets, n):
     out = tmp_path / scene

@@ -46,5 +46,6 @@ def test_spheres_on_the_elbow_collide_without_diverging(case):
 
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_the_paper_criterion_diverges_there(case):
-    res, _ = _run(case, "criterion.h_normalize=0", "criterion.h_feed_limit=0")
+    # the paper's criterion and eq. (16) as printed (the bounded gains alone also keep some cases finite)
+    res, _ = _run(case, "criterion.h_normalize=0", "criterion.h_feed_limit=0", "controller.adaptation=eq16")
     assert res.status == "diverged"

@@ -300,13 +300,13 @@ def test_block_basis_of_the_pose_rows(panda):
 
 
 def test_compare_runs_the_laws_of_the_position_task(tmp_path):
-    """``avsc compare`` on the position task runs the paper's law and computed torque, not OSC
-    (pose only), instead of stopping at OSC's refusal."""
+    """``avsc compare`` on the position task runs the paper's law, computed torque and the QP baseline,
+    not OSC (pose only), instead of stopping at OSC's refusal."""
     from avsc.cli import main
 
     out = tmp_path / "c"
     assert main(["compare", "panda", "--set", 'robot.task="position"', "--set", "simulation.duration=0.05",
                  "--out", str(out), "--no-report", "--no-figures", "-q"]) == 0
-    assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["avs", "computed-torque"]
+    assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["avs", "computed-torque", "qp-damper"]
     head = (out / "avs" / "trajectory.csv").read_text().splitlines()[0].split(",")
     assert [c for c in head if c.startswith("h")] == ["h1", "h2", "h3", "h4"]

@@ -248,7 +248,9 @@ def solve_qp_ws(H, g, A, b, mc, x, ws, max_iter):
                 vv += v[k] * v[k]
                 sp += A[p, k] * x[k]
             t2 = np.inf                          # the full step: constraint p becomes active
-            if zz > 1e-20 * vv and za > 0.0:     # z = 0 (round-off aside): a_p depends on the active normals
+            # z = 0 (round-off aside): a_p depends on the active normals, always so once n are active
+            # (q < n also keeps act, u, HN and S within their n slots)
+            if q < n and zz > 1e-20 * vv and za > 0.0:
                 t2 = -sp / za
             t = min(t1, t2)
             if t == np.inf:

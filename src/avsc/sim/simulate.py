@@ -423,7 +423,13 @@ def _saturated(res: Result) -> Result:
     summary = saturation_summary(res.final_state.get("saturation"))
     if not summary["saturated_fraction_after_settle"] > SATURATED_FRACTION:
         return res
-    return dataclasses.replace(res, status="saturated", message=saturation_message(summary))
+    message = saturation_message(summary)
+    light = res.final_state.get("light_joints")
+    if light is not None and len(light):
+        from .spatial_loop import armature_hint
+
+        message += "; " + armature_hint([int(i) for i in light])
+    return dataclasses.replace(res, status="saturated", message=message)
 
 
 def _divergence_message(code: int, bad: int, t: float, md: Models, st: dict) -> str:

@@ -422,7 +422,8 @@ def simulate_spatial(sc, *, progress=None, on_chunk=None, keep: bool = True, chu
     data = np.concatenate(kept) if kept else np.zeros((0, len(cols)))
     final = {"q": d.qpos.copy(), "dq": d.qvel.copy(), "xm": xm, "kappa": kappa, "u_hold": u_prev,
              "u_commanded": uh[0], "u_pending": uh[1], "acc": acc,
-             "saturation": acc[2:2 + SAT_FIELDS].copy(), "contact": acc[2 + SAT_FIELDS:].copy()}
+             "saturation": acc[2:2 + SAT_FIELDS].copy(), "contact": acc[2 + SAT_FIELDS:].copy(),
+             "light_joints": np.array(light_joints(m.dof_armature, n), dtype=np.int64)}
     return Result(scenario=sc, columns=cols, data=data, status=status, message=message,
                   t_end=k * sim.control_period, wall_time=wall, final_state=final)
 
@@ -449,10 +450,36 @@ def _divergence(code: int, bad: int, t: float, d, u_cmd, n: int, sim, armature=N
     else:
         what = (f"joint {bad + 1} rate |dq{bad + 1}| = {abs(d.qvel[bad]):.4g} rad/s exceeds "
                 f"simulation.max_joint_speed = {sim.max_joint_speed:g}")
-    light = [] if armature is None else [i + 1 for i in range(n) if armature[i] < LIGHT_ARMATURE]
-    if light:   # light links without rotor inertia ring at the sampling rate whatever the gains
-        joints = ", ".join(str(i) for i in light)
-        return (f"diverged at t = {t:.4f} s: {what}; joint(s) {joints} have almost no armature (robot.armature "
-                f"< {LIGHT_ARMATURE:g} kg m^2): a geared joint's rotor inertia, about 0.1 kg m^2, is what keeps "
-                f"light links from ringing at the sampling rate (set robot.armature); else {SPATIAL_DIVERGENCE_HINT}")
+    light = [] if armature is None else light_joints(armature, n)
+    if light:
+        return f"diverged at t = {t:.4f} s: {what}; {armature_hint(light)}; else {SPATIAL_DIVERGENCE_HINT}"
     return f"diverged at t = {t:.4f} s: {what}; {SPATIAL_DIVERGENCE_HINT}"
+
+
+def light_joints(armature, n: int) -> list:
+    """The joints (1-based) whose armature is below :data:`LIGHT_ARMATURE`.
+
+    Parameters
+    ----------
+    armature : (n,) array_like
+        The plant's joint armature [kg m^2].
+    n : int
+        Number of joints.
+    """
+    return [i + 1 for i in range(n) if armature[i] < LIGHT_ARMATURE]
+
+
+def armature_hint(light) -> str:
+    """Why a run with the joints ``light`` (1-based) diverges or sits at its torque limits, and the fix.
+
+    Light links without rotor inertia ring at the sampling rate whatever the gains.
+
+    Parameters
+    ----------
+    light : sequence of int
+        The joints with almost no armature (:func:`light_joints`).
+    """
+    joints = ", ".join(str(i) for i in light)
+    return (f"joint(s) {joints} have almost no armature (robot.armature < {LIGHT_ARMATURE:g} kg m^2): a geared "
+            "joint's rotor inertia, about 0.1 kg m^2, is what keeps light links from ringing at the sampling rate "
+            "(set robot.armature)")
