@@ -157,14 +157,7 @@ class Controller:
         check_layout(self._buf, self._offs, self._shp, self._code, layout)
         if torque_limit is None:
             v["torque_limit"][:] = np.inf
-        self._kappa0 = np.array(kappa0, dtype=float).reshape(8)
-        self._start_desired = bool(start_desired)
-        v["clock"][:] = [0.0, self.T, 0.0]
-        self._tau = v["tau"]
-        self._clock = v["clock"]
-        self._shape_q = (n,)
-        self._shape_o = (m, self.dim)
-        self._ready = False
+        self._init_state(kappa0, start_desired)
 
     @classmethod
     @DEPLOY
@@ -222,21 +215,15 @@ class Controller:
             Xd, dXd, _ = desired(path, t, self.n)
             xm[: self.n], xm[self.n:] = Xd[0], dXd[0]
         else:
-            if obs_pos is None or obs_vel is None:
-                obs_pos, obs_vel = np.empty(self._shape_o), np.empty(self._shape_o)
-                for j in range(self.m):
-                    obstacle_state(v["obs_rows"][j].copy(), t, obs_pos[j], obs_vel[j])
-            obs_pos = _array("obs_pos", obs_pos, self._shape_o)
-            obs_vel = _array("obs_vel", obs_vel, self._shape_o)
+            obs_pos, obs_vel = self._obstacle_states(t, obs_pos, obs_vel, obstacle_state)
             xm[:] = measured_xm(v["L"].copy(), q, dq, obs_pos, obs_vel, v["obs_rad"].copy(), v["obs_mask"].copy(),
                                  v["crit"].copy())
         v["kappa_hat"][:] = self._kappa0
         for name in ("dkappa", "s", "u_last", "tau"):
             v[name][:] = 0.0
         v["X"][: self.dim] = self._forward(q)       # end_effector() before the first step
-        self._clock[0], self._clock[2] = t, 0.0
-        self._r_at(t)
-        self._ready = True
+        self._clock[2] = 0.0
+        self._resume(t)
 
     def state(self) -> dict:
         """The controller's state as plain arrays, for :meth:`set_state`.
@@ -257,9 +244,7 @@ class Controller:
                (("xm", (2 * n,)), ("kappa_hat", (8,)), ("dkappa", (8,)), ("u_last", (n,)))}
         for k, a in new.items():
             self._v[k][:] = a
-        self._clock[0] = t[0]
-        self._r_at(float(t[0]))
-        self._ready = True
+        self._resume(float(t[0]))
 
     @property
     def held_count(self) -> int:
@@ -371,6 +356,36 @@ class Controller:
         return self._tau
 
     # ------------------------------------------------------------- internals
+    def _init_state(self, kappa0, start_desired) -> None:
+        """The end of ``__init__`` (planar and spatial): ``kappa_hat(0)`` (8,), the start rule,
+        the clock ``[t, T, held]`` in the buffer, the expected input shapes; not ready until :meth:`reset`."""
+        self._kappa0 = np.array(kappa0, dtype=float).reshape(8)
+        self._start_desired = bool(start_desired)
+        self._v["clock"][:] = [0.0, self.T, 0.0]
+        self._tau = self._v["tau"]
+        self._clock = self._v["clock"]
+        self._shape_q = (self.n,)
+        self._shape_o = (self.m, self.dim)
+        self._ready = False
+
+    def _obstacle_states(self, t: float, obs_pos, obs_vel, state):
+        """The obstacle positions and velocities (m, dim) [m, m/s] for :meth:`reset`, checked.
+
+        When either is not given, both come from the scenario's motion rows at ``t`` [s]
+        through ``state(row, t, pos_out, vel_out)`` (one row a obstacle).
+        """
+        if obs_pos is None or obs_vel is None:
+            obs_pos, obs_vel = np.zeros(self._shape_o), np.zeros(self._shape_o)
+            for j in range(self.m):
+                state(self._v["obs_rows"][j].copy(), t, obs_pos[j], obs_vel[j])
+        return _array("obs_pos", obs_pos, self._shape_o), _array("obs_vel", obs_vel, self._shape_o)
+
+    def _resume(self, t: float) -> None:
+        """Take ``t`` [s] as the last call's time, with its reference input; ready to step."""
+        self._clock[0] = t
+        self._r_at(t)
+        self._ready = True
+
     def _law(self, t, q, dq, obs_pos, obs_vel) -> int:
         """One compiled controller period on the buffer; its status code (0 ok, ``STEP_HELD``, bad input)."""
         return controller_step(self._buf, self._offs, self._shp, self._code, t, q, dq, obs_pos, obs_vel)

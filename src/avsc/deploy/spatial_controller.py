@@ -188,14 +188,7 @@ class SpatialController(Controller):
         self._cw = fields("cw.", CriterionWork)
         qp = DamperWork(*(v["cs.qp." + f] for f in DamperWork._fields[:-1]), fields("cs.qp.qp.", QpWork))
         self._cs = SpatialCtlWork(*(v["cs." + f] for f in SpatialCtlWork._fields[:-2]), fields("cs.osc.", OscWork), qp)
-        self._kappa0 = np.array(kappa0, dtype=float).reshape(8)
-        self._start_desired = bool(start_desired)
-        v["clock"][:] = [0.0, self.T, 0.0]
-        self._tau = v["tau"]
-        self._clock = v["clock"]
-        self._shape_q = (n,)
-        self._shape_o = (m, self.dim)
-        self._ready = False
+        self._init_state(kappa0, start_desired)
 
     @classmethod
     @DEPLOY
@@ -256,12 +249,7 @@ class SpatialController(Controller):
         q = _array("q", q, self._shape_q)
         dq = _array("dq", dq, self._shape_q)
         v = self._v
-        if obs_pos is None or obs_vel is None:
-            obs_pos, obs_vel = np.zeros(self._shape_o), np.zeros(self._shape_o)
-            for j in range(self.m):
-                sphere_state(v["obs_rows"][j].copy(), t, obs_pos[j], obs_vel[j])
-        obs_pos = _array("obs_pos", obs_pos, self._shape_o)
-        obs_vel = _array("obs_vel", obs_vel, self._shape_o)
+        obs_pos, obs_vel = self._obstacle_states(t, obs_pos, obs_vel, sphere_state)
         start_xm(self._kin, v["crit"], v["q_c"], v["q_w"], v["obs_rad"], v["omask"], v["path"], v["R_ref"],
                  self._start_desired, t, q, dq, obs_pos, obs_vel, self._sw, self._cw, v["xm"])
         v["kappa_hat"][:] = self._kappa0
@@ -270,9 +258,8 @@ class SpatialController(Controller):
         # the pose at q for end_effector() before the first step (the step recomputes all of sw)
         pose_kinematics_into(self._kin, q, dq, v["R_ref"], self._sw)
         v["cs.xs"][:3] = self._sw.p[self.n]
-        self._clock[0], self._clock[2] = t, 0.0
-        self._r_at(t)
-        self._ready = True
+        self._clock[2] = 0.0
+        self._resume(t)
 
     @property
     def s(self) -> np.ndarray:
