@@ -33,6 +33,19 @@ def central_diff(f, x, h=1e-6):
     return out
 
 
+def assert_refused(argv, needle, capsys, folder):
+    """``avsc ARGV`` refuses: exit code 2, one stderr line naming ``needle``, nothing written in ``folder``.
+
+    ``folder`` is a fresh, empty directory (the test's ``tmp_path``) that holds the run's ``--out``.
+    """
+    from avsc.cli import main
+
+    assert main(list(argv)) == 2
+    err = capsys.readouterr().err
+    assert needle in err and err.count("\n") == 1, err
+    assert list(folder.iterdir()) == []
+
+
 def panda_urdf():
     """example-robot-data's ``panda.urdf`` (a Path), or skip the test where the package is missing."""
     from importlib import metadata

@@ -8,6 +8,7 @@ import avsc
 from avsc.studies import stability as st
 from avsc.cli import main
 from avsc.views.stability_plot import plot_stability_map
+from helpers import assert_refused
 
 SHORT = ["--periods-ms", "0.1,1", "--values", "1,auto", "--duration", "1", "-q"]
 
@@ -86,11 +87,8 @@ def test_other_key_and_csv_round_trip(tmp_path):
     ],
 )
 def test_bad_input_fails_in_one_line_and_writes_nothing(tmp_path, capsys, extra, fragment):
-    out = tmp_path / "m"
-    assert main(["stability", "paper", "--out", str(out), "--duration", "0.1", "-q", *extra]) == 2
-    err = capsys.readouterr().err.strip()
-    assert err.count("\n") == 0 and fragment in err, err
-    assert not list(tmp_path.iterdir())
+    assert_refused(["stability", "paper", "--out", str(tmp_path / "m"), "--duration", "0.1", "-q", *extra],
+                   fragment, capsys, tmp_path)
 
 
 def test_grid_arrays_and_figure():

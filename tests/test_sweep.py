@@ -12,6 +12,7 @@ from avsc import compute_metrics, load_scenario, simulate
 from avsc.studies.batch import simulate_many
 from avsc.cli import main
 from avsc.studies.sweep import SweepError, build_points, split_top_level
+from helpers import assert_refused
 
 SHORT = ["simulation.duration=0.2"]
 
@@ -121,12 +122,7 @@ def test_sweep_cli_writes_one_row_per_run(tmp_path, capsys):
     ],
 )
 def test_sweep_cli_bad_input_one_line_exit_2_nothing_written(tmp_path, capsys, argv, needle):
-    out = tmp_path / "sw"
-    rc = main(["sweep", "paper", "--out", str(out), *argv])
-    err = capsys.readouterr().err
-    assert rc == 2
-    assert needle in err and err.count("\n") == 1
-    assert not out.exists() and list(tmp_path.iterdir()) == []
+    assert_refused(["sweep", "paper", "--out", str(tmp_path / "sw"), *argv], needle, capsys, tmp_path)
 
 
 def test_diverged_runs_are_rows_not_failures(tmp_path):

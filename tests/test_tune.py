@@ -24,6 +24,7 @@ from avsc.studies.tune_space import (
     draw_plants,
     run_score,
 )
+from helpers import assert_refused
 
 SHORT = ["simulation.duration=0.3"]
 SMALL = ["controller.Lambda1=2:40:log", "controller.beta=0.01:10:log"]
@@ -176,11 +177,8 @@ def test_a_ctrl_c_inside_a_run_stops_the_study_not_scores_it(tmp_path, monkeypat
     ],
 )
 def test_bad_input_is_refused_in_one_line_before_anything_runs(tmp_path, capsys, extra, needle):
-    out = tmp_path / "t"
-    assert main(["tune", "paper", "--out", str(out), "-q", *extra]) == 2
-    err = capsys.readouterr().err
-    assert needle in err and err.count("\n") == 1
-    assert not out.exists() and not (tmp_path / "t.journal").exists()
+    # neither the folder nor its study journal (t.journal beside it)
+    assert_refused(["tune", "paper", "--out", str(tmp_path / "t"), "-q", *extra], needle, capsys, tmp_path)
 
 
 def test_without_optuna_the_command_says_how_to_install_it(tmp_path, capsys, monkeypatch):
