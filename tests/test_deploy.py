@@ -30,10 +30,10 @@ def _cli(*args):
     return [sys.executable, "-c", CLI, *args]
 
 
-def _start_robot(tmp_path, *extra, duration=1.0):
+def _start_robot(tmp_path, *extra, duration=1.0, scene="paper-1khz"):
     tok = tmp_path / "token"
     proc = subprocess.Popen(
-        _cli("robot", "paper-1khz", "--listen", "127.0.0.1:0", "--token-file", str(tok), "--out",
+        _cli("robot", scene, "--listen", "127.0.0.1:0", "--token-file", str(tok), "--out",
              str(tmp_path / "robot"), "--set", f"simulation.duration={duration}", "--no-report", "--no-figures",
              "--connect-timeout", str(LIMIT), *extra),
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -52,10 +52,12 @@ def _start_robot(tmp_path, *extra, duration=1.0):
     return proc, port, tok
 
 
-def _drive(tmp_path, port, tok, *extra, duration=1.0):
+def _drive(tmp_path, port, tok, *extra, duration=1.0, scene="paper-1khz"):
+    """``avsc drive`` against the robot at ``port``; ``duration=None`` keeps the scene's own."""
+    length = [] if duration is None else ["--set", f"simulation.duration={duration}"]
     return subprocess.Popen(
-        _cli("drive", "paper-1khz", "--robot", f"udp://127.0.0.1:{port}", "--token-file", str(tok), "--out",
-             str(tmp_path / "drive"), "--set", f"simulation.duration={duration}", "--no-report", "--no-figures", *extra),
+        _cli("drive", scene, "--robot", f"udp://127.0.0.1:{port}", "--token-file", str(tok), "--out",
+             str(tmp_path / "drive"), *length, "--no-report", "--no-figures", *extra),
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
@@ -182,16 +184,8 @@ def test_a_garbage_flood_at_the_port_crashes_nothing(tmp_path):
 @pytest.mark.slow
 def test_the_panda_robot_serves_its_mujoco_plant_with_the_firmware_gravity_compensation(tmp_path):
     """Zero torque from the controller: the firmware's gravity compensation holds the arm still."""
-    tok = tmp_path / "token"
-    proc = subprocess.Popen(
-        _cli("robot", "panda", "--listen", "127.0.0.1:0", "--token-file", str(tok), "--out", str(tmp_path / "robot"),
-             "--set", "simulation.duration=0.3", "--no-report", "--no-figures", "--connect-timeout", str(LIMIT)),
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    line, t_end = "", time.time() + LIMIT
-    while "listening on" not in line and time.time() < t_end and proc.poll() is None:
-        line = proc.stdout.readline()
-    assert "listening on" in line, proc.stderr.read()
-    port = int(line.strip().rsplit(":", 1)[1])
+    proc, port, tok = _start_robot(tmp_path, duration=0.3, scene="panda")
+    t_end = time.time() + LIMIT
     token = bytes.fromhex(tok.read_text().strip())
     n, m = 7, 1
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -239,20 +233,8 @@ def test_the_panda_robot_serves_its_mujoco_plant_with_the_firmware_gravity_compe
 
 @pytest.mark.slow
 def test_avsc_drive_drives_the_panda_with_the_spatial_controller(tmp_path):
-    tok = tmp_path / "token"
-    robot = subprocess.Popen(
-        _cli("robot", "panda", "--listen", "127.0.0.1:0", "--token-file", str(tok), "--out", str(tmp_path / "robot"),
-             "--set", "simulation.duration=0.5", "--watchdog", "500", "--no-report", "--no-figures",
-             "--connect-timeout", str(LIMIT)),
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    line, t_end = "", time.time() + LIMIT
-    while "listening on" not in line and time.time() < t_end and robot.poll() is None:
-        line = robot.stdout.readline()
-    assert "listening on" in line, robot.stderr.read()
-    port = int(line.strip().rsplit(":", 1)[1])
-    drive = subprocess.Popen(
-        _cli("drive", "panda", "--robot", f"udp://127.0.0.1:{port}", "--token-file", str(tok), "--out",
-             str(tmp_path / "drive"), "--no-report", "--no-figures"), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    robot, port, tok = _start_robot(tmp_path, "--watchdog", "500", duration=0.5, scene="panda")
+    drive = _drive(tmp_path, port, tok, duration=None, scene="panda")
     dcode, _, derr = _finish(drive)
     rcode, _, rerr = _finish(robot)
     assert rcode == 0 and dcode == 0, (rerr, derr)
