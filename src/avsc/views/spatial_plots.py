@@ -23,6 +23,22 @@ PLOT_ROWS = 4000
 """Samples drawn per figure at most (every k-th logged sample)."""
 
 
+SPATIAL_FIGURES = SPATIAL_PLOTS.but(returns="""
+matplotlib.figure.Figure
+    The figure drawn on.
+""")
+"""The plots of several panels: they draw on a figure, ``fig=``, and return it."""
+
+
+def _figure(fig, size):
+    """``fig``, or a new figure of ``size`` (width, height) [in] with the constrained layout."""
+    if fig is None:
+        import matplotlib.pyplot as plt
+
+        fig = plt.figure(figsize=size, layout="constrained")
+    return fig
+
+
 def _col(res, name):
     return res.data[:, res.columns.index(name)]
 
@@ -105,7 +121,7 @@ def _plane_title(basis) -> str:
     return f"In the plane of the desired path (normal {n})"
 
 
-@SPATIAL_PLOTS
+@SPATIAL_FIGURES
 def plot_projections(res, fig=None):
     """The end-effector path: in the plane of the desired path, its distance from that plane, and in 3-D [mm].
 
@@ -118,15 +134,8 @@ def plot_projections(res, fig=None):
         The figure to draw on: three panels are added to it.  A new 9 x 7 in figure (constrained
         layout) when omitted.
 
-    Returns
-    -------
-    matplotlib.figure.Figure
-        The figure drawn on.
     """
-    if fig is None:
-        import matplotlib.pyplot as plt
-
-        fig = plt.figure(figsize=(9, 7), layout="constrained")
+    fig = _figure(fig, (9, 7))
     gs = fig.add_gridspec(2, 2, height_ratios=(3, 1.3))
     ax = fig.add_subplot(gs[0, 0])
     basis = _plane_axes(ax, res)
@@ -172,7 +181,7 @@ VIEWS = (("side (x-z)", 0, 2), ("front (y-z)", 1, 2), ("top (x-y)", 0, 1))
 """The three orthographic views of :func:`plot_arm`: title and the world axes drawn across and up."""
 
 
-@SPATIAL_PLOTS
+@SPATIAL_FIGURES
 def plot_arm(res, kin, fig=None, times=None):
     """A picture of the arm from the side, the front and the top, at a few instants [mm].
 
@@ -190,19 +199,12 @@ def plot_arm(res, kin, fig=None, times=None):
         The instants [s] (the nearest logged sample is drawn); default the start, the closest
         approach of any sphere to any link, and the end.
 
-    Returns
-    -------
-    matplotlib.figure.Figure
-        The figure drawn on.
     """
     from matplotlib.patches import Circle
 
     from ..robot.spatial import capsule_points, frames
 
-    if fig is None:
-        import matplotlib.pyplot as plt
-
-        fig = plt.figure(figsize=(12, 4.6), layout="constrained")
+    fig = _figure(fig, (12, 4.6))
     t = _col(res, "t")
     n, m = res.scenario.robot.n, len(res.scenario.obstacles)
     near = _closest(res)
@@ -248,7 +250,7 @@ def _closest(res):
     return float(c[r]), r
 
 
-@SPATIAL_PLOTS
+@SPATIAL_FIGURES
 def plot_headline(res, fig=None):
     """The run at a glance: the path in the plane of the desired one, and the smallest clearance against time.
 
@@ -257,15 +259,8 @@ def plot_headline(res, fig=None):
     fig : matplotlib.figure.Figure, optional
         The figure to draw on (two panels are added); a new 10 x 4.2 in one when omitted.
 
-    Returns
-    -------
-    matplotlib.figure.Figure
-        The figure drawn on.
     """
-    if fig is None:
-        import matplotlib.pyplot as plt
-
-        fig = plt.figure(figsize=(10, 4.2), layout="constrained")
+    fig = _figure(fig, (10, 4.2))
     a, b = fig.subplots(1, 2, width_ratios=(1, 1.25))
     basis = _plane_axes(a, res)
     a.set_title(_plane_title(basis), fontsize=9)
