@@ -231,6 +231,15 @@ sub : argparse._SubParsersAction
     What ``ArgumentParser.add_subparsers`` returned.
 """)
 
+#: The ``cmd_*`` functions of the subcommands: the parsed arguments in, the exit status out.
+COMMAND = CLI.but("""
+args : argparse.Namespace
+    The parsed command line (the subcommand's ``--help`` lists the options).
+""", returns="""
+int
+    The exit status.
+""")
+
 #: The spatial arm's figures against time, each of which returns the axes it drew on.
 SPATIAL_PLOTS = VIEWS.but("""
 ax : matplotlib.axes.Axes, optional

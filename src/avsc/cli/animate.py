@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 from .main import EXIT_OK, CliError, _progress, _run_dir
+from .._glossary import COMMAND
 
 
 def _animate_2d(args: argparse.Namespace) -> int:
@@ -54,19 +55,9 @@ def _animate_2d(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+@COMMAND
 def cmd_animate(args: argparse.Namespace) -> int:
-    """``avsc animate``.
-
-    Parameters
-    ----------
-    args : argparse.Namespace
-        The parsed command line (``avsc animate --help`` lists the options).
-
-    Returns
-    -------
-    int
-        The exit status.
-    """
+    """``avsc animate``."""
     if args.engine == "mujoco":
         from ..views.animate_mujoco import RenderUnavailable, render_mujoco_animation
 

@@ -8,21 +8,12 @@ from ..scenario import load_scenario
 from .folders import announce_folder, output_folder
 from .main import EXIT_OK, _fmt_mm, compile_notice, executor_for, run_scenario_to_folder
 from .options import check_workers, overrides
+from .._glossary import COMMAND
 
 
+@COMMAND
 def cmd_compare(args: argparse.Namespace) -> int:
-    """``avsc compare``.
-
-    Parameters
-    ----------
-    args : argparse.Namespace
-        The parsed command line (``avsc compare --help`` lists the options).
-
-    Returns
-    -------
-    int
-        The exit status.
-    """
+    """``avsc compare``."""
     from ..studies.compare import check_controller_names, comparison_csv, comparison_markdown, comparison_rows, controller_variants
     from ..control.controllers import CONTROLLERS
     from ..results.result import atomic_folder, check_replaceable

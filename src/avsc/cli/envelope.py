@@ -13,6 +13,7 @@ import math
 import sys
 from pathlib import Path
 from .._glossary import CLI
+from .._glossary import COMMAND
 
 
 def _numbers(text: str, what: str) -> tuple:
@@ -28,19 +29,9 @@ def _numbers(text: str, what: str) -> tuple:
     return tuple(out)
 
 
+@COMMAND
 def cmd_envelope(args: argparse.Namespace) -> int:
-    """Run the map and write its folder; returns the exit status.
-
-    Parameters
-    ----------
-    args : argparse.Namespace
-        The parsed command line (``avsc envelope --help`` lists the options).
-
-    Returns
-    -------
-    int
-        The exit status.
-    """
+    """Run the map and write its folder; returns the exit status."""
     from .folders import announce_folder, output_folder
     from .main import EXIT_OK, CliError, executor_for
     from .options import check_duration, check_workers

@@ -72,6 +72,7 @@ from ..scenario import ScenarioError, builtin_names, load_scenario
 from ..scenario.notes import notes_to
 from .folders import output_folder, shown
 from .options import add_duration, add_out, add_outputs, add_quiet, add_scenario, add_svg, add_set, add_workers, overrides
+from .._glossary import COMMAND
 
 EXIT_OK = 0
 EXIT_DIVERGED = 1
@@ -294,19 +295,9 @@ def _fmt_mm(v: float) -> str:
     return "n/a" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v * 1e3:.3g} mm"
 
 
+@COMMAND
 def cmd_run(args: argparse.Namespace) -> int:
-    """``avsc run``.
-
-    Parameters
-    ----------
-    args : argparse.Namespace
-        The parsed command line (``avsc run --help`` lists the options).
-
-    Returns
-    -------
-    int
-        The exit status.
-    """
+    """``avsc run``."""
     sc = load_scenario(args.scenario, overrides(args))
     out = output_folder(args.out, args.scenario, name=sc.name, quiet=args.quiet)
     res, met = run_scenario_to_folder(
@@ -379,6 +370,7 @@ def _fault_line(f: dict) -> str:
     return "; ".join(parts)
 
 
+@COMMAND
 def cmd_soak(args: argparse.Namespace) -> int:
     """``avsc soak``.
 
@@ -389,11 +381,6 @@ def cmd_soak(args: argparse.Namespace) -> int:
     if res.status == "collided":
         print(f"avsc: collided: {res.message}", file=sys.stderr)
         return EXIT_COLLIDED
-
-    Returns
-    -------
-    int
-        The exit status.
     """
     if not args.window > 0:
         raise CliError(f"--window: must be > 0 s; got {args.window:g}")
@@ -457,25 +444,16 @@ def add_cluster_option(p: argparse.ArgumentParser) -> None:
     )
 
 
+@COMMAND
 def cmd_scenarios(args: argparse.Namespace) -> int:
-    """``avsc scenarios``.
-
-    Parameters
-    ----------
-    args : argparse.Namespace
-        The parsed command line (``avsc scenarios --help`` lists the options).
-
-    Returns
-    -------
-    int
-        The exit status.
-    """
+    """``avsc scenarios``."""
     for name in builtin_names():
         sc = load_scenario(name)
         print(f"{name:24s} {sc.description}")
     return EXIT_OK
 
 
+@COMMAND
 def cmd_show(args: argparse.Namespace) -> int:
     """``avsc show``: print the fully resolved scenario as TOML (what a run writes as ``scenario.toml``).
 
@@ -484,30 +462,15 @@ def cmd_show(args: argparse.Namespace) -> int:
     args : argparse.Namespace
         The parsed command line: ``scenario`` (a built-in name or a TOML path) and ``set``
         (the ``--set KEY=VALUE`` overrides).
-
-    Returns
-    -------
-    int
-        The exit status.
     """
     sc = load_scenario(args.scenario, args.set)
     sys.stdout.write(sc.to_toml())
     return EXIT_OK
 
 
+@COMMAND
 def cmd_controllers(args: argparse.Namespace) -> int:
-    """``avsc controllers``.
-
-    Parameters
-    ----------
-    args : argparse.Namespace
-        The parsed command line (``avsc controllers --help`` lists the options).
-
-    Returns
-    -------
-    int
-        The exit status.
-    """
+    """``avsc controllers``."""
     from ..control.controllers import CONTROLLERS
 
     for name, info in CONTROLLERS.items():

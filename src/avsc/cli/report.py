@@ -5,21 +5,12 @@ import argparse
 from pathlib import Path
 
 from .main import EXIT_OK, CliError
+from .._glossary import COMMAND
 
 
+@COMMAND
 def cmd_report(args: argparse.Namespace) -> int:
-    """``avsc report``.
-
-    Parameters
-    ----------
-    args : argparse.Namespace
-        The parsed command line (``avsc report --help`` lists the options).
-
-    Returns
-    -------
-    int
-        The exit status.
-    """
+    """``avsc report``."""
     from ..views.report import write_report
 
     from .folders import shown

@@ -11,6 +11,7 @@ from ..scenario import load_scenario
 from .folders import announce_folder, output_folder
 from .main import EXIT_OK, CliError, executor_for
 from .options import check_duration, check_workers
+from .._glossary import COMMAND
 
 
 def _split(text: str, what: str) -> list[str]:
@@ -60,19 +61,9 @@ def _cell_progress(quiet: bool, total: int, describe: Callable[[int], str]):
     return ctx()
 
 
+@COMMAND
 def cmd_stability(args: argparse.Namespace) -> int:
-    """``avsc stability``.
-
-    Parameters
-    ----------
-    args : argparse.Namespace
-        The parsed command line (``avsc stability --help`` lists the options).
-
-    Returns
-    -------
-    int
-        The exit status.
-    """
+    """``avsc stability``."""
     from ..studies import stability as st
 
     periods = _periods_ms(args.periods_ms) if args.periods_ms else list(st.DEFAULT_PERIODS)

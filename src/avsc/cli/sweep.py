@@ -9,6 +9,7 @@ from ..scenario import load_scenario
 from .folders import announce_folder, output_folder
 from .main import EXIT_OK, CliError, compile_notice, executor_for
 from .options import check_workers, overrides
+from .._glossary import COMMAND
 
 
 def _batch_progress(quiet: bool, total: int):
@@ -18,19 +19,9 @@ def _batch_progress(quiet: bool, total: int):
     return progress_bar(quiet, "sweep", "runs", count=True)
 
 
+@COMMAND
 def cmd_sweep(args: argparse.Namespace) -> int:
-    """``avsc sweep``.
-
-    Parameters
-    ----------
-    args : argparse.Namespace
-        The parsed command line (``avsc sweep --help`` lists the options).
-
-    Returns
-    -------
-    int
-        The exit status.
-    """
+    """``avsc sweep``."""
     import json
     import resource
     import time
