@@ -16,6 +16,19 @@ def _state(rng, n, scale=2.0):
     return rng.uniform(-np.pi, np.pi, n), rng.uniform(-scale, scale, n)
 
 
+def _arms(seed, n, count):
+    """``count`` random ``n``-link arms, each in a random state: ``(rng, dyn, q, dq)``.
+
+    The arms come from ``np.random.default_rng(seed)``; ``rng`` is that generator, for the
+    test's own further draws.
+    """
+    rng = np.random.default_rng(seed)
+    for _ in range(count):
+        dyn = random_dyn(rng, n)
+        q, dq = _state(rng, n)
+        yield rng, dyn, q, dq
+
+
 def _potential(dyn, g, q):
     """Gravity potential sum_i m_i g y_ci, straight from the geometry."""
     P = link_points(dyn[:, 0], q)
@@ -59,10 +72,7 @@ def test_two_link_closed_form():
 
 @pytest.mark.parametrize("n", [3, 4, 5])
 def test_mass_matrix_symmetric_positive_definite(n):
-    rng = np.random.default_rng(100 + n)
-    for _ in range(20):
-        dyn = random_dyn(rng, n)
-        q, _ = _state(rng, n)
+    for _, dyn, q, _ in _arms(100 + n, n, 20):
         M = plant.mass_matrix(dyn, q)
         np.testing.assert_array_equal(M, M.T)
         assert np.min(np.linalg.eigvalsh(M)) > 0.0
@@ -86,10 +96,7 @@ def _christoffel_C(dM, dq):
 
 @pytest.mark.parametrize("n", [3, 4])
 def test_christoffel_C_matches_rnea_and_mdot_minus_2c_is_skew(n):
-    rng = np.random.default_rng(200 + n)
-    for _ in range(10):
-        dyn = random_dyn(rng, n)
-        q, dq = _state(rng, n)
+    for _, dyn, q, dq in _arms(200 + n, n, 10):
         dM = _dM(dyn, q)
         Mdot = np.einsum("kij,k->ij", dM, dq)
         C = _christoffel_C(dM, dq)
@@ -104,10 +111,7 @@ def test_christoffel_C_matches_rnea_and_mdot_minus_2c_is_skew(n):
 
 @pytest.mark.parametrize("n", [3, 4])
 def test_gravity_is_gradient_of_potential(n):
-    rng = np.random.default_rng(300 + n)
-    for _ in range(10):
-        dyn = random_dyn(rng, n)
-        q, _ = _state(rng, n)
+    for _, dyn, q, _ in _arms(300 + n, n, 10):
         g_rnea = plant.bias_forces(dyn, G, q, np.zeros(n))
         assert_rel(g_rnea, central_diff(lambda qq: _potential(dyn, G, qq), q), 1e-6, "G = dV/dq")
 
@@ -117,10 +121,7 @@ def test_gravity_is_gradient_of_potential(n):
 
 @pytest.mark.parametrize("n", [3, 4, 6])
 def test_aba_solves_the_equation_of_motion(n):
-    rng = np.random.default_rng(400 + n)
-    for _ in range(20):
-        dyn = random_dyn(rng, n)
-        q, dq = _state(rng, n)
+    for rng, dyn, q, dq in _arms(400 + n, n, 20):
         tau = rng.uniform(-20, 20, n)
         ddq = plant.forward_dynamics(dyn, G, q, dq, tau)
         M = plant.mass_matrix(dyn, q)
