@@ -27,6 +27,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._glossary import DEPLOY
+
 
 class PlanarPlant:
     """The planar arm of the scenario, integrated as :func:`avsc.simulate` integrates it (RK4).
@@ -77,6 +79,7 @@ class PlanarPlant:
         return build_rows(self.sc, t, q, dq, tau, o)
 
 
+@DEPLOY
 class SpatialPlant:
     """A spatial arm in MuJoCo, built and stepped as :func:`avsc.sim.spatial_loop.simulate_spatial` does.
 
@@ -85,11 +88,6 @@ class SpatialPlant:
     the unknown payload, the obstacles as mocap spheres.  ``mj_step`` runs
     ``plant_substeps`` times per period with the torque in ``ctrl`` and the spheres at
     their period-start positions.
-
-    Parameters
-    ----------
-    sc : avsc.scenario.Scenario
-        A validated spatial scenario.
     """
 
     dim = 3
