@@ -34,8 +34,9 @@ def test_benchmark_script_runs(tmp_path, script, extra):
     if script == "bench_step.py":
         assert res["step_along_trajectory"]["calls"] == 500 and res["law_us"] > 0
     if script == "bench_scaling.py":
-        # bounded runs are all a timing needs: a link may touch its obstacle ('collided', not judged)
-        assert len(res["rows"]) == 4 and all(r["status"] in ("ok", "collided") for r in res["rows"])
+        # bounded runs are all a timing needs: a link may touch its obstacle or a motor sit at its limit
+        # ('collided', 'saturated': not judged)
+        assert len(res["rows"]) == 4 and all(r["status"] in ("ok", "collided", "saturated") for r in res["rows"])
 
 
 @pytest.mark.slow
