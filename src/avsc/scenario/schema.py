@@ -558,13 +558,13 @@ class Controller(_Section):
     qp_d_safe: float = Field(default=0.005, ge=0.0, le=10.0)
     """QP baseline: clearance d_s the dampers keep [m]."""
     qp_max_rate: float = Field(default=3.0, gt=0.0, le=1e3)
-    """QP baseline: joint-rate bound |q'| [rad/s]."""
+    """QP baseline: joint-rate bound ``|q'|`` [rad/s]."""
     qp_max_accel: float = Field(default=50.0, gt=0.0, le=1e6)
-    """QP baseline: joint-acceleration bound |q''| [rad/s^2]."""
+    """QP baseline: joint-acceleration bound ``|q''|`` [rad/s^2]."""
     qp_horizon: float = Field(default=0.01, gt=0.0, le=1.0)
-    """QP baseline: look-ahead h over which the dampers and rate bounds hold q' + h q'' [s]."""
+    """QP baseline: look-ahead h over which the dampers and rate bounds hold ``q' + h q''`` [s]."""
     qp_weight: float = Field(default=1e-3, gt=0.0, le=1e3)
-    """QP baseline: weight w of the joint-space term 1/2 w |q'' + D q'|^2 beside the task's (keeps the QP strictly convex)."""
+    """QP baseline: weight w of the joint-space term ``1/2 w |q'' + D q'|^2`` beside the task's (keeps the QP strictly convex)."""
     qp_null_damping: float = Field(default=10.0, ge=0.0, le=1e6)
     """QP baseline: damping D of the self-motion in that term [1/s]."""
     qp_posture: float = Field(default=25.0, ge=0.0, le=1e6)
