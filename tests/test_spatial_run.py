@@ -404,3 +404,17 @@ def test_the_torque_guard_stops_before_the_torque_is_applied():
     np.testing.assert_array_equal(res.data, free.data[:k + 1])
     q_at_k = np.array([free[f"q{i + 1}"][k] for i in range(7)])
     np.testing.assert_array_equal(res.final_state["q"], q_at_k)           # the plant was not stepped
+
+
+def test_result_accessors_of_a_spatial_arm_are_3d():
+    """x, x_d, x_m and the obstacles keep z; h has one column per null-space coordinate."""
+    res = avsc.simulate(load_scenario("panda", ["simulation.duration=0.2"]))
+    for acc, sfx in ((res.x, ""), (res.x_d, "_d"), (res.x_m, "_m")):
+        np.testing.assert_array_equal(acc, np.column_stack([res[a + sfx] for a in ("x", "y", "z")]))
+    np.testing.assert_array_equal(res.obstacle(0)[:, 2], res["obs1_z"])
+    err = np.sqrt(sum((res[a] - res[a + "_d"]) ** 2 for a in ("x", "y", "z")))
+    from avsc.results.metrics import tracking_error
+    np.testing.assert_allclose(tracking_error(res), err, rtol=0, atol=1e-15)
+    assert res.h.shape == (res.data.shape[0], 1)
+    pos = avsc.simulate(load_scenario("panda", ["simulation.duration=0.05", "robot.task=position"]))
+    assert pos.h.shape == (pos.data.shape[0], 4) and pos.x.shape[1] == 3

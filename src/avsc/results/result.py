@@ -110,26 +110,32 @@ class Result:
         """Applied joint torques (rows, n) [N m]."""
         return self.block(*(f"tau{i + 1}" for i in range(self.n)))
 
+    def _axes(self, prefix: str = "", suffix: str = "") -> np.ndarray:
+        """The Cartesian columns ``x``, ``y`` and (spatial arms) ``z``, with a prefix or suffix."""
+        names = [f"{prefix}{a}{suffix}" for a in ("x", "y", "z")]
+        return self.block(*(nm for nm in names if nm in self.columns))
+
     @property
     def x(self) -> np.ndarray:
-        """End-effector position (rows, 2) [m]."""
-        return self.block("x", "y")
+        """End-effector position (rows, 2) [m], (rows, 3) on a spatial arm."""
+        return self._axes()
 
     @property
     def x_d(self) -> np.ndarray:
-        """Desired end-effector position (rows, 2) [m]."""
-        return self.block("x_d", "y_d")
+        """Desired end-effector position (rows, 2) [m], (rows, 3) on a spatial arm."""
+        return self._axes(suffix="_d")
 
     @property
     def x_m(self) -> np.ndarray:
-        """Reference-model end-effector position (rows, 2) [m]."""
-        return self.block("x_m", "y_m")
+        """Reference-model end-effector position (rows, 2) [m], (rows, 3) on a spatial arm."""
+        return self._axes(suffix="_m")
 
     @property
     def h(self) -> np.ndarray:
-        """Null-space coordinates (rows, n-2)."""
-        k = self.n - 2
-        return self.block(*(["h"] if k == 1 else [f"h{i + 1}" for i in range(k)]))
+        """Null-space coordinates (rows, k), ``k = n - m`` of them (``m`` the task's dimension)."""
+        if "h" in self.columns:
+            return self.block("h")
+        return self.block(*(c for c in self.columns if c[:1] == "h" and c[1:].isdigit()))
 
     @property
     def s(self) -> np.ndarray:
@@ -142,8 +148,8 @@ class Result:
         return self.block(*(f"kappa_hat{i + 1}" for i in range(8)))
 
     def obstacle(self, j: int) -> np.ndarray:
-        """Centre of obstacle ``j`` (0-based), (rows, 2) [m]."""
-        return self.block(f"obs{j + 1}_x", f"obs{j + 1}_y")
+        """Centre of obstacle ``j`` (0-based), (rows, 2) [m], (rows, 3) on a spatial arm."""
+        return self._axes(prefix=f"obs{j + 1}_")
 
     def clearance(self, j: int) -> np.ndarray:
         """Clearance of obstacle ``j`` (0-based) from every link, (rows, n) [m]."""

@@ -173,13 +173,8 @@ def render_frames(
     t = res.t
     q = res.q
     m = len(sc.obstacles)
-    if spatial:
-        obs = [res.block(f"obs{j + 1}_x", f"obs{j + 1}_y", f"obs{j + 1}_z") for j in range(m)]
-        x, xd = res.block("x", "y", "z"), res.block("x_d", "y_d", "z_d")
-    else:
-        obs = [res.obstacle(j) for j in range(m)]
-        x = res.x
-        xd = res.x_d
+    obs = [res.obstacle(j) for j in range(m)]
+    x, xd = res.x, res.x_d
     rows = _frame_rows(t, float(t[-1]), fps)
     path_idx = np.linspace(0, len(t) - 1, min(len(t), 400)).astype(int)
     trail = max(1, int(round(1.0 / max(t[1] - t[0], 1e-12)))) if len(t) > 1 else 1
