@@ -66,3 +66,24 @@ def test_the_path_plane_is_found_whatever_its_orientation():
     np.testing.assert_allclose(sp.path_plane(eight), [[0, 1, 0], [0, 0, 1], [1, 0, 0]], atol=1e-12)
     # half of it (an unfinished run) lies in the same plane, drawn the same way
     np.testing.assert_allclose(sp.path_plane(eight[:100]), [[0, 1, 0], [0, 0, 1], [1, 0, 0]], atol=1e-12)
+
+
+def test_compare_overlays_of_a_spatial_arm_show_z_and_the_nearest_link(tmp_path):
+    """The spatial set: z beside x and y, and the nearest constrained link's clearance (not the base link's)."""
+    from avsc.views.plots_compare import SPATIAL_COMPARE_FIGURES, plot_clearance_nearest, plot_z_time, save_compare_figures
+
+    res = avsc.simulate(avsc.load_scenario("panda", ["simulation.duration=0.5"]))
+    runs = [("avs", res)]
+    paths = save_compare_figures(runs, tmp_path)
+    assert {p.stem for p in paths} == {*SPATIAL_COMPARE_FIGURES, "torques"}
+    assert "fig13_clearance_link1" not in {p.stem for p in paths}
+    _, ax = plt.subplots()
+    line = plot_clearance_nearest(runs, ax=ax)[0]
+    links = [c for c in res.columns if c.startswith("clearance1_")]
+    np.testing.assert_allclose(line.get_ydata(), 1e3 * np.min(np.column_stack([res[c] for c in links]), axis=1))
+    assert np.min(line.get_ydata()) < 1e3 * np.min(res["clearance1_1"])  # the base link is not the nearest
+    _, ax = plt.subplots()
+    arts = plot_z_time(runs, ax=ax)
+    np.testing.assert_array_equal(arts[0].get_ydata(), res["z_d"])
+    np.testing.assert_array_equal(arts[1].get_ydata(), res["z"])
+    plt.close("all")

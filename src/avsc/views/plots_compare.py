@@ -5,7 +5,9 @@ if None), returns its artists and never calls ``show()``.  They read saved
 results only, so a compare folder is enough to redraw them.
 :func:`save_compare_figures` writes them with the stable stems of
 :data:`COMPARE_FIGURES` (``fig11_x_time``, ``fig12_y_time``,
-``fig13_clearance_link1``, ``tracking_error``, ``tracking_error_model``, ``torques``).
+``fig13_clearance_link1``, ``tracking_error``, ``tracking_error_model``, ``torques``); a spatial
+arm's set (:data:`SPATIAL_COMPARE_FIGURES`) adds ``z_time`` and shows ``clearance_nearest``
+instead of link 1's clearance.
 """
 from __future__ import annotations
 
@@ -108,6 +110,54 @@ def plot_y_time(runs: Runs, ax: Optional[Axes] = None) -> list:
 
 
 @VIEWS
+def plot_z_time(runs: Runs, ax: Optional[Axes] = None) -> list:
+    """End-effector z against time for every law, with the desired z_d (spatial arms)."""
+    return _plot_coordinate(runs, ax, "z")
+
+
+def _clearance_curves(runs: Runs, pick) -> tuple[list, list]:
+    """``(runs shown, curves [mm])``: ``pick(res, j)`` (rows,) for every obstacle ``j``, the nearest kept."""
+    shown, curves = [], []
+    for label, res in runs:
+        m = len(res.scenario.obstacles)
+        if m == 0 or len(res.t) == 0:
+            continue
+        shown.append((label, res))
+        curves.append(1e3 * np.min(np.stack([pick(res, j) for j in range(m)]), axis=0))
+    return shown, curves
+
+
+def _clearance_axes(ax: Axes, runs: Runs, shown: Runs, curves: list, ylabel: str, title: str) -> list:
+    """Draw the clearance ``curves`` of ``shown`` (styled by their place in ``runs``) and the contact line."""
+    arts = []
+    for (label, res), c in zip(shown, curves):
+        k = next(i for i, (_, r) in enumerate(runs) if r is res)  # the law's style, as in the other figures
+        arts += ax.plot(res.t, c, lw=1.0, label=_label(label, res), **_style(k))
+    _focus(ax, shown, curves, floor=0.0)
+    arts.append(ax.axhline(0.0, color="r", lw=0.8, ls=":"))
+    return _against_time(ax, arts, ylabel, title)
+
+
+@VIEWS
+def plot_clearance_nearest(runs: Runs, ax: Optional[Axes] = None) -> list:
+    """Clearance [mm] of the nearest constrained link from the nearest obstacle, for every law.
+
+    The spatial arms' counterpart of :func:`plot_clearance_link`: at every sample the smallest
+    clearance over the links each obstacle constrains (``obstacles.links``).  Negative values are
+    collisions; the red dotted line is contact.
+    """
+    ax = _ax(ax)
+
+    def nearest(res: Result, j: int) -> np.ndarray:
+        links = res.scenario.obstacles[j].links or range(1, res.n + 1)
+        return np.min(res.clearance(j)[:, [li - 1 for li in links]], axis=1)
+
+    shown, curves = _clearance_curves(runs, nearest)
+    return _clearance_axes(ax, runs, shown, curves, "clearance, nearest link [mm]",
+                           "Distance between the obstacles and the nearest link")
+
+
+@VIEWS
 def plot_clearance_link(runs: Runs, ax: Optional[Axes] = None, *, link: int = 1) -> list:
     """Clearance [mm] between the obstacles and link ``link`` (1-based) for every law (the paper's Fig. 13).
 
@@ -120,20 +170,9 @@ def plot_clearance_link(runs: Runs, ax: Optional[Axes] = None, *, link: int = 1)
         The link (1-based).
     """
     ax = _ax(ax)
-    arts = []
-    shown, curves = [], []
-    for k, (label, res) in enumerate(runs):
-        m = len(res.scenario.obstacles)
-        if m == 0 or len(res.t) == 0:
-            continue
-        c = 1e3 * np.min(np.stack([res.clearance(j)[:, link - 1] for j in range(m)]), axis=0)
-        arts += ax.plot(res.t, c, lw=1.0, label=_label(label, res), **_style(k))
-        shown.append((label, res))
-        curves.append(c)
-    _focus(ax, shown, curves, floor=0.0)
-    arts.append(ax.axhline(0.0, color="r", lw=0.8, ls=":"))
-    return _against_time(ax, arts, f"clearance of link {link} [mm]",
-                         f"Distance between the obstacle and link {link}")
+    shown, curves = _clearance_curves(runs, lambda res, j: res.clearance(j)[:, link - 1])
+    return _clearance_axes(ax, runs, shown, curves, f"clearance of link {link} [mm]",
+                           f"Distance between the obstacle and link {link}")
 
 
 @VIEWS
@@ -225,8 +264,19 @@ COMPARE_FIGURES = {
     "tracking_error": plot_tracking_error,
     "tracking_error_model": plot_model_error,
 }
-"""Stems of the single-axes overlay figures; ``torques`` (one axes per joint) is added by
-:func:`save_compare_figures`."""
+"""Stems of the single-axes overlay figures of a planar arm; ``torques`` (one axes per joint) is
+added by :func:`save_compare_figures`."""
+
+SPATIAL_COMPARE_FIGURES = {
+    "fig11_x_time": plot_x_time,
+    "fig12_y_time": plot_y_time,
+    "z_time": plot_z_time,
+    "clearance_nearest": plot_clearance_nearest,
+    "tracking_error": plot_tracking_error,
+    "tracking_error_model": plot_model_error,
+}
+"""The same for a spatial arm: z beside x and y, and the nearest link's clearance instead of link 1's
+(the base link of a spatial arm, which nothing reaches)."""
 
 
 @VIEWS
@@ -243,7 +293,8 @@ def save_compare_figures(runs: Runs, folder: Path, svg: bool = False) -> list[Pa
     out: list[Path] = []
     formats = figure_formats(svg)
     with plt.rc_context(STYLE):
-        for stem, fn in COMPARE_FIGURES.items():
+        spatial = bool(runs) and runs[0][1].scenario.robot.spatial
+        for stem, fn in (SPATIAL_COMPARE_FIGURES if spatial else COMPARE_FIGURES).items():
             fig, ax = plt.subplots(figsize=(8.6, 4.2))
             fn(runs, ax=ax)
             out += save_figure(fig, folder, stem, formats)

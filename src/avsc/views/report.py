@@ -39,6 +39,8 @@ COMPARE_FIGURES = {
     "fig11_x_time": "Fig. 11: x against time, every controller",
     "fig12_y_time": "Fig. 12: y against time, every controller",
     "fig13_clearance_link1": "Fig. 13: clearance between the obstacle and link 1",
+    "z_time": "z against time, every controller",
+    "clearance_nearest": "Clearance of the nearest link from the obstacles, every controller",
     "tracking_error": "Tracking error against time, every controller",
     "torques": "Joint torques, every controller",
 }
