@@ -88,3 +88,16 @@ def test_the_3d_view_is_embedded_in_the_report(run_dir):
     text = (run_dir / "report.html").read_text(encoding="utf-8")
     mime = "video/mp4" if video.suffix == ".mp4" else "image/gif"
     assert f"data:{mime};base64," + base64.b64encode(video.read_bytes()).decode("ascii") in text
+
+
+@pytest.mark.slow
+def test_a_spatial_run_gets_the_3d_view_by_default(tmp_path):
+    run = tmp_path / "panda"
+    assert cli.main(["run", "panda", "--out", str(run), "-q", "--no-figures", "--no-report",
+                     "--set", "simulation.duration=0.3"]) == 0
+    proc = _animate([str(run), "--fps", "10", "-q"])  # no --engine
+    if proc.returncode != 0 and "no 3-D view" in proc.stderr:
+        pytest.skip(f"no EGL here: {proc.stderr.strip()}")
+    assert proc.returncode == 0, proc.stderr
+    assert [p.name for p in run.iterdir() if p.name.startswith("animation")] in (
+        ["animation_mujoco.mp4"], ["animation_mujoco.gif"])

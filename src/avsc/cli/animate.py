@@ -58,7 +58,12 @@ def _animate_2d(args: argparse.Namespace) -> int:
 @COMMAND
 def cmd_animate(args: argparse.Namespace) -> int:
     """``avsc animate``."""
-    if args.engine == "mujoco":
+    engine = args.engine
+    if engine == "auto":
+        from ..scenario import load_scenario
+
+        engine = "mujoco" if load_scenario(_run_dir(args.run_dir) / "scenario.toml").robot.spatial else "2d"
+    if engine == "mujoco":
         from ..views.animate_mujoco import RenderUnavailable, render_mujoco_animation
 
         run_dir = _run_dir(args.run_dir)

@@ -3,10 +3,10 @@
 ``avsc run SCENARIO [--out DIR] [--set section.key=value ...] [--duration S] [--no-figures] [--svg] [--no-report]``
     Simulate a scenario and write a run folder (PNG figures and ``report.html`` included;
     ``--svg`` adds an SVG of every figure, ``--no-figures`` skips the figures, ``--no-report`` the report).
-``avsc animate RUN_DIR [--fps 25] [--no-mp4] [--still T] [--engine {2d,mujoco}] [--out FILE]``
-    Write ``animation.gif`` (and ``animation.mp4`` where ffmpeg exists) from a saved run;
-    ``--engine mujoco`` renders a 3-D view off-screen (EGL) instead, falling back to the
-    2-D animation in one line where EGL is missing.
+``avsc animate RUN_DIR [--fps 25] [--no-mp4] [--still T] [--engine {auto,2d,mujoco}] [--out FILE]``
+    Write ``animation.gif`` (and ``animation.mp4`` where ffmpeg exists) from a saved planar run;
+    a spatial arm's run (the default ``--engine auto``, or ``--engine mujoco``) is rendered in
+    3-D off-screen by MuJoCo (EGL), the 2-D animation being the fallback where EGL is missing.
 ``avsc report DIR``
     Write ``report.html`` for a run folder or a compare folder, from the saved files.
 ``avsc compare SCENARIO [--controllers a,b,...] [--out DIR] [--set ...] [--duration S] [--workers N]``
@@ -521,7 +521,8 @@ def build_parser() -> argparse.ArgumentParser:
     a = sub.add_parser("animate", help="write animation.gif (and .mp4) of a saved run, or a 3-D MuJoCo view")
     a.add_argument("run_dir", metavar="RUN_DIR", help="a run folder written by `avsc run`")
     a.add_argument(
-        "--engine", choices=["2d", "mujoco"], default="2d", help="2-D figure (default) or MuJoCo's 3-D view (EGL)"
+        "--engine", choices=["auto", "2d", "mujoco"], default="auto",
+        help="2-D figure or MuJoCo's 3-D view (EGL); auto (default): 2-D for a planar arm, 3-D for a spatial one"
     )
     a.add_argument("--out", help="with --engine mujoco: output file, .mp4 or .gif (default: in RUN_DIR)")
     a.add_argument("--fps", type=float, default=25.0, help="frames per second of simulated time (default 25)")
