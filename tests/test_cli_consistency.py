@@ -226,6 +226,24 @@ def test_sweep_writes_its_figure_unless_no_figures(tmp_path):
     assert not list((tmp_path / "b").glob("*.png")) and (tmp_path / "b/sweep.csv").is_file()
 
 
+STUDY_MAPS = {"sweep": "robustness", "stability": "stability_map", "envelope": "envelope_map"}
+"""The study commands and the stem of the map each draws."""
+
+
+@pytest.mark.parametrize("command", sorted(STUDY_MAPS))
+def test_a_study_writes_its_map_as_svg_only_with_svg(command, tmp_path):
+    argv = [command, "paper", *SHORT_STUDIES[command], "-q"]
+    if command == "envelope":
+        argv += ["--baseline", "none"]
+    assert main([*argv, "--out", str(tmp_path / "png")]) == 0
+    assert main([*argv, "--svg", "--out", str(tmp_path / "svg")]) == 0
+    stem = STUDY_MAPS[command]
+    assert [p.name for p in (tmp_path / "png").glob("*.png")] == [f"{stem}.png"]
+    assert list((tmp_path / "png").glob("*.svg")) == []
+    assert [p.name for p in (tmp_path / "svg").glob("*.svg")] == [f"{stem}.svg"]
+    assert (tmp_path / "svg" / f"{stem}.png").is_file()
+
+
 # --- paths are printed the same way everywhere -------------------------------------------------
 
 

@@ -22,7 +22,7 @@ def short_map(tmp_path_factory):
 
 def test_map_folder_is_complete(short_map):
     names = sorted(p.name for p in short_map.iterdir())
-    assert names == ["scenario.toml", "stability.csv", "stability_map.png", "stability_map.svg"]
+    assert names == ["scenario.toml", "stability.csv", "stability_map.png"]  # the SVG only with --svg
     assert not [p for p in short_map.parent.iterdir() if p.name.startswith(".")]  # no temporary left
     assert short_map.joinpath("stability_map.png").stat().st_size > 5000
 

@@ -40,4 +40,6 @@ def test_the_figure_and_the_command(tmp_path, capsys):
     np.testing.assert_array_equal(sp.meets_bar(back), sp.meets_bar(t))
     assert sp.main([str(tmp_path)]) == 0
     assert "2 of 6 runs (33.3 %) meet the bar" in capsys.readouterr().out
-    assert (tmp_path / "robustness.png").stat().st_size > 5000 and (tmp_path / "robustness.svg").is_file()
+    assert (tmp_path / "robustness.png").stat().st_size > 5000 and not (tmp_path / "robustness.svg").exists()
+    assert sp.main([str(tmp_path), "--svg"]) == 0  # the SVG only when asked, as `avsc sweep --svg`
+    assert (tmp_path / "robustness.svg").is_file()

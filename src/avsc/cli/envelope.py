@@ -2,7 +2,7 @@
 
 Every cell is also run with a baseline law (``--baseline``, default ``qp-damper``), drawn beside
 the scene's law; the counts of both are printed.  Writes ``envelope.csv``,
-``envelope_map.png``/``.svg``, ``envelope.md`` (a report section) and the base
+``envelope_map.png`` (and ``.svg`` with ``--svg``), ``envelope.md`` (a report section) and the base
 ``scenario.toml`` into one folder (default
 ``runs/NAME-envelope``, numbered if taken, as :mod:`avsc.cli.folders` says), atomically.
 """
@@ -95,7 +95,7 @@ def cmd_envelope(args: argparse.Namespace) -> int:
             xlabel = ("approach point [fraction of the arm's length]" if spatial else
                       "approach offset [m]\n(the obstacle crosses (offset, 0))")
             save_envelope_figure(rows, folder, f"{base.name}, T = {period * 1e3:g} ms: outcome (min clearance [mm])",
-                                 law=base.controller.name, baseline=spec.baseline, xlabel=xlabel)
+                                 law=base.controller.name, baseline=spec.baseline, xlabel=xlabel, svg=args.svg)
     if not args.quiet:
         from ..studies.envelope import outcome_counts
 
@@ -111,7 +111,7 @@ def add_envelope_parser(sub) -> None:
     """Register ``avsc envelope`` on the CLI's subparsers."""
     e = sub.add_parser("envelope", help="map obstacle speed against approach offset: avoided / collided / lost tracking / diverged")
     from .main import add_cluster_option
-    from .options import add_duration, add_out, add_outputs, add_quiet, add_scenario, add_set, add_workers
+    from .options import add_duration, add_out, add_outputs, add_quiet, add_scenario, add_set, add_svg, add_workers
 
     add_scenario(e, "its obstacles are replaced")
     e.add_argument("--speeds", help="comma-separated peak obstacle speeds [m/s] (default 0.1,0.2,0.5,1,2,5)")
@@ -129,6 +129,7 @@ def add_envelope_parser(sub) -> None:
     add_set(e, "every cell")
     add_workers(e, old="--jobs")
     add_outputs(e, report=False)
+    add_svg(e)
     add_quiet(e)
     add_cluster_option(e)
     e.set_defaults(func=cmd_envelope)

@@ -48,7 +48,7 @@ finished so far and exits with 130.  ``sweep``, ``compare``, ``stability``, ``tu
 ``envelope`` take ``--cluster ADDRESS`` (a Dask scheduler) or ``--cluster local:N``.
 
 The options several commands share (``--out``, ``--set``, ``--duration``, ``--workers``,
-``--no-figures``, ``--no-report``, ``-q``) mean the same on each: :mod:`avsc.cli.options`.
+``--no-figures``, ``--svg``, ``--no-report``, ``-q``) mean the same on each: :mod:`avsc.cli.options`.
 Without ``--out`` a command writes ``runs/NAME`` plus its suffix, NAME being the run's name
 (:mod:`avsc.cli.folders`).
 """
@@ -581,6 +581,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_workers(w)
     add_out(w, "-sweep")
     add_outputs(w, report=False)
+    add_svg(w)
     add_quiet(w)
     add_cluster_option(w)
     w.set_defaults(func=cmd_sweep)
@@ -615,6 +616,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_duration(m, each="per cell")
     add_workers(m, old="--jobs")
     add_outputs(m, report=False)
+    add_svg(m)
     add_quiet(m)
     add_cluster_option(m)
     m.set_defaults(func=cmd_stability)

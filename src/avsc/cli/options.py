@@ -1,11 +1,12 @@
 """The options several ``avsc`` subcommands share: one spelling, one help text each.
 
 Every subcommand that takes one of these options adds it through the function here, so
-that ``--out``, ``--set``, ``--duration``, ``--workers``, ``--no-figures``, ``--no-report``
-and ``-q`` read the same in every ``avsc COMMAND --help``:
+that ``--out``, ``--set``, ``--duration``, ``--workers``, ``--no-figures``, ``--svg``,
+``--no-report`` and ``-q`` read the same in every ``avsc COMMAND --help``:
 
 * ``--no-figures`` skips the figures (PNG and SVG) and nothing else; ``--no-report`` skips
-  ``report.html`` and nothing else.  A report written without the figures shows none
+  ``report.html`` and nothing else; ``--svg`` adds an SVG beside every PNG (``run``, ``soak``,
+  ``compare``, ``sweep``, ``stability``, ``envelope``: PNG only without it).  A report written without the figures shows none
   (``avsc report DIR`` draws them later for a run folder).
 * ``--workers N`` is the number of worker processes of a command that runs many runs.
 * ``--duration SECONDS`` is the simulated time of a command that simulates: it sets
@@ -30,7 +31,7 @@ SET_HELP = (
 NO_FIGURES_HELP = "skip the figures (PNG and SVG)"
 NO_FIGURES_REPORT_HELP = NO_FIGURES_HELP + "; report.html is then written without them"
 NO_REPORT_HELP = "skip report.html (the figures are still written)"
-SVG_HELP = "also write every run figure as STEM.svg (default: PNG only; the SVGs add about 60%% to the figures' time)"
+SVG_HELP = "also write every figure as STEM.svg beside STEM.png (default: PNG only; the SVGs add about 60%% to the figures' time)"
 WORKERS_HELP = "worker processes on this machine (default: all cores)"
 QUIET_HELP = "no progress or summary"
 DURATION_HELP = "simulated time [s]{each}: sets simulation.duration (default: {default})"
@@ -140,7 +141,10 @@ def add_outputs(p: argparse.ArgumentParser, report: bool = True) -> None:
 
 @CLI
 def add_svg(p: argparse.ArgumentParser) -> None:
-    """``--svg``: an SVG beside every PNG of a run's figures."""
+    """``--svg``: an SVG beside every PNG the command draws (a run's figures, a study's map).
+
+    Without it a command writes its figures as PNG only (:func:`avsc.views.plots.figure_formats`).
+    """
     p.add_argument("--svg", action="store_true", help=SVG_HELP)
 
 

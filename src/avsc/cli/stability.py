@@ -95,7 +95,7 @@ def cmd_stability(args: argparse.Namespace) -> int:
         (folder / "scenario.toml").write_text(base.to_toml(), encoding="utf-8")
         st.write_csv(folder / "stability.csv", rows)
         if not args.no_figures:
-            _save_stability_figure(st.grid_arrays(rows), folder, args.key)
+            _save_stability_figure(st.grid_arrays(rows), folder, args.key, args.svg)
 
     from ..results.result import atomic_folder
 
@@ -112,7 +112,7 @@ def cmd_stability(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _save_stability_figure(g: dict, folder: Path, key: str) -> None:
+def _save_stability_figure(g: dict, folder: Path, key: str, svg: bool) -> None:
     from ..views.stability_plot import save_stability_figure
 
-    save_stability_figure(g, folder, key)
+    save_stability_figure(g, folder, key, svg=svg)

@@ -89,7 +89,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         (tmp / "sweep.json").write_text(json.dumps(spec, indent=2) + "\n", encoding="utf-8")
         (tmp / "scenario.toml").write_text(base.to_toml(), encoding="utf-8")
         if not args.no_figures and rows and not interrupted:
-            _save_robustness_figure(tmp)
+            _save_robustness_figure(tmp, args.svg)
     if interrupted:
         raise KeyboardInterrupt(f"the {len(rows)} of {len(scenarios)} runs finished are kept in {out}/")
     if not args.quiet:
@@ -103,15 +103,15 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _save_robustness_figure(folder: Path) -> None:
-    """``robustness.png`` / ``.svg``: the table against the paper's bar (:mod:`avsc.views.sweep_plot`)."""
+def _save_robustness_figure(folder: Path, svg: bool) -> None:
+    """``robustness.png`` (and ``.svg`` with ``svg``): the table against the paper's bar (:mod:`avsc.views.sweep_plot`)."""
     import matplotlib.pyplot as plt
 
-    from ..views.plots import STYLE, save_figure
+    from ..views.plots import STYLE, figure_formats, save_figure
     from ..views.sweep_plot import meets_bar, read_table, robustness_figure
 
     table = read_table(folder / "sweep.csv")
     ok = meets_bar(table)
     with plt.rc_context(STYLE):
         fig = robustness_figure(table, title=f"{ok.sum()} of {ok.size} runs ({100 * ok.mean():.1f} %) meet the bar")
-        save_figure(fig, folder, "robustness")
+        save_figure(fig, folder, "robustness", figure_formats(svg))

@@ -94,8 +94,9 @@ def counts_line(rows: Sequence[dict], prefix: str = "") -> str:
 
 def save_envelope_figure(rows: Sequence[dict], folder: Path, title: str = "", *, law: str = "the law",
                          baseline: str = "",
-                         xlabel: str = "approach offset [m]\n(the obstacle crosses (offset, 0))") -> list[Path]:
-    """Draw :func:`plot_envelope` at :func:`envelope_figsize` into ``folder/envelope_map.png`` and ``.svg``.
+                         xlabel: str = "approach offset [m]\n(the obstacle crosses (offset, 0))",
+                         svg: bool = False) -> list[Path]:
+    """Draw :func:`plot_envelope` at :func:`envelope_figsize` into ``folder/envelope_map.png`` (and ``.svg``).
 
     With a ``baseline``, its map is drawn beside the law's, each titled with its counts of
     outcomes.
@@ -114,6 +115,8 @@ def save_envelope_figure(rows: Sequence[dict], folder: Path, title: str = "", *,
         The baseline's name ("" when the rows have none).
     xlabel : str
         The x label.
+    svg : bool
+        Also write ``envelope_map.svg`` (``avsc envelope --svg``).
 
     Returns
     -------
@@ -122,7 +125,7 @@ def save_envelope_figure(rows: Sequence[dict], folder: Path, title: str = "", *,
     """
     import matplotlib.pyplot as plt
 
-    from .plots import STYLE, save_figure
+    from .plots import STYLE, figure_formats, save_figure
 
     n_s = len({r["speed_m_s"] for r in rows})
     n_o = len({r["offset_m"] for r in rows})
@@ -138,4 +141,4 @@ def save_envelope_figure(rows: Sequence[dict], folder: Path, title: str = "", *,
                           prefix="baseline_", xlabel=xlabel)
             a2.set_ylabel("")
             fig.suptitle(title, fontsize=9)
-        return save_figure(fig, folder, "envelope_map")
+        return save_figure(fig, folder, "envelope_map", figure_formats(svg))

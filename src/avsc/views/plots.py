@@ -363,8 +363,8 @@ def figure_formats(svg: bool) -> tuple[str, ...]:
     return ("png", "svg") if svg else ("png",)
 
 
-def save_figure(fig, folder: Path, stem: str, formats: tuple[str, ...] = ("png", "svg")) -> list[Path]:
-    """Save ``fig`` as ``folder/stem.png`` and ``.svg`` (stable names) and close it.
+def save_figure(fig, folder: Path, stem: str, formats: tuple[str, ...] = ("png",)) -> list[Path]:
+    """Save ``fig`` as ``folder/stem.png`` (and ``.svg`` if asked; stable names) and close it.
 
     Each file is written to a temporary name and renamed into place, so an existing
     file is complete.  No date or software URL is embedded, so reruns give equal PNGs.
@@ -378,7 +378,8 @@ def save_figure(fig, folder: Path, stem: str, formats: tuple[str, ...] = ("png",
     stem : str
         File name without extension.
     formats : tuple of str, optional
-        The formats to write, one file each.
+        The formats to write, one file each (default PNG only; :func:`figure_formats` of a
+        command's ``--svg``).
     """
     if fig.get_layout_engine() is None:  # a figure made with its own layout keeps it
         fig.tight_layout()

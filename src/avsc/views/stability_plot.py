@@ -149,8 +149,8 @@ def stability_figsize(n_periods: int, n_values: int) -> tuple[float, float]:
     return max(4.8, 2.6 + 0.75 * n_periods), max(3.2, 1.6 + 0.42 * n_values)
 
 
-def save_stability_figure(g: dict, folder: Path, key: str) -> list[Path]:
-    """Draw :func:`plot_stability_map` at :func:`stability_figsize` into ``folder/stability_map.png`` and ``.svg``.
+def save_stability_figure(g: dict, folder: Path, key: str, svg: bool = False) -> list[Path]:
+    """Draw :func:`plot_stability_map` at :func:`stability_figsize` into ``folder/stability_map.png`` (and ``.svg``).
 
     Parameters
     ----------
@@ -160,16 +160,18 @@ def save_stability_figure(g: dict, folder: Path, key: str) -> list[Path]:
         The map's folder.
     key : str
         Name of the row variable.
+    svg : bool
+        Also write ``stability_map.svg`` (``avsc stability --svg``).
 
     Returns
     -------
     list of Path
         The files written.
     """
-    from .plots import STYLE, save_figure
+    from .plots import STYLE, figure_formats, save_figure
 
     with plt.rc_context(STYLE):
         fig, ax = plt.subplots(figsize=stability_figsize(len(g["periods"]), len(g["values"])), layout="constrained")
         plot_stability_map(g["periods"], g["values"], g["rms"], g["stable"], t_end=g["t_end"],
                            collision=g["collision"], requested=g["requested"], key=key, ax=ax)
-        return save_figure(fig, folder, "stability_map")
+        return save_figure(fig, folder, "stability_map", figure_formats(svg))

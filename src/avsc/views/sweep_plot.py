@@ -4,10 +4,10 @@ The bar is the acceptance of the paper's headline run (README, "Headline
 numbers"): an RMS tracking error over the second half of at most 2 mm, a
 minimum clearance above 10 mm, no collision, and a run that finished.
 
-    python -m avsc.views.sweep_plot SWEEP_DIR [--out FILE.png]
+    python -m avsc.views.sweep_plot SWEEP_DIR [--out FILE.png] [--svg]
 
-reads ``SWEEP_DIR/sweep.csv`` and writes ``robustness.png`` / ``.svg`` (by
-default into ``SWEEP_DIR``), and prints the fraction of runs that meet the bar.
+reads ``SWEEP_DIR/sweep.csv`` and writes ``robustness.png`` (and ``.svg`` with ``--svg``, as
+``avsc sweep --svg``; by default into ``SWEEP_DIR``), and prints the fraction of runs that meet the bar.
 """
 from __future__ import annotations
 
@@ -189,7 +189,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     """
     ap = argparse.ArgumentParser(prog="python -m avsc.views.sweep_plot", description=__doc__.splitlines()[0])
     ap.add_argument("sweep_dir", help="a folder written by avsc sweep")
-    ap.add_argument("--out", help="figure to write, .png (an .svg next to it); default SWEEP_DIR/robustness.png")
+    ap.add_argument("--out", help="figure to write, .png; default SWEEP_DIR/robustness.png")
+    ap.add_argument("--svg", action="store_true", help="also write the figure as .svg beside the PNG (default: PNG only)")
     args = ap.parse_args(argv)
     path = Path(args.sweep_dir) / "sweep.csv"
     if not path.is_file():
@@ -202,7 +203,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     fig = robustness_figure(table, title=line.split(":")[0])
     out = Path(args.out) if args.out else Path(args.sweep_dir) / "robustness.png"
     fig.savefig(out, dpi=120)
-    fig.savefig(out.with_suffix(".svg"))
+    if args.svg:
+        fig.savefig(out.with_suffix(".svg"))
     print(line)
     print(f"wrote {out}")
     return 0
