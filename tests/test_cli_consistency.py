@@ -244,6 +244,40 @@ def test_a_study_writes_its_map_as_svg_only_with_svg(command, tmp_path):
     assert (tmp_path / "svg" / f"{stem}.png").is_file()
 
 
+# --- one run, one exit status: run, soak, robot and drive -------------------------------------
+
+ONE_RUN = ("run", "soak", "robot", "drive")
+"""The commands that end with one run, and exit with its status."""
+ENDINGS = {
+    "collided": (3, ["obstacles=[{motion='linear', position=[0.3, -0.25], velocity=[0.0, 5.0], radius=0.02, links=[1]}]",
+                     "criterion.k_obstacle=0"]),       # a small obstacle crosses link 1 at t = 0.05 s (test_contact)
+    "saturated": (4, ["robot.torque_limits=[4.0, 4.0, 4.0]"]),  # far below what the paper's law asks for
+}
+
+
+@pytest.mark.parametrize("command", ["run", "soak"])
+@pytest.mark.parametrize("ending", sorted(ENDINGS))
+def test_run_and_soak_exit_with_the_run_s_status(command, ending, tmp_path, capsys):
+    code, sets = ENDINGS[ending]
+    argv = [command, "paper", "--duration", "0.4", "--out", str(tmp_path / "r"), "--no-figures", "--no-report"]
+    argv += ["--window", "0.2"] if command == "soak" else []
+    assert main([*argv, *sum((["--set", s] for s in sets), [])]) == code
+    assert json.loads((tmp_path / "r" / "metrics.json").read_text())["status"] == ending
+    assert f"avsc: {ending}: " in capsys.readouterr().err
+
+
+def test_exit_codes_are_one_mapping_and_every_one_run_command_lists_them():
+    from avsc.cli.main import exit_code
+
+    assert [exit_code(s) for s in ("ok", "diverged", "safe-stop", "collided", "saturated", "interrupted")] == \
+        [0, 1, 1, 3, 4, 130]
+    subs = _subparsers()
+    for c in ONE_RUN:
+        text = " ".join(subs[c].format_help().split())
+        for words in ("0 ok", "1 diverged", "2 bad input", "3 collided", "4 saturated", "130 interrupted"):
+            assert words in text, (c, words)
+
+
 # --- paths are printed the same way everywhere -------------------------------------------------
 
 

@@ -254,6 +254,45 @@ def test_avsc_drive_drives_the_panda_with_the_spatial_controller(tmp_path):
     assert np.abs(drv[:, 15:22]).max() > 0.1  # the law acted
 
 
+def _count_from_log(folder, limit, t_s):
+    """Rows after ``t_s``, the fraction with a torque at ``limit`` and the largest torque step, from the CSV."""
+    with open(folder / "trajectory.csv", encoding="utf-8") as fh:
+        head = fh.readline().strip().split(",")
+    a = np.loadtxt(folder / "trajectory.csv", delimiter=",", skiprows=1, ndmin=2)
+    tau = a[:, [i for i, c in enumerate(head) if c in ("tau1", "tau2", "tau3")]]
+    after = np.flatnonzero(a[:, 0] >= t_s)
+    return len(after), np.any(np.abs(tau[after]) >= limit, axis=1).mean(), np.abs(tau[after] - tau[after - 1]).max()
+
+
+CROSSING = ["--set", "obstacles=[{motion='linear', position=[0.3, -0.25], velocity=[0.0, 5.0], radius=0.02, links=[1]}]",
+            "--set", "criterion.k_obstacle=0"]
+"""A small obstacle crossing link 1 at t = 0.05 s, nothing avoiding it: the run collides (tests/test_contact.py)."""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case, sets, code", [
+    ("saturated", ["--set", "robot.torque_limits=[8.0, 8.0, 8.0]"], 4),
+    ("collided", CROSSING, 3),
+])
+def test_robot_and_drive_exit_with_the_status_of_avsc_run(tmp_path, case, sets, code):
+    robot, port, tok = _start_robot(tmp_path, "--watchdog", "500", *sets)
+    drive = _drive(tmp_path, port, tok, *sets)
+    dcode, dout, derr = _finish(drive)
+    rcode, rout, rerr = _finish(robot)
+    assert (rcode, dcode) == (code, code), (rerr, derr)
+    for side, out, err in (("robot", rout, rerr), ("drive", dout, derr)):
+        met = json.loads((tmp_path / side / "metrics.json").read_text())
+        assert met["status"] == _deploy(tmp_path / side)["status"] == case
+        assert f"avsc {side}: {case}: " in err and "torque limits: " in out
+        if case == "saturated":  # the figures of avsc run, counted on the logged torques (one row a period)
+            rows, frac, step = _count_from_log(tmp_path / side, 8.0, 0.5)
+            assert met["settle_time_s"] == 0.5 and met["periods_after_settle"] == rows
+            assert rows == 500 if side == "robot" else 400 < rows <= 500  # the drive: the states it answered
+            assert met["saturated_fraction_after_settle"] == pytest.approx(frac, abs=1e-12)
+            assert met["max_torque_step_after_settle_Nm"] == pytest.approx(step, rel=1e-12)
+            assert frac > 0.01 and step > 0.0
+
+
 def test_a_non_loopback_address_is_refused_without_the_flag(tmp_path):
     res = subprocess.run(_cli("robot", "paper", "--listen", "0.0.0.0:0", "--token-file", str(tmp_path / "t")),
                          capture_output=True, text=True, timeout=LIMIT)

@@ -2,11 +2,13 @@
 
 See :mod:`avsc.deploy`.  Both write a run folder in the format of ``avsc run``
 (default ``runs/NAME-robot`` and ``runs/NAME-drive``, numbered if taken, as
-:mod:`avsc.cli.folders` says).
+:mod:`avsc.cli.folders` says), and exit with the status of that run as ``avsc run`` does
+(:func:`avsc.cli.main.exit_code`).
 """
 from __future__ import annotations
 
 import argparse
+
 
 def cmd_robot(args: argparse.Namespace) -> int:
     """Serve the scenario's plant over UDP until its duration ends or the watchdog stops it.
@@ -22,13 +24,14 @@ def cmd_robot(args: argparse.Namespace) -> int:
     Returns
     -------
     int
-        The exit code: ``EXIT_OK`` if the run ended ``ok``, ``EXIT_DIVERGED`` otherwise.
+        The exit code of the run's status (:func:`avsc.cli.main.exit_code`): 0 ok, 1 diverged
+        or a safe stop, 3 collided, 4 saturated.
     """
     from ..deploy.protocol import parse_address
     from ..deploy.robot import DeployError, run_robot
     from ..scenario import load_scenario
     from .folders import output_folder
-    from .main import EXIT_DIVERGED, EXIT_OK, CliError
+    from .main import CliError, exit_code
     from .options import overrides
 
     try:
@@ -45,7 +48,7 @@ def cmd_robot(args: argparse.Namespace) -> int:
                         report=not args.no_report, quiet=args.quiet)
     except DeployError as exc:
         raise CliError(str(exc)) from None
-    return EXIT_OK if rep["status"] == "ok" else EXIT_DIVERGED
+    return exit_code(rep["status"])
 
 
 def cmd_drive(args: argparse.Namespace) -> int:
@@ -63,13 +66,14 @@ def cmd_drive(args: argparse.Namespace) -> int:
     Returns
     -------
     int
-        The exit code: ``EXIT_OK`` if the run ended ``ok``, ``EXIT_DIVERGED`` otherwise.
+        The exit code of the run's status (:func:`avsc.cli.main.exit_code`): 0 ok, 1 a safe stop
+        of the robot, 3 collided, 4 saturated, 130 no packet from the robot for a while.
     """
     from ..deploy.drive import run_drive
     from ..deploy.protocol import parse_address
     from ..scenario import load_scenario
     from .folders import output_folder
-    from .main import EXIT_DIVERGED, EXIT_OK, CliError
+    from .main import CliError, exit_code
     from .options import overrides
 
     try:
@@ -83,7 +87,7 @@ def cmd_drive(args: argparse.Namespace) -> int:
                         report=not args.no_report, quiet=args.quiet)
     except ValueError as exc:
         raise CliError(str(exc)) from None
-    return EXIT_OK if rep["status"] == "ok" else EXIT_DIVERGED
+    return exit_code(rep["status"])
 
 
 def _stall(text: str) -> tuple[float, float]:
@@ -122,7 +126,10 @@ def add_deploy_parsers(sub) -> None:
         The subparsers of the ``avsc`` parser (from ``add_subparsers``); each new parser
         sets ``func`` to :func:`cmd_robot` or :func:`cmd_drive`.
     """
-    rb = sub.add_parser("robot", help="run the scenario's plant in real time, driven by torques over UDP")
+    from .main import EXIT_HELP
+
+    rb = sub.add_parser("robot", help="run the scenario's plant in real time, driven by torques over UDP",
+                        epilog=EXIT_HELP)
     from .options import add_out, add_scenario
 
     add_scenario(rb)
@@ -143,7 +150,7 @@ def add_deploy_parsers(sub) -> None:
     add_out(rb, "-robot")
     _common(rb)
     rb.set_defaults(func=cmd_robot)
-    dr = sub.add_parser("drive", help="run avsc.Controller against an `avsc robot`, over UDP")
+    dr = sub.add_parser("drive", help="run avsc.Controller against an `avsc robot`, over UDP", epilog=EXIT_HELP)
     add_scenario(dr, "the controller's side of it")
     dr.add_argument("--robot", required=True, metavar="udp://HOST:PORT", help="the robot's address")
     dr.add_argument("--token-file", required=True, metavar="PATH", help="the session token written by `avsc robot`")

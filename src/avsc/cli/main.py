@@ -68,6 +68,7 @@ from contextlib import nullcontext
 from pathlib import Path
 from typing import Callable, Optional, Sequence
 
+from ..results.outcomes import saturation_line
 from ..scenario import ScenarioError, builtin_names, load_scenario
 from ..scenario.notes import notes_to
 from .folders import output_folder, shown
@@ -76,16 +77,23 @@ from .._glossary import COMMAND
 
 EXIT_OK = 0
 EXIT_DIVERGED = 1
+"""The run stopped early: diverged, or (``avsc robot`` / ``avsc drive``) a safe stop."""
 EXIT_USAGE = 2
 EXIT_COLLIDED = 3
-"""``avsc run`` / ``avsc soak``: the run finished, but a link entered an obstacle (``"collided"``)."""
+"""The run finished, but a link entered an obstacle (``"collided"``)."""
 EXIT_SATURATED = 4
-"""``avsc run`` / ``avsc soak``: the run finished, but a motor was at its torque limit in more than
-1 % of the control periods after the settle time (``"saturated"``, :mod:`avsc.sim.saturation`)."""
+"""The run finished, but a motor was at its torque limit in more than 1 % of the control periods
+after the settle time (``"saturated"``, :mod:`avsc.sim.saturation`)."""
 EXIT_INTERRUPTED = 130
 
-EXIT_COLLIDED = 3
-"""``avsc run`` / ``avsc soak``: the run finished, but a link entered an obstacle (``"collided"``)."""
+EXIT_CODES = {"ok": EXIT_OK, "diverged": EXIT_DIVERGED, "safe-stop": EXIT_DIVERGED, "collided": EXIT_COLLIDED,
+              "saturated": EXIT_SATURATED, "interrupted": EXIT_INTERRUPTED}
+"""The exit status of a command that ends with one run (``run``, ``soak``, ``robot``, ``drive``), by
+the run's status (:data:`avsc.results.outcomes.STATUSES`, and a deploy's ``"safe-stop"``)."""
+EXIT_HELP = ("exit status: 0 ok, 1 diverged (robot, drive: or a safe stop), 2 bad input (nothing written), "
+             "3 collided, 4 saturated (a motor at its torque limit in more than 1 % of the periods after the "
+             "settle time), 130 interrupted (Ctrl-C; drive: no packet from the robot)")
+"""The epilog of ``avsc COMMAND --help`` of those commands: the codes of :data:`EXIT_CODES`."""
 FIGURE_ROWS = 50_000
 """Logged samples kept in memory for the figures at most; longer runs keep a decimated copy."""
 
@@ -322,35 +330,37 @@ def cmd_run(args: argparse.Namespace) -> int:
             )
         if met["faults"]["active"]:
             print(f"faults: {_fault_line(met['faults'])}")
-        print(_saturation_line(met))
+        print(saturation_line(met))
         print(f"wrote {out}/")
     return _exit_status(res, out)
 
 
+def exit_code(status: str) -> int:
+    """The exit status of a command that ends with one run, from the run's status (:data:`EXIT_CODES`).
+
+    Parameters
+    ----------
+    status : str
+        The run's final status (``metrics.json``'s ``status``).
+
+    Returns
+    -------
+    int
+        0 ok, 1 diverged or a safe stop, 3 collided, 4 saturated, 130 interrupted; 1 for any
+        other status (a run that did not finish).
+    """
+    return EXIT_CODES.get(status, EXIT_DIVERGED)
+
+
 def _exit_status(res, out: Path) -> int:
-    """Exit status of a finished run, saying on stderr why it stopped early."""
-    if res.status == "diverged":
-        print(f"avsc: {res.message}", file=sys.stderr)
-        return EXIT_DIVERGED
+    """Exit status of a finished run (:func:`exit_code`), saying on stderr why it is not 0."""
     if res.status == "interrupted":
         print(f"avsc: {res.message}; partial run kept in {out}", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    if res.status == "collided":
-        print(f"avsc: collided: {res.message}", file=sys.stderr)
-        return EXIT_COLLIDED
-    if res.status == "saturated":
-        print(f"avsc: saturated: {res.message}", file=sys.stderr)
-        return EXIT_SATURATED
-    return EXIT_OK
-
-
-def _saturation_line(met: dict) -> str:
-    """One line of the per-period saturation metrics (:mod:`avsc.sim.saturation`)."""
-    frac = met.get("saturated_fraction_after_settle", math.nan)
-    if not frac == frac:                       # NaN: nothing counted after the settle time
-        return f"torque limits: no control period after t = {met.get('settle_time_s', math.nan):g} s"
-    return (f"torque limits: a motor at its limit in {100 * frac:.2f} % of the periods after "
-            f"t = {met['settle_time_s']:g} s, largest torque step {met['max_torque_step_after_settle_Nm']:.3g} N m")
+    elif res.status in ("collided", "saturated"):
+        print(f"avsc: {res.status}: {res.message}", file=sys.stderr)
+    elif res.status != "ok":
+        print(f"avsc: {res.message}", file=sys.stderr)
+    return exit_code(res.status)
 
 
 def _fault_line(f: dict) -> str:
@@ -378,9 +388,11 @@ def cmd_soak(args: argparse.Namespace) -> int:
     ----------
     args : argparse.Namespace
         The parsed command line (``avsc soak --help`` lists the options).
-    if res.status == "collided":
-        print(f"avsc: collided: {res.message}", file=sys.stderr)
-        return EXIT_COLLIDED
+
+    Returns
+    -------
+    int
+        The exit status of the run (:func:`exit_code`).
     """
     if not args.window > 0:
         raise CliError(f"--window: must be > 0 s; got {args.window:g}")
@@ -396,7 +408,7 @@ def cmd_soak(args: argparse.Namespace) -> int:
             f"{_fmt_mm(met['rms_error_second_half_m'])}  chattering {met['torque_variation_per_s']:.4g} N m/s  "
             f"largest kappa_hat {max(met['max_kappa_hat']):.4g}  ({res.wall_time:.1f} s wall)"
         )
-        print(_saturation_line(met))
+        print(saturation_line(met))
         print(f"wrote {out}/ (windows.csv: one row per {args.window:g} s)")
     return _exit_status(res, out)
 
@@ -497,7 +509,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"avsc {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
-    r = sub.add_parser("run", help="simulate a scenario and write a run folder")
+    r = sub.add_parser("run", help="simulate a scenario and write a run folder", epilog=EXIT_HELP)
     add_scenario(r)
     add_out(r)
     add_set(r)
@@ -507,7 +519,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_quiet(r)
     r.set_defaults(func=cmd_run)
 
-    k = sub.add_parser("soak", help="a long run with windowed metrics (windows.csv, soak.png)")
+    k = sub.add_parser("soak", help="a long run with windowed metrics (windows.csv, soak.png)", epilog=EXIT_HELP)
     add_scenario(k)
     add_duration(k, default=600.0)
     k.add_argument("--window", type=float, default=20.0, help="window of windows.csv [s] (default 20)")
@@ -647,8 +659,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     -------
     int
         The exit status: 0 ok, 1 a run diverged, 2 bad input (one line on stderr, nothing
-        written), 3 a run collided (``avsc run``, ``avsc soak``), 4 a run saturated (a motor at its
-        torque limit in more than 1 % of the periods after the settle time), 130 interrupted.
+        written), 3 a run collided, 4 a run saturated (a motor at its torque limit in more than 1 % of
+        the periods after the settle time), 130 interrupted: :func:`exit_code` of the run's status for
+        ``run``, ``soak``, ``robot`` and ``drive`` (a safe stop is 1).
     """
     from ..results.result import OutputError
     from ..studies.executors import ClusterError

@@ -252,6 +252,11 @@ class Controller:
         return int(self._clock[2])
 
     @property
+    def torque_limit(self) -> np.ndarray:
+        """The limits (n,) [N m] the torque is clipped to (inf: none); a copy."""
+        return self._v["torque_limit"].copy()
+
+    @property
     def s(self) -> np.ndarray:
         """The switching vector (n,) of the last step (zero for laws without one); a view."""
         return self._v["s"]

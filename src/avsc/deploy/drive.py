@@ -25,6 +25,7 @@ import numpy as np
 from .controller import Controller
 from . import protocol as P
 from .runlog import build_rows, build_spatial_rows, percentiles, spatial_geometry, write_run
+from ..results.outcomes import saturation_line
 from .._glossary import DEPLOY
 
 
@@ -244,9 +245,13 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
         cols, data = build_rows(sc, log_t[:r], log_q[:r], log_dq[:r], log_tau[:r], log_o[:r], xm=log_xm[:r],
                                 h=log_h[:r], s=log_s[:r], kappa=log_k[:r])
     t_end = (log_t[r - 1] + T) if r else 0.0
-    folder = write_run(Path(out), sc, cols, data, status=status, message=message, t_end=t_end, deploy=deploy,
-                       figures=figures, report=report)
+    folder, met = write_run(Path(out), sc, cols, data, status=status, message=message, t_end=t_end, deploy=deploy,
+                            torque_limit=ctl.torque_limit, figures=figures, report=report)
+    deploy["status"] = status = met["status"]
+    if status in ("collided", "saturated"):
+        print(f"avsc drive: {status}: {met['message']}", file=sys.stderr, flush=True)
     if not quiet:
+        print(f"avsc drive: {saturation_line(met)}", flush=True)
         print(f"avsc drive: {status}; {r} steps, {cnt.extra['lost']} states lost, step p50/p99 "
               f"{deploy['step_compute_us']['p50']:.1f}/{deploy['step_compute_us']['p99']:.1f} us; wrote {folder}",
               flush=True)

@@ -55,6 +55,7 @@ import numpy as np
 
 from . import protocol as P
 from .runlog import percentiles, write_run
+from ..results.outcomes import saturation_line
 from .._glossary import DEPLOY
 
 GAPS_KEPT = 1000
@@ -386,9 +387,13 @@ def _serve(sc, plant, sock, token, *, out, watchdog, window, hold, hold_filter, 
         "scheduling": sched_class,
     }
     cols, data = plant.rows(np.arange(k) * T, log_q[:k], log_dq[:k], log_tau[:k], log_o[:k])
-    folder = write_run(Path(out), sc, cols, data, status=status, message=message, t_end=k * T, deploy=deploy,
-                       figures=figures, report=report)
+    folder, met = write_run(Path(out), sc, cols, data, status=status, message=message, t_end=k * T, deploy=deploy,
+                            torque_limit=lim, figures=figures, report=report)
+    deploy["status"] = status = met["status"]
+    if status in ("collided", "saturated"):
+        print(f"avsc robot: {status}: {met['message']}", file=sys.stderr, flush=True)
     if not quiet:
+        print(f"avsc robot: {saturation_line(met)}", flush=True)
         print(f"avsc robot: {status}; {k} periods, {misses} deadline misses, {late} without a torque, "
               f"period p50/p99 {deploy['period_ms']['p50']:.3f}/{deploy['period_ms']['p99']:.3f} ms; wrote {folder}",
               flush=True)

@@ -7,6 +7,13 @@ cannot know are NaN (the robot does not know the controller's reference model,
 ``h``, ``s`` or ``kappa_hat``).  ``x, y`` and the clearances come from the
 kinematics, ``x_d, y_d`` from the scenario's path.  ``deploy.json`` holds the
 link's figures (periods, deadline misses, packets).
+
+Both sides log a torque every period, so the saturation figures of ``avsc run``
+(``saturated_fraction_after_settle``, ``max_torque_step_after_settle_Nm``) are counted on
+the logged torques by the loops' own :func:`avsc.sim.saturation.count_saturation`, and a
+run that finished ``"ok"`` with a motor at its limit in more than 1 % of the periods
+after the settle time is ``"saturated"``, as in ``avsc run``
+(:func:`avsc.results.outcomes.is_saturated`).
 """
 from __future__ import annotations
 
@@ -17,6 +24,7 @@ import numpy as np
 from numba import njit
 
 from ..sim.models import column_names
+from ..sim.saturation import SAT_FIELDS, count_saturation, settle_time
 from ..control.reference import desired
 from ..robot.kinematics import link_points_into, segment_distance
 from .._glossary import DEPLOY
@@ -52,6 +60,45 @@ def _law_and_effort(data, ix, n, tau, s, kappa, T):
     if r > 1:
         tv[1:] = np.sum(np.abs(np.diff(tau, axis=0)), axis=1)
     data[:, ix["torque_variation"]] = np.cumsum(tv)
+
+
+@njit(cache=True)
+def _count_log(acc, t, tau, limit):
+    for k in range(t.shape[0]):
+        count_saturation(acc, 0, t[k], tau[k], tau[k - 1] if k > 0 else tau[k], 0, limit, k == 0)
+
+
+@DEPLOY
+def saturation_counts(sc, t, tau, limit) -> np.ndarray:
+    """The saturation accumulators of :mod:`avsc.sim.saturation` over a log of one torque per period.
+
+    Each row is one control period (a drive's rows: one per state answered), counted by the
+    loops' :func:`~avsc.sim.saturation.count_saturation`; the torque change of a row is from the
+    row before it.
+
+    Parameters
+    ----------
+    sc : avsc.scenario.Scenario
+        The scenario run (its ``simulation.duration`` gives the settle time).
+    t : (r,) float array
+        The periods' times [s].
+    tau : (r, n) float array
+        The torque of each period [N m].
+    limit : (n,) float array
+        The torque limits the side applies [N m] (inf: none).
+
+    Returns
+    -------
+    (4,) float array
+        ``[settle time [s], periods after it, of them periods at a limit, largest torque step [N m]]``,
+        for :func:`avsc.results.metrics.saturation_summary`.
+    """
+    acc = np.zeros(SAT_FIELDS)
+    acc[0] = settle_time(sc.simulation.duration)
+    tau = np.ascontiguousarray(tau, dtype=float)
+    limit = np.ascontiguousarray(np.broadcast_to(np.asarray(limit, float), (tau.shape[1],)))
+    _count_log(acc, np.ascontiguousarray(t, dtype=float), tau, limit)
+    return acc
 
 
 @DEPLOY
@@ -214,8 +261,12 @@ def build_spatial_rows(sc, kin, R_ref, t, q, dq, tau, opos, *, xm=None, h=None, 
 
 @DEPLOY
 def write_run(out: Path, sc, cols, data, *, status: str, message: str, t_end: float, deploy: dict,
-              figures: bool = True, report: bool = True) -> Path:
+              torque_limit, figures: bool = True, report: bool = True) -> tuple[Path, dict]:
     """Write a run folder atomically (``scenario.toml``, ``trajectory.csv``, ``metrics.json``, ``deploy.json``...).
+
+    The run's final status is that of ``avsc run``: ``status``, ``"collided"`` if a logged
+    clearance is negative, else ``"saturated"`` (:func:`saturation_counts`) if it finished ``"ok"``
+    with a motor at its limit too often; ``deploy.json`` and ``metrics.json`` say it.
 
     Parameters
     ----------
@@ -234,16 +285,22 @@ def write_run(out: Path, sc, cols, data, *, status: str, message: str, t_end: fl
     t_end : float
         Time [s] the run reached.
     deploy : dict
-        The link's figures, written as ``deploy.json`` and under ``deploy`` in ``metrics.json``.
+        The link's figures, written as ``deploy.json`` (its ``status`` the run's final one) and
+        under ``deploy`` in ``metrics.json``.
+    torque_limit : (n,) float array
+        The torque limits the side applies [N m] (inf: none), for the saturation figures.
     figures : bool, default True
         Write the run's figures (if there are at least two rows).
 
     Returns
     -------
-    Path
+    folder : Path
         The folder written.
+    metrics : dict
+        Its ``metrics.json`` (``status``, ``message``, the saturation figures, ...).
     """
     from ..results.metrics import MetricsAccumulator, json_safe
+    from ..results.outcomes import is_saturated, saturation_message
     from ..results.result import Result, RunWriter, write_json
 
     with RunWriter(Path(out), cols) as writer:
@@ -252,7 +309,13 @@ def write_run(out: Path, sc, cols, data, *, status: str, message: str, t_end: fl
         acc = MetricsAccumulator(sc, cols)
         if len(data):
             acc.update(data)
-        met = acc.metrics(status, message, t_end)
+        taus = [i for i, c in enumerate(cols) if c.startswith("tau") and c[3:].isdigit()]
+        sat = saturation_counts(sc, data[:, 0], data[:, taus], torque_limit)
+        met = acc.metrics(status, message, t_end, sat)
+        if is_saturated(met["status"], met):
+            met["status"], met["message"] = "saturated", saturation_message(met)
+        status, message = met["status"], met["message"]
+        deploy = {**deploy, "status": status}
         met["deploy"] = deploy
         write_json(writer.path / "metrics.json", json_safe(met))
         write_json(writer.path / "deploy.json", json_safe(deploy))
@@ -265,7 +328,7 @@ def write_run(out: Path, sc, cols, data, *, status: str, message: str, t_end: fl
             from ..views.report import write_report
 
             write_report(writer.path, render_missing=False)
-        return writer.commit()
+        return writer.commit(), met
 
 
 def percentiles(values, qs=(50, 99, 99.9)) -> dict:

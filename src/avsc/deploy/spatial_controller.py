@@ -262,6 +262,11 @@ class SpatialController(Controller):
         self._resume(t)
 
     @property
+    def torque_limit(self) -> np.ndarray:
+        """The limits (n,) [N m] the torque is clipped to (the motors' rated torques; inf: none); a copy."""
+        return self._v["tau_max"].copy()
+
+    @property
     def s(self) -> np.ndarray:
         """The switching vector (n,) of the last step (zero for OSC); a view."""
         return self._v["cs.s"]

@@ -77,6 +77,43 @@ SATURATED_FRACTION = 0.01
 the settle time is ``"saturated"`` (:mod:`avsc.sim.saturation`)."""
 
 
+def is_saturated(status: str, summary: dict) -> bool:
+    """Whether a run that ended ``status`` with these saturation figures is ``"saturated"``.
+
+    Only a run that finished ``"ok"`` can be: a collided, diverged or interrupted run keeps its status.
+
+    Parameters
+    ----------
+    status : str
+        How the run ended before saturation is looked at (``"ok"``, ``"collided"``, ...).
+    summary : dict
+        :func:`avsc.results.metrics.saturation_summary` of the run (or metrics that hold its keys).
+
+    Returns
+    -------
+    bool
+        ``status == "ok"`` and a motor at its limit in more than :data:`SATURATED_FRACTION` of the
+        periods after the settle time (False when nothing was counted: the fraction is NaN).
+    """
+    return status == "ok" and summary["saturated_fraction_after_settle"] > SATURATED_FRACTION
+
+
+def saturation_line(met: dict) -> str:
+    """One line of a run's per-period saturation metrics, as the commands print it (:mod:`avsc.sim.saturation`).
+
+    Parameters
+    ----------
+    met : dict
+        The run's metrics (``settle_time_s``, ``saturated_fraction_after_settle``,
+        ``max_torque_step_after_settle_Nm``).
+    """
+    frac = met.get("saturated_fraction_after_settle", math.nan)
+    if not frac == frac:                       # NaN: nothing counted after the settle time
+        return f"torque limits: no control period after t = {met.get('settle_time_s', math.nan):g} s"
+    return (f"torque limits: a motor at its limit in {100 * frac:.2f} % of the periods after "
+            f"t = {met['settle_time_s']:g} s, largest torque step {met['max_torque_step_after_settle_Nm']:.3g} N m")
+
+
 def saturation_message(summary: dict) -> str:
     """The one-line ``message`` of a ``"saturated"`` run.
 

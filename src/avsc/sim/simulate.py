@@ -18,7 +18,7 @@ from .models import Models, build_models, column_names, scenario_columns
 from .saturation import SAT_FIELDS, settle_time
 from ..control.reference import desired
 from ..results.metrics import saturation_summary
-from ..results.outcomes import SATURATED_FRACTION, collision_message, contact_summary, run_status, saturation_message
+from ..results.outcomes import collision_message, contact_summary, is_saturated, run_status, saturation_message
 from ..results.result import Result
 from ..scenario import Scenario
 from .._glossary import ARM
@@ -418,10 +418,8 @@ def _saturated(res: Result) -> Result:
     More than :data:`~avsc.results.outcomes.SATURATED_FRACTION` of the control periods after the
     settle time (:mod:`avsc.sim.saturation`); a collided, diverged or interrupted run keeps its status.
     """
-    if res.status != "ok":
-        return res
     summary = saturation_summary(res.final_state.get("saturation"))
-    if not summary["saturated_fraction_after_settle"] > SATURATED_FRACTION:
+    if not is_saturated(res.status, summary):
         return res
     message = saturation_message(summary)
     light = res.final_state.get("light_joints")
