@@ -264,6 +264,35 @@ def _count_from_log(folder, limit, t_s):
     return len(after), np.any(np.abs(tau[after]) >= limit, axis=1).mean(), np.abs(tau[after] - tau[after - 1]).max()
 
 
+def test_a_deploy_run_log_counts_saturation_as_avsc_run_does(tmp_path):
+    """write_run on a made-up log: the figures of the logged torques, the status above 1 %."""
+    from avsc import load_scenario
+    from avsc.deploy.runlog import build_rows, write_run
+
+    sc = load_scenario("paper-1khz", ["simulation.duration=0.2", "obstacles=[]"])
+    rng = np.random.default_rng(3)
+    r, lim = 200, np.array([5.0, 4.0, 3.0])
+    t = np.arange(r) * 1e-3
+    tau = np.clip(rng.normal(0.0, 3.0, (r, 3)), -lim, lim)   # some periods at a limit, not all
+    q = np.tile([0.2, 0.3, 0.4], (r, 1))                    # the arm still: no collision
+    cols, data = build_rows(sc, t, q, np.zeros((r, 3)), tau, np.zeros((r, 0)))
+    folder, met = write_run(tmp_path / "log", sc, cols, data, status="ok", message="", t_end=0.2,
+                            deploy={"status": "ok"}, torque_limit=lim, figures=False, report=False)
+    after = t >= 0.1                                        # settle time: half of the 0.2 s
+    at = np.any(np.abs(tau) >= lim, axis=1)[after]
+    steps = np.abs(np.diff(tau, axis=0)).max(axis=1)[after[1:]]
+    assert 0.01 < at.mean() < 1.0
+    saved = json.loads((folder / "metrics.json").read_text())
+    assert saved["periods_after_settle"] == after.sum() == 100
+    assert saved["saturated_fraction_after_settle"] == pytest.approx(at.mean(), abs=1e-12)
+    assert saved["max_torque_step_after_settle_Nm"] == pytest.approx(steps.max(), rel=1e-12)
+    assert saved["status"] == met["status"] == _deploy(folder)["status"] == "saturated"
+    # with the limits out of reach nothing is counted at a limit and the run stays ok
+    _, met = write_run(tmp_path / "far", sc, cols, data, status="ok", message="", t_end=0.2, deploy={},
+                       torque_limit=np.full(3, np.inf), figures=False, report=False)
+    assert met["status"] == "ok" and met["saturated_fraction_after_settle"] == 0.0
+
+
 CROSSING = ["--set", "obstacles=[{motion='linear', position=[0.3, -0.25], velocity=[0.0, 5.0], radius=0.02, links=[1]}]",
             "--set", "criterion.k_obstacle=0"]
 """A small obstacle crossing link 1 at t = 0.05 s, nothing avoiding it: the run collides (tests/test_contact.py)."""
