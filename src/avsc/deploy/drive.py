@@ -66,7 +66,8 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
     Returns
     -------
     dict
-        The figures of ``deploy.json``: ``status`` (``"ok"`` or another run status), steps,
+        The figures of ``deploy.json``: ``status`` (that of ``metrics.json``: ``"ok"``, ``"collided"``,
+        ``"saturated"``, ``"safe-stop"`` or ``"interrupted"``), steps,
         step compute-time percentiles [us], packet counters, scheduling obtained.
 
     Raises

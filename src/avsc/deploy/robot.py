@@ -178,8 +178,9 @@ def run_robot(sc, host: str, port: int, *, token_file, out, allow_remote: bool =
     Returns
     -------
     dict
-        The figures of ``deploy.json`` (with ``status``: ``"ok"``, ``"safe-stop"`` or
-        ``"diverged"``; periods, deadline misses, period and jitter percentiles [ms]).
+        The figures of ``deploy.json`` (with ``status``, that of ``metrics.json``: ``"ok"``,
+        ``"collided"``, ``"saturated"``, ``"safe-stop"`` or ``"diverged"``; periods, deadline misses,
+        period and jitter percentiles [ms]).
 
     Raises
     ------
