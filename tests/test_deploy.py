@@ -254,6 +254,74 @@ def test_avsc_drive_drives_the_panda_with_the_spatial_controller(tmp_path):
     assert np.abs(drv[:, 15:22]).max() > 0.1  # the law acted
 
 
+def _count_from_log(folder, limit, t_s):
+    """Rows after ``t_s``, the fraction with a torque at ``limit`` and the largest torque step, from the CSV."""
+    with open(folder / "trajectory.csv", encoding="utf-8") as fh:
+        head = fh.readline().strip().split(",")
+    a = np.loadtxt(folder / "trajectory.csv", delimiter=",", skiprows=1, ndmin=2)
+    tau = a[:, [i for i, c in enumerate(head) if c in ("tau1", "tau2", "tau3")]]
+    after = np.flatnonzero(a[:, 0] >= t_s)
+    return len(after), np.any(np.abs(tau[after]) >= limit, axis=1).mean(), np.abs(tau[after] - tau[after - 1]).max()
+
+
+def test_a_deploy_run_log_counts_saturation_as_avsc_run_does(tmp_path):
+    """write_run on a made-up log: the figures of the logged torques, the status above 1 %."""
+    from avsc import load_scenario
+    from avsc.deploy.runlog import build_rows, write_run
+
+    sc = load_scenario("paper-1khz", ["simulation.duration=0.2", "obstacles=[]"])
+    rng = np.random.default_rng(3)
+    r, lim = 200, np.array([5.0, 4.0, 3.0])
+    t = np.arange(r) * 1e-3
+    tau = np.clip(rng.normal(0.0, 3.0, (r, 3)), -lim, lim)   # some periods at a limit, not all
+    q = np.tile([0.2, 0.3, 0.4], (r, 1))                    # the arm still: no collision
+    cols, data = build_rows(sc, t, q, np.zeros((r, 3)), tau, np.zeros((r, 0)))
+    folder, met = write_run(tmp_path / "log", sc, cols, data, status="ok", message="", t_end=0.2,
+                            deploy={"status": "ok"}, torque_limit=lim, figures=False, report=False)
+    after = t >= 0.1                                        # settle time: half of the 0.2 s
+    at = np.any(np.abs(tau) >= lim, axis=1)[after]
+    steps = np.abs(np.diff(tau, axis=0)).max(axis=1)[after[1:]]
+    assert 0.01 < at.mean() < 1.0
+    saved = json.loads((folder / "metrics.json").read_text())
+    assert saved["periods_after_settle"] == after.sum() == 100
+    assert saved["saturated_fraction_after_settle"] == pytest.approx(at.mean(), abs=1e-12)
+    assert saved["max_torque_step_after_settle_Nm"] == pytest.approx(steps.max(), rel=1e-12)
+    assert saved["status"] == met["status"] == _deploy(folder)["status"] == "saturated"
+    # with the limits out of reach nothing is counted at a limit and the run stays ok
+    _, met = write_run(tmp_path / "far", sc, cols, data, status="ok", message="", t_end=0.2, deploy={},
+                       torque_limit=np.full(3, np.inf), figures=False, report=False)
+    assert met["status"] == "ok" and met["saturated_fraction_after_settle"] == 0.0
+
+
+CROSSING = ["--set", "obstacles=[{motion='linear', position=[0.3, -0.25], velocity=[0.0, 5.0], radius=0.02, links=[1]}]",
+            "--set", "criterion.k_obstacle=0"]
+"""A small obstacle crossing link 1 at t = 0.05 s, nothing avoiding it: the run collides (tests/test_contact.py)."""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case, sets, code", [
+    ("saturated", ["--set", "robot.torque_limits=[8.0, 8.0, 8.0]"], 4),
+    ("collided", CROSSING, 3),
+])
+def test_robot_and_drive_exit_with_the_status_of_avsc_run(tmp_path, case, sets, code):
+    robot, port, tok = _start_robot(tmp_path, "--watchdog", "500", *sets)
+    drive = _drive(tmp_path, port, tok, *sets)
+    dcode, dout, derr = _finish(drive)
+    rcode, rout, rerr = _finish(robot)
+    assert (rcode, dcode) == (code, code), (rerr, derr)
+    for side, out, err in (("robot", rout, rerr), ("drive", dout, derr)):
+        met = json.loads((tmp_path / side / "metrics.json").read_text())
+        assert met["status"] == _deploy(tmp_path / side)["status"] == case
+        assert f"avsc {side}: {case}: " in err and "torque limits: " in out
+        if case == "saturated":  # the figures of avsc run, counted on the logged torques (one row a period)
+            rows, frac, step = _count_from_log(tmp_path / side, 8.0, 0.5)
+            assert met["settle_time_s"] == 0.5 and met["periods_after_settle"] == rows
+            assert rows == 500 if side == "robot" else 400 < rows <= 500  # the drive: the states it answered
+            assert met["saturated_fraction_after_settle"] == pytest.approx(frac, abs=1e-12)
+            assert met["max_torque_step_after_settle_Nm"] == pytest.approx(step, rel=1e-12)
+            assert frac > 0.01 and step > 0.0
+
+
 def test_a_non_loopback_address_is_refused_without_the_flag(tmp_path):
     res = subprocess.run(_cli("robot", "paper", "--listen", "0.0.0.0:0", "--token-file", str(tmp_path / "t")),
                          capture_output=True, text=True, timeout=LIMIT)
