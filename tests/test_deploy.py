@@ -361,3 +361,18 @@ def test_the_controller_side_never_imports_the_plant(module):
     for name in names:
         for banned in ("plant", "loop", "simulate", "engines", "mujoco", "rigid_body"):
             assert banned not in name, (module, name)
+
+
+def test_the_spatial_robot_applies_robot_torque_limits_as_the_spatial_loop_does():
+    """robot.torque_limits (the saturation fault of avsc run, at most the motors' own) bound the served torques."""
+    pytest.importorskip("mujoco")
+    from avsc.deploy.plants import SpatialPlant
+    from avsc.robot.load import arm_of
+    from avsc.scenario import load_scenario
+
+    limits = [5.0, 87.0, 5.0, 87.0, 5.0, 12.0, 5.0]
+    sc = load_scenario("panda", [f"robot.torque_limits={limits}"])
+    rated = np.asarray(arm_of(sc.robot).tau_max, float)
+    assert np.any(np.array(limits) < rated)
+    np.testing.assert_array_equal(SpatialPlant(sc).torque_limit, limits)
+    np.testing.assert_array_equal(SpatialPlant(load_scenario("panda")).torque_limit, rated)

@@ -111,7 +111,9 @@ class SpatialPlant:
         d.qpos[:], d.qvel[:] = np.asarray(rb.q0, float), np.asarray(rb.dq0, float)
         mujoco.mj_forward(self.model, d)
         self.q, self.dq = d.qpos, d.qvel  # views: advance() updates them
-        self.torque_limit = np.asarray(arm.tau_max, float)
+        # the motors' limits, or the lower ones of robot.torque_limits, as the spatial loop applies them
+        lim = np.asarray(arm.tau_max, float)
+        self.torque_limit = np.minimum(lim, rb.torque_limits) if rb.torque_limits else lim
         self.max_speed = sim.max_joint_speed
         self.obs_rows = np.array([pack_obstacle(ob) for ob in sc.obstacles]).reshape(self.m, 19)
         self.R_ref = start_orientation(arm.kin, rb.q0)  # the start orientation, as the spatial loop takes it
