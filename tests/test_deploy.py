@@ -376,3 +376,23 @@ def test_the_spatial_robot_applies_robot_torque_limits_as_the_spatial_loop_does(
     assert np.any(np.array(limits) < rated)
     np.testing.assert_array_equal(SpatialPlant(sc).torque_limit, limits)
     np.testing.assert_array_equal(SpatialPlant(load_scenario("panda")).torque_limit, rated)
+
+
+def test_a_spatial_deploy_run_log_gets_the_spatial_figures(tmp_path):
+    """write_run draws a spatial arm's log with the figures avsc run draws for it, not the planar set."""
+    pytest.importorskip("mujoco")
+    from avsc import load_scenario
+    from avsc.deploy.runlog import build_spatial_rows, spatial_geometry, write_run
+
+    sc = load_scenario("panda", ["simulation.duration=0.1"])
+    kin, R_ref = spatial_geometry(sc)
+    r, n = 50, 7
+    t = np.arange(r) * 2e-3
+    q = np.tile(np.asarray(sc.robot.q0, float), (r, 1))
+    opos = np.tile(np.asarray(sc.obstacles[0].position, float), (r, 1))
+    cols, data = build_spatial_rows(sc, kin, R_ref, t, q, np.zeros((r, n)), np.zeros((r, n)), opos)
+    folder, _ = write_run(tmp_path / "log", sc, cols, data, status="ok", message="", t_end=float(t[-1]),
+                          deploy={}, torque_limit=np.full(n, 87.0), figures=True, report=False)
+    pngs = {p.stem for p in folder.glob("*.png")}
+    assert {"spatial_path", "spatial_joints", "spatial_clearance"} <= pngs and not any(
+        p.startswith("fig") for p in pngs)
