@@ -378,6 +378,7 @@ def test_the_spatial_robot_applies_robot_torque_limits_as_the_spatial_loop_does(
     np.testing.assert_array_equal(SpatialPlant(load_scenario("panda")).torque_limit, rated)
 
 
+@pytest.mark.slow
 def test_a_spatial_deploy_run_log_gets_the_spatial_figures(tmp_path):
     """write_run draws a spatial arm's log with the figures avsc run draws for it, not the planar set."""
     pytest.importorskip("mujoco")
