@@ -269,8 +269,8 @@ def test_run_and_soak_exit_with_the_run_s_status(command, ending, tmp_path, caps
 def test_exit_codes_are_one_mapping_and_every_one_run_command_lists_them():
     from avsc.cli.main import exit_code
 
-    assert [exit_code(s) for s in ("ok", "diverged", "safe-stop", "collided", "saturated", "interrupted")] == \
-        [0, 1, 1, 3, 4, 130]
+    assert [exit_code(s) for s in ("ok", "diverged", "safe-stop", "link-lost", "collided", "saturated", "interrupted")] == \
+        [0, 1, 1, 1, 3, 4, 130]
     subs = _subparsers()
     for c in ONE_RUN:
         text = " ".join(subs[c].format_help().split())

@@ -99,6 +99,23 @@ def test_a_killed_controller_makes_the_robot_stop_safely(tmp_path):
 
 
 @pytest.mark.slow
+def test_a_drive_whose_robot_goes_silent_ends_link_lost_not_interrupted(tmp_path):
+    robot, port, tok = _start_robot(tmp_path, "--watchdog", "500", duration=30.0)
+    drive = _drive(tmp_path, port, tok, duration=30.0)
+    t_end = time.time() + LIMIT
+    while "session opened" not in robot.stdout.readline():
+        assert time.time() < t_end and robot.poll() is None
+    time.sleep(1.0)
+    robot.kill()
+    robot.wait(timeout=60)
+    code, _, err = _finish(drive)
+    rep = _deploy(tmp_path / "drive")
+    met = json.loads((tmp_path / "drive" / "metrics.json").read_text())
+    assert code == 1 and rep["status"] == met["status"] == "link-lost", err  # 130 is a Ctrl-C only
+    assert "no packet from the robot" in err
+
+
+@pytest.mark.slow
 def test_dropped_delayed_and_stalled_torques_are_counted_and_the_run_goes_on(tmp_path):
     robot, port, tok = _start_robot(tmp_path, "--watchdog", "500")
     drive = _drive(tmp_path, port, tok, "--inject-drop", "0.02", "--inject-delay", "0.02", "--inject-delay-ms", "3",

@@ -67,7 +67,8 @@ def cmd_drive(args: argparse.Namespace) -> int:
     -------
     int
         The exit code of the run's status (:func:`avsc.cli.main.exit_code`): 0 ok, 1 a safe stop
-        of the robot, 3 collided, 4 saturated, 130 no packet from the robot for a while.
+        of the robot or no packet from it for a while (``"link-lost"``), 3 collided, 4 saturated,
+        130 interrupted (Ctrl-C).
     """
     from ..deploy.drive import run_drive
     from ..deploy.protocol import parse_address

@@ -86,13 +86,16 @@ EXIT_SATURATED = 4
 after the settle time (``"saturated"``, :mod:`avsc.sim.saturation`)."""
 EXIT_INTERRUPTED = 130
 
-EXIT_CODES = {"ok": EXIT_OK, "diverged": EXIT_DIVERGED, "safe-stop": EXIT_DIVERGED, "collided": EXIT_COLLIDED,
+EXIT_CODES = {"ok": EXIT_OK, "diverged": EXIT_DIVERGED, "safe-stop": EXIT_DIVERGED, "link-lost": EXIT_DIVERGED,
+              "collided": EXIT_COLLIDED,
               "saturated": EXIT_SATURATED, "interrupted": EXIT_INTERRUPTED}
 """The exit status of a command that ends with one run (``run``, ``soak``, ``robot``, ``drive``), by
-the run's status (:data:`avsc.results.outcomes.STATUSES`, and a deploy's ``"safe-stop"``)."""
-EXIT_HELP = ("exit status: 0 ok, 1 diverged (robot, drive: or a safe stop), 2 bad input (nothing written), "
+the run's status (:data:`avsc.results.outcomes.STATUSES`, and a deploy's ``"safe-stop"`` and
+``"link-lost"``)."""
+EXIT_HELP = ("exit status: 0 ok, 1 diverged (robot, drive: or a safe stop; drive: or no packet from the robot), "
+             "2 bad input (nothing written), "
              "3 collided, 4 saturated (a motor at its torque limit in more than 1 % of the periods after the "
-             "settle time), 130 interrupted (Ctrl-C; drive: no packet from the robot)")
+             "settle time), 130 interrupted (Ctrl-C)")
 """The epilog of ``avsc COMMAND --help`` of those commands: the codes of :data:`EXIT_CODES`."""
 FIGURE_ROWS = 50_000
 """Logged samples kept in memory for the figures at most; longer runs keep a decimated copy."""

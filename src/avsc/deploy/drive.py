@@ -67,7 +67,8 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
     -------
     dict
         The figures of ``deploy.json``: ``status`` (that of ``metrics.json``: ``"ok"``, ``"collided"``,
-        ``"saturated"``, ``"safe-stop"`` or ``"interrupted"``), steps,
+        ``"saturated"``, ``"safe-stop"``, ``"link-lost"`` (no packet from the robot for
+        ``idle_timeout``) or ``"interrupted"`` (Ctrl-C)), steps,
         step compute-time percentiles [us], packet counters, scheduling obtained.
 
     Raises
@@ -141,7 +142,7 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
             if pk is None:
                 pk = _receive(sock, pending, idle_timeout, robot)
                 if pk is None:
-                    status, message = "interrupted", f"no packet from the robot for {idle_timeout:g} s"
+                    status, message = "link-lost", f"no packet from the robot for {idle_timeout:g} s"
                     break
                 data, addr = pk
                 if addr[1] != port:
@@ -249,7 +250,7 @@ def run_drive(sc, host: str, port: int, *, token_file, out, drop_rate: float = 0
     folder, met = write_run(Path(out), sc, cols, data, status=status, message=message, t_end=t_end, deploy=deploy,
                             torque_limit=ctl.torque_limit, figures=figures, report=report)
     deploy["status"] = status = met["status"]
-    if status in ("collided", "saturated"):
+    if status != "ok" and met["message"]:  # why it is not ok, as avsc run says it
         print(f"avsc drive: {status}: {met['message']}", file=sys.stderr, flush=True)
     if not quiet:
         print(f"avsc drive: {saturation_line(met)}", flush=True)
