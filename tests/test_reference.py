@@ -174,3 +174,53 @@ def test_desired_into_zero_null_space_coordinates():
     np.testing.assert_array_equal(Xd[2:], 0.0)
     np.testing.assert_array_equal(dXd[2:], 0.0)
     np.testing.assert_array_equal(ddXd[2:], 0.0)
+
+
+def test_task_acceleration_on_the_reference_is_xd_second_derivative_less_the_drift():
+    """Measured state on the model state on Xd: the PD terms vanish and Xm'' = Xd'' (eq. 8 with r)."""
+    from avsc.control.reference import task_acceleration
+
+    model = np.array([-2.0, -3.0, 0.5])
+    for t in (0.0, 0.3, 1.7):
+        Xd, dXd, ddXd = (a[0] for a in desired(PAPER_PATH, t, 3))
+        r = reference_input(PAPER_PATH, model, t, 3)[0]
+        xm = np.concatenate([Xd, dXd])
+        for i in range(2):
+            assert task_acceleration(model, 7.0, 5.0, xm, xm, r, i, 0.25) == pytest.approx(ddXd[i] - 0.25, abs=1e-12)
+
+
+def test_task_acceleration_adds_the_pd_terms_on_the_tracking_error():
+    from avsc.control.reference import task_acceleration
+
+    model = np.array([-1.0, -1.0, 1.0])
+    xm = np.array([0.5, -0.2, 0.1, 0.3, 0.4, 0.0])   # n = 3: [Xm; Xm']
+    xs = xm.copy()
+    xs[1] -= 0.01                                     # position error of row 1: Xm - X = 0.01
+    xs[4] -= 0.02                                     # rate error of row 1: Xm' - X' = 0.02
+    r = np.array([1.0, 2.0, 3.0])
+    base = task_acceleration(model, 100.0, 20.0, xm, xm, r, 1, 0.0)
+    assert base == pytest.approx(-(-0.2) * 1.0 - 0.4 + 2.0)          # a1 Xm + a2 Xm' + b r
+    assert task_acceleration(model, 100.0, 20.0, xs, xm, r, 1, 0.0) == pytest.approx(base + 100.0 * 0.01 + 20.0 * 0.02)
+    row0 = task_acceleration(model, 100.0, 20.0, xm, xm, r, 0, 0.0)
+    assert task_acceleration(model, 100.0, 20.0, xs, xm, r, 0, 0.0) == row0      # row 0 has no error
+
+
+def test_planar_task_drift_is_the_end_effector_acceleration_at_zero_joint_acceleration():
+    """(J' q')_c = d^2/ds^2 x_c(q + s q') at s = 0: a central second difference of the kinematics."""
+    from avsc.control.reference import planar_task_acceleration_into
+    from avsc.robot.kinematics import end_effector, jacobian_dq_into, link_points
+
+    L = np.array([0.5, 0.4, 0.3])
+    q = np.array([0.3, -0.7, 1.1])
+    dq = np.array([1.5, -0.8, 2.0])
+    dJ = np.empty((3, 2, 3))
+    jacobian_dq_into(link_points(L, q), dJ)
+    model = np.array([-1.0, -1.0, 1.0])
+    xm = np.zeros(6)
+    r = np.array([0.2, -0.1, 0.0])                    # Xm'' = b r at Xm = Xm' = 0
+    a = np.full(3, 7.0)
+    planar_task_acceleration_into(model, 50.0, 10.0, xm, xm, r, dJ, dq, a)
+    s = 1e-4
+    drift = (end_effector(L, q + s * dq) - 2.0 * end_effector(L, q) + end_effector(L, q - s * dq)) / s**2
+    np.testing.assert_allclose(a[:2], r[:2] - drift, rtol=0, atol=1e-5)
+    assert a[2] == 7.0                                # only the two end-effector rows are written

@@ -26,6 +26,18 @@ chosen so that ``Xm = Xd`` solves the model::
     r = (Xd'' - a1 Xd - a2 Xd') / b
 
 which is the paper's ``r = Xd + Xd' + Xd''`` for the default values.
+
+Task acceleration
+-----------------
+The model-based baselines (operational-space control, computed torque, the QP) all track the
+reference model the same way, row by row of the task: they ask for a joint acceleration
+``q''`` with ``J q'' = a - c``, the desired task acceleration ``a`` less the drift
+``c = J' q'`` (how the task accelerates at zero joint acceleration)::
+
+    a_i = Xm_i'' + Kv (Xm_i' - X_i') + Kp (Xm_i - X_i),    Xm_i'' from eq. (8)
+
+:func:`task_acceleration` gives ``a_i - c_i`` for one row, :func:`planar_task_acceleration_into`
+for the two end-effector rows of a planar arm.
 """
 from __future__ import annotations
 
@@ -157,6 +169,53 @@ def model_rk4_into(model, dt, xm, r0, rh, r1, k1, k2, k3, k4, tmp):
     _model_rhs(model, tmp, r1, k4)
     for i in range(n2):
         xm[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+_TASK = ARM.but("""
+a : (>= 2,) float array, out
+    ``a[:2]``: the end-effector rows' desired acceleration less their drift [m/s^2].
+dJ : (n, 2, n) float array
+    ``dJ[i, :, j] = d J[:, j] / d q_i``, the end-effector Jacobian's derivative
+    (:func:`avsc.robot.kinematics.jacobian_dq_into`) [m/rad^2].
+Kp : float
+    Position gain [1/s^2].
+Kv : float
+    Velocity gain [1/s].
+""")
+
+
+@njit(cache=True, _nrt=False)
+@_TASK
+def task_acceleration(model, Kp, Kv, xs, xm, r, i, c):
+    """``a_i - c`` of task row ``i`` (module docstring), in the row's unit per s^2.
+
+    Parameters
+    ----------
+    i : int
+        The row, ``0 <= i < n``.
+    c : float
+        The row's drift ``(J' q')_i`` (its acceleration at zero joint acceleration).
+    """
+    n = r.shape[0]
+    acc_m = model[0] * xm[i] + model[1] * xm[n + i] + model[2] * r[i]  # eq. (8)
+    return acc_m + Kv * (xm[n + i] - xs[n + i]) + Kp * (xm[i] - xs[i]) - c
+
+
+@njit(cache=True, _nrt=False)
+@_TASK
+def planar_task_acceleration_into(model, Kp, Kv, xs, xm, r, dJ, dq, a):
+    """:func:`task_acceleration` of a planar arm's end-effector rows 0 and 1, their drift from ``dJ``.
+
+    The drift is ``(J' q')_c = sum_ij d^2 x_c / dq_i dq_j q'_i q'_j``; ``xs`` and ``xm`` are
+    read at the end-effector coordinates 0, 1 and ``n``, ``n + 1``.
+    """
+    n = dq.shape[0]
+    for c in range(2):
+        jdq = 0.0
+        for i in range(n):
+            for j in range(n):
+                jdq += dJ[i, c, j] * dq[i] * dq[j]
+        a[c] = task_acceleration(model, Kp, Kv, xs, xm, r, c, jdq)
 
 
 class ReferenceWork(NamedTuple):

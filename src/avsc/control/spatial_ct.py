@@ -53,6 +53,7 @@ from numba import njit
 
 from ..robot.spatial_step import pose_kinematics_into
 from .controllers.linalg import damped_inverse_ws
+from .reference import task_acceleration
 from .spatial_criterion import criterion_into
 from .._glossary import ARM
 
@@ -182,8 +183,7 @@ def spatial_ct_law_ws(cp, ref_model, Je, c, M, bias, xs, xm, r, u, B, y, A, Ainv
         wi = 1.0 / np.sqrt(nrm) if nrm > 0.0 else 1.0
         for k in range(n):
             B[i, k] = wi * Je[i, k]
-        acc_m = ref_model[0] * xm[i] + ref_model[1] * xm[n + i] + ref_model[2] * r[i]  # eq. (8)
-        y[i] = wi * (acc_m + Kv * (xm[n + i] - xs[n + i]) + Kp * (xm[i] - xs[i]) - c[i])
+        y[i] = wi * task_acceleration(ref_model, Kp, Kv, xs, xm, r, i, c[i])
     for i in range(n):
         for j in range(n):
             v = 0.0

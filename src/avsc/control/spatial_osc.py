@@ -21,6 +21,7 @@ import numpy as np
 from numba import njit
 
 from .controllers.linalg import spd_inverse_ws
+from .reference import task_acceleration
 from .._glossary import ARM
 
 
@@ -141,8 +142,7 @@ def osc_pose_law_ws(gains, ref_model, J, Jdq, M, bias, grad, xs, xm, r, dq, u, w
             A[i, j] = v
     spd_inverse_ws(A, Lam, ws.Lc6, ws.col6)
     for i in range(6):
-        acc_m = ref_model[0] * xm[i] + ref_model[1] * xm[n + i] + ref_model[2] * r[i]
-        a[i] = acc_m + Kv * (xm[n + i] - xs[n + i]) + Kp * (xm[i] - xs[i]) - Jdq[i]
+        a[i] = task_acceleration(ref_model, Kp, Kv, xs, xm, r, i, Jdq[i])
     for i in range(6):
         F[i] = 0.0
         for j in range(6):

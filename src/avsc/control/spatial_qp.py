@@ -16,6 +16,7 @@ from __future__ import annotations
 from numba import njit
 
 from .qp_damper import damper_qp_ws, damper_row
+from .reference import task_acceleration
 from .spatial_criterion import _pair
 
 
@@ -67,8 +68,7 @@ def spatial_qp_law_ws(cp, ref_model, kin, sw, cw, mt, M, bias, xs, xm, r, q, dq,
         jdq = 0.0
         for j in range(n):
             jdq += sw.Jd[i, j] * dq[j]
-        acc_m = ref_model[0] * xm[i] + ref_model[1] * xm[n + i] + ref_model[2] * r[i]  # eq. (8)
-        a[i] = acc_m + Kv * (xm[n + i] - xs[n + i]) + Kp * (xm[i] - xs[i]) - jdq
+        a[i] = task_acceleration(ref_model, Kp, Kv, xs, xm, r, i, jdq)
     gq = ws.gq
     nd = 0
     for jo in range(m):

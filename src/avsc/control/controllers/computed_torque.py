@@ -40,6 +40,7 @@ import numpy as np
 from numba import njit
 
 from ..criterion import extended_state_into
+from ..reference import task_acceleration
 from ...robot.rigid_body import rnea
 from .linalg import damped_inverse_into
 from ..._glossary import ARM
@@ -116,8 +117,7 @@ def computed_torque_law(cp, est_dyn, est_aux, L, opos, ovel, orad, omask, crit, 
     extended_drift_into(L, q, dq, opos, ovel, orad, omask, crit, DRIFT_STEP, c)
     y = np.empty(n)
     for i in range(n):
-        acc_m = ref_model[0] * xm[i] + ref_model[1] * xm[n + i] + ref_model[2] * r[i]  # eq. (8)
-        y[i] = acc_m + Kv * (xm[n + i] - xs[n + i]) + Kp * (xm[i] - xs[i]) - c[i]
+        y[i] = task_acceleration(ref_model, Kp, Kv, xs, xm, r, i, c[i])
     A = np.empty((n, n))
     for i in range(n):
         for j in range(n):

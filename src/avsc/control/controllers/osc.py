@@ -44,6 +44,7 @@ from numba import njit
 from ...robot.kinematics import jacobian_dq_into, jacobian_into, link_points_into, segment_clearance
 from ...robot.rigid_body import mass_matrix_into, rnea
 from .linalg import damped_inverse_into, spd_inverse_into
+from ..reference import planar_task_acceleration_into
 from ..._glossary import ARM
 
 MIN_CLEARANCE = 1e-3
@@ -213,13 +214,7 @@ def osc_law(cp, est_dyn, est_aux, L, opos, orad, omask, ref_model, xs, xm, r, q,
     Jbar = np.empty((n, 2))
     task_inertia_into(J, Minv, eps, lam, Lam, Jbar)
     v = np.empty(2)
-    for a in range(2):
-        jdq = 0.0  # (J' q')_a = sum_ij d^2 x_a / dq_i dq_j q'_i q'_j
-        for i in range(n):
-            for j in range(n):
-                jdq += dJ[i, a, j] * dq[i] * dq[j]
-        acc_m = ref_model[0] * xm[a] + ref_model[1] * xm[n + a] + ref_model[2] * r[a]  # eq. (8)
-        v[a] = acc_m + Kv * (xm[n + a] - xs[n + a]) + Kp * (xm[a] - xs[a]) - jdq
+    planar_task_acceleration_into(ref_model, Kp, Kv, xs, xm, r, dJ, dq, v)
     F = np.empty(2)
     for a in range(2):
         acc = Lam[a, 0] * v[0] + Lam[a, 1] * v[1]

@@ -18,6 +18,7 @@ from numba import njit
 from ...robot.kinematics import jacobian_dq_into, jacobian_into, link_points_into, segment_clearance
 from ...robot.rigid_body import rnea
 from ..qp_damper import damper_qp_ws, damper_row, new_damper_work
+from ..reference import planar_task_acceleration_into
 
 
 @njit(cache=True)
@@ -60,13 +61,7 @@ def qp_damper_law(cp, est_dyn, est_aux, L, opos, ovel, orad, omask, ref_model, x
     jacobian_into(P, J)
     jacobian_dq_into(P, dJ)
     ws = new_damper_work(n, m * n)
-    for a in range(2):
-        jdq = 0.0  # (J' q')_a = sum_ij d^2 x_a / dq_i dq_j q'_i q'_j
-        for i in range(n):
-            for j in range(n):
-                jdq += dJ[i, a, j] * dq[i] * dq[j]
-        acc_m = ref_model[0] * xm[a] + ref_model[1] * xm[n + a] + ref_model[2] * r[a]  # eq. (8)
-        ws.a[a] = acc_m + Kv * (xm[n + a] - xs[n + a]) + Kp * (xm[a] - xs[a]) - jdq
+    planar_task_acceleration_into(ref_model, Kp, Kv, xs, xm, r, dJ, dq, ws.a)
     go = np.empty(2)
     hqq = np.empty((n, n))
     hqo = np.empty((n, 2))
