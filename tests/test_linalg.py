@@ -57,3 +57,43 @@ def test_cholesky_inverse(n):
     Minv = np.empty((n, n))
     spd_inverse_into(M, Minv)
     np.testing.assert_allclose(Minv, np.linalg.inv(M), rtol=1e-12, atol=1e-14)
+
+
+@pytest.mark.parametrize("n", [1, 3, 6])
+def test_cholesky_factor_and_solve_match_lapack(n):
+    from avsc.control.controllers.linalg import cholesky_into, cholesky_solve
+
+    rng = np.random.default_rng(20 + n)
+    B = rng.normal(size=(n, n))
+    A = B @ B.T + n * np.eye(n)
+    L = np.full((n + 1, n + 1), 9.0)                  # a larger buffer: only L[:n, :n] is written
+    assert cholesky_into(A, n, L)
+    np.testing.assert_allclose(L[:n, :n], np.linalg.cholesky(A), rtol=1e-12, atol=1e-14)
+    assert np.all(L[n, :] == 9.0) and np.all(L[:, n] == 9.0)
+    y = rng.normal(size=n)
+    x = np.append(y, 5.0)
+    cholesky_solve(L, n, x)
+    np.testing.assert_allclose(x[:n], np.linalg.solve(A, y), rtol=1e-12, atol=1e-14)
+    assert x[n] == 5.0
+    inplace = A.copy()                                # factored in place, as the QP solver does
+    assert cholesky_into(inplace, n, inplace)
+    np.testing.assert_allclose(inplace, np.linalg.cholesky(A), rtol=1e-12, atol=1e-14)
+
+
+NOT_POSITIVE_DEFINITE = [np.array([[1.0, 0.0], [0.0, -1.0]]), np.array([[1.0, 1.0], [1.0, 1.0]]),
+                         np.array([[np.nan, 0.0], [0.0, 1.0]])]
+
+
+@pytest.mark.parametrize("A", NOT_POSITIVE_DEFINITE)
+def test_the_cholesky_factor_of_a_matrix_that_is_not_positive_definite_is_refused(A):
+    from avsc.control.controllers.linalg import cholesky_into
+
+    assert not cholesky_into(A, 2, np.empty((2, 2)))
+
+
+@pytest.mark.parametrize("A", NOT_POSITIVE_DEFINITE)
+def test_the_spd_inverse_of_a_matrix_that_is_not_positive_definite_is_nan_throughout(A):
+    """Never a guess, nor an exception from compiled code (a singular M raised ZeroDivisionError before)."""
+    Minv = np.zeros((2, 2))
+    spd_inverse_into(A, Minv)
+    assert np.isnan(Minv).all()

@@ -29,6 +29,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from .controllers.linalg import cholesky_into, cholesky_solve, spd_inverse_ws
+
 QP_OK, QP_INFEASIBLE, QP_MAXITER = 0, 1, 2
 """Status codes of :func:`solve_qp_ws`."""
 
@@ -88,42 +90,6 @@ def new_qp_work(n):
 
 
 @njit(cache=True, _nrt=False)
-def _cholesky(A, q, L):
-    """Lower Cholesky factor of ``A[:q, :q]`` into ``L[:q, :q]``; False if not positive definite."""
-    for j in range(q):
-        s = A[j, j]
-        for k in range(j):
-            s -= L[j, k] * L[j, k]
-        if not s > 0.0:
-            return False
-        ljj = np.sqrt(s)
-        L[j, j] = ljj
-        for i in range(j + 1, q):
-            s = A[i, j]
-            for k in range(j):
-                s -= L[i, k] * L[j, k]
-            L[i, j] = s / ljj
-        for i in range(j):
-            L[i, j] = 0.0
-    return True
-
-
-@njit(cache=True, _nrt=False)
-def _chol_solve(L, q, y):
-    """Solve ``L L^T x = y`` in place (``y[:q]``)."""
-    for i in range(q):
-        s = y[i]
-        for k in range(i):
-            s -= L[i, k] * y[k]
-        y[i] = s / L[i, i]
-    for i in range(q - 1, -1, -1):
-        s = y[i]
-        for k in range(i + 1, q):
-            s -= L[k, i] * y[k]
-        y[i] = s / L[i, i]
-
-
-@njit(cache=True, _nrt=False)
 def solve_qp_ws(H, g, A, b, mc, x, ws, max_iter):
     """Minimise ``1/2 x^T H x + g^T x`` subject to ``A[i] . x >= b[i]`` (``i < mc``); allocates nothing.
 
@@ -156,14 +122,8 @@ def solve_qp_ws(H, g, A, b, mc, x, ws, max_iter):
     """
     n = x.shape[0]
     L, Hinv, HN, S, v, z, tmp, r, u, act = ws.L, ws.Hinv, ws.HN, ws.S, ws.v, ws.z, ws.tmp, ws.r, ws.u, ws.act
-    if not _cholesky(H, n, L):
+    if not spd_inverse_ws(H, Hinv, L, tmp):
         return QP_INFEASIBLE, 0
-    for j in range(n):                           # H^-1, column by column
-        for i in range(n):
-            tmp[i] = 1.0 if i == j else 0.0
-        _chol_solve(L, n, tmp)
-        for i in range(n):
-            Hinv[i, j] = tmp[i]
     for i in range(n):
         s = 0.0
         for k in range(n):
@@ -224,9 +184,9 @@ def solve_qp_ws(H, g, A, b, mc, x, ws, max_iter):
                     s += A[act[c], k] * v[k]
                 r[c] = s
             if q > 0:
-                if not _cholesky(S, q, S):
+                if not cholesky_into(S, q, S):
                     return QP_INFEASIBLE, q
-                _chol_solve(S, q, r)
+                cholesky_solve(S, q, r)
             for i in range(n):                   # z = H^-1 a_p - H^-1 N r
                 s = v[i]
                 for c in range(q):

@@ -19,7 +19,8 @@ The matrices are tiny (``n <= 20``), symmetric and positive (semi-)definite:
   ``1 / (2 lambda_max)``.  No explicit inverse of a singular matrix is ever
   formed;
 * :func:`spd_inverse_into` - the inverse of a positive-definite matrix (the
-  estimated mass matrix) by Cholesky factorisation.
+  estimated mass matrix) by Cholesky factorisation (:func:`cholesky_into`,
+  :func:`cholesky_solve`, which the QP solver :mod:`avsc.control.qp_solver` uses too).
 """
 from __future__ import annotations
 
@@ -171,6 +172,72 @@ def damped_inverse_ws(A, eps, lam_max, Ainv, w, V, S):
     return lam2
 
 
+@njit(cache=True, _nrt=False)
+def cholesky_into(A, q, L):
+    """Lower Cholesky factor ``L L^T = A[:q, :q]`` into ``L[:q, :q]``, its upper triangle zeroed.
+
+    ``L`` may be ``A`` itself (factored in place: column ``j`` reads only the lower triangle of
+    ``A`` from column ``j`` on).  Allocates nothing.
+
+    Parameters
+    ----------
+    A : (>= q, >= q) float array
+        Symmetric; its lower triangle is read.
+    q : int
+        Size of the block factored.
+    L : (>= q, >= q) float array, out
+        The factor (only ``L[:q, :q]`` is written).
+
+    Returns
+    -------
+    bool
+        False (and ``L`` partly written) if ``A[:q, :q]`` is not positive definite (or holds NaN).
+    """
+    for j in range(q):
+        s = A[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not s > 0.0:
+            return False
+        ljj = np.sqrt(s)
+        L[j, j] = ljj
+        for i in range(j + 1, q):
+            s = A[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            L[i, j] = s / ljj
+        for i in range(j):
+            L[i, j] = 0.0
+    return True
+
+
+@njit(cache=True, _nrt=False)
+def cholesky_solve(L, q, y):
+    """Solve ``L L^T x = y`` in place (``y[:q]`` becomes ``x``), ``L`` from :func:`cholesky_into`.
+
+    Forward then backward substitution; allocates nothing.
+
+    Parameters
+    ----------
+    L : (>= q, >= q) float array
+        Lower Cholesky factor (its lower triangle is read).
+    q : int
+        Size of the system.
+    y : (>= q,) float array, in/out
+        The right-hand side, replaced by the solution.
+    """
+    for i in range(q):
+        s = y[i]
+        for k in range(i):
+            s -= L[i, k] * y[k]
+        y[i] = s / L[i, i]
+    for i in range(q - 1, -1, -1):
+        s = y[i]
+        for k in range(i + 1, q):
+            s -= L[k, i] * y[k]
+        y[i] = s / L[i, i]
+
+
 @njit(cache=True)
 def spd_inverse_into(M, Minv):
     """Inverse of a symmetric positive-definite matrix by Cholesky factorisation.
@@ -183,50 +250,49 @@ def spd_inverse_into(M, Minv):
     ----------
     M : (n, n) float array
     Minv : (n, n) float array, out
+        ``M^-1``; all NaN if ``M`` is not positive definite.
+
+    Returns
+    -------
+    bool
+        Whether ``M`` is positive definite.
     """
     n = M.shape[0]
-    spd_inverse_ws(M, Minv, np.zeros((n, n)), np.empty(n))
+    return spd_inverse_ws(M, Minv, np.zeros((n, n)), np.empty(n))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def spd_inverse_ws(M, Minv, Lc, col):
     """:func:`spd_inverse_into` on given scratch arrays; allocates nothing.
+
+    ``M = Lc Lc^T`` (:func:`cholesky_into`), then ``M^-1`` column by column
+    (:func:`cholesky_solve` of the unit vectors).
 
     Parameters
     ----------
     M : (n, n) float array
     Minv : (n, n) float array, out
+        ``M^-1``; all NaN if ``M`` is not positive definite.
     Lc : (n, n) float array
         Scratch: the Cholesky factor (its lower triangle).
     col : (n,) float array
         Scratch: one column of the inverse.
+
+    Returns
+    -------
+    bool
+        Whether ``M`` is positive definite.
     """
     n = M.shape[0]
-    for i in range(n):
-        for j in range(n):
-            Lc[i, j] = 0.0
-    for j in range(n):
-        acc = M[j, j]
-        for k in range(j):
-            acc -= Lc[j, k] * Lc[j, k]
-        Lc[j, j] = np.sqrt(acc)
-        for i in range(j + 1, n):
-            acc = M[i, j]
-            for k in range(j):
-                acc -= Lc[i, k] * Lc[j, k]
-            Lc[i, j] = acc / Lc[j, j]
-    for c in range(n):
-        # forward: Lc y = e_c
+    if not cholesky_into(M, n, Lc):
         for i in range(n):
-            acc = 1.0 if i == c else 0.0
-            for k in range(i):
-                acc -= Lc[i, k] * col[k]
-            col[i] = acc / Lc[i, i]
-        # backward: Lc^T x = y
-        for i in range(n - 1, -1, -1):
-            acc = col[i]
-            for k in range(i + 1, n):
-                acc -= Lc[k, i] * col[k]
-            col[i] = acc / Lc[i, i]
+            for j in range(n):
+                Minv[i, j] = np.nan
+        return False
+    for c in range(n):
+        for i in range(n):
+            col[i] = 1.0 if i == c else 0.0
+        cholesky_solve(Lc, n, col)
         for i in range(n):
             Minv[i, c] = col[i]
+    return True
