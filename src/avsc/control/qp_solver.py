@@ -29,6 +29,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from .._paramdoc import Glossary
 from .controllers.linalg import cholesky_into, cholesky_solve, spd_inverse_ws
 
 QP_OK, QP_INFEASIBLE, QP_MAXITER = 0, 1, 2
@@ -36,6 +37,17 @@ QP_OK, QP_INFEASIBLE, QP_MAXITER = 0, 1, 2
 
 QP_TOL = 1e-10
 """Relative tolerance of a violated constraint and of a zero step."""
+
+_QP = Glossary("""
+A : (mc, n) float array
+    Constraint normals, one per row.
+b : (mc,) float array
+    Lower bounds of ``A x``.
+g : (n,) float array
+    Linear term.
+H : (n, n) float array
+    Symmetric positive definite Hessian.
+""")
 
 
 class QpWork(NamedTuple):
@@ -90,15 +102,12 @@ def new_qp_work(n):
 
 
 @njit(cache=True, _nrt=False)
+@_QP
 def solve_qp_ws(H, g, A, b, mc, x, ws, max_iter):
     """Minimise ``1/2 x^T H x + g^T x`` subject to ``A[i] . x >= b[i]`` (``i < mc``); allocates nothing.
 
     Parameters
     ----------
-    H : (n, n) float array
-        Symmetric positive definite Hessian.
-    g : (n,) float array
-        Linear term.
     A : (>= mc, n) float array
         Constraint normals, one per row (rows past ``mc`` are ignored).
     b : (>= mc,) float array
@@ -233,19 +242,9 @@ def solve_qp_ws(H, g, A, b, mc, x, ws, max_iter):
 
 
 @njit(cache=True)
+@_QP
 def solve_qp(H, g, A, b):
     """:func:`solve_qp_ws` on every row of ``A``, allocating its scratch (convenient from Python).
-
-    Parameters
-    ----------
-    H : (n, n) float array
-        Symmetric positive definite Hessian.
-    g : (n,) float array
-        Linear term.
-    A : (mc, n) float array
-        Constraint normals.
-    b : (mc,) float array
-        Lower bounds of ``A x``.
 
     Returns
     -------
