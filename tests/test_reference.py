@@ -208,18 +208,16 @@ def test_task_acceleration_adds_the_pd_terms_on_the_tracking_error():
 def test_planar_task_drift_is_the_end_effector_acceleration_at_zero_joint_acceleration():
     """(J' q')_c = d^2/ds^2 x_c(q + s q') at s = 0: a central second difference of the kinematics."""
     from avsc.control.reference import planar_task_acceleration_into
-    from avsc.robot.kinematics import end_effector, jacobian_dq_into, link_points
+    from avsc.robot.kinematics import end_effector, link_points
 
     L = np.array([0.5, 0.4, 0.3])
     q = np.array([0.3, -0.7, 1.1])
     dq = np.array([1.5, -0.8, 2.0])
-    dJ = np.empty((3, 2, 3))
-    jacobian_dq_into(link_points(L, q), dJ)
     model = np.array([-1.0, -1.0, 1.0])
     xm = np.zeros(6)
     r = np.array([0.2, -0.1, 0.0])                    # Xm'' = b r at Xm = Xm' = 0
     a = np.full(3, 7.0)
-    planar_task_acceleration_into(model, 50.0, 10.0, xm, xm, r, dJ, dq, a)
+    planar_task_acceleration_into(model, 50.0, 10.0, xm, xm, r, link_points(L, q), dq, a)
     s = 1e-4
     drift = (end_effector(L, q + s * dq) - 2.0 * end_effector(L, q) + end_effector(L, q - s * dq)) / s**2
     np.testing.assert_allclose(a[:2], r[:2] - drift, rtol=0, atol=1e-5)

@@ -45,7 +45,9 @@ from typing import NamedTuple
 
 import numpy as np
 from numba import njit
+
 from .._glossary import ARM
+from ..robot.kinematics import jacobian_dq_into
 
 PATHS = {"eight": 0, "circle": 1}
 
@@ -174,9 +176,6 @@ def model_rk4_into(model, dt, xm, r0, rh, r1, k1, k2, k3, k4, tmp):
 _TASK = ARM.but("""
 a : (>= 2,) float array, out
     ``a[:2]``: the end-effector rows' desired acceleration less their drift [m/s^2].
-dJ : (n, 2, n) float array
-    ``dJ[i, :, j] = d J[:, j] / d q_i``, the end-effector Jacobian's derivative
-    (:func:`avsc.robot.kinematics.jacobian_dq_into`) [m/rad^2].
 Kp : float
     Position gain [1/s^2].
 Kv : float
@@ -201,15 +200,18 @@ def task_acceleration(model, Kp, Kv, xs, xm, r, i, c):
     return acc_m + Kv * (xm[n + i] - xs[n + i]) + Kp * (xm[i] - xs[i]) - c
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True)
 @_TASK
-def planar_task_acceleration_into(model, Kp, Kv, xs, xm, r, dJ, dq, a):
-    """:func:`task_acceleration` of a planar arm's end-effector rows 0 and 1, their drift from ``dJ``.
+def planar_task_acceleration_into(model, Kp, Kv, xs, xm, r, P, dq, a):
+    """:func:`task_acceleration` of a planar arm's end-effector rows 0 and 1, their drift from ``P``.
 
-    The drift is ``(J' q')_c = sum_ij d^2 x_c / dq_i dq_j q'_i q'_j``; ``xs`` and ``xm`` are
-    read at the end-effector coordinates 0, 1 and ``n``, ``n + 1``.
+    The drift is ``(J' q')_c = sum_ij d^2 x_c / dq_i dq_j q'_i q'_j``, the second derivatives
+    from :func:`avsc.robot.kinematics.jacobian_dq_into`; ``xs`` and ``xm`` are read at the
+    end-effector coordinates 0, 1 and ``n``, ``n + 1``.
     """
     n = dq.shape[0]
+    dJ = np.empty((n, 2, n))
+    jacobian_dq_into(P, dJ)
     for c in range(2):
         jdq = 0.0
         for i in range(n):

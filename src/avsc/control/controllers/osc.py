@@ -41,7 +41,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ...robot.kinematics import jacobian_dq_into, jacobian_into, link_points_into, segment_clearance
+from ...robot.kinematics import jacobian_into, link_points_into, segment_clearance
 from ...robot.rigid_body import mass_matrix_into, rnea
 from .linalg import damped_inverse_into, spd_inverse_into
 from ..reference import planar_task_acceleration_into
@@ -197,10 +197,8 @@ def osc_law(cp, est_dyn, est_aux, L, opos, orad, omask, ref_model, xs, xm, r, q,
     n = q.shape[0]
     P = np.empty((n + 1, 2))
     J = np.empty((2, n))
-    dJ = np.empty((n, 2, n))
     link_points_into(L, q, P)
     jacobian_into(P, J)
-    jacobian_dq_into(P, dJ)
     M = np.empty((n, n))
     Minv = np.empty((n, n))
     mass_matrix_into(est_dyn, q, M)
@@ -214,7 +212,7 @@ def osc_law(cp, est_dyn, est_aux, L, opos, orad, omask, ref_model, xs, xm, r, q,
     Jbar = np.empty((n, 2))
     task_inertia_into(J, Minv, eps, lam, Lam, Jbar)
     v = np.empty(2)
-    planar_task_acceleration_into(ref_model, Kp, Kv, xs, xm, r, dJ, dq, v)
+    planar_task_acceleration_into(ref_model, Kp, Kv, xs, xm, r, P, dq, v)
     F = np.empty(2)
     for a in range(2):
         acc = Lam[a, 0] * v[0] + Lam[a, 1] * v[1]

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ...robot.kinematics import jacobian_dq_into, jacobian_into, link_points_into, segment_clearance
+from ...robot.kinematics import jacobian_into, link_points_into, segment_clearance
 from ...robot.rigid_body import rnea
 from ..qp_damper import damper_qp_ws, damper_row, new_damper_work
 from ..reference import planar_task_acceleration_into
@@ -56,12 +56,10 @@ def qp_damper_law(cp, est_dyn, est_aux, L, opos, ovel, orad, omask, ref_model, x
     m = opos.shape[0]
     P = np.empty((n + 1, 2))
     J = np.empty((2, n))
-    dJ = np.empty((n, 2, n))
     link_points_into(L, q, P)
     jacobian_into(P, J)
-    jacobian_dq_into(P, dJ)
     ws = new_damper_work(n, m * n)
-    planar_task_acceleration_into(ref_model, Kp, Kv, xs, xm, r, dJ, dq, ws.a)
+    planar_task_acceleration_into(ref_model, Kp, Kv, xs, xm, r, P, dq, ws.a)
     go = np.empty(2)
     hqq = np.empty((n, n))
     hqo = np.empty((n, 2))
