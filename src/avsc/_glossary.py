@@ -33,6 +33,10 @@ dt : float
     Time step [s].
 dyn : (n, 4) float array
     Links ``[length, mass, com, inertia]`` (:func:`avsc.sim.models.link_table`).
+est_aux : (1 + n,) float array
+    ``[g, estimated viscous friction per joint...]`` [m/s^2, N m s/rad].
+est_dyn : (n, 4) float array
+    The controller's *estimated* link parameters (never the plant's), as ``dyn``.
 executor : dask.distributed.Client, optional
     Run on this Dask cluster (``None``: the process pool).
 g : float

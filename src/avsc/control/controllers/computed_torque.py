@@ -93,10 +93,6 @@ def computed_torque_law(cp, est_dyn, est_aux, L, opos, ovel, orad, omask, crit, 
 
     Parameters
     ----------
-    est_dyn : (n, 4) float array
-        The *estimated* link parameters (never the plant's).
-    est_aux : (1 + n,) float array
-        ``[g, estimated viscous friction per joint...]``.
     L, opos, ovel, orad, omask, crit : float arrays
         Kinematics, measured obstacle states and the criterion.
     ref_model : (3,) float array

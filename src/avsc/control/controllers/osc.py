@@ -174,10 +174,6 @@ def osc_law(cp, est_dyn, est_aux, L, opos, orad, omask, ref_model, xs, xm, r, q,
     ----------
     cp : (8,) float array
         Packed parameters (module docstring).
-    est_dyn : (n, 4) float array
-        The *estimated* link parameters.
-    est_aux : (1 + n,) float array
-        ``[g, estimated viscous friction...]``.
     opos : (m, 2) float array
         Measured obstacle centres [m].
     orad, omask : float arrays

@@ -19,9 +19,11 @@ from ...robot.kinematics import jacobian_into, link_points_into, segment_clearan
 from ...robot.rigid_body import rnea
 from ..qp_damper import damper_qp_ws, damper_row, new_damper_work
 from ..reference import planar_task_acceleration_into
+from ..._glossary import ARM
 
 
 @njit(cache=True)
+@ARM
 def qp_damper_law(cp, est_dyn, est_aux, L, opos, ovel, orad, omask, ref_model, xs, xm, r, q, dq, u):
     """Joint torques ``u`` (n,) [N m] of the QP baseline (module docstring).
 
@@ -29,10 +31,6 @@ def qp_damper_law(cp, est_dyn, est_aux, L, opos, ovel, orad, omask, ref_model, x
     ----------
     cp : (11 + n,) float array
         Packed parameters (:func:`avsc.control.qp_damper.pack_qp`).
-    est_dyn : (n, 4) float array
-        The *estimated* link parameters.
-    est_aux : (1 + n,) float array
-        ``[g, estimated viscous friction...]``.
     L : (n,) float array
         Link lengths [m].
     opos, ovel : (m, 2) float arrays
