@@ -95,14 +95,12 @@ def computed_torque_law(cp, est_dyn, est_aux, L, opos, ovel, orad, omask, crit, 
     ----------
     L, opos, ovel, orad, omask, crit : float arrays
         Kinematics, measured obstacle states and the criterion.
-    ref_model : (3,) float array
-        ``[a1, a2, b]`` of eq. (8).
     xs, xm : (2n,) float arrays
         Measured extended state and reference-model state.
     Je : (n, n) float array
         Extended Jacobian at the measured state.
     q, dq : (n,) float arrays
-        Measured joint state.
+        Measured joint angles [rad] and rates [rad/s].
     """
     Kp = cp[0]
     Kv = cp[1]

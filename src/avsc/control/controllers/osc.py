@@ -178,13 +178,11 @@ def osc_law(cp, est_dyn, est_aux, L, opos, orad, omask, ref_model, xs, xm, r, q,
         Measured obstacle centres [m].
     orad, omask : float arrays
         Obstacle radii and link masks.
-    ref_model : (3,) float array
-        ``[a1, a2, b]`` of eq. (8).
     xs, xm : (2n,) float arrays
         Measured extended state and reference-model state (only the end-effector
         coordinates 0, 1 and ``n``, ``n + 1`` are used).
     q, dq : (n,) float arrays
-        Measured joint state.
+        Measured joint angles [rad] and rates [rad/s].
     """
     Kp = cp[0]
     Kv = cp[1]

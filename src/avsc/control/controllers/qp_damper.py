@@ -37,8 +37,6 @@ def qp_damper_law(cp, est_dyn, est_aux, L, opos, ovel, orad, omask, ref_model, x
         Measured obstacle centres [m] and velocities [m/s].
     orad, omask : float arrays
         Obstacle radii [m] (m,) and link masks (m, n).
-    ref_model : (3,) float array
-        ``[a1, a2, b]`` of eq. (8).
     xs, xm : (2n,) float arrays
         Measured extended state and reference-model state (the end-effector coordinates 0, 1
         and ``n``, ``n + 1`` are used).
