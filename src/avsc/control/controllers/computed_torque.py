@@ -40,6 +40,7 @@ import numpy as np
 from numba import njit
 
 from ..criterion import extended_state_into
+from ..reference import task_acceleration
 from ...robot.rigid_body import rnea
 from .linalg import damped_inverse_into
 from ..._glossary import ARM
@@ -92,20 +93,14 @@ def computed_torque_law(cp, est_dyn, est_aux, L, opos, ovel, orad, omask, crit, 
 
     Parameters
     ----------
-    est_dyn : (n, 4) float array
-        The *estimated* link parameters (never the plant's).
-    est_aux : (1 + n,) float array
-        ``[g, estimated viscous friction per joint...]``.
     L, opos, ovel, orad, omask, crit : float arrays
         Kinematics, measured obstacle states and the criterion.
-    ref_model : (3,) float array
-        ``[a1, a2, b]`` of eq. (8).
     xs, xm : (2n,) float arrays
         Measured extended state and reference-model state.
     Je : (n, n) float array
         Extended Jacobian at the measured state.
     q, dq : (n,) float arrays
-        Measured joint state.
+        Measured joint angles [rad] and rates [rad/s].
     """
     Kp = cp[0]
     Kv = cp[1]
@@ -116,8 +111,7 @@ def computed_torque_law(cp, est_dyn, est_aux, L, opos, ovel, orad, omask, crit, 
     extended_drift_into(L, q, dq, opos, ovel, orad, omask, crit, DRIFT_STEP, c)
     y = np.empty(n)
     for i in range(n):
-        acc_m = ref_model[0] * xm[i] + ref_model[1] * xm[n + i] + ref_model[2] * r[i]  # eq. (8)
-        y[i] = acc_m + Kv * (xm[n + i] - xs[n + i]) + Kp * (xm[i] - xs[i]) - c[i]
+        y[i] = task_acceleration(ref_model, Kp, Kv, xs, xm, r, i, c[i])
     A = np.empty((n, n))
     for i in range(n):
         for j in range(n):

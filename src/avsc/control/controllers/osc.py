@@ -41,9 +41,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ...robot.kinematics import jacobian_dq_into, jacobian_into, link_points_into, segment_clearance
+from ...robot.kinematics import jacobian_into, link_points_into, segment_clearance
 from ...robot.rigid_body import mass_matrix_into, rnea
 from .linalg import damped_inverse_into, spd_inverse_into
+from ..reference import planar_task_acceleration_into
 from ..._glossary import ARM
 
 MIN_CLEARANCE = 1e-3
@@ -173,21 +174,15 @@ def osc_law(cp, est_dyn, est_aux, L, opos, orad, omask, ref_model, xs, xm, r, q,
     ----------
     cp : (8,) float array
         Packed parameters (module docstring).
-    est_dyn : (n, 4) float array
-        The *estimated* link parameters.
-    est_aux : (1 + n,) float array
-        ``[g, estimated viscous friction...]``.
     opos : (m, 2) float array
         Measured obstacle centres [m].
     orad, omask : float arrays
         Obstacle radii and link masks.
-    ref_model : (3,) float array
-        ``[a1, a2, b]`` of eq. (8).
     xs, xm : (2n,) float arrays
         Measured extended state and reference-model state (only the end-effector
         coordinates 0, 1 and ``n``, ``n + 1`` are used).
     q, dq : (n,) float arrays
-        Measured joint state.
+        Measured joint angles [rad] and rates [rad/s].
     """
     Kp = cp[0]
     Kv = cp[1]
@@ -196,10 +191,8 @@ def osc_law(cp, est_dyn, est_aux, L, opos, orad, omask, ref_model, xs, xm, r, q,
     n = q.shape[0]
     P = np.empty((n + 1, 2))
     J = np.empty((2, n))
-    dJ = np.empty((n, 2, n))
     link_points_into(L, q, P)
     jacobian_into(P, J)
-    jacobian_dq_into(P, dJ)
     M = np.empty((n, n))
     Minv = np.empty((n, n))
     mass_matrix_into(est_dyn, q, M)
@@ -213,13 +206,7 @@ def osc_law(cp, est_dyn, est_aux, L, opos, orad, omask, ref_model, xs, xm, r, q,
     Jbar = np.empty((n, 2))
     task_inertia_into(J, Minv, eps, lam, Lam, Jbar)
     v = np.empty(2)
-    for a in range(2):
-        jdq = 0.0  # (J' q')_a = sum_ij d^2 x_a / dq_i dq_j q'_i q'_j
-        for i in range(n):
-            for j in range(n):
-                jdq += dJ[i, a, j] * dq[i] * dq[j]
-        acc_m = ref_model[0] * xm[a] + ref_model[1] * xm[n + a] + ref_model[2] * r[a]  # eq. (8)
-        v[a] = acc_m + Kv * (xm[n + a] - xs[n + a]) + Kp * (xm[a] - xs[a]) - jdq
+    planar_task_acceleration_into(ref_model, Kp, Kv, xs, xm, r, P, dq, v)
     F = np.empty(2)
     for a in range(2):
         acc = Lam[a, 0] * v[0] + Lam[a, 1] * v[1]

@@ -15,12 +15,15 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ...robot.kinematics import jacobian_dq_into, jacobian_into, link_points_into, segment_clearance
+from ...robot.kinematics import jacobian_into, link_points_into, segment_clearance
 from ...robot.rigid_body import rnea
 from ..qp_damper import damper_qp_ws, damper_row, new_damper_work
+from ..reference import planar_task_acceleration_into
+from ..._glossary import ARM
 
 
 @njit(cache=True)
+@ARM
 def qp_damper_law(cp, est_dyn, est_aux, L, opos, ovel, orad, omask, ref_model, xs, xm, r, q, dq, u):
     """Joint torques ``u`` (n,) [N m] of the QP baseline (module docstring).
 
@@ -28,18 +31,12 @@ def qp_damper_law(cp, est_dyn, est_aux, L, opos, ovel, orad, omask, ref_model, x
     ----------
     cp : (11 + n,) float array
         Packed parameters (:func:`avsc.control.qp_damper.pack_qp`).
-    est_dyn : (n, 4) float array
-        The *estimated* link parameters.
-    est_aux : (1 + n,) float array
-        ``[g, estimated viscous friction...]``.
     L : (n,) float array
         Link lengths [m].
     opos, ovel : (m, 2) float arrays
         Measured obstacle centres [m] and velocities [m/s].
     orad, omask : float arrays
         Obstacle radii [m] (m,) and link masks (m, n).
-    ref_model : (3,) float array
-        ``[a1, a2, b]`` of eq. (8).
     xs, xm : (2n,) float arrays
         Measured extended state and reference-model state (the end-effector coordinates 0, 1
         and ``n``, ``n + 1`` are used).
@@ -55,18 +52,10 @@ def qp_damper_law(cp, est_dyn, est_aux, L, opos, ovel, orad, omask, ref_model, x
     m = opos.shape[0]
     P = np.empty((n + 1, 2))
     J = np.empty((2, n))
-    dJ = np.empty((n, 2, n))
     link_points_into(L, q, P)
     jacobian_into(P, J)
-    jacobian_dq_into(P, dJ)
     ws = new_damper_work(n, m * n)
-    for a in range(2):
-        jdq = 0.0  # (J' q')_a = sum_ij d^2 x_a / dq_i dq_j q'_i q'_j
-        for i in range(n):
-            for j in range(n):
-                jdq += dJ[i, a, j] * dq[i] * dq[j]
-        acc_m = ref_model[0] * xm[a] + ref_model[1] * xm[n + a] + ref_model[2] * r[a]  # eq. (8)
-        ws.a[a] = acc_m + Kv * (xm[n + a] - xs[n + a]) + Kp * (xm[a] - xs[a]) - jdq
+    planar_task_acceleration_into(ref_model, Kp, Kv, xs, xm, r, P, dq, ws.a)
     go = np.empty(2)
     hqq = np.empty((n, n))
     hqo = np.empty((n, 2))
