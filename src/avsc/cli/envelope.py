@@ -33,7 +33,8 @@ def _numbers(text: str, what: str) -> tuple:
 def cmd_envelope(args: argparse.Namespace) -> int:
     """Run the map and write its folder; returns the exit status."""
     from .folders import announce_folder, output_folder
-    from .main import EXIT_OK, CliError, executor_for
+    from .main import EXIT_OK, CliError
+    from .options import executor_for
     from .options import check_duration, check_workers
     from ..studies.envelope import EnvelopeSpec, report_section, run_envelope, write_csv
     from ..results.result import atomic_folder, check_replaceable
@@ -110,7 +111,7 @@ def cmd_envelope(args: argparse.Namespace) -> int:
 def add_envelope_parser(sub) -> None:
     """Register ``avsc envelope`` on the CLI's subparsers."""
     e = sub.add_parser("envelope", help="map obstacle speed against approach offset: avoided / collided / lost tracking / diverged")
-    from .main import add_cluster_option
+    from .options import add_cluster_option
     from .options import add_duration, add_out, add_outputs, add_quiet, add_scenario, add_set, add_svg, add_workers
 
     add_scenario(e, "its obstacles are replaced")

@@ -72,37 +72,16 @@ from ..results.outcomes import saturation_line
 from ..scenario import ScenarioError, builtin_names, load_scenario
 from ..scenario.notes import notes_to
 from .folders import output_folder, shown
-from .options import add_duration, add_out, add_outputs, add_quiet, add_scenario, add_svg, add_set, add_workers, overrides
+from .options import (add_cluster_option, add_duration, add_out, add_outputs, add_quiet, add_scenario, add_svg,
+                      add_set, add_workers, overrides)
 from .._glossary import COMMAND
+from .exits import (  # noqa: F401 (the exit codes and CliError are part of avsc.cli.main's interface)
+    EXIT_CODES, EXIT_COLLIDED, EXIT_DIVERGED, EXIT_HELP, EXIT_INTERRUPTED, EXIT_OK, EXIT_SATURATED, EXIT_USAGE,
+    CliError, _exit_status, exit_code,
+)
 
-EXIT_OK = 0
-EXIT_DIVERGED = 1
-"""The run stopped early: diverged, or (``avsc robot`` / ``avsc drive``) a safe stop."""
-EXIT_USAGE = 2
-EXIT_COLLIDED = 3
-"""The run finished, but a link entered an obstacle (``"collided"``)."""
-EXIT_SATURATED = 4
-"""The run finished, but a motor was at its torque limit in more than 1 % of the control periods
-after the settle time (``"saturated"``, :mod:`avsc.sim.saturation`)."""
-EXIT_INTERRUPTED = 130
-
-EXIT_CODES = {"ok": EXIT_OK, "diverged": EXIT_DIVERGED, "safe-stop": EXIT_DIVERGED, "link-lost": EXIT_DIVERGED,
-              "collided": EXIT_COLLIDED,
-              "saturated": EXIT_SATURATED, "interrupted": EXIT_INTERRUPTED}
-"""The exit status of a command that ends with one run (``run``, ``soak``, ``robot``, ``drive``), by
-the run's status (:data:`avsc.results.outcomes.STATUSES`, and a deploy's ``"safe-stop"`` and
-``"link-lost"``)."""
-EXIT_HELP = ("exit status: 0 ok, 1 diverged (robot, drive: or a safe stop; drive: or no packet from the robot), "
-             "2 bad input (nothing written), "
-             "3 collided, 4 saturated (a motor at its torque limit in more than 1 % of the periods after the "
-             "settle time), 130 interrupted (Ctrl-C)")
-"""The epilog of ``avsc COMMAND --help`` of those commands: the codes of :data:`EXIT_CODES`."""
 FIGURE_ROWS = 50_000
 """Logged samples kept in memory for the figures at most; longer runs keep a decimated copy."""
-
-
-class CliError(Exception):
-    """A user error: printed as one line, exit status 2."""
 
 
 def _progress(quiet: bool, label: str, unit: str = "{task.fields[t]:.2f}/{task.total:.2f} s sim"):
@@ -338,34 +317,6 @@ def cmd_run(args: argparse.Namespace) -> int:
     return _exit_status(res, out)
 
 
-def exit_code(status: str) -> int:
-    """The exit status of a command that ends with one run, from the run's status (:data:`EXIT_CODES`).
-
-    Parameters
-    ----------
-    status : str
-        The run's final status (``metrics.json``'s ``status``).
-
-    Returns
-    -------
-    int
-        0 ok, 1 diverged or a safe stop, 3 collided, 4 saturated, 130 interrupted; 1 for any
-        other status (a run that did not finish).
-    """
-    return EXIT_CODES.get(status, EXIT_DIVERGED)
-
-
-def _exit_status(res, out: Path) -> int:
-    """Exit status of a finished run (:func:`exit_code`), saying on stderr why it is not 0."""
-    if res.status == "interrupted":
-        print(f"avsc: {res.message}; partial run kept in {out}", file=sys.stderr)
-    elif res.status in ("collided", "saturated"):
-        print(f"avsc: {res.status}: {res.message}", file=sys.stderr)
-    elif res.status != "ok":
-        print(f"avsc: {res.message}", file=sys.stderr)
-    return exit_code(res.status)
-
-
 def _fault_line(f: dict) -> str:
     """One line of what the faults did (the ``faults`` table of metrics.json)."""
     parts = []
@@ -423,40 +374,6 @@ def _run_dir(path: str) -> Path:
     if not ((folder / "trajectory.csv").is_file() and (folder / "scenario.toml").is_file()):
         raise CliError(f"RUN_DIR {path}: not a run folder (needs trajectory.csv and scenario.toml)")
     return folder
-
-
-def executor_for(spec: Optional[str]):
-    """The executor of ``--cluster`` (:func:`avsc.studies.executors.open_executor`).
-
-    Parameters
-    ----------
-    spec : str or None
-        The ``--cluster`` value (``ADDRESS`` or ``local:N``); None for the process pool.
-
-    Returns
-    -------
-    context manager
-        Entering it gives ``None`` (the process pool) or a ``dask.distributed.Client``.
-    """
-    from ..studies.executors import open_executor
-
-    return open_executor(spec)
-
-
-def add_cluster_option(p: argparse.ArgumentParser) -> None:
-    """``--cluster ADDRESS|local:N`` on a subcommand that runs many simulations.
-
-    Parameters
-    ----------
-    p : argparse.ArgumentParser
-        The subcommand's parser.
-    """
-    p.add_argument(
-        "--cluster",
-        metavar="ADDRESS|local:N",
-        help="run on a Dask cluster: a scheduler address (tcp://host:8786) or local:N, N single-threaded "
-        "worker processes started here (needs avsc[cluster])",
-    )
 
 
 @COMMAND

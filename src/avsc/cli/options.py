@@ -206,3 +206,37 @@ def overrides(args: argparse.Namespace) -> list[str]:
     duration = getattr(args, "duration", None)
     check_duration(duration)
     return ([] if duration is None else [f"simulation.duration={duration!r}"]) + list(args.set)
+
+
+def executor_for(spec: Optional[str]):
+    """The executor of ``--cluster`` (:func:`avsc.studies.executors.open_executor`).
+
+    Parameters
+    ----------
+    spec : str or None
+        The ``--cluster`` value (``ADDRESS`` or ``local:N``); None for the process pool.
+
+    Returns
+    -------
+    context manager
+        Entering it gives ``None`` (the process pool) or a ``dask.distributed.Client``.
+    """
+    from ..studies.executors import open_executor
+
+    return open_executor(spec)
+
+
+def add_cluster_option(p: argparse.ArgumentParser) -> None:
+    """``--cluster ADDRESS|local:N`` on a subcommand that runs many simulations.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The subcommand's parser.
+    """
+    p.add_argument(
+        "--cluster",
+        metavar="ADDRESS|local:N",
+        help="run on a Dask cluster: a scheduler address (tcp://host:8786) or local:N, N single-threaded "
+        "worker processes started here (needs avsc[cluster])",
+    )

@@ -66,7 +66,7 @@ def register(sub) -> None:
                    "beside --out OUT)")
     add_outputs(t)
     add_quiet(t)
-    from .main import add_cluster_option
+    from .options import add_cluster_option
 
     add_cluster_option(t)
     t.set_defaults(func=cmd_tune)
@@ -136,7 +136,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
 def _run(args, base, out, journal, robust, weights, exit_ok) -> int:
     from ..studies.tune import tune
     from ..studies.tune_output import write_tune_folder
-    from .main import executor_for
+    from .options import executor_for
 
     # the study and its journal stay here; with --cluster the trials' runs go to the workers
     with executor_for(args.cluster) as ex:
