@@ -5,7 +5,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from .main import EXIT_OK, CliError, _progress, _run_dir
+from .exits import EXIT_OK, CliError
+from .main import _progress, _run_dir
 from .._glossary import COMMAND
 
 

@@ -6,7 +6,8 @@ from pathlib import Path
 
 from ..scenario import load_scenario
 from .folders import announce_folder, output_folder
-from .main import EXIT_OK, _fmt_mm, compile_notice, run_scenario_to_folder
+from .exits import EXIT_OK
+from .main import _fmt_mm, compile_notice, run_scenario_to_folder
 from .options import executor_for
 from .options import check_workers, overrides
 from .._glossary import COMMAND

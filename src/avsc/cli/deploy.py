@@ -31,7 +31,7 @@ def cmd_robot(args: argparse.Namespace) -> int:
     from ..deploy.robot import DeployError, run_robot
     from ..scenario import load_scenario
     from .folders import output_folder
-    from .main import CliError, exit_code
+    from .exits import CliError, exit_code
     from .options import overrides
 
     try:
@@ -74,7 +74,7 @@ def cmd_drive(args: argparse.Namespace) -> int:
     from ..deploy.protocol import parse_address
     from ..scenario import load_scenario
     from .folders import output_folder
-    from .main import CliError, exit_code
+    from .exits import CliError, exit_code
     from .options import overrides
 
     try:
@@ -127,7 +127,7 @@ def add_deploy_parsers(sub) -> None:
         The subparsers of the ``avsc`` parser (from ``add_subparsers``); each new parser
         sets ``func`` to :func:`cmd_robot` or :func:`cmd_drive`.
     """
-    from .main import EXIT_HELP
+    from .exits import EXIT_HELP
 
     rb = sub.add_parser("robot", help="run the scenario's plant in real time, driven by torques over UDP",
                         epilog=EXIT_HELP)

@@ -33,7 +33,7 @@ def _numbers(text: str, what: str) -> tuple:
 def cmd_envelope(args: argparse.Namespace) -> int:
     """Run the map and write its folder; returns the exit status."""
     from .folders import announce_folder, output_folder
-    from .main import EXIT_OK, CliError
+    from .exits import EXIT_OK, CliError
     from .options import executor_for
     from .options import check_duration, check_workers
     from ..studies.envelope import EnvelopeSpec, report_section, run_envelope, write_csv

@@ -166,7 +166,7 @@ def check_workers(workers: Optional[int]) -> None:
     ------
     CliError
     """
-    from .main import CliError
+    from .exits import CliError
 
     if workers is not None and workers < 1:
         raise CliError(f"--workers: must be >= 1; got {workers}")
@@ -184,7 +184,7 @@ def check_duration(duration: Optional[float]) -> None:
     ------
     CliError
     """
-    from .main import CliError
+    from .exits import CliError
 
     if duration is not None and not (math.isfinite(duration) and duration > 0.0):
         raise CliError(f"--duration: must be > 0 s and finite (it sets simulation.duration); got {duration:g}")

@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from .main import EXIT_OK, CliError
+from .exits import EXIT_OK, CliError
 from .._glossary import COMMAND
 
 

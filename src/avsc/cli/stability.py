@@ -9,7 +9,7 @@ from typing import Callable
 
 from ..scenario import load_scenario
 from .folders import announce_folder, output_folder
-from .main import EXIT_OK, CliError
+from .exits import EXIT_OK, CliError
 from .options import executor_for
 from .options import check_duration, check_workers
 from .._glossary import COMMAND

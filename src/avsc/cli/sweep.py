@@ -7,7 +7,8 @@ from pathlib import Path
 from ..results.outcomes import STATUSES
 from ..scenario import load_scenario
 from .folders import announce_folder, output_folder
-from .main import EXIT_OK, CliError, compile_notice
+from .exits import EXIT_OK, CliError
+from .main import compile_notice
 from .options import executor_for
 from .options import check_workers, overrides
 from .._glossary import COMMAND

@@ -102,7 +102,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
         One line naming the option, for a malformed request (a bad range, perturbation or
         weight, a study made for another problem).
     """
-    from .main import EXIT_OK, CliError
+    from .exits import EXIT_OK, CliError
     from ..results.result import check_replaceable
     from ..scenario import load_scenario
     from ..studies.tune_space import Robust, TuneError, parse_perturb
