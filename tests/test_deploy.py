@@ -75,15 +75,21 @@ def _deploy(folder):
     return json.loads((folder / "deploy.json").read_text())
 
 
-@pytest.mark.slow
-def test_a_killed_controller_makes_the_robot_stop_safely(tmp_path):
-    robot, port, tok = _start_robot(tmp_path, "--watchdog", "20", duration=30.0)
-    assert stat.S_IMODE(os.stat(tok).st_mode) == 0o600
+def _session(tmp_path, watchdog: str):
+    """A 30 s robot and its drive, one second into their session: ``(robot, drive, token file)``."""
+    robot, port, tok = _start_robot(tmp_path, "--watchdog", watchdog, duration=30.0)
     drive = _drive(tmp_path, port, tok, duration=30.0)
     t_end = time.time() + LIMIT
     while "session opened" not in robot.stdout.readline():
         assert time.time() < t_end and robot.poll() is None
     time.sleep(1.0)
+    return robot, drive, tok
+
+
+@pytest.mark.slow
+def test_a_killed_controller_makes_the_robot_stop_safely(tmp_path):
+    robot, drive, tok = _session(tmp_path, "20")
+    assert stat.S_IMODE(os.stat(tok).st_mode) == 0o600
     drive.kill()
     drive.wait(timeout=60)
     code, out, err = _finish(robot)
@@ -100,12 +106,7 @@ def test_a_killed_controller_makes_the_robot_stop_safely(tmp_path):
 
 @pytest.mark.slow
 def test_a_drive_whose_robot_goes_silent_ends_link_lost_not_interrupted(tmp_path):
-    robot, port, tok = _start_robot(tmp_path, "--watchdog", "500", duration=30.0)
-    drive = _drive(tmp_path, port, tok, duration=30.0)
-    t_end = time.time() + LIMIT
-    while "session opened" not in robot.stdout.readline():
-        assert time.time() < t_end and robot.poll() is None
-    time.sleep(1.0)
+    robot, drive, _ = _session(tmp_path, "500")
     robot.kill()
     robot.wait(timeout=60)
     code, _, err = _finish(drive)
