@@ -185,3 +185,20 @@ def test_scenario_is_frozen(paper):
     with pytest.raises(Exception):
         paper.simulation.duration = 3.0  # type: ignore[misc]
     assert isinstance(paper, avsc.Scenario)
+
+
+@pytest.mark.parametrize("k_q", [1e-7, 1e-233])
+def test_auto_h_scale_beyond_the_accepted_range_is_refused_in_one_line(k_q):
+    """c k_q is fixed, so a tiny k_q needs a c the schema would refuse on re-loading the resolved file."""
+    with pytest.raises(ScenarioError) as exc:
+        load_scenario("paper", [f"criterion.k_q={k_q}", 'criterion.h_scale="auto"'])
+    msg = str(exc.value)
+    assert "criterion.h_scale" in msg and "raise k_q" in msg and "\n" not in msg
+
+
+def test_a_resolved_auto_h_scale_loads_again(tmp_path):
+    sc = load_scenario("paper", ["criterion.k_q=1e-6", 'criterion.h_scale="auto"'])
+    assert 1e5 < sc.criterion.h_scale <= 1e6  # c k_q = 0.363 for the paper's arm
+    path = tmp_path / "scenario.toml"
+    path.write_text(sc.to_toml(), encoding="utf-8")
+    assert load_scenario(str(path)) == sc

@@ -204,4 +204,5 @@ def auto_h_scale(L, center, k_q: float) -> float:
         raise ValueError(f"'auto' needs criterion.k_q > 0 (it defines h away from obstacles); got k_q = {k_q}")
     q_ref = reference_configuration(L, center, k_q)
     mob = axis_mobilities(L, q_ref, k_q)
-    return float(math.sqrt(min(mob[0], mob[1]) / np.max(mob[2:])))
+    with np.errstate(divide="ignore", over="ignore"):  # a k_q so small that the h-row underflows: inf
+        return float(math.sqrt(min(mob[0], mob[1]) / np.max(mob[2:])))

@@ -6,7 +6,13 @@ gives back an equal scenario and re-running it reproduces the run.
 """
 from __future__ import annotations
 
+import math
+
 import tomli_w
+
+H_SCALE_MAX = 1e6
+"""The largest ``criterion.h_scale`` a scenario accepts, and so the largest ``"auto"`` may resolve to
+(a resolved scenario must load again)."""
 
 
 def resolved_h_scale(scenario) -> float:
@@ -19,10 +25,15 @@ def resolved_h_scale(scenario) -> float:
     """
     from ..control.hscale import auto_h_scale
 
+    k_q = scenario.criterion.k_q
     try:
-        return auto_h_scale(scenario.robot.link_lengths, scenario.reference.center, scenario.criterion.k_q)
+        c = auto_h_scale(scenario.robot.link_lengths, scenario.reference.center, k_q)
     except ValueError as exc:
         raise ValueError(f"criterion.h_scale: {exc}") from None
+    if not (math.isfinite(c) and c <= H_SCALE_MAX):
+        raise ValueError(f'criterion.h_scale: "auto" gives {c:.3g} for criterion.k_q = {k_q:.3g}, above the largest '
+                         f"h_scale {H_SCALE_MAX:g} (c k_q is fixed: raise k_q, or give h_scale as a number)")
+    return c
 
 
 def to_toml(scenario) -> str:

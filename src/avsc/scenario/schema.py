@@ -32,7 +32,7 @@ from .._glossary import ARM
 from .base import _one_line, _Section, _within
 from .law import Controller
 from .geometry import _check_obstacles_clear, _check_reach
-from .resolved import resolved_h_scale, to_toml
+from .resolved import H_SCALE_MAX, resolved_h_scale, to_toml
 
 
 class ScenarioError(ValueError):
@@ -378,9 +378,9 @@ class Criterion(_Section):
     def _h_scale(cls, v: Any) -> Any:
         if v == "auto":
             return v
-        ok = isinstance(v, (int, float)) and not isinstance(v, bool) and 0.0 < v <= 1e6
+        ok = isinstance(v, (int, float)) and not isinstance(v, bool) and 0.0 < v <= H_SCALE_MAX
         if not ok:
-            raise ValueError(f'must be a number > 0 and <= 1e6, or "auto"; got {v!r}')
+            raise ValueError(f'must be a number > 0 and <= {H_SCALE_MAX:g}, or "auto"; got {v!r}')
         return float(v)
 
     barrier_power: float = Field(default=4.0, ge=3.0, le=12.0)
