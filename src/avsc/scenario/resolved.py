@@ -32,7 +32,7 @@ def resolved_h_scale(scenario) -> float:
         raise ValueError(f"criterion.h_scale: {exc}") from None
     if not (math.isfinite(c) and c <= H_SCALE_MAX):
         raise ValueError(f'criterion.h_scale: "auto" gives {c:.3g} for criterion.k_q = {k_q:.3g}, above the largest '
-                         f"h_scale {H_SCALE_MAX:g} (c k_q is fixed: raise k_q, or give h_scale as a number)")
+                         "h_scale 1e6 (c k_q is fixed: raise k_q, or give h_scale as a number)")
     return c
 
 

@@ -380,7 +380,7 @@ class Criterion(_Section):
             return v
         ok = isinstance(v, (int, float)) and not isinstance(v, bool) and 0.0 < v <= H_SCALE_MAX
         if not ok:
-            raise ValueError(f'must be a number > 0 and <= {H_SCALE_MAX:g}, or "auto"; got {v!r}')
+            raise ValueError(f'must be a number > 0 and <= 1e6, or "auto"; got {v!r}')
         return float(v)
 
     barrier_power: float = Field(default=4.0, ge=3.0, le=12.0)
