@@ -391,7 +391,7 @@ def _serve(sc, plant, sock, token, *, out, watchdog, window, hold, hold_filter, 
     folder, met = write_run(Path(out), sc, cols, data, status=status, message=message, t_end=k * T, deploy=deploy,
                             torque_limit=lim, figures=figures, report=report)
     deploy["status"] = status = met["status"]
-    if status in ("collided", "saturated"):
+    if status not in ("ok", "safe-stop") and met["message"]:  # why it is not ok (a safe stop was said as it began)
         print(f"avsc robot: {status}: {met['message']}", file=sys.stderr, flush=True)
     if not quiet:
         print(f"avsc robot: {saturation_line(met)}", flush=True)
