@@ -115,24 +115,18 @@ def plot_z_time(runs: Runs, ax: Optional[Axes] = None) -> list:
     return _plot_coordinate(runs, ax, "z")
 
 
-def _clearance_curves(runs: Runs, pick) -> tuple[list, list]:
-    """``(runs shown, curves [mm])``: ``pick(res, j)`` (rows,) for every obstacle ``j``, the nearest kept."""
-    shown, curves = [], []
-    for label, res in runs:
+def _plot_clearance(ax: Axes, runs: Runs, pick, ylabel: str, title: str) -> list:
+    """Clearance [mm] against time for every law with obstacles, ``pick(res, j)`` (rows,) [m] the clearance
+    from obstacle ``j`` (the nearest obstacle kept at every sample), and the contact line."""
+    arts, shown, curves = [], [], []
+    for k, (label, res) in enumerate(runs):
         m = len(res.scenario.obstacles)
         if m == 0 or len(res.t) == 0:
             continue
-        shown.append((label, res))
-        curves.append(1e3 * np.min(np.stack([pick(res, j) for j in range(m)]), axis=0))
-    return shown, curves
-
-
-def _clearance_axes(ax: Axes, runs: Runs, shown: Runs, curves: list, ylabel: str, title: str) -> list:
-    """Draw the clearance ``curves`` of ``shown`` (styled by their place in ``runs``) and the contact line."""
-    arts = []
-    for (label, res), c in zip(shown, curves):
-        k = next(i for i, (_, r) in enumerate(runs) if r is res)  # the law's style, as in the other figures
+        c = 1e3 * np.min(np.stack([pick(res, j) for j in range(m)]), axis=0)
         arts += ax.plot(res.t, c, lw=1.0, label=_label(label, res), **_style(k))
+        shown.append((label, res))
+        curves.append(c)
     _focus(ax, shown, curves, floor=0.0)
     arts.append(ax.axhline(0.0, color="r", lw=0.8, ls=":"))
     return _against_time(ax, arts, ylabel, title)
@@ -152,8 +146,7 @@ def plot_clearance_nearest(runs: Runs, ax: Optional[Axes] = None) -> list:
         links = res.scenario.obstacles[j].links or range(1, res.n + 1)
         return np.min(res.clearance(j)[:, [li - 1 for li in links]], axis=1)
 
-    shown, curves = _clearance_curves(runs, nearest)
-    return _clearance_axes(ax, runs, shown, curves, "clearance, nearest link [mm]",
+    return _plot_clearance(ax, runs, nearest, "clearance, nearest link [mm]",
                            "Distance between the obstacles and the nearest link")
 
 
@@ -170,9 +163,8 @@ def plot_clearance_link(runs: Runs, ax: Optional[Axes] = None, *, link: int = 1)
         The link (1-based).
     """
     ax = _ax(ax)
-    shown, curves = _clearance_curves(runs, lambda res, j: res.clearance(j)[:, link - 1])
-    return _clearance_axes(ax, runs, shown, curves, f"clearance of link {link} [mm]",
-                           f"Distance between the obstacle and link {link}")
+    return _plot_clearance(ax, runs, lambda res, j: res.clearance(j)[:, link - 1],
+                           f"clearance of link {link} [mm]", f"Distance between the obstacle and link {link}")
 
 
 @VIEWS
