@@ -261,14 +261,9 @@ def run_scenario_to_folder(
 def _draw(res, sc, folder: Path, *, figures: bool, svg: bool, report: bool, extra_outputs, windows) -> None:
     """The figures (PNG, and SVG with ``svg``), the extra outputs and ``report.html`` of a run folder being written."""
     if figures and len(res.t) > 1:
-        if sc.robot.spatial:
-            from ..views.spatial_plots import save_spatial_figures
+        from ..views.plots import save_arm_figures
 
-            save_spatial_figures(res, folder, svg=svg)
-        else:
-            from ..views.plots import save_run_figures
-
-            save_run_figures(res, folder, svg=svg)
+        save_arm_figures(res, folder, svg=svg)
         if windows is not None:
             from ..views.plots import save_soak_figure
 

@@ -320,15 +320,10 @@ def write_run(out: Path, sc, cols, data, *, status: str, message: str, t_end: fl
         write_json(writer.path / "metrics.json", json_safe(met))
         write_json(writer.path / "deploy.json", json_safe(deploy))
         if figures and len(data) > 1:
-            res = Result(scenario=sc, columns=cols, data=data, status=status, message=message, t_end=t_end)
-            if sc.robot.spatial:  # the figures avsc run draws for the arm
-                from ..views.spatial_plots import save_spatial_figures
+            from ..views.plots import save_arm_figures  # the figures avsc run draws for the arm
 
-                save_spatial_figures(res, writer.path)
-            else:
-                from ..views.plots import save_run_figures
-
-                save_run_figures(res, writer.path)
+            save_arm_figures(Result(scenario=sc, columns=cols, data=data, status=status, message=message,
+                                    t_end=t_end), writer.path)
         if report:
             from ..views.report import write_report
 

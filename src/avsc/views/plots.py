@@ -56,6 +56,7 @@ __all__ = [
     "plot_h",
     "save_figure",
     "save_run_figures",
+    "save_arm_figures",
 ]
 
 STYLE = {
@@ -428,6 +429,26 @@ def save_run_figures(res: Result, folder: Path, stems: Optional[list[str]] = Non
             spec.plot(res, ax=ax)
             out += save_figure(fig, folder, name, figure_formats(svg))
     return out
+
+
+def save_arm_figures(res: Result, folder: Path, svg: bool = False) -> list[Path]:
+    """The run figures of the run's arm: :func:`save_run_figures` for a planar arm,
+    :func:`avsc.views.spatial_plots.save_spatial_figures` for a spatial one.
+
+    Parameters
+    ----------
+    res : Result
+        A run.
+    folder : Path
+        The folder to write into.
+    svg : bool
+        Also write each figure as ``STEM.svg``.
+    """
+    if res.scenario.robot.spatial:
+        from .spatial_plots import save_spatial_figures  # imports this module: not at its top
+
+        return save_spatial_figures(res, folder, svg=svg)
+    return save_run_figures(res, folder, svg=svg)
 
 
 def plot_soak(res: Result, windows: list[dict], axes=None) -> list:
