@@ -16,6 +16,12 @@ Usage (from the repository root, the package installed)::
     python benchmarks/soak_spatial.py --scale 0.1      # every duration x 0.1 (a smoke run)
     python benchmarks/soak_spatial.py --only iiwa14 --json out.json
     python benchmarks/soak_spatial.py --set controller.kappa_max=3   # the same cases, another setting
+    python benchmarks/soak_spatial.py --urdf --only urdf   # example-robot-data's Panda URDF, 600 s
+
+``--urdf`` adds the case of a Panda from a URDF no one here wrote: example-robot-data's
+``panda.urdf`` (installed with ``pip install '.[test]'``), given as a new user would give it (the
+file, its package folder and link capsules from the joint origins, 6 cm; nothing else) on the
+``panda`` scene, judged by the same bars.
 
 A 600 s case takes about a minute of CPU on the 2-core machine of the soak page's table
 (``docs/studies/soak.rst``); that page lists the figures measured.
@@ -41,6 +47,47 @@ CASES = (
 )
 """(scene, overrides, duration [s]) of the acceptance cases."""
 RMS_RATIO, RMS_FLOOR_M, SAT_BAR, GROWTH_BAR = 1.5, 1e-3, 0.01, 0.02
+URDF_CASE = "panda.urdf"
+"""The name of the ``--urdf`` case (600 s at 1 kHz on the ``panda`` scene)."""
+
+
+def panda_urdf():
+    """example-robot-data's ``panda.urdf`` (the installed package's file), as a ``Path``."""
+    from importlib import metadata
+
+    files = metadata.files("example-robot-data") or []
+    hits = [f for f in files if str(f).endswith("panda_description/urdf/panda.urdf")]
+    if not hits:
+        raise SystemExit("example-robot-data has no panda.urdf (pip install '.[test]')")
+    return hits[0].locate()
+
+
+def urdf_sets() -> tuple:
+    """The overrides that put :func:`panda_urdf` on the ``panda`` scene: the file, its package folder, capsules."""
+    urdf = panda_urdf()
+    return (f"robot.model={str(urdf)!r}", f"robot.package_paths=[{str(urdf.parents[3])!r}]",
+            'robot.capsules="joints"', "robot.capsule_radius=0.06")
+
+
+def judge(m: dict) -> dict:
+    """The bars of one measured case: ``{name: (met, measured, required)}``.
+
+    Parameters
+    ----------
+    m : dict
+        ``status``, ``t_end_s``, ``duration_s``, ``rms_10_20_m``, ``rms_last_60_m`` [m],
+        ``saturated_fraction_after_settle`` and ``kappa_growth_last_100s`` (8 fractions).
+    """
+    finished = m["status"] in ("ok", "collided", "saturated") and m["t_end_s"] >= m["duration_s"] - 1e-9
+    r_early, r_late, growth = m["rms_10_20_m"], m["rms_last_60_m"], max(m["kappa_growth_last_100s"])
+    sat = m["saturated_fraction_after_settle"]
+    return {
+        "finished": (finished, f"{m['t_end_s']:g} s" if finished else m["status"], "no divergence"),
+        "rms": (r_late <= max(RMS_RATIO * r_early, RMS_FLOOR_M), f"{r_late * 1e3:.3g} mm (10-20 s: {r_early * 1e3:.3g})",
+                f"<= 1.5 x {r_early * 1e3:.3g} or <= 1 mm"),
+        "saturation": (sat <= SAT_BAR, f"{100 * sat:.2f} %", "<= 1 %"),
+        "kappa_growth": (growth < GROWTH_BAR, f"{100 * growth:.2f} %", "< 2 %"),
+    }
 
 
 def run_case(scene: str, sets: tuple, duration: float) -> dict:
@@ -94,23 +141,15 @@ def run_case(scene: str, sets: tuple, duration: float) -> dict:
     r_early, r_late = rms(10, 20), rms(max(end - 60, 0), end)
     k_then, k_end = kap_at[max(end - 101, 0)], kap_at[max(end - 1, 0)]
     growth = [0.0 if (a == 0.0 and b == 0.0) else (b - a) / a if a > 0 else math.inf for a, b in zip(k_then, k_end)]
-    finished = res.status in ("ok", "collided", "saturated") and res.t_end >= duration - 1e-9
-    bars = {
-        "finished": (finished, res.status if not finished else f"{res.t_end:g} s", "no divergence"),
-        "rms": (r_late <= max(RMS_RATIO * r_early, RMS_FLOOR_M), f"{r_late * 1e3:.3g} mm (10-20 s: {r_early * 1e3:.3g})",
-                f"<= 1.5 x {r_early * 1e3:.3g} or <= 1 mm"),
-        "saturation": (m["saturated_fraction_after_settle"] <= SAT_BAR,
-                       f"{100 * m['saturated_fraction_after_settle']:.2f} %", "<= 1 %"),
-        "kappa_growth": (max(growth) < GROWTH_BAR, f"{100 * max(growth):.2f} %", "< 2 %"),
-    }
-    return {
+    out = {
         "case": " ".join([scene, *sets]), "duration_s": duration, "status": res.status, "message": res.message,
         "t_end_s": res.t_end, "rms_10_20_m": r_early, "rms_last_60_m": r_late,
         "saturated_fraction_after_settle": m["saturated_fraction_after_settle"],
         "max_torque_step_after_settle_Nm": m["max_torque_step_after_settle_Nm"],
-        "kappa_growth_last_100s": growth, "final_kappa_hat": m["final_kappa_hat"],
-        "cpu_s": cpu, "bars": {k: {"met": bool(v[0]), "measured": v[1], "required": v[2]} for k, v in bars.items()},
+        "kappa_growth_last_100s": growth, "final_kappa_hat": m["final_kappa_hat"], "cpu_s": cpu,
     }
+    out["bars"] = {k: {"met": bool(v[0]), "measured": v[1], "required": v[2]} for k, v in judge(out).items()}
+    return out
 
 
 def main() -> int:
@@ -118,15 +157,20 @@ def main() -> int:
     ap.add_argument("--scale", type=float, default=1.0, help="multiply every duration (default 1)")
     ap.add_argument("--only", default=None, help="run only the cases whose text contains this")
     ap.add_argument("--set", dest="sets", action="append", default=[], help="an override added to every case")
+    ap.add_argument("--urdf", action="store_true", help="add example-robot-data's Panda URDF (600 s, 1 kHz)")
     ap.add_argument("--json", default=None, help="write the results to this file")
     args = ap.parse_args()
     print(f"load average before: {load_average()}")
+    cases = [(scene, sets, dur, " ".join([scene, *sets])) for scene, sets, dur in CASES]
+    if args.urdf:
+        cases.append(("panda", urdf_sets(), 600.0, URDF_CASE))
     out = []
-    for scene, sets, dur in CASES:
-        case = " ".join([scene, *sets])
+    for scene, sets, dur, case in cases:
         if args.only and args.only not in case:
             continue
         r = run_case(scene, (*sets, *args.sets), dur * args.scale)
+        if case == URDF_CASE:  # not the machine's paths of the file
+            r["case"] = " ".join([URDF_CASE, *args.sets])
         out.append(r)
         ok = all(b["met"] for b in r["bars"].values())
         print(f"\n{r['case']}  {dur * args.scale:g} s: {r['status']}  ({r['cpu_s']:.1f} s CPU)  "

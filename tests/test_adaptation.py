@@ -1,11 +1,14 @@
 """The adaptation of kappa_hat (avsc.control.adaptation): eq. (16) as printed, and its bounded form."""
 from __future__ import annotations
 
+import tomllib
+
 import numpy as np
 import pytest
 
 from avsc.control.adaptation import ADAPT_BOUNDED, ADAPT_EQ16, ADAPT_FROZEN, adaptive_rates, advance_kappa, dead_zone
-from avsc.scenario import ScenarioError, load_scenario
+from avsc.control.controllers import pack_avs
+from avsc.scenario import Controller, ScenarioError, load_scenario
 
 
 def _eq16_by_hand(w, beta, reg, s, kappa, use_k4=True):
@@ -134,3 +137,42 @@ def test_closed_loop_gains_stop_at_their_bound_and_eq16_does_not():
     # once a gain is at its bound it stays there (no leak): settled, not creeping
     at = kb[:, 0] >= kmax
     assert at.any() and np.all(kb[np.argmax(at):, 0] >= kmax) and np.ptp(kb[np.argmax(at):, 0]) <= steps
+
+
+def test_auto_kappa_max_scales_with_the_control_period():
+    """``kappa_max = "auto"``: 2 at 1 kHz and faster, 2 ms / T beyond; the resolved file holds the number."""
+    from avsc.scenario.law import auto_kappa_max
+    from avsc.scenario.schema import Scenario
+
+    assert [auto_kappa_max(T) for T in (1e-4, 1e-3, 2e-3, 4e-3)] == [2.0, 2.0, 1.0, 0.5]
+    for name, sets, want in (("paper-1khz", [], 2.0), ("four-link", [], 2.0), ("panda", [], 2.0),
+                             ("panda", ["simulation.control_period=0.002"], 1.0),
+                             ("iiwa14", ["simulation.control_period=0.003"], 2.0 / 3.0)):
+        sc = load_scenario(name, sets)
+        assert sc.controller.kappa_max == pytest.approx(want, rel=1e-15), (name, sets)
+        again = Scenario.model_validate(tomllib.loads(sc.to_toml()))
+        assert again == sc and again.controller.kappa_max == sc.controller.kappa_max
+    # a number is kept whatever the period
+    assert load_scenario("panda", ["simulation.control_period=0.002", "controller.kappa_max=2"]).controller.kappa_max == 2
+    with pytest.raises(ScenarioError) as exc:
+        load_scenario("panda", ["simulation.control_period=0.002", "controller.kappa_hat0=1.5"])
+    msg = str(exc.value)
+    assert "controller.kappa_hat0" in msg and "kappa_max = 1" in msg and "\n" not in msg
+    with pytest.raises(ValueError, match="kappa_max"):
+        pack_avs(Controller(), 3)  # an unresolved table is not packed with a guessed period
+
+
+def test_auto_kappa_max_keeps_a_slow_loop_off_the_motor_limits():
+    """iiwa14 with 3 kg at 2 ms for 30 s: the 1 kHz bound (2) switches between the motors' limits, "auto" (1) does not."""
+    pytest.importorskip("mujoco")
+    from avsc.results.metrics import compute_metrics
+    from avsc.sim.simulate import simulate
+
+    sets = ["robot.payload_mass=3", "simulation.control_period=0.002", "simulation.duration=30"]
+    auto = compute_metrics(simulate(load_scenario("iiwa14", sets)))
+    fixed = compute_metrics(simulate(load_scenario("iiwa14", [*sets, "controller.kappa_max=2"])))
+    print("auto:", auto["status"], auto["saturated_fraction_after_settle"], auto["rms_error_second_half_m"])
+    print("2:   ", fixed["status"], fixed["saturated_fraction_after_settle"], fixed["rms_error_second_half_m"])
+    assert fixed["status"] == "saturated" and fixed["saturated_fraction_after_settle"] > 0.5
+    assert auto["status"] == "ok" and auto["saturated_fraction_after_settle"] == 0.0
+    assert auto["rms_error_second_half_m"] < 0.5 * fixed["rms_error_second_half_m"]

@@ -146,7 +146,7 @@ def test_rates_by_hand_for_a_small_case():
 
 
 def _default_cp(**kw):
-    return pack_avs(Controller(), N, **kw)
+    return pack_avs(Controller().with_kappa_max(1e-4), N, **kw)
 
 
 def test_pack_avs_layout_with_paper_defaults():
@@ -163,8 +163,8 @@ def test_pack_avs_layout_with_paper_defaults():
     # [phi, use_K4, adaptation mode (2: bounded, the default), dead zone (= phi), kappa_max, leak]
     np.testing.assert_array_equal(cp[o:], [0.0, 1.0, 2.0, 0.0, 2.0, 0.03])
     assert cp.size == avs_param_size(3) == o + 6
-    np.testing.assert_array_equal(CONTROLLERS["avs-53"].pack(Controller(), 3)[-6:], [0.0, 0.0, 2.0, 0.0, 2.0, 0.03])
-    np.testing.assert_array_equal(CONTROLLERS["avs-frozen"].pack(Controller(), 3)[-6:], [0.0, 1.0, 0.0, 0.0, 2.0, 0.03])
+    np.testing.assert_array_equal(CONTROLLERS["avs-53"].pack(Controller().with_kappa_max(1e-4), 3)[-6:], [0.0, 0.0, 2.0, 0.0, 2.0, 0.03])
+    np.testing.assert_array_equal(CONTROLLERS["avs-frozen"].pack(Controller().with_kappa_max(1e-4), 3)[-6:], [0.0, 1.0, 0.0, 0.0, 2.0, 0.03])
     eq16 = pack_avs(Controller(adaptation="eq16", boundary_layer=0.1, kappa_max=7.0), 3)
     np.testing.assert_array_equal(eq16[-6:], [0.1, 1.0, 1.0, 0.1, 7.0, 0.03])
     np.testing.assert_array_equal(initial_kappa(Controller()), np.zeros(8))

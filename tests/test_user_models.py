@@ -10,6 +10,7 @@
 * A URDF with its own ``<mujoco>`` block loads; a scenario file's relative paths are its own.
 * example-robot-data's Panda URDF, given as a new user gives it, runs the panda scene cleanly.
 """
+import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -283,38 +284,50 @@ def test_the_panda_urdf_as_given_runs_the_panda_scene_cleanly():
 def _soak_module():
     import importlib.util
 
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "soak_urdf.py"
-    spec = importlib.util.spec_from_file_location("soak_urdf", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "soak_spatial.py"
+    sys.path.insert(0, str(path.parent))  # its `common` helper
+    try:
+        spec = importlib.util.spec_from_file_location("soak_spatial", path)
+        mod = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(mod)
+    finally:
+        sys.path.remove(str(path.parent))
     return mod
 
 
 def test_the_soak_script_judges_its_bars():
     soak = _soak_module()
-    good = {"status": "ok", "t_end_s": 600.0, "rms_10_20_s_m": 4e-4, "rms_last_60_s_m": 5e-4,
-            "saturated_fraction_after_20_s": 0.0}
-    assert all(r[3] for r in soak.judge(good))
-    # 2 x the early RMS and above 1 mm: drift; 2 % of the periods at a limit: saturation
-    bad = {**good, "rms_10_20_s_m": 1e-3, "rms_last_60_s_m": 2e-3, "saturated_fraction_after_20_s": 0.02}
-    assert [r[3] for r in soak.judge(bad)] == [True, False, False]
+    good = {"status": "ok", "t_end_s": 600.0, "duration_s": 600.0, "rms_10_20_m": 4e-4, "rms_last_60_m": 5e-4,
+            "saturated_fraction_after_settle": 0.0, "kappa_growth_last_100s": [0.0, 0.019] + [0.0] * 6}
+
+    def met(m):
+        return {k: v[0] for k, v in soak.judge(m).items()}
+
+    assert all(met(good).values())
+    # 2 x the early RMS and above 1 mm: drift; 2 % of the periods at a limit: saturation; 2 % growth
+    bad = {**good, "rms_10_20_m": 1e-3, "rms_last_60_m": 2e-3, "saturated_fraction_after_settle": 0.02,
+           "kappa_growth_last_100s": [0.02] + [0.0] * 7}
+    assert met(bad) == {"finished": True, "rms": False, "saturation": False, "kappa_growth": False}
     # 3 x a tiny early RMS but under 1 mm: no drift by the floor
-    assert soak.judge({**good, "rms_10_20_s_m": 1e-4, "rms_last_60_s_m": 3e-4})[1][3]
-    assert not soak.judge({**good, "status": "diverged", "t_end_s": 12.0})[0][3]
+    assert met({**good, "rms_10_20_m": 1e-4, "rms_last_60_m": 3e-4})["rms"]
+    assert not met({**good, "status": "diverged", "t_end_s": 12.0})["finished"]
+    assert not met({**good, "t_end_s": 599.0})["finished"]
 
 
 @pytest.mark.slow
-def test_the_soak_script_runs(tmp_path):
+def test_the_soak_script_runs_the_urdf_case(tmp_path):
     panda_urdf()
-    soak = _soak_module()
     out = tmp_path / "soak.json"
-    code = soak.main(["--duration", "80", "--json", str(out)])
+    bench = Path(__file__).resolve().parents[1] / "benchmarks" / "soak_spatial.py"
     import json
+    import subprocess
 
-    res = json.loads(out.read_text())
-    assert code == (0 if all(r[3] for r in res["bars"]) else 1)
-    assert res["t_end_s"] == 80.0 and 0.0 <= res["saturated_fraction_after_20_s"] <= 1.0
-    assert res["rms_10_20_s_m"] > 0.0
+    r = subprocess.run([sys.executable, str(bench), "--urdf", "--only", "panda.urdf", "--scale", "0.15",
+                        "--json", str(out)], capture_output=True, text=True, timeout=900, check=True)
+    (res,) = json.loads(out.read_text())
+    assert res["case"] == "panda.urdf" and res["duration_s"] == 90.0 and res["t_end_s"] == 90.0
+    assert set(res["bars"]) == {"finished", "rms", "saturation", "kappa_growth"} and "required" in r.stdout
+    assert 0.0 <= res["saturated_fraction_after_settle"] <= 1.0 and res["rms_10_20_m"] > 0.0
 
 
 def test_a_divergence_without_armature_names_the_armature(capsys, tmp_path):

@@ -41,8 +41,10 @@ of robust adaptive control combined:
   ``s`` that leaves the dead zone now and then (a slow drift of the null-space row) gives
   gains that settle at an equilibrium instead of creeping up to the bound.
 
-The default values (dead zone = boundary layer, ``kappa_max = 2``, ``sigma = 0.03 /s``) were
-chosen from 600 s runs on several arms and payloads (the soak page of the documentation).
+The default values (dead zone = boundary layer, ``kappa_max = 2`` at 1 kHz, ``sigma = 0.03 /s``)
+were chosen from 600 s runs on several arms and payloads (the soak page of the documentation).
+At slower control periods ``T`` the bound falls as ``1 / T`` (``controller.kappa_max = "auto"``,
+:func:`avsc.scenario.law.auto_kappa_max`): the sampled loop tolerates a bound on ``T kappa_hat``.
 
 With ``d = 0``, ``sigma = 0`` and ``kappa_hat`` below ``kappa_max`` the bounded rates are
 eq. (16)'s, bit for bit.  The projection acts on the rate, as the continuous-time operator

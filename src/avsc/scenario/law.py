@@ -11,7 +11,39 @@ from typing import Any, Literal, Union
 
 from pydantic import Field, field_validator, model_validator
 
+from .._glossary import ARM
 from .base import _Section
+
+
+KAPPA_MAX_1KHZ = 2.0
+"""The bound of the bounded adaptation at a 1 ms control period (the soak page: 2 settles every
+600 s case at 1 kHz, 3-5 chatter on the payload cases)."""
+
+
+@ARM
+def auto_kappa_max(control_period: float = 1e-3) -> float:
+    """The number ``controller.kappa_max = "auto"`` stands for: ``2 min(1, 1 ms / T)``.
+
+    Why ``1 / T``: between two samples the law's switching terms ``kappa_hat (alpha s +
+    sat(s / phi))`` are held, so the change of ``s`` they cause over one period grows as
+    ``T kappa_hat`` (times the arm's mobility, which the law does not know).  The loop stays
+    inside its boundary layer, rather than switching between the motors' limits, while
+    ``T kappa_hat`` stays below a bound; 2 was measured as that bound at 1 ms (a 600 s run
+    of every spatial acceptance case settles, 3-5 chatter with a payload).  Faster rates keep
+    2: the bound there was not measured higher, and every scene at 1 kHz or faster keeps the
+    value it was verified with.  Measured at 1.5, 2 and 3 ms on the soak page.
+
+    Parameters
+    ----------
+    control_period : float
+        ``T`` [s].
+
+    Returns
+    -------
+    float
+        ``kappa_max`` (2 at 1 ms and below, 1 at 2 ms, 0.667 at 3 ms).
+    """
+    return KAPPA_MAX_1KHZ * min(1.0, 1e-3 / control_period)
 
 
 class Controller(_Section):
@@ -53,9 +85,22 @@ class Controller(_Section):
     """Bounded adaptation: half-width of the dead zone on each component of s, as a multiple of
     ``boundary_layer`` (1: the layer itself; 0: none): no adaptation while ``|s_i| <= d``,
     ``d = adaptation_dead_zone * boundary_layer``.  Unused by ``"eq16"``."""
-    kappa_max: float = Field(default=2.0, gt=0.0, le=1e9)
-    """Bounded adaptation: the upper bound of every kappa_hat (>= every ``kappa_hat0``).  Unused by
-    ``"eq16"``."""
+    kappa_max: Union[float, Literal["auto"]] = "auto"
+    """Bounded adaptation: the upper bound of every kappa_hat (> 0, <= 1e9, >= every ``kappa_hat0``).
+    ``"auto"`` is ``2 min(1, 1 ms / T)`` with ``T = simulation.control_period`` (2 at 1 kHz and
+    faster, 1 at 2 ms: the sampled loop's switching gain is bounded in ``kappa T``; see
+    :func:`auto_kappa_max`), resolved when the scenario is validated.  Unused by ``"eq16"``."""
+
+    @field_validator("kappa_max", mode="before")
+    @classmethod
+    def _kappa_max(cls, v: Any) -> Any:
+        if v == "auto":
+            return v
+        ok = isinstance(v, (int, float)) and not isinstance(v, bool) and 0.0 < v <= 1e9
+        if not ok:
+            raise ValueError(f'must be a number > 0 and <= 1e9, or "auto"; got {v!r}')
+        return float(v)
+
     adaptation_leak: float = Field(default=0.03, ge=0.0, le=1e3)
     """Bounded adaptation: sigma-modification leakage sigma [1/s], ``- sigma kappa_hat`` in every rate
     (0: none).  Unused by ``"eq16"``."""
@@ -133,12 +178,23 @@ class Controller(_Section):
 
     @model_validator(mode="after")
     def _adaptation(self) -> "Controller":
-        if self.adaptation == "bounded":
+        if self.adaptation == "bounded" and self.kappa_max != "auto":
             k0 = self.kappa_hat0 if isinstance(self.kappa_hat0, list) else [self.kappa_hat0]
             if max(k0) > self.kappa_max:
                 raise ValueError(f"kappa_hat0 must be <= kappa_max = {self.kappa_max:g} "
                                  f"(bounded adaptation); got {max(k0):g}")
         return self
+
+    def with_kappa_max(self, control_period: float) -> "Controller":
+        """This table with ``kappa_max = "auto"`` replaced by its number for ``control_period`` [s]."""
+        if self.kappa_max != "auto":
+            return self
+        bound = auto_kappa_max(control_period)
+        k0 = self.kappa_hat0 if isinstance(self.kappa_hat0, list) else [self.kappa_hat0]
+        if self.adaptation == "bounded" and max(k0) > bound:
+            raise ValueError(f'controller.kappa_hat0: must be <= kappa_max = {bound:g} ("auto" at '
+                             f"simulation.control_period = {control_period:g} s); got {max(k0):g}")
+        return self.model_copy(update={"kappa_max": bound})
 
     @property
     def dead_zone_width(self) -> float:

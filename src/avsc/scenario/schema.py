@@ -544,6 +544,9 @@ class Scenario(_Section):
     def _cross(self) -> "Scenario":
         from .spatial import check_planar, resolve_spatial
 
+        if self.controller.kappa_max == "auto":
+            ct = self.controller.with_kappa_max(self.simulation.control_period)
+            object.__setattr__(self, "controller", ct)  # frozen: swap in the resolved table once
         if self.robot.spatial:
             resolve_spatial(self)  # loads the arm: joints, end effector, q0, gains, plant resolved
         else:

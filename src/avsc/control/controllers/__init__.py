@@ -28,12 +28,13 @@ to :func:`avsc.control.controllers.dispatch.control`.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
 
-from ..adaptation import ADAPT_FROZEN, ADAPT_MODES
+from ..adaptation import ADAPT_BOUNDED, ADAPT_FROZEN, ADAPT_MODES
 from .avs import N_GAINS, avs_param_size
 from ..qp_damper import pack_qp
 from .dispatch import CODE_AVS, CODE_COMPUTED_TORQUE, CODE_OSC, CODE_PD_SIGN, CODE_PD_SLIDING, CODE_QP_DAMPER
@@ -92,7 +93,13 @@ def adaptation_tail(c, adapt: bool = True, use_k4: bool = True) -> np.ndarray:
         Include the anticipation term K4.r (False: law 53).
     """
     mode = ADAPT_MODES[c.adaptation] if adapt else ADAPT_FROZEN
-    return np.array([c.boundary_layer, 1.0 if use_k4 else 0.0, float(mode), c.dead_zone_width, c.kappa_max,
+    kappa_max = c.kappa_max
+    if kappa_max == "auto":
+        if mode == ADAPT_BOUNDED:
+            raise ValueError('controller.kappa_max: "auto" is resolved with the control period when a Scenario is '
+                             "validated; pack the scenario's table, or give a number")
+        kappa_max = math.inf  # unused by eq. (16) and by frozen gains
+    return np.array([c.boundary_layer, 1.0 if use_k4 else 0.0, float(mode), c.dead_zone_width, kappa_max,
                      c.adaptation_leak])
 
 
