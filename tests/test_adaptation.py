@@ -100,7 +100,7 @@ def test_scenes_and_keys():
         c = load_scenario(name).controller
         assert c.adaptation == "bounded" and c.dead_zone_width == c.boundary_layer, name
     sc = load_scenario("panda", ["controller.adaptation_dead_zone=0.5"])
-    assert sc.controller.dead_zone_width == pytest.approx(0.025) and sc.controller.boundary_layer == 0.05
+    assert sc.controller.dead_zone_width == pytest.approx(0.05) and sc.controller.boundary_layer == 0.1
     text = sc.to_toml()
     assert 'adaptation = "bounded"' in text and "adaptation_dead_zone = 0.5" in text and "kappa_max = 2.0" in text
     assert "adaptation_leak = 0.03" in text

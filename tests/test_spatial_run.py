@@ -3,6 +3,7 @@ obstacle motions, the scenario keys, the run folder, and what the controller may
 import ast
 import importlib
 import json
+import math
 import re
 from pathlib import Path
 
@@ -303,21 +304,45 @@ def test_compare_on_a_spatial_scene(tmp_path):
     assert "rms_orientation_error_second_half_rad" in text.splitlines()[0]
 
 
-def test_the_planar_criterion_defaults_resolve_to_the_spatial_one():
-    from avsc import load_scenario
+def _mujoco_null_norm(name):
+    """``sqrt(det(J J^T))`` of the arm's 6 x 7 body Jacobian at its start, from MuJoCo (any body point: the
+    shift of the linear rows has determinant 1)."""
+    import mujoco
+
+    from avsc.robot.load import arm_of
+
+    sc = load_scenario(name)
+    arm = arm_of(sc.robot)
+    d = mujoco.MjData(arm.model)
+    d.qpos[np.array(arm.qpos_adr)] = sc.robot.q0
+    mujoco.mj_forward(arm.model, d)
+    jp, jr = np.zeros((3, arm.model.nv)), np.zeros((3, arm.model.nv))
+    mujoco.mj_jacBody(arm.model, d, jp, jr, arm.model.body("link7").id)
+    J = np.vstack([jp, jr])[:, np.array(arm.dof_adr)]
+    return math.sqrt(np.linalg.det(J @ J.T))
+
+
+@pytest.mark.parametrize("name", ["panda", "iiwa14"])
+def test_the_spatial_h_scale_is_that_of_a_unit_null_vector_at_the_start(name):
+    """``h_scale = "auto"``: ``1 / |N(q0)|`` for the 7-joint pose task (``|N|^2 = det(J J^T)``, MuJoCo's Jacobian),
+    1 for the block basis of the position task; ``h_normalize = "auto"`` is ``h_scale k_q / 5 sqrt(T / 1 ms)``."""
     from avsc.scenario import ScenarioError
 
-    cr = load_scenario("panda").criterion
-    # the cubic barrier and a constant h_scale; the gain of the h-axis and the feed bound as on planar arms
-    assert (cr.h_scale, cr.barrier_power, cr.h_feed_limit) == (1.0, 3.0, 0.5)
-    assert cr.h_normalize == pytest.approx(0.01)  # the spatial "auto" at the scene's 1 ms
-    cr = load_scenario("panda", ["criterion.h_normalize=0.1", "criterion.h_feed_limit=2"]).criterion
-    assert (cr.h_normalize, cr.h_feed_limit) == (0.1, 2.0)
-    for bad in ("criterion.barrier_power=4", "criterion.h_scale='auto'"):
-        with pytest.raises(ScenarioError, match="spatial arms use the paper's barrier"):
-            load_scenario("panda", [bad])
+    cr = load_scenario(name).criterion
+    c = 1.0 / _mujoco_null_norm(name)
+    assert 5.0 < c < 20.0 and cr.h_scale == pytest.approx(c, rel=1e-9)
+    assert (cr.barrier_power, cr.h_feed_limit) == (3.0, 0.5)
+    assert cr.h_normalize == pytest.approx(c * cr.k_q / 5.0, rel=1e-12)
+    at2 = load_scenario(name, ["simulation.control_period=0.002"]).criterion
+    assert at2.h_normalize == pytest.approx(c * cr.k_q / 5.0 * math.sqrt(2.0), rel=1e-12)
+    pos = load_scenario(name, ['robot.task="position"']).criterion
+    assert pos.h_scale == 1.0 and pos.h_normalize == 0.01  # 0.05 / 5: the values the position task had
+    cr = load_scenario(name, ["criterion.h_scale=3", "criterion.h_normalize=0.1", "criterion.h_feed_limit=2"]).criterion
+    assert (cr.h_scale, cr.h_normalize, cr.h_feed_limit) == (3.0, 0.1, 2.0)
+    with pytest.raises(ScenarioError, match="cubic barrier"):
+        load_scenario(name, ["criterion.barrier_power=4"])
     with pytest.raises(ScenarioError, match="h_normalize_exact"):
-        load_scenario("panda", ["criterion.h_normalize_exact=true"])
+        load_scenario(name, ["criterion.h_normalize_exact=true"])
 
 
 # --- computed torque, the torque guard ------------------------------------------------------------
@@ -418,3 +443,20 @@ def test_result_accessors_of_a_spatial_arm_are_3d():
     assert res.h.shape == (res.data.shape[0], 1)
     pos = avsc.simulate(load_scenario("panda", ["simulation.duration=0.05", "robot.task=position"]))
     assert pos.h.shape == (pos.data.shape[0], 4) and pos.x.shape[1] == 3
+
+
+def test_the_unit_null_scale_holds_the_self_motion_where_the_unit_scale_let_it_drift():
+    """panda at 2 ms for 120 s (the sphere passes every 5 s, the eight repeats every 4 s): one period of 20 s
+    apart, the posture comes back with ``h_scale = "auto"``; with ``h_scale = 1`` the elbow creeps along the
+    self-motion (q1 0.64 -> 0.78 rad between 30 and 120 s), which is what kept kappa_hat growing."""
+    def q1_at(*sets):
+        res = avsc.simulate(load_scenario("panda", ["simulation.control_period=0.002", "simulation.duration=120",
+                                                    *sets]))
+        assert res.status == "ok"
+        return [float(res.q[np.searchsorted(res.t, T), 0]) for T in (39.9, 119.9)]
+
+    a40, a120 = q1_at()
+    u40, u120 = q1_at("criterion.h_scale=1")
+    print(f"q1 at 39.9 s and 119.9 s: auto {a40:.4f} {a120:.4f}, unit {u40:.4f} {u120:.4f}")
+    assert abs(a120 - a40) < 0.01
+    assert u120 - u40 > 0.05

@@ -337,7 +337,8 @@ def test_a_divergence_without_armature_names_the_armature(capsys, tmp_path):
     code = main(["run", "panda", "--out", str(tmp_path / "o"), "--no-figures", "--no-report", "-q",
                  *[a for s in sets for a in ("--set", s)]])
     err = capsys.readouterr().err
-    # it diverges (eq. (16)) or, with the bounded gains, sits at its torque limits: either way the message
-    # names the armature first
-    assert (code == 1 and "diverged" in err) or (code == 4 and "saturated" in err), err
+    # it diverges (eq. (16)) or, with the bounded gains, sits at its torque limits (and may hit the sphere
+    # meanwhile): either way the message names the armature
+    assert (code == 1 and "diverged" in err) or (code == 4 and "saturated" in err) or \
+        (code == 3 and "collided" in err and "torque limit" in err), err
     assert "have almost no armature" in err and "set robot.armature" in err, err

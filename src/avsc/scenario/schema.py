@@ -370,8 +370,8 @@ class Criterion(_Section):
     h_scale: Union[float, Literal["auto"]] = "auto"
     """``c`` in ``X = [x; c h]`` (> 0, <= 1e6): the same as using ``c Omega`` as the criterion, so the
     zero set of h is unchanged; 1 is the paper's law (the ``paper`` scenes set it).  ``"auto"`` is resolved when the scenario is
-    validated, from the kinematics and the criterion only (:mod:`avsc.control.hscale`), and the resolved
-    scenario holds the number."""
+    validated, from the kinematics and the criterion only (planar arms: :mod:`avsc.control.hscale`; spatial
+    arms: :func:`avsc.scenario.spatial.spatial_auto_h_scale`), and the resolved scenario holds the number."""
 
     @field_validator("h_scale", mode="before")
     @classmethod
@@ -396,7 +396,7 @@ class Criterion(_Section):
     the sampled h-loop's gain grows with the square of the row times ``T``), resolved when the
     scenario is validated.  A value > 0 needs ``k_q > 0``, and ``barrier_power >= 4`` with
     ``h_normalize_exact``.  On a spatial arm (cubic barrier, gain form) ``"auto"`` is
-    ``0.01 sqrt(T / 1 ms)`` (:func:`avsc.scenario.spatial.spatial_auto_h_normalize`)."""
+    ``0.2 k_q sqrt(T / 1 ms)`` (:func:`avsc.scenario.spatial.spatial_auto_h_normalize`)."""
 
     @field_validator("h_normalize", mode="before")
     @classmethod

@@ -49,21 +49,73 @@ def spatial_laws(task: str) -> tuple[str, ...]:
 
 
 @ARM
-def spatial_auto_h_normalize(control_period: float) -> float:
-    """``criterion.h_normalize = "auto"`` on a spatial arm: ``0.01 sqrt(T / 1 ms)``.
+def spatial_auto_h_normalize(control_period: float, k_q: float) -> float:
+    """``criterion.h_normalize = "auto"`` on a spatial arm: ``(c k_q / 5 J) sqrt(T / 1 ms)``, ``c = h_scale``.
 
-    Chosen among 0.01, 0.03 and 0.316 (the planar rule at 1 ms) on the panda scene and two spheres
-    hitting its elbow (docs, "Avoidance where it matters"): 0.03 let the panda scene's sphere come
-    within 9.3 mm, 0.316 let it hit; 0.01 keeps 70.6 mm there, and none of them diverges where the
-    paper's criterion does.  The posture term of a spatial arm is much weaker than the planar
-    joint-energy term (``k_q`` 0.05 on the panda), so the ratio ``S / k_q`` is larger.
+    The state-dependent gain ``c_s = 1 / (1 + nu S / k_q)`` of the h-axis (:mod:`avsc.control.hnorm`)
+    bounds the stiffness the barrier adds to the h-row by ``c k_q / nu``.  With ``nu``
+    proportional to ``c k_q`` that bound, ``5 sqrt(1 ms / T)`` J/rad^2, depends neither on the
+    posture weight nor on the scale of h: ``c k_q`` sets how firmly the posture is held along the
+    self-motion, the bound how fast the h-axis may become near an obstacle, and the sampled
+    h-loop (its gain grows with the square of the row times ``T``) gets the ``sqrt(T)`` of the
+    planar rule.  At ``c k_q = 0.05`` (the panda scene before ``h_scale = "auto"``) this is the
+    earlier 0.01 at 1 kHz, chosen among 0.01, 0.03 and 0.316 on the panda scene and two spheres
+    hitting its elbow (docs, "Avoidance where it matters"); with a posture term 10 times firmer
+    and ``nu`` kept at 0.01, ``avsc envelope panda`` diverged in 27 of 48 cells, against none
+    with the bound kept (the soak page, "The posture along the self-motion").
+
+    Parameters
+    ----------
+    control_period : float
+        ``T`` [s].
+    k_q : float
+        The posture weight as the kernels see it, ``h_scale x criterion.k_q`` [J], > 0.
 
     Returns
     -------
     float
-        ``nu`` (0.01 at 1 kHz).
+        ``nu`` (0.01 at ``c k_q = 0.05`` and 1 kHz).
     """
-    return 0.01 * math.sqrt(control_period / 1e-3)
+    return k_q / 5.0 * math.sqrt(control_period / 1e-3)
+
+
+@ARM
+def spatial_auto_h_scale(arm, q0, task: str) -> float:
+    """``criterion.h_scale = "auto"`` on a spatial arm: ``1 / |N(q0)|`` for the 7-joint pose task, else 1.
+
+    The pose task of a 7-joint arm takes its null-space vector from the generalized cross product
+    of the rows of ``J`` (:mod:`avsc.robot.spatial_null`), whose length is
+    ``|N| = sqrt(det(J J^T))`` [m^3]: 0.080 on the Panda and 0.119 on the iiwa 14 at their
+    start postures, so ``h = N^T dOmega/dq`` is 8-13 times smaller than with a unit vector, and
+    the posture term (``k_q``) that much weaker along the self-motion than the same ``k_q``
+    with the block basis of the other tasks (whose columns hold an identity block).  Dividing
+    by ``|N(q0)|`` (kinematics only) gives the pose task the scale of a unit null vector at the
+    start; it is a constant, so the zero set of h is unchanged.  Measured on the soak page
+    ("The posture along the self-motion"): with the unit scale the self-motion drifted under
+    the sphere's passes, and the adaptive gains with it.
+
+    Parameters
+    ----------
+    arm : avsc.robot.load.LoadedArm
+        The loaded arm.
+    q0 : (n,) sequence of float
+        The start posture [rad] (checked: within the limits, not singular).
+    task : {"pose", "position"}
+        ``robot.task``.
+
+    Returns
+    -------
+    float
+        ``c`` [1/m^3] for the cross-product basis, 1 for the block basis.
+    """
+    from ..robot import spatial as S
+
+    if (task, arm.n) != ("pose", 7):
+        return 1.0
+    _, p, w, o = S.frames(arm.kin, np.asarray(q0, float))
+    J = np.empty((6, arm.n))
+    S.geometric_jacobian_into(p[arm.n], w, o, J)
+    return float(1.0 / math.sqrt(np.linalg.det(J @ J.T)))
 
 
 def _set(sc, table: str, **update) -> None:
@@ -247,18 +299,18 @@ def resolve_spatial(sc) -> None:
     # (h_feed_limit) are those of the planar arms (avsc.control.spatial_step.h_rows_into).
     cr = sc.criterion
     given = cr.model_fields_set
-    for key, spatial_value in (("h_scale", 1.0), ("barrier_power", 3.0)):
-        if getattr(cr, key) != spatial_value and key in given:
-            problems.append(f"criterion.{key}: spatial arms use the paper's barrier so far "
-                            f"(h_scale a number, barrier_power 3); got {getattr(cr, key)!r}")
+    if cr.barrier_power != 3.0 and "barrier_power" in given:
+        problems.append(f"criterion.barrier_power: spatial arms use the paper's cubic barrier so far (3); "
+                        f"got {cr.barrier_power!r}")
     if cr.h_normalize_exact:
         problems.append("criterion.h_normalize_exact: spatial arms use the gain form of h_normalize; got true")
-    if not problems and (cr.h_scale == "auto" or cr.barrier_power != 3.0):
-        h = cr.h_scale if "h_scale" in given else 1.0
+    if not problems and len(rb.q0) in (0, n):
+        h = spatial_auto_h_scale(arm, rb.q0 or arm.q_home, rb.task) if cr.h_scale == "auto" else cr.h_scale
         _set(sc, "criterion", h_scale=h, barrier_power=3.0)
-    if not problems and cr.h_normalize == "auto":
+    if not problems and cr.h_normalize == "auto" and sc.criterion.h_scale != "auto":
         # the state-dependent gain of the h-axis (gain form), with the spatial arms' own "auto"
-        _set(sc, "criterion", h_normalize=spatial_auto_h_normalize(sc.simulation.control_period))
+        _set(sc, "criterion", h_normalize=spatial_auto_h_normalize(sc.simulation.control_period,
+                                                                   sc.criterion.h_scale * cr.k_q))
     # the planar barrier defaults (k_obstacle 20, d0 0.2) lean on h_normalize; unset, the cubic keeps 2 J, 0.1 m
     barrier = {k: v for k, v in (("k_obstacle", 2.0), ("d0", 0.1)) if k not in given}
     if not problems and barrier:

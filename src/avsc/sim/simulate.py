@@ -417,9 +417,12 @@ def _saturated(res: Result) -> Result:
 
     More than :data:`~avsc.results.outcomes.SATURATED_FRACTION` of the control periods after the
     settle time (:mod:`avsc.sim.saturation`); a collided, diverged or interrupted run keeps its status.
+    A collided run that also sat at its limits that often says so after its collision message, so
+    that neither is hidden behind the other.
     """
     summary = saturation_summary(res.final_state.get("saturation"))
-    if not is_saturated(res.status, summary):
+    also = res.status == "collided" and is_saturated("ok", summary)
+    if not (also or is_saturated(res.status, summary)):
         return res
     message = saturation_message(summary)
     light = res.final_state.get("light_joints")
@@ -427,6 +430,8 @@ def _saturated(res: Result) -> Result:
         from .spatial_loop import armature_hint
 
         message += "; " + armature_hint([int(i) for i in light])
+    if also:
+        return dataclasses.replace(res, message=f"{res.message}; {message}")
     return dataclasses.replace(res, status="saturated", message=message)
 
 
