@@ -292,11 +292,12 @@ def resolve_spatial(sc) -> None:
         if len(getattr(sc.reference, key)) != 3:
             problems.append(f"reference.{key}: needs 3 entries (x, y, z) on a spatial arm; "
                             f"got {len(getattr(sc.reference, key))}")
-    # The spatial criterion (avsc.control.spatial_criterion) keeps the paper's cubic barrier and a
-    # constant scale of h (h_scale "auto" and a quartic barrier resolve to it when unset; set
-    # explicitly, they are refused rather than silently ignored).  The state-dependent gain of the
-    # h-axis (h_normalize, gain form) and the bound of the obstacle's part of the h-rate
-    # (h_feed_limit) are those of the planar arms (avsc.control.spatial_step.h_rows_into).
+    # The spatial criterion (avsc.control.spatial_criterion) keeps the paper's cubic barrier (a
+    # quartic one resolves to it when unset and is refused when given) and a constant scale of h,
+    # h_scale: a number, or "auto", the unit null vector's scale at q0 (spatial_auto_h_scale).  The
+    # state-dependent gain of the h-axis (h_normalize, gain form) and the bound of the obstacle's
+    # part of the h-rate (h_feed_limit) are those of the planar arms
+    # (avsc.control.spatial_step.h_rows_into).
     cr = sc.criterion
     given = cr.model_fields_set
     if cr.barrier_power != 3.0 and "barrier_power" in given:
