@@ -178,22 +178,24 @@ class Controller(_Section):
 
     @model_validator(mode="after")
     def _adaptation(self) -> "Controller":
-        if self.adaptation == "bounded" and self.kappa_max != "auto":
-            k0 = self.kappa_hat0 if isinstance(self.kappa_hat0, list) else [self.kappa_hat0]
-            if max(k0) > self.kappa_max:
-                raise ValueError(f"kappa_hat0 must be <= kappa_max = {self.kappa_max:g} "
-                                 f"(bounded adaptation); got {max(k0):g}")
+        if self.adaptation == "bounded" and self.kappa_max != "auto" and self._largest_kappa_hat0 > self.kappa_max:
+            raise ValueError(f"kappa_hat0 must be <= kappa_max = {self.kappa_max:g} "
+                             f"(bounded adaptation); got {self._largest_kappa_hat0:g}")
         return self
+
+    @property
+    def _largest_kappa_hat0(self) -> float:
+        """The largest of the initial gains ``kappa_hat0``."""
+        return max(self.kappa_hat0) if isinstance(self.kappa_hat0, list) else self.kappa_hat0
 
     def with_kappa_max(self, control_period: float) -> "Controller":
         """This table with ``kappa_max = "auto"`` replaced by its number for ``control_period`` [s]."""
         if self.kappa_max != "auto":
             return self
         bound = auto_kappa_max(control_period)
-        k0 = self.kappa_hat0 if isinstance(self.kappa_hat0, list) else [self.kappa_hat0]
-        if self.adaptation == "bounded" and max(k0) > bound:
+        if self.adaptation == "bounded" and self._largest_kappa_hat0 > bound:
             raise ValueError(f'controller.kappa_hat0: must be <= kappa_max = {bound:g} ("auto" at '
-                             f"simulation.control_period = {control_period:g} s); got {max(k0):g}")
+                             f"simulation.control_period = {control_period:g} s); got {self._largest_kappa_hat0:g}")
         return self.model_copy(update={"kappa_max": bound})
 
     @property

@@ -396,7 +396,7 @@ class Criterion(_Section):
     the sampled h-loop's gain grows with the square of the row times ``T``), resolved when the
     scenario is validated.  A value > 0 needs ``k_q > 0``, and ``barrier_power >= 4`` with
     ``h_normalize_exact``.  On a spatial arm (cubic barrier, gain form) ``"auto"`` is
-    ``0.2 k_q sqrt(T / 1 ms)`` (:func:`avsc.scenario.spatial.spatial_auto_h_normalize`)."""
+    ``h_scale k_q / 5 J x sqrt(T / 1 ms)`` (:func:`avsc.scenario.spatial.spatial_auto_h_normalize`)."""
 
     @field_validator("h_normalize", mode="before")
     @classmethod

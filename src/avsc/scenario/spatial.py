@@ -108,14 +108,20 @@ def spatial_auto_h_scale(arm, q0, task: str) -> float:
     float
         ``c`` [1/m^3] for the cross-product basis, 1 for the block basis.
     """
-    from ..robot import spatial as S
-
     if (task, arm.n) != ("pose", 7):
         return 1.0
-    _, p, w, o = S.frames(arm.kin, np.asarray(q0, float))
+    J = _end_jacobian(arm, np.asarray(q0, float))
+    return float(1.0 / math.sqrt(np.linalg.det(J @ J.T)))
+
+
+def _end_jacobian(arm, q: np.ndarray) -> np.ndarray:
+    """The end effector's geometric Jacobian (6, n) [m/rad; 1] of ``arm`` at ``q`` [rad]."""
+    from ..robot import spatial as S
+
+    _, p, w, o = S.frames(arm.kin, q)
     J = np.empty((6, arm.n))
     S.geometric_jacobian_into(p[arm.n], w, o, J)
-    return float(1.0 / math.sqrt(np.linalg.det(J @ J.T)))
+    return J
 
 
 def _set(sc, table: str, **update) -> None:
@@ -189,7 +195,6 @@ def check_start(arm, q0, task: str, given: bool) -> None:
     ValueError
         ``robot.q0: ...`` naming the joint, its value and its range, or the singular value.
     """
-    from ..robot import spatial as S
     from ..robot.spatial_step import TASK_ROWS
 
     q = np.asarray(q0, float)
@@ -198,11 +203,7 @@ def check_start(arm, q0, task: str, given: bool) -> None:
         if not lo <= x <= hi:
             raise ValueError(f"robot.q0[{i}]: joint {arm.joints[i]} at {x:g} rad is outside its range "
                              f"[{lo:g}, {hi:g}] rad{what}")
-    n, m = arm.n, TASK_ROWS[task]
-    _, p, w, o = S.frames(arm.kin, q)
-    J = np.empty((6, n))
-    S.geometric_jacobian_into(p[n], w, o, J)
-    sv = np.linalg.svd(J[:m], compute_uv=False)
+    sv = np.linalg.svd(_end_jacobian(arm, q)[:TASK_ROWS[task]], compute_uv=False)
     if not sv[-1] >= SINGULAR_START_RATIO * sv[0]:
         raise ValueError(f"robot.q0: the start posture is singular for the {task} task (smallest singular "
                          f"value of the end effector's Jacobian {sv[-1]:.2g}, below {SINGULAR_START_RATIO:g} of "
