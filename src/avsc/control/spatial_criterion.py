@@ -39,6 +39,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from .dampers import damper_force
+
 
 class CriterionWork(NamedTuple):
     """Outputs and scratch of :func:`criterion_into`, allocated by :func:`new_criterion_work`.
@@ -369,3 +371,49 @@ def scale_h(h0, dh0, dh0_dxo, s, ds_dq, ds_dxo, dh, dh_dxo):
         for a in range(3):
             dh_dxo[j, a] = s * dh0_dxo[j, a] + h0 * ds_dxo[j, a]
     return s * h0
+
+
+@njit(cache=True, _nrt=False)
+def dampers_into(kin, sw, crit, dq, opos, ovel, orad, omask, cw, u):
+    """Add the clearance dampers' torques (:mod:`avsc.control.dampers`) to ``u`` (n,) [N m].
+
+    For every masked sphere-capsule pair closer than ``d_r = crit[12]``: its clearance
+    gradient ``dd/dq`` (:func:`_pair`), its rate ``dd/dq . dq + n . dxo`` and the force of
+    :func:`~avsc.control.dampers.damper_force` along ``dd/dq``.  After
+    :func:`criterion_into` at the same state (``cw.clear`` is read; ``cw``'s pair scratch
+    is reused).  Allocates nothing.
+
+    Parameters
+    ----------
+    kin : SpatialKin
+        Capsule bodies and radii.
+    sw : SpatialWork
+        The kinematics at the measured ``q``.
+    crit : (13,) float64 array
+        Packed criterion; ``[F_c, b, d_r]`` at entries 10-12.
+    dq : (n,) float64 array
+        Measured joint rates [rad/s].
+    opos, ovel : (m, 3) float64 arrays
+        Sphere centres [m] and velocities [m/s].
+    orad : (m,) float64 array
+        Sphere radii [m].
+    omask : (m, c) float64 array
+        Nonzero where sphere ``j`` constrains capsule ``l``.
+    cw : CriterionWork
+        After :func:`criterion_into`.
+    u : (n,) float64 array, in/out
+        Joint torques [N m].
+    """
+    rng = crit[12]
+    for jo in range(opos.shape[0]):
+        for l in range(kin.cap_link.shape[0]):
+            if omask[jo, l] == 0.0 or not cw.clear[jo, l] < rng:
+                continue
+            d, n0, n1, n2, nl = _pair(kin.cap_link[l], sw.cap_A[l], sw.cap_B[l], kin.cap_r[l], opos[jo], orad[jo],
+                                      sw.w, sw.o, cw.Js, cw.Ju, cw.gd, cw.dqq, cw.dqo, cw.phi_qt, True, rng)
+            ddot = n0 * ovel[jo, 0] + n1 * ovel[jo, 1] + n2 * ovel[jo, 2]
+            for i in range(nl):
+                ddot += cw.gd[i] * dq[i]
+            f = damper_force(d, ddot, crit[10], crit[11], rng)
+            for i in range(nl):
+                u[i] += f * cw.gd[i]

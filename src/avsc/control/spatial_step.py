@@ -32,7 +32,8 @@ from ..robot.spatial_step import pose_kinematics_into
 from .adaptation import advance_kappa
 from .controllers.avs import avs_law
 from .safety import safety_weights
-from .spatial_criterion import criterion_into
+from .dampers import dampers_on
+from .spatial_criterion import criterion_into, dampers_into
 from .spatial_ct import DRIFT_STEP as CT_DRIFT_STEP
 from .spatial_ct import extended_drift_into, spatial_ct_law_ws
 from .spatial_osc import OscWork, new_osc_work, osc_pose_law_ws
@@ -226,7 +227,7 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
         The arm's geometry (:class:`avsc.robot.spatial.SpatialKin`), ``c`` capsules.
     cp : float array
         Packed parameters of the paper's law (:func:`avsc.sim.spatial_models.pack_law`).
-    crit : (10,) float array
+    crit : (13,) float array
         Packed criterion (:func:`avsc.sim.models.criterion_row`).
     q_c, q_w : (n,) float arrays
         Posture centres [rad] and weights [1/rad^2]
@@ -306,6 +307,8 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
             for a in range(n):
                 acc_j += (sig if a < mt else bet) * Je[a, j] * ustar[a]
             ucmd[j] = acc_j
+        if dampers_on(crit):
+            dampers_into(kin, sw, crit, dq, opos, ovel, obs_rad, omask, cw, ucmd)
         for g in range(8):
             finite = finite and np.isfinite(dkappa[g])
     elif law == LAW_OSC or law == LAW_CT or law == LAW_QP:      # the baselines, on their estimated model
@@ -394,7 +397,7 @@ def start_xm(kin, crit, q_c, q_w, obs_rad, omask, path, R_ref, start_desired, t,
     ----------
     kin : SpatialKin
         The arm's geometry.
-    crit : (10,) float array
+    crit : (13,) float array
         Packed criterion.
     q_c, q_w : (n,) float arrays
         Posture centres [rad] and weights [1/rad^2].

@@ -27,7 +27,9 @@ from numba import njit
 from .adaptation import advance_kappa
 from .bundles import ControlOut, ControlState, Obstacles
 from .controllers.dispatch import control
+from .dampers import damper_force, dampers_on
 from .criterion import ExtendedWork, extended_state_ws, extended_workspace
+from ..robot.kinematics import segment_clearance
 from .reference import ReferenceWork, reference_input_ws, reference_step_ws, reference_workspace
 
 
@@ -185,6 +187,51 @@ def law_ws(ctrl, t, qm, dqm, opos, ovel, xm, kappa, u, dkappa, s, ws):
         ControlState(t, qm, dqm, ws.xs, ws.Je, xm, ws.r, kappa),
         ControlOut(u, ws.ustar, dkappa, s),
     )
+    if dampers_on(ctrl.geometry.crit):
+        dampers_ws(ctrl.geometry.crit, dqm, opos, ovel, ctrl.obs_rad, ctrl.obs_mask, ws.clear, u, ws.ext)
+
+
+@njit(cache=True, inline="always")
+def dampers_ws(crit, dq, opos, ovel, orad, omask, clear, u, ext):
+    """Add the clearance dampers' torques (:mod:`avsc.control.dampers`) to ``u`` (n,) [N m].
+
+    After :func:`sense_ws`, whose ``ext.P`` (joint positions) and ``clear`` (the constrained
+    pairs' clearances) it reads; ``ext.gq, ext.go`` are its scratch.
+
+    Parameters
+    ----------
+    crit : float array
+        Packed criterion with the dampers ``[F_c, b, d_r]`` at entries 10-12.
+    dq : (n,) float array
+        Measured joint rates [rad/s].
+    opos, ovel : (m, 2) float arrays
+        Obstacle centres [m] and velocities [m/s].
+    orad : (m,) float array
+        Obstacle radii [m].
+    omask : (m, n) float array
+        1 where obstacle ``j`` is kept clear of link ``l``.
+    clear : (m, n) float array
+        Clearances [m] of the constrained pairs.
+    u : (n,) float array, in/out
+        Joint torques [N m].
+    ext : ExtendedWork
+        The extended state's scratch, after :func:`sense_ws`.
+    """
+    n = dq.shape[0]
+    m = opos.shape[0]
+    gq = ext.gq
+    go = ext.go
+    for j in range(m):
+        for link in range(n):
+            if omask[j, link] == 0.0 or not clear[j, link] < crit[12]:
+                continue
+            d = segment_clearance(ext.P, link, opos[j], orad[j], gq, go, ext.hqq, ext.hqo, False)
+            ddot = go[0] * ovel[j, 0] + go[1] * ovel[j, 1]
+            for i in range(link + 1):
+                ddot += gq[i] * dq[i]
+            f = damper_force(d, ddot, crit[10], crit[11], crit[12])
+            for i in range(link + 1):
+                u[i] += f * gq[i]
 
 
 @njit(cache=True, inline="always")

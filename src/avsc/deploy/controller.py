@@ -74,9 +74,10 @@ class Controller:
     ----------
     L : (n,) array
         Link lengths [m] (planar kinematics).
-    crit : (10,) array
+    crit : (13,) array
         Packed criterion ``[c k_q, c k_obstacle, d0, barrier_power, h_normalize, h_feed_limit,
-        h_normalize_exact, safety_range, safety_task, safety_h]`` (:func:`avsc.sim.models.criterion_row`;
+        h_normalize_exact, safety_range, safety_task, safety_h, damper_force, damper_damping, damper_range]``
+        (:func:`avsc.sim.models.criterion_row`; a (10,) row reads as no clearance dampers,
         a (7,) row as no safety weights, a (3,) row reads as power 3,
         no normalisation, a (5,) row as no feed limit).
     obs_rad : (m,) array
@@ -121,8 +122,8 @@ class Controller:
             raise ValueError(f"T: must be a positive period [s]; got {T}")
         self.n, self.m, self.T, self.max_gap = n, m, float(T), float(max_gap)
         crit = np.ascontiguousarray(crit, dtype=float).reshape(-1)
-        if crit.size not in (3, 5, 7, 10):
-            raise ValueError(f"crit: expected shape (10,) (or (7,), (5,), (3,)), got {np.shape(crit)}")
+        if crit.size not in (3, 5, 7, 10, 13):
+            raise ValueError(f"crit: expected shape (13,) (or (10,), (7,), (5,), (3,)), got {np.shape(crit)}")
         model = {
             "L": L,
             "crit": crit,

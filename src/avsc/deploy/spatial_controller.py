@@ -138,7 +138,7 @@ class SpatialController(Controller):
             "omask": obs_mask, "path": path, "ref_model": ref_model, "R_ref": R_ref, "tau_max": torque_limit,
             "obs_rows": np.zeros((m, 19)) if obs_rows is None else obs_rows,
         }
-        expected = {"cp": (avs_param_size(n),), "crit": (10,), "q_c": (n,), "q_w": (n,), "omask": (m, c),
+        expected = {"cp": (avs_param_size(n),), "crit": (13,), "q_c": (n,), "q_w": (n,), "omask": (m, c),
                     "path": (9,), "ref_model": (3,), "R_ref": (3, 3), "tau_max": (n,), "obs_rows": (m, 19)}
         for name, shape in expected.items():
             if model[name] is None:

@@ -59,7 +59,7 @@ _JE_T_LAWS = (CODE_AVS, CODE_PD_SIGN, CODE_PD_SLIDING)
 
 
 def criterion_row(cr: Criterion, safety: bool = True) -> np.ndarray:
-    """The packed criterion ``[c k_q, c k_obstacle, d0, p, nu, omega_f, exact, d_s, sigma_min, beta_max]`` (10,), ``c = h_scale``.
+    """The packed criterion ``[c k_q, c k_obstacle, d0, p, nu, omega_f, exact, d_s, sigma_min, beta_max, F_c, b, d_r]`` (13,), ``c = h_scale``.
 
     Scaling both weights by ``c`` scales ``Omega`` and hence ``h = N^T dOmega/dq``,
     its Jacobian row and its rate by ``c`` (:mod:`avsc.control.hscale`); ``d0`` is a length
@@ -72,21 +72,25 @@ def criterion_row(cr: Criterion, safety: bool = True) -> np.ndarray:
     (1 or 0).  The kernels read a (3,) row as
     ``p = 3, nu = 0`` and a (5,) row as ``omega_f = 0`` and the gain form.  ``d_s, sigma_min,
     beta_max`` are ``safety_range``, ``safety_task`` and ``safety_h`` (:mod:`avsc.control.safety`;
-    ``d_s = 0``: off), read by the laws that map ``u = Je^T u*`` only.
+    ``d_s = 0``: off), and ``F_c, b, d_r`` are ``damper_force``, ``damper_damping`` and
+    ``damper_range`` (:mod:`avsc.control.dampers`; ``F_c = b = 0``: off), both read by the laws
+    that map ``u = Je^T u*`` only.
 
     Parameters
     ----------
     cr : Criterion
         The ``[criterion]`` table, ``h_scale`` resolved.
     safety : bool, optional
-        False for the model-based laws, which form their torques in joint space: ``d_s = 0``.
+        False for the model-based laws, which form their torques in joint space: ``d_s = 0``,
+        ``F_c = b = 0``.
     """
     c = float(cr.h_scale)
     nu = auto_h_normalize() if cr.h_normalize == "auto" else cr.h_normalize
     return np.array(
         [c * cr.k_q, c * cr.k_obstacle, cr.d0, float(cr.barrier_power), float(nu), float(cr.h_feed_limit),
          float(cr.h_normalize_exact), float(cr.safety_range) if safety else 0.0, float(cr.safety_task),
-         float(cr.safety_h)]
+         float(cr.safety_h), float(cr.damper_force) if safety else 0.0,
+         float(cr.damper_damping) if safety else 0.0, float(cr.damper_range)]
     )
 
 

@@ -79,7 +79,7 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
         The arm's geometry (:class:`avsc.robot.spatial.SpatialKin`), ``c`` capsules.
     cp : float array
         Packed parameters of the paper's law (:func:`pack_law`).
-    crit : (10,) float array
+    crit : (13,) float array
         Packed criterion (:func:`avsc.sim.models.criterion_row`).
     q_c, q_w : (n,) float arrays
         Posture centres [rad] and weights [1/rad^2]

@@ -137,7 +137,7 @@ def controller_side(sc, arm) -> dict:
     dict
         ``kin`` (SpatialKin); ``R_ref`` (3, 3), the desired orientation (the one at ``robot.q0``);
         ``q_c, q_w`` (n,) posture centres [rad] and weights [1/rad^2]; ``obs_rows`` (m, 19),
-        ``obs_rad`` (m,) [m], ``omask`` (m, c); ``crit`` (10,); ``path`` (9,); ``ref_model`` (3,);
+        ``obs_rad`` (m,) [m], ``omask`` (m, c); ``crit`` (13,); ``path`` (9,); ``ref_model`` (3,);
         ``cp`` (the paper's law, :func:`pack_law`); ``task_m`` (rows of the task, 6 or 3) and
         ``cols`` (n,) (the null-space basis' column split,
         :func:`avsc.robot.spatial_step.task_columns`); ``law`` (code of :data:`LAWS`); ``kappa0`` (8,);
@@ -161,8 +161,8 @@ def controller_side(sc, arm) -> dict:
     crit = criterion_row(sc.criterion)
     if LAWS[sc.controller.name] != LAW_AVS:
         # the baselines model the unscaled h (their drift is that of h0): no gain of the h-axis, no feed
-        # bound, no safety weights (these act on the paper's law only)
-        crit[4] = crit[5] = crit[7] = 0.0
+        # bound, no safety weights and no clearance dampers (these act on the paper's law only)
+        crit[4] = crit[5] = crit[7] = crit[10] = crit[11] = 0.0
     return {
         "kin": kin,
         "R_ref": start_orientation(kin, q0),    # the constant desired orientation: the start one

@@ -19,7 +19,8 @@ On a spatial arm the obstacle is a sphere and ``offset`` a fraction of the arm's
 sphere bouncing onto that point of the arm (:mod:`avsc.studies.envelope_spatial`).
 
 Each cell (speed, offset) is run through :func:`avsc.studies.batch.simulate_many` with the
-scene's criterion, without its obstacle term (``k_obstacle = 0``) and, unless
+scene's criterion, without its obstacle terms (``k_obstacle = 0`` and no clearance dampers,
+:data:`NO_TERM`) and, unless
 ``EnvelopeSpec.baseline`` is empty, with the baseline law (default ``qp-damper``,
 :mod:`avsc.control.qp_damper`) in place of the scene's, so that the map shows what a reactive
 controller users would pick instead does on the same obstacles (``baseline_*`` columns).
@@ -55,12 +56,14 @@ DEFAULT_SPEEDS = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0)
 DEFAULT_OFFSETS = (0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
 COLUMNS = (
     "speed_m_s", "offset_m", "outcome", "status", "min_clearance_mm", "max_model_error_mm",
-    "rms_error_second_half_mm", "max_joint_speed_rad_s", "t_end_s",
+    "rms_model_error_second_half_mm", "rms_error_second_half_mm", "max_joint_speed_rad_s", "t_end_s",
     "no_term_outcome", "no_term_min_clearance_mm",
     "baseline_outcome", "baseline_min_clearance_mm", "baseline_max_model_error_mm",
 )
 DEFAULT_BASELINE = "qp-damper"
 """The law run beside the scene's on every cell (:mod:`avsc.control.qp_damper`)."""
+NO_TERM = ("criterion.k_obstacle=0", "criterion.damper_force=0", "criterion.damper_damping=0")
+"""The overrides of the run without the obstacle terms: the barrier and the clearance dampers off."""
 
 
 @dataclass(frozen=True)
@@ -186,6 +189,9 @@ def _classify(out, spec: EnvelopeSpec) -> dict:
     err = np.sqrt(sum((res[a] - res[f"{a}_m"]) ** 2 for a in axes))[keep]
     err = err[np.isfinite(err)]
     max_err = float(err.max()) if err.size else math.nan
+    half = np.sqrt(sum((res[a] - res[f"{a}_m"]) ** 2 for a in axes))[t >= 0.5 * t[-1]]
+    half = half[np.isfinite(half)]
+    rms_model = float(np.sqrt(np.mean(half ** 2))) if half.size and out.status != "diverged" else math.nan
     n = res.scenario.robot.n
     dq = np.abs(res.data[:, 1 + n : 1 + 2 * n])
     dq = dq[np.isfinite(dq)]
@@ -203,6 +209,7 @@ def _classify(out, spec: EnvelopeSpec) -> dict:
         "status": out.status,
         "min_clearance_mm": 1e3 * met["min_clearance_m"],
         "max_model_error_mm": 1e3 * max_err,
+        "rms_model_error_second_half_mm": 1e3 * rms_model,
         "rms_error_second_half_mm": math.nan if rms2 is None else 1e3 * rms2,
         "max_joint_speed_rad_s": float(dq.max()) if dq.size else math.nan,
         "t_end_s": met["t_end"],
@@ -254,7 +261,7 @@ def run_envelope(
                 scenarios.append(load_scenario(scene, ov))
             except ScenarioError as exc:
                 raise ScenarioError(f"envelope cell speed {v:g} m/s, offset {o:g} m: {exc}") from None
-            scenarios.append(load_scenario(scene, ov + ["criterion.k_obstacle=0"]))
+            scenarios.append(load_scenario(scene, ov + list(NO_TERM)))
             if spec.baseline:
                 scenarios.append(load_scenario(scene, ov + [f"controller.name={spec.baseline!r}"]))
     outs = simulate_many(scenarios, workers=workers, keep=True, progress=progress, executor=executor)
@@ -350,6 +357,11 @@ def report_section(scene: str, spec: EnvelopeSpec, rows: Sequence[dict], period:
         sel = [r for r in rows if r["outcome"] == oc]
         tail = f" {sum(r['baseline_outcome'] == oc for r in rows)} |" if base else ""
         lines.append(f"| {oc} | {len(sel)} | {sum(r['no_term_outcome'] == 'collided' for r in sel)} |{tail}")
+    avoided = [r["rms_model_error_second_half_mm"] for r in rows if r["outcome"] == "avoided"]
+    if avoided:
+        lines += ["", f"The avoided cells track the reference model to at most {max(avoided):.2f} mm RMS over "
+                      f"the second half (median {float(np.median(avoided)):.2f} mm); "
+                      f"{sum(v <= 3.0 for v in avoided)} of {len(avoided)} within 3 mm."]
     lines += ["", "| offset [m] | fastest avoided [m/s] | no-term run collides at |", "|---|---|---|"]
     for o in spec.offsets:
         sel = [r for r in rows if r["offset_m"] == o]
