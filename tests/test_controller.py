@@ -152,7 +152,7 @@ def test_the_buffer_follows_the_workspace_constructors_and_the_guard_can_fail():
                                                                "obs_rad", "obs_mask", "path", "ref_model")}))
     ws = controller_workspace(n, m)
     assert layout["ws.ext.sq"] == ws.ext.sq.shape == (n,) and layout["ws.ext.so"] == ws.ext.so.shape == (m, 2)
-    assert layout["crit"] == (10,) and ctl._v["crit"][4] > 0.0 and ctl._v["crit"][5] > 0.0  # h_normalize, h_feed_limit
+    assert layout["crit"] == (13,) and ctl._v["crit"][4] > 0.0 and ctl._v["crit"][5] > 0.0  # h_normalize, h_feed_limit
     bad = list(buffer_layout(n, m, {k: ctl._v[k] for k in ("L", "crit", "params", "est_dyn", "est_aux", "obs_rows",
                                                             "obs_rad", "obs_mask", "path", "ref_model")}))
     i = [name for name, _ in bad].index("ws.ext.so")

@@ -70,7 +70,7 @@ def test_planar_torque_adds_the_force_along_finite_difference_gradients_of_the_c
         base = ["robot.torque_limits=[]", obs, *extra, f"robot.q0={[float(v) for v in q]}"]
         on = load_scenario("paper-intrude", base + [f"criterion.damper_force={fc}", f"criterion.damper_damping={b}",
                                                     f"criterion.damper_range={r}"])
-        off = load_scenario("paper-intrude", base)
+        off = load_scenario("paper-intrude", base + ["criterion.damper_force=0", "criterion.damper_damping=0"])
         extra_tau = _planar_torque(on, q, dq, op, ov) - _planar_torque(off, q, dq, op, ov)
         want = np.zeros(n)
         eps = 1e-7
@@ -89,13 +89,17 @@ def test_planar_torque_adds_the_force_along_finite_difference_gradients_of_the_c
         np.testing.assert_allclose(extra_tau, want, rtol=1e-5, atol=1e-5)
 
 
-def test_the_default_is_off_and_model_based_laws_and_the_envelopes_no_term_run_never_get_them():
-    row = criterion_row(Criterion(h_scale=1.0))
-    assert row[10] == row[11] == 0.0
-    sets = ["criterion.damper_force=50", "criterion.damper_damping=20"]
-    assert tuple(build_models(load_scenario("paper-intrude", sets)).crit[10:13]) == (50.0, 20.0, 0.15)
+def test_defaults_the_paper_pins_them_off_and_model_based_laws_k_obstacle_0_and_the_no_term_run_never_get_them():
+    assert tuple(criterion_row(Criterion(h_scale=1.0))[10:13]) == (50.0, 150.0, 0.15)
+    paper = build_models(load_scenario("paper")).crit
+    assert paper[10] == paper[11] == 0.0                       # the law as printed
+    assert tuple(build_models(load_scenario("paper-intrude")).crit[10:13]) == (50.0, 150.0, 0.15)
+    sets = ["criterion.damper_force=70", "criterion.damper_damping=20"]
+    assert tuple(build_models(load_scenario("paper-intrude", sets)).crit[10:13]) == (70.0, 20.0, 0.15)
     ct = build_models(load_scenario("paper-intrude", sets + ['controller.name="computed-torque"']))
     assert ct.crit[10] == ct.crit[11] == 0.0
+    k0 = build_models(load_scenario("paper-intrude", sets + ["criterion.k_obstacle=0"]))
+    assert k0.crit[1] == k0.crit[10] == k0.crit[11] == 0.0     # k_obstacle = 0: no obstacle term at all
     nt = build_models(load_scenario("paper-intrude", sets + list(NO_TERM)))
     assert nt.crit[1] == nt.crit[10] == nt.crit[11] == 0.0
 
@@ -112,7 +116,7 @@ def test_spatial_torque_adds_the_force_along_finite_difference_gradients_of_the_
     fc, b, r = 60.0, 30.0, 0.25
     sets = [f"criterion.damper_force={fc}", f"criterion.damper_damping={b}", f"criterion.damper_range={r}"]
     sc_on = load_scenario("panda", ["simulation.duration=0.2", *sets])
-    sc_off = load_scenario("panda", ["simulation.duration=0.2"])
+    sc_off = load_scenario("panda", ["simulation.duration=0.2", "criterion.damper_force=0", "criterion.damper_damping=0"])
     q = np.array(sc_on.robot.q0, float) + np.array([0.1, -0.2, 0.15, 0.1, -0.1, 0.2, 0.05])
     dq = np.array([0.3, -0.2, 0.4, 0.1, -0.3, 0.2, 0.5])
     op, ov = np.array([[-0.1651, 0.2, 0.6148]]), np.array([[0.1, -0.3, 0.2]])

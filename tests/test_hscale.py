@@ -108,10 +108,10 @@ def test_zero_set_of_h_is_unchanged(c):
 def test_paper_law_unchanged_in_the_paper_scene():
     # the paper scene pins the law as printed: h_scale 1, cubic barrier (p = 3), no scale c(q, xo) (nu = 0)
     md = build_models(load_scenario("paper"))
-    np.testing.assert_array_equal(md.crit, [1.0, 2.0, 0.1, 3.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0])  # nor the h-rate bound, nor the safety weights
+    np.testing.assert_array_equal(md.crit, [1.0, 2.0, 0.1, 3.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.15])  # nor the h-rate bound, nor the safety weights, nor the dampers
     assert load_scenario("paper").criterion.h_scale == 1.0
     md2 = build_models(load_scenario("paper", ["criterion.h_scale=0.5"]))
-    np.testing.assert_array_equal(md2.crit, [0.5, 1.0, 0.1, 3.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0])
+    np.testing.assert_array_equal(md2.crit, [0.5, 1.0, 0.1, 3.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.15])
 
 
 @pytest.mark.parametrize("seed", range(5))

@@ -94,7 +94,9 @@ def test_spatial_torque_is_the_weighted_transpose_of_je_at_the_smallest_masked_c
     sets = ["criterion.safety_range=0.3", "criterion.safety_task=0.4", "criterion.safety_h=3"]
     out = {}
     for name, extra in (("off", []), ("on", sets)):
-        sc = load_scenario("panda", ["simulation.duration=0.2", *extra])
+        # the clearance dampers off: the torque is then the weighted transpose alone
+        sc = load_scenario("panda", ["simulation.duration=0.2", "criterion.damper_force=0", "criterion.damper_damping=0",
+                                     *extra])
         ctl = Controller.from_scenario(sc)
         q = np.array(sc.robot.q0, float)
         op, ov = np.array([[-0.1651, 0.2, 0.6148]]), np.array([[0.0, 0.04, 0.0]])

@@ -4,7 +4,9 @@ Two 5 cm spheres close on the Panda's elbow from both sides, or one bounces down
 from the elbow's frame, so they reach into its capsule).  With the paper's criterion (a constant
 scale of h, the exact h-rate) the h-row grows with the barrier and the runs diverged at t = 2.26 s and 1.60 s;
 with the state-dependent gain of the h-axis and the feed bound (``h_normalize``, ``h_feed_limit``,
-the spatial defaults now) the spheres hit the arm and the hand stays on its path.
+the spatial defaults now) the spheres hit the arm and the hand stays on its path.  These runs turn
+the clearance dampers off (they avoid the sphere onto the elbow); with the dampers, the default,
+neither case diverges either.
 """
 from __future__ import annotations
 
@@ -36,16 +38,28 @@ def _run(case, *sets):
     return res, compute_metrics(res)
 
 
+NO_DAMPERS = ("criterion.damper_force=0", "criterion.damper_damping=0")
+
+
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_spheres_on_the_elbow_collide_without_diverging(case):
-    res, m = _run(case)
+    res, m = _run(case, *NO_DAMPERS)
     assert res.status == "collided" and m["t_end"] == pytest.approx(3.0)
     assert m["collision"] and 4 in m["collided_links"]
     assert m["rms_model_error_second_half_m"] < 2e-3  # the hand keeps to the reference model
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
+def test_with_the_clearance_dampers_neither_case_diverges(case):
+    res, m = _run(case)
+    assert res.status in ("ok", "collided") and m["t_end"] == pytest.approx(3.0)
+    assert m["rms_model_error_second_half_m"] < 0.05
+    if case == "onto-elbow":
+        assert not m["collision"] and m["min_clearance_m"] > 0.0  # avoided
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
 def test_the_paper_criterion_diverges_there(case):
     # the paper's criterion and eq. (16) as printed (the bounded gains alone also keep some cases finite)
-    res, _ = _run(case, "criterion.h_normalize=0", "criterion.h_feed_limit=0", "controller.adaptation=eq16")
+    res, _ = _run(case, "criterion.h_normalize=0", "criterion.h_feed_limit=0", "controller.adaptation=eq16", *NO_DAMPERS)
     assert res.status == "diverged"

@@ -432,12 +432,13 @@ class Criterion(_Section):
     """``beta_max``: weight of the h rows of ``Je`` in the torques at contact (``safety_range > 0``);
     >= 1, <= 1e3 (1: the h-axis is not strengthened)."""
 
-    damper_force: float = Field(default=0.0, ge=0.0, le=1e6)
+    damper_force: float = Field(default=50.0, ge=0.0, le=1e6)
     """``F_c`` [N]: the clearance dampers' spring force at contact on each constrained pair within
     ``damper_range``, applied as ``F dd/dq`` beside ``u = Je^T u*`` (:mod:`avsc.control.dampers`;
-    beyond the paper).  0 with ``damper_damping = 0`` is the paper's law (off).  Read by the laws
-    whose torques are ``Je^T u*``, on planar and spatial arms."""
-    damper_damping: float = Field(default=0.0, ge=0.0, le=1e6)
+    beyond the paper).  0 with ``damper_damping = 0`` is the paper's law (off; the ``paper`` scenes
+    pin it); ``k_obstacle = 0`` turns the dampers off too.  Read by the laws whose torques are
+    ``Je^T u*``, on planar and spatial arms."""
+    damper_damping: float = Field(default=150.0, ge=0.0, le=1e6)
     """``b`` [N s/m]: the clearance dampers' coefficient at contact on the approach rate
     (the obstacle's velocity included); 0 with ``damper_force = 0`` is off."""
     damper_range: float = Field(default=0.15, gt=0.0, le=100.0)

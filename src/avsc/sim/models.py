@@ -73,8 +73,8 @@ def criterion_row(cr: Criterion, safety: bool = True) -> np.ndarray:
     ``p = 3, nu = 0`` and a (5,) row as ``omega_f = 0`` and the gain form.  ``d_s, sigma_min,
     beta_max`` are ``safety_range``, ``safety_task`` and ``safety_h`` (:mod:`avsc.control.safety`;
     ``d_s = 0``: off), and ``F_c, b, d_r`` are ``damper_force``, ``damper_damping`` and
-    ``damper_range`` (:mod:`avsc.control.dampers`; ``F_c = b = 0``: off), both read by the laws
-    that map ``u = Je^T u*`` only.
+    ``damper_range`` (:mod:`avsc.control.dampers`; ``F_c = b = 0``: off, and so with
+    ``k_obstacle = 0``), both read by the laws that map ``u = Je^T u*`` only.
 
     Parameters
     ----------
@@ -85,12 +85,13 @@ def criterion_row(cr: Criterion, safety: bool = True) -> np.ndarray:
         ``F_c = b = 0``.
     """
     c = float(cr.h_scale)
+    dampers = safety and cr.k_obstacle > 0.0      # k_obstacle = 0: no obstacle term at all
     nu = auto_h_normalize() if cr.h_normalize == "auto" else cr.h_normalize
     return np.array(
         [c * cr.k_q, c * cr.k_obstacle, cr.d0, float(cr.barrier_power), float(nu), float(cr.h_feed_limit),
          float(cr.h_normalize_exact), float(cr.safety_range) if safety else 0.0, float(cr.safety_task),
-         float(cr.safety_h), float(cr.damper_force) if safety else 0.0,
-         float(cr.damper_damping) if safety else 0.0, float(cr.damper_range)]
+         float(cr.safety_h), float(cr.damper_force) if dampers else 0.0,
+         float(cr.damper_damping) if dampers else 0.0, float(cr.damper_range)]
     )
 
 
