@@ -11,9 +11,12 @@ The data flow is one-way::
 from pathlib import Path as _Path
 
 from .sim.jitcache import install as _install_jit_cache
+from .sim.inline_copy import install as _install_inline_copy
 
 # before any kernel is decorated: the compiled cache follows every numba module of the package
 _install_jit_cache(_Path(__file__).parent)
+# before any kernel is compiled: numba's inliner copies a kernel's IR in linear time
+_install_inline_copy()
 
 from .scenario import Scenario, ScenarioError, load_scenario  # noqa: E402
 from .sim.simulate import simulate  # noqa: E402
