@@ -44,9 +44,9 @@ def closed_loop(k0, k1, ctrl, plant, loopset, state, log, ws, evaluations):
     n_logged = 0
     for k in range(k0, k1):
         for _ in range(evaluations):
-            loop.controller_sample_ws(k, ctrl, loopset, state, ws.tau, ws.opos, ws.ovel, ws.X, ws.ctrl)
+            loop.controller_sample_ws(k, ctrl, loopset, state, ws.tau, ws.opos, ws.ovel, ws.X, ws.ctrl, False)
         if k % loopset[1] == 0:
-            loop.log_sample_ws(log[n_logged], k, ctrl, loopset, state, ws.tau, ws.opos, ws.X, ws.ctrl)
+            loop.log_sample_ws(log[n_logged], k, ctrl, loopset, state, ws.tau, ws.opos, ws.X, ws.ctrl, False)
             n_logged += 1
         rk4_step_ws(plant[0], plant[1], plant[2], plant[3], plant[4], state[0], state[1], ws.tau, T, plant[5], ws.plant)
         loop.advance_controller_state_ws(k, ctrl, loopset, state, ws.ctrl)
@@ -59,7 +59,7 @@ def controller_only(k0, k1, ctrl, loopset, state, ws):
     ctrl, loopset, state, ws = borrowed(ctrl), borrowed(loopset), borrowed(state), borrowed(ws)
     acc = 0.0
     for k in range(k0, k1):
-        loop.controller_sample_ws(k, ctrl, loopset, state, ws.tau, ws.opos, ws.ovel, ws.X, ws.ctrl)
+        loop.controller_sample_ws(k, ctrl, loopset, state, ws.tau, ws.opos, ws.ovel, ws.X, ws.ctrl, False)
         acc += ws.tau[0]
     return acc
 

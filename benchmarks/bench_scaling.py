@@ -89,7 +89,7 @@ def main() -> None:
         ws = loop.loop_workspace(md.n, md.m)
         K = 100_000
         controller_only(0, 10, ctrl, loopset, state, ws)
-        loop.controller_sample_ws(0, ctrl, loopset, state, ws.tau, ws.opos, ws.ovel, ws.X, ws.ctrl)
+        loop.controller_sample_ws(0, ctrl, loopset, state, ws.tau, ws.opos, ws.ovel, ws.X, ws.ctrl, False)
         in_range = int(np.sum(np.diag(ws.ctrl.clear) < scw.criterion.d0))
         tc = summary(repeat(lambda: controller_only(0, K, ctrl, loopset, state, ws), args.runs))
         rows.append(

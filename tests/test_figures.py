@@ -219,7 +219,8 @@ def test_report_on_a_copied_folder_redraws_the_same_figures_without_simulating(p
     code = (
         "import sys, avsc.sim.simulate, avsc.sim.loop\n"
         "def boom(*a, **k): raise AssertionError('a simulation was run')\n"
-        "avsc.sim.simulate.simulate = avsc.sim.simulate.run_chunk = avsc.sim.loop.run_chunk = boom\n"
+        "avsc.sim.simulate.simulate = avsc.sim.simulate.run_chunk_ws = boom\n"
+        "avsc.sim.loop.run_chunk_ws = avsc.sim.loop.run_chunk = boom\n"
         "from avsc.cli import main\n"
         "sys.exit(main(['report', sys.argv[1], '-q']))\n"
     )

@@ -22,6 +22,7 @@ import hashlib
 import os
 from functools import lru_cache
 from pathlib import Path
+from typing import Callable, Optional
 
 from numba.core import caching
 
@@ -83,7 +84,7 @@ def install(package_dir: str | os.PathLike) -> None:
     _installed.add(root)
 
 
-def will_compile(dispatcher) -> bool:
+def will_compile(dispatcher, accepts: Optional[Callable[[tuple], bool]] = None) -> bool:
     """Whether the next call of ``dispatcher`` in this process compiles it.
 
     True when no overload is loaded yet and numba's on-disk cache holds none that is valid
@@ -95,14 +96,21 @@ def will_compile(dispatcher) -> bool:
     ----------
     dispatcher : numba CPUDispatcher
         A compiled kernel declared with ``cache=True``.
+    accepts : callable, optional
+        ``accepts(signature) -> bool`` (a tuple of numba types): count only the compiled
+        signatures it accepts, those of the call to come (e.g. one law's specialisation of
+        the loop); default: any.
 
     Returns
     -------
     bool
     """
+    if accepts is None:
+        def accepts(sig: tuple) -> bool:
+            return True
     try:
-        if dispatcher.overloads:
+        if any(accepts(tuple(sig)) for sig in dispatcher.overloads):
             return False
-        return len(dispatcher._cache._cache_file._load_index()) == 0
+        return not any(accepts(tuple(key[0])) for key in dispatcher._cache._cache_file._load_index())
     except Exception:  # noqa: BLE001 - numba internals: never let the notice break a run
         return False

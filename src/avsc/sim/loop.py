@@ -82,15 +82,17 @@ def controller_sample(k, ctrl, loopset, state, tau, opos, ovel, X):
         Measured extended position ``[x; h]``.
     """
     ws = controller_workspace(state.q.shape[0], ctrl.obs_rows.shape[0])
-    controller_sample_ws(k, ctrl, loopset, state, tau, opos, ovel, X, ws)
+    controller_sample_ws(k, ctrl, loopset, state, tau, opos, ovel, X, ws, False)
 
 
 @njit(cache=True, inline="always")
-def controller_sample_ws(k, ctrl, loopset, state, tau, opos, ovel, X, ws):
+def controller_sample_ws(k, ctrl, loopset, state, tau, opos, ovel, X, ws, measure_only):
     """:func:`controller_sample` with scratch arrays ``ws`` (:func:`controller_workspace`); allocates nothing.
 
     Leaves ``r(kT)`` and ``Xd(kT)`` in ``ws`` for :func:`advance_controller_state_ws`
-    and :func:`log_sample_ws`.
+    and :func:`log_sample_ws`.  With ``measure_only`` it only measures the true state,
+    without noise, and sets the reference-model state ``state.xm`` to the measured
+    ``[X; Xdot]`` (``reference.start = "measured"``, :func:`run_chunk_ws`).
 
     Parameters
     ----------
@@ -115,6 +117,8 @@ def controller_sample_ws(k, ctrl, loopset, state, tau, opos, ovel, X, ws):
         Output: the measured ``[x; h]``.
     ws : ControllerWork
         Scratch arrays (:func:`controller_workspace`).
+    measure_only : bool
+        Measure the true state and start the reference model there (nothing else).
     """
     obs_rows = ctrl.obs_rows
     T = loopset.T
@@ -135,13 +139,17 @@ def controller_sample_ws(k, ctrl, loopset, state, tau, opos, ovel, X, ws):
     q_std = faults[0]
     dq_std = faults[1]
     seed = int(faults[6])
-    if q_std > 0.0 or dq_std > 0.0:
+    if (q_std > 0.0 or dq_std > 0.0) and not measure_only:
         for i in range(n):
             qm[i] += q_std * hash_normal(seed, k, i)
             dqm[i] += dq_std * hash_normal(seed, k, n + i)
     dropped = sample_dropped(seed, k, n, faults[2])
     # 2. controller: measurements, kinematics, reference (and an estimated model for model-based laws)
     sense_ws(ctrl, t, qm, dqm, opos, ovel, X, ws)
+    if measure_only:
+        for i in range(2 * n):
+            xm[i] = ws.xs[i]
+        return
     u = ws.u
     if dropped:
         for i in range(n):
@@ -423,7 +431,8 @@ def run_chunk(k0, k1, ctrl, plant, loopset, state, log):
     bad : int
         Index of the offending quantity when status is not 0.
     """
-    return run_chunk_ws(k0, k1, ctrl, plant, loopset, state, log, loop_workspace(state.q.shape[0], ctrl.obs_rows.shape[0]))
+    ws = loop_workspace(state.q.shape[0], ctrl.obs_rows.shape[0])
+    return run_chunk_ws(k0, k1, ctrl, plant, loopset, state, log, ws, False)
 
 
 class LoopWork(NamedTuple):
@@ -492,11 +501,16 @@ def check_torque(loopset, tau):
 
 
 @njit(cache=True)
-def run_chunk_ws(k0, k1, ctrl, plant, loopset, state, log, ws):
+def run_chunk_ws(k0, k1, ctrl, plant, loopset, state, log, ws, start):
     """:func:`run_chunk` with scratch arrays ``ws`` (:func:`loop_workspace`); the steps allocate nothing.
 
     Every array is used through a borrowed view (:func:`avsc.control.borrow.borrowed`):
     the caller keeps the arguments alive for the whole call.
+
+    With ``start`` the reference model is first started on the extended state measured
+    (noise-free) at ``k0`` (``reference.start = "measured"``): the loop's own sensing
+    code, so that the criterion is compiled once; ``run_chunk_ws(0, 0, ..., True)`` does
+    only that.
 
     Parameters
     ----------
@@ -520,6 +534,13 @@ def run_chunk_ws(k0, k1, ctrl, plant, loopset, state, log, ws):
         Output: the logged rows of the chunk.
     ws : LoopWork
         Scratch arrays (:func:`loop_workspace`).
+    start : bool
+        Set ``state.xm`` to the measured ``[X; Xdot]`` at ``k0`` before the first period.
+
+    Returns
+    -------
+    status, k_end, n_logged, bad : int
+        As for :func:`run_chunk`.
     """
     ctrl = borrowed(ctrl)
     plant = borrowed(plant)
@@ -539,8 +560,12 @@ def run_chunk_ws(k0, k1, ctrl, plant, loopset, state, log, ws):
     cws = ws.ctrl
     pws = ws.plant
     n_logged = 0
-    for k in range(k0, k1):
-        controller_sample_ws(k, ctrl, loopset, state, tau, opos, ovel, X, cws)
+    # with start, one pass more before k0 that only measures (one inlined copy of the sensing code)
+    for kk in range(k0 - 1 if start else k0, k1):
+        k = max(kk, k0)
+        controller_sample_ws(k, ctrl, loopset, state, tau, opos, ovel, X, cws, kk < k0)
+        if kk < k0:
+            continue
         contact_ws(k, ctrl, loopset, state, opos, cws.Plog)
         if k % log_every == 0:
             log_sample_ws(log[n_logged], k, ctrl, loopset, state, tau, opos, X, cws)

@@ -10,9 +10,11 @@ from typing import Callable, Iterator, Optional, Sequence
 
 import numpy as np
 
-from ..control.bundles import Geometry, Law
+from ..control.bundles import Geometry
+from ..control.controllers import CONTROLLERS
+from ..control.controllers.dispatch import fixed_law, fixed_law_class
 from .bundles import ControllerModel, LoopSettings, LoopState, PlantModel
-from .loop import STATUS_NONFINITE, STATUS_OK, STATUS_TORQUE, initial_extended_state, run_chunk
+from .loop import STATUS_NONFINITE, STATUS_OK, STATUS_TORQUE, initial_extended_state, loop_workspace, run_chunk_ws
 from .contact import new_contact
 from .models import Models, build_models, column_names, scenario_columns
 from .saturation import SAT_FIELDS, settle_time
@@ -60,14 +62,18 @@ def stop_on_sigint() -> Iterator[Callable[[], bool]]:
         signal.signal(signal.SIGINT, previous)
 
 
-def _initial_state(md: Models) -> dict[str, np.ndarray]:
+def _initial_state(md: Models, measure: bool = True) -> dict[str, np.ndarray]:
+    """The loop state at t = 0; with ``measure`` False, ``xm`` of ``reference.start = "measured"``
+    is left at zero for the loop kernel to set (:func:`plant_chunks`)."""
     q = md.q0.copy()
     dq = md.dq0.copy()
     if md.ref_start_desired:
         Xd, dXd, _ = desired(md.path, 0.0, md.n)
         xm = np.concatenate([Xd[0], dXd[0]])
-    else:
+    elif measure:
         xm = initial_extended_state(md.L, q, dq, md.obs_rows, md.obs_rad, md.obs_mask, md.crit, 0.0)
+    else:
+        xm = np.zeros(2 * md.n)
     return {
         "q": q,
         "dq": dq,
@@ -103,7 +109,7 @@ def loop_tuples(md: Models, st: dict[str, np.ndarray]):
     st : dict of str to array
         The initial loop state (``q``, ``dq``, ``xm``, ``kappa``, ...).
     """
-    law = Law(md.ctrl_code, md.ctrl_params, md.est_dyn, md.est_aux, md.ref_model)
+    law = fixed_law(md.ctrl_code, md.ctrl_params, md.est_dyn, md.est_aux, md.ref_model)
     ctrl = ControllerModel(law, Geometry(md.L, md.crit), md.obs_rows, md.obs_rad, md.obs_mask, md.path, md.ref_model)
     plant = PlantModel(md.plant_dyn, md.plant_g, md.plant_visc, md.plant_coul, md.plant_vc, md.substeps)
     loopset = LoopSettings(md.T, md.log_every, md.max_speed, md.faults, md.torque_limit, md.max_torque)
@@ -112,11 +118,12 @@ def loop_tuples(md: Models, st: dict[str, np.ndarray]):
 
 
 @contextmanager
-def plant_chunks(scenario: Scenario, ctrl, plant, loopset, state) -> Iterator[Callable]:
+def plant_chunks(scenario: Scenario, ctrl, plant, loopset, state, start: bool = False) -> Iterator[Callable]:
     """The chunk runner of the scenario's ``plant.engine``: ``advance(k0, k1, log)``.
 
     It returns ``(status, k_end, n_logged, bad)`` as :func:`avsc.sim.loop.run_chunk`
-    does; every engine runs the same compiled controller code.
+    does; every engine runs the same compiled controller code.  The built-in engine calls
+    :func:`avsc.sim.loop.run_chunk_ws`, with one workspace for the run.
 
     Parameters
     ----------
@@ -130,6 +137,9 @@ def plant_chunks(scenario: Scenario, ctrl, plant, loopset, state) -> Iterator[Ca
         The loop settings (:func:`loop_tuples`).
     state : tuple
         The loop state arrays, advanced in place.
+    start : bool
+        Built-in engine only: first set ``state.xm`` to the extended state measured at
+        t = 0 (``reference.start = "measured"``, :func:`avsc.sim.loop.run_chunk_ws`).
     """
     if scenario.plant.engine == "mujoco":
         from .engines.mujoco_plant import mujoco_chunks
@@ -137,10 +147,13 @@ def plant_chunks(scenario: Scenario, ctrl, plant, loopset, state) -> Iterator[Ca
         with mujoco_chunks(scenario, ctrl, loopset, state) as advance:
             yield advance
     else:
+        ws = loop_workspace(state.q.shape[0], ctrl.obs_rows.shape[0])
 
         def advance(k0: int, k1: int, log: np.ndarray):
-            return run_chunk(k0, k1, ctrl, plant, loopset, state, log)
+            return run_chunk_ws(k0, k1, ctrl, plant, loopset, state, log, ws, False)
 
+        if start:
+            run_chunk_ws(0, 0, ctrl, plant, loopset, state, np.zeros((0, 1)), ws, True)
         yield advance
 
 
@@ -155,7 +168,7 @@ def loop_kernel(scenario: Scenario):
     Returns
     -------
     CPUDispatcher
-        The compiled kernel :func:`avsc.sim.loop.run_chunk`, ``run_chunk_mujoco`` or
+        The compiled kernel :func:`avsc.sim.loop.run_chunk_ws`, ``run_chunk_mujoco`` or
         ``run_spatial_chunk``.
     """
     if scenario.robot.spatial:
@@ -166,19 +179,21 @@ def loop_kernel(scenario: Scenario):
         from .engines.mujoco_plant import run_chunk_mujoco
 
         return run_chunk_mujoco
-    return run_chunk
+    return run_chunk_ws
 
 
-COMPILE_CPU_S = {"builtin": "100-210", "mujoco": "100-210", "spatial": "90"}
+COMPILE_CPU_S = {"builtin": "25-55", "mujoco": "100-210", "spatial": "90"}
 """User + system CPU seconds of a cold first ``avsc run`` [s], by loop: what the notice announces.
 
 Measured with ``/usr/bin/time`` on the 2-core x86-64 development machine, a fresh copy of the
-sources with an empty cache: ``avsc run paper`` took 105 s (100 s of it compiling, by the
-compile events) from a clean clone at a load average of about 2, and 209 s (198 s compiling)
-at a load average of about 8 (CPU time grows with the load, wall time much more);
-``avsc run panda`` took 88 s (80 s compiling) at load 8.  The MuJoCo loop (``plant.engine =
-"mujoco"``) compiles nearly the planar loop's kernels and was not measured apart; it is given
-the planar figure.  Update these when the compile changes.
+sources with an empty cache: ``avsc run paper --no-report --no-figures`` took 27 s (26 s of it
+compiling, by the compile events) at a load average of about 2.7, where the code before the
+linear-time inliner copy (:mod:`avsc.sim.inline_copy`), the one-law compile and the single
+compile of the criterion took 109 s; CPU time grows with the load (the older code took 105 s
+at load 2 and 209 s at load 8), hence the range.  ``avsc run panda`` took 88 s (80 s
+compiling) at load 8, and the MuJoCo loop (``plant.engine = "mujoco"``), which compiles nearly
+the planar loop's kernels, was given the planar figure of 100-210 s: both were measured before
+those changes and not since, so they are upper bounds.  Update these when the compile changes.
 """
 
 COMPILE_CONDITIONS = "CPU time measured on a 2-core machine; the wall time grows with its load"
@@ -236,7 +251,23 @@ def compile_pending(scenario: Scenario) -> bool:
     """
     from .jitcache import will_compile
 
-    return will_compile(loop_kernel(scenario))
+    if loop_kind(scenario) == "spatial":
+        return will_compile(loop_kernel(scenario))
+    law = fixed_law_class(CONTROLLERS[scenario.controller.name].code)
+    # the planar loops are compiled once per law (the bundle's type, avsc.control.controllers.dispatch)
+    return will_compile(loop_kernel(scenario), lambda sig: law in _classes(sig))
+
+
+def _classes(types_) -> set:
+    """The named-tuple classes in the numba types ``types_``, nested ones included."""
+    out = set()
+    for t in types_:
+        cls = getattr(t, "instance_class", None)
+        if cls is not None:
+            out.add(cls)
+        if hasattr(t, "types"):
+            out |= _classes(t.types)
+    return out
 
 
 def drive_chunks(advance, n_steps: int, T: float, chunk_steps: int, buf: np.ndarray, *, on_chunk, keep: bool,
@@ -387,12 +418,14 @@ def simulate(
         return _saturated(watch.result(simulate_spatial(scenario, progress=progress, on_chunk=watch, keep=keep,
                                                         chunk_rows=chunk_rows)))
     md = build_models(scenario)
-    st = _initial_state(md)
+    builtin = scenario.plant.engine != "mujoco"
+    st = _initial_state(md, measure=not builtin)  # the built-in loop measures its own start
     cols = column_names(md.n, md.m)
     buf = np.zeros((chunk_rows, len(cols)))
     chunk_steps = min(chunk_rows * md.log_every, MAX_CHUNK_STEPS)
     ctrl, plant, loopset, state = loop_tuples(md, st)
-    with plant_chunks(scenario, ctrl, plant, loopset, state) as advance:
+    start = builtin and not md.ref_start_desired
+    with plant_chunks(scenario, ctrl, plant, loopset, state, start) as advance:
         kept, status, message, k, wall = drive_chunks(
             advance, md.n_steps, md.T, chunk_steps, buf, on_chunk=watch, keep=keep, progress=progress,
             diverged=lambda code, bad, t: _divergence_message(code, bad, t, md, st),

@@ -24,7 +24,8 @@ from ``[estimate]``); never the plant.  The model-free laws give torques
 To add a law: write its compiled kernel in a module of this package, give it
 a code in :data:`CONTROLLERS` with a ``pack`` function that turns the
 scenario's ``[controller]`` table into a flat float array, and add its branch
-to :func:`avsc.control.controllers.dispatch.control`.
+to :func:`avsc.control.controllers.dispatch.control` and its fixed-law bundle class
+to :func:`~avsc.control.controllers.dispatch.fixed_law`.
 """
 from __future__ import annotations
 
