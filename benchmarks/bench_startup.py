@@ -41,7 +41,7 @@ t = time.perf_counter()
 sc = load_scenario("paper")
 T["load and validate the scenario"] = time.perf_counter() - t
 from avsc import simulate
-from avsc.sim.loop import run_chunk
+from avsc.sim.loop import run_chunk_ws
 from avsc.results.floatfmt import format_rows_bytes
 t = time.perf_counter()
 simulate(load_scenario("paper", ["simulation.duration=1e-4"]))
@@ -67,8 +67,8 @@ t = time.perf_counter()
 import pathlib
 save_run_figures(res, pathlib.Path(sys.argv[2]))
 T["render the figures"] = time.perf_counter() - t
-stats = {"compiled": int(sum(run_chunk.stats.cache_misses.values()) + sum(format_rows_bytes.stats.cache_misses.values())),
-         "loaded_from_cache": int(sum(run_chunk.stats.cache_hits.values()) + sum(format_rows_bytes.stats.cache_hits.values()))}
+stats = {"compiled": int(sum(run_chunk_ws.stats.cache_misses.values()) + sum(format_rows_bytes.stats.cache_misses.values())),
+         "loaded_from_cache": int(sum(run_chunk_ws.stats.cache_hits.values()) + sum(format_rows_bytes.stats.cache_hits.values()))}
 print(json.dumps({"phases_s": T, "kernels": stats}))
 """
 
