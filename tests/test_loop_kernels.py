@@ -59,7 +59,7 @@ def test_unconstrained_clearances_are_skipped_only_in_the_hot_path():
     md, _, (ctrl, plant, loopset, state) = _tuples(sc)
     ws = loop.controller_workspace(md.n, md.m)
     tau, opos, ovel, X = np.empty(md.n), np.empty((md.m, 2)), np.empty((md.m, 2)), np.empty(md.n)
-    loop.controller_sample_ws(0, ctrl, loopset, state, tau, opos, ovel, X, ws)
+    loop.controller_sample_ws(0, ctrl, loopset, state, tau, opos, ovel, X, ws, False)
     assert np.isfinite(ws.clear[0, 0]) and np.isnan(ws.clear[0, 1:]).all()  # the paper constrains link 1 only
     row = np.zeros(len(column_names(md.n, md.m)))
     loop.log_sample_ws(row, 0, ctrl, loopset, state, tau, opos, X, ws)

@@ -10,22 +10,58 @@ the grown IR at every level.  The planar loop nests its step kernels four deep
 that copying was about 40 % of a cold ``avsc run paper`` (numba issue 8989 reports the
 same cost).
 
-:func:`install` gives numba's method one memo per copy, for all the blocks: the copy is
-the same IR, its blocks sharing one scope as in the original, and the compiled code is the
-same (the loop's LLVM IR and machine code are identical with and without it); it is only
-made faster.  It is applied when the package is imported (:mod:`avsc`), for the whole
-process, and only if numba's source has the lines it replaces; otherwise numba is left as
-it is and compiles as slowly as before.
+:func:`install` gives that copy one memo for all the blocks of an IR: the inliner's module
+sees :class:`_OneMemoPerIR` as its ``copy`` module, whose ``deepcopy`` of a block goes on
+with the memo of the previous block of the same IR (same scope, not yet copied) and starts a
+new one otherwise.  The copy is the same IR, its blocks sharing one scope as in the original,
+and the compiled code is the same (the loop's LLVM IR and machine code are identical with
+and without it); it is only made faster.  It is installed when the package is imported
+(:mod:`avsc`), for the whole process, and only if the inliner's module uses ``copy`` for
+nothing else; otherwise numba is left as it is and compiles as slowly as before.
 """
 from __future__ import annotations
 
+import copy
 import inspect
-import textwrap
+import re
+
 
 _PER_BLOCK = "new_block = copy.deepcopy(the_ir.blocks[block_label])"
-_SHARED = "new_block = copy.deepcopy(the_ir.blocks[block_label], memo)"
-_START = "kernel_copy.blocks = {}"
-_FLAG = "_one_memo_per_copy"
+
+
+class _OneMemoPerIR:
+    """The ``copy`` module, with a ``deepcopy`` of IR blocks that shares one memo per IR.
+
+    Consecutive blocks of one IR (the same scope, a block not copied yet) are copied with the
+    same memo; a block of another IR, or one already copied (a new copy of the same IR),
+    starts a new memo.  Everything else is the ``copy`` module's.
+    """
+
+    def __init__(self) -> None:
+        self._scope = None
+        self._memo: dict = {}
+
+    def deepcopy(self, x, memo=None):
+        """``copy.deepcopy(x, memo)``; an IR block without a memo gets its IR's (class docstring).
+
+        Parameters
+        ----------
+        x : object
+            What to copy.
+        memo : dict, optional
+            As for :func:`copy.deepcopy`.
+        """
+        from numba.core import ir
+
+        if memo is not None or not isinstance(x, ir.Block):
+            return copy.deepcopy(x, memo)
+        if x.scope is not self._scope or id(x) in self._memo:
+            self._scope = x.scope
+            self._memo = {}
+        return copy.deepcopy(x, self._memo)
+
+    def __getattr__(self, name):
+        return getattr(copy, name)
 
 
 def install() -> bool:
@@ -34,28 +70,19 @@ def install() -> bool:
     Returns
     -------
     bool
-        Whether numba's inliner now copies that way (False: numba's source was not the
-        expected one, and it was left unchanged).
+        Whether numba's inliner now copies that way (False: its module did not look as
+        expected, and it was left unchanged).
     """
     from numba.core import inline_closurecall
 
-    worker = inline_closurecall.InlineWorker
-    if getattr(worker.inline_ir, _FLAG, False):
+    if isinstance(inline_closurecall.copy, _OneMemoPerIR):
         return True
     try:
-        src = textwrap.dedent(inspect.getsource(worker.inline_ir))
+        src = inspect.getsource(inline_closurecall)
     except (OSError, TypeError):
         return False
-    lines = [line for line in src.splitlines() if line.strip() == _START]
-    if src.count(_PER_BLOCK) != 1 or len(lines) != 1:
+    uses = re.findall(r"\bcopy\.\w+\(", src)
+    if inline_closurecall.copy is not copy or uses != ["copy.deepcopy("] or _PER_BLOCK not in src:
         return False
-    indent = lines[0][: len(lines[0]) - len(lines[0].lstrip())]
-    src = src.replace(_PER_BLOCK, _SHARED).replace(lines[0], f"{lines[0]}\n{indent}memo = {{}}")
-    made: dict = {}
-    exec(compile(src, inline_closurecall.__file__, "exec"), vars(inline_closurecall), made)  # noqa: S102
-    new = made["inline_ir"]
-    new.__qualname__ = worker.inline_ir.__qualname__
-    new.__doc__ = worker.inline_ir.__doc__
-    setattr(new, _FLAG, True)
-    worker.inline_ir = new
+    inline_closurecall.copy = _OneMemoPerIR()
     return True
