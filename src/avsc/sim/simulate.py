@@ -189,7 +189,8 @@ Measured with ``/usr/bin/time`` on the 2-core x86-64 development machine, a fres
 sources with an empty cache: ``avsc run paper --no-report --no-figures`` took 27 s (26 s of it
 compiling, by the compile events) at a load average of about 2.7, where the code before the
 linear-time inliner copy (:mod:`avsc.sim.inline_copy`), the one-law compile and the single
-compile of the criterion took 109 s; CPU time grows with the load (the older code took 105 s
+compile of the criterion took 109 s right after (35.5 s against 124 s in a second pair at
+load 1); CPU time varies with what else runs on the machine (the older code took 105 s
 at load 2 and 209 s at load 8), hence the range.  ``avsc run panda`` took 88 s (80 s
 compiling) at load 8, and the MuJoCo loop (``plant.engine = "mujoco"``), which compiles nearly
 the planar loop's kernels, was given the planar figure of 100-210 s: both were measured before
