@@ -39,6 +39,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from .._scratch import scratch
 from .hnorm import barrier_in, limit_feed_ws, normalize_h_ws
 from .safety import safety_weights, weight_rows
 from ..robot.kinematics import (
@@ -263,7 +264,7 @@ class ExtendedWork(NamedTuple):
     so: np.ndarray  # (m, 2) dS/dxo of avsc.control.hnorm
 
 
-@njit(cache=True)
+@scratch
 def extended_workspace(n, m):
     """Allocate the scratch arrays of :func:`extended_state_ws` for ``n`` joints, ``m`` obstacles.
 

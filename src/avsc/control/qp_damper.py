@@ -39,6 +39,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from .._scratch import scratch
 from .qp_solver import QP_OK, QpWork, new_qp_work, solve_qp_ws
 
 N_QP_PARAMS = 11
@@ -122,7 +123,7 @@ class DamperWork(NamedTuple):
     qp: QpWork
 
 
-@njit(cache=True)
+@scratch
 def new_damper_work(n, nd):
     """A zero-filled :class:`DamperWork` for ``n`` joints and up to ``nd`` damper rows.
 

@@ -29,6 +29,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from .._scratch import scratch
 from .._paramdoc import Glossary
 from .controllers.linalg import cholesky_into, cholesky_solve, spd_inverse_ws
 
@@ -83,7 +84,7 @@ class QpWork(NamedTuple):
     act: np.ndarray
 
 
-@njit(cache=True)
+@scratch
 def new_qp_work(n):
     """A zero-filled :class:`QpWork` for ``n`` variables.
 

@@ -46,6 +46,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from .._scratch import scratch
 from .._glossary import ARM
 from ..robot.kinematics import jacobian_dq_into
 
@@ -259,7 +260,7 @@ class ReferenceWork(NamedTuple):
     tmp: np.ndarray  # (2n,)
 
 
-@njit(cache=True)
+@scratch
 def reference_workspace(n):
     """Allocate the scratch arrays of :func:`reference_step_ws` for ``n`` extended coordinates.
 

@@ -20,6 +20,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from .._scratch import scratch
 from .controllers.linalg import spd_inverse_ws
 from .reference import task_acceleration
 from .._glossary import ARM
@@ -67,7 +68,7 @@ class OscWork(NamedTuple):
     col6: np.ndarray
 
 
-@njit(cache=True)
+@scratch
 @ARM
 def new_osc_work(n):
     """A zero-filled :class:`OscWork` for ``n`` joints.

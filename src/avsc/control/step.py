@@ -24,6 +24,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from .._scratch import scratch
 from .adaptation import advance_kappa
 from .bundles import ControlOut, ControlState, Obstacles
 from .controllers.dispatch import control
@@ -83,7 +84,7 @@ class ControllerWork(NamedTuple):
     ref: ReferenceWork
 
 
-@njit(cache=True)
+@scratch
 def controller_workspace(n, m):
     """Allocate the scratch arrays of the controller side for ``n`` joints, ``m`` obstacles.
 

@@ -15,6 +15,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from .._scratch import scratch
 from .rigid_body import (  # noqa: F401  (re-exported: the plant's dynamics are these algorithms)
     AbaWork,
     aba,
@@ -115,7 +116,7 @@ ws : Rk4Work
 """)
 
 
-@njit(cache=True)
+@scratch
 @ARM
 def rk4_workspace(n):
     """Allocate the scratch arrays of :func:`rk4_step_ws` for ``n`` joints."""

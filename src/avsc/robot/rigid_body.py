@@ -38,6 +38,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from .._scratch import scratch
 from .kinematics import link_points_into
 from .._glossary import ARM
 
@@ -197,7 +198,7 @@ class AbaWork(NamedTuple):
     u: np.ndarray  # (n,) tau - S^T pA
 
 
-@njit(cache=True)
+@scratch
 @ARM
 def aba_workspace(n):
     """Allocate the scratch arrays of :func:`aba_ws` for ``n`` joints."""

@@ -43,6 +43,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from .._scratch import scratch
 from ..control.criterion import extended_state_into
 from ..control.step import ControllerWork, advance_ws, controller_workspace, law_ws, sense_ws  # noqa: F401 (re-exported)
 from .faults import hash_normal, hash_uniform, sample_dropped  # noqa: F401 (hash_uniform re-exported)
@@ -462,7 +463,7 @@ class LoopWork(NamedTuple):
     plant: Rk4Work
 
 
-@njit(cache=True)
+@scratch
 def loop_workspace(n, m):
     """Allocate the scratch arrays of :func:`run_chunk_ws` for ``n`` joints, ``m`` obstacles.
 
