@@ -16,6 +16,8 @@ from pathlib import Path
 import pytest
 
 import avsc
+from avsc.control.controllers import CONTROLLERS
+from avsc.control.controllers import dispatch
 from avsc.sim.loop import run_chunk
 
 
@@ -59,3 +61,17 @@ def test_package_kernels_use_the_package_wide_locator():
     from avsc.sim.jitcache import package_stamp
 
     assert loc.get_source_stamp() == package_stamp(os.path.realpath(Path(avsc.__file__).parent))
+
+
+def test_fixed_law_classes_are_distinct_and_pickle_by_their_module_level_names():
+    # the cache index of a loop pickles its signature, and with it the bundle's class
+    import pickle
+
+    codes = sorted({info.code for info in CONTROLLERS.values()})
+    classes = [dispatch.fixed_law_class(code) for code in codes]
+    assert len(set(classes)) == len(codes)
+    for cls in classes:
+        assert getattr(dispatch, cls.__qualname__) is cls
+        assert cls.__module__ == dispatch.__name__
+        assert pickle.loads(pickle.dumps(cls)) is cls
+        assert cls.__slots__ == () and cls._fields == dispatch.Law._fields

@@ -25,7 +25,8 @@ To add a law: write its compiled kernel in a module of this package, give it
 a code in :data:`CONTROLLERS` with a ``pack`` function that turns the
 scenario's ``[controller]`` table into a flat float array, and add its branch
 to :func:`avsc.control.controllers.dispatch.control` and its fixed-law bundle class
-to :func:`~avsc.control.controllers.dispatch.fixed_law`.
+(one ``_fixed_law_class`` line in that module) for
+:func:`~avsc.control.controllers.dispatch.fixed_law`.
 """
 from __future__ import annotations
 

@@ -106,86 +106,51 @@ def osc_control(law, geom, obs, st, out):
     )
 
 
-class AvsLaw(Law):
-    """A :class:`~avsc.control.bundles.Law` of the AVS law (code 0): its type compiles no other law.
+_FIXED: dict[int, type] = {}
+"""The fixed-law bundle class of each dispatch code, filled by :func:`_fixed_law_class`."""
+
+
+def _fixed_law_class(name: str, code: int, law: str) -> type:
+    """Define the fixed-law bundle class ``name`` of ``code`` and register it in ``_FIXED``.
+
+    The class is bound by the caller to the module-level name ``name``: numba's typing keys
+    on the class, and its on-disk cache pickles the class by that qualified name.
+
+    Parameters
+    ----------
+    name : str
+        The class's name, that of the module-level name it is bound to.
+    code : int
+        Its dispatch code (:data:`avsc.control.controllers.CONTROLLERS`).
+    law : str
+        The law, as its docstring names it.
+
+    Returns
+    -------
+    type
+        A subclass of :class:`~avsc.control.bundles.Law` without fields or slots of its own.
+    """
+    doc = f"""A :class:`~avsc.control.bundles.Law` of {law} (code {code}): its type compiles no other law.
 
     Attributes
     ----------
     code, params, est_dyn, est_aux, ref_model
         As in :class:`~avsc.control.bundles.Law`.
     """
-
-    __slots__ = ()
-
-
-class PdSignLaw(Law):
-    """A :class:`~avsc.control.bundles.Law` of law (51) (code 1): its type compiles no other law.
-
-    Attributes
-    ----------
-    code, params, est_dyn, est_aux, ref_model
-        As in :class:`~avsc.control.bundles.Law`.
-    """
-
-    __slots__ = ()
+    cls = type(name, (Law,), {"__module__": __name__, "__qualname__": name, "__doc__": doc, "__slots__": ()})
+    if code in _FIXED:
+        raise ValueError(f"code {code} has a fixed-law class already: {_FIXED[code].__name__}")
+    _FIXED[code] = cls
+    return cls
 
 
-class PdSlidingLaw(Law):
-    """A :class:`~avsc.control.bundles.Law` of law (52) (code 2): its type compiles no other law.
+AvsLaw = _fixed_law_class("AvsLaw", CODE_AVS, "the AVS law")
+PdSignLaw = _fixed_law_class("PdSignLaw", CODE_PD_SIGN, "law (51)")
+PdSlidingLaw = _fixed_law_class("PdSlidingLaw", CODE_PD_SLIDING, "law (52)")
+ComputedTorqueLaw = _fixed_law_class("ComputedTorqueLaw", CODE_COMPUTED_TORQUE, "computed torque")
+OscLaw = _fixed_law_class("OscLaw", CODE_OSC, "operational-space control")
+QpDamperLaw = _fixed_law_class("QpDamperLaw", CODE_QP_DAMPER, "the QP with dampers")
 
-    Attributes
-    ----------
-    code, params, est_dyn, est_aux, ref_model
-        As in :class:`~avsc.control.bundles.Law`.
-    """
-
-    __slots__ = ()
-
-
-class ComputedTorqueLaw(Law):
-    """A :class:`~avsc.control.bundles.Law` of computed torque (code 3): its type compiles no other law.
-
-    Attributes
-    ----------
-    code, params, est_dyn, est_aux, ref_model
-        As in :class:`~avsc.control.bundles.Law`.
-    """
-
-    __slots__ = ()
-
-
-class OscLaw(Law):
-    """A :class:`~avsc.control.bundles.Law` of operational-space control (code 4): its type compiles no other law.
-
-    Attributes
-    ----------
-    code, params, est_dyn, est_aux, ref_model
-        As in :class:`~avsc.control.bundles.Law`.
-    """
-
-    __slots__ = ()
-
-
-class QpDamperLaw(Law):
-    """A :class:`~avsc.control.bundles.Law` of the QP with dampers (code 5): its type compiles no other law.
-
-    Attributes
-    ----------
-    code, params, est_dyn, est_aux, ref_model
-        As in :class:`~avsc.control.bundles.Law`.
-    """
-
-    __slots__ = ()
-
-
-_FIXED = {
-    CODE_AVS: AvsLaw,
-    CODE_PD_SIGN: PdSignLaw,
-    CODE_PD_SLIDING: PdSlidingLaw,
-    CODE_COMPUTED_TORQUE: ComputedTorqueLaw,
-    CODE_OSC: OscLaw,
-    CODE_QP_DAMPER: QpDamperLaw,
-}
 _CODE_OF = {cls: code for code, cls in _FIXED.items()}
 _MODEL_BASED = {CODE_COMPUTED_TORQUE: computed_torque_control, CODE_OSC: osc_control, CODE_QP_DAMPER: qp_damper_control}
 
