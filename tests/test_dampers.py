@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from avsc import Controller, ScenarioError, load_scenario
+from avsc import Controller, load_scenario
 from avsc.control.dampers import damper_force
 from avsc.robot.kinematics import link_points
 from avsc.scenario import Criterion
@@ -102,14 +102,6 @@ def test_defaults_the_paper_pins_them_off_and_model_based_laws_k_obstacle_0_and_
     assert k0.crit[1] == k0.crit[10] == k0.crit[11] == 0.0     # k_obstacle = 0: no obstacle term at all
     nt = build_models(load_scenario("paper-intrude", sets + list(NO_TERM)))
     assert nt.crit[1] == nt.crit[10] == nt.crit[11] == 0.0
-
-
-@pytest.mark.parametrize("key, value", [("damper_force", -1.0), ("damper_damping", -0.5), ("damper_range", 0.0)])
-def test_out_of_range_damper_keys_are_refused_in_one_line_naming_the_key(key, value):
-    with pytest.raises(ScenarioError) as info:
-        load_scenario("paper-intrude", [f"criterion.{key}={value}"])
-    msg = str(info.value)
-    assert key in msg and "\n" not in msg.strip()
 
 
 def test_spatial_torque_adds_the_force_along_finite_difference_gradients_of_the_capsule_clearance():

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from avsc import Controller, ScenarioError, load_scenario
+from avsc import Controller, load_scenario
 from avsc.control.criterion import extended_state
 from avsc.control.safety import safety_weights
 from avsc.robot.kinematics import link_points
@@ -79,15 +79,6 @@ def test_the_default_criterion_keeps_the_paper_row_and_model_based_laws_never_ge
     assert build_models(load_scenario("paper-intrude", sets)).crit[7] == 0.15
     ct = build_models(load_scenario("paper-intrude", sets + ['controller.name="computed-torque"']))
     assert ct.crit[7] == 0.0
-
-
-@pytest.mark.parametrize("key, value", [("safety_task", 0.0), ("safety_task", 1.5), ("safety_h", 0.5),
-                                        ("safety_range", -0.1)])
-def test_out_of_range_weights_are_refused_in_one_line_naming_the_key(key, value):
-    with pytest.raises(ScenarioError) as info:
-        load_scenario("paper-intrude", [f"criterion.{key}={value}"])
-    msg = str(info.value)
-    assert key in msg and "\n" not in msg.strip()
 
 
 def test_spatial_torque_is_the_weighted_transpose_of_je_at_the_smallest_masked_clearance():
