@@ -21,10 +21,10 @@ law's own gains.  The dampers are not projected onto the null space: near contac
 yields to the clearance ("safety first"); the law's task rows take the hand back once the
 link is clear.
 
-Shared by the planar and spatial arms: :func:`damper_force` here; the planar loop
-(:func:`avsc.control.step.dampers_ws`) and the spatial step
-(:func:`avsc.control.spatial_step.spatial_control_step`) apply it over their own clearance
-gradients.  In the packed criterion row (:func:`avsc.sim.models.criterion_row`) the dampers
+Shared by the planar and spatial arms: :func:`damper_force` and :func:`add_damper` here; the
+planar loop (:func:`avsc.control.step.dampers_ws`) and the spatial step
+(:func:`avsc.control.spatial_criterion.dampers_into`) only compute each pair's clearance and
+its gradient over their own kinematics.  In the packed criterion row (:func:`avsc.sim.models.criterion_row`) the dampers
 are entries 10-12, ``[F_c, b, d_r]``; ``F_c = b = 0`` is off (the paper's law).
 """
 from __future__ import annotations
@@ -76,3 +76,32 @@ def dampers_on(crit):
         Packed criterion (:func:`avsc.sim.models.criterion_row`); entries 10-12 ``[F_c, b, d_r]``.
     """
     return crit.shape[0] > 12 and crit[12] > 0.0 and (crit[10] > 0.0 or crit[11] > 0.0)
+
+
+@njit(cache=True, inline="always")
+def add_damper(d, ddot_obstacle, grad, nl, dq, crit, u):
+    """Add one pair's damper torque ``F dd/dq`` to ``u`` (n,) [N m]; allocates nothing.
+
+    Parameters
+    ----------
+    d : float
+        The pair's clearance [m].
+    ddot_obstacle : float
+        The obstacle's part of its rate, ``dd/dxo . dxo`` [m/s].
+    grad : (>= nl,) float array
+        ``dd/dq`` [m/rad]; entries past ``nl`` are zero (joints that do not move the link).
+    nl : int
+        Number of joints that move the link.
+    dq : (n,) float array
+        Measured joint rates [rad/s].
+    crit : (13,) float array
+        Packed criterion, ``[F_c, b, d_r]`` at entries 10-12.
+    u : (n,) float array, in/out
+        Joint torques [N m].
+    """
+    ddot = ddot_obstacle
+    for i in range(nl):
+        ddot += grad[i] * dq[i]
+    f = damper_force(d, ddot, crit[10], crit[11], crit[12])
+    for i in range(nl):
+        u[i] += f * grad[i]

@@ -39,7 +39,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .dampers import damper_force
+from .dampers import add_damper
 
 
 class CriterionWork(NamedTuple):
@@ -379,7 +379,7 @@ def dampers_into(kin, sw, crit, dq, opos, ovel, orad, omask, cw, u):
 
     For every masked sphere-capsule pair closer than ``d_r = crit[12]``: its clearance
     gradient ``dd/dq`` (:func:`_pair`), its rate ``dd/dq . dq + n . dxo`` and the force of
-    :func:`~avsc.control.dampers.damper_force` along ``dd/dq``.  After
+    :func:`~avsc.control.dampers.add_damper` along ``dd/dq``.  After
     :func:`criterion_into` at the same state (``cw.clear`` is read; ``cw``'s pair scratch
     is reused).  Allocates nothing.
 
@@ -411,9 +411,4 @@ def dampers_into(kin, sw, crit, dq, opos, ovel, orad, omask, cw, u):
                 continue
             d, n0, n1, n2, nl = _pair(kin.cap_link[l], sw.cap_A[l], sw.cap_B[l], kin.cap_r[l], opos[jo], orad[jo],
                                       sw.w, sw.o, cw.Js, cw.Ju, cw.gd, cw.dqq, cw.dqo, cw.phi_qt, True, rng)
-            ddot = n0 * ovel[jo, 0] + n1 * ovel[jo, 1] + n2 * ovel[jo, 2]
-            for i in range(nl):
-                ddot += cw.gd[i] * dq[i]
-            f = damper_force(d, ddot, crit[10], crit[11], rng)
-            for i in range(nl):
-                u[i] += f * cw.gd[i]
+            add_damper(d, n0 * ovel[jo, 0] + n1 * ovel[jo, 1] + n2 * ovel[jo, 2], cw.gd, nl, dq, crit, u)

@@ -28,7 +28,7 @@ from .._scratch import scratch
 from .adaptation import advance_kappa
 from .bundles import ControlOut, ControlState, Obstacles
 from .controllers.dispatch import control
-from .dampers import damper_force, dampers_on
+from .dampers import add_damper, dampers_on
 from .criterion import ExtendedWork, extended_state_ws, extended_workspace
 from ..robot.kinematics import segment_clearance
 from .reference import ReferenceWork, reference_input_ws, reference_step_ws, reference_workspace
@@ -227,12 +227,7 @@ def dampers_ws(crit, dq, opos, ovel, orad, omask, clear, u, ext):
             if omask[j, link] == 0.0 or not clear[j, link] < crit[12]:
                 continue
             d = segment_clearance(ext.P, link, opos[j], orad[j], gq, go, ext.hqq, ext.hqo, False)
-            ddot = go[0] * ovel[j, 0] + go[1] * ovel[j, 1]
-            for i in range(link + 1):
-                ddot += gq[i] * dq[i]
-            f = damper_force(d, ddot, crit[10], crit[11], crit[12])
-            for i in range(link + 1):
-                u[i] += f * gq[i]
+            add_damper(d, go[0] * ovel[j, 0] + go[1] * ovel[j, 1], gq, link + 1, dq, crit, u)
 
 
 @njit(cache=True, inline="always")
