@@ -32,7 +32,7 @@ import avsc
 from avsc.control.controllers import initial_kappa
 from avsc.control.controllers.avs import avs_law
 from avsc.control.spatial_criterion import criterion_into, new_criterion_work, posture_from_limits
-from avsc.control.spatial_obstacles import pack_obstacle, sphere_state
+from avsc.control.obstacles import obstacle_state as sphere_state, pack_obstacle
 from avsc.control.spatial_reference import pack_path, pose_input_into, pose_reference_step
 from avsc.robot import spatial as S
 from avsc.robot import spatial_null as SN

@@ -119,7 +119,7 @@ def along_trajectory_spatial(sc, calls: int) -> tuple[np.ndarray, _Record]:
     """Per-call times [ns] of ``Controller.step`` along the closed loop with the scene's MuJoCo plant."""
     import mujoco
 
-    from avsc.control.spatial_obstacles import pack_obstacle, sphere_state
+    from avsc.control.obstacles import obstacle_state as sphere_state, pack_obstacle
     from avsc.robot.load import load_arm
     from avsc.sim.spatial_loop import build_plant
 

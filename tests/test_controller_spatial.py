@@ -15,7 +15,7 @@ import pytest
 from numba.core.runtime import nrt, rtsys
 
 from avsc import Controller, load_scenario, simulate
-from avsc.control.spatial_obstacles import pack_obstacle, sphere_state
+from avsc.control.obstacles import obstacle_state as sphere_state, pack_obstacle
 from avsc.control.spatial_step import spatial_advance
 from avsc.deploy.spatial_controller import SpatialController
 from avsc.robot.load import load_arm

@@ -251,7 +251,7 @@ def _spatial_reference(sc):
     spatial loop to 1e-12, tests/test_controller_spatial.py) and the scene's MuJoCo plant."""
     mujoco = pytest.importorskip("mujoco")
     from avsc import Controller
-    from avsc.control.spatial_obstacles import pack_obstacle, sphere_state
+    from avsc.control.obstacles import obstacle_state as sphere_state, pack_obstacle
     from avsc.robot.load import load_arm
     from avsc.sim.spatial_loop import build_plant
 

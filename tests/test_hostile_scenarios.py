@@ -29,7 +29,7 @@ from hypothesis import strategies as st
 import avsc
 from avsc import ScenarioError, load_scenario
 from avsc.robot import kinematics as kin
-from avsc.control.obstacles import KINDS, obstacle_path
+from avsc.control.obstacles import obstacle_path, pack_obstacle
 from avsc.control.reference import PATHS, desired
 from avsc.scenario import (
     MAX_FILE_BYTES,
@@ -203,8 +203,7 @@ def assert_sound(sc: avsc.Scenario) -> None:
     L = np.asarray(sc.robot.link_lengths)
     q0 = np.asarray(sc.robot.q0)
     for ob in sc.obstacles:
-        row = np.array([KINDS[ob.motion], *ob.position, *ob.velocity, ob.amplitude, ob.frequency, ob.phase])
-        o = obstacle_path(row, [0.0])[0][0]
+        o = obstacle_path(pack_obstacle(ob), [0.0])[0][0]
         for link in range(sc.robot.n):
             assert kin.clearance(L, q0, link, o, ob.radius)[0] >= -1e-9
     ref = sc.reference

@@ -64,8 +64,9 @@ def test_four_links_three_obstacles_friction_payload_limits_match_numpy_oracle()
     )
     d = sc.model_dump()
     d["obstacles"] = [
-        dict(d["obstacles"][0], links=[1, 2]),
-        dict(motion="circular", position=[0.6, 0.3], amplitude=0.1, frequency=0.4, radius=0.04, links=[2, 3, 4]),
+        dict(d["obstacles"][0], links=[1, 2], direction=[0.6, 0.8, 0.0]),          # a bounce off +y
+        dict(motion="circular", position=[0.6, 0.3], amplitude=0.1, frequency=0.4, radius=0.04, links=[2, 3, 4],
+             axis=[0.0, 0.0, -1.0]),                                                # clockwise
         dict(motion="static", position=[0.9, -0.3], radius=0.05, links=[4]),
     ]
     sc = validate(d)

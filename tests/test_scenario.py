@@ -60,7 +60,9 @@ def test_task_defaults_are_the_paper_values(paper):
 def test_packed_models_of_the_paper(paper):
     md = build_models(paper)
     np.testing.assert_array_equal(md.L, [0.5, 0.5, 0.5])
-    np.testing.assert_array_equal(md.obs_rows[0], [0, 0.1, 0.0, 0.0, 0.0, 0.2, 0.5, 0.0])
+    # [kind, p (3), v (3), amp, f, phase, d (3), e1 (3), e2 (3)]: z = 0, the bounce along +y, orbits about z
+    np.testing.assert_array_equal(md.obs_rows[0], [0, 0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.2, 0.5, 0.0,
+                                                   0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0])
     np.testing.assert_array_equal(md.obs_mask, [[1.0, 0.0, 0.0]])
     np.testing.assert_array_equal(md.path, [0, 1.0, 0.0, 0.1, 0.1, 0.5, 0.0, 0.0])
     np.testing.assert_array_equal(md.ref_model, [-1.0, -1.0, 1.0])
@@ -202,3 +204,14 @@ def test_a_resolved_auto_h_scale_loads_again(tmp_path):
     path = tmp_path / "scenario.toml"
     path.write_text(sc.to_toml(), encoding="utf-8")
     assert load_scenario(str(path)) == sc
+
+
+@pytest.mark.parametrize("sets, key", [
+    (["obstacles.0.direction=[0.0, 1.0, 0.5]"], "obstacles.0.direction"),
+    (["obstacles.0.axis=[1.0, 0.0, 0.0]"], "obstacles.0.axis"),
+])
+def test_planar_obstacle_out_of_the_plane_is_refused_in_one_line(sets, key):
+    with pytest.raises(avsc.ScenarioError) as e:
+        avsc.load_scenario("paper", sets)
+    msg = str(e.value)
+    assert "\n" not in msg and key in msg and ("x-y plane" in msg or "about z" in msg)

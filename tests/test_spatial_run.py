@@ -13,8 +13,7 @@ import pytest
 mujoco = pytest.importorskip("mujoco")
 
 import avsc  # noqa: E402
-from avsc.control.obstacles import obstacle_state  # noqa: E402
-from avsc.control.spatial_obstacles import pack_obstacle, sphere_state  # noqa: E402
+from avsc.control.obstacles import obstacle_state as sphere_state, pack_obstacle  # noqa: E402
 from avsc.control.spatial_reference import desired_pose_into, pose_input_into, pose_reference_step  # noqa: E402
 from avsc.robot.load import builtin_path, load_arm  # noqa: E402
 from avsc.robot.spatial import SpatialKin  # noqa: E402
@@ -22,7 +21,7 @@ from avsc.scenario import ScenarioError, load_scenario  # noqa: E402
 
 CONTROLLER_SIDE = ("avsc.robot.spatial", "avsc.robot.spatial_null", "avsc.robot.spatial_step",
                    "avsc.control.spatial_criterion", "avsc.control.controllers.avs",
-                   "avsc.control.spatial_reference", "avsc.control.spatial_obstacles", "avsc.control.spatial_osc",
+                   "avsc.control.spatial_reference", "avsc.control.spatial_osc",
                    "avsc.control.spatial_ct")
 
 
@@ -87,7 +86,7 @@ def test_desired_pose_derivatives_and_the_reference_input():
         np.testing.assert_allclose(xm[:n], nxt[0], atol=1e-11)
 
 
-def test_sphere_motions_match_the_planar_ones_and_their_velocities():
+def test_sphere_motions_have_their_velocities_and_planar_arms_get_their_xy():
     sc = load_scenario("panda")
     base = sc.obstacles[0]
     for motion in ("paper", "static", "linear", "circular"):
@@ -100,11 +99,10 @@ def test_sphere_motions_match_the_planar_ones_and_their_velocities():
         sphere_state(row, t + h, p1, v1)
         sphere_state(row, t - h, p2, v2)
         np.testing.assert_allclose((p1 - p2) / (2 * h), v, atol=1e-7)
-        planar = np.array([0, *ob.position[:2], *ob.velocity[:2], ob.amplitude, ob.frequency, ob.phase], float)
-        planar[0] = {"paper": 0, "static": 1, "linear": 2, "circular": 3}[motion]
         pp, vv = np.zeros(2), np.zeros(2)
-        obstacle_state(planar, t, pp, vv)
-        np.testing.assert_allclose(p[:2], pp, atol=1e-14)   # direction y, axis z: the planar motion
+        sphere_state(row, t, pp, vv)                         # a planar arm's call: the x-y coordinates
+        np.testing.assert_array_equal(p[:2], pp)
+        np.testing.assert_array_equal(v[:2], vv)
     # a circle about x stays in the plane x = const, at the orbit radius
     ob = base.model_copy(update={"motion": "circular", "axis": [2.0, 0.0, 0.0], "amplitude": 0.1})
     row = pack_obstacle(ob)

@@ -137,8 +137,7 @@ class ObstacleMotion:
     """The obstacles' scenario motion: their centres [m] and velocities [m/s] at any time.
 
     The same compiled motion the simulator evaluates once per control period (the planar
-    motions of :func:`avsc.control.obstacles.obstacle_state`, the spheres of
-    :func:`avsc.control.spatial_obstacles.sphere_state`).
+    motions of :func:`avsc.control.obstacles.obstacle_state`).
 
     Parameters
     ----------
@@ -156,17 +155,11 @@ class ObstacleMotion:
     def __init__(self, scenario):
         sc = as_scenario(scenario)
         self.m = len(sc.obstacles)
-        if sc.robot.spatial:
-            from .control.spatial_obstacles import pack_obstacle, sphere_state
+        from .control.obstacles import obstacle_state, pack_obstacles
 
-            self.dim, self._state = 3, sphere_state
-            self._rows = np.array([pack_obstacle(ob) for ob in sc.obstacles], float).reshape(self.m, 19)
-        else:
-            from .control.obstacles import obstacle_state
-            from .sim.models import build_models
-
-            self.dim, self._state = 2, obstacle_state
-            self._rows = np.ascontiguousarray(build_models(sc).obs_rows)
+        self.dim = 3 if sc.robot.spatial else 2
+        self._state = obstacle_state
+        self._rows = pack_obstacles(sc.obstacles)
 
     @ARM
     def __call__(self, t: float, pos: Optional[np.ndarray] = None, vel: Optional[np.ndarray] = None):

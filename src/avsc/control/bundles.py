@@ -152,7 +152,7 @@ class ControllerModel(NamedTuple):
     geometry : Geometry
         Link lengths and packed criterion (:class:`avsc.control.bundles.Geometry`).
     obs_rows : ndarray
-        (m, 8) packed obstacle motions (:func:`avsc.control.obstacles.obstacle_state`).
+        (m, 19) packed obstacle motions (:func:`avsc.control.obstacles.obstacle_state`).
     obs_rad : ndarray
         (m,) obstacle radii [m].
     obs_mask : ndarray

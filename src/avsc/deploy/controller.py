@@ -100,7 +100,7 @@ class Controller:
         Rated torque limits [N m]; the torque is clipped to ``[-limit, limit]`` (default: none).
     est_dyn, est_aux : arrays, optional
         The estimated model of the model-based laws ((n, 4) links, ``[g, visc...]``).
-    obs_rows : (m, 8) array, optional
+    obs_rows : (m, 19) array, optional
         The obstacles' scenario motion, used only by :meth:`reset` without obstacle states.
     start_desired : bool
         Start the reference model on the desired path (``reference.start = "desired"``)
@@ -130,13 +130,13 @@ class Controller:
             "params": np.ascontiguousarray(ctrl_params, dtype=float).reshape(-1),
             "est_dyn": np.zeros((n, 4)) if est_dyn is None else est_dyn,
             "est_aux": np.zeros(1 + n) if est_aux is None else est_aux,
-            "obs_rows": np.zeros((m, 8)) if obs_rows is None else obs_rows,
+            "obs_rows": np.zeros((m, 19)) if obs_rows is None else obs_rows,
             "obs_rad": obs_rad,
             "obs_mask": obs_mask,
             "path": path,
             "ref_model": ref_model,
         }
-        expected = {"est_dyn": (n, 4), "est_aux": (1 + n,), "obs_rows": (m, 8), "obs_mask": (m, n), "path": (8,),
+        expected = {"est_dyn": (n, 4), "est_aux": (1 + n,), "obs_rows": (m, 19), "obs_mask": (m, n), "path": (8,),
                     "ref_model": (3,)}
         for name, shape in expected.items():
             if np.shape(model[name]) != shape:

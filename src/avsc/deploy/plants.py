@@ -95,7 +95,7 @@ class SpatialPlant:
     def __init__(self, sc):
         import mujoco
 
-        from ..control.spatial_obstacles import pack_obstacle
+        from ..control.obstacles import pack_obstacles
         from ..robot.load import arm_of
         from ..robot.spatial_step import start_orientation
         from ..sim.spatial_loop import build_plant
@@ -115,17 +115,17 @@ class SpatialPlant:
         lim = np.asarray(arm.tau_max, float)
         self.torque_limit = np.minimum(lim, rb.torque_limits) if rb.torque_limits else lim
         self.max_speed = sim.max_joint_speed
-        self.obs_rows = np.array([pack_obstacle(ob) for ob in sc.obstacles]).reshape(self.m, 19)
+        self.obs_rows = pack_obstacles(sc.obstacles)
         self.R_ref = start_orientation(arm.kin, rb.q0)  # the start orientation, as the spatial loop takes it
 
     def warm(self) -> None:
         self.obstacles(0.0, np.empty((self.m, 3)), np.empty((self.m, 3)))
 
     def obstacles(self, t: float, opos: np.ndarray, ovel: np.ndarray) -> None:
-        from ..control.spatial_obstacles import sphere_state
+        from ..control.obstacles import obstacle_state
 
         for j in range(self.m):
-            sphere_state(self.obs_rows[j], t, opos[j], ovel[j])
+            obstacle_state(self.obs_rows[j], t, opos[j], ovel[j])
 
     def advance(self, tau: np.ndarray, opos: np.ndarray) -> None:
         d = self.data

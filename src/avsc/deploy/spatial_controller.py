@@ -36,7 +36,7 @@ from ..control.spatial_deployed import (
     spatial_layout,
     views,
 )
-from ..control.spatial_obstacles import sphere_state
+from ..control.obstacles import obstacle_state
 from ..control.spatial_reference import pose_input_into
 from ..control.spatial_step import LAW_CODES, USES_ESTIMATE, SpatialCtlWork, start_xm
 from ..robot.spatial import SpatialKin
@@ -92,7 +92,7 @@ class SpatialController(Controller):
         :func:`avsc.sim.spatial_models.estimated_model`; required by OSC and computed torque, ignored
         by the paper's law.
     obs_rows : (m, 19) array, optional
-        The spheres' scenario motion (:func:`~avsc.control.spatial_obstacles.pack_obstacle`),
+        The spheres' scenario motion (:func:`~avsc.control.obstacles.pack_obstacle`),
         used only by :meth:`reset` without obstacle states.
     start_desired : bool
         Start the reference model on the desired pose instead of on the measured state.
@@ -249,7 +249,7 @@ class SpatialController(Controller):
         q = _array("q", q, self._shape_q)
         dq = _array("dq", dq, self._shape_q)
         v = self._v
-        obs_pos, obs_vel = self._obstacle_states(t, obs_pos, obs_vel, sphere_state)
+        obs_pos, obs_vel = self._obstacle_states(t, obs_pos, obs_vel, obstacle_state)
         start_xm(self._kin, v["crit"], v["q_c"], v["q_w"], v["obs_rad"], v["omask"], v["path"], v["R_ref"],
                  self._start_desired, t, q, dq, obs_pos, obs_vel, self._sw, self._cw, v["xm"])
         v["kappa_hat"][:] = self._kappa0

@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..control.obstacles import KINDS, obstacle_state
+from ..control.obstacles import obstacle_state, pack_obstacle
 from ..scenario import Scenario, ScenarioError
 from .._glossary import SPATIAL
 
@@ -134,10 +134,7 @@ def arm_mjcf(sc: Scenario) -> str:
     pos0 = np.empty(2)
     vel0 = np.empty(2)
     for j, ob in enumerate(sc.obstacles):
-        row = np.array(
-            [KINDS[ob.motion], *ob.position, *ob.velocity, ob.amplitude, ob.frequency, ob.phase], dtype=float
-        )
-        obstacle_state(row, 0.0, pos0, vel0)
+        obstacle_state(pack_obstacle(ob), 0.0, pos0, vel0)
         obstacles.append(
             f'<body name="obstacle{j + 1}" mocap="true" pos="{_f(pos0[0])} {_f(pos0[1])} 0">'
             f'<geom type="cylinder" size="{_f(ob.radius)} {_f(max(2.0 * r_link, 0.02))}" '

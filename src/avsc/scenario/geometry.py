@@ -115,7 +115,7 @@ def _refuse_contact(j: int, ob: Obstacle, d: np.ndarray, arm_keys: str) -> None:
 
 
 def spatial_obstacle_start(ob: Obstacle) -> np.ndarray:
-    """Centre (3,) [m] of a sphere at t = 0 (:mod:`avsc.control.spatial_obstacles`).
+    """Centre (3,) [m] of a sphere at t = 0 (:mod:`avsc.control.obstacles`).
 
     Parameters
     ----------
@@ -127,7 +127,7 @@ def spatial_obstacle_start(ob: Obstacle) -> np.ndarray:
         d = np.asarray(ob.direction, float)
         return p + ob.amplitude * d / np.linalg.norm(d)
     if ob.motion == "circular":
-        from ..control.spatial_obstacles import orbit_frame  # plain numpy
+        from ..control.obstacles import orbit_frame  # plain numpy
 
         e1, e2 = orbit_frame(ob.axis)
         return p + ob.amplitude * (math.cos(ob.phase) * e1 + math.sin(ob.phase) * e2)

@@ -260,12 +260,13 @@ class Simulation(_Section):
 class Obstacle(_Section):
     """A moving circle (a sphere for spatial arms).  ``motion`` selects how ``position`` etc. are used.
 
-    Planar arms take 2 entries in ``position`` and ``velocity``, spatial arms 3, and on
-    spatial arms the bounce moves along ``direction`` and the circle lies in the plane
-    normal to ``axis`` (:mod:`avsc.control.spatial_obstacles`).
+    Planar arms take 2 entries in ``position`` and ``velocity`` (z = 0), spatial arms 3.  The
+    bounce moves along ``direction`` and the circle lies in the plane normal to ``axis``
+    (:mod:`avsc.control.obstacles`, one motion for every arm); on a planar arm ``direction``
+    lies in the x-y plane and ``axis`` is z.
 
-    * ``paper`` (eq. 49): ``x = position[0]``,
-      ``y = position[1] + amplitude (1 - |sin(pi frequency t)|)``;
+    * ``paper`` (eq. 49): ``position + amplitude (1 - |sin(pi frequency t)|) direction``
+      (the paper's: ``x = position[0]``, ``y = position[1] + ...``, the default ``direction`` +y);
     * ``static``: at ``position``;
     * ``linear``: ``position + velocity t``;
     * ``circular``: centre ``position``, orbit radius ``amplitude``, ``frequency`` [Hz], ``phase`` [rad].
@@ -281,9 +282,9 @@ class Obstacle(_Section):
     velocity: list[float] = Field(default=[0.0, 0.0], min_length=2, max_length=3)
     """Velocity [m/s], ``linear`` only; 3 entries for spatial arms (absent: zero)."""
     direction: list[float] = Field(default=[0.0, 1.0, 0.0], min_length=3, max_length=3)
-    """Spatial arms, ``paper``: the direction of the bounce (normalised; planar arms: +y only)."""
+    """``paper``: the direction of the bounce (normalised; planar arms: in the x-y plane, a z entry of 0)."""
     axis: list[float] = Field(default=[0.0, 0.0, 1.0], min_length=3, max_length=3)
-    """Spatial arms, ``circular``: the axis of the orbit (normalised; z gives the planar circle)."""
+    """``circular``: the axis of the orbit (normalised; planar arms: z, ``[0, 0, 1]`` or ``[0, 0, -1]``)."""
     amplitude: float = Field(default=0.2, ge=0.0, le=100.0)
     """Amplitude [m]: the height of the bounce (``paper``) or the orbit radius (``circular``)."""
     frequency: float = Field(default=0.5, ge=0.0, le=1000.0)

@@ -144,7 +144,8 @@ def check_planar(sc) -> None:
     ------
     ValueError
         With one line naming the field (a spatial-only key, or an obstacle whose
-        ``position`` or ``velocity`` does not have 2 entries).
+        ``position`` or ``velocity`` does not have 2 entries, a ``direction`` out of the x-y plane
+        or an ``axis`` other than z).
     """
     if sc.plant.gravity_compensation is True:
         raise ValueError('plant.gravity_compensation: only for spatial arms (robot.model = "panda", '
@@ -161,8 +162,12 @@ def check_planar(sc) -> None:
         for key in ("position", "velocity"):
             if len(getattr(ob, key)) != 2:
                 raise ValueError(f"obstacles.{j}.{key}: needs 2 entries on a planar arm; got {len(getattr(ob, key))}")
-        if ob.direction != [0.0, 1.0, 0.0] or ob.axis != [0.0, 0.0, 1.0]:
-            raise ValueError(f"obstacles.{j}.direction/axis: only for spatial arms; the planar motions are in x-y")
+        if ob.direction[2] != 0.0:
+            raise ValueError(f"obstacles.{j}.direction: a planar arm's obstacles bounce in the x-y plane "
+                             f"(a z entry of 0); got {ob.direction}")
+        if ob.axis[0] != 0.0 or ob.axis[1] != 0.0:
+            raise ValueError(f"obstacles.{j}.axis: a planar arm's obstacles orbit about z ([0, 0, 1] or "
+                             f"[0, 0, -1]); got {ob.axis}")
     for key in ("center", "amplitude"):
         if len(getattr(sc.reference, key)) != 2:
             raise ValueError(f"reference.{key}: needs 2 entries on a planar arm; got {len(getattr(sc.reference, key))}")

@@ -594,7 +594,7 @@ def initial_extended_state(L, q, dq, obs_rows, obs_rad, obs_mask, crit, t):
         Joint angles [rad].
     dq : (n,) float array
         Joint rates [rad/s].
-    obs_rows : (m, 8) float array
+    obs_rows : (m, 19) float array
         Packed obstacle motions.
     obs_rad : (m,) float array
         Obstacle radii [m].

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..control.controllers import CONTROLLERS, initial_kappa
 from ..control.controllers.dispatch import CODE_AVS, CODE_PD_SIGN, CODE_PD_SLIDING
-from ..control.obstacles import KINDS as OBSTACLE_KINDS
+from ..control.obstacles import pack_obstacles
 from ..control.reference import PATHS
 from ..control.qp_damper import pack_qp, posture_target
 from ..scenario import Criterion, Robot, Scenario
@@ -124,7 +124,7 @@ class Models:
         The estimated links, for model-based baselines only (``[estimate]``).
     est_aux : (1 + n,) array
         ``[g, visc...]`` of the estimated model.
-    obs_rows : (m, 8) array
+    obs_rows : (m, 19) array
         Packed obstacle motions (:mod:`avsc.control.obstacles`).
     obs_rad : (m,) array
         Obstacle radii [m].
@@ -181,7 +181,7 @@ class Models:
     est_dyn: np.ndarray  # (n, 4)
     est_aux: np.ndarray  # (1 + n,) [g, visc...]
     # obstacles, criterion, reference
-    obs_rows: np.ndarray  # (m, 8)
+    obs_rows: np.ndarray  # (m, 19) (avsc.control.obstacles.pack_obstacle)
     obs_rad: np.ndarray  # (m,)
     obs_mask: np.ndarray  # (m, n)
     crit: np.ndarray  # (5,) [c k_q, c k_obstacle, d0, p, nu], c = criterion.h_scale: Omega scaled by c
@@ -210,20 +210,10 @@ def build_models(sc: Scenario) -> Models:
     rb = sc.robot
     n = rb.n
     m = len(sc.obstacles)
-    obs_rows = np.zeros((m, 8))
+    obs_rows = pack_obstacles(sc.obstacles)
     obs_rad = np.zeros(m)
     obs_mask = np.zeros((m, n))
     for j, ob in enumerate(sc.obstacles):
-        obs_rows[j] = [
-            OBSTACLE_KINDS[ob.motion],
-            ob.position[0],
-            ob.position[1],
-            ob.velocity[0],
-            ob.velocity[1],
-            ob.amplitude,
-            ob.frequency,
-            ob.phase,
-        ]
         obs_rad[j] = ob.radius
         for li in ob.links:
             obs_mask[j, li - 1] = 1.0

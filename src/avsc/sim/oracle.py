@@ -79,13 +79,18 @@ def point_jacobian(P: np.ndarray, p: np.ndarray, upto: int) -> np.ndarray:
 
 @ARM
 def obstacle_state(ob, t: float) -> tuple[np.ndarray, np.ndarray]:
-    """Centre (2,) [m] and velocity (2,) [m/s] of one obstacle at ``t`` (eq. 49 for ``paper``)."""
+    """Centre (2,) [m] and velocity (2,) [m/s] of one obstacle at ``t`` (eq. 49 for ``paper``).
+
+    A planar arm's obstacle: the bounce along ``direction`` (in the x-y plane), the orbit about
+    ``axis`` (z: counter-clockwise, -z: clockwise).
+    """
     p = np.array(ob.position, float)
     if ob.motion == "paper":
         w = math.pi * ob.frequency
         sn = math.sin(w * t)
         sign = 1.0 if sn >= 0.0 else -1.0  # right-hand derivative at the kinks
-        return p + [0.0, ob.amplitude * (1.0 - abs(sn))], np.array([0.0, -ob.amplitude * w * math.cos(w * t) * sign])
+        d = np.array(ob.direction[:2], float) / math.hypot(*ob.direction[:2])
+        return p + ob.amplitude * (1.0 - abs(sn)) * d, -ob.amplitude * w * math.cos(w * t) * sign * d
     if ob.motion == "static":
         return p, np.zeros(2)
     if ob.motion == "linear":
@@ -93,7 +98,9 @@ def obstacle_state(ob, t: float) -> tuple[np.ndarray, np.ndarray]:
         return p + v * t, v
     w = 2.0 * math.pi * ob.frequency
     ph = w * t + ob.phase
-    return p + ob.amplitude * np.array([math.cos(ph), math.sin(ph)]), ob.amplitude * w * np.array([-math.sin(ph), math.cos(ph)])
+    turn = 1.0 if ob.axis[2] > 0.0 else -1.0
+    return (p + ob.amplitude * np.array([math.cos(ph), turn * math.sin(ph)]),
+            ob.amplitude * w * np.array([-math.sin(ph), turn * math.cos(ph)]))
 
 
 @ARM

@@ -3,7 +3,7 @@
 Per control period ``T`` (time ``t = kT``; zero-order hold, ``plant_substeps`` MuJoCo
 steps per period, stepped by address from compiled code as the planar MuJoCo engine is):
 
-1. sphere states at ``t`` (:mod:`avsc.control.spatial_obstacles`); measure ``q, dq`` (with
+1. sphere states at ``t`` (:mod:`avsc.control.obstacles`); measure ``q, dq`` (with
    the noise of ``[faults]``; a dropped sample holds the last torque and freezes ``kappa_hat``);
 2. kinematics (:func:`~avsc.robot.spatial_step.pose_kinematics_into`) and the criterion
    (:func:`~avsc.control.spatial_criterion.criterion_into`, ``Omega`` scaled by
@@ -38,7 +38,7 @@ from numba import njit
 
 from ..control.native import call_void_pp, mj_function_address
 from ..control.spatial_criterion import criterion_into, new_criterion_work
-from ..control.spatial_obstacles import sphere_state
+from ..control.obstacles import obstacle_state
 from ..control.spatial_step import new_ctl_work, spatial_advance, spatial_control_step, start_xm
 from ..robot.spatial_step import new_work, pose_kinematics_into
 from .contact import CONTACT_SLOTS, new_contact, record_contact  # noqa: F401 (CONTACT_SLOTS: documented size)
@@ -85,7 +85,7 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
         Posture centres [rad] and weights [1/rad^2]
         (:func:`~avsc.control.spatial_criterion.posture_from_limits`).
     obs_rows : (m, 19) float array
-        The spheres' motions (:func:`~avsc.control.spatial_obstacles.pack_obstacle`).
+        The spheres' motions (:func:`~avsc.control.obstacles.pack_obstacle`).
     obs_rad : (m,) float array
         Sphere radii [m].
     omask : (m, c) float array
@@ -169,7 +169,7 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
     for k in range(k0, k1):
         t = k * T
         for j in range(m):
-            sphere_state(obs_rows[j], t, opos[j], ovel[j])
+            obstacle_state(obs_rows[j], t, opos[j], ovel[j])
         for i in range(n):
             q[i], dq[i] = qpos[i], qvel[i]
         if noisy:                              # the controller sees q + q_std z, dq + dq_std z (sim.faults)
@@ -390,7 +390,7 @@ def simulate_spatial(sc, *, progress=None, on_chunk=None, keep: bool = True, chu
     xm = np.zeros(2 * n)
     opos, ovel = np.zeros((mo, 3)), np.zeros((mo, 3))
     for j in range(mo):
-        sphere_state(obs_rows[j], 0.0, opos[j], ovel[j])
+        obstacle_state(obs_rows[j], 0.0, opos[j], ovel[j])
     start_xm(kin, crit, q_c, q_w, obs_rad, omask, path, R_ref, cs["start_desired"], 0.0, q0, dq0, opos, ovel,
              sw, cw, xm)
     kappa = cs["kappa0"].copy()

@@ -15,7 +15,7 @@ from ..control.controllers.avs import avs_param_size
 from ..control.native import mj_function_address
 from ..control.qp_damper import pack_qp, posture_target
 from ..control.spatial_criterion import posture_from_limits
-from ..control.spatial_obstacles import pack_obstacle
+from ..control.obstacles import pack_obstacles
 from ..control.spatial_reference import pack_path
 from ..control.spatial_step import LAW_AVS, LAW_CODES, USES_ESTIMATE
 from ..robot.spatial_step import TASK_ROWS, start_orientation, task_columns
@@ -168,7 +168,7 @@ def controller_side(sc, arm) -> dict:
         "R_ref": start_orientation(kin, q0),    # the constant desired orientation: the start one
         "q_c": q_c,
         "q_w": q_w,
-        "obs_rows": np.array([pack_obstacle(ob) for ob in sc.obstacles]).reshape(mo, 19),
+        "obs_rows": pack_obstacles(sc.obstacles),
         "obs_rad": np.array([ob.radius for ob in sc.obstacles], float),
         "omask": omask,
         "crit": crit,
