@@ -9,9 +9,9 @@ compiled loop (``q`` nudged by 1e-9 rad each call so that nothing is constant); 
   ``general:`` the general kernels it no longer calls, for comparison (``dJg/dq``, the full
   ``dJ/dq`` then ``J_dot``, ``N`` alone, ``dN/dq`` with the pseudo-inverse);
 * the criterion (:func:`avsc.control.spatial_criterion.criterion_into`);
-* the reference input (:func:`avsc.control.spatial_reference.pose_input_into`), the law
+* the reference input (:func:`avsc.control.reference.reference_input_ws`), the law
   (:func:`avsc.control.controllers.avs.avs_law` with ``u = Je^T u*``) and the reference-model
-  step (:func:`avsc.control.spatial_reference.pose_reference_step`);
+  step (:func:`avsc.control.reference.reference_step_rows`);
 * ``(loop overhead)``: the loop with no piece in it;
 * ``controller step``: all of it in the order of :func:`avsc.sim.spatial_loop.run_spatial_chunk`
   (sphere state, measurement, kinematics, criterion, extended state, law, torques, reference
@@ -33,7 +33,7 @@ from avsc.control.controllers import initial_kappa
 from avsc.control.controllers.avs import avs_law
 from avsc.control.spatial_criterion import criterion_into, new_criterion_work, posture_from_limits
 from avsc.control.obstacles import obstacle_state as sphere_state, pack_obstacle
-from avsc.control.spatial_reference import pack_path, pose_input_into, pose_reference_step
+from avsc.control.reference import pack_path, reference_input_ws, reference_step_rows
 from avsc.robot import spatial as S
 from avsc.robot import spatial_null as SN
 from avsc.robot.load import load_arm
@@ -43,7 +43,7 @@ from avsc.sim.spatial_loop import pack_law
 
 PIECES = ("sphere_state", "frames", "jacobian", "jacobian_dot", "pose_task", "pose_task_dot",
           "null_space_rinv", "null_space_dq_chain", "N_dot", "capsules", "pose_kinematics_into",
-          "criterion_into", "extended state", "pose_input_into", "avs_law + Je^T u*", "pose_reference_step",
+          "criterion_into", "extended state", "reference_input_ws", "avs_law + Je^T u*", "reference_step_rows",
           "controller step", "(loop overhead)",
           "general: jacobian_dq", "general: pose_task_dq + J_dot", "general: null_space", "general: null_space_dq")
 
@@ -97,7 +97,7 @@ def run(which, calls, t, kin, q0, dq0, R_ref, sw, cw, obs_rows, obs_rad, omask, 
     pose_kinematics_into(kin, q, dq, R_ref, sw)
     criterion_into(kin, sw, q, opos, obs_rad, omask, crit, q_c, q_w, cw)
     _extended(n, m, sw, cw, dq, ovel, xs, Je)
-    pose_input_into(path, ref_model, t, r, Xd, dXd, ddXd)
+    reference_input_ws(path, ref_model, t, r, Xd, dXd, ddXd)
     S.geometric_jacobian_dq_into(sw.p[n], sw.w, sw.o, dJg)
     acc = 0.0
     for k in range(calls):
@@ -130,11 +130,11 @@ def run(which, calls, t, kin, q0, dq0, R_ref, sw, cw, obs_rows, obs_rad, omask, 
         elif which == 12:
             _extended(n, m, sw, cw, dq, ovel, xs, Je)
         elif which == 13:
-            pose_input_into(path, ref_model, t, r, Xd, dXd, ddXd)
+            reference_input_ws(path, ref_model, t, r, Xd, dXd, ddXd)
         elif which == 14:
             _torques(n, cp, xs, xm, r, kappa, ustar, dkappa, s, Je, tau_max, u)
         elif which == 15:
-            pose_reference_step(path, ref_model, t, T, xm, r, rws)
+            reference_step_rows(path, ref_model, t, T, xm, r, rws)
             xm[0] = xm0[0]
         elif which == 16:
             for j in range(m):
@@ -142,9 +142,9 @@ def run(which, calls, t, kin, q0, dq0, R_ref, sw, cw, obs_rows, obs_rad, omask, 
             pose_kinematics_into(kin, q, dq, R_ref, sw)
             criterion_into(kin, sw, q, opos, obs_rad, omask, crit, q_c, q_w, cw)
             _extended(n, m, sw, cw, dq, ovel, xs, Je)
-            pose_input_into(path, ref_model, t, r, Xd, dXd, ddXd)
+            reference_input_ws(path, ref_model, t, r, Xd, dXd, ddXd)
             _torques(n, cp, xs, xm, r, kappa, ustar, dkappa, s, Je, tau_max, u)
-            pose_reference_step(path, ref_model, t, T, xm, r, rws)
+            reference_step_rows(path, ref_model, t, T, xm, r, rws)
             for i in range(2 * n):
                 xm[i] = xm0[i]
         elif which == 18:
@@ -181,9 +181,9 @@ def controller_steps(calls, t, kin, q0, dq0, R_ref, sw, cw, obs_rows, obs_rad, o
         pose_kinematics_into(kin, q, dq, R_ref, sw)
         criterion_into(kin, sw, q, opos, obs_rad, omask, crit, q_c, q_w, cw)
         _extended(n, m, sw, cw, dq, ovel, xs, Je)
-        pose_input_into(path, ref_model, t, r, Xd, dXd, ddXd)
+        reference_input_ws(path, ref_model, t, r, Xd, dXd, ddXd)
         _torques(n, cp, xs, xm, r, kappa, ustar, dkappa, s, Je, tau_max, u)
-        pose_reference_step(path, ref_model, t, T, xm, r, rws)
+        reference_step_rows(path, ref_model, t, T, xm, r, rws)
         for i in range(2 * n):
             xm[i] = xm0[i]
         acc += u[0] + cw.dh0[0, 0]

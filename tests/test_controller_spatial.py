@@ -107,7 +107,7 @@ def test_the_spatial_constructor_refuses_an_unknown_law_and_a_missing_estimate()
     for law in (1, 2, 3):                     # OSC, computed torque and the QP baseline
         with pytest.raises(ValueError, match="estimate: this law needs its estimated model"):
             SpatialController(law=law, **base)
-    with pytest.raises(ValueError, match=r"path: expected shape \(9,\)"):
+    with pytest.raises(ValueError, match=r"path: expected shape \(10,\)"):
         SpatialController(law=0, **{**base, "path": np.zeros(8)})
 
 
@@ -163,14 +163,14 @@ def test_a_longer_gap_is_integrated_in_periods_with_the_rates_held():
     r0 = ctl._cs.r.copy()
     ctl.step(3 * T, q, dq, op, ov)
     xm, kappa = st["xm"].copy(), st["kappa_hat"].copy()
-    from avsc.control.spatial_reference import pose_input_into
+    from avsc.control.reference import reference_input_ws
 
     r, a, b, c = np.zeros(7), np.zeros(7), np.zeros(7), np.zeros(7)
     for i in range(3):  # the reference model (eq. 8) and kappa_hat alone, period by period
         if i == 0:
             r[:] = r0
         else:
-            pose_input_into(ctl._v["path"].copy(), ctl._v["ref_model"].copy(), i * T, r, a, b, c)
+            reference_input_ws(ctl._v["path"].copy(), ctl._v["ref_model"].copy(), i * T, r, a, b, c)
         spatial_advance(ctl._v["path"].copy(), ctl._v["ref_model"].copy(), i * T, T, xm, kappa, st["dkappa"], r,
                         np.zeros((10, 14)))
     assert np.array_equal(ctl.state()["xm"], xm) and np.array_equal(ctl.state()["kappa_hat"], kappa)

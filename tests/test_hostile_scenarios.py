@@ -30,7 +30,7 @@ import avsc
 from avsc import ScenarioError, load_scenario
 from avsc.robot import kinematics as kin
 from avsc.control.obstacles import obstacle_path, pack_obstacle
-from avsc.control.reference import PATHS, desired
+from avsc.control.reference import desired, pack_path
 from avsc.scenario import (
     MAX_FILE_BYTES,
     Controller,
@@ -207,7 +207,7 @@ def assert_sound(sc: avsc.Scenario) -> None:
         for link in range(sc.robot.n):
             assert kin.clearance(L, q0, link, o, ob.radius)[0] >= -1e-9
     ref = sc.reference
-    path = np.array([PATHS[ref.path], *ref.center, *ref.amplitude, ref.frequency, ref.phase, 0.0])
+    path = pack_path(ref)
     t = np.linspace(0.0, 1.0 / ref.frequency, 1001)
     Xd = desired(path, t, sc.robot.n)[0]
     assert np.max(np.hypot(Xd[:, 0], Xd[:, 1])) <= L.sum() * (1 + 1e-9)
@@ -460,7 +460,7 @@ def test_path_sampling_matches_the_compiled_path():
     sc = load_scenario("paper", ["reference.phase=0.7", "reference.amplitude=[0.2, -0.15]"])
     pts = desired_path_points(sc.reference, 64)
     ref = sc.reference
-    path = np.array([PATHS[ref.path], *ref.center, *ref.amplitude, ref.frequency, ref.phase, 0.0])
+    path = pack_path(ref)
     t = np.arange(64) / 64 / ref.frequency
     np.testing.assert_allclose(pts, desired(path, t, 3)[0][:, :2], atol=1e-14)
 

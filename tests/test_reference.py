@@ -8,7 +8,8 @@ from avsc.control.reference import PATHS, desired, desired_into, reference_input
 
 PI = np.pi
 FO = 0.5
-PAPER_PATH = np.array([PATHS["eight"], 1.0, 0.0, 0.1, 0.1, FO, 0.0, 0.0])
+# packed paths (avsc.control.reference.pack_path): [kind, cx, cy, cz, ax, ay, az, f, phase, dim]
+PAPER_PATH = np.array([PATHS["eight"], 1.0, 0.0, 0.0, 0.1, 0.1, 0.0, FO, 0.0, 2])
 PAPER_MODEL = np.array([-1.0, -1.0, 1.0])
 TIMES = np.linspace(0.0, 4.0, 37)
 
@@ -63,8 +64,8 @@ def test_general_model_input_keeps_xd_a_solution():
 
 
 PATH_CASES = {
-    "eight": np.array([PATHS["eight"], 0.9, -0.2, 0.15, 0.08, 0.7, 0.4, 0.0]),
-    "circle": np.array([PATHS["circle"], 1.1, 0.3, 0.2, 0.12, 0.35, -1.1, 0.0]),
+    "eight": np.array([PATHS["eight"], 0.9, -0.2, 0.0, 0.15, 0.08, 0.0, 0.7, 0.4, 2]),
+    "circle": np.array([PATHS["circle"], 1.1, 0.3, 0.0, 0.2, 0.12, 0.0, 0.35, -1.1, 2]),
 }
 
 
@@ -81,7 +82,7 @@ def test_desired_derivatives_match_finite_differences(name):
 
 
 def test_circle_path_geometry():
-    path = np.array([PATHS["circle"], 1.0, 0.5, 0.2, 0.2, 0.25, 0.0, 0.0])
+    path = np.array([PATHS["circle"], 1.0, 0.5, 0.0, 0.2, 0.2, 0.0, 0.25, 0.0, 2])
     t = np.linspace(0, 4, 41)
     Xd, dXd, _ = desired(path, t, 3)
     np.testing.assert_allclose(np.hypot(Xd[:, 0] - 1.0, Xd[:, 1] - 0.5), 0.2, rtol=1e-14)
@@ -126,7 +127,7 @@ def _closed_form(e0, v0, t):
 
 def test_reference_model_from_offset_with_zero_input():
     # a path of zero amplitude at the origin: Xd = 0, so r = 0 and Xm'' = -Xm - Xm'
-    path = np.array([PATHS["eight"], 0.0, 0.0, 0.0, 0.0, FO, 0.0, 0.0])
+    path = np.array([PATHS["eight"], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, FO, 0.0, 2])
     e0 = np.array([0.3, -0.2, 0.1])
     v0 = np.array([0.0, 0.5, -1.0])
     dt = 1e-3
@@ -222,3 +223,29 @@ def test_planar_task_drift_is_the_end_effector_acceleration_at_zero_joint_accele
     drift = (end_effector(L, q + s * dq) - 2.0 * end_effector(L, q) + end_effector(L, q - s * dq)) / s**2
     np.testing.assert_allclose(a[:2], r[:2] - drift, rtol=0, atol=1e-5)
     assert a[2] == 7.0                                # only the two end-effector rows are written
+
+
+def test_pack_path_of_planar_and_spatial_references():
+    from avsc import load_scenario
+    from avsc.control.reference import pack_path
+
+    np.testing.assert_array_equal(pack_path(load_scenario("paper").reference), PAPER_PATH)
+    ref = load_scenario("panda").reference
+    row = pack_path(ref)
+    assert row[9] == 3
+    np.testing.assert_array_equal(row[1:7], [*ref.center, *ref.amplitude])
+
+
+@pytest.mark.parametrize("kind", ["eight", "circle"])
+def test_planar_path_is_the_spatial_one_without_z(kind):
+    # one desired path for every arm: the planar one is the x-y of the spatial one, bit for bit,
+    # and leaves the third extended coordinate (a planar arm's h) at zero
+    spatial = np.array([PATHS[kind], 0.9, -0.2, 0.4, 0.15, 0.08, 0.05, 0.7, 0.4, 3])
+    planar = spatial.copy()
+    planar[3] = planar[6] = 0.0
+    planar[9] = 2
+    t = np.linspace(0.0, 3.0, 31)
+    for a3, a2 in zip(desired(spatial, t, 6), desired(planar, t, 3)):
+        np.testing.assert_array_equal(a2[:, :2], a3[:, :2])
+        np.testing.assert_array_equal(a2[:, 2], 0.0)
+        assert np.abs(a3[:, 2]).max() > 0.0

@@ -64,7 +64,7 @@ def test_packed_models_of_the_paper(paper):
     np.testing.assert_array_equal(md.obs_rows[0], [0, 0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.2, 0.5, 0.0,
                                                    0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0])
     np.testing.assert_array_equal(md.obs_mask, [[1.0, 0.0, 0.0]])
-    np.testing.assert_array_equal(md.path, [0, 1.0, 0.0, 0.1, 0.1, 0.5, 0.0, 0.0])
+    np.testing.assert_array_equal(md.path, [0, 1.0, 0.0, 0.0, 0.1, 0.1, 0.0, 0.5, 0.0, 2])  # z = 0, dim 2
     np.testing.assert_array_equal(md.ref_model, [-1.0, -1.0, 1.0])
     np.testing.assert_array_equal(md.kappa0, np.zeros(8))
     assert md.T == 1e-4 and md.n_steps == 200_000

@@ -14,14 +14,14 @@ mujoco = pytest.importorskip("mujoco")
 
 import avsc  # noqa: E402
 from avsc.control.obstacles import obstacle_state as sphere_state, pack_obstacle  # noqa: E402
-from avsc.control.spatial_reference import desired_pose_into, pose_input_into, pose_reference_step  # noqa: E402
+from avsc.control.reference import desired_into, reference_input_ws, reference_step_rows  # noqa: E402
 from avsc.robot.load import builtin_path, load_arm  # noqa: E402
 from avsc.robot.spatial import SpatialKin  # noqa: E402
 from avsc.scenario import ScenarioError, load_scenario  # noqa: E402
 
 CONTROLLER_SIDE = ("avsc.robot.spatial", "avsc.robot.spatial_null", "avsc.robot.spatial_step",
                    "avsc.control.spatial_criterion", "avsc.control.controllers.avs",
-                   "avsc.control.spatial_reference", "avsc.control.spatial_osc",
+                   "avsc.control.spatial_osc",
                    "avsc.control.spatial_ct")
 
 
@@ -61,28 +61,28 @@ def test_payload_and_a_faster_control_rate():
 
 def test_desired_pose_derivatives_and_the_reference_input():
     sc = load_scenario("panda")
-    from avsc.control.spatial_reference import pack_path
+    from avsc.control.reference import pack_path
 
     for path_kind in ("eight", "circle"):
         path = pack_path(sc.reference.model_copy(update={"path": path_kind, "amplitude": [0.02, 0.05, 0.03]}))
         path[0] = 0.0 if path_kind == "eight" else 1.0
         n, h, t = 7, 1e-6, 0.37
         X = [np.zeros(n) for _ in range(9)]
-        desired_pose_into(path, t, X[0], X[1], X[2])
-        desired_pose_into(path, t + h, X[3], X[4], X[5])
-        desired_pose_into(path, t - h, X[6], X[7], X[8])
+        desired_into(path, t, X[0], X[1], X[2])
+        desired_into(path, t + h, X[3], X[4], X[5])
+        desired_into(path, t - h, X[6], X[7], X[8])
         np.testing.assert_allclose((X[3] - X[6]) / (2 * h), X[1], atol=1e-8)
         np.testing.assert_allclose((X[4] - X[7]) / (2 * h), X[2], atol=1e-7)
         model = np.array([-4.0, -3.0, 2.0])
         r = np.zeros(n)
-        pose_input_into(path, model, t, r, *[np.zeros(n) for _ in range(3)])
+        reference_input_ws(path, model, t, r, *[np.zeros(n) for _ in range(3)])
         np.testing.assert_allclose(model[0] * X[0] + model[1] * X[1] + model[2] * r, X[2], atol=1e-12)
         # started on the desired path, the reference model stays on it (Xm = Xd solves eq. 8)
         xm = np.concatenate([X[0], X[1]])
         r0 = r.copy()
-        pose_reference_step(path, model, t, 1e-3, xm, r0, np.zeros((10, 2 * n)))
+        reference_step_rows(path, model, t, 1e-3, xm, r0, np.zeros((10, 2 * n)))
         nxt = [np.zeros(n) for _ in range(3)]
-        desired_pose_into(path, t + 1e-3, *nxt)
+        desired_into(path, t + 1e-3, *nxt)
         np.testing.assert_allclose(xm[:n], nxt[0], atol=1e-11)
 
 

@@ -76,9 +76,9 @@ ovel : (m, 2) float array
 P : (n+1, 2) float array
     Joint positions [m] (:func:`avsc.robot.kinematics.link_points`); row n is the
     end effector.
-path : (8,) float array
-    Packed desired path ``[kind, cx, cy, ax, ay, f, phase, 0]``
-    (:mod:`avsc.control.reference`).
+path : (10,) float array
+    Packed desired path ``[kind, cx, cy, cz, ax, ay, az, f, phase, dim]``
+    (:func:`avsc.control.reference.pack_path`).
 progress : callable, optional
     ``progress(t_done, t_total)`` [s], called after every chunk.
 q : (n,) float array

@@ -1,19 +1,25 @@
-"""Desired paths and the reference model (eqs. 7-8 and Section 4).
+"""Desired paths and the reference model (eqs. 7-8 and Section 4), for every arm.
 
 Desired path
 ------------
-Packed in a row of 8 floats ``[kind, cx, cy, ax, ay, f, phase, 0]``:
+Packed in a row of 10 floats ``[kind, cx, cy, cz, ax, ay, az, f, phase, dim]``
+(:func:`pack_path`), ``dim`` the number of position coordinates of the task: 2 on a planar
+arm (``cz = az = 0``), 3 on a spatial one, whose ``z`` follows the formula of ``x``:
 
 * ``eight`` (code 0), the paper's eight-shaped path (Fig. 4)::
 
       x_d = cx + ax sin(4 pi f t + phase),  y_d = cy + ay cos(2 pi f t + phase)
+      z_d = cz + az sin(4 pi f t + phase)
 
   with ``cx = 1, cy = 0, ax = ay = 0.1 m, f = fo = 0.5 Hz`` in the paper.
 * ``circle`` (code 1)::
 
       x_d = cx + ax cos(2 pi f t + phase),  y_d = cy + ay sin(2 pi f t + phase)
+      z_d = cz + az cos(2 pi f t + phase)
 
-The null-space coordinates have ``h_d = hdot_d = hddot_d = 0`` (eq. 50).
+The other extended coordinates are zero: a spatial arm's orientation error (``r_d = 0``,
+the orientation held at the start one) and the null-space coordinates
+(``h_d = hdot_d = hddot_d = 0``, eq. 50).
 
 Reference model
 ---------------
@@ -51,48 +57,71 @@ from .._glossary import ARM
 from ..robot.kinematics import jacobian_dq_into
 
 PATHS = {"eight": 0, "circle": 1}
+PATH_ROW = 10
+"""Floats per packed desired path (module docstring)."""
+
+
+def pack_path(ref) -> np.ndarray:
+    """The row (10,) of a validated :class:`avsc.scenario.Reference`, planar (2-entry) or spatial (3-entry).
+
+    Parameters
+    ----------
+    ref : avsc.scenario.Reference
+        A validated reference: ``path`` (``eight`` or ``circle``), ``center`` [m] and
+        ``amplitude`` [m] of 2 entries (planar arms) or 3, ``frequency`` [Hz], ``phase`` [rad].
+
+    Returns
+    -------
+    (10,) float array
+        ``[kind, cx, cy, cz, ax, ay, az, f, phase, dim]`` (module docstring).
+    """
+    dim = len(ref.center)
+    c = [*ref.center, 0.0][:3]
+    a = [*ref.amplitude, 0.0][:3]
+    return np.array([PATHS[ref.path], *c, *a, ref.frequency, ref.phase, dim], float)
 
 
 @njit(cache=True, inline="always")
 def desired_into(path, t, Xd, dXd, ddXd):
-    """Desired extended position, velocity and acceleration at ``t`` [s].
+    """Desired extended position, velocity and acceleration at ``t`` [s]; allocates nothing.
 
     Parameters
     ----------
-    path : (8,) float array
-        Packed path (module docstring).
+    path : (10,) float array
+        Packed path (:func:`pack_path`).
     t : float
     Xd, dXd, ddXd : (n,) float arrays, out
-        ``[x_d; h_d]`` [m], its first and second time derivatives.
+        ``Xd`` [m, rad], ``Xd'`` and ``Xd''``: the position in entries ``0..dim-1``, the
+        other extended coordinates zero.
     """
     for i in range(Xd.shape[0]):
         Xd[i] = 0.0
         dXd[i] = 0.0
         ddXd[i] = 0.0
-    kind = int(path[0])
-    cx = path[1]
-    cy = path[2]
-    ax = path[3]
-    ay = path[4]
-    w = 2.0 * np.pi * path[5]
-    ph = path[6]
-    if kind == 0:
+    dim = int(path[9])
+    w = 2.0 * np.pi * path[7]
+    ph = path[8]
+    if int(path[0]) == 0:
         a = 2.0 * w * t + ph
         b = w * t + ph
-        Xd[0] = cx + ax * np.sin(a)
-        dXd[0] = ax * 2.0 * w * np.cos(a)
-        ddXd[0] = -ax * 4.0 * w * w * np.sin(a)
-        Xd[1] = cy + ay * np.cos(b)
-        dXd[1] = -ay * w * np.sin(b)
-        ddXd[1] = -ay * w * w * np.cos(b)
+        for i in (0, 2):
+            if i < dim:
+                Xd[i] = path[1 + i] + path[4 + i] * np.sin(a)
+                dXd[i] = path[4 + i] * 2.0 * w * np.cos(a)
+                ddXd[i] = -path[4 + i] * 4.0 * w * w * np.sin(a)
+        Xd[1] = path[2] + path[5] * np.cos(b)
+        dXd[1] = -path[5] * w * np.sin(b)
+        ddXd[1] = -path[5] * w * w * np.cos(b)
     else:
         a = w * t + ph
-        Xd[0] = cx + ax * np.cos(a)
-        dXd[0] = -ax * w * np.sin(a)
-        ddXd[0] = -ax * w * w * np.cos(a)
-        Xd[1] = cy + ay * np.sin(a)
-        dXd[1] = ay * w * np.cos(a)
-        ddXd[1] = -ay * w * w * np.sin(a)
+        for i in (0, 2):
+            if i < dim:
+                Xd[i] = path[1 + i] + path[4 + i] * np.cos(a)
+                dXd[i] = -path[4 + i] * w * np.sin(a)
+                ddXd[i] = -path[4 + i] * w * w * np.cos(a)
+        Xd[1] = path[2] + path[5] * np.sin(a)
+        dXd[1] = path[5] * w * np.cos(a)
+        ddXd[1] = -path[5] * w * w * np.sin(a)
 
 
 @njit(cache=True)
@@ -323,6 +352,27 @@ def reference_step_ws(path, model, t, dt, xm, r0, ws):
     reference_input_ws(path, model, t + 0.5 * dt, ws.rh, ws.Xd, ws.dXd, ws.ddXd)
     reference_input_ws(path, model, t + dt, ws.r1, ws.Xd, ws.dXd, ws.ddXd)
     model_rk4_into(model, dt, xm, r0, ws.rh, ws.r1, ws.k1, ws.k2, ws.k3, ws.k4, ws.tmp)
+
+
+@njit(cache=True, _nrt=False)
+@_STEP
+def reference_step_rows(path, model, t, dt, xm, r0, ws):
+    """:func:`reference_step_ws` with its scratch as the rows of one (10, 2n) array; allocates nothing.
+
+    The spatial loop's form (its scratch is one array, :mod:`avsc.robot.spatial_step`);
+    compiled without numba's runtime.
+
+    Parameters
+    ----------
+    r0 : (n,) float array
+        r(t), already computed by the controller.
+    ws : (10, 2n) float array
+        Scratch rows, in the order of :class:`ReferenceWork`.
+    """
+    n = r0.shape[0]
+    reference_step_ws(path, model, t, dt, xm, r0,
+                      ReferenceWork(ws[0, :n], ws[1, :n], ws[2, :n], ws[3, :n], ws[4, :n],
+                                    ws[5], ws[6], ws[7], ws[8], ws[9]))
 
 
 _SAMPLED = ARM.but("""

@@ -31,7 +31,7 @@ from .spatial_osc import OscWork
 from .qp_damper import DamperWork
 from .qp_solver import QpWork
 from .spatial_step import SpatialCtlWork, new_ctl_work, spatial_advance, spatial_control_step
-from .spatial_reference import pose_input_into
+from .reference import reference_input_ws
 
 STEP_OK, STEP_HELD = 0, 5
 """Statuses as :mod:`avsc.control.deployed`: 1-4 a non-finite input, 5 the law's output was held."""
@@ -332,7 +332,7 @@ def spatial_controller_step(fb, ib, t, q, dq, opos, ovel):
         for i in range(nsub):
             ti = t_prev + i * h
             if i > 0:
-                pose_input_into(path, ref_model, ti, cs.r, cs.Xd, cs.dXd, cs.ddXd)
+                reference_input_ws(path, ref_model, ti, cs.r, cs.Xd, cs.dXd, cs.ddXd)
             spatial_advance(path, ref_model, ti, h, xm, kappa, dkappa, cs.r, rws)
     finite = spatial_control_step(law[0], kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref_model, R_ref, tau_max,
                                   est, t, q, dq, opos, ovel, xm, kappa, sw, cw, cs)

@@ -39,7 +39,7 @@ from .spatial_ct import extended_drift_into, spatial_ct_law_ws
 from .spatial_osc import OscWork, new_osc_work, osc_pose_law_ws
 from .qp_damper import DamperWork, new_damper_work
 from .spatial_qp import spatial_qp_law_ws
-from .spatial_reference import desired_pose_into, pose_input_into, pose_reference_step
+from .reference import desired_into, reference_input_ws, reference_step_rows
 from .native import call_void_pp
 
 LAW_AVS, LAW_OSC, LAW_CT, LAW_QP = 0, 1, 2, 3
@@ -236,8 +236,8 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
         Sphere radii [m].
     omask : (m, c) float array
         1 where a sphere constrains a capsule.
-    path : (9,) float array
-        Packed desired position (:func:`~avsc.control.spatial_reference.pack_path`).
+    path : (10,) float array
+        Packed desired position (:func:`~avsc.control.reference.pack_path`).
     ref_model : (3,) float array
         ``[a1, a2, b]`` of the reference model (eq. 8).
     R_ref : (3, 3) float array
@@ -287,7 +287,7 @@ def spatial_control_step(law, kin, cp, crit, q_c, q_w, obs_rad, omask, path, ref
         xs[n + a] = v
     h_rows_into(crit, cw, dq, ovel, mt, xs, Je)
     r = cs.r
-    pose_input_into(path, ref_model, t, r, cs.Xd, cs.dXd, cs.ddXd)
+    reference_input_ws(path, ref_model, t, r, cs.Xd, cs.dXd, cs.ddXd)
     finite = True
     ucmd = cs.ucmd
     if law == LAW_AVS:
@@ -365,8 +365,8 @@ def spatial_advance(path, ref_model, t, dt, xm, kappa, dkappa, r0, rws):
 
     Parameters
     ----------
-    path : (9,) float array
-        Packed desired position (:func:`~avsc.control.spatial_reference.pack_path`).
+    path : (10,) float array
+        Packed desired position (:func:`~avsc.control.reference.pack_path`).
     ref_model : (3,) float array
         ``[a1, a2, b]`` of the reference model (eq. 8).
     t, dt : float
@@ -380,9 +380,9 @@ def spatial_advance(path, ref_model, t, dt, xm, kappa, dkappa, r0, rws):
     r0 : (n,) float array
         ``r(t)``.
     rws : (10, 2n) float array
-        Scratch of :func:`~avsc.control.spatial_reference.pose_reference_step`.
+        Scratch of :func:`~avsc.control.reference.reference_step_rows`.
     """
-    pose_reference_step(path, ref_model, t, dt, xm, r0, rws)
+    reference_step_rows(path, ref_model, t, dt, xm, r0, rws)
     advance_kappa(kappa, dkappa, dt)
 
 
@@ -405,7 +405,7 @@ def start_xm(kin, crit, q_c, q_w, obs_rad, omask, path, R_ref, start_desired, t,
         Sphere radii [m].
     omask : (m, c) float array
         1 where a sphere constrains a capsule.
-    path : (9,) float array
+    path : (10,) float array
         Packed desired position.
     R_ref : (3, 3) float array
         The reference orientation.
@@ -427,7 +427,7 @@ def start_xm(kin, crit, q_c, q_w, obs_rad, omask, path, R_ref, start_desired, t,
     n = q.shape[0]
     if start_desired:
         Xd, dXd, dd = np.zeros(n), np.zeros(n), np.zeros(n)
-        desired_pose_into(path, t, Xd, dXd, dd)
+        desired_into(path, t, Xd, dXd, dd)
         xm[:n], xm[n:] = Xd, dXd
     else:
         pose_kinematics_into(kin, q, dq, R_ref, sw)

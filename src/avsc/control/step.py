@@ -237,7 +237,7 @@ def advance_ws(path, ref_model, t, dt, xm, kappa, dkappa, r0, ref_ws):
     Parameters
     ----------
     path, ref_model : float arrays
-        Packed desired path (8,) and reference model ``[a1, a2, b]`` (3,).
+        Packed desired path (10,) and reference model ``[a1, a2, b]`` (3,).
     t, dt : float
         Start time and step [s].
     xm : (2n,) float array, in/out

@@ -84,7 +84,7 @@ class Controller:
         Obstacle radii [m].
     obs_mask : (m, n) array
         1 where obstacle ``j`` constrains link ``i``.
-    path : (8,) array
+    path : (10,) array
         Packed desired path (:mod:`avsc.control.reference`).
     ref_model : (3,) array
         Reference model ``[a1, a2, b]`` (eq. 8).
@@ -136,7 +136,7 @@ class Controller:
             "path": path,
             "ref_model": ref_model,
         }
-        expected = {"est_dyn": (n, 4), "est_aux": (1 + n,), "obs_rows": (m, 19), "obs_mask": (m, n), "path": (8,),
+        expected = {"est_dyn": (n, 4), "est_aux": (1 + n,), "obs_rows": (m, 19), "obs_mask": (m, n), "path": (10,),
                     "ref_model": (3,)}
         for name, shape in expected.items():
             if np.shape(model[name]) != shape:

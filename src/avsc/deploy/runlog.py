@@ -212,7 +212,7 @@ def build_spatial_rows(sc, kin, R_ref, t, q, dq, tau, opos, *, xm=None, h=None, 
         The rows.
     """
     from ..control.spatial_criterion import criterion_into, new_criterion_work
-    from ..control.spatial_reference import desired_pose_into, pack_path
+    from ..control.reference import desired_into, pack_path
     from ..robot.spatial_step import new_work, pose_kinematics_into
     from ..sim.models import criterion_row, spatial_columns
 
@@ -236,7 +236,7 @@ def build_spatial_rows(sc, kin, R_ref, t, q, dq, tau, opos, *, xm=None, h=None, 
     for k in range(r):
         qk, dqk = np.ascontiguousarray(q[k], dtype=float), np.ascontiguousarray(dq[k], dtype=float)
         pose_kinematics_into(kin, qk, dqk, R_ref, sw)
-        desired_pose_into(path, float(t[k]), Xd, dXd, ddXd)
+        desired_into(path, float(t[k]), Xd, dXd, ddXd)
         row = data[k]
         row[ix["x"]:ix["x"] + 3] = sw.x[:3]
         row[ix["x_d"]:ix["x_d"] + 3] = Xd[:3]

@@ -37,7 +37,7 @@ from ..control.spatial_deployed import (
     views,
 )
 from ..control.obstacles import obstacle_state
-from ..control.spatial_reference import pose_input_into
+from ..control.reference import reference_input_ws
 from ..control.spatial_step import LAW_CODES, USES_ESTIMATE, SpatialCtlWork, start_xm
 from ..robot.spatial import SpatialKin
 from ..robot.spatial_step import SpatialWork, new_work, pose_kinematics_into
@@ -70,8 +70,8 @@ class SpatialController(Controller):
         Sphere radii [m].
     obs_mask : (m, c) array
         1 where sphere ``j`` constrains capsule ``l``.
-    path : (9,) array
-        Packed desired position (:func:`avsc.control.spatial_reference.pack_path`).
+    path : (10,) array
+        Packed desired position (:func:`avsc.control.reference.pack_path`).
     ref_model : (3,) array
         Reference model ``[a1, a2, b]`` (eq. 8).
     R_ref : (3, 3) array
@@ -139,7 +139,7 @@ class SpatialController(Controller):
             "obs_rows": np.zeros((m, 19)) if obs_rows is None else obs_rows,
         }
         expected = {"cp": (avs_param_size(n),), "crit": (13,), "q_c": (n,), "q_w": (n,), "omask": (m, c),
-                    "path": (9,), "ref_model": (3,), "R_ref": (3, 3), "tau_max": (n,), "obs_rows": (m, 19)}
+                    "path": (10,), "ref_model": (3,), "R_ref": (3, 3), "tau_max": (n,), "obs_rows": (m, 19)}
         for name, shape in expected.items():
             if model[name] is None:
                 continue
@@ -319,7 +319,7 @@ class SpatialController(Controller):
 
     def _r_at(self, t: float) -> None:
         cs = self._cs
-        pose_input_into(self._v["path"], self._v["ref_model"], t, cs.r, cs.Xd, cs.dXd, cs.ddXd)
+        reference_input_ws(self._v["path"], self._v["ref_model"], t, cs.r, cs.Xd, cs.dXd, cs.ddXd)
 
     def _hold(self, t: float) -> int:
         v = self._v

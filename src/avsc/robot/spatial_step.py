@@ -21,7 +21,7 @@ derivatives and check them in the tests.
 
 The kernels of the step (here, in :mod:`avsc.robot.spatial`,
 :mod:`avsc.robot.spatial_null`, :mod:`avsc.control.spatial_criterion` and
-:mod:`avsc.control.spatial_reference`) are compiled with numba's
+:mod:`avsc.control.reference`) are compiled with numba's
 ``_nrt=False``: they allocate nothing, so they need no runtime, and without it
 numba no longer wraps every tuple-field read, slice and array argument in an
 atomic reference-count increment and decrement.  Those atomics were most of the

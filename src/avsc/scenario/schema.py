@@ -318,7 +318,7 @@ class Reference(_Section):
     """Centre of the desired path [m]; 3 entries for spatial arms."""
     amplitude: list[float] = Field(default=[0.1, 0.1], min_length=2, max_length=3)
     """Half-widths along x and y [m]; spatial arms: along x, y, z, the z entry following the x
-    formula (:mod:`avsc.control.spatial_reference`), at the start orientation of the end effector."""
+    formula (:mod:`avsc.control.reference`), at the start orientation of the end effector."""
     frequency: float = Field(default=0.5, gt=0.0, le=100.0)
     """``fo`` [Hz]."""
     phase: float = Field(default=0.0, ge=-1e3, le=1e3)

@@ -15,7 +15,7 @@ import numpy as np
 from ..control.controllers import CONTROLLERS, initial_kappa
 from ..control.controllers.dispatch import CODE_AVS, CODE_PD_SIGN, CODE_PD_SLIDING
 from ..control.obstacles import pack_obstacles
-from ..control.reference import PATHS
+from ..control.reference import pack_path
 from ..control.qp_damper import pack_qp, posture_target
 from ..scenario import Criterion, Robot, Scenario
 from ..scenario.schema import auto_h_normalize
@@ -133,7 +133,7 @@ class Models:
     crit : (3,) array
         ``[c k_q, c k_obstacle, d0]`` with ``c = criterion.h_scale`` (Omega scaled by
         c).
-    path : (8,) array
+    path : (10,) array
         Packed desired path (:mod:`avsc.control.reference`).
     ref_model : (3,) array
         ``[a1, a2, b]`` of the reference model (eq. 8).
@@ -185,7 +185,7 @@ class Models:
     obs_rad: np.ndarray  # (m,)
     obs_mask: np.ndarray  # (m, n)
     crit: np.ndarray  # (5,) [c k_q, c k_obstacle, d0, p, nu], c = criterion.h_scale: Omega scaled by c
-    path: np.ndarray  # (8,)
+    path: np.ndarray  # (10,) (avsc.control.reference.pack_path)
     ref_model: np.ndarray  # (3,)
     ref_start_desired: bool
     # controller
@@ -218,9 +218,7 @@ def build_models(sc: Scenario) -> Models:
         for li in ob.links:
             obs_mask[j, li - 1] = 1.0
     ref = sc.reference
-    path = np.array(
-        [PATHS[ref.path], ref.center[0], ref.center[1], ref.amplitude[0], ref.amplitude[1], ref.frequency, ref.phase, 0.0]
-    )
+    path = pack_path(ref)
     info = CONTROLLERS[sc.controller.name]
     est_visc = np.asarray(rb.viscous_friction, float) if sc.estimate.include_friction else np.zeros(n)
     f = sc.faults

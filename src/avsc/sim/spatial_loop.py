@@ -11,7 +11,7 @@ steps per period, stepped by address from compiled code as the planar MuJoCo eng
    "pose"``) or ``[p; h]`` (``"position"``),
    ``Je = [J; dh/dq]``, ``Xdot = [J dq; dh/dq dq + dh/dxo . dxo]``;
 3. the reference input ``r(t)`` of the reference model (eq. 8,
-   :mod:`avsc.control.spatial_reference`), the law (13)-(16)
+   :mod:`avsc.control.reference`), the law (13)-(16)
    (:func:`avsc.control.controllers.avs.avs_law`) and ``u = Je^T u*`` (eq. 2); or a baseline
    on its own estimated model (:mod:`avsc.control.spatial_osc`, :mod:`avsc.control.spatial_ct`);
    clipped to the model's torque limits.  A commanded torque above ``simulation.max_torque``
@@ -90,8 +90,8 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
         Sphere radii [m].
     omask : (m, c) float array
         1 where a sphere constrains a capsule.
-    path : (9,) float array
-        Packed desired position (:func:`~avsc.control.spatial_reference.pack_path`).
+    path : (10,) float array
+        Packed desired position (:func:`~avsc.control.reference.pack_path`).
     ref_model : (3,) float array
         ``[a1, a2, b]`` of the reference model (eq. 8).
     R_ref : (3, 3) float array
@@ -135,7 +135,7 @@ def run_spatial_chunk(k0, k1, kin, cp, crit, q_c, q_w, obs_rows, obs_rad, omask,
     cs : SpatialCtlWork
         The controller step's outputs and scratch (:func:`~avsc.control.spatial_step.new_ctl_work`).
     rws : (10, 2n) float array
-        Reference-model scratch (:func:`~avsc.control.spatial_reference.pose_reference_step`).
+        Reference-model scratch (:func:`~avsc.control.reference.reference_step_rows`).
     log : (rows, ncol) float array, out
         Logged rows (columns of :func:`spatial_columns`), every ``log_every`` periods.
     est : tuple

@@ -16,7 +16,7 @@ from ..control.native import mj_function_address
 from ..control.qp_damper import pack_qp, posture_target
 from ..control.spatial_criterion import posture_from_limits
 from ..control.obstacles import pack_obstacles
-from ..control.spatial_reference import pack_path
+from ..control.reference import pack_path
 from ..control.spatial_step import LAW_AVS, LAW_CODES, USES_ESTIMATE
 from ..robot.spatial_step import TASK_ROWS, start_orientation, task_columns
 from .._glossary import ARM
@@ -137,7 +137,7 @@ def controller_side(sc, arm) -> dict:
     dict
         ``kin`` (SpatialKin); ``R_ref`` (3, 3), the desired orientation (the one at ``robot.q0``);
         ``q_c, q_w`` (n,) posture centres [rad] and weights [1/rad^2]; ``obs_rows`` (m, 19),
-        ``obs_rad`` (m,) [m], ``omask`` (m, c); ``crit`` (13,); ``path`` (9,); ``ref_model`` (3,);
+        ``obs_rad`` (m,) [m], ``omask`` (m, c); ``crit`` (13,); ``path`` (10,); ``ref_model`` (3,);
         ``cp`` (the paper's law, :func:`pack_law`); ``task_m`` (rows of the task, 6 or 3) and
         ``cols`` (n,) (the null-space basis' column split,
         :func:`avsc.robot.spatial_step.task_columns`); ``law`` (code of :data:`LAWS`); ``kappa0`` (8,);
