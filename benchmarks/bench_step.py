@@ -56,20 +56,11 @@ def _now(ts):
 
 
 @njit
-def replay_planar(buf, offs, shp, code, ts, Q, DQ, OP, OV, out, clk):
-    """Compiled planar steps on recorded measurements, each timed into ``out`` [ns]."""
+def replay_steps(step, fb, ib, ts, Q, DQ, OP, OV, out, clk):
+    """Compiled steps (planar or spatial ``step``) on recorded measurements, each timed into ``out`` [ns]."""
     for k in range(out.shape[0]):
         a = _now(clk)
-        controller_step(buf, offs, shp, code, ts[k], Q[k], DQ[k], OP[k], OV[k])
-        out[k] = _now(clk) - a
-
-
-@njit
-def replay_spatial(fb, ib, ts, Q, DQ, OP, OV, out, clk):
-    """Compiled spatial steps on recorded measurements, each timed into ``out`` [ns]."""
-    for k in range(out.shape[0]):
-        a = _now(clk)
-        spatial_controller_step(fb, ib, ts[k], Q[k], DQ[k], OP[k], OV[k])
+        step(fb, ib, ts[k], Q[k], DQ[k], OP[k], OV[k])
         out[k] = _now(clk) - a
 
 
@@ -166,32 +157,23 @@ def _fresh(sc, rec: _Record) -> Controller:
 def replay(sc, rec: _Record) -> dict:
     """Per-call medians and means [us] of the law alone, the direct compiled call and ``Controller.step``."""
     calls = rec.t.size
-    spatial = sc.robot.spatial
+    step = spatial_controller_step if sc.robot.spatial else controller_step
     clock = time.perf_counter_ns
     # the law alone, from compiled code, each call timed there
     ctl = _fresh(sc, rec)
     args = (rec.t, rec.q, rec.dq, rec.op, rec.ov)
     clk = np.zeros(2, np.int64)
     law = np.empty(calls, dtype=np.int64)
-    if spatial:
-        replay_spatial(ctl._fb, ctl._ib, *args, law, clk)
-    else:
-        replay_planar(ctl._buf, ctl._offs, ctl._shp, ctl._code, *args, law, clk)
+    replay_steps(step, ctl._fb, ctl._ib, *args, law, clk)
     # the compiled step called from Python
     ctl = _fresh(sc, rec)
     direct = np.empty(calls, dtype=np.int64)
     for k in range(calls):
         t, q, dq, op, ov = rec.t[k], rec.q[k], rec.dq[k], rec.op[k], rec.ov[k]
-        if spatial:
-            fb, ib = ctl._fb, ctl._ib
-            a = clock()
-            spatial_controller_step(fb, ib, t, q, dq, op, ov)
-            direct[k] = clock() - a
-        else:
-            buf, offs, shp, code = ctl._buf, ctl._offs, ctl._shp, ctl._code
-            a = clock()
-            controller_step(buf, offs, shp, code, t, q, dq, op, ov)
-            direct[k] = clock() - a
+        fb, ib = ctl._fb, ctl._ib
+        a = clock()
+        step(fb, ib, t, q, dq, op, ov)
+        direct[k] = clock() - a
     # Controller.step
     ctl = _fresh(sc, rec)
     wrapped = np.empty(calls, dtype=np.int64)

@@ -143,20 +143,20 @@ def test_the_controller_never_sees_the_plant():
 
 
 def test_the_buffer_follows_the_workspace_constructors_and_the_guard_can_fail():
-    from avsc.control.deployed import buffer_layout, check_layout, pack_layout
+    from avsc.control.buffers import pack
+    from avsc.control.deployed import buffer_layout, check_layout
     from avsc.control.step import controller_workspace
 
     ctl, *_ = _ready("paper-intrude")
     n, m = ctl.n, ctl.m
-    layout = dict(buffer_layout(n, m, {k: ctl._v[k] for k in ("L", "crit", "params", "est_dyn", "est_aux", "obs_rows",
-                                                               "obs_rad", "obs_mask", "path", "ref_model")}))
+    bad = buffer_layout(n, m, {k: ctl._v[k] for k in ("L", "crit", "params", "est_dyn", "est_aux", "obs_rows",
+                                                      "obs_rad", "obs_mask", "path", "ref_model")})
+    layout = {name: shape for name, shape, _ in bad}
     ws = controller_workspace(n, m)
     assert layout["ws.ext.sq"] == ws.ext.sq.shape == (n,) and layout["ws.ext.so"] == ws.ext.so.shape == (m, 2)
     assert layout["crit"] == (13,) and ctl._v["crit"][4] > 0.0 and ctl._v["crit"][5] > 0.0  # h_normalize, h_feed_limit
-    bad = list(buffer_layout(n, m, {k: ctl._v[k] for k in ("L", "crit", "params", "est_dyn", "est_aux", "obs_rows",
-                                                            "obs_rad", "obs_mask", "path", "ref_model")}))
-    i = [name for name, _ in bad].index("ws.ext.so")
-    bad[i] = ("ws.ext.so", (m, 2, 1))  # a workspace array of another rank than the carve's
-    offs, shp = pack_layout(bad)
+    i = [name for name, _, _ in bad].index("ws.ext.so")
+    bad[i] = ("ws.ext.so", (m, 2, 1), "f")  # a workspace array of another rank than the carve's
+    fb, ib = pack(bad)
     with pytest.raises(RuntimeError, match="ws.ext.so"):
-        check_layout(np.zeros(int(offs[-1])), offs, shp, ctl._code, bad)
+        check_layout(fb, ib, bad)

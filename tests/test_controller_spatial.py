@@ -243,7 +243,8 @@ def test_osc_holds_only_its_estimated_model(law):
 
 
 def test_the_buffer_follows_the_workspace_constructors_and_the_guard_can_fail():
-    from avsc.control.spatial_deployed import check_spatial_layout, pack_spatial_layout
+    from avsc.control.buffers import pack
+    from avsc.control.spatial_deployed import check_spatial_layout
 
     ctl, *_ = _ready()
     layout = list(ctl._layout)
@@ -253,7 +254,7 @@ def test_the_buffer_follows_the_workspace_constructors_and_the_guard_can_fail():
     i = names.index("cw.mixed")
     bad = list(layout)
     bad[i] = ("cw.mixed", (1, 21), "f")  # a workspace array of another rank than the carve's
-    fb, ib = pack_spatial_layout(bad)
+    fb, ib = pack(bad)
     # the estimated-model addresses must be valid for the carve: take them from the good buffer
     j = names.index("est.ptr")
     o_bad, o_good = int(ib[1 + 4 * j]), int(ctl._ib[1 + 4 * j])

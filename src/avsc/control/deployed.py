@@ -1,16 +1,17 @@
-"""The compiled step of :class:`avsc.Controller` and the layout of its single buffer.
+"""The compiled step of :class:`avsc.Controller` and the layout of its buffers.
 
 :func:`controller_step` runs the shared kernels of :mod:`avsc.control.step` (the
-same as :func:`avsc.simulate`) on views of one preallocated float buffer, so that a
-call from Python passes a few arrays and allocates nothing (numba unboxes every
-array argument on every call: one buffer keeps that cost small).
+same as :func:`avsc.simulate`) on views of one preallocated float buffer and one
+int64 buffer (:mod:`avsc.control.buffers`: the table of the layout and the law's
+code), so that a call from Python passes six arrays and allocates nothing (numba
+unboxes every array argument on every call: the buffers keep that cost small).
 
 The layout (:func:`buffer_layout`) is derived from the arrays themselves: the
 controller's model (:class:`~avsc.control.bundles.ControllerModel`) from the arrays
 given, the scratch arrays from :func:`~avsc.control.step.controller_workspace`
 itself, so a change of a workspace's shapes follows without an edit here; a change
 of its fields fails to compile :func:`_carve`, and :func:`check_layout` checks at
-construction that every carved view has the constructor's shape.  See
+construction that every carved view is where the layout put it, with its shape.  See
 :mod:`avsc.deploy.controller` for the semantics.
 """
 from __future__ import annotations
@@ -21,6 +22,7 @@ import numpy as np
 from numba import njit
 
 from .borrow import borrowed
+from .buffers import check, f1, f2, f3, flat, i1, leaves
 from .bundles import ControllerModel, Geometry, Law
 from .criterion import ExtendedWork, extended_state_into
 from .reference import ReferenceWork, reference_input_ws
@@ -38,20 +40,8 @@ MODEL_FIELDS = ("L", "crit", "params", "est_dyn", "est_aux", "obs_rows", "obs_ra
 """The controller's fixed inputs in the buffer, in order (the law's ``ref_model`` is the model's)."""
 
 
-def _leaves(prefix: str, tup) -> list[tuple[str, tuple]]:
-    """``(name, shape)`` of every array of a (nested) NamedTuple, in field order."""
-    out = []
-    for name in tup._fields:
-        v = getattr(tup, name)
-        if isinstance(v, tuple):
-            out += _leaves(f"{prefix}{name}.", v)
-        else:
-            out.append((prefix + name, tuple(v.shape)))
-    return out
-
-
-def buffer_layout(n: int, m: int, model: dict) -> list[tuple[str, tuple]]:
-    """The arrays of a :class:`Controller`'s buffer, in order: ``(name, shape)``.
+def buffer_layout(n: int, m: int, model: dict) -> list[tuple[str, tuple, str]]:
+    """``(name, shape, kind)`` of every array of a :class:`Controller`'s buffers, in order.
 
     Parameters
     ----------
@@ -59,118 +49,79 @@ def buffer_layout(n: int, m: int, model: dict) -> list[tuple[str, tuple]]:
         Joints and obstacles.
     model : dict
         The arrays of :data:`MODEL_FIELDS` (their shapes are taken as given).
-    """
-    head = [(k, tuple(np.shape(model[k]))) for k in MODEL_FIELDS]
-    state = [("xm", (2 * n,)), ("kappa_hat", (8,)), ("dkappa", (8,)), ("s", (n,)), ("u_last", (n,)),
-             ("torque_limit", (n,)), ("clock", (3,)), ("X", (n,)), ("tau", (n,))]
-    return head + state + _leaves("ws.", controller_workspace(n, m))
-
-
-def pack_layout(layout) -> tuple[np.ndarray, np.ndarray]:
-    """Offsets (k + 1,) and shapes (k, 3) (padded with 1) of a layout, as int64 arrays.
-
-    Parameters
-    ----------
-    layout : list of (str, tuple)
-        ``(name, shape)`` of the ``k`` arrays of the buffer (:func:`buffer_layout`).
 
     Returns
     -------
-    offs : (k + 1,) int64 array
-        Start of each array in the buffer (in floats), then the buffer's total size.
-    shp : (k, 3) int64 array
-        Each array's shape, padded with 1 to three entries.
+    list of (str, tuple, str)
+        Name, shape and kind (``"f"`` float64, ``"i"`` int64): the model, the law's code
+        (``law``), the state and the workspace (``ws.``).
     """
-    sizes = [int(np.prod(shape)) for _, shape in layout]
-    offs = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
-    shp = np.ones((len(layout), 3), dtype=np.int64)
-    for i, (_, shape) in enumerate(layout):
-        shp[i, : len(shape)] = shape
-    return offs, shp
+    head = [(k, tuple(np.shape(model[k])), "f") for k in MODEL_FIELDS] + [("law", (1,), "i")]
+    state = [("xm", (2 * n,)), ("kappa_hat", (8,)), ("dkappa", (8,)), ("s", (n,)), ("u_last", (n,)),
+             ("torque_limit", (n,)), ("clock", (3,)), ("X", (n,)), ("tau", (n,))]
+    return head + [(k, shape, "f") for k, shape in state] + leaves("ws.", controller_workspace(n, m))
 
 
 @njit(cache=True, inline="always")
-def _v1(buf, offs, i):
-    return buf[offs[i]:offs[i + 1]]
-
-
-@njit(cache=True, inline="always")
-def _v2(buf, offs, shp, i):
-    return buf[offs[i]:offs[i + 1]].reshape((shp[i, 0], shp[i, 1]))
-
-
-@njit(cache=True, inline="always")
-def _v3(buf, offs, shp, i):
-    return buf[offs[i]:offs[i + 1]].reshape((shp[i, 0], shp[i, 1], shp[i, 2]))
-
-
-@njit(cache=True, inline="always")
-def _carve(buf, offs, shp, code):
-    """Views of ``buf`` in the order of :func:`buffer_layout`: ``(ctrl, state, ws)``."""
-    ref_model = _v1(buf, offs, 9)
-    law = Law(code, _v1(buf, offs, 2), _v2(buf, offs, shp, 3), _v1(buf, offs, 4), ref_model)
-    ctrl = ControllerModel(law, Geometry(_v1(buf, offs, 0), _v1(buf, offs, 1)), _v2(buf, offs, shp, 5),
-                           _v1(buf, offs, 6), _v2(buf, offs, shp, 7), _v1(buf, offs, 8), ref_model)
-    st = (_v1(buf, offs, 10), _v1(buf, offs, 11), _v1(buf, offs, 12), _v1(buf, offs, 13), _v1(buf, offs, 14),
-          _v1(buf, offs, 15), _v1(buf, offs, 16), _v1(buf, offs, 17), _v1(buf, offs, 18))
-    i = 19
-    ws_head = (_v1(buf, offs, i), _v1(buf, offs, i + 1), _v1(buf, offs, i + 2), _v2(buf, offs, shp, i + 3),
-               _v2(buf, offs, shp, i + 4), _v1(buf, offs, i + 5), _v1(buf, offs, i + 6), _v1(buf, offs, i + 7),
-               _v1(buf, offs, i + 8), _v1(buf, offs, i + 9), _v1(buf, offs, i + 10), _v1(buf, offs, i + 11),
-               _v2(buf, offs, shp, i + 12))
+def _carve(fb, ib):
+    """Views of the buffers in the order of :func:`buffer_layout`: ``(ctrl, state, ws)``."""
+    ref_model = f1(fb, ib, 9)
+    law = Law(i1(ib, 10)[0], f1(fb, ib, 2), f2(fb, ib, 3), f1(fb, ib, 4), ref_model)
+    ctrl = ControllerModel(law, Geometry(f1(fb, ib, 0), f1(fb, ib, 1)), f2(fb, ib, 5), f1(fb, ib, 6), f2(fb, ib, 7),
+                           f1(fb, ib, 8), ref_model)
+    st = (f1(fb, ib, 11), f1(fb, ib, 12), f1(fb, ib, 13), f1(fb, ib, 14), f1(fb, ib, 15), f1(fb, ib, 16),
+          f1(fb, ib, 17), f1(fb, ib, 18), f1(fb, ib, 19))
+    i = 20
+    ws_head = (f1(fb, ib, i), f1(fb, ib, i + 1), f1(fb, ib, i + 2), f2(fb, ib, i + 3), f2(fb, ib, i + 4),
+               f1(fb, ib, i + 5), f1(fb, ib, i + 6), f1(fb, ib, i + 7), f1(fb, ib, i + 8), f1(fb, ib, i + 9),
+               f1(fb, ib, i + 10), f1(fb, ib, i + 11), f2(fb, ib, i + 12))
     i += 13
     ext = ExtendedWork(
-        _v2(buf, offs, shp, i), _v2(buf, offs, shp, i + 1), _v3(buf, offs, shp, i + 2), _v2(buf, offs, shp, i + 3),
-        _v3(buf, offs, shp, i + 4), _v1(buf, offs, i + 5), _v1(buf, offs, i + 6), _v2(buf, offs, shp, i + 7),
-        _v3(buf, offs, shp, i + 8), _v1(buf, offs, i + 9), _v1(buf, offs, i + 10), _v1(buf, offs, i + 11),
-        _v2(buf, offs, shp, i + 12), _v2(buf, offs, shp, i + 13), _v1(buf, offs, i + 14), _v2(buf, offs, shp, i + 15),
+        f2(fb, ib, i), f2(fb, ib, i + 1), f3(fb, ib, i + 2), f2(fb, ib, i + 3), f3(fb, ib, i + 4), f1(fb, ib, i + 5),
+        f1(fb, ib, i + 6), f2(fb, ib, i + 7), f3(fb, ib, i + 8), f1(fb, ib, i + 9), f1(fb, ib, i + 10),
+        f1(fb, ib, i + 11), f2(fb, ib, i + 12), f2(fb, ib, i + 13), f1(fb, ib, i + 14), f2(fb, ib, i + 15),
     )
     i += 16
     ref = ReferenceWork(
-        _v1(buf, offs, i), _v1(buf, offs, i + 1), _v1(buf, offs, i + 2), _v1(buf, offs, i + 3), _v1(buf, offs, i + 4),
-        _v1(buf, offs, i + 5), _v1(buf, offs, i + 6), _v1(buf, offs, i + 7), _v1(buf, offs, i + 8),
-        _v1(buf, offs, i + 9),
+        f1(fb, ib, i), f1(fb, ib, i + 1), f1(fb, ib, i + 2), f1(fb, ib, i + 3), f1(fb, ib, i + 4), f1(fb, ib, i + 5),
+        f1(fb, ib, i + 6), f1(fb, ib, i + 7), f1(fb, ib, i + 8), f1(fb, ib, i + 9),
     )
     ws = ControllerWork(*ws_head, ext, ref)
     return ctrl, st, ws
 
 
 @njit(cache=True)
-@ARM
-def carve(buf, offs, shp, code):
+def carve(fb, ib):
     """:func:`_carve` callable from Python (for :func:`check_layout`).
 
     Parameters
     ----------
-    buf : (offs[-1],) float array
-        The controller's buffer (:func:`buffer_layout`).
-    offs, shp : int64 arrays
-        Offsets (k + 1,) and shapes (k, 3) of its arrays (:func:`pack_layout`).
+    fb : float64 array
+        The float buffer (:func:`avsc.control.buffers.pack` of :func:`buffer_layout`).
+    ib : int64 array
+        The int buffer: the table and the law's code.
 
     Returns
     -------
     tuple
         ``(ctrl, state, ws)``: the :class:`~avsc.control.bundles.ControllerModel`, the
         state views ``(xm, kappa_hat, dkappa, s, u_last, torque_limit, clock, X, tau)``
-        and the :class:`~avsc.control.step.ControllerWork`, all views of ``buf``.
+        and the :class:`~avsc.control.step.ControllerWork`, all views of ``fb``.
     """
-    return _carve(buf, offs, shp, code)
+    return _carve(fb, ib)
 
 
-@ARM
-def check_layout(buf, offs, shp, code, layout) -> None:
+def check_layout(fb, ib, layout) -> None:
     """Raise if a carved view is not where :func:`buffer_layout` put it, with its shape.
 
     Guards :func:`_carve` (written field by field) against a workspace that changed.
 
     Parameters
     ----------
-    buf : (offs[-1],) float array
-        The controller's buffer.
-    offs, shp : int64 arrays
-        Offsets (k + 1,) and shapes (k, 3) of its arrays (:func:`pack_layout`).
-    layout : list of (str, tuple)
-        ``(name, shape)`` of the ``k`` arrays (:func:`buffer_layout`).
+    fb, ib : arrays
+        The controller's buffers (:func:`avsc.control.buffers.pack`).
+    layout : list of (str, tuple, str)
+        From :func:`buffer_layout`.
 
     Raises
     ------
@@ -178,24 +129,11 @@ def check_layout(buf, offs, shp, code, layout) -> None:
         If the number of carved views differs from the layout's, or a view has another
         shape or start than its layout entry.
     """
-    ctrl, st, ws = carve(buf, offs, shp, code)
-    views = [ctrl.geometry.L, ctrl.geometry.crit, ctrl.law.params, ctrl.law.est_dyn, ctrl.law.est_aux, ctrl.obs_rows,
-             ctrl.obs_rad, ctrl.obs_mask, ctrl.path, ctrl.ref_model, *st]
-    views += [a for a in _flat(ws)]
-    if len(views) != len(layout):
-        raise RuntimeError(f"controller buffer: {len(views)} carved arrays for {len(layout)} in the layout")
-    base = buf.__array_interface__["data"][0]
-    for (name, shape), a, o in zip(layout, views, offs[:-1]):
-        if tuple(a.shape) != tuple(shape) or (a.size and a.__array_interface__["data"][0] != base + 8 * int(o)):
-            raise RuntimeError(f"controller buffer: {name} carved as {a.shape}, laid out as {shape}")
-
-
-def _flat(tup):
-    for v in tup:
-        if isinstance(v, tuple):
-            yield from _flat(v)
-        else:
-            yield v
+    ctrl, st, ws = carve(fb, ib)
+    # the law's code is read as a scalar
+    carved = [ctrl.geometry.L, ctrl.geometry.crit, ctrl.law.params, ctrl.law.est_dyn, ctrl.law.est_aux,
+              ctrl.obs_rows, ctrl.obs_rad, ctrl.obs_mask, ctrl.path, ctrl.ref_model, None, *st, *flat(ws)]
+    check(fb, ib, layout, carved, "controller buffer")
 
 
 @njit(cache=True, inline="always")
@@ -249,18 +187,17 @@ def substeps(dt, T):
 
 
 @njit(cache=True)
-@ARM
-def controller_step(buf, offs, shp, code, t, q, dq, opos, ovel):
+def controller_step(fb, ib, t, q, dq, opos, ovel):
     """One control period of :class:`avsc.Controller`; allocates nothing.
 
     Parameters
     ----------
-    buf : float array
+    fb : float64 array
         The controller's inputs, state and scratch arrays (:func:`buffer_layout`),
         updated in place; the state is ``xm, kappa_hat, dkappa, s, u_last`` and
         ``clock = [t_prev, T, n_held]``; ``ws.r`` holds ``r(t_prev)`` on entry.
-    offs, shp : int arrays
-        Offsets and shapes of the arrays in ``buf`` (:func:`pack_layout`).
+    ib : int64 array
+        The table of the layout (:func:`avsc.control.buffers.pack`) and the law's code.
     t : float
         Sampling time [s], not before ``clock[0]`` (checked by the caller).
     q, dq : (n,) float arrays
@@ -275,10 +212,9 @@ def controller_step(buf, offs, shp, code, t, q, dq, opos, ovel):
         non-finite ``q, dq, opos, ovel`` (nothing changed); 5 the law gave a
         non-finite value: ``tau`` is the last finite torque and the rates are zeroed.
     """
-    buf, offs, shp, q = borrowed(buf), borrowed(offs), borrowed(shp), borrowed(q)
-    dq, opos, ovel = borrowed(dq), borrowed(opos), borrowed(ovel)
+    fb, ib, q, dq, opos, ovel = borrowed(fb), borrowed(ib), borrowed(q), borrowed(dq), borrowed(opos), borrowed(ovel)
     n = q.shape[0]
-    ctrl, st, ws = _carve(buf, offs, shp, code)
+    ctrl, st, ws = _carve(fb, ib)
     xm, kappa, dkappa, s, u_last, tlim, clock, X, tau = st
     bad = non_finite_input(q, dq, opos, ovel)
     if bad:

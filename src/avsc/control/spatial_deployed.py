@@ -2,9 +2,10 @@
 
 :func:`spatial_controller_step` runs the kernels of :mod:`avsc.control.spatial_step` (the same
 as :func:`avsc.simulate` on a spatial scene) on views of one preallocated float buffer and one
-int64 buffer, so that a call from Python passes six arrays and allocates nothing (numba unboxes
-every array argument on every call: the arm's geometry, the kinematics and criterion scratch
-are about 60 arrays, which would cost tens of microseconds a call).
+int64 buffer (:mod:`avsc.control.buffers`), so that a call from Python passes six arrays and
+allocates nothing (numba unboxes every array argument on every call: the arm's geometry, the
+kinematics and criterion scratch are about 60 arrays, which would cost tens of microseconds a
+call).
 
 The layout (:func:`spatial_layout`) is derived from the arrays themselves: the workspaces from
 their constructors (:func:`~avsc.robot.spatial_step.new_work`,
@@ -12,9 +13,7 @@ their constructors (:func:`~avsc.robot.spatial_step.new_work`,
 :func:`~avsc.control.spatial_step.new_ctl_work`), so a change of their shapes follows without
 an edit here; a change of their fields fails to compile :func:`_carve`, and
 :func:`check_spatial_layout` checks at construction that every carved view is where the layout
-put it, with its shape.  The int buffer starts with a table: entry ``k`` of the layout is at
-``ib[1 + 4 k: 5 + 4 k] = [start, d0, d1, d2]`` (start in ``fb`` for a float array, in ``ib``
-for an int one).  See :mod:`avsc.deploy.controller` for the semantics.
+put it, with its shape.  See :mod:`avsc.deploy.controller` for the semantics.
 """
 from __future__ import annotations
 
@@ -25,6 +24,7 @@ from ..robot.spatial import SpatialKin
 from ..robot.spatial_step import SpatialWork, new_work
 from .native import address_to_voidptr
 from .borrow import borrowed
+from .buffers import check, f1, f2, f3, flat, i1, leaves
 from .deployed import _all_finite, non_finite_input, substeps
 from .spatial_criterion import CriterionWork, new_criterion_work
 from .spatial_osc import OscWork
@@ -75,114 +75,21 @@ def spatial_layout(model: dict, n: int, m: int) -> list[tuple[str, tuple, str]]:
         out.append((name, tuple(np.shape(a)), kind))
     c = kin.cap_link.shape[0]
     for prefix, ws in (("sw.", new_work(kin)), ("cw.", new_criterion_work(n, m, c)), ("cs.", new_ctl_work(n, m, c))):
-        out += _leaves(prefix, ws)
+        out += leaves(prefix, ws)
     return out
-
-
-def _leaves(prefix: str, tup) -> list[tuple[str, tuple, str]]:
-    """``(name, shape, kind)`` of every array of a (nested) NamedTuple, in field order."""
-    out = []
-    for f in tup._fields:
-        a = getattr(tup, f)
-        if isinstance(a, tuple):
-            out += _leaves(f"{prefix}{f}.", a)
-        else:
-            out.append((prefix + f, tuple(a.shape), "i" if a.dtype.kind == "i" else "f"))
-    return out
-
-
-def pack_spatial_layout(layout) -> tuple[np.ndarray, np.ndarray]:
-    """The zeroed float buffer and the int buffer (table filled) of a layout.
-
-    Parameters
-    ----------
-    layout : list of (str, tuple, str)
-        From :func:`spatial_layout`.
-
-    Returns
-    -------
-    fb : float64 array
-        The float arrays, back to back.
-    ib : int64 array
-        ``[k, table (4 k), int arrays...]``.
-    """
-    k = len(layout)
-    head = 1 + 4 * k
-    table = np.zeros((k, 4), np.int64)
-    fo, io = 0, head
-    for i, (_, shape, kind) in enumerate(layout):
-        size = int(np.prod(shape))
-        table[i, 0] = fo if kind == "f" else io
-        table[i, 1:1 + len(shape)] = shape
-        table[i, 1 + len(shape):] = 1
-        if kind == "f":
-            fo += size
-        else:
-            io += size
-    ib = np.zeros(io, np.int64)
-    ib[0] = k
-    ib[1:head] = table.ravel()
-    return np.zeros(fo), ib
-
-
-def views(fb: np.ndarray, ib: np.ndarray, layout) -> dict:
-    """Numpy views of the buffers, by name (the same memory the compiled step reads and writes).
-
-    Parameters
-    ----------
-    fb, ib : arrays
-        The float64 and int64 buffers (:func:`pack_spatial_layout`).
-    layout : list of (str, tuple, str)
-        From :func:`spatial_layout`.
-
-    Returns
-    -------
-    dict
-        Name -> view of its shape.
-    """
-    out = {}
-    for i, (name, shape, kind) in enumerate(layout):
-        o = int(ib[1 + 4 * i])
-        size = int(np.prod(shape))
-        out[name] = (fb if kind == "f" else ib)[o:o + size].reshape(shape)
-    return out
-
-
-@njit(cache=True, inline="always")
-def _f1(fb, ib, k):
-    o = ib[1 + 4 * k]
-    return fb[o:o + ib[2 + 4 * k]]
-
-
-@njit(cache=True, inline="always")
-def _f2(fb, ib, k):
-    o, d0, d1 = ib[1 + 4 * k], ib[2 + 4 * k], ib[3 + 4 * k]
-    return fb[o:o + d0 * d1].reshape((d0, d1))
-
-
-@njit(cache=True, inline="always")
-def _f3(fb, ib, k):
-    o, d0, d1, d2 = ib[1 + 4 * k], ib[2 + 4 * k], ib[3 + 4 * k], ib[4 + 4 * k]
-    return fb[o:o + d0 * d1 * d2].reshape((d0, d1, d2))
-
-
-@njit(cache=True, inline="always")
-def _i1(ib, k):
-    o = ib[1 + 4 * k]
-    return ib[o:o + ib[2 + 4 * k]]
 
 
 @njit(cache=True, inline="always")
 def _carve(fb, ib):
     """Views of the buffers in the order of :func:`spatial_layout`: ``(kin, model, state, est, sw, cw, cs)``."""
-    kin = SpatialKin(_f2(fb, ib, 0), _f3(fb, ib, 1), _f2(fb, ib, 2), _f2(fb, ib, 3), _f1(fb, ib, 4), _i1(ib, 5),
-                     _f2(fb, ib, 6), _f2(fb, ib, 7), _f1(fb, ib, 8))
-    model = (_f1(fb, ib, 9), _f1(fb, ib, 10), _f1(fb, ib, 11), _f1(fb, ib, 12), _f1(fb, ib, 13), _f2(fb, ib, 14),
-             _f1(fb, ib, 15), _f1(fb, ib, 16), _f2(fb, ib, 17), _f1(fb, ib, 18), _f2(fb, ib, 19))
-    gains, rowadr, rownnz, colind, ptr = _f1(fb, ib, 20), _i1(ib, 21), _i1(ib, 22), _i1(ib, 23), _i1(ib, 24)
-    law = _i1(ib, 25)
-    state = (_f1(fb, ib, 26), _f1(fb, ib, 27), _f1(fb, ib, 28), _f1(fb, ib, 29), _f1(fb, ib, 30), _f1(fb, ib, 31),
-             _f2(fb, ib, 32))
+    kin = SpatialKin(f2(fb, ib, 0), f3(fb, ib, 1), f2(fb, ib, 2), f2(fb, ib, 3), f1(fb, ib, 4), i1(ib, 5),
+                     f2(fb, ib, 6), f2(fb, ib, 7), f1(fb, ib, 8))
+    model = (f1(fb, ib, 9), f1(fb, ib, 10), f1(fb, ib, 11), f1(fb, ib, 12), f1(fb, ib, 13), f2(fb, ib, 14),
+             f1(fb, ib, 15), f1(fb, ib, 16), f2(fb, ib, 17), f1(fb, ib, 18), f2(fb, ib, 19))
+    gains, rowadr, rownnz, colind, ptr = f1(fb, ib, 20), i1(ib, 21), i1(ib, 22), i1(ib, 23), i1(ib, 24)
+    law = i1(ib, 25)
+    state = (f1(fb, ib, 26), f1(fb, ib, 27), f1(fb, ib, 28), f1(fb, ib, 29), f1(fb, ib, 30), f1(fb, ib, 31),
+             f2(fb, ib, 32))
     n = rowadr.shape[0]
     est = (ptr[0], ptr[1], ptr[2], carray(address_to_voidptr(ptr[3]), (n,), np.float64),
            carray(address_to_voidptr(ptr[4]), (n,), np.float64),
@@ -191,40 +98,40 @@ def _carve(fb, ib):
            carray(address_to_voidptr(ptr[8]), (n,), np.float64))
     i = I_SW
     sw = SpatialWork(
-        _f3(fb, ib, i), _f2(fb, ib, i + 1), _f2(fb, ib, i + 2), _f2(fb, ib, i + 3), _f2(fb, ib, i + 4),
-        _f2(fb, ib, i + 5), _f1(fb, ib, i + 6), _f2(fb, ib, i + 7), _f2(fb, ib, i + 8), _f2(fb, ib, i + 9),
-        _f3(fb, ib, i + 10), _f2(fb, ib, i + 11), _f2(fb, ib, i + 12), _f2(fb, ib, i + 13), _f2(fb, ib, i + 14),
-        _f2(fb, ib, i + 15), _f2(fb, ib, i + 16), _f1(fb, ib, i + 17), _f2(fb, ib, i + 18), _f1(fb, ib, i + 19),
-        _f2(fb, ib, i + 20), _f2(fb, ib, i + 21), _f2(fb, ib, i + 22), _f1(fb, ib, i + 23), _i1(ib, i + 24),
-        _f2(fb, ib, i + 25), _f2(fb, ib, i + 26), _i1(ib, i + 27),
+        f3(fb, ib, i), f2(fb, ib, i + 1), f2(fb, ib, i + 2), f2(fb, ib, i + 3), f2(fb, ib, i + 4),
+        f2(fb, ib, i + 5), f1(fb, ib, i + 6), f2(fb, ib, i + 7), f2(fb, ib, i + 8), f2(fb, ib, i + 9),
+        f3(fb, ib, i + 10), f2(fb, ib, i + 11), f2(fb, ib, i + 12), f2(fb, ib, i + 13), f2(fb, ib, i + 14),
+        f2(fb, ib, i + 15), f2(fb, ib, i + 16), f1(fb, ib, i + 17), f2(fb, ib, i + 18), f1(fb, ib, i + 19),
+        f2(fb, ib, i + 20), f2(fb, ib, i + 21), f2(fb, ib, i + 22), f1(fb, ib, i + 23), i1(ib, i + 24),
+        f2(fb, ib, i + 25), f2(fb, ib, i + 26), i1(ib, i + 27),
     )
     i = I_CW
     cw = CriterionWork(
-        _f1(fb, ib, i), _f1(fb, ib, i + 1), _f2(fb, ib, i + 2), _f3(fb, ib, i + 3), _f2(fb, ib, i + 4),
-        _f1(fb, ib, i + 5), _f2(fb, ib, i + 6), _f3(fb, ib, i + 7), _f2(fb, ib, i + 8), _f2(fb, ib, i + 9),
-        _f1(fb, ib, i + 10), _f2(fb, ib, i + 11), _f2(fb, ib, i + 12), _f1(fb, ib, i + 13),
+        f1(fb, ib, i), f1(fb, ib, i + 1), f2(fb, ib, i + 2), f3(fb, ib, i + 3), f2(fb, ib, i + 4),
+        f1(fb, ib, i + 5), f2(fb, ib, i + 6), f3(fb, ib, i + 7), f2(fb, ib, i + 8), f2(fb, ib, i + 9),
+        f1(fb, ib, i + 10), f2(fb, ib, i + 11), f2(fb, ib, i + 12), f1(fb, ib, i + 13),
     )
     i = I_OSC
     osc = OscWork(
-        _f2(fb, ib, i), _f2(fb, ib, i + 1), _f2(fb, ib, i + 2), _f2(fb, ib, i + 3), _f1(fb, ib, i + 4),
-        _f1(fb, ib, i + 5), _f1(fb, ib, i + 6), _f1(fb, ib, i + 7), _f1(fb, ib, i + 8), _f2(fb, ib, i + 9),
-        _f1(fb, ib, i + 10), _f2(fb, ib, i + 11), _f1(fb, ib, i + 12),
+        f2(fb, ib, i), f2(fb, ib, i + 1), f2(fb, ib, i + 2), f2(fb, ib, i + 3), f1(fb, ib, i + 4),
+        f1(fb, ib, i + 5), f1(fb, ib, i + 6), f1(fb, ib, i + 7), f1(fb, ib, i + 8), f2(fb, ib, i + 9),
+        f1(fb, ib, i + 10), f2(fb, ib, i + 11), f1(fb, ib, i + 12),
     )
     i = I_QP
     qp = DamperWork(
-        _f2(fb, ib, i), _f1(fb, ib, i + 1), _f2(fb, ib, i + 2), _f1(fb, ib, i + 3), _f1(fb, ib, i + 4),
-        _f1(fb, ib, i + 5), _f1(fb, ib, i + 6),
-        QpWork(_f2(fb, ib, i + 7), _f2(fb, ib, i + 8), _f2(fb, ib, i + 9), _f2(fb, ib, i + 10), _f1(fb, ib, i + 11),
-               _f1(fb, ib, i + 12), _f1(fb, ib, i + 13), _f1(fb, ib, i + 14), _f1(fb, ib, i + 15), _i1(ib, i + 16)),
+        f2(fb, ib, i), f1(fb, ib, i + 1), f2(fb, ib, i + 2), f1(fb, ib, i + 3), f1(fb, ib, i + 4),
+        f1(fb, ib, i + 5), f1(fb, ib, i + 6),
+        QpWork(f2(fb, ib, i + 7), f2(fb, ib, i + 8), f2(fb, ib, i + 9), f2(fb, ib, i + 10), f1(fb, ib, i + 11),
+               f1(fb, ib, i + 12), f1(fb, ib, i + 13), f1(fb, ib, i + 14), f1(fb, ib, i + 15), i1(ib, i + 16)),
     )
     i = I_CS
     cs = SpatialCtlWork(
-        _f1(fb, ib, i), _f2(fb, ib, i + 1), _f1(fb, ib, i + 2), _f1(fb, ib, i + 3), _f1(fb, ib, i + 4),
-        _f1(fb, ib, i + 5), _f1(fb, ib, i + 6), _f1(fb, ib, i + 7), _f1(fb, ib, i + 8), _f1(fb, ib, i + 9),
-        _f2(fb, ib, i + 10), _f1(fb, ib, i + 11), _f1(fb, ib, i + 12), _f1(fb, ib, i + 13), _f1(fb, ib, i + 14),
-        _f1(fb, ib, i + 15), _f2(fb, ib, i + 16), _f2(fb, ib, i + 17), _f2(fb, ib, i + 18), _f2(fb, ib, i + 19),
-        _f2(fb, ib, i + 20), _f2(fb, ib, i + 21), _f1(fb, ib, i + 22), _f1(fb, ib, i + 23), _f1(fb, ib, i + 24),
-        _f1(fb, ib, i + 25), osc, qp,
+        f1(fb, ib, i), f2(fb, ib, i + 1), f1(fb, ib, i + 2), f1(fb, ib, i + 3), f1(fb, ib, i + 4),
+        f1(fb, ib, i + 5), f1(fb, ib, i + 6), f1(fb, ib, i + 7), f1(fb, ib, i + 8), f1(fb, ib, i + 9),
+        f2(fb, ib, i + 10), f1(fb, ib, i + 11), f1(fb, ib, i + 12), f1(fb, ib, i + 13), f1(fb, ib, i + 14),
+        f1(fb, ib, i + 15), f2(fb, ib, i + 16), f2(fb, ib, i + 17), f2(fb, ib, i + 18), f2(fb, ib, i + 19),
+        f2(fb, ib, i + 20), f2(fb, ib, i + 21), f1(fb, ib, i + 22), f1(fb, ib, i + 23), f1(fb, ib, i + 24),
+        f1(fb, ib, i + 25), osc, qp,
     )
     return kin, model, law, state, est, sw, cw, cs
 
@@ -236,7 +143,7 @@ def carve_spatial(fb, ib):
     Parameters
     ----------
     fb : float64 array
-        The float buffer (:func:`pack_spatial_layout`).
+        The float buffer (:func:`avsc.control.buffers.pack`).
     ib : int64 array
         The int buffer with its table.
 
@@ -249,14 +156,6 @@ def carve_spatial(fb, ib):
     return _carve(fb, ib)
 
 
-def _flat(tup):
-    for v in tup:
-        if isinstance(v, tuple):
-            yield from _flat(v)
-        elif isinstance(v, np.ndarray):
-            yield v
-
-
 def check_spatial_layout(fb, ib, layout) -> None:
     """Raise if a carved view is not where :func:`spatial_layout` put it, with its shape.
 
@@ -265,7 +164,7 @@ def check_spatial_layout(fb, ib, layout) -> None:
     Parameters
     ----------
     fb, ib : arrays
-        The buffers (:func:`pack_spatial_layout`), the estimated model's addresses in ``est.ptr``.
+        The buffers (:func:`avsc.control.buffers.pack`), the estimated model's addresses in ``est.ptr``.
     layout : list of (str, tuple, str)
         From :func:`spatial_layout`.
 
@@ -276,17 +175,11 @@ def check_spatial_layout(fb, ib, layout) -> None:
         or start than its layout entry.
     """
     kin, model, law, state, est, sw, cw, cs = carve_spatial(fb, ib)
-    carved = [*kin, *model, est[10], est[7], est[8], est[9], None, law, *state, *sw, *cw, *cs[:-2], *cs[-2],
-              *cs[-1][:-1], *cs[-1][-1]]   # ..., osc, then qp and its solver's scratch
-    if len(carved) != len(layout) or I_END != len(layout):
-        raise RuntimeError(f"spatial controller buffer: {len(carved)} carved arrays for {len(layout)} in the layout")
-    for i, ((name, shape, kind), a) in enumerate(zip(layout, carved)):
-        if a is None:  # est.ptr, read as scalars
-            continue
-        base = (fb if kind == "f" else ib).__array_interface__["data"][0]
-        o = int(ib[1 + 4 * i])
-        if tuple(a.shape) != tuple(shape) or (a.size and a.__array_interface__["data"][0] != base + 8 * o):
-            raise RuntimeError(f"spatial controller buffer: {name} carved as {a.shape}, laid out as {shape}")
+    # est.ptr is read as scalars; then the workspaces, osc and qp (with its solver's scratch) inside cs
+    carved = [*kin, *model, est[10], est[7], est[8], est[9], None, law, *state, *flat((sw, cw, cs))]
+    if I_END != len(layout):
+        raise RuntimeError(f"spatial controller buffer: {I_END} carved arrays for {len(layout)} in the layout")
+    check(fb, ib, layout, carved, "spatial controller buffer")
 
 
 @njit(cache=True)

@@ -41,15 +41,8 @@ import math
 
 import numpy as np
 
-from ..control.deployed import (
-    BAD_INPUT,
-    STEP_HELD,
-    buffer_layout,
-    check_layout,
-    controller_step,
-    measured_xm,
-    pack_layout,
-)
+from ..control.buffers import pack, views
+from ..control.deployed import BAD_INPUT, STEP_HELD, buffer_layout, check_layout, controller_step, measured_xm
 from ..control.obstacles import obstacle_state
 from ..control.reference import desired, reference_input_into
 from .._glossary import DEPLOY
@@ -142,11 +135,8 @@ class Controller:
             if np.shape(model[name]) != shape:
                 raise ValueError(f"{name}: expected shape {shape}, got {np.shape(model[name])}")
         layout = buffer_layout(n, m, model)
-        self._offs, self._shp = pack_layout(layout)
-        self._buf = np.zeros(int(self._offs[-1]))
-        self._v = {name: self._buf[self._offs[i]:self._offs[i + 1]].reshape(shape)
-                   for i, (name, shape) in enumerate(layout)}
-        v = self._v
+        self._fb, self._ib = pack(layout)
+        self._v = v = views(self._fb, self._ib, layout)
         for name, value in [*model.items(), ("torque_limit", torque_limit)]:
             if value is None:
                 continue
@@ -154,8 +144,8 @@ class Controller:
             if a.size != v[name].size:
                 raise ValueError(f"{name}: expected shape {v[name].shape}, got {a.shape}")
             v[name][...] = a.reshape(v[name].shape)
-        self._code = int(ctrl_code)
-        check_layout(self._buf, self._offs, self._shp, self._code, layout)
+        v["law"][0] = int(ctrl_code)
+        check_layout(self._fb, self._ib, layout)
         if torque_limit is None:
             v["torque_limit"][:] = np.inf
         self._init_state(kappa0, start_desired)
@@ -393,8 +383,8 @@ class Controller:
         self._ready = True
 
     def _law(self, t, q, dq, obs_pos, obs_vel) -> int:
-        """One compiled controller period on the buffer; its status code (0 ok, ``STEP_HELD``, bad input)."""
-        return controller_step(self._buf, self._offs, self._shp, self._code, t, q, dq, obs_pos, obs_vel)
+        """One compiled controller period on the buffers; its status code (0 ok, ``STEP_HELD``, bad input)."""
+        return controller_step(self._fb, self._ib, t, q, dq, obs_pos, obs_vel)
 
     def _r_at(self, t: float) -> None:
         """The reference input ``r`` (eq. 8) at ``t``, read by the next step."""

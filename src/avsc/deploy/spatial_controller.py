@@ -27,15 +27,9 @@ import math
 
 import numpy as np
 
+from ..control.buffers import pack, views
 from ..control.controllers.avs import avs_param_size
-from ..control.spatial_deployed import (
-    STEP_HELD,
-    check_spatial_layout,
-    pack_spatial_layout,
-    spatial_controller_step,
-    spatial_layout,
-    views,
-)
+from ..control.spatial_deployed import STEP_HELD, check_spatial_layout, spatial_controller_step, spatial_layout
 from ..control.spatial_obstacles import sphere_state
 from ..control.spatial_reference import pose_input_into
 from ..control.spatial_step import LAW_CODES, USES_ESTIMATE, SpatialCtlWork, start_xm
@@ -173,7 +167,7 @@ class SpatialController(Controller):
                             ("clock", (3,)), ("tau", (n,)), ("rws", (10, 2 * n))):
             model[name] = np.zeros(shape)
         self._layout = spatial_layout(model, n, m)
-        self._fb, self._ib = pack_spatial_layout(self._layout)
+        self._fb, self._ib = pack(self._layout)
         v = views(self._fb, self._ib, self._layout)
         for name, _shape, _kind in self._layout:
             if name.startswith("kin."):
