@@ -33,9 +33,6 @@ from .qp_solver import QpWork
 from .spatial_step import SpatialCtlWork, new_ctl_work, spatial_advance, spatial_control_step
 from .spatial_reference import pose_input_into
 
-STEP_OK, STEP_HELD = 0, 5
-"""Statuses as :mod:`avsc.control.deployed`: 1-4 a non-finite input, 5 the law's output was held."""
-
 HEAD = [("kin." + f, "i" if f == "cap_link" else "f") for f in SpatialKin._fields] + [
     ("cp", "f"), ("crit", "f"), ("q_c", "f"), ("q_w", "f"), ("obs_rad", "f"), ("omask", "f"), ("path", "f"),
     ("ref_model", "f"), ("R_ref", "f"), ("tau_max", "f"), ("obs_rows", "f"),

@@ -104,6 +104,10 @@ class Controller:
 
     dim = 2
     """Obstacle coordinates (2 for planar arms)."""
+    _step = staticmethod(controller_step)
+    """The compiled period on the buffers ``(fb, ib, t, q, dq, obs_pos, obs_vel)``, returning a status code."""
+    _zeroed = ("dkappa", "s", "u_last", "tau")
+    """The buffer entries :meth:`reset` zeroes."""
 
     def __init__(self, *, L, crit, obs_rad, obs_mask, path, ref_model, ctrl_code, ctrl_params, kappa0, T,
                  torque_limit=None, est_dyn=None, est_aux=None, obs_rows=None, start_desired=False, max_gap=1.0):
@@ -111,9 +115,7 @@ class Controller:
         n = L.shape[0]
         obs_rad = np.ascontiguousarray(obs_rad, dtype=float).reshape(-1)
         m = obs_rad.shape[0]
-        if not (math.isfinite(T) and T > 0.0):
-            raise ValueError(f"T: must be a positive period [s]; got {T}")
-        self.n, self.m, self.T, self.max_gap = n, m, float(T), float(max_gap)
+        self._sizes(n, m, T, max_gap)
         crit = np.ascontiguousarray(crit, dtype=float).reshape(-1)
         if crit.size not in (3, 5, 7, 10, 13):
             raise ValueError(f"crit: expected shape (13,) (or (10,), (7,), (5,), (3,)), got {np.shape(crit)}")
@@ -134,21 +136,12 @@ class Controller:
         for name, shape in expected.items():
             if np.shape(model[name]) != shape:
                 raise ValueError(f"{name}: expected shape {shape}, got {np.shape(model[name])}")
-        layout = buffer_layout(n, m, model)
-        self._fb, self._ib = pack(layout)
-        self._v = v = views(self._fb, self._ib, layout)
-        for name, value in [*model.items(), ("torque_limit", torque_limit)]:
-            if value is None:
-                continue
-            a = np.asarray(value, dtype=float)
-            if a.size != v[name].size:
-                raise ValueError(f"{name}: expected shape {v[name].shape}, got {a.shape}")
-            v[name][...] = a.reshape(v[name].shape)
-        v["law"][0] = int(ctrl_code)
-        check_layout(self._fb, self._ib, layout)
+        self._allocate(buffer_layout(n, m, model), check_layout,
+                       {**model, "torque_limit": torque_limit, "law": [int(ctrl_code)]})
+        v = self._v
         if torque_limit is None:
             v["torque_limit"][:] = np.inf
-        self._init_state(kappa0, start_desired)
+        self._init_state(kappa0, start_desired, s=v["s"], X=v["X"], torque_limit=v["torque_limit"])
 
     @classmethod
     @DEPLOY
@@ -192,27 +185,21 @@ class Controller:
         """Start at time ``t`` [s] from the measured ``q`` (n,) [rad] and ``dq`` (n,) [rad/s].
 
         ``kappa_hat`` returns to ``kappa_hat(0)``, the held torque to zero and the
-        reference model starts on the desired path or on the measured extended
+        reference model starts on the desired path (or pose) or on the measured extended
         state (``reference.start``); the latter needs the obstacle states
-        ``obs_pos, obs_vel`` (m, 2) [m, m/s], taken from the scenario's obstacle
-        motion at ``t`` when not given.
+        ``obs_pos, obs_vel`` (m, dim) [m, m/s], taken from the scenario's obstacle
+        motion at ``t`` when not given.  On a spatial arm the desired orientation stays
+        ``R_ref`` (the scenario's start orientation).
         """
         t = self._time(t)
         q = _array("q", q, self._shape_q)
         dq = _array("dq", dq, self._shape_q)
+        self._start_xm(t, q, dq, obs_pos, obs_vel)
         v = self._v
-        xm, path = v["xm"], v["path"]
-        if self._start_desired:
-            Xd, dXd, _ = desired(path, t, self.n)
-            xm[: self.n], xm[self.n:] = Xd[0], dXd[0]
-        else:
-            obs_pos, obs_vel = self._obstacle_states(t, obs_pos, obs_vel, obstacle_state)
-            xm[:] = measured_xm(v["L"].copy(), q, dq, obs_pos, obs_vel, v["obs_rad"].copy(), v["obs_mask"].copy(),
-                                 v["crit"].copy())
         v["kappa_hat"][:] = self._kappa0
-        for name in ("dkappa", "s", "u_last", "tau"):
-            v[name][:] = 0.0
-        v["X"][: self.dim] = self._forward(q)       # end_effector() before the first step
+        for name in self._zeroed:
+            v[name][...] = 0.0
+        self._start_pose(q, dq)
         self._clock[2] = 0.0
         self._resume(t)
 
@@ -244,13 +231,13 @@ class Controller:
 
     @property
     def torque_limit(self) -> np.ndarray:
-        """The limits (n,) [N m] the torque is clipped to (inf: none); a copy."""
-        return self._v["torque_limit"].copy()
+        """The limits (n,) [N m] the torque is clipped to (the rated torques; inf: none); a copy."""
+        return self._tlim.copy()
 
     @property
     def s(self) -> np.ndarray:
-        """The switching vector (n,) of the last step (zero for laws without one); a view."""
-        return self._v["s"]
+        """The switching vector (n,) of the last step (zero for laws without one, e.g. OSC); a view."""
+        return self._s
 
     @property
     def xm(self) -> np.ndarray:
@@ -264,8 +251,11 @@ class Controller:
 
     @property
     def X(self) -> np.ndarray:
-        """The measured extended position ``[x; h]`` (n,) of the last step; a view."""
-        return self._v["X"]
+        """The measured extended position (n,) of the last step; a view.
+
+        ``[x; h]`` on a planar arm, ``[p; r; h]`` [m, rad, J m^3/rad] on a spatial one.
+        """
+        return self._X
 
     def end_effector(self, q=None) -> np.ndarray:
         """The end-effector position [m] in the base frame, from the controller's kinematics.
@@ -344,7 +334,7 @@ class Controller:
                              "call reset()")
         q, dq, obs_pos, obs_vel = self._checked(q, dq, obs_pos, obs_vel)
         try:
-            code = self._law(t, q, dq, obs_pos, obs_vel)
+            code = self._step(self._fb, self._ib, t, q, dq, obs_pos, obs_vel)
         except ZeroDivisionError:  # a degenerate geometry (e.g. an obstacle centre on a link's axis end)
             code = self._hold(t)
         if 0 < code < STEP_HELD:
@@ -352,9 +342,34 @@ class Controller:
         return self._tau
 
     # ------------------------------------------------------------- internals
-    def _init_state(self, kappa0, start_desired) -> None:
+    def _sizes(self, n: int, m: int, T: float, max_gap: float) -> None:
+        """``n`` joints, ``m`` obstacles, the period ``T`` [s] (checked) and the longest gap [s]."""
+        if not (math.isfinite(T) and T > 0.0):
+            raise ValueError(f"T: must be a positive period [s]; got {T}")
+        self.n, self.m, self.T, self.max_gap = n, m, float(T), float(max_gap)
+
+    def _allocate(self, layout, check, values: dict) -> None:
+        """The buffers of ``layout`` (:func:`avsc.control.buffers.pack`), filled and checked.
+
+        ``values`` maps names of the layout to arrays of their size (``None``: left zero);
+        ``check(fb, ib, layout)`` is the arm's guard of its carve.
+        """
+        self._layout = layout
+        self._fb, self._ib = pack(layout)
+        self._v = v = views(self._fb, self._ib, layout)
+        for name, value in values.items():
+            if value is None:
+                continue
+            a = np.asarray(value, dtype=v[name].dtype)
+            if a.size != v[name].size:
+                raise ValueError(f"{name}: expected shape {v[name].shape}, got {a.shape}")
+            v[name][...] = a.reshape(v[name].shape)
+        check(self._fb, self._ib, layout)
+
+    def _init_state(self, kappa0, start_desired, *, s, X, torque_limit) -> None:
         """The end of ``__init__`` (planar and spatial): ``kappa_hat(0)`` (8,), the start rule,
-        the clock ``[t, T, held]`` in the buffer, the expected input shapes; not ready until :meth:`reset`."""
+        the clock ``[t, T, held]`` in the buffer, the expected input shapes and the views ``s``,
+        ``X`` (n,) and ``torque_limit`` (n,) [N m] of the properties; not ready until :meth:`reset`."""
         self._kappa0 = np.array(kappa0, dtype=float).reshape(8)
         self._start_desired = bool(start_desired)
         self._v["clock"][:] = [0.0, self.T, 0.0]
@@ -362,7 +377,24 @@ class Controller:
         self._clock = self._v["clock"]
         self._shape_q = (self.n,)
         self._shape_o = (self.m, self.dim)
+        self._s, self._X, self._tlim = s, X, torque_limit
         self._ready = False
+
+    def _start_xm(self, t: float, q, dq, obs_pos, obs_vel) -> None:
+        """The reference model's start ``xm`` (2n,) at ``t`` [s]: on the desired path or on the measured state."""
+        v = self._v
+        xm, path = v["xm"], v["path"]
+        if self._start_desired:
+            Xd, dXd, _ = desired(path, t, self.n)
+            xm[: self.n], xm[self.n:] = Xd[0], dXd[0]
+        else:
+            obs_pos, obs_vel = self._obstacle_states(t, obs_pos, obs_vel, obstacle_state)
+            xm[:] = measured_xm(v["L"].copy(), q, dq, obs_pos, obs_vel, v["obs_rad"].copy(), v["obs_mask"].copy(),
+                                 v["crit"].copy())
+
+    def _start_pose(self, q, dq) -> None:
+        """What :meth:`end_effector` reads before the first step, at ``q`` (n,) [rad]."""
+        self._X[: self.dim] = self._forward(q)
 
     def _obstacle_states(self, t: float, obs_pos, obs_vel, state):
         """The obstacle positions and velocities (m, dim) [m, m/s] for :meth:`reset`, checked.
@@ -382,20 +414,16 @@ class Controller:
         self._r_at(t)
         self._ready = True
 
-    def _law(self, t, q, dq, obs_pos, obs_vel) -> int:
-        """One compiled controller period on the buffers; its status code (0 ok, ``STEP_HELD``, bad input)."""
-        return controller_step(self._fb, self._ib, t, q, dq, obs_pos, obs_vel)
-
     def _r_at(self, t: float) -> None:
         """The reference input ``r`` (eq. 8) at ``t``, read by the next step."""
         v = self._v
         reference_input_into(v["path"].copy(), v["ref_model"].copy(), t, v["ws.r"])
 
     def _hold(self, t: float) -> int:
-        """The step's fallback when the law raised: the last finite torque, rates zeroed."""
+        """The step's fallback when the law raised: the last finite torque (clipped), rates zeroed."""
         v = self._v
         v["dkappa"][:] = 0.0
-        np.clip(v["u_last"], -v["torque_limit"], v["torque_limit"], out=self._tau)
+        np.clip(v["u_last"], -self._tlim, self._tlim, out=self._tau)
         self._clock[0] = t
         self._clock[2] += 1.0
         return STEP_HELD

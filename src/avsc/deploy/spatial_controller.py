@@ -23,13 +23,10 @@ paper's law has to reject it as a disturbance.
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from ..control.buffers import pack, views
 from ..control.controllers.avs import avs_param_size
-from ..control.spatial_deployed import STEP_HELD, check_spatial_layout, spatial_controller_step, spatial_layout
+from ..control.spatial_deployed import check_spatial_layout, spatial_controller_step, spatial_layout
 from ..control.spatial_obstacles import sphere_state
 from ..control.spatial_reference import pose_input_into
 from ..control.spatial_step import LAW_CODES, USES_ESTIMATE, SpatialCtlWork, start_xm
@@ -107,6 +104,8 @@ class SpatialController(Controller):
 
     dim = 3
     """Obstacle coordinates (3 for spatial arms)."""
+    _step = staticmethod(spatial_controller_step)
+    _zeroed = ("dkappa", "u_last", "tau", "cs.s", "cs.xs")
 
     def __init__(self, *, kin, crit, q_c, q_w, obs_rad, obs_mask, path, ref_model, R_ref, law, ctrl_params,
                  kappa0, T, torque_limit=None, estimate=None, obs_rows=None, start_desired=False, max_gap=1.0):
@@ -115,17 +114,15 @@ class SpatialController(Controller):
         n = kin.j_axis.shape[0]
         if n != 7:
             raise ValueError(f"kin: the spatial controller needs 7 joints (one extended coordinate h); got {n}")
-        if not (math.isfinite(T) and T > 0.0):
-            raise ValueError(f"T: must be a positive period [s]; got {T}")
+        obs_rad = np.ascontiguousarray(obs_rad, dtype=float).reshape(-1)
+        m, c = obs_rad.shape[0], kin.cap_link.shape[0]
+        self._sizes(n, m, T, max_gap)
         law = int(law)
         if law not in LAW_CODES.values():
             allowed = ", ".join(f"{c} ({nm})" for nm, c in LAW_CODES.items())
             raise ValueError(f"law: must be one of {allowed}; got {law}")
         if law in USES_ESTIMATE and estimate is None:
             raise ValueError("estimate: this law needs its estimated model (avsc.sim.spatial_models.estimated_model)")
-        obs_rad = np.ascontiguousarray(obs_rad, dtype=float).reshape(-1)
-        m, c = obs_rad.shape[0], kin.cap_link.shape[0]
-        self.n, self.m, self.T, self.max_gap = n, m, float(T), float(max_gap)
         self.law = law
         model = {
             "kin": kin, "cp": ctrl_params, "crit": crit, "q_c": q_c, "q_w": q_w, "obs_rad": obs_rad,
@@ -166,23 +163,17 @@ class SpatialController(Controller):
         for name, shape in (("xm", (2 * n,)), ("kappa_hat", (8,)), ("dkappa", (8,)), ("u_last", (n,)),
                             ("clock", (3,)), ("tau", (n,)), ("rws", (10, 2 * n))):
             model[name] = np.zeros(shape)
-        self._layout = spatial_layout(model, n, m)
-        self._fb, self._ib = pack(self._layout)
-        v = views(self._fb, self._ib, self._layout)
-        for name, _shape, _kind in self._layout:
-            if name.startswith("kin."):
-                v[name][...] = getattr(kin, name[4:])
-            elif name in model:
-                v[name][...] = model[name]
-        check_spatial_layout(self._fb, self._ib, self._layout)
-        self._v = v
+        values = {**{"kin." + f: getattr(kin, f) for f in SpatialKin._fields},
+                  **{name: a for name, a in model.items() if name != "kin"}}
+        self._allocate(spatial_layout(model, n, m), check_spatial_layout, values)
+        v = self._v
         fields = lambda p, nt: nt(*(v[p + f] for f in nt._fields))  # noqa: E731
         self._kin = fields("kin.", SpatialKin)
         self._sw = fields("sw.", SpatialWork)
         self._cw = fields("cw.", CriterionWork)
         qp = DamperWork(*(v["cs.qp." + f] for f in DamperWork._fields[:-1]), fields("cs.qp.qp.", QpWork))
         self._cs = SpatialCtlWork(*(v["cs." + f] for f in SpatialCtlWork._fields[:-2]), fields("cs.osc.", OscWork), qp)
-        self._init_state(kappa0, start_desired)
+        self._init_state(kappa0, start_desired, s=v["cs.s"], X=v["cs.xs"][:n], torque_limit=v["tau_max"])
 
     @classmethod
     @DEPLOY
@@ -229,47 +220,6 @@ class SpatialController(Controller):
                    torque_limit=cs["tau_max"], estimate=estimate, obs_rows=cs["obs_rows"],
                    start_desired=cs["start_desired"], max_gap=max_gap)
 
-    # ----------------------------------------------------------------- state
-    def reset(self, q, dq, t: float = 0.0, obs_pos=None, obs_vel=None) -> None:
-        """Start at time ``t`` [s] from the measured ``q`` (n,) [rad] and ``dq`` (n,) [rad/s].
-
-        ``kappa_hat`` returns to ``kappa_hat(0)``, the held torque to zero and the reference
-        model starts on the desired pose or on the measured extended state
-        (``reference.start``); the latter needs the sphere states ``obs_pos, obs_vel`` (m, 3)
-        [m, m/s], taken from the scenario's obstacle motion at ``t`` when not given.  The
-        desired orientation stays ``R_ref`` (the scenario's start orientation).
-        """
-        t = self._time(t)
-        q = _array("q", q, self._shape_q)
-        dq = _array("dq", dq, self._shape_q)
-        v = self._v
-        obs_pos, obs_vel = self._obstacle_states(t, obs_pos, obs_vel, sphere_state)
-        start_xm(self._kin, v["crit"], v["q_c"], v["q_w"], v["obs_rad"], v["omask"], v["path"], v["R_ref"],
-                 self._start_desired, t, q, dq, obs_pos, obs_vel, self._sw, self._cw, v["xm"])
-        v["kappa_hat"][:] = self._kappa0
-        for name in ("dkappa", "u_last", "tau", "cs.s", "cs.xs"):
-            v[name][...] = 0.0
-        # the pose at q for end_effector() before the first step (the step recomputes all of sw)
-        pose_kinematics_into(self._kin, q, dq, v["R_ref"], self._sw)
-        v["cs.xs"][:3] = self._sw.p[self.n]
-        self._clock[2] = 0.0
-        self._resume(t)
-
-    @property
-    def torque_limit(self) -> np.ndarray:
-        """The limits (n,) [N m] the torque is clipped to (the motors' rated torques; inf: none); a copy."""
-        return self._v["tau_max"].copy()
-
-    @property
-    def s(self) -> np.ndarray:
-        """The switching vector (n,) of the last step (zero for OSC); a view."""
-        return self._v["cs.s"]
-
-    @property
-    def X(self) -> np.ndarray:
-        """The measured extended position ``[p; r; h]`` (n,) of the last step [m, rad, J m^3/rad]; a view."""
-        return self._v["cs.xs"][: self.n]
-
     def end_effector_rotation(self, q=None) -> np.ndarray:
         """The end-effector orientation, a rotation matrix from its frame to the world frame.
 
@@ -296,6 +246,17 @@ class SpatialController(Controller):
         return self._pose(_array("q", q, self._shape_q))[1]
 
     # ------------------------------------------------------------- internals
+    def _start_xm(self, t: float, q, dq, obs_pos, obs_vel) -> None:
+        v = self._v
+        obs_pos, obs_vel = self._obstacle_states(t, obs_pos, obs_vel, sphere_state)
+        start_xm(self._kin, v["crit"], v["q_c"], v["q_w"], v["obs_rad"], v["omask"], v["path"], v["R_ref"],
+                 self._start_desired, t, q, dq, obs_pos, obs_vel, self._sw, self._cw, v["xm"])
+
+    def _start_pose(self, q, dq) -> None:
+        # the pose at q for end_effector() and end_effector_rotation() (the step recomputes all of sw)
+        pose_kinematics_into(self._kin, q, dq, self._v["R_ref"], self._sw)
+        self._X[:3] = self._sw.p[self.n]
+
     def _pose(self, q: np.ndarray):
         """End-effector position (3,) [m] and rotation (3, 3) at ``q``, on a work of their own."""
         if getattr(self, "_ee_work", None) is None:
@@ -307,19 +268,12 @@ class SpatialController(Controller):
     def _forward(self, q: np.ndarray) -> np.ndarray:
         return self._pose(q)[0]
 
-    def _law(self, t, q, dq, obs_pos, obs_vel) -> int:
-        """One compiled spatial controller period on the two buffers; its status code."""
-        return spatial_controller_step(self._fb, self._ib, t, q, dq, obs_pos, obs_vel)
-
     def _r_at(self, t: float) -> None:
         cs = self._cs
         pose_input_into(self._v["path"], self._v["ref_model"], t, cs.r, cs.Xd, cs.dXd, cs.ddXd)
 
     def _hold(self, t: float) -> int:
-        v = self._v
-        v["dkappa"][:] = 0.0
-        self._tau[:] = v["u_last"]
-        self._clock[0] = t
-        self._clock[2] += 1.0
+        """The planar fallback (whose clip leaves ``u_last``, clipped already here, unchanged), then ``r(t)``."""
+        status = super()._hold(t)
         self._r_at(t)
-        return STEP_HELD
+        return status
