@@ -10,7 +10,7 @@ The layout (:func:`buffer_layout`) is derived from the arrays themselves: the
 controller's model (:class:`~avsc.control.bundles.ControllerModel`) from the arrays
 given, the scratch arrays from :func:`~avsc.control.step.controller_workspace`
 itself, so a change of a workspace's shapes follows without an edit here; a change
-of its fields fails to compile :func:`_carve`, and :func:`check_layout` checks at
+of its fields fails to compile :func:`carve`, and :func:`check_layout` checks at
 construction that every carved view is where the layout put it, with its shape.  See
 :mod:`avsc.deploy.controller` for the semantics.
 """
@@ -63,8 +63,23 @@ def buffer_layout(n: int, m: int, model: dict) -> list[tuple[str, tuple, str]]:
 
 
 @njit(cache=True, inline="always")
-def _carve(fb, ib):
-    """Views of the buffers in the order of :func:`buffer_layout`: ``(ctrl, state, ws)``."""
+def carve(fb, ib):
+    """Views of the buffers in the order of :func:`buffer_layout`: ``(ctrl, state, ws)``.
+
+    Parameters
+    ----------
+    fb : float64 array
+        The float buffer (:func:`avsc.control.buffers.pack` of :func:`buffer_layout`).
+    ib : int64 array
+        The int buffer: the table and the law's code.
+
+    Returns
+    -------
+    tuple
+        ``(ctrl, state, ws)``: the :class:`~avsc.control.bundles.ControllerModel`, the
+        state views ``(xm, kappa_hat, dkappa, s, u_last, torque_limit, clock, X, tau)``
+        and the :class:`~avsc.control.step.ControllerWork`, all views of ``fb``.
+    """
     ref_model = f1(fb, ib, 9)
     law = Law(i1(ib, 10)[0], f1(fb, ib, 2), f2(fb, ib, 3), f1(fb, ib, 4), ref_model)
     ctrl = ControllerModel(law, Geometry(f1(fb, ib, 0), f1(fb, ib, 1)), f2(fb, ib, 5), f1(fb, ib, 6), f2(fb, ib, 7),
@@ -90,31 +105,10 @@ def _carve(fb, ib):
     return ctrl, st, ws
 
 
-@njit(cache=True)
-def carve(fb, ib):
-    """:func:`_carve` callable from Python (for :func:`check_layout`).
-
-    Parameters
-    ----------
-    fb : float64 array
-        The float buffer (:func:`avsc.control.buffers.pack` of :func:`buffer_layout`).
-    ib : int64 array
-        The int buffer: the table and the law's code.
-
-    Returns
-    -------
-    tuple
-        ``(ctrl, state, ws)``: the :class:`~avsc.control.bundles.ControllerModel`, the
-        state views ``(xm, kappa_hat, dkappa, s, u_last, torque_limit, clock, X, tau)``
-        and the :class:`~avsc.control.step.ControllerWork`, all views of ``fb``.
-    """
-    return _carve(fb, ib)
-
-
 def check_layout(fb, ib, layout) -> None:
     """Raise if a carved view is not where :func:`buffer_layout` put it, with its shape.
 
-    Guards :func:`_carve` (written field by field) against a workspace that changed.
+    Guards :func:`carve` (written field by field) against a workspace that changed.
 
     Parameters
     ----------
@@ -214,7 +208,7 @@ def controller_step(fb, ib, t, q, dq, opos, ovel):
     """
     fb, ib, q, dq, opos, ovel = borrowed(fb), borrowed(ib), borrowed(q), borrowed(dq), borrowed(opos), borrowed(ovel)
     n = q.shape[0]
-    ctrl, st, ws = _carve(fb, ib)
+    ctrl, st, ws = carve(fb, ib)
     xm, kappa, dkappa, s, u_last, tlim, clock, X, tau = st
     bad = non_finite_input(q, dq, opos, ovel)
     if bad:

@@ -11,7 +11,7 @@ The layout (:func:`spatial_layout`) is derived from the arrays themselves: the w
 their constructors (:func:`~avsc.robot.spatial_step.new_work`,
 :func:`~avsc.control.spatial_criterion.new_criterion_work`,
 :func:`~avsc.control.spatial_step.new_ctl_work`), so a change of their shapes follows without
-an edit here; a change of their fields fails to compile :func:`_carve`, and
+an edit here; a change of their fields fails to compile :func:`carve_spatial`, and
 :func:`check_spatial_layout` checks at construction that every carved view is where the layout
 put it, with its shape.  See :mod:`avsc.deploy.controller` for the semantics.
 """
@@ -77,8 +77,22 @@ def spatial_layout(model: dict, n: int, m: int) -> list[tuple[str, tuple, str]]:
 
 
 @njit(cache=True, inline="always")
-def _carve(fb, ib):
-    """Views of the buffers in the order of :func:`spatial_layout`: ``(kin, model, state, est, sw, cw, cs)``."""
+def carve_spatial(fb, ib):
+    """Views of the buffers in the order of :func:`spatial_layout`.
+
+    Parameters
+    ----------
+    fb : float64 array
+        The float buffer (:func:`avsc.control.buffers.pack`).
+    ib : int64 array
+        The int buffer with its table.
+
+    Returns
+    -------
+    tuple
+        ``(kin, model, law, state, est, sw, cw, cs)``, all views of the buffers (``est``'s
+        MuJoCo arrays are views of the estimated model's data).
+    """
     kin = SpatialKin(f2(fb, ib, 0), f3(fb, ib, 1), f2(fb, ib, 2), f2(fb, ib, 3), f1(fb, ib, 4), i1(ib, 5),
                      f2(fb, ib, 6), f2(fb, ib, 7), f1(fb, ib, 8))
     model = (f1(fb, ib, 9), f1(fb, ib, 10), f1(fb, ib, 11), f1(fb, ib, 12), f1(fb, ib, 13), f2(fb, ib, 14),
@@ -133,30 +147,10 @@ def _carve(fb, ib):
     return kin, model, law, state, est, sw, cw, cs
 
 
-@njit(cache=True)
-def carve_spatial(fb, ib):
-    """:func:`_carve` callable from Python (for :func:`check_spatial_layout`).
-
-    Parameters
-    ----------
-    fb : float64 array
-        The float buffer (:func:`avsc.control.buffers.pack`).
-    ib : int64 array
-        The int buffer with its table.
-
-    Returns
-    -------
-    tuple
-        ``(kin, model, law, state, est, sw, cw, cs)``, all views of the buffers (``est``'s
-        MuJoCo arrays are views of the estimated model's data).
-    """
-    return _carve(fb, ib)
-
-
 def check_spatial_layout(fb, ib, layout) -> None:
     """Raise if a carved view is not where :func:`spatial_layout` put it, with its shape.
 
-    Guards :func:`_carve` (written field by field) against a workspace that changed.
+    Guards :func:`carve_spatial` (written field by field) against a workspace that changed.
 
     Parameters
     ----------
@@ -210,7 +204,7 @@ def spatial_controller_step(fb, ib, t, q, dq, opos, ovel):
     bad = non_finite_input(q, dq, opos, ovel)
     if bad:
         return bad
-    kin, model, law, state, est, sw, cw, cs = _carve(fb, ib)
+    kin, model, law, state, est, sw, cw, cs = carve_spatial(fb, ib)
     cp, crit, q_c, q_w, obs_rad, omask, path, ref_model, R_ref, tau_max, _rows = model
     xm, kappa, dkappa, u_last, clock, tau, rws = state
     n = q.shape[0]
