@@ -71,3 +71,13 @@ def test_out_of_range_keys_are_refused_in_one_line_naming_the_key_and_the_range(
     assert "\n" not in msg.strip(), msg
     assert f"criterion.{key}: " in msg, msg
     assert re.search(re.escape(bound) + r"(?![\d.])", msg), msg  # "<= 1" is not "<= 1000"
+
+
+@pytest.mark.parametrize("key", ["criterion.h_scale", "criterion.h_normalize", "controller.kappa_max"])
+def test_a_huge_value_of_an_auto_key_is_echoed_short(key):
+    # the keys that take a number or "auto" echo the value they refuse: cut, so the line stays short
+    huge = "[[], [0, 1000001.0], [0, 1" + "0" * 400 + "], 1.35e16]"
+    with pytest.raises(ScenarioError) as e:
+        load_scenario("paper", [f"{key}={huge}"])
+    msg = str(e.value)
+    assert "\n" not in msg and key.split(".")[1] in msg and len(msg) < 200, msg

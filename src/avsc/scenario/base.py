@@ -6,6 +6,12 @@ import re
 from pydantic import BaseModel, ConfigDict
 
 
+def _short(v) -> str:
+    """``repr(v)``, cut to 60 characters: a value echoed in a one-line error stays short."""
+    s = repr(v)
+    return s if len(s) <= 60 else s[:57] + "..."
+
+
 def _one_line(text: str) -> str:
     """``text`` with control characters and unencodable surrogates escaped."""
     text = re.sub(r"[\x00-\x1f\x7f-\x9f]", lambda m: repr(m.group())[1:-1], str(text))

@@ -12,7 +12,7 @@ from typing import Any, Literal, Union
 from pydantic import Field, field_validator, model_validator
 
 from .._glossary import ARM
-from .base import _Section
+from .base import _Section, _short
 
 
 KAPPA_MAX_1KHZ = 2.0
@@ -98,7 +98,7 @@ class Controller(_Section):
             return v
         ok = isinstance(v, (int, float)) and not isinstance(v, bool) and 0.0 < v <= 1e9
         if not ok:
-            raise ValueError(f'must be a number > 0 and <= 1e9, or "auto"; got {v!r}')
+            raise ValueError(f'must be a number > 0 and <= 1e9, or "auto"; got {_short(v)}')
         return float(v)
 
     adaptation_leak: float = Field(default=0.03, ge=0.0, le=1e3)

@@ -19,7 +19,8 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 from .notes import collecting, emit
-from .schema import Obstacle, Scenario, ScenarioError, _short
+from .base import _short
+from .schema import Obstacle, Scenario, ScenarioError
 
 # --- loading ----------------------------------------------------------------
 

@@ -29,7 +29,7 @@ from pydantic import (
 )
 
 from .._glossary import ARM
-from .base import _one_line, _Section, _within
+from .base import _short, _one_line, _Section, _within
 from .law import Controller
 from .geometry import _check_obstacles_clear, _check_reach
 from .resolved import H_SCALE_MAX, resolved_h_scale, to_toml
@@ -381,7 +381,7 @@ class Criterion(_Section):
             return v
         ok = isinstance(v, (int, float)) and not isinstance(v, bool) and 0.0 < v <= H_SCALE_MAX
         if not ok:
-            raise ValueError(f'must be a number > 0 and <= 1e6, or "auto"; got {v!r}')
+            raise ValueError(f'must be a number > 0 and <= 1e6, or "auto"; got {_short(v)}')
         return float(v)
 
     barrier_power: float = Field(default=4.0, ge=3.0, le=12.0)
@@ -406,7 +406,7 @@ class Criterion(_Section):
             return v
         ok = isinstance(v, (int, float)) and not isinstance(v, bool) and 0.0 <= v <= 1e6
         if not ok:
-            raise ValueError(f'must be a number >= 0 and <= 1e6, or "auto"; got {v!r}')
+            raise ValueError(f'must be a number >= 0 and <= 1e6, or "auto"; got {_short(v)}')
         return float(v)
 
     h_normalize_exact: bool = False
@@ -616,7 +616,3 @@ class Scenario(_Section):
         """The resolved scenario as TOML text; loading it gives back an equal object."""
         return to_toml(self)
 
-
-def _short(v: Any) -> str:
-    s = repr(v)
-    return s if len(s) <= 60 else s[:57] + "..."
