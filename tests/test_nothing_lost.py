@@ -256,7 +256,7 @@ stamps = []
 real = result.RunWriter.write_rows
 def write_rows(self, rows):
     real(self, rows)
-    stamps.append(time.perf_counter())
+    stamps.append(time.process_time())   # this process's CPU time: other processes add (almost) nothing
 result.RunWriter.write_rows = write_rows
 peak = []
 for d in (5, 30):
@@ -280,5 +280,7 @@ def test_long_run_memory_is_bounded_and_chunks_do_not_slow_down(tmp_path):
     assert long - short < 5.0, out["peak_mb"]
     t = np.array(out["chunk_s"])  # 30 chunks of 1 s simulated
     assert len(t) == 29
-    # other processes can only add time, so the fastest chunk of each end is the robust measure
+    # CPU time of this process per chunk (not wall time: a busy machine slowed every later chunk of
+    # one CI run by 1.6x); other processes can still add a little, so the fastest chunk of each end
+    # is the robust measure
     assert np.min(t[-8:]) < 1.5 * np.min(t[:8]), t
